@@ -1,0 +1,191 @@
+"""The group's knowledge: the timer grid, the merged obstacle map, robots and object as reported.
+
+Step 2 of the cycle (Sec. II-A): "Integration of the environmental information received
+from each robot." The planner uses nothing else about the world.
+"""
+
+from __future__ import annotations
+
+import math
+from dataclasses import dataclass, field
+
+import numpy as np
+import shapely
+from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
+
+from cotransport.driver import Point, Pose, Ring
+from cotransport.geometry import rect_polygon
+
+
+class TimerGrid:
+    """Cells of `cell` metres over the workspace, each counting the time since last seen.
+
+    Sec. IV-A: "a work area is divided into small cells and a timer is set to each cell.
+    The timer counts the elapsed time since the area was last searched". Nothing has been
+    seen at the start, so every timer starts at +inf (older than any T_old).
+    """
+
+    def __init__(self, size: tuple[float, float], cell: float) -> None:
+        self.cell = cell
+        self.nx = max(1, math.ceil(size[0] / cell - 1e-9))
+        self.ny = max(1, math.ceil(size[1] / cell - 1e-9))
+        self.age = np.full((self.nx, self.ny), np.inf)
+        xs = (np.arange(self.nx) + 0.5) * cell
+        ys = (np.arange(self.ny) + 0.5) * cell
+        self.cx, self.cy = np.meshgrid(xs, ys, indexing="ij")
+
+    def tick(self, dt: float) -> None:
+        self.age += dt
+
+    def observe(self, region: BaseGeometry) -> int:
+        """Reset the cells whose centres lie in `region`; return how many were reset."""
+        if region.is_empty:
+            return 0
+        x0, y0, x1, y1 = region.bounds
+        i0, i1 = max(0, int(x0 / self.cell)), min(self.nx - 1, int(x1 / self.cell))
+        j0, j1 = max(0, int(y0 / self.cell)), min(self.ny - 1, int(y1 / self.cell))
+        if i1 < i0 or j1 < j0:
+            return 0
+        inside = shapely.contains_xy(region, self.cx[i0 : i1 + 1, j0 : j1 + 1],
+                                     self.cy[i0 : i1 + 1, j0 : j1 + 1])
+        self.age[i0 : i1 + 1, j0 : j1 + 1][inside] = 0.0
+        return int(inside.sum())
+
+    def cells_in(self, region: BaseGeometry) -> np.ndarray:
+        """Boolean mask of the cells whose centres lie in `region`."""
+        return shapely.contains_xy(region, self.cx, self.cy)
+
+    def centre(self, i: int, j: int) -> Point:
+        return ((i + 0.5) * self.cell, (j + 0.5) * self.cell)
+
+
+@dataclass
+class KnownObstacle:
+    """An obstacle in the merged map: its latest measured footprint and how it is classed."""
+
+    id: str
+    polygon: Polygon
+    removable: bool
+    detections: int = 1
+    first_seen: float = 0.0
+    last_seen: float = 0.0
+
+    @property
+    def centre(self) -> Point:
+        c = self.polygon.centroid
+        return (float(c.x), float(c.y))
+
+
+def classify_removable(poly: Polygon, box_size: tuple[float, float], tol: float) -> bool:
+    """Sec. V-A: "Robots estimate whether the observed obstacle is removable or not by its
+    size": removable when its minimum rotated rectangle fits the box size plus `tol`."""
+    rect = poly.minimum_rotated_rectangle
+    xs, ys = rect.exterior.coords.xy
+    e1 = math.hypot(xs[1] - xs[0], ys[1] - ys[0])
+    e2 = math.hypot(xs[2] - xs[1], ys[2] - ys[1])
+    lo, hi = sorted((e1, e2))
+    blo, bhi = sorted(box_size)
+    return hi <= bhi + tol and lo <= blo + tol
+
+
+class ObstacleMap:
+    """Merged detections (Sec. VI-B): "we set an area around the already detected object
+    and checked the possibility of duplication". A detection whose centre lies within
+    `merge_radius` of a known obstacle's footprint updates that obstacle instead of adding
+    one; the event names the merge and the offset between the two measurements."""
+
+    def __init__(self, box_size: tuple[float, float], tol: float, merge_radius: float) -> None:
+        self.box_size = box_size
+        self.tol = tol
+        self.merge_radius = merge_radius
+        self.known: dict[str, KnownObstacle] = {}
+        self._next = 1
+
+    def integrate(self, ring: Ring, t: float, robot_id: str) -> str | None:
+        """Add or merge one detection; return a readable event when the map changed."""
+        poly = Polygon(ring)
+        if not poly.is_valid or poly.area <= 0.0:
+            return None
+        c = poly.centroid
+        best, best_d = None, math.inf
+        for ob in self.known.values():
+            d = ob.polygon.distance(c)
+            if d < best_d:
+                best, best_d = ob, d
+        if best is not None and best_d <= self.merge_radius:
+            offset = best.polygon.centroid.distance(c)
+            best.detections += 1
+            best.last_seen = t
+            was = best.removable
+            best.polygon = poly
+            best.removable = classify_removable(poly, self.box_size, self.tol)
+            if offset > 0.05:
+                return (f"{robot_id} detected {best.id} again {offset:.2f} m from its known "
+                        f"position: merged duplicate detection")
+            if was != best.removable:
+                return f"{best.id} reclassed {'removable' if best.removable else 'unremovable'}"
+            return None
+        oid = f"ob{self._next}"
+        self._next += 1
+        removable = classify_removable(poly, self.box_size, self.tol)
+        self.known[oid] = KnownObstacle(oid, poly, removable, 1, t, t)
+        kind = "removable" if removable else "unremovable"
+        return f"{robot_id} detected {kind} obstacle {oid} at ({c.x:.2f}, {c.y:.2f})"
+
+    def polygons(self, removable: bool | None = None) -> list[Polygon]:
+        return [o.polygon for o in self.known.values()
+                if removable is None or o.removable == removable]
+
+
+@dataclass
+class RobotState:
+    """A robot as the planner knows it after Step 2."""
+
+    id: str
+    pose: Pose
+    grasping: int | None = None
+    bound: str | None = None  # id of the unfinished indefinite instance it is bound to
+    done: bool = False  # declared completion during the last cycle
+
+    @property
+    def position(self) -> Point:
+        return (self.pose[0], self.pose[1])
+
+    @property
+    def free(self) -> bool:
+        """Sec. III-B: free robots "have finished the instances already assigned to them"."""
+        return self.bound is None
+
+
+@dataclass
+class Belief:
+    """All the planner knows at the start of a cycle."""
+
+    t: float
+    cycle: int
+    world_size: tuple[float, float]
+    object_pose: Pose
+    object_size: tuple[float, float]
+    goal: Point
+    robots: dict[str, RobotState]
+    timer: TimerGrid
+    obstacles: ObstacleMap
+    subgoals: list[Point] = field(default_factory=list)  # the handling path, goal last
+    events: list[str] = field(default_factory=list)
+
+    @property
+    def object_position(self) -> Point:
+        return (self.object_pose[0], self.object_pose[1])
+
+    def object_footprint(self, at: Point | None = None) -> Polygon:
+        x, y, th = self.object_pose
+        if at is not None:
+            x, y = at
+        return rect_polygon((x, y, th), self.object_size)
+
+    def free_robots(self) -> list[RobotState]:
+        return [r for r in self.robots.values() if r.free]
+
+    def holders(self) -> list[RobotState]:
+        return [r for r in self.robots.values() if r.grasping is not None]
