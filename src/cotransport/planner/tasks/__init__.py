@@ -1,3 +1,7 @@
-"""The built-in tasks of Table I; importing this package registers them."""
+"""The tasks of Table I, one module each: a task template and its motion planner.
 
-from cotransport.planner.tasks import displace, handle, search  # noqa: F401
+`cotransport.planner.tasks.base.registered_tasks()` imports the built-in ones
+(`BUILTIN`) and any plugin registered under the entry point group `cotransport.tasks`.
+"""
+
+BUILTIN = ("search", "displace", "handle")

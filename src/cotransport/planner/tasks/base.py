@@ -122,10 +122,13 @@ def register_task(cls: type[Task]) -> type[Task]:
 
 def registered_tasks() -> dict[str, type[Task]]:
     """Built-in tasks plus those registered by plugins (entry point group `cotransport.tasks`)."""
+    from importlib import import_module
     from importlib.metadata import entry_points
 
-    import cotransport.planner.tasks  # noqa: F401 - registers the built-in tasks
+    from cotransport.planner.tasks import BUILTIN
 
+    for name in BUILTIN:
+        import_module(f"cotransport.planner.tasks.{name}")
     for ep in entry_points(group="cotransport.tasks"):
         ep.load()
     return dict(_REGISTRY)

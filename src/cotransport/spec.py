@@ -1,0 +1,76 @@
+"""A resolved, validated scenario: what a run is made from.
+
+`cotransport.scenario.load_scenario` turns a YAML file into a `Scenario`; the world builds
+the ground truth from it and the planner reads only the parts the robots are given (the
+workspace, the object and its goal, the robots' start poses, the parameters).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Mapping
+from dataclasses import asdict, dataclass, field
+from typing import Any, Literal
+
+import numpy as np
+
+from cotransport.driver import Point, Pose, Ring
+
+#: The independent random streams of a run, in a fixed order (same seed, same trace).
+STREAMS = ("sensing", "odometry", "scenario")
+
+
+def streams(seed: int) -> dict[str, np.random.Generator]:
+    """Split one run seed into explicit, independent streams."""
+    children = np.random.SeedSequence(seed).spawn(len(STREAMS))
+    return {name: np.random.default_rng(s) for name, s in zip(STREAMS, children, strict=True)}
+
+
+@dataclass(frozen=True, slots=True)
+class RobotSpec:
+    id: str
+    pose: Pose
+
+
+@dataclass(frozen=True, slots=True)
+class ObstacleSpec:
+    """Ground truth of one obstacle, unknown to the robots. A box is movable; a wall is not."""
+
+    id: str
+    type: Literal["box", "wall"]
+    polygon: Ring  # footprint at the start, counter-clockwise
+    pose: Pose | None = None  # boxes and rectangular walls
+    size: tuple[float, float] | None = None  # boxes and rectangular walls
+
+
+@dataclass(frozen=True, slots=True)
+class Scenario:
+    name: str
+    world_size: tuple[float, float]
+    object_pose: Pose
+    goal: Point
+    robots: tuple[RobotSpec, ...]
+    obstacles: tuple[ObstacleSpec, ...]
+    params: Mapping[str, Any]  # fully resolved: configs/paper.yaml + scenario + --set
+    description: str = ""
+    seed: int = 0
+    duration: float = 600.0
+    tasks: tuple[str, ...] = ("search", "displace", "handle")
+    source: str = ""
+    extra: Mapping[str, Any] = field(default_factory=dict)
+
+    def to_dict(self) -> dict[str, Any]:
+        """Plain JSON-ready form, as written in the trace header."""
+        return {
+            "name": self.name,
+            "description": self.description,
+            "seed": self.seed,
+            "duration": self.duration,
+            "world": {"size": list(self.world_size)},
+            "object": {"pose": list(self.object_pose), "goal": list(self.goal)},
+            "robots": [{"id": r.id, "pose": list(r.pose)} for r in self.robots],
+            "obstacles": [asdict(o) for o in self.obstacles],
+            "tasks": list(self.tasks),
+            "params": dict(self.params),
+            "extra": dict(self.extra),
+            "source": self.source,
+        }
