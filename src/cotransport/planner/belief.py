@@ -133,6 +133,23 @@ class ObstacleMap:
         kind = "removable" if removable else "unremovable"
         return f"{robot_id} detected {kind} obstacle {oid} at ({c.x:.2f}, {c.y:.2f})"
 
+    def clear_unseen(self, visible: BaseGeometry, t: float) -> list[str]:
+        """Drop known obstacles that a shot saw through: an obstacle occludes its own
+        interior, so a visible region covering much of a known footprint means nothing is
+        there any more (a box that was pushed away, or a noisy ghost). Returns events."""
+        events = []
+        for oid, ob in list(self.known.items()):
+            if ob.last_seen >= t:
+                continue  # detected in this very integration step
+            core = ob.polygon.buffer(-0.05)
+            if core.is_empty or not visible.intersects(core):
+                continue
+            if visible.intersection(core).area > 0.3 * core.area:
+                del self.known[oid]
+                c = ob.centre
+                events.append(f"{oid} not seen at ({c[0]:.2f}, {c[1]:.2f}): removed from the map")
+        return events
+
     def polygons(self, removable: bool | None = None) -> list[Polygon]:
         return [o.polygon for o in self.known.values()
                 if removable is None or o.removable == removable]

@@ -75,11 +75,11 @@ class Task(ABC):
         return int(self.param("priority"))
 
     @property
-    def C_surp(self) -> float:  # noqa: N802 - the paper's symbol
+    def C_surp(self) -> float:
         return float(self.param("C_surp"))
 
     @property
-    def C_lack(self) -> float:  # noqa: N802 - the paper's symbol
+    def C_lack(self) -> float:
         return float(self.param("C_lack"))
 
     @abstractmethod
@@ -87,7 +87,8 @@ class Task(ABC):
         """Step 3: the task template. Instances for the coming cycle from the belief."""
 
     @abstractmethod
-    def plan(self, belief: Belief, assigned: Sequence[Assigned], moving: bool) -> dict[str, CommandPart]:
+    def plan(self, belief: Belief, assigned: Sequence[Assigned], moving: bool
+             ) -> dict[str, CommandPart]:
         """Step 5: the motion planner for this task's assigned instances, keyed by robot id.
 
         `moving` says whether the object translates in the coming cycle (the suppression
@@ -106,6 +107,10 @@ class Task(ABC):
 
     def observe(self, belief: Belief) -> None:
         """Hook after Step 2 (integration), for state a task keeps across cycles."""
+
+    def trace_fields(self, belief: Belief) -> dict[str, Any]:
+        """Extra top-level fields this task adds to the cycle's trace record."""
+        return {}
 
 
 _REGISTRY: dict[str, type[Task]] = {}

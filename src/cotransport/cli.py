@@ -1,0 +1,186 @@
+"""The command line: `cotransport run | validate | render`.
+
+Exit codes: 0 the object reached its goal; 1 it did not (timeout, deadlock); 2 bad input;
+3 an internal error (the summary says which); 130 interrupted (Ctrl-C).
+"""
+
+from __future__ import annotations
+
+import argparse
+import json
+import os
+import sys
+import tempfile
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from cotransport import __version__
+from cotransport.errors import EXIT_BAD_INPUT, InputError
+
+EXIT_REACHED, EXIT_NOT_REACHED, EXIT_ERROR, EXIT_INTERRUPTED = 0, 1, 3, 130
+
+#: What `run` writes into --out; --overwrite removes exactly these first.
+OUTPUTS = ("trace.jsonl", "summary.json", "snapshots.png", "instances.png", "roles.png",
+           "tasks.csv", "tasks.md")
+
+
+def write_json_atomic(path: Path, data: Any) -> None:
+    """Write to a temporary file beside `path`, then rename: never a half-written file."""
+    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
+    try:
+        with os.fdopen(fd, "w", encoding="utf-8") as fh:
+            json.dump(data, fh, indent=2)
+            fh.write("\n")
+            fh.flush()
+            os.fsync(fh.fileno())
+        os.replace(tmp, path)
+    except BaseException:
+        Path(tmp).unlink(missing_ok=True)
+        raise
+
+
+def _parser() -> argparse.ArgumentParser:
+    ap = argparse.ArgumentParser(
+        prog="cotransport",
+        description="Cooperative transport by multiple mobile robots with real-time task "
+                    "assignment (Miyata et al., IEEE T-RA 2002).",
+    )
+    ap.add_argument("--version", action="version", version=f"cotransport {__version__}")
+    sub = ap.add_subparsers(dest="command", required=True)
+
+    run = sub.add_parser("run", help="run a scenario and write its trace and summary")
+    run.add_argument("scenario", help="scenario YAML file")
+    run.add_argument("--out", required=True, help="output directory (must be new or empty)")
+    run.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
+    run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
+                     help="override a parameter of configs/paper.yaml (repeatable)")
+    run.add_argument("--overwrite", action="store_true",
+                     help="replace the outputs of an earlier run in --out")
+    run.add_argument("--no-plots", action="store_true", help="write no figures")
+    run.add_argument("--animate", metavar="FILE", help="also write an animation (.gif or .mp4)")
+    run.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
+
+    val = sub.add_parser("validate", help="check a scenario without running it")
+    val.add_argument("scenario", help="scenario YAML file")
+    val.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+
+    ren = sub.add_parser("render", help="draw the figures of an existing run from its trace")
+    ren.add_argument("run_dir", help="a directory written by `cotransport run`")
+    ren.add_argument("--times", help="snapshot times in s, comma-separated, e.g. 0,48,90")
+    ren.add_argument("--animate", metavar="FILE", help="also write an animation (.gif or .mp4)")
+    return ap
+
+
+def _prepare_out(out: Path, overwrite: bool) -> None:
+    if out.exists() and not out.is_dir():
+        raise InputError(str(out), "--out", "exists and is not a directory")
+    if out.is_dir():
+        clash = [name for name in OUTPUTS if (out / name).exists()]
+        if clash and not overwrite:
+            raise InputError(str(out), "--out", f"already holds results ({', '.join(clash)}); "
+                             "choose a new directory or pass --overwrite")
+        for name in clash:
+            (out / name).unlink()
+    out.mkdir(parents=True, exist_ok=True)
+
+
+def _run(args: argparse.Namespace) -> int:
+    from cotransport.params import parse_set
+    from cotransport.scenario import load_scenario
+
+    overrides = parse_set(args.set)
+    scenario = load_scenario(args.scenario, seed=args.seed, overrides=overrides)
+    if args.animate:
+        from cotransport.viz import check_animation_target
+
+        try:
+            check_animation_target(args.animate)
+        except ValueError as exc:
+            raise InputError(args.animate, "--animate", str(exc)) from None
+    out = Path(args.out)
+    _prepare_out(out, args.overwrite)
+
+    from cotransport.progress import Progress, summary_lines
+    from cotransport.simulation import Simulation
+
+    sim = Simulation(scenario, trace_path=out / "trace.jsonl")
+    progress = Progress(scenario.duration, header=sim.header,
+                        enabled=False if args.quiet else None)
+    code = EXIT_ERROR
+    try:
+        result = sim.run(on_cycle=progress.update)
+        code = EXIT_REACHED if result.reached else EXIT_NOT_REACHED
+    except KeyboardInterrupt:
+        code = EXIT_INTERRUPTED
+    except Exception as exc:  # the summary records it; the traceback goes to stderr
+        import traceback
+
+        traceback.print_exc()
+        print(f"cotransport: internal error: {type(exc).__name__}: {exc}", file=sys.stderr)
+        code = EXIT_ERROR
+    finally:
+        progress.close()
+        summary = sim.summary()
+        write_json_atomic(out / "summary.json", summary)
+    if code in (EXIT_REACHED, EXIT_NOT_REACHED):
+        if not args.no_plots or args.animate:
+            from cotransport import viz
+
+            if not args.no_plots:
+                viz.write_figures(result.trace, out)
+            if args.animate:
+                viz.write_animation(result.trace, Path(args.animate))
+    if not args.quiet:
+        for line in summary_lines(summary, out):
+            print(line)
+    return code
+
+
+def _validate(args: argparse.Namespace) -> int:
+    from cotransport.params import parse_set
+    from cotransport.scenario import describe, load_scenario
+
+    scenario = load_scenario(args.scenario, overrides=parse_set(args.set))
+    print(f"{args.scenario}: valid")
+    print(describe(scenario))
+    return 0
+
+
+def _render(args: argparse.Namespace) -> int:
+    from cotransport import viz
+
+    run_dir = Path(args.run_dir)
+    if not (run_dir / "trace.jsonl").is_file():
+        raise InputError(str(run_dir), None, "holds no trace.jsonl (not a run directory)")
+    times = None
+    if args.times:
+        try:
+            times = [float(x) for x in args.times.split(",") if x.strip()]
+        except ValueError:
+            raise InputError(args.times, "--times", "expected numbers in s, e.g. 0,48,90") \
+                from None
+    if args.animate:
+        try:
+            viz.check_animation_target(args.animate)
+        except ValueError as exc:
+            raise InputError(args.animate, "--animate", str(exc)) from None
+    for path in viz.render_run(run_dir, times=times, animate=args.animate):
+        print(path)
+    return 0
+
+
+def main(argv: Sequence[str] | None = None) -> int:
+    args = _parser().parse_args(argv)
+    handlers = {"run": _run, "validate": _validate, "render": _render}
+    try:
+        return handlers[args.command](args)
+    except InputError as exc:
+        print(f"cotransport: {exc}", file=sys.stderr)
+        return EXIT_BAD_INPUT
+    except KeyboardInterrupt:
+        return EXIT_INTERRUPTED
+
+
+if __name__ == "__main__":
+    sys.exit(main())

@@ -1,0 +1,351 @@
+"""The planner: Steps 1-6 of the cycle of Sec. II-A, repeated every `cycle_s` seconds.
+
+ Step 1) Confirmation of the number of robots that are available for a new assignment.
+ Step 2) Integration of the environmental information received from each robot.
+ Step 3) Task-instance generation by inputting environmental information into the task
+         template.
+ Step 4) Task assignment based on dynamic priority.
+ Step 5) Motion planning for each task.
+ Step 6) Deletion of unassigned task instances.
+(Step 7, execution, belongs to the fleet: `cotransport.simulation`.)
+
+The planner knows the world only through `RobotReport`s and sends only `RobotCommand`s;
+it imports neither physics nor plotting.
+"""
+
+from __future__ import annotations
+
+import math
+import time
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass, field
+from typing import Any
+
+import shapely
+import shapely.affinity
+from shapely.geometry import Polygon
+
+from cotransport.driver import Point, Pose, RobotCommand, RobotReport
+from cotransport.geometry import body_to_world, distance
+from cotransport.planner.assignment import Assignment, assign
+from cotransport.planner.belief import Belief, ObstacleMap, RobotState, TimerGrid
+from cotransport.planner.instances import TaskInstance
+from cotransport.planner.tasks.base import Assigned, CommandPart, Task, registered_tasks
+from cotransport.planner.weights import c_num, weight_matrix
+
+#: When several tasks would keep the object still, the status names the first of these.
+STOP_PRECEDENCE = ("reached", "stop_waiting", "stop_displacing", "stop_unsearched")
+
+
+@dataclass
+class PlannerSetup:
+    """What the robot group is given before the start (Sec. VI-B: "after being given the
+    map"): the workspace, the object and its goal, and the parameters."""
+
+    world_size: tuple[float, float]
+    object_pose: Pose
+    goal: Point
+    params: Mapping[str, Any]
+    tasks: Sequence[str] = ("search", "displace", "handle")
+
+
+@dataclass
+class CyclePlan:
+    """The output of one planning cycle: the commands, and the record for the trace."""
+
+    commands: dict[str, RobotCommand]
+    record: dict[str, Any]
+    status: str
+    change_key: tuple[Any, ...] = field(default=())
+
+
+def _r(x: float, nd: int = 4) -> float:
+    return round(float(x), nd)
+
+
+def _pt(p: Sequence[float]) -> list[float]:
+    return [_r(v) for v in p]
+
+
+class Planner:
+    """The task-assignment planner of Fig. 2 (the "one robot plans for all" style, Sec. V-A)."""
+
+    def __init__(self, setup: PlannerSetup) -> None:
+        self.params = setup.params
+        p = self.params
+        available = registered_tasks()
+        unknown = [t for t in setup.tasks if t not in available]
+        if unknown:
+            raise ValueError(f"unknown task(s) {unknown}; known: {sorted(available)}")
+        self.tasks: list[Task] = [available[name](p) for name in setup.tasks]
+        self.belief = Belief(
+            t=0.0,
+            cycle=0,
+            world_size=tuple(setup.world_size),  # type: ignore[arg-type]
+            object_pose=tuple(setup.object_pose),  # type: ignore[arg-type]
+            object_size=tuple(p["object.size"]),  # type: ignore[arg-type]
+            goal=tuple(setup.goal),  # type: ignore[arg-type]
+            robots={},
+            timer=TimerGrid(tuple(setup.world_size), p["grid.cell"]),  # type: ignore[arg-type]
+            obstacles=ObstacleMap(tuple(p["box.size"]), p["removable_tolerance"],  # type: ignore[arg-type]
+                                  p["merge_radius"]),
+        )
+        self.bound: dict[str, TaskInstance] = {}  # robot id -> its indefinite instance
+        self.correction: dict[str, Point] = {}  # robot id -> odometry offset (landmarks)
+        self.last_shot: dict[str, dict[str, Any]] = {}  # for the trace only
+
+    def task(self, name: str) -> Task:
+        return next(t for t in self.tasks if t.name == name)
+
+    # --- Step 1 and 2 --------------------------------------------------------------------
+
+    def _pose(self, robot_id: str, pose: Pose) -> Pose:
+        dx, dy = self.correction.get(robot_id, (0.0, 0.0))
+        return (pose[0] + dx, pose[1] + dy, pose[2])
+
+    def _integrate(self, reports: Mapping[str, RobotReport], t: float, first: bool) -> None:
+        """Step 2: robot states, the object's pose, the timer grid and the obstacle map."""
+        b = self.belief
+        p = self.params
+        if not first:
+            b.timer.tick(p["cycle_s"])
+        grasps = p["object.grasp_positions"]
+        for rid, rep in reports.items():
+            b.events.extend(rep.events)
+            state = b.robots.get(rid) or RobotState(rid, rep.pose)
+            state.grasping = rep.grasping
+            state.done = rep.done
+            for shot in rep.shots:
+                if shot.landmark is not None and p["odometry.landmark_correction"] \
+                        and rep.grasping is None:
+                    # The landmark gives the object's pose in this robot's odometry frame;
+                    # the object's pose is known from its holders, so the difference is
+                    # this robot's dead-reckoning error (Sec. VI-B, Fig. 12(e)).
+                    old = self.correction.get(rid, (0.0, 0.0))
+                    ox, oy = b.object_pose[0], b.object_pose[1]
+                    new = (ox - shot.landmark[0], oy - shot.landmark[1])
+                    if math.hypot(new[0] - old[0], new[1] - old[1]) > 0.01:
+                        b.events.append(f"{rid} corrected its odometry by "
+                                        f"{math.hypot(new[0] - old[0], new[1] - old[1]):.3f} m "
+                                        "from the landmark on the object")
+                    self.correction[rid] = new
+            state.pose = self._pose(rid, rep.pose)
+            b.robots[rid] = state
+        # The object's pose from its holders' poses and the grasp offsets (compliance
+        # lets each differ by up to 25 mm; the mean is the estimate). Nobody holds it:
+        # nothing moves it, the last estimate stands.
+        holders = [r for r in b.robots.values() if r.grasping is not None]
+        if holders:
+            th = b.object_pose[2]
+            xs, ys = [], []
+            for r in holders:
+                gx, gy = body_to_world((0.0, 0.0, th), grasps[r.grasping])
+                xs.append(r.pose[0] - gx)
+                ys.append(r.pose[1] - gy)
+            b.object_pose = (sum(xs) / len(xs), sum(ys) / len(ys), th)
+        for rid, rep in reports.items():
+            dx, dy = self.correction.get(rid, (0.0, 0.0))
+            if rep.shots:
+                last = rep.shots[-1]
+                self.last_shot[rid] = {
+                    "apex": _pt((last.apex[0] + dx, last.apex[1] + dy, last.apex[2])),
+                    "visible": [[_pt((x + dx, y + dy)) for x, y in ring] for ring in last.visible],
+                }
+            for shot in rep.shots:
+                regions = [Polygon(ring) for ring in shot.visible if len(ring) >= 3]
+                visible = shapely.union_all(regions) if regions else Polygon()
+                if dx or dy:
+                    visible = shapely.affinity.translate(visible, dx, dy)
+                b.timer.observe(visible)
+                for det in shot.detections:
+                    ring = tuple((x + dx, y + dy) for x, y in det.polygon)
+                    event = b.obstacles.integrate(ring, t, rid)
+                    if event:
+                        b.events.append(event)
+                b.events.extend(b.obstacles.clear_unseen(visible, t))
+
+    def _release_finished(self) -> None:
+        """Step 1: robots whose indefinite instance is complete become free again."""
+        b = self.belief
+        for rid, inst in list(self.bound.items()):
+            robot = b.robots[rid]
+            task = self.task(inst.task)
+            if task.finished(b, inst, robot):
+                del self.bound[rid]
+                robot.bound = None
+                b.events.append(f"{rid} finished {inst.task} {inst.id}")
+            else:
+                robot.bound = inst.id
+
+    # --- the cycle -----------------------------------------------------------------------
+
+    def cycle(self, reports: Mapping[str, RobotReport], t: float) -> CyclePlan:
+        """Steps 1-6 for the cycle starting at `t`, given the robots' latest reports."""
+        t0 = time.perf_counter()
+        p = self.params
+        b = self.belief
+        first = not b.robots
+        b.t = t
+        b.events = []
+        self._integrate(reports, t, first)
+        for task in self.tasks:
+            task.observe(b)
+        self._release_finished()
+        free = b.free_robots()
+        free_ids = [r.id for r in free]
+
+        # Step 3: the templates.
+        instances: list[TaskInstance] = []
+        n_min: dict[str, int] = {}
+        c_nums: dict[str, float] = {}
+        for task in self.tasks:
+            gen = task.generate(b, free)
+            instances.extend(gen.instances)
+            n_min[task.name] = gen.n_min
+            c_nums[task.name] = c_num(task.C_surp, task.C_lack, len(free), gen.n_min)
+
+        # Step 4: weights and the 0-1 program with priority relaxation.
+        occluders = [b.object_footprint(), *b.obstacles.polygons()]
+        weights = weight_matrix(
+            instances, free, c_nums, occluders,
+            C0=p["C0"], C1=p["C1"], alpha_occluded=p["alpha_occluded"],
+            robot_radius=p["robot.radius"],
+        )
+        result = assign(instances, free_ids, weights, n_min, time_limit=p["solver_time_limit"])
+
+        # Step 5: suppression, then each task's motion planner.
+        by_id = {i.id: i for i in instances}
+        per_task: dict[str, list[Assigned]] = {task.name: [] for task in self.tasks}
+        for iid, rid in result.robot_of.items():
+            inst = by_id[iid]
+            per_task[inst.task].append(Assigned(inst, b.robots[rid]))
+            if inst.term == "indefinite":
+                self.bound[rid] = inst
+                b.robots[rid].bound = inst.id
+                b.events.append(f"{rid} assigned {inst.task} {inst.id}")
+        for rid, inst in self.bound.items():
+            if inst.id not in result.robot_of:  # still bound from an earlier cycle
+                per_task[inst.task].append(Assigned(inst, b.robots[rid]))
+        reasons = {task.stop_reason(b, per_task[task.name]) for task in self.tasks} - {None}
+        status = next((s for s in STOP_PRECEDENCE if s in reasons),
+                      min(reasons) if reasons else "move")  # type: ignore[type-var]
+        moving = status == "move"
+        parts: dict[str, dict[str, CommandPart]] = {}
+        for task in self.tasks:
+            parts[task.name] = task.plan(b, per_task[task.name], moving)
+        commands = self._commands(result, by_id, parts, moving)
+        # Step 6: unassigned instances are simply not kept; only bound ones persist.
+        planning_time = time.perf_counter() - t0
+
+        record = self._record(t, status, instances, result, weights, free_ids, n_min,
+                              planning_time)
+        change_key = (
+            tuple(_r(v, 2) for v in b.object_pose[:2]),
+            tuple((r.id, _r(r.pose[0], 2), _r(r.pose[1], 2), r.grasping)
+                  for r in b.robots.values()),
+            tuple(sorted((o.id, o.removable) for o in b.obstacles.known.values())),
+            tuple(sorted(result.robot_of.items())),
+        )
+        b.cycle += 1
+        return CyclePlan(commands, record, status, change_key)
+
+    def _commands(self, result: Assignment, by_id: Mapping[str, TaskInstance],
+                  parts: Mapping[str, Mapping[str, CommandPart]], moving: bool
+                  ) -> dict[str, RobotCommand]:
+        """Merge each robot's acting half and sensing half into one command."""
+        b = self.belief
+        velocity = (0.0, 0.0)
+        handle_parts = parts.get("handle", {})
+        for part in handle_parts.values():
+            if part.velocity is not None:
+                velocity = part.velocity
+                break
+        commands = {}
+        for rid, robot in b.robots.items():
+            bound = self.bound.get(rid)
+            act_inst = bound or by_id.get(result.act.get(rid, ""))
+            sense_inst = bound or by_id.get(result.sense.get(rid, ""))
+            act = parts[act_inst.task].get(rid) if act_inst else None
+            sense = parts[sense_inst.task].get(rid) if sense_inst else None
+            if act is None:
+                # No acting instance: a holder keeps holding (moving along with the
+                # others when the object moves), anyone else stays where it is.
+                act = (CommandPart(velocity=velocity if moving else (0.0, 0.0),
+                                   grasp=robot.grasping)
+                       if robot.grasping is not None else CommandPart())
+            sensor_target = (sense.sensor_target if sense is not None else None) \
+                or act.sensor_target
+            for part in (act, sense):
+                if part is not None:
+                    b.events.extend(part.events)
+            commands[rid] = RobotCommand(
+                robot_id=rid,
+                task=act_inst.task if act_inst else None,
+                path=tuple(act.path or ()),
+                speed=act.speed or 0.0,
+                velocity=act.velocity,
+                sensor_target=sensor_target,
+                grasp=act.grasp,
+                release=act.release and robot.grasping is not None and act.grasp is None,
+                done_at_end=act.done_at_end,
+            )
+        return commands
+
+    # --- the trace record ----------------------------------------------------------------
+
+    def _record(self, t: float, status: str, instances: Sequence[TaskInstance],
+                result: Assignment, weights: Any, free_ids: Sequence[str],
+                n_min: Mapping[str, int], planning_time: float) -> dict[str, Any]:
+        b = self.belief
+        robots = []
+        for rid, r in b.robots.items():
+            bound = self.bound.get(rid)
+            act = bound.id if bound else result.act.get(rid)
+            sense = bound.id if bound else result.sense.get(rid)
+            act_task = next((i.task for i in instances if i.id == act), None) if act else None
+            robots.append({
+                "id": rid, "pose": _pt(r.pose), "free": rid in free_ids,
+                "sense": sense, "act": act,
+                "task": bound.task if bound else act_task,
+                "grasping": r.grasping,
+                "sensor": self.last_shot.get(rid),
+            })
+        rows = []
+        for i in instances:
+            rows.append({
+                "id": i.id, "task": i.task, "ability": str(i.ability), "priority": i.priority,
+                "required": i.required, "target": _pt(i.target),
+                "assigned": result.robot_of.get(i.id),
+            })
+        w = {i.id: {rid: _r(weights[k, j], 3) for j, rid in enumerate(free_ids)}
+             for k, i in enumerate(instances)}
+        record: dict[str, Any] = {
+            "cycle": b.cycle,
+            "t": _r(t, 3),
+            "object": {
+                "pose": _pt(b.object_pose), "status": status,
+                "subgoals": [_pt(s) for s in b.subgoals],
+                "holders": [r.id for r in b.robots.values() if r.grasping is not None],
+            },
+            "robots": robots,
+            "instances": rows,
+            "weights": w,
+            "n_min": dict(n_min),
+            "relaxed": list(result.relaxed),
+            "objective": _r(result.objective, 3),
+            "solver": {"status": result.status, "time_s": _r(result.time_s, 6)},
+            "planning_time_s": _r(planning_time, 6),
+            "known_obstacles": [
+                {"id": o.id, "polygon": [_pt(c) for c in list(o.polygon.exterior.coords)[:-1]],
+                 "removable": o.removable}
+                for o in b.obstacles.known.values()
+            ],
+            "events": list(b.events),
+        }
+        for task in self.tasks:
+            record.update(task.trace_fields(b))
+        return record
+
+
+def object_distance_to_goal(belief: Belief) -> float:
+    return distance(belief.object_position, belief.goal)

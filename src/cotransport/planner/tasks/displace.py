@@ -1,0 +1,220 @@
+"""The "displace movable objects" task: template and motion planner (Table I, Sec. IV-B).
+
+Template: "The detected removable object will be treated as the one which should be
+displaced if it is within the circle with a R_c radius around the center of the handling
+object" and, Table I(c), until "the obstacle is removed out of the handling path": so an
+instance exists for each known removable obstacle inside R_c that lies in the area the
+object sweeps along its planned path. N_min = N_max = the number of such obstacles.
+The term is indefinite: "the robot that is once assigned this task goes on displacing the
+same object until the robot declares the completion of its task."
+
+Motion planner: "A robot first approaches a removable object, and then displaces it
+vertically to the path of the handling object. The robot continues trying to displace the
+object until the object is no longer in the area that can be swept by the motion of the
+handling object ... If there are several removable obstacles, the removing path is
+adjusted so that the final destinations do not overlap with each other (Fig. 5)."
+"""
+
+from __future__ import annotations
+
+import itertools
+from collections.abc import Sequence
+from dataclasses import dataclass
+
+import shapely
+import shapely.affinity
+from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
+
+from cotransport.driver import Point
+from cotransport.geometry import distance, path_swept_area, shortest_path, swept_area
+from cotransport.planner.belief import Belief, KnownObstacle, RobotState
+from cotransport.planner.instances import Ability, TaskInstance
+from cotransport.planner.tasks.base import (
+    Assigned,
+    CommandPart,
+    Generated,
+    Task,
+    register_task,
+)
+
+
+@dataclass(frozen=True, slots=True)
+class PushPlan:
+    """Where one box goes: along the unit normal `n` to the path, by `length` metres."""
+
+    n: Point
+    length: float
+    destination: Polygon
+
+
+def _project(poly: BaseGeometry, origin: Point, axis: Point) -> tuple[float, float]:
+    coords = shapely.get_coordinates(poly)
+    vals = (coords[:, 0] - origin[0]) * axis[0] + (coords[:, 1] - origin[1]) * axis[1]
+    return float(vals.min()), float(vals.max())
+
+
+@register_task
+class DisplaceMovable(Task):
+    name = "displace"
+    ability = Ability.BOTH
+
+    def __init__(self, params) -> None:  # type: ignore[no-untyped-def]
+        super().__init__(params)
+        self._pushes: dict[str, PushPlan] = {}  # obstacle id -> its planned destination
+
+    # --- the handling path and what it sweeps ------------------------------------------
+
+    def path_area(self, belief: Belief) -> BaseGeometry:
+        """The area the object sweeps from where it is along the remaining subgoal list."""
+        waypoints = [belief.object_position, *belief.subgoals]
+        return path_swept_area(belief.object_footprint(), waypoints)
+
+    def next_sweep(self, belief: Belief) -> BaseGeometry:
+        """The area the object would sweep in the coming cycle (Sec. IV-C condition 1)."""
+        if not belief.subgoals:
+            return belief.object_footprint()
+        start, target = belief.object_position, belief.subgoals[0]
+        d = distance(start, target)
+        step = min(self.params["robot.speed_handling"] * self.params["cycle_s"], d)
+        if d < 1e-9:
+            return belief.object_footprint()
+        end = (start[0] + (target[0] - start[0]) * step / d,
+               start[1] + (target[1] - start[1]) * step / d)
+        return swept_area(belief.object_footprint(), start, end)
+
+    def in_the_way(self, belief: Belief, ob: KnownObstacle, area: BaseGeometry) -> bool:
+        return ob.polygon.distance(area) < self.params["displace.clearance"]
+
+    # --- Step 3: the template ----------------------------------------------------------
+
+    def generate(self, belief: Belief, free: Sequence[RobotState]) -> Generated:
+        area = self.path_area(belief)
+        busy = {r.bound for r in belief.robots.values() if r.bound}
+        R_c = self.params["displace.R_c"]
+        instances = []
+        for ob in belief.obstacles.known.values():
+            iid = f"d-{ob.id}"
+            if not ob.removable or iid in busy:
+                continue
+            if distance(ob.centre, belief.object_position) > R_c:
+                continue
+            if not self.in_the_way(belief, ob, area):
+                continue
+            instances.append(TaskInstance(
+                id=iid, task=self.name, ability=self.ability, priority=self.priority,
+                required=True, target=ob.centre, config_task=1.0, term="indefinite",
+                data={"obstacle": ob.id},
+            ))
+        return Generated(instances, len(instances))
+
+    def finished(self, belief: Belief, instance: TaskInstance, robot: RobotState) -> bool:
+        """Completion: the robot declared it, or the obstacle no longer needs displacing."""
+        ob = belief.obstacles.known.get(instance.data["obstacle"])
+        if ob is None or not ob.removable:
+            return True
+        out = not self.in_the_way(belief, ob, self.path_area(belief))
+        if robot.done or out:
+            self._pushes.pop(ob.id, None)
+            return True
+        return False
+
+    # --- suppression --------------------------------------------------------------------
+
+    def stop_reason(self, belief: Belief, assigned: Sequence[Assigned]) -> str | None:
+        """Sec. IV-C condition 1: "when some of the robots are executing the 'displace
+        movable objects' task on the path" -- read as: the box being displaced, or the
+        robot displacing it, lies in what the object sweeps in the coming cycle."""
+        if not assigned:
+            return None
+        sweep = self.next_sweep(belief)
+        radius = self.params["robot.radius"]
+        clearance = self.params["displace.clearance"]
+        for a in assigned:
+            ob = belief.obstacles.known.get(a.instance.data["obstacle"])
+            if ob is not None and ob.polygon.distance(sweep) < clearance:
+                return "stop_displacing"
+            if shapely.Point(a.robot.position).distance(sweep) < radius + clearance:
+                return "stop_displacing"
+        return None
+
+    # --- Step 5: the motion planner -----------------------------------------------------
+
+    def _push_plan(self, belief: Belief, ob: KnownObstacle) -> PushPlan:
+        """Push perpendicular to the path leg nearest the box, towards the nearer edge of
+        the swept area, far enough to clear it; further if the destination would overlap
+        another box's destination or a known obstacle (Fig. 5)."""
+        waypoints = [belief.object_position, *belief.subgoals]
+        c = ob.centre
+        best_leg, best_d = (waypoints[0], waypoints[-1]), float("inf")
+        for a, b in itertools.pairwise(waypoints):
+            d = shapely.LineString([a, b]).distance(shapely.Point(c)) if a != b else distance(a, c)
+            if d < best_d:
+                best_leg, best_d = (a, b), d
+        a, b = best_leg
+        length = distance(a, b)
+        u = ((b[0] - a[0]) / length, (b[1] - a[1]) / length) if length > 1e-9 else (1.0, 0.0)
+        n = (-u[1], u[0])
+        footprint = belief.object_footprint(at=a)
+        f_lo, f_hi = _project(footprint, a, n)
+        b_lo, b_hi = _project(ob.polygon, a, n)
+        clearance = self.params["displace.clearance"]
+        # Distance to push along +n (box's low edge past the footprint's high edge) or -n.
+        options = [(n, f_hi + clearance - b_lo), ((-n[0], -n[1]), b_hi - (f_lo - clearance))]
+        options.sort(key=lambda o: o[1])
+        w, h = belief.world_size
+        workspace = Polygon([(0, 0), (w, 0), (w, h), (0, h)])
+        taken = [p.destination for k, p in self._pushes.items() if k != ob.id]
+        others = [o.polygon for o in belief.obstacles.known.values() if o.id != ob.id]
+        for extra_steps in range(0, 12):
+            for axis, dist in options:
+                dist = max(dist, 0.0) + 0.1 * extra_steps
+                dest = shapely.affinity.translate(ob.polygon, axis[0] * dist, axis[1] * dist)
+                if not workspace.contains(dest):
+                    continue
+                if any(dest.intersects(t) for t in taken + others):
+                    continue
+                return PushPlan(axis, dist, dest)
+        axis, dist = options[0]
+        return PushPlan(axis, max(dist, 0.0),
+                        shapely.affinity.translate(ob.polygon, axis[0] * dist, axis[1] * dist))
+
+    def plan(self, belief: Belief, assigned: Sequence[Assigned], moving: bool
+             ) -> dict[str, CommandPart]:
+        radius = self.params["robot.radius"]
+        speed = self.params["robot.speed_alone"]
+        w, h = belief.world_size
+        parts: dict[str, CommandPart] = {}
+        for a in assigned:
+            ob = belief.obstacles.known[a.instance.data["obstacle"]]
+            robot = a.robot
+            push = self._pushes.get(ob.id)
+            if push is None or robot.done:
+                push = self._push_plan(belief, ob)
+                self._pushes[ob.id] = push
+            n = push.n
+            c = ob.centre
+            b_lo, _ = _project(ob.polygon, c, n)
+            # Contact point behind the box, on the line through its centre along n.
+            behind = (c[0] + n[0] * (b_lo - radius - 0.03), c[1] + n[1] * (b_lo - radius - 0.03))
+            d_cd = distance(push.destination.centroid.coords[0], c)
+            remaining = max(0.0, d_cd)
+            end = (behind[0] + n[0] * remaining, behind[1] + n[1] * remaining)
+            rel = (robot.position[0] - c[0], robot.position[1] - c[1])
+            along_n = rel[0] * n[0] + rel[1] * n[1]
+            lateral = abs(rel[0] * -n[1] + rel[1] * n[0])
+            in_contact = (along_n < b_lo and lateral < 0.12
+                          and distance(robot.position, behind) < 0.12)
+            if in_contact:
+                path: list[Point] = [end]
+            else:
+                robots = [shapely.Point(r.position).buffer(radius, quad_segs=4)
+                          for r in belief.robots.values() if r.id != robot.id]
+                obstacles = [belief.object_footprint(), *belief.obstacles.polygons(), *robots]
+                route = shortest_path(robot.position, behind, obstacles,
+                                      clearance=radius + 0.03, bounds=(0.0, 0.0, w, h))
+                path = [*route[1:], end]
+            parts[robot.id] = CommandPart(
+                path=tuple(path), speed=speed, sensor_target=c, release=True, done_at_end=True,
+            )
+        return parts

@@ -1,0 +1,164 @@
+"""A run: the planner (Steps 1-6) and a fleet (Step 7) in a fixed-step loop of `cycle_s`.
+
+    sim = Simulation(load_scenario("scenarios/sim1.yaml"))
+    record = sim.step()      # one cycle; returns that cycle's trace record
+    result = sim.run()       # to the end: reached, timeout or deadlock
+
+The trace is written as the run goes when `trace_path` is given; `result.trace` holds it
+in memory either way.
+"""
+
+from __future__ import annotations
+
+import datetime as _dt
+import statistics
+from collections.abc import Callable
+from dataclasses import dataclass, field
+from pathlib import Path
+from typing import Any
+
+from cotransport import __version__
+from cotransport.driver import Fleet, RobotReport
+from cotransport.geometry import distance
+from cotransport.planner.core import Planner, PlannerSetup
+from cotransport.spec import Scenario
+from cotransport.trace import Trace, TraceWriter
+
+END_STATUSES = ("reached", "timeout", "deadlock")
+
+
+@dataclass
+class RunResult:
+    status: str  # reached | timeout | deadlock | interrupted | error
+    reason: str
+    summary: dict[str, Any]
+    trace: Trace
+    records: list[dict[str, Any]] = field(default_factory=list)
+
+    @property
+    def reached(self) -> bool:
+        return self.status == "reached"
+
+
+class Simulation:
+    """Miyata et al.'s seven-step cycle on a simulated (or any other) fleet."""
+
+    def __init__(self, scenario: Scenario, *, fleet: Fleet | None = None,
+                 trace_path: str | Path | None = None) -> None:
+        self.scenario = scenario
+        self.params = scenario.params
+        if fleet is None:
+            from cotransport.world.fleet import SimFleet  # physics only when simulating
+
+            fleet = SimFleet(scenario)
+        self.fleet = fleet
+        self.planner = Planner(PlannerSetup(
+            world_size=scenario.world_size, object_pose=scenario.object_pose,
+            goal=scenario.goal, params=scenario.params, tasks=scenario.tasks,
+        ))
+        self.t = 0.0
+        self.cycle = 0
+        self.records: list[dict[str, Any]] = []
+        self.status: str | None = None  # set when the run has ended
+        self.reason = ""
+        self._unchanged = 0
+        self._last_key: tuple[Any, ...] | None = None
+        self._object_path = 0.0
+        self._last_truth_pose: list[float] | None = None
+        self.header = {
+            "version": __version__,
+            "seed": scenario.seed,
+            "scenario": scenario.to_dict(),
+            "params": dict(scenario.params),
+            "started": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+        }
+        self._writer = TraceWriter(trace_path) if trace_path is not None else None
+        if self._writer:
+            self._writer.header(self.header)
+
+    @property
+    def done(self) -> bool:
+        return self.status is not None
+
+    def _reports(self) -> dict[str, RobotReport]:
+        return {rid: d.report() for rid, d in self.fleet.drivers.items()}
+
+    def step(self) -> dict[str, Any]:
+        """Plan one cycle (Steps 1-6), execute it (Step 7), and return its record."""
+        if self.done:
+            raise RuntimeError(f"the run has ended ({self.status})")
+        plan = self.planner.cycle(self._reports(), self.t)
+        record = plan.record
+        truth = getattr(self.fleet, "ground_truth", None)
+        if truth is not None:
+            record["truth"] = truth()
+            pose = record["truth"]["object_pose"]
+            if self._last_truth_pose is not None:
+                self._object_path += distance(pose, self._last_truth_pose)
+            self._last_truth_pose = pose
+        # Termination is decided on the plan, before executing it.
+        if plan.status == "reached":
+            self.status, self.reason = "reached", "the object's centre is within the goal tolerance"
+        else:
+            self._unchanged = self._unchanged + 1 if plan.change_key == self._last_key else 0
+            self._last_key = plan.change_key
+            if self._unchanged >= self.params["deadlock_cycles"]:
+                self.status = "deadlock"
+                self.reason = (f"nothing changed for {self._unchanged} cycles "
+                               f"(object status {plan.status})")
+        self.records.append(record)
+        if self._writer:
+            self._writer.record(record)
+        if not self.done:
+            for rid, cmd in plan.commands.items():
+                self.fleet.drivers[rid].send(cmd)
+            self.fleet.advance(self.params["cycle_s"])
+            self.t += self.params["cycle_s"]
+            self.cycle += 1
+            if self.t >= self.scenario.duration - 1e-9:
+                self.status, self.reason = "timeout", f"time limit of {self.scenario.duration:g} s"
+        return record
+
+    def summary(self) -> dict[str, Any]:
+        times = [r["planning_time_s"] for r in self.records] or [0.0]
+        return {
+            "scenario": self.scenario.name,
+            "seed": self.scenario.seed,
+            "status": self.status or "running",
+            "reason": self.reason,
+            "time_s": round(self.t, 3),
+            "cycles": len(self.records),
+            "object_path_m": round(self._object_path, 4),
+            "planning_time_s": {"median": round(statistics.median(times), 6),
+                                "max": round(max(times), 6)},
+            "robots": len(self.scenario.robots),
+            "version": __version__,
+        }
+
+    def finish(self, status: str | None = None, reason: str = "") -> RunResult:
+        """End the run (also on interrupt or error): write the trace's end line, close it."""
+        if status is not None:
+            self.status, self.reason = status, reason
+        summary = self.summary()
+        end = {k: summary[k] for k in ("status", "reason", "time_s", "cycles")}
+        if self._writer:
+            self._writer.end(end)
+            self._writer.close()
+            self._writer = None
+        trace = Trace.from_records(self.header, self.records, end)
+        return RunResult(summary["status"], summary["reason"], summary, trace, self.records)
+
+    def run(self, on_cycle: Callable[[dict[str, Any]], None] | None = None) -> RunResult:
+        """Step until the object reaches its goal, the time limit or a deadlock."""
+        try:
+            while not self.done:
+                record = self.step()
+                if on_cycle is not None:
+                    on_cycle(record)
+        except KeyboardInterrupt:
+            self.finish("interrupted", "interrupted by the user")
+            raise
+        except Exception as exc:
+            self.finish("error", f"{type(exc).__name__}: {exc}")
+            raise
+        return self.finish()
