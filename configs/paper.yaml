@@ -33,7 +33,7 @@ sensor.range: {value: 1.5, unit: m, source: "Table II", reason: "sector radius (
 sensor.angle_deg: {value: 20.0, unit: deg, source: "Table II", reason: "sector interior angle"}
 sensor.shots_per_cycle: {value: 1, unit: shots, source: "Sec. VI-A", reason: "the head turns, then one image is captured and processed per cycle"}
 sensor.position_noise: {value: 0.0, unit: m, source: open, reason: "std. dev. of a detection's position error; 0 in the simulations, on in the experiment"}
-sensor.detect_fraction: {value: 0.1, unit: "", source: open, reason: "an obstacle is seen when this fraction of its outline (or 0.15 m) lies in the visible region"}
+sensor.detect_fraction: {value: 0.05, unit: "", source: open, reason: "an obstacle is seen when this fraction of its outline (or 0.15 m, whichever is less) lies in the visible region: 0.1 m of a box, enough for the mark to be read"}
 odometry.drift: {value: 0.0, unit: m/m, source: open, reason: "std. dev. of dead-reckoning error per metre travelled; 0 in the simulations, on in the experiment"}
 odometry.landmark_correction: {value: false, unit: "", source: "Sec. VI-B", reason: "correct the pose by measuring the landmark on the object when it is in view"}
 
@@ -44,7 +44,7 @@ box.friction: {value: 0.5, unit: "", source: open, reason: "floor friction coeff
 
 # --- the group's knowledge --------------------------------------------------------------
 grid.cell: {value: 0.2, unit: m, source: "Table II", reason: "division of work space for sensing, 0.2 x 0.2 m"}
-merge_radius: {value: 0.5, unit: m, source: "Sec. VI-B", reason: "a detection whose centre lies within this of a known obstacle is the same obstacle (the area set around a detected object)"}
+merge_radius: {value: 0.35, unit: m, source: "Sec. VI-B", reason: "a detection whose centre lies within this of a known obstacle's centre is that obstacle (the area set around a detected object); under the 0.4 m box depth, so two boxes side by side stay two"}
 removable_tolerance: {value: 0.1, unit: m, source: "Sec. V-A", reason: "an obstacle is removable when its footprint fits in the box size plus this (classed by size)"}
 
 # --- the assignment (Sec. III-C) -------------------------------------------------------

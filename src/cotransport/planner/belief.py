@@ -91,36 +91,45 @@ def classify_removable(poly: Polygon, box_size: tuple[float, float], tol: float)
 
 class ObstacleMap:
     """Merged detections (Sec. VI-B): "we set an area around the already detected object
-    and checked the possibility of duplication". A detection whose centre lies within
-    `merge_radius` of a known obstacle's footprint updates that obstacle instead of adding
-    one; the event names the merge and the offset between the two measurements."""
+    and checked the possibility of duplication". A detection that falls in that area
+    updates the known obstacle instead of adding one; the event names the merge and the
+    offset between the two measurements."""
 
     def __init__(self, box_size: tuple[float, float], tol: float, merge_radius: float) -> None:
         self.box_size = box_size
         self.tol = tol
         self.merge_radius = merge_radius
         self.known: dict[str, KnownObstacle] = {}
+        self.moving: set[str] = set()  # ids of obstacles being displaced
+        self.moving_gate = 0.0  # how far one of those may move in a cycle
         self._next = 1
 
     def integrate(self, ring: Ring, t: float, robot_id: str) -> str | None:
-        """Add or merge one detection; return a readable event when the map changed."""
+        """Add or merge one detection; return a readable event when the map changed.
+
+        Two boxes cannot stand closer than their depth, so a detection whose centre is
+        within `merge_radius` of a known obstacle's centre is that obstacle. An obstacle
+        in `moving` (being displaced) may have moved up to `moving_gate` more since it was
+        last seen.
+        """
         poly = Polygon(ring)
         if not poly.is_valid or poly.area <= 0.0:
             return None
         c = poly.centroid
         best, best_d = None, math.inf
         for ob in self.known.values():
-            d = ob.polygon.distance(c)
-            if d < best_d:
-                best, best_d = ob, d
-        if best is not None and best_d <= self.merge_radius:
+            d = ob.polygon.centroid.distance(c)
+            gate = self.merge_radius + (self.moving_gate if ob.id in self.moving else 0.0)
+            if d <= gate and d - gate < best_d:
+                best, best_d = ob, d - gate
+        if best is not None:
             offset = best.polygon.centroid.distance(c)
             best.detections += 1
             best.last_seen = t
             was = best.removable
             best.polygon = poly
             best.removable = classify_removable(poly, self.box_size, self.tol)
-            if offset > 0.05:
+            if offset > 0.05 and best.id not in self.moving:
                 return (f"{robot_id} detected {best.id} again {offset:.2f} m from its known "
                         f"position: merged duplicate detection")
             if was != best.removable:

@@ -143,6 +143,10 @@ class Planner:
                 xs.append(r.pose[0] - gx)
                 ys.append(r.pose[1] - gy)
             b.object_pose = (sum(xs) / len(xs), sum(ys) / len(ys), th)
+        # Obstacles being displaced may have moved up to one cycle's push since last seen.
+        b.obstacles.moving = {str(inst.data["obstacle"]) for inst in self.bound.values()
+                              if "obstacle" in inst.data}
+        b.obstacles.moving_gate = p["robot.speed_alone"] * p["cycle_s"]
         for rid, rep in reports.items():
             dx, dy = self.correction.get(rid, (0.0, 0.0))
             if rep.shots:

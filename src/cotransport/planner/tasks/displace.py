@@ -39,6 +39,9 @@ from cotransport.planner.tasks.base import (
 )
 
 
+BACK_OFF = 0.3  # m the robot steps back from a box it has pushed into place
+
+
 @dataclass(frozen=True, slots=True)
 class PushPlan:
     """Where one box goes: along the unit normal `n` to the path, by `length` metres."""
@@ -200,20 +203,23 @@ class DisplaceMovable(Task):
             d_cd = distance(push.destination.centroid.coords[0], c)
             remaining = max(0.0, d_cd)
             end = (behind[0] + n[0] * remaining, behind[1] + n[1] * remaining)
+            # Step back after the push, so the last shot of the cycle sees the whole face
+            # of the box where it now stands (the sector is narrow next to the sensor).
+            back = (end[0] - n[0] * BACK_OFF, end[1] - n[1] * BACK_OFF)
             rel = (robot.position[0] - c[0], robot.position[1] - c[1])
             along_n = rel[0] * n[0] + rel[1] * n[1]
             lateral = abs(rel[0] * -n[1] + rel[1] * n[0])
             in_contact = (along_n < b_lo and lateral < 0.12
                           and distance(robot.position, behind) < 0.12)
             if in_contact:
-                path: list[Point] = [end]
+                path: list[Point] = [end, back]
             else:
                 robots = [shapely.Point(r.position).buffer(radius, quad_segs=4)
                           for r in belief.robots.values() if r.id != robot.id]
                 obstacles = [belief.object_footprint(), *belief.obstacles.polygons(), *robots]
                 route = shortest_path(robot.position, behind, obstacles,
                                       clearance=radius + 0.03, bounds=(0.0, 0.0, w, h))
-                path = [*route[1:], end]
+                path = [*route[1:], end, back]
             parts[robot.id] = CommandPart(
                 path=tuple(path), speed=speed, sensor_target=c, release=True, done_at_end=True,
             )

@@ -1,0 +1,119 @@
+"""The handle and displace tasks on hand-made beliefs (no physics)."""
+
+from __future__ import annotations
+
+from pathlib import Path
+
+import shapely
+import yaml
+
+from cotransport.geometry import rect_polygon, rect_ring, swept_area
+from cotransport.planner.belief import Belief, ObstacleMap, RobotState, TimerGrid
+from cotransport.planner.tasks.base import Assigned
+from cotransport.planner.tasks.displace import DisplaceMovable
+from cotransport.planner.tasks.handle import HandleObject
+
+PARAMS = {k: v["value"] for k, v in yaml.safe_load(
+    (Path(__file__).parents[1] / "configs" / "paper.yaml").read_text()).items()}
+
+
+def belief(robots: dict[str, RobotState] | None = None, pose=(2.0, 4.0, 0.0)) -> Belief:
+    return Belief(
+        t=0.0, cycle=0, world_size=(12.0, 8.0), object_pose=pose, object_size=(1.2, 0.6),
+        goal=(10.0, 4.0), robots=robots or {}, timer=TimerGrid((12.0, 8.0), 0.2),
+        obstacles=ObstacleMap((0.6, 0.4), 0.1, PARAMS["merge_radius"]),
+    )
+
+
+def test_goal_is_first_subgoal_and_wall_in_the_beeline_adds_a_detour() -> None:
+    b = belief()
+    h = HandleObject(PARAMS)
+    h.observe(b)
+    assert b.subgoals == [(10.0, 4.0)]
+    b.obstacles.integrate(rect_ring((6.0, 4.1, 0.0), (1.0, 2.0)), 0.0, "r1")
+    assert not b.obstacles.known["ob1"].removable
+    h.observe(b)
+    assert len(b.subgoals) == 3 and b.subgoals[-1] == (10.0, 4.0)
+    assert any("subgoal added" in e for e in b.events)
+    # The new path's swept area clears the wall.
+    wall = b.obstacles.known["ob1"].polygon
+    pts = [b.object_position, *b.subgoals]
+    fp = b.object_footprint()
+    for a, c in zip(pts[:-1], pts[1:], strict=True):
+        leg = swept_area(shapely.affinity.translate(fp, a[0] - 2.0, a[1] - 4.0), a, c)
+        assert not leg.intersects(wall)
+
+
+def test_handle_instances_need_two_holders_to_move() -> None:
+    robots = {f"r{k + 1}": RobotState(f"r{k + 1}", (0.0, 0.0, 0.0)) for k in range(4)}
+    b = belief(robots)
+    h = HandleObject(PARAMS)
+    h.observe(b)
+    grasps = h.grasp_world(b)
+    for k, r in enumerate(robots.values()):
+        r.pose = (*grasps[k], 0.0)
+    gen = h.generate(b, list(robots.values()))
+    assert len(gen.instances) == 4 and gen.n_min == 2
+    assert all(i.required for i in gen.instances)
+    one = [Assigned(gen.instances[0], robots["r1"])]
+    robots["r1"].grasping = 0
+    assert h.stop_reason(b, one) == "stop_waiting"
+    robots["r2"].grasping = 1
+    two = [Assigned(gen.instances[0], robots["r1"]), Assigned(gen.instances[1], robots["r2"])]
+    assert h.stop_reason(b, two) is None
+    parts = h.plan(b, two, moving=True)
+    vx, vy = parts["r1"].velocity
+    assert abs(vx - 0.1) < 1e-9 and abs(vy) < 1e-9
+
+
+def test_box_in_path_inside_R_c_gives_a_required_indefinite_instance() -> None:
+    r = RobotState("r1", (2.3, 4.5, 0.0))
+    b = belief({"r1": r})
+    HandleObject(PARAMS).observe(b)
+    d = DisplaceMovable(PARAMS)
+    b.obstacles.integrate(rect_ring((3.5, 4.1, 0.0), (0.6, 0.4)), 0.0, "r1")  # in the way
+    b.obstacles.integrate(rect_ring((3.5, 6.5, 0.0), (0.6, 0.4)), 0.0, "r1")  # beside
+    b.obstacles.integrate(rect_ring((9.0, 4.0, 0.0), (0.6, 0.4)), 0.0, "r1")  # beyond R_c
+    gen = d.generate(b, [r])
+    assert [i.data["obstacle"] for i in gen.instances] == ["ob1"]
+    assert gen.n_min == 1 and gen.instances[0].term == "indefinite"
+    parts = d.plan(b, [Assigned(gen.instances[0], r)], moving=False)
+    path = parts["r1"].path
+    # Pushed perpendicular to the path, out of the swept corridor, towards the near side.
+    push = d._pushes["ob1"]
+    assert abs(push.n[0]) < 1e-9 and push.n[1] > 0
+    corridor = swept_area(b.object_footprint(), (2.0, 4.0), (10.0, 4.0))
+    assert push.destination.distance(corridor) >= PARAMS["displace.clearance"] - 1e-6
+    assert parts["r1"].done_at_end and parts["r1"].sensor_target == b.obstacles.known["ob1"].centre
+    assert path[-1][1] > 4.1  # ends on the far side it pushes to
+
+
+def test_two_boxes_get_destinations_that_do_not_overlap() -> None:
+    r1, r2 = RobotState("r1", (2.3, 4.5, 0.0)), RobotState("r2", (2.3, 3.5, 0.0))
+    b = belief({"r1": r1, "r2": r2})
+    HandleObject(PARAMS).observe(b)
+    d = DisplaceMovable(PARAMS)
+    b.obstacles.integrate(rect_ring((3.8, 4.05, 0.0), (0.6, 0.4)), 0.0, "r1")
+    b.obstacles.integrate(rect_ring((3.8, 4.6, 0.0), (0.6, 0.4)), 0.0, "r1")
+    gen = d.generate(b, [r1, r2])
+    assert gen.n_min == 2
+    d.plan(b, [Assigned(gen.instances[0], r1), Assigned(gen.instances[1], r2)], moving=False)
+    a, c = d._pushes["ob1"].destination, d._pushes["ob2"].destination
+    assert not a.intersects(c)
+
+
+def test_displacing_robot_in_the_next_sweep_stops_the_object() -> None:
+    r = RobotState("r1", (2.9, 4.0, 0.0))
+    b = belief({"r1": r})
+    HandleObject(PARAMS).observe(b)
+    d = DisplaceMovable(PARAMS)
+    b.obstacles.integrate(rect_ring((3.4, 4.0, 0.0), (0.6, 0.4)), 0.0, "r1")
+    gen = d.generate(b, [r])
+    assert d.stop_reason(b, [Assigned(gen.instances[0], r)]) == "stop_displacing"
+    far = RobotState("r1", (3.5, 6.5, 0.0))
+    b2 = belief({"r1": far})
+    HandleObject(PARAMS).observe(b2)
+    b2.obstacles.integrate(rect_ring((3.9, 4.0, 0.0), (0.6, 0.4)), 0.0, "r1")
+    gen2 = d.generate(b2, [far])
+    assert d.stop_reason(b2, [Assigned(gen2.instances[0], far)]) is None
+    assert rect_polygon((3.9, 4.0, 0.0), (0.6, 0.4)).distance(d.next_sweep(b2)) > 0.15
