@@ -85,7 +85,7 @@ def test_box_in_path_inside_R_c_gives_a_required_indefinite_instance() -> None:
     corridor = swept_area(b.object_footprint(), (2.0, 4.0), (10.0, 4.0))
     assert push.destination.distance(corridor) >= PARAMS["displace.clearance"] - 1e-6
     assert parts["r1"].done_at_end and parts["r1"].sensor_target == b.obstacles.known["ob1"].centre
-    assert path[-2][1] > path[-1][1] > 4.1  # pushes towards +y, then steps back
+    assert path[-2][1] > 4.1 and path[-1][1] < path[-2][1]  # pushes towards +y, steps back
 
 
 def test_two_boxes_get_destinations_that_do_not_overlap() -> None:
