@@ -15,7 +15,7 @@ deadlock_cycles: {value: 40, unit: cycles, source: open, reason: "two simulated 
 object.size: {value: [1.2, 0.6], unit: m, source: "Table II", reason: "a 1.2 x 0.6 m rectangle"}
 object.mass: {value: 30.0, unit: kg, source: open, reason: "truck with its load; only the ratio to robot force matters"}
 object.rolling_friction: {value: 20.0, unit: N, source: open, reason: "resistance of the truck's casters; one robot (max_force 60 N) can overcome it but the planner still requires two (Sec. VI-A)"}
-object.grasp_positions: {value: [[0.3, 0.5], [-0.3, 0.5], [0.3, -0.5], [-0.3, -0.5]], unit: m, source: open, reason: "holes on the long sides, body frame: robot centre at half-width 0.3 + radius 0.2; four so that group A fills them all"}
+object.grasp_positions: {value: [[0.3, 0.5], [-0.3, -0.5], [-0.3, 0.5], [0.3, -0.5]], unit: m, source: open, reason: "holes on the long sides, body frame: robot centre at half-width 0.3 + radius 0.2; four so that group A fills them all; listed so that two robots take diagonal holes"}
 object.min_holders: {value: 2, unit: robots, source: "Sec. VI-A", reason: "at least two robots are needed for handling"}
 
 # --- the robots (RIKEN ZEN) -------------------------------------------------------------

@@ -1,0 +1,337 @@
+"""Parameter defaults (configs/paper.yaml) and validated overrides.
+
+paper.yaml holds every parameter as `key: {value, unit, source, reason}`. A scenario
+overrides some under `params:` and the CLI with `--set KEY=VALUE`; both go through
+`check_overrides`, which insists that an override names a known parameter (a bare name such
+as `T_old` is fine when only one namespace has it), has the default's type, a compatible
+unit when written as a string (`"12 s"`, `"20 cm"`), and a sensible sign.
+"""
+
+from __future__ import annotations
+
+import copy
+import difflib
+import functools
+import importlib.resources
+import math
+import re
+from collections.abc import Iterable, Mapping
+from pathlib import Path
+from types import MappingProxyType
+from typing import Any
+
+import yaml
+
+from cotransport.errors import ParamError
+
+#: File name shown in messages about command-line overrides.
+COMMAND_LINE = "command line"
+
+# --- units ------------------------------------------------------------------------------
+
+# Quantity -> {unit spelling: factor to the quantity's base unit}.
+_UNITS: dict[str, dict[str, float]] = {
+    "time": {"s": 1.0, "sec": 1.0, "ms": 1e-3, "min": 60.0, "h": 3600.0},
+    "length": {"m": 1.0, "cm": 1e-2, "mm": 1e-3, "km": 1e3},
+    "angle": {"rad": 1.0, "deg": math.pi / 180.0, "°": math.pi / 180.0},
+    "speed": {"m/s": 1.0, "cm/s": 1e-2, "mm/s": 1e-3},
+    "force": {"N": 1.0, "kN": 1e3},
+    "mass": {"kg": 1.0, "g": 1e-3},
+    "frequency": {"Hz": 1.0, "kHz": 1e3},
+}
+_QUANTITY_OF = {u: q for q, units in _UNITS.items() for u in units}
+
+_NUMBER_WITH_UNIT = re.compile(
+    r"^\s*(?P<num>[-+]?(?:\d+\.?\d*|\.\d+)(?:[eE][-+]?\d+)?)\s*(?P<unit>.*?)\s*$"
+)
+_INT_LITERAL = re.compile(r"^[-+]?\d+$")
+
+
+class UnitError(ValueError):
+    """A string value that is not `<number> [unit]` in a unit compatible with the target."""
+
+
+def _a(noun: str) -> str:
+    return f"an {noun}" if noun[:1] in "aeiou" else f"a {noun}"
+
+
+def _describe_unit(unit: str) -> str:
+    q = _QUANTITY_OF.get(unit)
+    return f"{_a(q)} in {unit}" if q else (f"a number in {unit}" if unit else "a plain number")
+
+
+def parse_quantity(text: str, unit: str) -> int | float:
+    """`"12 s"`, `"20 cm"`, `"1e-3"` -> the number expressed in `unit`.
+
+    A missing unit means `unit` itself. A unit of the same quantity is converted (min -> s,
+    cm -> m, deg <-> rad, ...); any other unit raises `UnitError`. An integer literal with
+    no conversion stays an int, so that `"40 cycles"` fits an integer parameter.
+    """
+    m = _NUMBER_WITH_UNIT.match(text)
+    if m is None:
+        raise UnitError(f"expected {_describe_unit(unit)}, got {text!r}")
+    num, given = m["num"], m["unit"]
+    value: int | float = int(num) if _INT_LITERAL.match(num) else float(num)
+    if given in ("", unit):
+        return value
+    target_q, given_q = _QUANTITY_OF.get(unit), _QUANTITY_OF.get(given)
+    if target_q is not None and target_q == given_q:
+        factor = _UNITS[given_q][given] / _UNITS[target_q][unit]
+        return value * factor if factor != 1.0 else value
+    if not unit:
+        raise UnitError(f"takes a plain number (no unit), got {text!r}")
+    if given_q is not None:
+        raise UnitError(f"expected {_describe_unit(unit)}, got {text!r} ({_a(given_q)})")
+    known = list(_UNITS[target_q]) if target_q else [unit]
+    raise UnitError(f"unknown unit {given!r} in {text!r}; expected {' or '.join(known)}")
+
+
+# --- the table --------------------------------------------------------------------------
+
+
+def _table_text() -> tuple[str, str]:
+    """(text, where) of paper.yaml: the wheel's copy first, else the source checkout's."""
+    try:
+        res = importlib.resources.files("cotransport").joinpath("paper.yaml")
+        if res.is_file():
+            return res.read_text(encoding="utf-8"), str(res)
+    except (FileNotFoundError, ModuleNotFoundError, NotADirectoryError):
+        pass
+    path = Path(__file__).resolve().parents[2] / "configs" / "paper.yaml"
+    return path.read_text(encoding="utf-8"), str(path)
+
+
+@functools.cache
+def _table() -> dict[str, dict[str, Any]]:
+    text, where = _table_text()
+    table = yaml.safe_load(text)
+    # A broken paper.yaml is our bug, not the user's: fail loudly, not as an InputError.
+    if not isinstance(table, dict):
+        raise RuntimeError(f"{where}: expected a mapping of parameters")
+    for key, entry in table.items():
+        if not (isinstance(entry, dict) and "value" in entry and "unit" in entry):
+            raise RuntimeError(f"{where}: {key}: expected {{value, unit, source, reason}}")
+    return table
+
+
+def param_table() -> dict[str, dict[str, Any]]:
+    """Every parameter's whole entry (value, unit, source, reason), e.g. for the docs."""
+    return copy.deepcopy(_table())
+
+
+def defaults() -> dict[str, Any]:
+    """Parameter name -> default value (a fresh copy: mutate it freely)."""
+    return {k: copy.deepcopy(e["value"]) for k, e in _table().items()}
+
+
+def unit_of(key: str) -> str:
+    """The unit of a (full) parameter name, as written in paper.yaml."""
+    return str(_table()[key]["unit"])
+
+
+# --- names ------------------------------------------------------------------------------
+
+
+def _join(prefix: str, key: str) -> str:
+    if not prefix:
+        return key
+    return f"{prefix} {key}" if prefix.startswith("-") else f"{prefix}.{key}"
+
+
+def _bare(key: str) -> str:
+    return key.rsplit(".", 1)[-1]
+
+
+def suggest(word: str, candidates: Iterable[str], n: int = 3) -> list[str]:
+    """Close matches of `word` among `candidates` (difflib), best first."""
+    return difflib.get_close_matches(word, list(candidates), n=n, cutoff=0.6)
+
+
+def canonical_key(name: str, *, file: str, key: str | None = None) -> str:
+    """The full parameter name for `name`, which may be bare when unambiguous.
+
+    `key` is how the name is shown in an error (defaults to `name`).
+    """
+    table = _table()
+    shown = key if key is not None else name
+    if name in table:
+        return name
+    matches = [k for k in table if _bare(k) == name]
+    if len(matches) == 1:
+        return matches[0]
+    if matches:
+        raise ParamError(
+            file, shown, f"ambiguous parameter name; say which: {', '.join(matches)}"
+        )
+    # Suggest among full names and bare names (mapped back to the full names).
+    by_bare: dict[str, list[str]] = {}
+    for k in table:
+        by_bare.setdefault(_bare(k), []).append(k)
+    hints: list[str] = []
+    for s in suggest(name, list(table) + list(by_bare), n=4):
+        for full in [s] if s in table else by_bare[s]:
+            if full not in hints:
+                hints.append(full)
+    hint = f"; did you mean {' or '.join(hints[:3])}?" if hints else ""
+    return _raise(file, shown, f"unknown parameter{hint}")
+
+
+def _raise(file: str, key: str | None, message: str) -> Any:
+    raise ParamError(file, key, message)
+
+
+# --- values -----------------------------------------------------------------------------
+
+# Sign rules. By default a number with a physical unit must be > 0 and a unitless one
+# >= 0; these keys differ (coordinates, noise levels that may be 0, counts of at least 1).
+_POSITIVE_UNITS = {"s", "m", "m/s", "N", "kg", "Hz", "cycles", "deg", "robots", "shots"}
+_BOUNDS: dict[str, str | None] = {
+    "object.grasp_positions": None,  # body-frame coordinates: any sign
+    "sensor.position_noise": ">=0",
+    "odometry.drift": ">=0",
+    "robot.compliance": ">=0",
+    "search.closing_bins": ">=0",
+    "sensor.detect_fraction": "(0,1]",
+    "alpha_occluded": ">0",
+    "handle.n_min": ">0",
+}
+
+
+def _bound(full: str) -> str | None:
+    if full in _BOUNDS:
+        return _BOUNDS[full]
+    if _bare(full) == "priority":
+        return ">0"
+    return ">0" if unit_of(full) in _POSITIVE_UNITS else ">=0"
+
+
+def _check_bound(value: float, bound: str | None, file: str, key: str) -> None:
+    ok = {
+        None: True,
+        ">0": value > 0,
+        ">=0": value >= 0,
+        "(0,1]": 0 < value <= 1,
+    }[bound]
+    if not ok:
+        need = {">0": "positive", ">=0": "zero or positive", "(0,1]": "in (0, 1]"}[str(bound)]
+        raise ParamError(file, key, f"must be {need}, got {value!r}")
+
+
+def _coerce(value: Any, default: Any, unit: str, bound: str | None, file: str, key: str) -> Any:
+    """`value` converted to the type of `default` (raising ParamError naming `key`)."""
+    where = f" ({unit})" if unit else ""
+    if isinstance(default, bool):
+        if isinstance(value, bool):
+            return value
+        return _raise(file, key, f"expected true or false, got {value!r}")
+    if isinstance(default, int | float):
+        if isinstance(value, str):
+            try:
+                value = parse_quantity(value, unit)
+            except UnitError as exc:
+                _raise(file, key, str(exc))
+        if isinstance(default, int):
+            if isinstance(value, bool) or not isinstance(value, int):
+                _raise(file, key, f"expected an integer{where}, got {value!r}")
+        elif isinstance(value, bool) or not isinstance(value, int | float):
+            _raise(file, key, f"expected a number{where}, got {value!r}")
+        elif not math.isfinite(value):
+            _raise(file, key, f"expected a finite number{where}, got {value!r}")
+        else:
+            value = float(value)
+        _check_bound(value, bound, file, key)
+        return value
+    if isinstance(default, list):
+        if not isinstance(value, list | tuple):
+            return _raise(file, key, f"expected a list like {default!r}, got {value!r}")
+        if default and isinstance(default[0], list):
+            # A list of points (grasp positions): any count, each shaped like the first.
+            if not value:
+                _raise(file, key, "expected at least one entry")
+            return [
+                _coerce(v, default[0], unit, bound, file, f"{key}[{i}]")
+                for i, v in enumerate(value)
+            ]
+        if len(value) != len(default):
+            _raise(file, key, f"expected {len(default)} values like {default!r}, got {value!r}")
+        return [
+            _coerce(v, d, unit, bound, file, f"{key}[{i}]")
+            for i, (v, d) in enumerate(zip(value, default, strict=True))
+        ]
+    if type(value) is not type(default):
+        _raise(file, key, f"expected a {type(default).__name__}, got {value!r}")
+    return value
+
+
+def _flatten(overrides: Mapping[Any, Any], file: str, prefix: str) -> dict[str, tuple[str, Any]]:
+    """{dotted name: (shown key, value)}; nested mappings ({search: {T_old: 9}}) flattened."""
+    out: dict[str, tuple[str, Any]] = {}
+    for name, value in overrides.items():
+        shown = _join(prefix, str(name))
+        if not isinstance(name, str) or not name:
+            _raise(file, shown, "parameter names must be non-empty strings")
+        if isinstance(value, Mapping) and name not in _table():
+            for sub, item in _flatten(value, file, "").items():
+                out[f"{name}.{sub}"] = (_join(prefix, f"{name}.{item[0]}"), item[1])
+        else:
+            out[name] = (shown, value)
+    return out
+
+
+def check_overrides(
+    overrides: Mapping[str, Any], *, file: str, key_prefix: str = "params"
+) -> dict[str, Any]:
+    """Validate overrides: {full parameter name: value of the default's type, in its unit}.
+
+    Errors name `file` and `<key_prefix>.<key as written>` (`--set KEY` when the prefix is
+    `--set`). Idempotent: its output is valid input.
+    """
+    if not isinstance(overrides, Mapping):
+        _raise(file, key_prefix or None, f"expected a mapping of parameters, got {overrides!r}")
+    out: dict[str, Any] = {}
+    for name, (shown, value) in _flatten(overrides, file, key_prefix).items():
+        full, checked = _check_one(name, value, file=file, shown=shown)
+        out.pop(full, None)  # `T_old` and `search.T_old` both given: the later wins
+        out[full] = checked
+    return out
+
+
+def _check_one(name: str, value: Any, *, file: str, shown: str) -> tuple[str, Any]:
+    full = canonical_key(name, file=file, key=shown)
+    entry = _table()[full]
+    return full, _coerce(value, entry["value"], str(entry["unit"]), _bound(full), file, shown)
+
+
+def resolve(
+    overrides: Mapping[str, Any], *, file: str, key_prefix: str = "params"
+) -> MappingProxyType:
+    """Defaults updated with validated `overrides`, read-only (see `check_overrides`)."""
+    merged = defaults()
+    merged.update(check_overrides(overrides, file=file, key_prefix=key_prefix))
+    return MappingProxyType(merged)
+
+
+def parse_set(items: Iterable[str]) -> dict[str, Any]:
+    """CLI `--set KEY=VALUE` items -> validated {full parameter name: value}.
+
+    VALUE is read as YAML (`12`, `1.5`, `true`, `[1.2, 0.6]`, `"12 s"`); a later item wins.
+    Errors read `command line: --set KEY: ...`.
+    """
+    out: dict[str, Any] = {}
+    for item in items:
+        name, sep, text = item.partition("=")
+        name = name.strip()
+        shown = _join("--set", name or item)
+        if not sep or not name:
+            _raise(COMMAND_LINE, shown, "expected KEY=VALUE, e.g. --set T_old=12")
+        if not text.strip():
+            _raise(COMMAND_LINE, shown, "missing value after '='")
+        try:
+            value = yaml.safe_load(text)
+        except yaml.YAMLError as exc:
+            why = getattr(exc, "problem", None) or "not valid YAML"
+            _raise(COMMAND_LINE, shown, f"cannot read value {text!r}: {why}")
+        full, checked = _check_one(name, value, file=COMMAND_LINE, shown=shown)
+        out.pop(full, None)  # keep the order given
+        out[full] = checked
+    return out

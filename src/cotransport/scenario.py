@@ -1,0 +1,650 @@
+"""Scenario files: YAML in, a validated `cotransport.spec.Scenario` out.
+
+The schema (pydantic models with unknown keys refused) checks structure, types and units;
+then the geometry is checked (everything inside the walled workspace, nothing overlapping,
+the goal reachable by the object's footprint). Every problem becomes one `ScenarioError`
+or `ParamError` line, `<file>: <key path>: <message>`, never a traceback.
+
+```yaml
+name: sim1
+seed: 1                       # optional, default 0
+duration: 600                 # s, optional
+params: {T_old: 12.0}         # overrides of configs/paper.yaml (bare names when unambiguous)
+world: {size: [12.0, 8.0]}    # m, rectangle from (0, 0)
+object: {pose: [2.0, 4.0, 0.0], goal: [10.0, 4.0]}
+robots: {count: 4}            # at the grasp positions; or [{id: r1, pose: [x, y, th]}, ...]
+obstacles:
+  - {type: box, pose: [6.5, 4.2, 0.0]}                   # movable, size defaults to box.size
+  - {type: wall, size: [1.0, 2.0], pose: [6.0, 5.0, 0.0]}
+  - {type: wall, polygon: [[7, 1], [8, 1], [7.5, 2]]}
+tasks: [search, displace, handle]
+extra: {}                     # free-form, carried into Scenario.extra
+```
+"""
+
+from __future__ import annotations
+
+import math
+import re
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from types import MappingProxyType
+from typing import Annotated, Any, NoReturn, TypeVar
+
+import shapely
+import yaml
+from pydantic import BaseModel, ConfigDict, Field, PlainValidator, ValidationError, model_validator
+from pydantic_core import PydanticCustomError
+from shapely.geometry import Point as SPoint
+from shapely.geometry import Polygon
+from shapely.geometry.polygon import orient
+from shapely.validation import explain_validity
+from yaml.constructor import ConstructorError
+
+from cotransport.errors import ScenarioError
+from cotransport.geometry import body_to_world, rect_polygon, rect_ring, ring_of
+from cotransport.params import (
+    COMMAND_LINE,
+    UnitError,
+    check_overrides,
+    defaults,
+    parse_quantity,
+    suggest,
+)
+from cotransport.spec import ObstacleSpec, RobotSpec, Scenario
+
+#: The tasks a scenario may name when the caller gives no list (the paper's three).
+DEFAULT_TASKS = ("search", "displace", "handle")
+
+_EPS = 1e-9  # m^2 / m: touching is fine, overlapping is not
+
+# --- value types (pydantic plain validators with one-line messages) -----------------
+
+
+def _bad(message: str) -> PydanticCustomError:
+    # The message goes in the context: a literal template would choke on braces.
+    return PydanticCustomError("bad_value", "{message}", {"message": message})
+
+
+def _short(value: Any) -> str:
+    text = repr(value)
+    return text if len(text) <= 60 else text[:57] + "..."
+
+
+def _number(value: Any, unit: str, *, positive: bool = False) -> float:
+    if isinstance(value, str):
+        try:
+            value = parse_quantity(value, unit)
+        except UnitError as exc:
+            raise _bad(str(exc)) from None
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise _bad(f"expected a number ({unit}), got {_short(value)}")
+    if not math.isfinite(value):
+        raise _bad(f"expected a finite number ({unit}), got {_short(value)}")
+    if positive and value <= 0:
+        raise _bad(f"must be positive, got {value!r}")
+    return float(value)
+
+
+def _numbers(value: Any, units: Sequence[str], shape: str, *, positive: bool = False) -> tuple:
+    """A list of len(units) numbers in those units; `shape` describes it for messages."""
+    if not isinstance(value, list | tuple) or len(value) != len(units):
+        raise _bad(f"must be {shape}, got {_short(value)}")
+    out = []
+    for v, unit in zip(value, units, strict=True):
+        if isinstance(v, str):  # a unit problem gets its own, more precise message
+            try:
+                parse_quantity(v, unit)
+            except UnitError as exc:
+                raise _bad(str(exc)) from None
+        try:
+            out.append(_number(v, unit, positive=positive))
+        except PydanticCustomError:
+            raise _bad(f"must be {shape}, got {_short(value)}") from None
+    return tuple(out)
+
+
+def _size(value: Any) -> tuple[float, float]:
+    return _numbers(value, ("m", "m"), "two positive numbers [length, width] (m)", positive=True)
+
+
+def _point(value: Any) -> tuple[float, float]:
+    return _numbers(value, ("m", "m"), "[x, y] (m)")
+
+
+def _pose(value: Any) -> tuple[float, float, float]:
+    return _numbers(value, ("m", "m", "rad"), "[x, y, heading] (m, m, rad)")
+
+
+def _polygon(value: Any) -> tuple[tuple[float, float], ...]:
+    if not isinstance(value, list | tuple) or len(value) < 3:
+        raise _bad(f"must be a list of at least three [x, y] points (m), got {_short(value)}")
+    points = []
+    for i, p in enumerate(value):
+        try:
+            points.append(_point(p))
+        except PydanticCustomError as exc:
+            raise _bad(f"point {i}: {exc.message()}") from None
+    poly = Polygon(points)
+    if poly.convex_hull.area <= _EPS:
+        raise _bad("invalid polygon: it has no area (its points are collinear)")
+    if not poly.is_valid:
+        raise _bad(f"invalid polygon: {_validity(poly)}")
+    return ring_of(orient(poly, sign=1.0))  # counter-clockwise, as the spec wants
+
+
+def _validity(poly: Polygon) -> str:
+    # shapely says "Self-intersection[6.5 1.5]"; say "self-intersection at (6.5, 1.5)".
+    why = explain_validity(poly)
+    m = re.fullmatch(r"(.*?)\s*\[(\S+) (\S+)\]", why)
+    return f"{m[1].lower()} at ({m[2]}, {m[3]})" if m else why
+
+
+def _duration(value: Any) -> float:
+    return _number(value, "s", positive=True)
+
+
+def _seed(value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise _bad(f"must be an integer, got {_short(value)}")
+    if value < 0:
+        raise _bad(f"must be zero or positive, got {value}")
+    return value
+
+
+def _count(value: Any) -> int:
+    if isinstance(value, bool) or not isinstance(value, int):
+        raise _bad(f"must be an integer, got {_short(value)}")
+    if value < 1:
+        raise _bad(f"must be at least 1, got {value}")
+    return value
+
+
+def _ident(value: Any) -> str:
+    if not isinstance(value, str):
+        raise _bad(f"must be a string, got {_short(value)} (quote it)")
+    if not value.strip():
+        raise _bad("must not be empty")
+    return value
+
+
+def _text(value: Any) -> str:
+    if value is None:  # `description:` with nothing after it reads as null
+        return ""
+    if not isinstance(value, str):
+        raise _bad(f"must be a string, got {_short(value)}")
+    return value
+
+
+def _mapping(value: Any) -> dict:
+    if value is None:  # `params:` with nothing after it reads as null
+        return {}
+    if not isinstance(value, Mapping):
+        raise _bad(f"must be a mapping, got {_short(value)}")
+    return dict(value)
+
+
+def _list_or_none(value: Any) -> Any:
+    return [] if value is None else value  # checked item by item later
+
+
+Size = Annotated[tuple[float, float], PlainValidator(_size)]
+PointT = Annotated[tuple[float, float], PlainValidator(_point)]
+Pose = Annotated[tuple[float, float, float], PlainValidator(_pose)]
+PolygonT = Annotated[tuple[tuple[float, float], ...], PlainValidator(_polygon)]
+Ident = Annotated[str, PlainValidator(_ident)]
+
+# --- the schema ---------------------------------------------------------------------
+
+
+class _Strict(BaseModel):
+    """Unknown keys are refused with a suggestion among this level's keys."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
+
+    @model_validator(mode="before")
+    @classmethod
+    def _known_keys(cls, data: Any) -> Any:
+        if isinstance(data, Mapping):
+            names = list(cls.model_fields)
+            for key in data:
+                if key not in cls.model_fields:
+                    hint = suggest(str(key), names)
+                    tail = f"did you mean {hint[0]}?" if hint else f"expected {', '.join(names)}"
+                    raise PydanticCustomError(
+                        "unknown_key", "unknown key; {tail}", {"key": str(key), "tail": tail}
+                    )
+        return data
+
+
+class _World(_Strict):
+    size: Size
+
+
+class _Object(_Strict):
+    pose: Pose
+    goal: PointT
+
+
+class _RobotCount(_Strict):
+    count: Annotated[int, PlainValidator(_count)]
+
+
+class _Robot(_Strict):
+    id: Ident | None = None
+    pose: Pose
+
+
+class _Box(_Strict):
+    type: str
+    id: Ident | None = None
+    pose: Pose
+    size: Size | None = None  # None: the box.size parameter
+
+
+class _Wall(_Strict):
+    type: str
+    id: Ident | None = None
+    pose: Pose | None = None
+    size: Size | None = None
+    polygon: PolygonT | None = None
+
+    @model_validator(mode="after")
+    def _one_shape(self) -> _Wall:
+        rect = self.pose is not None or self.size is not None
+        if self.polygon is not None and rect:
+            raise _bad("a wall is either a polygon or a rectangle (pose and size), not both")
+        if self.polygon is None and (self.pose is None or self.size is None):
+            raise _bad("a wall needs pose and size (a rectangle), or polygon")
+        return self
+
+
+_OBSTACLE_TYPES: dict[str, type[_Strict]] = {"box": _Box, "wall": _Wall}
+
+
+class _ScenarioFile(_Strict):
+    name: Ident | None = None  # None: the file's stem
+    description: Annotated[str, PlainValidator(_text)] = ""
+    seed: Annotated[int, PlainValidator(_seed)] = 0
+    duration: Annotated[float, PlainValidator(_duration)] = 600.0
+    params: Annotated[dict[Any, Any], PlainValidator(_mapping)] = Field(default_factory=dict)
+    world: _World
+    object: _Object
+    robots: Any
+    obstacles: Annotated[Any, PlainValidator(_list_or_none)] = Field(default_factory=list)
+    tasks: list[str] = Field(default_factory=lambda: list(DEFAULT_TASKS))
+    extra: Annotated[dict[Any, Any], PlainValidator(_mapping)] = Field(default_factory=dict)
+
+
+# --- errors -------------------------------------------------------------------------
+
+_MESSAGES = {
+    "missing": "required key is missing",
+    "model_type": "must be a mapping of keys, got {input}",
+    "dict_type": "must be a mapping, got {input}",
+    "model_attributes_type": "must be a mapping of keys, got {input}",
+    "list_type": "must be a list, got {input}",
+    "string_type": "must be a string, got {input}",
+    "int_type": "must be an integer, got {input}",
+}
+
+
+def _key_path(loc: Iterable[str | int]) -> str:
+    out = ""
+    for part in loc:
+        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
+    return out
+
+
+def _fail(file: str, loc: Iterable[str | int] | str | None, message: str) -> NoReturn:
+    key = loc if isinstance(loc, str) or loc is None else _key_path(loc)
+    raise ScenarioError(file, key or None, message)
+
+
+_M = TypeVar("_M", bound=BaseModel)
+
+
+def _validate(model: type[_M], data: Any, file: str, loc: tuple = ()) -> _M:
+    """`model.model_validate(data)`, its first error turned into one ScenarioError line."""
+    try:
+        return model.model_validate(data)
+    except ValidationError as exc:
+        err = exc.errors(include_url=False)[0]
+        where = loc + tuple(err["loc"])
+        if err["type"] == "unknown_key":
+            where += (err["ctx"]["key"],)
+        template = _MESSAGES.get(err["type"])
+        message = template.format(input=_short(err.get("input"))) if template else err["msg"]
+        _fail(file, where, message)
+
+
+# --- reading ------------------------------------------------------------------------
+
+
+class _Loader(yaml.SafeLoader):
+    """SafeLoader that refuses duplicate keys (PyYAML would silently keep the last)."""
+
+    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
+        seen: set = set()
+        for key_node, _ in node.value:
+            if key_node.tag == "tag:yaml.org,2002:merge":
+                continue
+            key = self.construct_object(key_node, deep=deep)
+            try:
+                duplicate = key in seen
+            except TypeError:  # unhashable: the base class reports it
+                continue
+            if duplicate:
+                raise ConstructorError(
+                    None, None, f"duplicate key {key!r}", key_node.start_mark
+                )
+            seen.add(key)
+        return super().construct_mapping(node, deep=deep)
+
+
+def _read(path: str | Path, file: str) -> Any:
+    p = Path(path)
+    if not p.exists():
+        _fail(file, None, "no such file")
+    if p.is_dir():
+        _fail(file, None, "is a directory, not a scenario file")
+    if not p.is_file():
+        _fail(file, None, "is not a regular file")
+    try:
+        text = p.read_text(encoding="utf-8")
+    except UnicodeDecodeError:
+        _fail(file, None, "is not UTF-8 text")
+    except OSError as exc:
+        _fail(file, None, f"cannot read ({exc.strerror or exc})")
+    try:
+        return yaml.load(text, Loader=_Loader)  # a SafeLoader subclass
+    except yaml.YAMLError as exc:
+        mark = getattr(exc, "problem_mark", None)
+        problem = getattr(exc, "problem", None) or str(exc)
+        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
+        _fail(file, None, f"invalid YAML{at}: {problem}")
+
+
+# --- building the scenario ----------------------------------------------------------
+
+
+def _assign_ids(given: list[str | None], prefixes: list[str]) -> list[str]:
+    """Fill missing ids with `<prefix>1, 2, ...`, skipping ids given explicitly."""
+    taken = {g for g in given if g is not None}
+    counters: dict[str, int] = {}
+    out = []
+    for g, prefix in zip(given, prefixes, strict=True):
+        if g is None:
+            n = counters.get(prefix, 0) + 1
+            while f"{prefix}{n}" in taken:
+                n += 1
+            counters[prefix] = n
+            g = f"{prefix}{n}"
+            taken.add(g)
+        out.append(g)
+    return out
+
+
+def _check_unique(ids: list[str | None], file: str, where: list[str]) -> None:
+    first: dict[str, str] = {}
+    for ident, loc in zip(ids, where, strict=True):
+        if ident is None:
+            continue
+        if ident in first:
+            _fail(file, f"{loc}.id", f"duplicate id {ident!r} (also {first[ident]})")
+        first[ident] = loc
+
+
+def _overlaps(a: shapely.Geometry, b: shapely.Geometry) -> bool:
+    return a.intersection(b).area > _EPS
+
+
+def _inside(shape: shapely.Geometry, world: Polygon) -> bool:
+    return shape.difference(world).area <= _EPS
+
+
+def _obstacles(raw: Any, params: Mapping[str, Any], file: str) -> list[tuple[str, ObstacleSpec]]:
+    """(key path, spec) per obstacle, ids assigned, polygons resolved."""
+    if not isinstance(raw, list):
+        _fail(file, "obstacles", f"must be a list of obstacles, got {_short(raw)}")
+    parsed: list[tuple[str, Any]] = []
+    for i, item in enumerate(raw):
+        loc = ("obstacles", i)
+        if not isinstance(item, Mapping):
+            _fail(file, loc, f"must be a mapping with a type (box or wall), got {_short(item)}")
+        kind = item.get("type")
+        if kind is None:
+            _fail(file, (*loc, "type"), "required key is missing (box or wall)")
+        if kind not in _OBSTACLE_TYPES:
+            hint = suggest(str(kind), _OBSTACLE_TYPES)
+            tail = f"did you mean {hint[0]}?" if hint else "expected box or wall"
+            _fail(file, (*loc, "type"), f"unknown obstacle type {kind!r}; {tail}")
+        parsed.append((_key_path(loc), _validate(_OBSTACLE_TYPES[kind], item, file, loc)))
+    where = [w for w, _ in parsed]
+    given = [m.id for _, m in parsed]
+    _check_unique(given, file, where)
+    ids = _assign_ids(given, [m.type for _, m in parsed])
+    out = []
+    for (w, m), ident in zip(parsed, ids, strict=True):
+        if isinstance(m, _Box):
+            size = m.size or tuple(float(v) for v in params["box.size"])
+            spec = ObstacleSpec(ident, "box", rect_ring(m.pose, size), m.pose, size)
+        elif m.polygon is not None:
+            spec = ObstacleSpec(ident, "wall", m.polygon)
+        else:
+            spec = ObstacleSpec(ident, "wall", rect_ring(m.pose, m.size), m.pose, m.size)
+        out.append((w, spec))
+    return out
+
+
+def _check_placement(
+    file: str,
+    key: str,
+    what: str,
+    shape: shapely.Geometry,
+    world: Polygon,
+    size_text: str,
+    obstacles: Sequence[tuple[str, ObstacleSpec, Polygon]],
+    kinds: tuple[str, ...] = ("wall", "box"),
+) -> None:
+    if not _inside(shape, world):
+        _fail(file, key, f"{what} lies (partly) outside the workspace {size_text}")
+    for where, spec, poly in obstacles:
+        if spec.type in kinds and _overlaps(shape, poly):
+            _fail(file, key, f"{what} overlaps {spec.type} {spec.id} ({where})")
+
+
+def _fmt(v: float) -> str:
+    return f"{v:.3g}"
+
+
+def scenario_from_dict(
+    data: Any,
+    *,
+    file: str = "<scenario>",
+    seed: int | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    known_tasks: Iterable[str] | None = None,
+) -> Scenario:
+    """Validate an already-parsed scenario mapping (as read from YAML); see `load_scenario`."""
+    if data is None:
+        _fail(file, None, "is empty; expected a mapping with name, world, object, robots")
+    if not isinstance(data, Mapping):
+        _fail(file, None, f"top level must be a mapping (name:, world:, ...), got {_short(data)}")
+    top = _validate(_ScenarioFile, data, file)
+
+    if seed is not None:
+        try:
+            seed = _seed(seed)
+        except PydanticCustomError as exc:
+            _fail(COMMAND_LINE, "--seed", exc.message())
+
+    # Parameters: defaults <- scenario params <- command-line overrides.
+    params = defaults()
+    params.update(check_overrides(top.params, file=file, key_prefix="params"))
+    if overrides:
+        params.update(check_overrides(overrides, file=COMMAND_LINE, key_prefix="--set"))
+
+    # Tasks.
+    known = tuple(known_tasks) if known_tasks is not None else DEFAULT_TASKS
+    if not top.tasks:
+        _fail(file, "tasks", f"names no task; give some of {', '.join(known)}")
+    for i, task in enumerate(top.tasks):
+        if task not in known:
+            hint = suggest(task, known)
+            tail = f"did you mean {hint[0]}?" if hint else f"known tasks: {', '.join(known)}"
+            _fail(file, ("tasks", i), f"unknown task {task!r}; {tail}")
+        if task in top.tasks[:i]:
+            _fail(file, ("tasks", i), f"task {task!r} is listed twice")
+
+    # The workspace and the ground truth.
+    width, height = top.world.size
+    world = shapely.box(0.0, 0.0, width, height)
+    size_text = f"{_fmt(width)} x {_fmt(height)} m"
+    specs = _obstacles(top.obstacles, params, file)
+    placed = [(w, s, Polygon(s.polygon)) for w, s in specs]
+    for n, (w, spec, poly) in enumerate(placed):
+        if spec.type == "box":  # inside, clear of every wall and of the boxes before it
+            others = [p for k, p in enumerate(placed) if p[1].type == "wall" or k < n]
+            _check_placement(file, w, f"box {spec.id}", poly, world, size_text, others)
+        elif poly.intersection(world).area <= _EPS:
+            _fail(file, w, f"wall {spec.id} lies outside the workspace {size_text}")
+
+    # The object, at its start and at its goal (a box there is fine: it can be moved).
+    obj_size = tuple(float(v) for v in params["object.size"])
+    pose = top.object.pose
+    footprint = rect_polygon(pose, obj_size)
+    what = f"the object ({_fmt(obj_size[0])} x {_fmt(obj_size[1])} m, parameter object.size)"
+    _check_placement(file, "object.pose", what, footprint, world, size_text, placed)
+    goal = top.object.goal
+    at_goal = rect_polygon((goal[0], goal[1], pose[2]), obj_size)
+    _check_placement(
+        file, "object.goal", f"{what} at the goal", at_goal, world, size_text, placed, ("wall",)
+    )
+
+    # The robots.
+    robots = _robots(top.robots, params, pose, file)
+    radius = float(params["robot.radius"])
+    discs = []
+    for key, label, r in robots:
+        disc = SPoint(r.pose[0], r.pose[1]).buffer(radius, quad_segs=16)
+        what = f"robot {r.id} (radius {_fmt(radius)} m){label}"
+        _check_placement(file, key, what, disc, world, size_text, placed)
+        if _overlaps(disc, footprint):
+            _fail(file, key, f"{what} overlaps the object")
+        for other in discs:
+            if math.dist(r.pose[:2], other.pose[:2]) < 2 * radius - _EPS:
+                _fail(file, key, f"{what} overlaps robot {other.id}")
+        discs.append(r)
+
+    return Scenario(
+        name=top.name or Path(file).stem,
+        world_size=(width, height),
+        object_pose=pose,
+        goal=goal,
+        robots=tuple(r for _, _, r in robots),
+        obstacles=tuple(s for _, s in specs),
+        params=MappingProxyType(params),
+        description=top.description,
+        seed=top.seed if seed is None else seed,
+        duration=top.duration,
+        tasks=tuple(top.tasks),
+        source=file,
+        extra=MappingProxyType(dict(top.extra)),
+    )
+
+
+def _robots(
+    raw: Any, params: Mapping[str, Any], object_pose: tuple[float, float, float], file: str
+) -> list[tuple[str, str, RobotSpec]]:
+    """(key path, label for messages, spec) per robot: at grasp positions, or as listed."""
+    if isinstance(raw, Mapping):
+        n = _validate(_RobotCount, raw, file, ("robots",)).count
+        grasps = params["object.grasp_positions"]
+        if n > len(grasps):
+            _fail(
+                file,
+                "robots.count",
+                f"{n} robots but the object has only {len(grasps)} grasp positions "
+                "(object.grasp_positions); list the robots with poses instead",
+            )
+        out = []
+        for k, g in enumerate(grasps[:n]):
+            x, y = body_to_world(object_pose, g)
+            label = f" at grasp position {k} ({x:.2f}, {y:.2f})"
+            out.append(("robots.count", label, RobotSpec(f"r{k + 1}", (x, y, object_pose[2]))))
+        return out
+    if isinstance(raw, list):
+        if not raw:
+            _fail(file, "robots", "no robots; give {count: n} or a list of {id, pose}")
+        listed = [_validate(_Robot, r, file, ("robots", i)) for i, r in enumerate(raw)]
+        where = [f"robots[{i}]" for i in range(len(listed))]
+        _check_unique([r.id for r in listed], file, where)
+        ids = _assign_ids([r.id for r in listed], ["r"] * len(listed))
+        return [
+            (w, "", RobotSpec(i, r.pose)) for w, i, r in zip(where, ids, listed, strict=True)
+        ]
+    if raw is None:
+        _fail(file, "robots", "required; give {count: n} or a list of {id, pose}")
+    hint = f"; write robots: {{count: {raw}}}" if isinstance(raw, int) else ""
+    _fail(file, "robots", f"must be {{count: n}} or a list of {{id, pose}}, got {_short(raw)}"
+          + hint)
+
+
+def load_scenario(
+    path: str | Path,
+    *,
+    seed: int | None = None,
+    overrides: Mapping[str, Any] | None = None,
+    known_tasks: Iterable[str] | None = None,
+) -> Scenario:
+    """Read and validate a scenario file.
+
+    `seed` replaces the file's seed; `overrides` (e.g. from `params.parse_set`) are applied
+    over the file's `params:` and reported as `--set KEY` in errors; `known_tasks` is the
+    list of task names a scenario may use (default: search, displace, handle).
+    Raises `cotransport.errors.InputError` (one line) on any problem.
+    """
+    file = str(path)
+    data = _read(path, file)
+    return scenario_from_dict(
+        data, file=file, seed=seed, overrides=overrides, known_tasks=known_tasks
+    )
+
+
+def validate_file(path: str | Path, *, known_tasks: Iterable[str] | None = None) -> Scenario:
+    """What `cotransport validate` runs: `load_scenario` with nothing overridden."""
+    return load_scenario(path, known_tasks=known_tasks)
+
+
+def _count_of(ids: Sequence[str], one: str, many: str) -> str:
+    text = f"{len(ids)} {one if len(ids) == 1 else many}"
+    return f"{text} ({', '.join(ids)})" if ids else text
+
+
+def describe(scenario: Scenario) -> str:
+    """A few lines summing up a scenario, for `cotransport validate`."""
+    s = scenario
+    x, y, th = s.object_pose
+    dist = math.dist((x, y), s.goal)
+    boxes = [o.id for o in s.obstacles if o.type == "box"]
+    walls = [o.id for o in s.obstacles if o.type == "wall"]
+    base = defaults()
+    changed = [
+        f"{k} = {v!r} (paper: {base[k]!r})" for k, v in s.params.items() if base.get(k) != v
+    ]
+    lines = [
+        f"{s.name}" + (f": {s.description}" if s.description else ""),
+        f"  source {s.source or '-'}, seed {s.seed}, time limit {_fmt(s.duration)} s",
+        f"  world {_fmt(s.world_size[0])} x {_fmt(s.world_size[1])} m; object at "
+        f"({x:.2f}, {y:.2f}, {math.degrees(th):.0f} deg) -> goal ({s.goal[0]:.2f}, "
+        f"{s.goal[1]:.2f}), {dist:.2f} m away",
+        f"  {len(s.robots)} robots: "
+        + ", ".join(f"{r.id} ({r.pose[0]:.2f}, {r.pose[1]:.2f})" for r in s.robots),
+        f"  obstacles: {_count_of(boxes, 'box', 'boxes')}, {_count_of(walls, 'wall', 'walls')}",
+        f"  tasks: {', '.join(s.tasks)}",
+        "  params as in configs/paper.yaml"
+        if not changed
+        else "  params changed: " + "; ".join(changed),
+    ]
+    return "\n".join(lines)
