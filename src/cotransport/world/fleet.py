@@ -1,0 +1,70 @@
+"""The simulated fleet: the physics and one ZEN driver per robot, stepped together.
+
+Sec. II-A, Step 7: the robots execute their commands for one sampling cycle (3.0 s,
+Table II). This is `cotransport.driver.Fleet` with pymunk as the clock; a real fleet would
+wait for the wall clock instead (only the time driver differs).
+"""
+
+from __future__ import annotations
+
+from collections.abc import Callable
+from typing import Any
+
+from cotransport.spec import Scenario, streams
+from cotransport.world.physics import PhysicsWorld
+from cotransport.world.zen import SimZenDriver
+
+
+class SimFleet:
+    """`Fleet` over a `PhysicsWorld`: every physics step, each driver sets its base's
+    velocity, the space steps, then each driver integrates odometry and shoots if due."""
+
+    def __init__(self, scenario: Scenario) -> None:
+        self.scenario = scenario
+        self.world = PhysicsWorld(scenario)
+        rngs = streams(scenario.seed)
+        n = len(scenario.robots)
+        # One child stream per robot: a robot's noise does not depend on the others' work.
+        odometry = rngs["odometry"].spawn(n)
+        sensing = rngs["sensing"].spawn(n)
+        self.drivers: dict[str, SimZenDriver] = {
+            spec.id: SimZenDriver(spec.id, self.world, scenario.params, odometry[i], sensing[i])
+            for i, spec in enumerate(scenario.robots)
+        }
+        self.time = 0.0
+
+    def advance(self, duration: float, on_step: Callable[[], None] | None = None) -> None:
+        """Run round(duration * physics_hz) physics steps (Step 7 of the cycle).
+
+        `on_step`, if given, is called after every physics step (recording, tests).
+        """
+        world = self.world
+        n = round(duration / world.dt)
+        drivers = list(self.drivers.values())
+        for d in drivers:
+            d.begin_cycle(n)
+        dt = world.dt
+        for _ in range(n):
+            for d in drivers:
+                d.control(dt)
+            world.step()
+            for d in drivers:
+                d.after_step()
+            if on_step is not None:
+                on_step()
+        self.time += n * dt
+
+    def ground_truth(self) -> dict[str, Any]:
+        """The true state, JSON-ready, for the trace (the planner never reads it)."""
+        x, y, th = self.world.truck_pose()
+        return {
+            "object_pose": [float(x), float(y), float(th)],
+            "robots": [
+                {"id": rid, "pose": [float(v) for v in d.true_pose()]}
+                for rid, d in self.drivers.items()
+            ],
+            "obstacles": [
+                {"id": oid, "type": kind, "polygon": [[float(px), float(py)] for px, py in ring]}
+                for oid, (kind, ring) in self.world.obstacle_rings().items()
+            ],
+        }

@@ -1,0 +1,380 @@
+"""The ground truth: a top-down pymunk world of walls, boxes, the truck and the robots.
+
+Table II fixes the shapes (a 1.2 x 0.6 m object, 0.6 x 0.4 m boxes, robots as circles of
+0.2 m radius); Sec. IV-C: "an object is put on a truck and ... robots handle the object by
+pushing or pulling it, generating adequate strength of two-dimensional force in a
+horizontal plane"; Sec. VI-A: the ZEN hand grasps by inserting a stick slider into a hole
+of the object, through a compliance unit with a stroke of +-25 mm.
+
+Everything here is the world the planner cannot see; the planner only hears of it through
+`cotransport.world.zen.SimZenDriver`. Forces, not positions, move things: a robot is
+velocity-controlled through a force-limited joint (the pymunk "tank" pattern), so it can
+push a box (floor friction) or, with a partner, the truck (rolling resistance), but never
+a wall.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from typing import Any
+
+import numpy as np
+import pymunk
+import shapely
+from shapely.geometry import Polygon
+
+from cotransport.driver import Point, Pose
+from cotransport.spec import ObstacleSpec, Scenario
+
+G = 9.81  # m/s^2, for floor friction mu * m * g
+
+# Collision categories: robots get one bit each above these, so that the truck's mask can
+# drop exactly the robots that hold it (the stick slider sits in the hole).
+CAT_STATIC = 1
+CAT_BOX = 2
+CAT_TRUCK = 4
+_ROBOT_BIT0 = 8
+_ALL = pymunk.ShapeFilter.ALL_MASKS()
+
+#: Contact friction between bodies (robot on box, box on wall). Open: a small value keeps a
+#: pushed box from squirting sideways without letting robots stick to walls they graze.
+CONTACT_FRICTION = 0.2
+#: Penetration allowed before contacts push back. Pymunk's default (0.1) is meant for
+#: pixels; here units are metres, so a millimetre.
+COLLISION_SLOP = 1e-3
+BORDER_THICKNESS = 0.05
+#: After a release, the robot and the truck ignore each other until they are apart, or at
+#: most this long (s): the stick slider comes out of the hole without the base, which the
+#: compliance let overlap the truck by up to its stroke, kicking the truck away.
+RELEASE_GRACE = 1.0
+
+
+def _mean_radius(local: np.ndarray, n: int = 24) -> float:
+    """Mean distance from the centroid over a footprint: the lever arm of floor friction.
+
+    Uniform pressure over the footprint gives a maximal friction torque of mu*m*g times
+    this mean radius (the rotational analogue of the sliding friction force).
+    """
+    poly = Polygon(local)
+    x0, y0, x1, y1 = poly.bounds
+    xs, ys = np.meshgrid(
+        np.linspace(x0, x1, n + 2)[1:-1], np.linspace(y0, y1, n + 2)[1:-1]
+    )
+    inside = shapely.contains_xy(poly, xs, ys)
+    c = poly.centroid
+    r = np.hypot(xs[inside] - c.x, ys[inside] - c.y)
+    return float(r.mean()) if r.size else 0.0
+
+
+def convex_pieces(ring: Sequence[Point]) -> list[np.ndarray]:
+    """Split a footprint into convex pieces (itself if convex, else triangles).
+
+    Pymunk polygons must be convex; so must the occluders of the sensor model.
+    """
+    poly = Polygon(ring)
+    if poly.convex_hull.area - poly.area <= 1e-9 * max(poly.area, 1.0):
+        return [np.asarray(ring, dtype=float)]
+    tris = shapely.constrained_delaunay_triangles(poly)
+    return [np.asarray(t.exterior.coords[:-1], dtype=float) for t in tris.geoms]
+
+
+def _floor_friction(space: pymunk.Space, body: pymunk.Body, force: float, lever: float
+                    ) -> tuple[pymunk.PivotJoint, pymunk.GearJoint]:
+    """Coulomb-like floor friction: joints to the static body that only resist velocity.
+
+    max_bias = 0 makes the joints correct no position error, only motion; their max force
+    (max torque) is the friction force (torque). A body so held slides only while pushed
+    with more than `force`, and stops as soon as the push stops.
+    """
+    pivot = pymunk.PivotJoint(space.static_body, body, (0.0, 0.0), (0.0, 0.0))
+    pivot.max_bias = 0.0
+    pivot.max_force = force
+    gear = pymunk.GearJoint(space.static_body, body, 0.0, 1.0)
+    gear.max_bias = 0.0
+    gear.max_force = force * lever
+    space.add(pivot, gear)
+    return pivot, gear
+
+
+class _Robot:
+    """One robot base: the body, its kinematic control body and the force-limited drive."""
+
+    __slots__ = ("bit", "body", "control", "drive", "grasp", "id", "shape")
+
+    def __init__(self, rid: str, body: pymunk.Body, shape: pymunk.Circle,
+                 control: pymunk.Body, drive: pymunk.PivotJoint, bit: int) -> None:
+        self.id = rid
+        self.body = body
+        self.shape = shape
+        self.control = control
+        self.drive = drive
+        self.bit = bit
+        self.grasp: tuple[int, pymunk.SlideJoint] | None = None
+
+
+class PhysicsWorld:
+    """Pymunk space of the scenario's ground truth, stepped at 1 / physics_hz.
+
+    Walls are static, boxes and the truck are dynamic with floor friction, robots are
+    dynamic discs with infinite moment (the omnidirectional ZEN base does not turn) driven
+    by velocity control with a force limit of `robot.max_force`.
+    """
+
+    def __init__(self, scenario: Scenario) -> None:
+        p: Mapping[str, Any] = scenario.params
+        self.scenario = scenario
+        self.dt = 1.0 / float(p["physics_hz"])
+        self.time = 0.0
+        self.world_size = (float(scenario.world_size[0]), float(scenario.world_size[1]))
+        self.robot_radius = float(p["robot.radius"])
+        self.compliance = float(p["robot.compliance"])
+        self.object_size = (float(p["object.size"][0]), float(p["object.size"][1]))
+        self.grasp_local: list[Point] = [
+            (float(g[0]), float(g[1])) for g in p["object.grasp_positions"]
+        ]
+
+        space = pymunk.Space()
+        space.gravity = (0.0, 0.0)
+        space.collision_slop = COLLISION_SLOP
+        self.space = space
+
+        self._add_border()
+        self.wall_ids: list[str] = []
+        self.wall_rings: dict[str, np.ndarray] = {}
+        #: Convex pieces of every wall, world frame (static: computed once).
+        self.wall_pieces: list[np.ndarray] = []
+        self.box_ids: list[str] = []
+        self._boxes: dict[str, tuple[pymunk.Body, np.ndarray]] = {}
+        for ob in scenario.obstacles:
+            if ob.type == "wall":
+                self._add_wall(ob)
+            else:
+                self._add_box(ob, float(p["box.mass"]), float(p["box.friction"]))
+
+        self.truck = self._add_truck(scenario.object_pose, float(p["object.mass"]),
+                                     float(p["object.rolling_friction"]))
+        self.robots: dict[str, _Robot] = {}
+        self._separating: dict[str, float] = {}  # released robot -> time of release
+        self._seating: set[str] = set()  # grasps still looser than the compliance
+        for i, spec in enumerate(scenario.robots):
+            self.robots[spec.id] = self._add_robot(
+                spec.id, spec.pose, float(p["robot.mass"]), float(p["robot.max_force"]),
+                _ROBOT_BIT0 << i,
+            )
+
+    # --- construction --------------------------------------------------------------------
+
+    def _add_border(self) -> None:
+        w, h = self.world_size
+        r = BORDER_THICKNESS
+        corners = [(-r, -r), (w + r, -r), (w + r, h + r), (-r, h + r)]
+        for a, b in zip(corners, corners[1:] + corners[:1], strict=True):
+            seg = pymunk.Segment(self.space.static_body, a, b, r)  # inner face on the border
+            seg.friction = CONTACT_FRICTION
+            seg.filter = pymunk.ShapeFilter(categories=CAT_STATIC)
+            self.space.add(seg)
+
+    def _add_wall(self, ob: ObstacleSpec) -> None:
+        self.wall_ids.append(ob.id)
+        self.wall_rings[ob.id] = np.asarray(ob.polygon, dtype=float)
+        for piece in convex_pieces(ob.polygon):
+            shape = pymunk.Poly(self.space.static_body, [tuple(v) for v in piece])
+            shape.friction = CONTACT_FRICTION
+            shape.filter = pymunk.ShapeFilter(categories=CAT_STATIC)
+            self.space.add(shape)
+            self.wall_pieces.append(piece)
+
+    def _add_box(self, ob: ObstacleSpec, mass: float, mu: float) -> None:
+        # A box is convex (the hull guards typos); footprints are kept counter-clockwise.
+        poly = shapely.orient_polygons(Polygon(ob.polygon).convex_hull)
+        c = poly.centroid
+        angle = float(ob.pose[2]) if ob.pose is not None else 0.0
+        ca, sa = math.cos(-angle), math.sin(-angle)
+        world = np.asarray(poly.exterior.coords[:-1], dtype=float) - (c.x, c.y)
+        local = world @ np.array([[ca, sa], [-sa, ca]])  # rotate by -angle into body frame
+        body = pymunk.Body(mass, pymunk.moment_for_poly(mass, [tuple(v) for v in local]))
+        body.position = (c.x, c.y)
+        body.angle = angle
+        shape = pymunk.Poly(body, [tuple(v) for v in local])
+        shape.friction = CONTACT_FRICTION
+        shape.filter = pymunk.ShapeFilter(categories=CAT_BOX)
+        self.space.add(body, shape)
+        _floor_friction(self.space, body, mu * mass * G, _mean_radius(local))
+        self.box_ids.append(ob.id)
+        self._boxes[ob.id] = (body, local)
+
+    def _add_truck(self, pose: Pose, mass: float, resistance: float) -> pymunk.Body:
+        size = self.object_size
+        body = pymunk.Body(mass, pymunk.moment_for_box(mass, size))
+        body.position = (float(pose[0]), float(pose[1]))
+        body.angle = float(pose[2])
+        shape = pymunk.Poly.create_box(body, size)
+        shape.friction = CONTACT_FRICTION
+        shape.filter = pymunk.ShapeFilter(categories=CAT_TRUCK, mask=_ALL)
+        self.space.add(body, shape)
+        self.truck_shape = shape
+        hl, hw = size[0] / 2.0, size[1] / 2.0
+        self.truck_local = np.array([(-hl, -hw), (hl, -hw), (hl, hw), (-hl, hw)])
+        # Rolling resistance acts at the casters, one under each corner: turning the truck
+        # about its centre drags each caster along its own circle, so the lever of the
+        # resisting torque is the half-diagonal (not the mean radius of sliding friction).
+        _floor_friction(self.space, body, resistance, math.hypot(hl, hw))
+        return body
+
+    def _add_robot(self, rid: str, pose: Pose, mass: float, max_force: float, bit: int
+                   ) -> _Robot:
+        body = pymunk.Body(mass, math.inf)  # infinite moment: the omni base never turns
+        body.position = (float(pose[0]), float(pose[1]))
+        body.angle = float(pose[2])
+        shape = pymunk.Circle(body, self.robot_radius)
+        shape.friction = CONTACT_FRICTION
+        shape.filter = pymunk.ShapeFilter(categories=bit, mask=_ALL)
+        control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
+        control.position = body.position
+        # The "tank" pattern: the control body carries the commanded velocity; the pivot
+        # drags the robot along with at most max_force, so obstacles can stop it.
+        drive = pymunk.PivotJoint(control, body, (0.0, 0.0), (0.0, 0.0))
+        drive.max_bias = 0.0
+        drive.max_force = max_force
+        self.space.add(body, shape, control, drive)
+        return _Robot(rid, body, shape, control, drive, bit)
+
+    # --- stepping and control -------------------------------------------------------------
+
+    def step(self) -> None:
+        """Advance the world by one fixed time step."""
+        self.space.step(self.dt)
+        self.time += self.dt
+        if self._separating:
+            self._check_separated()
+        if self._seating:
+            self._seat()
+
+    def _seat(self) -> None:
+        # Ratchet a fresh grasp's slack down to the compliance as the base closes in.
+        for rid in list(self._seating):
+            robot = self.robots[rid]
+            if robot.grasp is None:
+                self._seating.discard(rid)
+                continue
+            joint = robot.grasp[1]
+            d = (robot.body.position - self.truck.local_to_world(joint.anchor_b)).length
+            joint.max = max(self.compliance, min(joint.max, d))
+            if joint.max <= self.compliance:
+                self._seating.discard(rid)
+
+    def _check_separated(self) -> None:
+        done = []
+        for rid, t0 in self._separating.items():
+            q = self.truck_shape.point_query(self.robots[rid].body.position)
+            if q.distance >= self.robot_radius - COLLISION_SLOP or self.time - t0 > RELEASE_GRACE:
+                done.append(rid)
+        if done:
+            for rid in done:
+                del self._separating[rid]
+            self._update_truck_mask()
+
+    def set_velocity(self, robot_id: str, vx: float, vy: float) -> None:
+        """Command a robot base's velocity (world frame); the drive force does the rest."""
+        self.robots[robot_id].control.velocity = (vx, vy)
+
+    def grasp(self, robot_id: str, g: int) -> bool:
+        """Insert robot's stick slider into hole g: a slide joint of the hand's compliance.
+
+        Sec. VI-A: "a compliance unit for the robot's hand ... A stroke of the compliance
+        unit is +-25 [mm]": the robot centre may wander up to `robot.compliance` from the
+        grasp position before the joint pulls. A grasp made from farther away (within the
+        driver's reach) starts as loose as the distance and tightens as the base closes
+        in, so that finding the hole does not jerk the truck. Returns False when the hole
+        is taken.
+        """
+        robot = self.robots[robot_id]
+        if robot.grasp is not None:
+            if robot.grasp[0] == g:
+                return True
+            self.release(robot_id)
+        if any(r.grasp is not None and r.grasp[0] == g for r in self.robots.values()):
+            return False
+        gx, gy = self.grasp_world(g)
+        d = math.hypot(robot.body.position.x - gx, robot.body.position.y - gy)
+        joint = pymunk.SlideJoint(robot.body, self.truck, (0.0, 0.0), self.grasp_local[g],
+                                  0.0, max(self.compliance, d))
+        self.space.add(joint)
+        robot.grasp = (g, joint)
+        if d > self.compliance:
+            self._seating.add(robot_id)
+        self._update_truck_mask()
+        return True
+
+    def release(self, robot_id: str) -> bool:
+        """Take the stick slider out of its hole. Returns False if nothing was held."""
+        robot = self.robots[robot_id]
+        if robot.grasp is None:
+            return False
+        self.space.remove(robot.grasp[1])
+        robot.grasp = None
+        self._separating[robot_id] = self.time
+        self._update_truck_mask()
+        return True
+
+    def _update_truck_mask(self) -> None:
+        held = 0
+        for r in self.robots.values():
+            if r.grasp is not None or r.id in self._separating:
+                held |= r.bit
+        self.truck_shape.filter = pymunk.ShapeFilter(categories=CAT_TRUCK, mask=_ALL ^ held)
+
+    # --- true state -------------------------------------------------------------------
+
+    def grasping(self, robot_id: str) -> int | None:
+        g = self.robots[robot_id].grasp
+        return None if g is None else g[0]
+
+    def robot_position(self, robot_id: str) -> Point:
+        x, y = self.robots[robot_id].body.position
+        return (x, y)
+
+    def robot_pose(self, robot_id: str) -> Pose:
+        b = self.robots[robot_id].body
+        x, y = b.position
+        return (x, y, b.angle)
+
+    def truck_pose(self) -> Pose:
+        x, y = self.truck.position
+        return (x, y, self.truck.angle)
+
+    def truck_ring(self) -> np.ndarray:
+        """The truck's footprint corners, world frame, counter-clockwise."""
+        return _to_world(self.truck, self.truck_local)
+
+    def grasp_world(self, g: int) -> Point:
+        """Grasp position g (body frame in `object.grasp_positions`) in the world frame."""
+        x, y = self.truck.local_to_world(self.grasp_local[g])
+        return (x, y)
+
+    def box_pose(self, box_id: str) -> Pose:
+        body = self._boxes[box_id][0]
+        x, y = body.position
+        return (x, y, body.angle)
+
+    def box_rings(self) -> dict[str, np.ndarray]:
+        """Every box's footprint corners, world frame, counter-clockwise."""
+        return {bid: _to_world(b, local) for bid, (b, local) in self._boxes.items()}
+
+    def obstacle_rings(self) -> dict[str, tuple[str, np.ndarray]]:
+        """Every obstacle's (type, footprint), in the scenario's order."""
+        boxes = self.box_rings()
+        out: dict[str, tuple[str, np.ndarray]] = {}
+        for ob in self.scenario.obstacles:
+            if ob.type == "wall":
+                out[ob.id] = ("wall", self.wall_rings[ob.id])
+            else:
+                out[ob.id] = ("box", boxes[ob.id])
+        return out
+
+
+def _to_world(body: pymunk.Body, local: np.ndarray) -> np.ndarray:
+    x, y = body.position
+    c, s = math.cos(body.angle), math.sin(body.angle)
+    return local @ np.array([[c, s], [-s, c]]) + (x, y)

@@ -1,0 +1,318 @@
+"""The simulated RIKEN ZEN: an omnidirectional base, a stick-slider hand, a sensor head.
+
+Sec. VI-A: "Each robot controls itself on the basis of the received command (task and
+target position) and then reports the environmental information it has acquired." and
+"Each robot inserts its stick slider into one of the holes of the object to 'grasp' and
+takes it out of there to 'release'." Table II: 0.2 m/s running alone, 0.1 m/s handling.
+Sec. VI-B: dead-reckoning error, corrected "by measuring the landmark put on the handling
+object".
+
+`send` and `report` are the planner's only door (`cotransport.driver.RobotDriver`); a real
+ZEN's driver would implement just those two. Everything else here (`begin_cycle`,
+`control`, `after_step`, `true_pose`) is how the simulated fleet makes time pass.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping
+from typing import Any
+
+import numpy as np
+
+from cotransport.driver import Point, Pose, RobotCommand, RobotReport, SensorShot
+from cotransport.world.physics import PhysicsWorld
+from cotransport.world.sensing import (
+    MIN_VISIBLE_OUTLINE,
+    detections,
+    disc,
+    rings_of,
+    visible_outline,
+    visible_region,
+)
+
+#: Gain of the final approach, 1/s: v = K d. K * dt << 1 and the deceleration it asks for
+#: (K * v <= 0.6 m/s^2) is far below what the drive gives (60 N / 20 kg), so the robot
+#: settles on the last waypoint without overshoot.
+APPROACH_GAIN = 3.0
+#: Truck outline that must be in view for its landmark to be measured (m).
+LANDMARK_OUTLINE = 0.3
+_NORMALS_BLOCK = 4096
+
+
+class SimZenDriver:
+    """One simulated ZEN robot, implementing `cotransport.driver.RobotDriver`.
+
+    Acting: follow `cmd.path` (odometry frame, which is what the robot believes to be the
+    world frame) at min(cmd.speed, limit), the limit being `robot.speed_handling` while
+    grasping and `robot.speed_alone` otherwise; or, while grasping, drive at the constant
+    `cmd.velocity` capped at the handling speed. A grasp made during a command ends that
+    command's approach: the base goes straight to the path's end if that is the hole, and
+    holds still otherwise. Sensing: the head aims at
+    `cmd.sensor_target` and takes `sensor.shots_per_cycle` shots per cycle, the last at
+    the cycle's end. Odometry: the reported pose is the true pose plus a random-walk
+    dead-reckoning error; everything the robot measures relative to itself (visible
+    region, detections, landmark) is expressed in that same odometry frame.
+    """
+
+    def __init__(
+        self,
+        robot_id: str,
+        world: PhysicsWorld,
+        params: Mapping[str, Any],
+        odometry_rng: np.random.Generator,
+        sensing_rng: np.random.Generator,
+    ) -> None:
+        self.robot_id = robot_id
+        self.world = world
+        self._odo_rng = odometry_rng
+        self._sense_rng = sensing_rng
+        self.speed_alone = float(params["robot.speed_alone"])
+        self.speed_handling = float(params["robot.speed_handling"])
+        self.grasp_reach = float(params["robot.grasp_reach"])
+        self.tolerance = float(params["robot.arrive_tolerance"])
+        self.radius = float(params["robot.radius"])
+        self.range = float(params["sensor.range"])
+        self.angle_deg = float(params["sensor.angle_deg"])
+        self.shots_per_cycle = int(params["sensor.shots_per_cycle"])
+        self.position_noise = float(params["sensor.position_noise"])
+        self.detect_fraction = float(params["sensor.detect_fraction"])
+        self.drift = float(params["odometry.drift"])
+        self.landmark_correction = bool(params["odometry.landmark_correction"])
+        self.bounds = (0.0, 0.0, world.world_size[0], world.world_size[1])
+
+        self._base = world.robots[robot_id]  # body, drive and grasp of this robot
+        x, y, th = world.robot_pose(robot_id)
+        self._pos: Point = (x, y)  # true position, read lazily after each physics step
+        self._stale = False
+        self._vel: Point = (0.0, 0.0)  # last velocity commanded to the drive
+        self._angle = th  # the base never turns (infinite moment)
+        self._err = [0.0, 0.0]  # accumulated dead-reckoning error, world frame (m)
+        self._normals: list[float] = []
+        self._heading = th  # sensor head heading (rad)
+        self._target: Point | None = None
+
+        self._cmd: RobotCommand | None = None
+        self._wp = 0
+        self._reached = False
+        self._release_pending = False
+        self._arrived = False  # grasped during this command, away from its path's end
+
+        self._step = 0
+        self._shot_steps: frozenset[int] = frozenset()
+        self._shots: list[SensorShot] = []
+        self._events: list[str] = []
+        self._done = False
+
+    # --- the planner's door -------------------------------------------------------------
+
+    def send(self, command: RobotCommand) -> None:
+        """Take the orders for the next cycle, replacing the previous ones."""
+        if command.robot_id != self.robot_id:
+            raise ValueError(f"command for {command.robot_id} sent to {self.robot_id}")
+        self._cmd = command
+        self._wp = 0
+        self._reached = False
+        self._arrived = False
+        self._release_pending = command.release
+        self._target = command.sensor_target  # None: the head keeps its heading
+
+    def report(self) -> RobotReport:
+        """Pose (odometry), grasp state, and the shots, events and completion since the
+        previous report; the buffers are cleared."""
+        ox, oy = self._odom_position()
+        rep = RobotReport(
+            robot_id=self.robot_id,
+            pose=(ox, oy, self._angle),
+            grasping=self.world.grasping(self.robot_id),
+            shots=tuple(self._shots),
+            done=self._done,
+            events=tuple(self._events),
+        )
+        self._shots.clear()
+        self._events.clear()
+        self._done = False
+        return rep
+
+    # --- the simulated clock's side -----------------------------------------------------
+
+    def begin_cycle(self, n_steps: int) -> None:
+        """Spread the cycle's shots over its `n_steps` physics steps, the last at its end."""
+        k = max(self.shots_per_cycle, 0)
+        self._step = 0
+        self._shot_steps = frozenset(
+            max(1, round(i * n_steps / k)) for i in range(1, k + 1)
+        ) if n_steps > 0 else frozenset()
+
+    def control(self, dt: float) -> None:
+        """Set the base's velocity for the coming physics step (and grasp or release)."""
+        cmd = self._cmd
+        if cmd is None:
+            return
+        world, rid = self.world, self.robot_id
+        if self._release_pending:
+            self._release_pending = False
+            if world.release(rid):
+                self._events.append(f"{rid} released the object")
+        grasp = self._base.grasp
+        held = None if grasp is None else grasp[0]
+        g = cmd.grasp
+        if g is not None and held != g:
+            gx, gy = world.grasp_world(g)
+            px, py = self._true_xy()
+            # The stick slider finds the hole by contact: true positions, not odometry.
+            if math.hypot(gx - px, gy - py) <= self.grasp_reach:
+                if held is not None and world.release(rid):
+                    self._events.append(f"{rid} released the object")
+                if world.grasp(rid, g):
+                    held = g
+                    self._on_grasp(cmd, (gx, gy))
+                    self._events.append(f"{rid} grasped the object at position {g}")
+
+        if cmd.velocity is not None and held is not None:
+            vx, vy = cmd.velocity
+            v = math.hypot(vx, vy)
+            if v > self.speed_handling:
+                vx, vy = vx * self.speed_handling / v, vy * self.speed_handling / v
+            self._drive(vx, vy)
+        elif cmd.path and not self._arrived:
+            limit = self.speed_handling if held is not None else self.speed_alone
+            # A command without a speed means "as fast as allowed" (RobotCommand's default
+            # of 0 would otherwise leave the robot standing).
+            speed = min(cmd.speed, limit) if cmd.speed > 0.0 else limit
+            self._follow(cmd, speed)
+        else:
+            self._drive(0.0, 0.0)
+
+    def _on_grasp(self, cmd: RobotCommand, hole: Point) -> None:
+        """The stick slider is in: the path was the approach to the hole. Go straight to
+        its end if that is the hole (seating the hand), else stop: following the rest
+        would drag the truck about."""
+        if not cmd.path:
+            return
+        end = cmd.path[-1]
+        ox, oy = self._odom_position()
+        px, py = self._true_xy()
+        # The end in true terms: where the robot believes it is relative to it.
+        tx, ty = end[0] - ox + px, end[1] - oy + py
+        if math.hypot(tx - hole[0], ty - hole[1]) <= self.grasp_reach:
+            self._wp = len(cmd.path) - 1
+        else:
+            self._arrived = True
+
+    def _drive(self, vx: float, vy: float) -> None:
+        # Only touch pymunk when the command changes: a held velocity costs nothing.
+        if (vx, vy) != self._vel:
+            self._vel = (vx, vy)
+            self._base.control.velocity = (vx, vy)
+
+    def _true_xy(self) -> Point:
+        if self._stale:
+            x, y = self._base.body.position
+            self._pos = (x, y)
+            self._stale = False
+        return self._pos
+
+    def _follow(self, cmd: RobotCommand, speed: float) -> None:
+        path = cmd.path
+        px, py = self._true_xy()
+        ox = px + self._err[0]
+        oy = py + self._err[1]
+        last = len(path) - 1
+        while True:
+            wx, wy = path[self._wp]
+            dx, dy = wx - ox, wy - oy
+            d = math.hypot(dx, dy)
+            if self._wp < last and d <= self.tolerance:
+                self._wp += 1
+                continue
+            break
+        if self._wp == last:
+            if d <= self.tolerance and not self._reached:
+                self._reached = True
+                if cmd.done_at_end:
+                    self._done = True
+            v = min(speed, APPROACH_GAIN * d)
+        else:
+            v = speed
+        if d > 1e-9:
+            self._drive(v * dx / d, v * dy / d)
+        else:
+            self._drive(0.0, 0.0)
+
+    def after_step(self) -> None:
+        """Integrate odometry over the step just taken; take a shot if one is due."""
+        if self.drift > 0.0:
+            x, y = self._base.body.position
+            d = math.hypot(x - self._pos[0], y - self._pos[1])
+            if d > 0.0:
+                # Random walk: each step adds an error of std drift x distance travelled.
+                if len(self._normals) < 2:
+                    self._normals = self._odo_rng.standard_normal(_NORMALS_BLOCK).tolist()
+                s = self.drift * d
+                self._err[0] += s * self._normals.pop()
+                self._err[1] += s * self._normals.pop()
+            self._pos = (x, y)
+        else:
+            self._stale = True  # without drift, read the position only when it is needed
+        self._step += 1
+        if self._step in self._shot_steps:
+            self._shots.append(self.shoot())
+
+    # --- sensing ------------------------------------------------------------------------
+
+    def _odom_position(self) -> Point:
+        px, py = self._true_xy()
+        return (px + self._err[0], py + self._err[1])
+
+    def shoot(self) -> SensorShot:
+        """One exposure: aim the head, compute the visible region, find obstacles.
+
+        The sector is cast from the true position; what it finds is expressed in the
+        odometry frame, i.e. shifted by the current dead-reckoning error.
+        """
+        world = self.world
+        ox, oy = self._odom_position()
+        if self._target is not None:
+            tx, ty = self._target[0] - ox, self._target[1] - oy
+            if tx * tx + ty * ty > 1e-12:
+                self._heading = math.atan2(ty, tx)
+        px, py = self._true_xy()
+        truck = world.truck_ring()
+        boxes = list(world.box_rings().values())
+        occluders = [disc(r.body.position, self.radius)
+                     for rid, r in world.robots.items() if rid != self.robot_id]
+        occluders += [truck, *boxes, *world.wall_pieces]
+        vis = visible_region((px, py, self._heading), self.range, self.angle_deg,
+                             occluders, self.bounds)
+        err = (self._err[0], self._err[1])
+        # Only boxes and walls are detected: robots and the truck are known to the planner.
+        obstacles = boxes + list(world.wall_rings.values())
+        lengths, perimeters = visible_outline(vis, [*obstacles, truck])
+        need = np.minimum(self.detect_fraction * perimeters[:-1], MIN_VISIBLE_OUTLINE)
+        dets = detections(obstacles, lengths[:-1] >= need - 1e-12, self._sense_rng,
+                          self.position_noise, offset=err)
+        landmark: Pose | None = None
+        if self.landmark_correction and lengths[-1] >= LANDMARK_OUTLINE:
+            # Sec. VI-B: the landmark on the object gives its pose relative to the robot.
+            bx, by, bth = world.truck_pose()
+            nx, ny = (self._sense_rng.normal(0.0, self.position_noise, 2)
+                      if self.position_noise > 0.0 else (0.0, 0.0))
+            landmark = (bx + err[0] + float(nx), by + err[1] + float(ny), bth)
+        return SensorShot(apex=(ox, oy, self._heading), visible=rings_of(vis, err),
+                          detections=dets, landmark=landmark)
+
+    # --- for the simulation (not the planner) ----------------------------------------
+
+    def true_pose(self) -> Pose:
+        """Ground truth of the base, for the fleet's ground truth and for tests."""
+        px, py = self._true_xy()
+        return (px, py, self._angle)
+
+    @property
+    def odometry_error(self) -> Point:
+        return (self._err[0], self._err[1])
+
+    @property
+    def sensor_heading(self) -> float:
+        return self._heading
