@@ -1,9 +1,21 @@
-"""The trace: one JSON line per cycle, the single source of truth (see docs/trace.md)."""
+"""The trace: one JSON line per cycle, the single source of truth (see docs/trace.md).
+
+`TraceWriter` writes it as the run goes; `Trace` reads it back (from a file, or from the
+records of a run still in memory) and turns it into the task table of Fig. 13. Nothing
+here imports matplotlib: plotting lives in `cotransport.viz`.
+"""
 
 from __future__ import annotations
 
+import bisect
+import csv
+import io
 import json
+import math
 import os
+import secrets
+from collections.abc import Callable, Iterable, Mapping
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, TextIO
 
@@ -38,3 +50,360 @@ class TraceWriter:
             os.fsync(self._fh.fileno())
             self._fh.close()
             self._fh = None
+
+
+# --- reading -----------------------------------------------------------------------------
+
+#: File name of the trace inside a run directory.
+TRACE_NAME = "trace.jsonl"
+
+#: Fig. 13's letters for the built-in tasks; plugin tasks get their name's first letter.
+TASK_LETTERS: dict[str, str] = {"search": "S", "displace": "D", "handle": "H"}
+
+#: Fig. 13's names for the object-motion statuses ("Stop1", "Stop2" in its legend).
+STATUS_LABELS: dict[str, str] = {
+    "move": "move",
+    "stop_unsearched": "stop1 (unsearched area)",
+    "stop_waiting": "stop2 (waiting for a robot)",
+    "stop_displacing": "stop (displacing on the path)",
+    "reached": "reached",
+}
+
+
+class TraceError(ValueError):
+    """A trace file that cannot be read: missing, no header, or corrupt before its end."""
+
+
+def task_letter(task: str | None) -> str:
+    """Fig. 13's letter for a task ("S", "D", "H"); a plugin task's first letter, upper case."""
+    if not task:
+        return ""
+    return TASK_LETTERS.get(task, task[:1].upper())
+
+
+def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
+    """Write `data` to `path` through a temp file in the same directory and `os.replace`,
+    so a reader (or a crash) never sees a half-written file."""
+    path = Path(path)
+    path.parent.mkdir(parents=True, exist_ok=True)
+    tmp = temp_path_for(path)
+    try:
+        with tmp.open("xb") as fh:
+            fh.write(data)
+        os.replace(tmp, path)
+    except BaseException:
+        tmp.unlink(missing_ok=True)
+        raise
+    return path
+
+
+def temp_path_for(path: Path) -> Path:
+    """A fresh hidden name next to `path`, keeping its extension (writers pick the format
+    by it). Not `mkstemp`: that makes the file 0600, and outputs should honour the umask."""
+    return path.with_name(f".{path.stem}.{os.getpid()}.{secrets.token_hex(4)}.tmp{path.suffix}")
+
+
+def atomic_write_text(path: str | os.PathLike[str], text: str) -> Path:
+    """`atomic_write_bytes` for UTF-8 text."""
+    return atomic_write_bytes(path, text.encode("utf-8"))
+
+
+def _unwrap(value: Any) -> Any:
+    # configs/paper.yaml spells each parameter {value, unit, source, reason}; a resolved
+    # header holds bare values, but accept either so hand-made headers work too.
+    if isinstance(value, Mapping) and "value" in value:
+        return value["value"]
+    return value
+
+
+@dataclass
+class Trace:
+    """A run as recorded: the header, one dict per cycle, and the end line (if any).
+
+    `end` is None for a run that crashed (or is still running); `warnings` notes what the
+    reader tolerated, e.g. a torn last line. Records are the dicts of docs/trace.md, as is.
+    """
+
+    header: dict[str, Any]
+    records: list[dict[str, Any]]
+    end: dict[str, Any] | None = None
+    warnings: list[str] = field(default_factory=list)
+    path: Path | None = None
+
+    # --- construction --------------------------------------------------------------------
+
+    @classmethod
+    def load(cls, path: str | os.PathLike[str]) -> Trace:
+        """Read a `trace.jsonl` (or a run directory holding one).
+
+        A torn final line (the process died inside a write) is skipped with a warning; a
+        corrupt line anywhere else, or a missing header, raises `TraceError`.
+        """
+        path = Path(path)
+        if path.is_dir():
+            path = path / TRACE_NAME
+        try:
+            text = path.read_text(encoding="utf-8")
+        except FileNotFoundError:
+            raise TraceError(f"{path}: no such trace file") from None
+        except UnicodeDecodeError as exc:
+            raise TraceError(f"{path}: not a UTF-8 text file ({exc.reason})") from None
+        lines = [(n, line) for n, line in enumerate(text.splitlines(), 1) if line.strip()]
+        warnings: list[str] = []
+        objs: list[dict[str, Any]] = []
+        for k, (n, line) in enumerate(lines):
+            try:
+                obj = json.loads(line)
+            except json.JSONDecodeError as exc:
+                if k == len(lines) - 1:
+                    warnings.append(f"{path}:{n}: torn last line skipped ({exc.msg})")
+                    break
+                raise TraceError(f"{path}:{n}: corrupt line before the end ({exc.msg})") from None
+            if not isinstance(obj, dict):
+                raise TraceError(f"{path}:{n}: expected a JSON object, got {type(obj).__name__}")
+            objs.append(obj)
+        if not objs or "header" not in objs[0]:
+            raise TraceError(f"{path}: no header line (is this a cotransport trace?)")
+        header = objs[0]["header"]
+        records: list[dict[str, Any]] = []
+        end: dict[str, Any] | None = None
+        for obj in objs[1:]:
+            if end is not None:
+                warnings.append(f"{path}: lines after the end line ignored")
+                break
+            if "end" in obj and "cycle" not in obj:
+                end = obj["end"]
+            elif "cycle" in obj:
+                records.append(obj)
+            else:
+                warnings.append(f"{path}: a line that is neither a cycle nor the end skipped")
+        if end is None:
+            warnings.append(f"{path}: no end line: the run was interrupted or crashed")
+        return cls(header, records, end, warnings, path)
+
+    @classmethod
+    def from_records(cls, header: dict[str, Any], records: Iterable[dict[str, Any]],
+                     end: dict[str, Any] | None = None) -> Trace:
+        """A trace from a run held in memory (the simulation builds `result.trace` so)."""
+        return cls(dict(header), list(records), end)
+
+    # --- what the header says ------------------------------------------------------------
+
+    @property
+    def complete(self) -> bool:
+        """True when the run wrote its end line."""
+        return self.end is not None
+
+    @property
+    def scenario(self) -> dict[str, Any]:
+        return self.header.get("scenario", {})
+
+    @property
+    def params(self) -> dict[str, Any]:
+        """The flat parameter table (header `params`, falling back to the scenario's)."""
+        merged = {k: _unwrap(v) for k, v in self.scenario.get("params", {}).items()}
+        merged.update({k: _unwrap(v) for k, v in self.header.get("params", {}).items()})
+        return merged
+
+    def param(self, key: str, default: Any = None) -> Any:
+        return self.params.get(key, default)
+
+    @property
+    def cycle_s(self) -> float:
+        """The cycle length; from the records' spacing when the header does not say."""
+        value = self.param("cycle_s")
+        if value is not None:
+            return float(value)
+        ts = self.times()
+        return float(ts[1] - ts[0]) if len(ts) > 1 and ts[1] > ts[0] else 3.0
+
+    @property
+    def goal(self) -> tuple[float, float] | None:
+        goal = self.scenario.get("object", {}).get("goal")
+        return (float(goal[0]), float(goal[1])) if goal else None
+
+    def robot_ids(self) -> list[str]:
+        """Robot ids in the scenario's order (then any that only the records name)."""
+        ids = [str(r["id"]) for r in self.scenario.get("robots", [])]
+        for rec in self.records[:1]:
+            ids += [str(r["id"]) for r in rec.get("robots", []) if str(r["id"]) not in ids]
+        return ids
+
+    def task_names(self) -> list[str]:
+        """Tasks in the scenario's order, then any others that generated instances."""
+        names = [str(t) for t in self.scenario.get("tasks", [])]
+        for rec in self.records:
+            for inst in rec.get("instances", []):
+                if inst["task"] not in names:
+                    names.append(inst["task"])
+            for rob in rec.get("robots", []):
+                if rob.get("task") and rob["task"] not in names:
+                    names.append(rob["task"])
+        return names
+
+    # --- time ----------------------------------------------------------------------------
+
+    def times(self) -> list[float]:
+        """Start time of every cycle, in order."""
+        return [float(r["t"]) for r in self.records]
+
+    def index_at(self, t: float) -> int:
+        """Index of the last record that starts at or before `t` (the first if none)."""
+        if not self.records:
+            raise LookupError("the trace has no cycle records")
+        # A tolerance, so that at(48) finds the cycle stamped 47.999999 too.
+        k = bisect.bisect_right(self.times(), float(t) + 1e-6) - 1
+        return max(0, k)
+
+    def at(self, t: float) -> dict[str, Any]:
+        """The record in force at time `t`: the last one starting at or before it."""
+        return self.records[self.index_at(t)]
+
+    # --- the Fig. 13 table -----------------------------------------------------------------
+
+    def instance_tasks(self) -> dict[str, str]:
+        """Instance id -> task, over the whole run.
+
+        A robot bound to an indefinite instance (displacing) points at an instance that
+        may have been generated cycles ago, so one cycle's list is not enough to look it up.
+        """
+        return {str(i["id"]): str(i["task"])
+                for rec in self.records for i in rec.get("instances", [])}
+
+    def roles(self, index: int, lookup: Mapping[str, str] | None = None) -> dict[str, str]:
+        """Each robot's role in record `index`, Fig. 13's way: "S", "H", "S+H", "D" ...
+
+        The sensing task's letter, then the acting task's if it is another instance; "h"
+        when the robot is assigned handling while apart from the object (not grasping);
+        "-" when it has nothing.
+        """
+        rec = self.records[index]
+        if lookup is None:
+            lookup = self.instance_tasks()
+        roles: dict[str, str] = {}
+        for rob in rec.get("robots", []):
+            sense, act = rob.get("sense"), rob.get("act")
+            parts: list[str] = []
+            if sense is not None:
+                parts.append(task_letter(lookup.get(str(sense), "?")))
+            if act is not None and act != sense:
+                task = rob.get("task") or lookup.get(str(act), "?")
+                letter = task_letter(task)
+                if task == "handle" and rob.get("grasping") is None:
+                    letter = letter.lower()
+                parts.append(letter)
+            roles[str(rob["id"])] = "+".join(parts) or "-"
+        return roles
+
+    def table(self) -> list[dict[str, Any]]:
+        """Fig. 13, one dict per cycle.
+
+        Keys: `cycle`, `time`; per task `<task>` (instances generated this cycle) and
+        `<task>_required` (those of them that "should be done at least", Fig. 13's "O");
+        `role_<robot>` (see `roles`); `status` (the object's); `events` ("; "-joined).
+        """
+        tasks = self.task_names()
+        robots = self.robot_ids()
+        rows: list[dict[str, Any]] = []
+        lookup = self.instance_tasks()
+        for k, rec in enumerate(self.records):
+            row: dict[str, Any] = {"cycle": int(rec["cycle"]), "time": float(rec["t"])}
+            for task in tasks:
+                mine = [i for i in rec.get("instances", []) if i["task"] == task]
+                row[task] = len(mine)
+                row[f"{task}_required"] = sum(1 for i in mine if i.get("required"))
+            roles = self.roles(k, lookup)
+            for rid in robots:
+                row[f"role_{rid}"] = roles.get(rid, "")
+            row["status"] = rec.get("object", {}).get("status", "")
+            row["events"] = "; ".join(rec.get("events", []))
+            rows.append(row)
+        return rows
+
+    def table_csv(self) -> str:
+        """The table as CSV text (the keys of `table` as the header row)."""
+        rows = self.table()
+        buf = io.StringIO()
+        writer = csv.DictWriter(buf, fieldnames=self._columns(), lineterminator="\n")
+        writer.writeheader()
+        writer.writerows(rows)
+        return buf.getvalue()
+
+    def table_markdown(self, limit: int | None = None) -> str:
+        """The table as a Markdown page laid out like Fig. 13, with its legend.
+
+        `limit` keeps only the first `limit` cycles (for a quick look in a notebook).
+        """
+        tasks, robots = self.task_names(), self.robot_ids()
+        heads = ["t [s]"]
+        for task in tasks:
+            heads += [task_letter(task), f"{task_letter(task)} (O)"]
+        heads += [*robots, "object", "events"]
+        name = self.scenario.get("name", "run")
+        lines = [f"# Generated task instances and assigned roles: {name}", "",
+                 "| " + " | ".join(heads) + " |",
+                 "|" + "|".join(["---:"] * (1 + 2 * len(tasks)) + [":---:"] * len(robots)
+                                + [":---", ":---"]) + "|"]
+        rows = self.table()
+        for row in rows[:limit]:
+            cells = [f"{row['time']:g}"]
+            for task in tasks:
+                cells += [str(row[task]), str(row[f"{task}_required"])]
+            cells += [row[f"role_{rid}"] for rid in robots]
+            cells += [row["status"], row["events"].replace("|", "\\|")]
+            lines.append("| " + " | ".join(cells) + " |")
+        if limit is not None and len(rows) > limit:
+            lines += ["", f"*... {len(rows) - limit} more cycles.*"]
+        if self.end is None:
+            lines += ["", "*The trace has no end line: the run was interrupted or crashed.*"]
+        else:
+            lines += ["", f"End: {self.end.get('status', '?')} at {self.end.get('time_s', '?')} s"
+                      f" ({self.end.get('reason', '')})."]
+        letters = ", ".join(f"{task_letter(t)}: {t}" for t in tasks)
+        statuses = ", ".join(f"{k}: {v}" for k, v in STATUS_LABELS.items())
+        lines += ["", f"Legend. Instances per task ({letters}); (O): of them, the ones that "
+                  "should be done at least (required). Roles: sensing task, then acting "
+                  "task, joined by +; h: assigned handling while apart from the object "
+                  f"(not grasping); -: nothing assigned. Object status: {statuses}.", ""]
+        return "\n".join(lines)
+
+    def _columns(self) -> list[str]:
+        cols = ["cycle", "time"]
+        for task in self.task_names():
+            cols += [task, f"{task}_required"]
+        cols += [f"role_{rid}" for rid in self.robot_ids()]
+        return [*cols, "status", "events"]
+
+    def write_table(self, out_dir: str | os.PathLike[str]) -> list[Path]:
+        """Write `tasks.csv` and `tasks.md` into `out_dir` (atomically); return their paths."""
+        out = Path(out_dir)
+        return [atomic_write_text(out / "tasks.csv", self.table_csv()),
+                atomic_write_text(out / "tasks.md", self.table_markdown())]
+
+    # --- small derived series --------------------------------------------------------------
+
+    def object_path(self, upto: int | None = None) -> list[tuple[float, float]]:
+        """The object's estimated positions, cycle by cycle, up to record `upto` included."""
+        recs = self.records if upto is None else self.records[: upto + 1]
+        return [(float(r["object"]["pose"][0]), float(r["object"]["pose"][1])) for r in recs]
+
+    def goal_distance(self, index: int) -> float | None:
+        """Distance from the object's estimated position to the goal in record `index`."""
+        goal = self.goal
+        if goal is None:
+            return None
+        x, y = self.records[index]["object"]["pose"][:2]
+        return math.hypot(goal[0] - x, goal[1] - y)
+
+    def first_index(self, predicate: Callable[[dict[str, Any]], bool]) -> int | None:
+        """Index of the first record for which `predicate(record)` is true, or None."""
+        return next((k for k, r in enumerate(self.records) if predicate(r)), None)
+
+    def __len__(self) -> int:
+        return len(self.records)
+
+    def __repr__(self) -> str:
+        name = self.scenario.get("name", "?")
+        state = self.end.get("status", "?") if self.end else "no end line"
+        return f"<Trace {name!r}: {len(self.records)} cycles, {state}>"
+

@@ -1,0 +1,68 @@
+"""Pictures of a run, drawn from its trace alone.
+
+    from cotransport import viz
+    viz.snapshots(trace)          # Figs. 6-8: the workspace at six times
+    viz.instances(trace)          # Fig. 9: generated instances per task and cycle
+    viz.roles(trace)              # Fig. 13 (right): each robot's assignments over time
+    viz.animate(trace)            # one frame per cycle
+    viz.write_figures(trace, out_dir)      # snapshots/instances/roles.png, tasks.csv/.md
+    viz.write_animation(trace, "run.gif")  # or .mp4 with ffmpeg
+    viz.render_run("out/")        # all of it from out/trace.jsonl (`cotransport render`)
+
+Importing this package does not import matplotlib; the drawing modules are loaded the
+first time one of their functions is asked for.
+"""
+
+from __future__ import annotations
+
+import os
+from collections.abc import Sequence
+from importlib import import_module
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from cotransport.viz.video import AnimationTargetError, check_animation_target, find_ffmpeg
+
+if TYPE_CHECKING:
+    from cotransport.viz.animation import animate, write_animation
+    from cotransport.viz.figures import instances, roles, save_figure, snapshots, write_figures
+
+# Lazy attributes (PEP 562): name -> module that defines it.
+_LAZY = {
+    "snapshots": "figures", "instances": "figures", "roles": "figures",
+    "write_figures": "figures", "save_figure": "figures",
+    "animate": "animation", "write_animation": "animation",
+}
+
+__all__ = ["AnimationTargetError", "animate", "check_animation_target", "find_ffmpeg",
+           "instances", "render_run", "roles", "save_figure", "snapshots", "write_animation",
+           "write_figures"]
+
+
+def __getattr__(name: str) -> Any:
+    if name in _LAZY:
+        return getattr(import_module(f"cotransport.viz.{_LAZY[name]}"), name)
+    raise AttributeError(f"module {__name__!r} has no attribute {name!r}")
+
+
+def render_run(run_dir: str | os.PathLike[str], times: Sequence[float] | None = None,
+               animate: str | os.PathLike[str] | None = None) -> list[Path]:
+    """Draw everything for a run directory from its `trace.jsonl`; return the files written.
+
+    Works on an interrupted run (no end line) too. `times` picks the snapshot panels;
+    `animate` is a .gif/.mp4 path (relative to the working directory) to write as well.
+    """
+    from cotransport.trace import Trace
+    from cotransport.viz.figures import write_figures
+
+    if animate is not None:
+        check_animation_target(animate)  # before drawing anything: fail fast
+    run_dir = Path(run_dir)
+    trace = Trace.load(run_dir)
+    out_dir = run_dir if run_dir.is_dir() else run_dir.parent
+    paths = write_figures(trace, out_dir, times)
+    if animate is not None:
+        from cotransport.viz.animation import write_animation
+
+        paths.append(write_animation(trace, animate))
+    return paths

@@ -1,0 +1,272 @@
+"""The run's pictures: snapshots (Figs. 6-8), instances (Fig. 9), roles (Fig. 13, right).
+
+Every function takes a `Trace` and returns a `matplotlib.figure.Figure` built without
+pyplot: nothing is registered with a GUI, so the CLI can draw headless and a notebook
+shows the figure as its result. `write_figures` saves them (Agg) with the Fig. 13 table.
+"""
+
+from __future__ import annotations
+
+import io
+import os
+from collections.abc import Sequence
+from pathlib import Path
+from typing import Any
+
+from matplotlib.backends.backend_agg import FigureCanvasAgg
+from matplotlib.figure import Figure
+from matplotlib.legend_handler import HandlerTuple
+from matplotlib.patches import Patch
+
+from cotransport.trace import Trace, atomic_write_bytes
+from cotransport.viz import style
+from cotransport.viz.scene import SceneStyle, draw_scene, legend_handles, robot_tasks
+
+DPI = 130
+
+
+def _require_records(trace: Trace) -> None:
+    if not trace.records:
+        raise ValueError("the trace has no cycle records: nothing to draw")
+
+
+def default_indices(trace: Trace, n: int = 6) -> list[int]:
+    """Six records spread over the run: the first, the end, the first cycle with a
+    displacing assignment (if any), and the rest as far from those as possible."""
+    _require_records(trace)
+    last = len(trace.records) - 1
+    picks = {0, last}
+    first_displace = trace.first_index(
+        lambda r: any(rob.get("task") == "displace" for rob in r.get("robots", [])))
+    if first_displace is not None:
+        picks.add(first_displace)
+    while len(picks) < min(n, last + 1):
+        # Farthest-point sampling over cycle indices: the gaps get split evenly.
+        best = max((k for k in range(last + 1) if k not in picks),
+                   key=lambda k: min(abs(k - p) for p in picks))
+        picks.add(best)
+    return sorted(picks)
+
+
+def snapshot_indices(trace: Trace, times: Sequence[float] | None = None) -> list[int]:
+    """Record indices for the given times (see `Trace.at`), or the default six."""
+    if times is None:
+        return default_indices(trace)
+    _require_records(trace)
+    return [trace.index_at(t) for t in times]
+
+
+def snapshots(trace: Trace, times: Sequence[float] | None = None) -> Figure:
+    """Panels of the workspace at several times, like Figs. 6-8, with one shared legend.
+
+    `times` in seconds; each panel shows the record in force then. By default six panels
+    spread over the run, including the first displacing assignment and the end.
+    """
+    indices = snapshot_indices(trace, times)
+    st = SceneStyle(trace)
+    W, H = st.world
+    n = len(indices)
+    ncols = min(n, 3 if W >= H else 4)
+    nrows = -(-n // ncols)
+    panel_w = 4.4 if ncols >= 3 else 5.5
+    # Height from the workspace's aspect, plus room for titles and the legend.
+    height = nrows * (panel_w * H / W + 0.4) + 1.3
+    fig = Figure(figsize=(panel_w * ncols, height), dpi=DPI, layout="constrained")
+    axes = fig.subplots(nrows, ncols, squeeze=False, sharex=True, sharey=True)
+    letters = "abcdefghijklmnopqrstuvwxyz"
+    for k, ax in enumerate(axes.flat):
+        if k >= n:
+            ax.set_visible(False)
+            continue
+        draw_scene(ax, trace, indices[k], st)
+        ax.set_title(f"({letters[k % 26]}) " + ax.get_title(loc="left"), fontsize=9, loc="left")
+    for ax in axes[-1, :]:
+        ax.set_xlabel("x [m]", fontsize=8)
+    for ax in axes[:, 0]:
+        ax.set_ylabel("y [m]", fontsize=8)
+    fig.legend(handles=legend_handles(st), loc="outside lower center", ncol=4, fontsize=8,
+               frameon=False)
+    fig.suptitle(_figure_title(trace, "snapshots"), fontsize=11)
+    return fig
+
+
+def _figure_title(trace: Trace, what: str) -> str:
+    name = trace.scenario.get("name", "run")
+    seed = trace.header.get("seed", trace.scenario.get("seed", "?"))
+    if trace.end is not None:
+        state = f"{trace.end.get('status', '?')} at {trace.end.get('time_s', '?')} s"
+    else:
+        state = "interrupted (no end line)"
+    return f"{name} (seed {seed}): {what}; {state}"
+
+
+def _status_band(ax: Any, trace: Trace, cycle: float) -> list[Patch]:
+    """The object's motion status as a coloured band; returns legend handles."""
+    seen: list[str] = []
+    for start, stop, status in _runs([r["object"].get("status", "?") for r in trace.records],
+                                     trace.times(), cycle):
+        ax.broken_barh([(start, stop - start)], (0, 1), facecolors=style.status_colour(status),
+                       edgecolors="none")
+        if status not in seen:
+            seen.append(status)
+    ax.set_ylim(0, 1)
+    ax.set_yticks([0.5], ["object"], fontsize=8)
+    ax.tick_params(axis="y", length=0)
+    order = [s for s in style.STATUS_COLOURS if s in seen] + \
+        [s for s in seen if s not in style.STATUS_COLOURS]
+    return [Patch(fc=style.status_colour(s), label=f"object: {style.status_name(s)}")
+            for s in order]
+
+
+def _runs(values: Sequence[Any], times: Sequence[float], cycle: float
+          ) -> list[tuple[float, float, Any]]:
+    """Merge consecutive equal values into (start, stop, value) spans of time."""
+    spans: list[tuple[float, float, Any]] = []
+    for k, (v, t) in enumerate(zip(values, times, strict=True)):
+        stop = times[k + 1] if k + 1 < len(times) else t + cycle
+        if spans and spans[-1][2] == v and abs(spans[-1][1] - t) < 1e-6:
+            spans[-1] = (spans[-1][0], stop, v)
+        else:
+            spans.append((t, stop, v))
+    return spans
+
+
+def instances(trace: Trace) -> Figure:
+    """The number of generated instances per task and cycle over time (Fig. 9).
+
+    One row per task; the solid part of each bar counts the required instances (the ones
+    that "should be done at least", Fig. 13's O), the light part the optional ones. The
+    object's motion status runs beneath, to show the stop-search-move rhythm.
+    """
+    _require_records(trace)
+    tasks = trace.task_names()
+    colours = style.task_colours(tasks)
+    rows = trace.table()
+    times = trace.times()
+    cycle = trace.cycle_s
+    fig = Figure(figsize=(11, 1.55 * len(tasks) + 1.9), dpi=DPI, layout="constrained")
+    axes = fig.subplots(len(tasks) + 1, 1, sharex=True,
+                        gridspec_kw={"height_ratios": [1.0] * len(tasks) + [0.28]})
+    # Gaps between bars help to count a few cycles; over hundreds they only flicker.
+    width = cycle * (0.8 if len(times) <= 80 else 1.0)
+    lw = 0.5 if len(times) <= 80 else 0.0
+    for ax, task in zip(axes[:-1], tasks, strict=True):
+        req = [row[f"{task}_required"] for row in rows]
+        opt = [row[task] - row[f"{task}_required"] for row in rows]
+        colour = colours[task]
+        ax.bar(times, req, width=width, align="edge", color=colour, edgecolor=colour, lw=lw)
+        ax.bar(times, opt, width=width, align="edge", bottom=req, color=colour, alpha=0.3,
+               edgecolor=colour, lw=lw, hatch="//")
+        top = max((r + o for r, o in zip(req, opt, strict=True)), default=0)
+        ax.set_ylim(0, max(1, top) * 1.15 + 0.2)
+        ax.yaxis.get_major_locator().set_params(integer=True)
+        ax.set_ylabel("instances", fontsize=8)
+        ax.text(0.005, 0.93, style.task_label(task), transform=ax.transAxes, ha="left",
+                va="top", fontsize=9, fontweight="bold", color=colour)
+        ax.grid(axis="y", alpha=0.3)
+        ax.tick_params(labelsize=8)
+    # One swatch per task colour in each entry: "required" must not read as a fifth colour.
+    handles: list[Any] = [
+        tuple(Patch(fc=colours[t], ec=colours[t]) for t in tasks),
+        tuple(Patch(fc=colours[t], ec=colours[t], alpha=0.3, hatch="//") for t in tasks)]
+    labels = ["required (should be done at least, O)", "optional (look-ahead)"]
+    band = _status_band(axes[-1], trace, cycle)
+    handles += band
+    labels += [h.get_label() for h in band]
+    axes[-1].set_xlabel("time [s]", fontsize=9)
+    axes[-1].tick_params(labelsize=8)
+    axes[-1].set_xlim(times[0], times[-1] + cycle)
+    fig.legend(handles, labels, loc="outside lower center", ncol=4, fontsize=8, frameon=False,
+               handler_map={tuple: HandlerTuple(ndivide=None, pad=0.0)}, handlelength=3.0)
+    fig.suptitle(_figure_title(trace, "generated task instances per cycle"), fontsize=11)
+    return fig
+
+
+def roles(trace: Trace) -> Figure:
+    """Each robot's sensing and acting assignments over time, coloured by task, with the
+    object's status as a band beneath (the right half of Fig. 13).
+
+    A sensing+acting instance (displacing) fills both lanes; handling while apart from
+    the object (Fig. 13's "h") is drawn light and hatched.
+    """
+    _require_records(trace)
+    tasks = trace.task_names()
+    colours = style.task_colours(tasks)
+    robots = trace.robot_ids()
+    times = trace.times()
+    cycle = trace.cycle_s
+    lookup = trace.instance_tasks()
+    fig = Figure(figsize=(11, 0.62 * len(robots) + 2.4), dpi=DPI, layout="constrained")
+    ax, band = fig.subplots(2, 1, sharex=True,
+                            gridspec_kw={"height_ratios": [max(1.0, 0.6 * len(robots)), 0.22]})
+    yticks: list[float] = []
+    ylabels: list[str] = []
+    used: list[str] = []
+    apart_seen = False
+    for k, rid in enumerate(robots):
+        base = (len(robots) - 1 - k) * 2.6  # first robot on top
+        sense_lane: list[str | None] = []
+        act_lane: list[tuple[str, bool] | None] = []
+        for rec in trace.records:
+            rob = next((r for r in rec.get("robots", []) if str(r["id"]) == rid), None)
+            if rob is None:
+                sense_lane.append(None)
+                act_lane.append(None)
+                continue
+            sense, act = robot_tasks(rob, lookup)
+            sense_lane.append(sense)
+            apart = act == "handle" and rob.get("grasping") is None
+            act_lane.append((act, apart) if act else None)
+        for lane, y0, values in ((0, base + 1.25, sense_lane), (1, base, act_lane)):
+            for start, stop, value in _runs(values, times, cycle):
+                if value is None:
+                    continue
+                task, apart = value if lane == 1 else (value, False)
+                colour = colours.get(task, "#777777")
+                ax.broken_barh([(start, stop - start)], (y0, 1.0), facecolors=colour,
+                               edgecolors="white" if not apart else colour, linewidth=0.4,
+                               alpha=0.35 if apart else 1.0, hatch="///" if apart else None)
+                apart_seen |= apart
+                if task not in used:
+                    used.append(task)
+        yticks += [base + 1.75, base + 0.5]
+        ylabels += [f"{rid} sensing", f"{rid} acting"]
+        if k:
+            ax.axhline(base + 2.43, color="#BBBBBB", lw=0.6)
+    ax.set_yticks(yticks, ylabels, fontsize=8)
+    ax.set_ylim(-0.2, len(robots) * 2.6 - 0.15)
+    ax.tick_params(axis="y", length=0)
+    ax.tick_params(labelsize=8)
+    ax.grid(axis="x", alpha=0.3)
+    handles: list[Any] = [Patch(fc=colours[t], label=style.task_label(t))
+                          for t in tasks if t in used]
+    if apart_seen:
+        handles.append(Patch(fc=colours.get("handle", "#777777"), alpha=0.35, hatch="///",
+                             ec=colours.get("handle", "#777777"),
+                             label="handle, apart from the object (h)"))
+    handles += _status_band(band, trace, cycle)
+    band.set_xlabel("time [s]", fontsize=9)
+    band.tick_params(labelsize=8)
+    band.set_xlim(times[0], times[-1] + cycle)
+    fig.legend(handles=handles, loc="outside lower center", ncol=4, fontsize=8, frameon=False)
+    fig.suptitle(_figure_title(trace, "assignments of each robot"), fontsize=11)
+    return fig
+
+
+def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: float | None = None) -> Path:
+    """Save `fig` as PNG with the Agg canvas, atomically (temp file + os.replace)."""
+    FigureCanvasAgg(fig)  # Agg whatever the session's backend is: files need no display
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=dpi or fig.dpi)
+    return atomic_write_bytes(path, buf.getvalue())
+
+
+def write_figures(trace: Trace, out_dir: str | os.PathLike[str],
+                  times: Sequence[float] | None = None) -> list[Path]:
+    """Write snapshots.png, instances.png, roles.png, tasks.csv and tasks.md into `out_dir`."""
+    out = Path(out_dir)
+    out.mkdir(parents=True, exist_ok=True)
+    paths = [save_figure(snapshots(trace, times), out / "snapshots.png"),
+             save_figure(instances(trace), out / "instances.png"),
+             save_figure(roles(trace), out / "roles.png")]
+    return paths + trace.write_table(out)

@@ -1,0 +1,157 @@
+"""The pictures: every file is written, is a real image of a sensible size, and the
+animation targets are checked before anything is drawn."""
+
+from __future__ import annotations
+
+import sys
+from pathlib import Path
+
+import pytest
+from PIL import Image
+
+from cotransport import viz
+from cotransport.trace import Trace
+from cotransport.viz import video
+from cotransport.viz.figures import default_indices
+from cotransport.viz.style import FALLBACK_COLOURS, TASK_COLOURS, task_colours
+from tracegen import make_trace, write_trace
+
+pytest.importorskip("matplotlib")
+
+
+@pytest.fixture(scope="module")
+def trace() -> Trace:
+    return Trace.from_records(*make_trace())
+
+
+def _check_png(path: Path) -> tuple[int, int]:
+    with Image.open(path) as im:
+        im.verify()
+    with Image.open(path) as im:
+        assert im.format == "PNG"
+        w, h = im.size
+    assert w > 400 and h > 400, (path.name, w, h)
+    return w, h
+
+
+def test_write_figures(tmp_path: Path, trace: Trace) -> None:
+    paths = viz.write_figures(trace, tmp_path / "out")
+    names = [p.name for p in paths]
+    assert names == ["snapshots.png", "instances.png", "roles.png", "tasks.csv", "tasks.md"]
+    for p in paths[:3]:
+        _check_png(p)
+    # Atomic writes leave no temp files behind.
+    assert sorted(p.name for p in (tmp_path / "out").iterdir()) == sorted(names)
+
+
+def test_render_run_on_interrupted_torn_trace(tmp_path: Path) -> None:
+    run = tmp_path / "run"
+    write_trace(run, end=False, torn=True, n_cycles=12)
+    paths = viz.render_run(run, times=[0, 9, 21])
+    assert {p.name for p in paths} == {"snapshots.png", "instances.png", "roles.png",
+                                       "tasks.csv", "tasks.md"}
+    assert all(p.parent == run for p in paths)
+    _check_png(run / "snapshots.png")
+    assert "no end line" in (run / "tasks.md").read_text()
+
+
+def test_snapshot_panels(trace: Trace) -> None:
+    picks = default_indices(trace)
+    first_displace = next(k for k, r in enumerate(trace.records)
+                          if any(rob["task"] == "displace" for rob in r["robots"]))
+    assert len(picks) == 6 and picks[0] == 0 and picks[-1] == len(trace.records) - 1
+    assert first_displace in picks
+    fig = viz.snapshots(trace, times=[0, 48, 90])
+    panels = [ax for ax in fig.axes if ax.get_visible()]
+    assert len(panels) == 3
+    assert panels[1].get_title(loc="left").startswith("(b) t = 48 s")
+    for ax in panels:
+        assert ax.get_aspect() == 1.0  # equal axis scale
+    assert fig.legends and len(fig.legends[0].get_texts()) >= 10
+    short = Trace.from_records(trace.header, trace.records[:3], None)
+    assert default_indices(short) == [0, 1, 2]
+
+
+def test_instances_and_roles_figures(trace: Trace) -> None:
+    fig = viz.instances(trace)
+    assert len(fig.axes) == len(trace.task_names()) + 1  # a row per task + the status band
+    fig = viz.roles(trace)
+    labels = [t.get_text() for t in fig.axes[0].get_yticklabels()]
+    assert labels[:2] == ["r1 sensing", "r1 acting"] and len(labels) == 8
+
+
+def test_plugin_task_gets_a_fallback_colour(tmp_path: Path) -> None:
+    trace = Trace.from_records(*make_trace(n_cycles=10, extra_task="inspect"))
+    colours = task_colours(trace.task_names())
+    assert colours["search"] == TASK_COLOURS["search"]
+    assert colours["inspect"] == FALLBACK_COLOURS[0]
+    fig = viz.instances(trace)
+    assert len(fig.axes) == 5
+    viz.save_figure(fig, tmp_path / "i.png")
+    _check_png(tmp_path / "i.png")
+
+
+def test_nothing_to_draw() -> None:
+    header = make_trace(n_cycles=2)[0]
+    with pytest.raises(ValueError, match="no cycle records"):
+        viz.snapshots(Trace.from_records(header, []))
+
+
+def test_gif(tmp_path: Path) -> None:
+    trace = Trace.from_records(*make_trace(n_cycles=5))
+    anim = viz.animate(trace, fps=5, step=2, dpi=30)
+    assert list(anim.new_frame_seq()) == [0, 2, 4]
+    assert "<img" in anim.to_jshtml()  # what a notebook shows
+    path = viz.write_animation(trace, tmp_path / "run.gif", fps=5, dpi=50)
+    with Image.open(path) as im:
+        assert im.format == "GIF" and im.n_frames == 5
+        assert im.size[0] > 200
+    assert [p.name for p in tmp_path.iterdir()] == ["run.gif"]
+
+
+def _no_ffmpeg(monkeypatch: pytest.MonkeyPatch) -> None:
+    monkeypatch.setattr(video.shutil, "which", lambda name: None)
+    monkeypatch.setitem(sys.modules, "imageio_ffmpeg", None)  # import now fails
+
+
+def test_mp4_refused_without_ffmpeg(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) -> None:
+    _no_ffmpeg(monkeypatch)
+    assert viz.find_ffmpeg() is None
+    with pytest.raises(viz.AnimationTargetError) as info:
+        viz.check_animation_target(tmp_path / "run.mp4")
+    message = str(info.value)
+    assert "\n" not in message and 'pip install "cotransport[video]"' in message
+    assert "ffmpeg" in message and isinstance(info.value, ValueError)
+    trace = Trace.from_records(*make_trace(n_cycles=2))
+    with pytest.raises(viz.AnimationTargetError):
+        viz.write_animation(trace, tmp_path / "run.mp4")
+    with pytest.raises(viz.AnimationTargetError):  # render_run checks before drawing
+        viz.render_run(write_trace(tmp_path / "run", n_cycles=2), animate=tmp_path / "a.mp4")
+    assert not (tmp_path / "run" / "snapshots.png").exists()
+    assert not list(tmp_path.glob("*.mp4"))
+
+
+def test_imageio_ffmpeg_is_used_when_present(monkeypatch: pytest.MonkeyPatch) -> None:
+    class FakeImageioFfmpeg:
+        @staticmethod
+        def get_ffmpeg_exe() -> str:
+            return "/opt/fake/ffmpeg"
+
+    monkeypatch.setattr(video.shutil, "which", lambda name: None)
+    monkeypatch.setitem(sys.modules, "imageio_ffmpeg", FakeImageioFfmpeg)
+    assert viz.find_ffmpeg() == "/opt/fake/ffmpeg"
+    assert viz.check_animation_target("out/run.mp4") == Path("out/run.mp4")
+
+
+def test_unknown_extension_refused(tmp_path: Path) -> None:
+    for name in ("run.avi", "run", "."):
+        with pytest.raises(viz.AnimationTargetError, match=r"\.gif or \.mp4"):
+            viz.check_animation_target(tmp_path / name)
+    assert viz.check_animation_target(tmp_path / "RUN.GIF") == tmp_path / "RUN.GIF"
+
+
+@pytest.mark.skipif(video.find_ffmpeg() is None, reason="no ffmpeg here")
+def test_mp4(tmp_path: Path) -> None:
+    trace = Trace.from_records(*make_trace(n_cycles=4))
+    path = viz.write_animation(trace, tmp_path / "run.mp4", fps=4, dpi=50)
+    assert path.stat().st_size > 1000
