@@ -57,25 +57,24 @@ def occlusion_matrix(
     """Boolean (n_targets x n_robots): whether the robot's straight way to the target is
     occluded, by the rule in the module docstring (Table I(f): alpha "with occlusion").
 
-    Vectorised: one STRtree `dwithin` query over all shortened segments, then the
-    per-pair exclusions (occluder containing the target or the robot) are removed.
+    "Within `robot_radius - graze` of an occluder" is tested as "intersects the occluder
+    grown by that much" (`buffer`, 8 segments a quarter circle: its arcs fall at most
+    0.5 % short, under 1 mm here). Vectorised: most pairs are tested in one call against the
+    prepared union of the grown occluders; the few pairs that have an exclusion (the
+    target or the robot inside an occluder) go through an STRtree query and are filtered.
     """
     robot_xy = np.asarray(robot_xy, dtype=float).reshape(-1, 2)
     target_xy = np.asarray(target_xy, dtype=float).reshape(-1, 2)
     n_t, n_r = len(target_xy), len(robot_xy)
     occluded = np.zeros((n_t, n_r), dtype=bool)
-    occ = [g for g in occluders if g is not None and not g.is_empty]
-    if n_t == 0 or n_r == 0 or not occ:
+    occ = np.asarray([g for g in occluders if g is not None and not g.is_empty], dtype=object)
+    if n_t == 0 or n_r == 0 or len(occ) == 0:
         return occluded
-    occ_arr = np.asarray(occ, dtype=object)
-    m = len(occ_arr)
-    tree = shapely.STRtree(occ_arr)
+    m = len(occ)
 
     # Shortened segments p + r u .. q - r u, only for pairs farther apart than 2 radii.
-    p = robot_xy[None, :, :]  # (1, n_r, 2)
-    q = target_xy[:, None, :]  # (n_t, 1, 2)
-    delta = q - p
-    d = np.hypot(delta[..., 0], delta[..., 1])  # (n_t, n_r)
+    delta = target_xy[:, None, :] - robot_xy[None, :, :]
+    d = np.hypot(delta[..., 0], delta[..., 1])
     ti, rj = np.nonzero(d > 2.0 * robot_radius)
     if len(ti) == 0:
         return occluded
@@ -83,21 +82,29 @@ def occlusion_matrix(
     a = robot_xy[rj] + robot_radius * u
     b = target_xy[ti] - robot_radius * u
     segments = shapely.linestrings(np.stack([a, b], axis=1))
-    reach = max(0.0, robot_radius - graze)
-    seg_idx, occ_idx = tree.query(segments, predicate="dwithin", distance=reach)
-    if len(seg_idx) == 0:
-        return occluded
-    hit_t, hit_r = ti[seg_idx], rj[seg_idx]
+    grown = shapely.buffer(occ, max(0.0, robot_radius - graze), quad_segs=8)
 
     # Exclusions: the occluder holding the target, the occluder holding the robot.
-    t_in, t_occ = tree.query(shapely.points(target_xy), predicate="within")
-    r_in, r_occ = tree.query(shapely.points(robot_xy), predicate="within")
-    keep = np.ones(len(seg_idx), dtype=bool)
-    if len(t_in):
-        keep &= ~np.isin(hit_t * m + occ_idx, t_in * m + t_occ)
-    if len(r_in):
-        keep &= ~np.isin(hit_r * m + occ_idx, r_in * m + r_occ)
-    occluded[hit_t[keep], hit_r[keep]] = True
+    raw_tree = shapely.STRtree(occ)
+    t_in, t_occ = raw_tree.query(shapely.points(target_xy), predicate="within")
+    r_in, r_occ = raw_tree.query(shapely.points(robot_xy), predicate="within")
+    special = np.isin(ti, t_in) | np.isin(rj, r_in)
+
+    union = shapely.union_all(grown)
+    shapely.prepare(union)
+    hit = shapely.intersects(union, segments)
+    plain = np.flatnonzero(hit & ~special)
+    occluded[ti[plain], rj[plain]] = True
+    spec = np.flatnonzero(hit & special)
+    if len(spec):  # refine: which grown occluders does it hit, less the excluded ones
+        s_idx, o_idx = shapely.STRtree(grown).query(segments[spec])  # bounding boxes
+        seg = spec[s_idx]
+        keep = ~np.isin(ti[seg] * m + o_idx, t_in * m + t_occ)
+        keep &= ~np.isin(rj[seg] * m + o_idx, r_in * m + r_occ)
+        seg, o_idx = seg[keep], o_idx[keep]
+        shapely.prepare(grown)
+        hit2 = shapely.intersects(grown[o_idx], segments[seg])
+        occluded[ti[seg[hit2]], rj[seg[hit2]]] = True
     return occluded
 
 

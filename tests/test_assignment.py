@@ -1,0 +1,473 @@
+"""The priority-relaxed 0-1 program of Sec. III-C (eq. (1)) and its greedy fallback."""
+
+from __future__ import annotations
+
+import itertools
+import math
+from collections.abc import Mapping, Sequence
+from unittest import mock
+
+import numpy as np
+import pytest
+from hypothesis import given, settings
+from hypothesis import strategies as st
+from scipy.optimize import Bounds, LinearConstraint, OptimizeResult, milp
+
+from cotransport.geometry import rect_polygon
+from cotransport.planner import assignment as assignment_mod
+from cotransport.planner.assignment import Assignment, assign
+from cotransport.planner.belief import RobotState
+from cotransport.planner.instances import Ability, TaskInstance
+from cotransport.planner.weights import c_num, weight_matrix
+
+S, A, B = Ability.SENSE, Ability.ACT, Ability.BOTH
+PRIO = {"search": 1, "displace": 2, "handle": 3}
+
+
+def inst(iid: str, task: str, ability: Ability, required: bool = True,
+         priority: int | None = None, target: tuple[float, float] = (0.0, 0.0),
+         config: float = 1.0) -> TaskInstance:
+    return TaskInstance(iid, task, ability, PRIO.get(task, 1) if priority is None else priority,
+                        required, target, config)
+
+
+def check_feasible(res: Assignment, instances: Sequence[TaskInstance],
+                   robot_ids: Sequence[str], n_min: Mapping[str, int]) -> None:
+    """Capacity, sense+act on one robot, each instance once, kept N_min met."""
+    by_id = {i.id: i for i in instances}
+    sense: dict[str, str] = {}
+    act: dict[str, str] = {}
+    for iid, rid in res.robot_of.items():
+        assert rid in robot_ids
+        ab = by_id[iid].ability
+        if ab.senses:
+            assert rid not in sense, f"{rid} senses twice"
+            sense[rid] = iid
+        if ab.acts:
+            assert rid not in act, f"{rid} acts twice"
+            act[rid] = iid
+    assert sense == res.sense and act == res.act
+    for task, n in n_min.items():
+        if task in res.relaxed or n <= 0:
+            continue
+        got = sum(1 for iid in res.robot_of if by_id[iid].task == task and by_id[iid].required)
+        assert got >= n, f"{task}: {got} < {n}"
+
+
+def pi(res: Assignment, instances: Sequence[TaskInstance], robot_ids: Sequence[str],
+       w: np.ndarray) -> float:
+    row = {i.id: k for k, i in enumerate(instances)}
+    col = {r: k for k, r in enumerate(robot_ids)}
+    return float(sum(w[row[i], col[r]] for i, r in res.robot_of.items()))
+
+
+# --- unit tests ---------------------------------------------------------------------------
+
+def test_capacity_one_sensing_and_one_acting_per_robot() -> None:
+    insts = [inst("s1", "search", S, False), inst("s2", "search", S, False),
+             inst("a1", "handle", A, False), inst("a2", "handle", A, False)]
+    w = np.array([[5.0], [7.0], [3.0], [4.0]])
+    res = assign(insts, ["r"], w, {})
+    assert res.status == "optimal"
+    assert res.sense == {"r": "s2"} and res.act == {"r": "a2"}
+    assert res.objective == pytest.approx(11.0)
+
+
+def test_each_instance_goes_to_at_most_one_robot() -> None:
+    insts = [inst("s", "search", S, False)]
+    res = assign(insts, ["r1", "r2"], np.array([[5.0, 6.0]]), {})
+    assert res.robot_of == {"s": "r2"} and res.sense == {"r2": "s"}
+
+
+def test_sense_act_instance_takes_both_abilities_of_one_robot() -> None:
+    insts = [inst("d", "displace", B, False), inst("s", "search", S, False),
+             inst("h", "handle", A, False)]
+    res = assign(insts, ["r"], np.array([[5.0], [3.0], [3.0]]), {})
+    assert res.robot_of == {"s": "r", "h": "r"} and res.objective == pytest.approx(6.0)
+    res = assign(insts, ["r"], np.array([[7.0], [3.0], [3.0]]), {})
+    assert res.robot_of == {"d": "r"}
+    assert res.sense == {"r": "d"} and res.act == {"r": "d"}
+    assert res.objective == pytest.approx(7.0)  # counted once in PI
+
+
+def test_required_instance_is_assigned_despite_negative_weight() -> None:
+    insts = [inst("h", "handle", A), inst("x", "handle", A, required=False)]
+    res = assign(insts, ["r1", "r2"], np.array([[-100.0, -90.0], [-1.0, -2.0]]),
+                 {"handle": 1})
+    assert res.robot_of == {"h": "r2"} and res.objective == pytest.approx(-90.0)
+    assert res.relaxed == ()
+
+
+def test_relaxation_drops_handling_then_displacing_then_searching() -> None:
+    def problem(n_search: int) -> tuple[list[TaskInstance], dict[str, int]]:
+        insts = [inst(f"s{k}", "search", S) for k in range(n_search)]
+        insts += [inst("d0", "displace", B), inst("h0", "handle", A), inst("h1", "handle", A)]
+        return insts, {"search": n_search, "displace": 1, "handle": 2}
+
+    cases = [  # (robots, required search groups) -> relaxed, lowest priority first
+        (3, 1, ()),  # displace on one robot, search + handle, handle on the others
+        (2, 1, ("handle",)),  # 1 (displace) + max(1, 2) = 3 > 2; without handling: 2
+        (1, 1, ("handle", "displace")),
+        (1, 2, ("handle", "displace", "search")),
+    ]
+    for n_r, n_s, relaxed in cases:
+        insts, n_min = problem(n_s)
+        ids = [f"r{j}" for j in range(n_r)]
+        res = assign(insts, ids, np.full((len(insts), n_r), 10.0), n_min)
+        assert res.relaxed == relaxed, (n_r, n_s)
+        assert res.status == "optimal"
+        check_feasible(res, insts, ids, n_min)
+
+
+def test_relaxed_level_still_attracts_robots_by_weight() -> None:
+    # Handling cannot get its N_min = 2 from one robot, yet the robot holds (C_lack).
+    insts = [inst("h0", "handle", A), inst("h1", "handle", A)]
+    res = assign(insts, ["r"], np.array([[50.0], [60.0]]), {"handle": 2})
+    assert res.relaxed == ("handle",) and res.robot_of == {"h1": "r"}
+
+
+def test_task_without_instances_is_infeasible_until_relaxed() -> None:
+    insts = [inst("s", "search", S), inst("h", "handle", A)]
+    w = np.array([[10.0], [10.0]])
+    res = assign(insts, ["r"], w, {"search": 1, "handle": 1, "ghost": 1})
+    assert res.relaxed == ("ghost",)  # unknown level: below every other level
+    assert res.robot_of == {"s": "r", "h": "r"}
+    res = assign(insts, ["r"], w, {"search": 1, "handle": 1, "ghost": 1},
+                 priorities={"ghost": 2})
+    assert res.relaxed == ("handle", "ghost")
+    assert res.robot_of == {"s": "r", "h": "r"}  # relaxed, still worth taking
+
+
+def test_empty_problems() -> None:
+    res = assign([], ["r"], np.zeros((0, 1)), {"search": 1})
+    assert res.status == "empty" and res.relaxed == ("search",) and res.robot_of == {}
+    insts = [inst("s", "search", S)]
+    res = assign(insts, [], np.zeros((1, 0)), {"search": 1})
+    assert res.status == "empty" and res.relaxed == ("search",)
+    res = assign(insts, ["r"], np.array([[-5.0]]), {})
+    assert res.status == "optimal" and res.robot_of == {} and res.objective == 0.0
+
+
+def test_bad_input_is_refused() -> None:
+    insts = [inst("s", "search", S), inst("s", "search", S)]
+    with pytest.raises(ValueError):
+        assign(insts, ["r"], np.zeros((2, 1)), {})
+    with pytest.raises(ValueError):
+        assign([inst("a", "search", S, priority=1), inst("b", "search", S, priority=2)],
+               ["r"], np.zeros((2, 1)), {})
+
+
+# --- the worked example of docs/paper-reading.md, Sec. 3 --------------------------------
+
+GRASPS = [(0.3, 0.5), (-0.3, 0.5), (0.3, -0.5), (-0.3, -0.5)]
+
+
+def worked_example(n_robots: int, gray_group: bool) -> tuple[Assignment, list[TaskInstance]]:
+    """2 (or 4) free robots holding the object, one gray search group, two boxes."""
+    robots = [RobotState(f"r{j}", (*GRASPS[j], 0.0), grasping=j) for j in range(n_robots)]
+    insts: list[TaskInstance] = []
+    n_min = {"displace": 2, "handle": 2}
+    if gray_group:
+        insts.append(inst("s0", "search", S, True, target=(0.0, 1.6), config=8.0))
+        n_min["search"] = 1
+    # the look-ahead search (optional): cells about 3 cycles old
+    insts.append(inst("la0", "search", S, False, target=(-1.6, 0.0), config=3.0))
+    insts += [inst("d0", "displace", B, target=(2.0, 0.2)),
+              inst("d1", "displace", B, target=(2.6, -0.8))]
+    insts += [inst(f"h{g}", "handle", A, target=p) for g, p in enumerate(GRASPS)]
+    surp_lack = {"search": (1.0, 8.0), "displace": (1.0, 8.0), "handle": (4.0, 1.0)}
+    cn = {k: c_num(*surp_lack[k], n_robots, n_min.get(k, 0)) for k in surp_lack}
+    boxes = [rect_polygon((2.0, 0.2, 0.0), (0.6, 0.4)), rect_polygon((2.6, -0.8, 0.0), (0.6, 0.4))]
+    occluders = [rect_polygon((0.0, 0.0, 0.0), (1.2, 0.6)), *boxes]
+    w = weight_matrix(insts, robots, cn, occluders, C0=100.0, C1=1.0, alpha_occluded=10.0,
+                      robot_radius=0.2)
+    ids = [r.id for r in robots]
+    res = assign(insts, ids, w, n_min)
+    check_feasible(res, insts, ids, n_min)
+    assert res.status == "optimal"
+    return res, insts
+
+
+def test_worked_example_two_robots_one_searches_and_holds_other_displaces() -> None:
+    res, _ = worked_example(2, gray_group=True)
+    assert res.relaxed == ("handle", "displace")
+    searcher = next(r for r, i in res.sense.items() if i == "s0")
+    other = "r1" if searcher == "r0" else "r0"
+    assert res.act[searcher].startswith("h")  # it keeps holding the object
+    assert res.sense[other] == res.act[other] and res.act[other].startswith("d")
+
+
+def test_worked_example_without_gray_group_both_displace() -> None:
+    res, _ = worked_example(2, gray_group=False)
+    assert res.relaxed == ("handle",)
+    assert sorted(res.act.values()) == ["d0", "d1"]
+
+
+def test_worked_example_four_robots_two_displace_two_hold_and_search() -> None:
+    res, _ = worked_example(4, gray_group=True)
+    assert res.relaxed == ()
+    acts = sorted(res.act.values())
+    assert acts[:2] == ["d0", "d1"] and all(a.startswith("h") for a in acts[2:])
+    holders = [r for r, a in res.act.items() if a.startswith("h")]
+    assert "s0" in {res.sense.get(r) for r in holders}
+
+
+# --- fallback ----------------------------------------------------------------------------
+
+def fallback_problem() -> tuple[list[TaskInstance], list[str], np.ndarray, dict[str, int]]:
+    rng = np.random.default_rng(3)
+    insts = [inst(f"s{k}", "search", S, k < 2, config=5.0) for k in range(4)]
+    insts += [inst(f"d{k}", "displace", B) for k in range(2)]
+    insts += [inst(f"h{k}", "handle", A) for k in range(4)]
+    ids = [f"r{j}" for j in range(4)]
+    w = rng.uniform(-50, 500, (len(insts), len(ids)))
+    return insts, ids, w, {"search": 2, "displace": 2, "handle": 3}
+
+
+def test_fallback_on_solver_error(monkeypatch: pytest.MonkeyPatch) -> None:
+    insts, ids, w, n_min = fallback_problem()
+
+    def broken(*args: object, **kwargs: object) -> OptimizeResult:
+        raise RuntimeError("HiGHS exploded")
+
+    monkeypatch.setattr(assignment_mod, "milp", broken)
+    res = assign(insts, ids, w, n_min)
+    assert res.status.startswith("fallback: solver error") and "HiGHS exploded" in res.status
+    assert res.relaxed == ("handle",)  # 2 displacing + max(2 searching, 3 holding) > 4
+    check_feasible(res, insts, ids, n_min)
+    assert res.objective == pytest.approx(pi(res, insts, ids, w))
+
+
+def test_fallback_on_time_out_without_incumbent(monkeypatch: pytest.MonkeyPatch) -> None:
+    insts, ids, w, n_min = fallback_problem()
+    best = assign(insts, ids, w, n_min)
+    monkeypatch.setattr(assignment_mod, "milp", lambda *a, **k: OptimizeResult(
+        status=1, x=None, message="Time limit reached"))
+    res = assign(insts, ids, w, n_min)
+    assert res.status == "fallback: time limit reached; greedy"
+    assert res.relaxed == best.relaxed == ("handle",)
+    check_feasible(res, insts, ids, n_min)
+    assert best.status == "optimal" and res.objective <= best.objective + 1e-9
+
+
+def test_time_out_keeps_a_better_solver_incumbent(monkeypatch: pytest.MonkeyPatch) -> None:
+    insts = [inst("h0", "handle", A), inst("h1", "handle", A)]
+    ids = ["r0", "r1"]
+    w = np.array([[10.0, 9.0], [9.0, 1.0]])  # greedy by weight: 10 + 1; optimum 9 + 9
+    n_min = {"handle": 2}
+    best = assign(insts, ids, w, n_min)
+    real = assignment_mod.milp
+
+    def broken(*args: object, **kwargs: object) -> OptimizeResult:
+        raise RuntimeError("no solver")
+
+    monkeypatch.setattr(assignment_mod, "milp", broken)
+    greedy = assign(insts, ids, w, n_min)
+    assert greedy.objective < best.objective - 1e-6  # this problem fools the greedy
+
+    def timed_out(*args: object, **kwargs: object) -> OptimizeResult:
+        res = real(*args, **kwargs)  # the optimum, reported as a time-out's incumbent
+        return OptimizeResult(status=1, x=res.x, message="Time limit reached")
+
+    monkeypatch.setattr(assignment_mod, "milp", timed_out)
+    res = assign(insts, ids, w, n_min)
+    assert res.status == "fallback: time limit reached; solver incumbent"
+    assert res.objective == pytest.approx(best.objective)
+    check_feasible(res, insts, ids, n_min)
+
+
+def test_real_time_out_on_a_large_problem_falls_back() -> None:
+    rng = np.random.default_rng(11)
+    n_r = 64
+    insts = [inst(f"s{k}", "search", S, k < 30) for k in range(70)]
+    insts += [inst(f"d{k}", "displace", B) for k in range(16)]
+    insts += [inst(f"h{k}", "handle", A) for k in range(100)]
+    ids = [f"r{j}" for j in range(n_r)]
+    w = rng.uniform(-100, 800, (len(insts), n_r))
+    n_min = {"search": 30, "displace": 16, "handle": 2}
+    res = assign(insts, ids, w, n_min, time_limit=1e-4)
+    assert res.status.startswith("fallback: time limit reached")
+    check_feasible(res, insts, ids, n_min)
+
+
+# --- property: optimal and relaxed exactly as an exhaustive search says ------------------
+
+def exhaustive(abilities: Sequence[Ability], tasks: Sequence[str], required: Sequence[bool],
+               w: np.ndarray, n_min: Mapping[str, int], prio: Mapping[str, int]
+               ) -> tuple[float, set[str]]:
+    """Enumerate every assignment (instance -> robot or none) that respects capacity;
+    relax whole priority levels, largest P first, until some assignment meets the kept
+    N_min; return the best PI and the relaxed tasks."""
+    n_i, n_r = w.shape
+    feasible: list[tuple[float, dict[str, int]]] = []
+    for choice in itertools.product(range(-1, n_r), repeat=n_i):
+        sense = [0] * n_r
+        act = [0] * n_r
+        ok = True
+        for i, j in enumerate(choice):
+            if j < 0:
+                continue
+            sense[j] += abilities[i] in (S, B)
+            act[j] += abilities[i] in (A, B)
+            if sense[j] > 1 or act[j] > 1:
+                ok = False
+                break
+        if not ok:
+            continue
+        count: dict[str, int] = {}
+        value = 0.0
+        for i, j in enumerate(choice):
+            if j >= 0:
+                value += w[i, j]
+                if required[i]:
+                    count[tasks[i]] = count.get(tasks[i], 0) + 1
+        feasible.append((value, count))
+    constrained = {k: n for k, n in n_min.items() if n > 0}
+    levels = sorted({prio[k] for k in constrained}, reverse=True)  # lowest priority first
+    relaxed: set[str] = set()
+    for drop in range(len(levels) + 1):
+        relaxed = {k for k in constrained if prio[k] in levels[:drop]}
+        kept = {k: n for k, n in constrained.items() if k not in relaxed}
+        vals = [v for v, cnt in feasible if all(cnt.get(k, 0) >= n for k, n in kept.items())]
+        if vals:
+            return max(vals), relaxed
+    raise AssertionError("with every level relaxed the empty assignment is feasible")
+
+
+@st.composite
+def small_problems(draw: st.DrawFn) -> tuple:
+    n_r = draw(st.integers(1, 3))
+    n_i = draw(st.integers(1, 5))
+    task_names = ["t1", "t2", "t3", "t4"]
+    prio = {k: draw(st.integers(1, 3)) for k in task_names}
+    abilities = draw(st.lists(st.sampled_from([S, A, B]), min_size=n_i, max_size=n_i))
+    tasks = draw(st.lists(st.sampled_from(task_names[:3]), min_size=n_i, max_size=n_i))
+    required = draw(st.lists(st.booleans(), min_size=n_i, max_size=n_i))
+    ints = draw(st.booleans())  # integer weights make ties
+    elem = st.integers(-20, 20).map(float) if ints else st.floats(-100, 100, width=32)
+    w = np.array(draw(st.lists(elem, min_size=n_i * n_r, max_size=n_i * n_r)),
+                 dtype=float).reshape(n_i, n_r)
+    n_min = {k: draw(st.integers(0, 3)) for k in task_names if draw(st.booleans())}
+    return n_r, abilities, tasks, required, w, n_min, prio
+
+
+@settings(max_examples=300, deadline=None)
+@given(small_problems())
+def test_matches_exhaustive_search(problem: tuple) -> None:
+    n_r, abilities, tasks, required, w, n_min, prio = problem
+    insts = [TaskInstance(f"i{k}", tasks[k], abilities[k], prio[tasks[k]], required[k],
+                          (0.0, 0.0)) for k in range(len(tasks))]
+    ids = [f"r{j}" for j in range(n_r)]
+    best, relaxed = exhaustive(abilities, tasks, required, w, n_min, prio)
+    res = assign(insts, ids, w, n_min, priorities=prio)
+    assert res.status == "optimal"
+    assert set(res.relaxed) == relaxed
+    assert math.isclose(res.objective, best, rel_tol=1e-9, abs_tol=1e-6)
+    assert math.isclose(res.objective, pi(res, insts, ids, w), rel_tol=1e-12, abs_tol=1e-9)
+    check_feasible(res, insts, ids, n_min)
+
+
+@settings(max_examples=150, deadline=None)
+@given(small_problems())
+def test_greedy_fallback_is_feasible_for_the_same_relaxation(problem: tuple) -> None:
+    n_r, abilities, tasks, required, w, n_min, prio = problem
+    insts = [TaskInstance(f"i{k}", tasks[k], abilities[k], prio[tasks[k]], required[k],
+                          (0.0, 0.0)) for k in range(len(tasks))]
+    ids = [f"r{j}" for j in range(n_r)]
+    best = assign(insts, ids, w, n_min, priorities=prio)
+    with mock.patch.object(assignment_mod, "milp", side_effect=MemoryError("boom")):
+        res = assign(insts, ids, w, n_min, priorities=prio)
+    # (with no pair worth a variable the solver is not called: status "optimal")
+    assert res.status == "fallback: solver error: MemoryError: boom" or not res.robot_of
+    assert res.relaxed == best.relaxed
+    check_feasible(res, insts, ids, n_min)
+    assert res.objective <= best.objective + 1e-6  # HiGHS's absolute gap tolerance
+
+
+def literal_program(abilities: Sequence[Ability], tasks: Sequence[str],
+                    required: Sequence[bool], w: np.ndarray, n_min: Mapping[str, int],
+                    prio: Mapping[str, int]) -> tuple[float, set[str]]:
+    """The program as Sec. III-C writes it: separate S_ij and A_ij for every pair, S = A for
+    sense+act instances, PI over S of sensing and A of acting instances (sense+act once),
+    the solver itself asked whether each relaxation is feasible."""
+    n_i, n_r = w.shape
+    s_idx = np.arange(n_i * n_r).reshape(n_i, n_r)
+    a_idx = s_idx + n_i * n_r
+    n_v = 2 * n_i * n_r
+    c = np.zeros(n_v)
+    ub = np.zeros(n_v)
+    rows: list[tuple[np.ndarray, float, float]] = []
+    for i, ab in enumerate(abilities):
+        if ab.senses:
+            ub[s_idx[i]] = 1.0
+            c[s_idx[i]] = -w[i]
+        if ab.acts:
+            ub[a_idx[i]] = 1.0
+            if ab is not B:
+                c[a_idx[i]] = -w[i]
+        for j in range(n_r):
+            if ab is B:
+                row = np.zeros(n_v)
+                row[s_idx[i, j]], row[a_idx[i, j]] = 1.0, -1.0
+                rows.append((row, 0.0, 0.0))
+        row = np.zeros(n_v)
+        row[(s_idx if ab.senses else a_idx)[i]] = 1.0
+        rows.append((row, -np.inf, 1.0))
+    for j in range(n_r):
+        for idx in (s_idx, a_idx):
+            row = np.zeros(n_v)
+            row[idx[:, j]] = 1.0
+            rows.append((row, -np.inf, 1.0))
+    constrained = {k: n for k, n in n_min.items() if n > 0}
+    levels = sorted({prio[k] for k in constrained}, reverse=True)
+    for drop in range(len(levels) + 1):
+        relaxed = {k for k in constrained if prio[k] in levels[:drop]}
+        task_rows = []
+        for k, n in constrained.items():
+            if k in relaxed:
+                continue
+            row = np.zeros(n_v)
+            for i in range(n_i):
+                if tasks[i] == k and required[i]:
+                    row[(s_idx if abilities[i].senses else a_idx)[i]] = 1.0
+            task_rows.append((row, float(n), np.inf))
+        all_rows = rows + task_rows
+        res = milp(c, integrality=np.ones(n_v), bounds=Bounds(0.0, ub),
+                   constraints=LinearConstraint(np.array([r[0] for r in all_rows]),
+                                                [r[1] for r in all_rows],
+                                                [r[2] for r in all_rows]),
+                   options={"mip_rel_gap": 0.0})
+        if res.status == 0:
+            return -float(res.fun), relaxed
+        assert res.status == 2, res.message
+    raise AssertionError("with every level relaxed the empty assignment is feasible")
+
+
+@st.composite
+def medium_problems(draw: st.DrawFn) -> tuple:
+    n_r = draw(st.integers(2, 8))
+    n_i = draw(st.integers(2, 20))
+    prio = {f"t{k}": draw(st.integers(1, 4)) for k in range(5)}
+    abilities = draw(st.lists(st.sampled_from([S, A, B]), min_size=n_i, max_size=n_i))
+    tasks = draw(st.lists(st.sampled_from(list(prio)), min_size=n_i, max_size=n_i))
+    required = draw(st.lists(st.booleans(), min_size=n_i, max_size=n_i))
+    seed = draw(st.integers(0, 2**32 - 1))
+    w = np.random.default_rng(seed).uniform(-200, 800, (n_i, n_r)).round(1)
+    n_min = {k: draw(st.integers(0, 5)) for k in prio if draw(st.booleans())}
+    return n_r, abilities, tasks, required, w, n_min, prio
+
+
+@settings(max_examples=100, deadline=None)
+@given(medium_problems())
+def test_matches_the_literal_program_on_larger_problems(problem: tuple) -> None:
+    n_r, abilities, tasks, required, w, n_min, prio = problem
+    insts = [TaskInstance(f"i{k}", tasks[k], abilities[k], prio[tasks[k]], required[k],
+                          (0.0, 0.0)) for k in range(len(tasks))]
+    ids = [f"r{j}" for j in range(n_r)]
+    best, relaxed = literal_program(abilities, tasks, required, w, n_min, prio)
+    res = assign(insts, ids, w, n_min, priorities=prio)
+    assert res.status == "optimal"
+    assert set(res.relaxed) == relaxed
+    assert math.isclose(res.objective, best, rel_tol=1e-9, abs_tol=1e-6)
+    check_feasible(res, insts, ids, n_min)
+

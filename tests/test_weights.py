@@ -1,0 +1,152 @@
+"""w_ij of Sec. III-C: C_num, the distance term and the occlusion factor alpha (Table I(f))."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from shapely.geometry import LineString, box
+from shapely.geometry import Point as SPoint
+
+from cotransport.geometry import rect_polygon
+from cotransport.planner.belief import RobotState
+from cotransport.planner.instances import Ability, TaskInstance
+from cotransport.planner.weights import c_num, occlusion_matrix, weight_matrix
+
+R = 0.2
+KW = {"C0": 100.0, "C1": 1.0, "alpha_occluded": 10.0, "robot_radius": R}
+OBJECT = rect_polygon((0.0, 0.0, 0.0), (1.2, 0.6))
+GRASPS = [(0.3, 0.5), (-0.3, 0.5), (0.3, -0.5), (-0.3, -0.5)]
+
+
+def robot(rid: str, x: float, y: float) -> RobotState:
+    return RobotState(rid, (x, y, 0.0))
+
+
+def inst(iid: str, target: tuple[float, float], task: str = "handle",
+         ability: Ability = Ability.ACT, config: float = 1.0) -> TaskInstance:
+    return TaskInstance(iid, task, ability, 3, True, target, config)
+
+
+def test_c_num_switches_when_free_robots_exceed_n_min() -> None:
+    assert c_num(4.0, 1.0, n_free=3, n_min=2) == 4.0
+    assert c_num(4.0, 1.0, n_free=2, n_min=2) == 1.0  # "otherwise": not strictly more
+    assert c_num(1.0, 8.0, n_free=1, n_min=2) == 8.0
+
+
+def test_weight_value_and_nearer_robot_weighs_more() -> None:
+    w = weight_matrix([inst("h", (5.0, 0.0), config=2.0)],
+                      [robot("near", 4.0, 0.0), robot("far", 1.0, 0.0)],
+                      {"handle": 4.0}, [], **KW)
+    assert w.shape == (1, 2)
+    assert w[0, 0] == pytest.approx(100.0 * 4.0 * 2.0 - 1.0)
+    assert w[0, 1] == pytest.approx(800.0 - 4.0)
+    assert w[0, 0] > w[0, 1]
+
+
+def test_wall_between_robot_and_target_sets_alpha_10() -> None:
+    wall = box(2.0, -1.0, 2.2, 1.0)
+    insts = [inst("t", (4.0, 0.0))]
+    robots = [robot("behind", 0.0, 0.0), robot("beside", 4.0, 3.0)]
+    w = weight_matrix(insts, robots, {"handle": 1.0}, [wall], **KW)
+    assert w[0, 0] == pytest.approx(100.0 - 10.0 * 4.0)
+    assert w[0, 1] == pytest.approx(100.0 - 3.0)
+    free = weight_matrix(insts, robots, {"handle": 1.0}, [], **KW)
+    assert free[0, 0] == pytest.approx(100.0 - 4.0)
+
+
+def test_corridor_clipping_a_corner_by_more_than_the_graze_is_occluded() -> None:
+    # The segment passes 0.1 m from the wall's corner: the 0.2 m robot would hit it.
+    wall = box(1.9, -2.0, 2.1, -0.1)
+    occ = occlusion_matrix(np.array([[0.0, 0.0]]), np.array([[4.0, 0.0]]), [wall],
+                           robot_radius=R)
+    assert occ[0, 0]
+    far_wall = box(1.9, -2.0, 2.1, -0.25)  # 0.25 m clear: no contact
+    occ = occlusion_matrix(np.array([[0.0, 0.0]]), np.array([[4.0, 0.0]]), [far_wall],
+                           robot_radius=R)
+    assert not occ[0, 0]
+
+
+def test_robot_holding_the_object_is_not_occluded_by_it_for_its_own_grasp() -> None:
+    insts = [inst(f"h{g}", p) for g, p in enumerate(GRASPS)]
+    robots = [robot("at", *GRASPS[0]), robot("pressed", 0.31, 0.46)]
+    occ = occlusion_matrix(np.array([r.position for r in robots]),
+                           np.array([i.target for i in insts]), [OBJECT], robot_radius=R)
+    assert not occ[0, 0] and not occ[0, 1]  # its own grasp
+    assert not occ[1, 0] and not occ[1, 1]  # the neighbour on the same side: a graze
+    assert occ[2, 0] and occ[3, 0]  # the far side: straight through the object
+    w = weight_matrix(insts, robots, {"handle": 1.0}, [OBJECT], **KW)
+    assert w[0, 0] == pytest.approx(100.0)
+    assert w[0, 1] == pytest.approx(100.0 - math.hypot(0.01, 0.04))
+
+
+def test_approach_to_a_grasp_position_from_outside_is_free() -> None:
+    occ = occlusion_matrix(np.array([[0.3, 2.0], [2.0, 1.5]]), np.array([GRASPS[0]]),
+                           [OBJECT], robot_radius=R)
+    assert not occ.any()
+
+
+def test_box_to_displace_does_not_occlude_its_own_instance() -> None:
+    box_poly = box(2.7, -0.2, 3.3, 0.2)  # the instance's target is its centre
+    wall = box(1.4, -1.0, 1.6, 1.0)
+    d = TaskInstance("d", "displace", Ability.BOTH, 2, True, (3.0, 0.0))
+    other = TaskInstance("s", "search", Ability.SENSE, 1, True, (5.0, 0.0))
+    robots = [robot("a", 0.0, 0.0), robot("b", 3.0, 2.0), robot("c", 2.0, 0.0)]
+    occ = occlusion_matrix(np.array([r.position for r in robots]),
+                           np.array([d.target, other.target]), [box_poly, wall],
+                           robot_radius=R)
+    assert occ[0, 0]  # the wall still occludes robot a
+    assert not occ[0, 1] and not occ[0, 2]  # b and c come straight at the box to push
+    assert occ[1, 2]  # for a target behind the box, the box occludes
+
+
+def test_robot_inside_an_occluder_ignores_it() -> None:
+    ob = box(-0.5, -0.5, 0.5, 0.5)
+    occ = occlusion_matrix(np.array([[0.1, 0.0], [-2.0, 0.0]]), np.array([[3.0, 0.0]]),
+                           [ob], robot_radius=R)
+    assert not occ[0, 0] and occ[0, 1]
+
+
+def test_empty_inputs() -> None:
+    assert weight_matrix([], [robot("a", 0, 0)], {}, [OBJECT], **KW).shape == (0, 1)
+    assert weight_matrix([inst("h", (1, 1))], [], {"handle": 1.0}, [], **KW).shape == (1, 0)
+    occ = occlusion_matrix(np.zeros((2, 2)), np.ones((3, 2)), [], robot_radius=R)
+    assert occ.shape == (3, 2) and not occ.any()
+
+
+def _reference(robot_xy: np.ndarray, target_xy: np.ndarray, occluders: list,
+               graze: float) -> tuple[np.ndarray, np.ndarray]:
+    """The module's rule, pair by pair with exact shapely distances; also the margin."""
+    occ = np.zeros((len(target_xy), len(robot_xy)), dtype=bool)
+    margin = np.full(occ.shape, np.inf)
+    for i, q in enumerate(target_xy):
+        for j, p in enumerate(robot_xy):
+            d = math.dist(p, q)
+            if d <= 2 * R:
+                continue
+            u = (q - p) / d
+            seg = LineString([p + R * u, q - R * u])
+            for ob in occluders:
+                if ob.contains(SPoint(q)) or ob.contains(SPoint(p)):
+                    continue
+                gap = seg.distance(ob) - (R - graze)
+                margin[i, j] = min(margin[i, j], abs(gap))
+                occ[i, j] |= gap < 0
+    return occ, margin
+
+
+def test_vectorised_rule_matches_pairwise_reference() -> None:
+    rng = np.random.default_rng(7)
+    for _ in range(5):
+        robots = rng.uniform(-4, 4, (12, 2))
+        targets = rng.uniform(-4, 4, (20, 2))
+        targets[:4] = [GRASPS[0], GRASPS[3], (2.0, 2.0), (-2.0, 1.0)]  # a grasp, box centres
+        obs = [OBJECT, box(1.7, 1.8, 2.3, 2.2), box(-2.3, 0.8, -1.7, 1.2),
+               shapely.Polygon([(0, -3), (1, -2.5), (0.5, -2)])]
+        got = occlusion_matrix(robots, targets, obs, robot_radius=R)
+        want, margin = _reference(robots, targets, obs, graze=0.05)
+        differ = got != want
+        assert (margin[differ] < 1e-3).all()  # only the buffer's polygonal arcs may differ
+        assert differ.sum() <= 2
