@@ -27,6 +27,10 @@ radius, crosses an occluder (the handling object's footprint or a known obstacle
    displacing robot pushes): it never occludes its own instance. An occluder that
    contains the robot's position (a belief error) is ignored for that robot, as in
    `geometry.shortest_path`.
+4. A sensing-only instance is not reached but looked at: its robot need not move, so
+   its occlusion is the line of sight, a thin ray from the robot's centre (where the
+   sensor is) to the target. A robot holding the object sees along its side but not
+   through it, and so is not sent to search what the object hides from it.
 """
 
 from __future__ import annotations
@@ -38,7 +42,9 @@ import shapely
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.planner.belief import RobotState
-from cotransport.planner.instances import TaskInstance
+from cotransport.planner.instances import Ability, TaskInstance
+
+LINE_OF_SIGHT = 1e-3  # m: the "radius" of a ray, rule 4
 
 
 def c_num(C_surp: float, C_lack: float, n_free: int, n_min: int) -> float:
@@ -135,7 +141,13 @@ def weight_matrix(
     task_term = C0 * np.array([c_num[inst.task] * inst.config_task for inst in instances])
     diff = target_xy[:, None, :] - robot_xy[None, :, :]
     d = np.hypot(diff[..., 0], diff[..., 1])
-    occluded = occlusion_matrix(robot_xy, target_xy, occluders,
-                                robot_radius=robot_radius, graze=graze)
+    looked_at = np.array([inst.ability is Ability.SENSE for inst in instances])
+    occluded = np.zeros((n_i, n_r), dtype=bool)
+    if (~looked_at).any():
+        occluded[~looked_at] = occlusion_matrix(robot_xy, target_xy[~looked_at], occluders,
+                                                robot_radius=robot_radius, graze=graze)
+    if looked_at.any():
+        occluded[looked_at] = occlusion_matrix(robot_xy, target_xy[looked_at], occluders,
+                                               robot_radius=LINE_OF_SIGHT, graze=0.0)
     alpha = np.where(occluded, alpha_occluded, 1.0)
     return task_term[:, None] - C1 * alpha * d
