@@ -15,7 +15,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point, Pose, Ring
-from cotransport.geometry import rect_polygon
+from cotransport.geometry import body_to_world, rect_polygon
 
 
 class TimerGrid:
@@ -199,6 +199,8 @@ class Belief:
     obstacles: ObstacleMap
     subgoals: list[Point] = field(default_factory=list)  # the handling path, goal last
     events: list[str] = field(default_factory=list)
+    grasp_positions: tuple[Point, ...] = ()  # object frame
+    robot_radius: float = 0.0
 
     @property
     def object_position(self) -> Point:
@@ -209,6 +211,17 @@ class Belief:
         if at is not None:
             x, y = at
         return rect_polygon((x, y, th), self.object_size)
+
+    def formation_footprint(self, at: Point | None = None) -> Polygon:
+        """The object with robots at all its grasp positions: what sweeps the floor when
+        the group handles it, and so what a displaced box must clear."""
+        x, y, th = self.object_pose
+        if at is not None:
+            x, y = at
+        parts = [rect_polygon((x, y, th), self.object_size)]
+        parts += [shapely.Point(body_to_world((x, y, th), g)).buffer(self.robot_radius, 8)
+                  for g in self.grasp_positions]
+        return shapely.union_all(parts).convex_hull  # type: ignore[return-value]
 
     def free_robots(self) -> list[RobotState]:
         return [r for r in self.robots.values() if r.free]

@@ -89,6 +89,8 @@ class Planner:
             timer=TimerGrid(tuple(setup.world_size), p["grid.cell"]),  # type: ignore[arg-type]
             obstacles=ObstacleMap(tuple(p["box.size"]), p["removable_tolerance"],  # type: ignore[arg-type]
                                   p["merge_radius"]),
+            grasp_positions=tuple(tuple(g) for g in p["object.grasp_positions"]),  # type: ignore[misc]
+            robot_radius=p["robot.radius"],
         )
         self.bound: dict[str, TaskInstance] = {}  # robot id -> its indefinite instance
         self.correction: dict[str, Point] = {}  # robot id -> odometry offset (landmarks)
@@ -243,12 +245,15 @@ class Planner:
 
         record = self._record(t, status, instances, result, weights, free_ids, n_min,
                               planning_time)
+        # Progress, for deadlock detection: where things are (to 5 cm), who holds, what is
+        # known, who is bound to what; not the one-cycle assignments, which may flicker.
         change_key = (
-            tuple(_r(v, 2) for v in b.object_pose[:2]),
-            tuple((r.id, _r(r.pose[0], 2), _r(r.pose[1], 2), r.grasping)
+            tuple(round(v * 20) for v in b.object_pose[:2]),
+            tuple((r.id, round(r.pose[0] * 20), round(r.pose[1] * 20), r.grasping)
                   for r in b.robots.values()),
-            tuple(sorted((o.id, o.removable) for o in b.obstacles.known.values())),
-            tuple(sorted(result.robot_of.items())),
+            tuple(sorted((o.id, o.removable, tuple(round(v * 20) for v in o.centre))
+                         for o in b.obstacles.known.values())),
+            tuple(sorted((rid, inst.id) for rid, inst in self.bound.items())),
         )
         b.cycle += 1
         return CyclePlan(commands, record, status, change_key)

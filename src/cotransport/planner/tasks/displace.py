@@ -40,6 +40,7 @@ from cotransport.planner.tasks.base import (
 
 
 BACK_OFF = 0.3  # m the robot steps back from a box it has pushed into place
+PUSH_MARGIN = 0.1  # m a box is pushed beyond the clearance the template asks for
 
 
 @dataclass(frozen=True, slots=True)
@@ -71,20 +72,20 @@ class DisplaceMovable(Task):
     def path_area(self, belief: Belief) -> BaseGeometry:
         """The area the object sweeps from where it is along the remaining subgoal list."""
         waypoints = [belief.object_position, *belief.subgoals]
-        return path_swept_area(belief.object_footprint(), waypoints)
+        return path_swept_area(belief.formation_footprint(), waypoints)
 
     def next_sweep(self, belief: Belief) -> BaseGeometry:
         """The area the object would sweep in the coming cycle (Sec. IV-C condition 1)."""
         if not belief.subgoals:
-            return belief.object_footprint()
+            return belief.formation_footprint()
         start, target = belief.object_position, belief.subgoals[0]
         d = distance(start, target)
         step = min(self.params["robot.speed_handling"] * self.params["cycle_s"], d)
         if d < 1e-9:
-            return belief.object_footprint()
+            return belief.formation_footprint()
         end = (start[0] + (target[0] - start[0]) * step / d,
                start[1] + (target[1] - start[1]) * step / d)
-        return swept_area(belief.object_footprint(), start, end)
+        return swept_area(belief.formation_footprint(), start, end)
 
     def in_the_way(self, belief: Belief, ob: KnownObstacle, area: BaseGeometry) -> bool:
         return ob.polygon.distance(area) < self.params["displace.clearance"]
@@ -158,10 +159,11 @@ class DisplaceMovable(Task):
         length = distance(a, b)
         u = ((b[0] - a[0]) / length, (b[1] - a[1]) / length) if length > 1e-9 else (1.0, 0.0)
         n = (-u[1], u[0])
-        footprint = belief.object_footprint(at=a)
+        footprint = belief.formation_footprint(at=a)
         f_lo, f_hi = _project(footprint, a, n)
         b_lo, b_hi = _project(ob.polygon, a, n)
-        clearance = self.params["displace.clearance"]
+        # Aim past the clearance by a margin, so the box is out of the way for certain.
+        clearance = self.params["displace.clearance"] + PUSH_MARGIN
         # Distance to push along +n (box's low edge past the footprint's high edge) or -n.
         options = [(n, f_hi + clearance - b_lo), ((-n[0], -n[1]), b_hi - (f_lo - clearance))]
         options.sort(key=lambda o: o[1])

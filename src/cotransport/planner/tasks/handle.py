@@ -98,7 +98,7 @@ class HandleObject(Task):
         if length < 1e-6:
             return False
         clearance = self.params["handle.subgoal_clearance"]
-        footprint = belief.object_footprint()
+        footprint = belief.formation_footprint()
         sweep = swept_area(footprint, start, target)
         blocking = [ob for ob in belief.obstacles.known.values()
                     if not ob.removable and ob.polygon.intersects(sweep)]

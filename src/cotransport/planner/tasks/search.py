@@ -86,7 +86,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from typing import Any
 
 import numpy as np
@@ -195,18 +195,23 @@ def angular_split(angle_deg: np.ndarray, max_span_deg: float) -> list[np.ndarray
     that wraps past 0/360 (or a full ring) is measured along itself.
     """
     a = np.mod(np.asarray(angle_deg, dtype=float), 360.0)
-    if a.size == 0:
-        return []
-    order = np.sort(a)
-    gaps = np.diff(np.append(order, order[0] + 360.0))
-    cut = float(order[(int(np.argmax(gaps)) + 1) % order.size])
-    u = np.mod(a - cut, 360.0)
-    extent = float(u.max())
-    n = max(1, math.ceil(extent / max_span_deg - 1e-9))
-    if n == 1:
-        return [np.arange(a.size)]
-    label = np.minimum((u / (extent / n)).astype(int), n - 1)
-    return [idx for k in range(n) if (idx := np.flatnonzero(label == k)).size]
+    n = a.size
+    if n <= 1:
+        return [np.arange(n)] if n else []
+    s = np.sort(a)
+    gaps = np.empty(n)
+    gaps[:-1] = s[1:] - s[:-1]
+    gaps[-1] = s[0] + 360.0 - s[-1]
+    widest = int(np.argmax(gaps))
+    extent = 360.0 - float(gaps[widest])  # the points' span along the circle
+    parts = max(1, math.ceil(extent / max_span_deg - 1e-9))
+    if parts == 1:
+        return [np.arange(n)]
+    u = np.mod(a - s[(widest + 1) % n], 360.0)
+    label = np.minimum((u * (parts / extent)).astype(int), parts - 1)
+    order = np.argsort(label, kind="stable")
+    bounds = np.searchsorted(label[order], np.arange(1, parts))
+    return [idx for idx in np.split(order, bounds) if idx.size]
 
 
 def bearing_pieces(bearing_deg: np.ndarray, bin_deg: float, closing_bins: int,
@@ -241,6 +246,10 @@ class _Occluder:
     owner: str | None  # the robot whose body this is, if any
     coords: np.ndarray  # (k, 2) vertices of the outline grown by _GRAZE, not closed
     polygon: Polygon | None  # for the "standing inside it" test; None for the object
+    ends: np.ndarray = field(init=False)  # (k, 2): the other end of each edge
+
+    def __post_init__(self) -> None:
+        self.ends = np.roll(self.coords, -1, axis=0)
 
 
 @dataclass(slots=True)
@@ -396,7 +405,7 @@ class SearchAround(Task):
                 if occ.polygon is not None and shapely.contains_xy(occ.polygon, *apex):
                     continue  # standing in it (pushing a box): it hides nothing from here
                 e0.append(c)
-                e1.append(np.roll(c, -1, axis=0))
+                e1.append(occ.ends)
             if e0 and idx.size:
                 hidden = _crossed(apex, a.x[idx], a.y[idx], np.vstack(e0), np.vstack(e1))
                 idx = idx[~hidden]
@@ -415,26 +424,36 @@ class SearchAround(Task):
         viewer = self._viewers(a, free)
         span = float(self.param("max_span_deg"))
         shot = float(self.params["sensor.angle_deg"])
-        cap = max(belief.t, self.t_old + self.cycle_s)  # never seen: as old as the run
-        ox, oy = belief.object_position
-        out: list[_Piece] = []
+        parts: list[np.ndarray] = []
+        owners: list[int] = []
         for group in bearing_groups(a.bearing[sel], float(self.param("bin_deg")),
                                     int(self.param("closing_bins"))):
             cells = sel[group]
-            for v in np.unique(viewer[cells]):
-                if v < 0:
-                    continue  # nobody can see these now (4b)
+            cells = cells[viewer[cells] >= 0]  # nobody can see the others now (4b)
+            for v in np.unique(viewer[cells]).tolist():
                 mine = cells[viewer[cells] == v]
-                vx, vy = free[int(v)].position
+                vx, vy = free[v].position
                 seen_at = np.degrees(np.arctan2(a.y[mine] - vy, a.x[mine] - vx))
                 for sub in angular_split(seen_at, shot):
                     part = mine[sub]
                     for piece in angular_split(a.bearing[part], span):
-                        c = part[piece]
-                        tx, ty = float(a.x[c].mean()), float(a.y[c].mean())
-                        out.append(_Piece(
-                            c, (tx, ty), float(np.minimum(a.age[c], cap).mean()),
-                            math.degrees(math.atan2(ty - oy, tx - ox)) % 360.0, free[int(v)].id))
+                        parts.append(part[piece])
+                        owners.append(v)
+        if not parts:
+            return []
+        # The pieces' statistics in one pass: sums per piece label.
+        label = np.repeat(np.arange(len(parts)), [p.size for p in parts])
+        cells = np.concatenate(parts)
+        count = np.bincount(label)
+        tx = np.bincount(label, a.x[cells]) / count
+        ty = np.bincount(label, a.y[cells]) / count
+        cap = max(belief.t, self.t_old + self.cycle_s)  # never seen: as old as the run
+        mean_age = np.bincount(label, np.minimum(a.age[cells], cap)) / count
+        ox, oy = belief.object_position
+        bearing = np.mod(np.degrees(np.arctan2(ty - oy, tx - ox)), 360.0)
+        out = [_Piece(p, (float(x), float(y)), float(m), float(b), free[v].id)
+               for p, x, y, m, b, v in zip(parts, tx, ty, mean_age, bearing, owners,
+                                           strict=True)]
         out.sort(key=lambda p: p.bearing_deg)  # readable ids: anticlockwise from +x
         return out
 
@@ -469,10 +488,14 @@ class SearchAround(Task):
     def _lookahead(self, belief: Belief, a: _Area,
                    free: Sequence[RobotState]) -> list[TaskInstance]:
         """Table I(b)'s N_freerob extra instances: the oldest cells that have not expired
-        yet and were not seen in the last cycle, preferring the direction of travel."""
+        yet and were not seen in the last cycle, preferring the direction of travel.
+
+        Only the best-scoring cells that N_freerob shots could cover are grouped and cut,
+        which keeps this cheap; ahead weighs three times behind at equal age (preferred,
+        never exclusive)."""
         waiting = ~a.gray & (a.age > self.cycle_s * (1 + _SEEN_TOL))
-        pieces = self._pieces(belief, a, waiting, free)
-        if not pieces:
+        waiting &= self._viewers(a, free) >= 0
+        if not waiting.any():
             return []
         heading = None
         if belief.subgoals:
@@ -480,13 +503,19 @@ class SearchAround(Task):
             if (gx, gy) != (ox, oy):
                 heading = math.degrees(math.atan2(gy - oy, gx - ox))
 
-        def score(p: _Piece) -> float:
-            if heading is None:
-                return p.mean_age_s
-            # Ahead weighs three times behind at equal age: preferred, never exclusive.
-            return p.mean_age_s * (2.0 + math.cos(math.radians(p.bearing_deg - heading)))
+        def ahead(bearing_deg: np.ndarray | float) -> np.ndarray | float:
+            return 1.0 if heading is None else 2.0 + np.cos(np.radians(bearing_deg - heading))
 
-        best = sorted(pieces, key=score, reverse=True)[: len(free)]
+        idx = np.flatnonzero(waiting)
+        budget = math.ceil(len(free) * self.budget()["shot_cells"])
+        if idx.size > budget:
+            score = a.age[idx] * ahead(a.bearing[idx])
+            idx = idx[np.argpartition(-score, budget - 1)[:budget]]
+        chosen = np.zeros_like(waiting)
+        chosen[idx] = True
+        pieces = self._pieces(belief, a, chosen, free)
+        best = sorted(pieces, key=lambda p: p.mean_age_s * ahead(p.bearing_deg),
+                      reverse=True)[: len(free)]
         best.sort(key=lambda p: p.bearing_deg)
         return [self._instance(f"s{belief.cycle}-la{k}", p, False, a, belief)
                 for k, p in enumerate(best)]
