@@ -57,7 +57,7 @@ solver_time_limit: {value: 1.0, unit: s, source: open, reason: "a third of the c
 search.priority: {value: 1, unit: "", source: "Table I(d)", reason: "P = 1, the highest level"}
 search.C_surp: {value: 1.0, unit: "", source: "Table I(e)", reason: "C_surp"}
 search.C_lack: {value: 8.0, unit: "", source: "Table I(e)", reason: "C_lack"}
-search.T_old: {value: 15.0, unit: s, source: open, reason: "five cycles: two robots refresh about 20 cells a cycle, the disc of R_s holds about 60 new cells an object move"}
+search.T_old: {value: 90.0, unit: s, source: open, reason: "30 cycles: a shot covers only 2-9 cells of the disc near its robot, so two robots need some 15 cycles to refresh the whole disc; shorter and the gray area regrows faster than it is searched (the bankruptcy of Sec. I-A.2)"}
 search.R_s: {value: 1.6, unit: m, source: open, reason: "the limited area around the object: its half-diagonal 0.67 m plus a 0.9 m margin that a 0.3 m/cycle motion cannot outrun"}
 search.bin_deg: {value: 15.0, unit: deg, source: open, reason: "radial histogram bin; 24 bins around the object"}
 search.closing_bins: {value: 1, unit: bins, source: open, reason: "a one-bin gap between gray bins is closed (Fig. 4(b))"}
@@ -69,7 +69,7 @@ search.unit_cycles: {value: true, unit: "", source: open, reason: "C_config-task
 displace.priority: {value: 2, unit: "", source: "Table I(d)", reason: "P = 2"}
 displace.C_surp: {value: 1.0, unit: "", source: "Table I(e)", reason: "C_surp"}
 displace.C_lack: {value: 8.0, unit: "", source: "Table I(e)", reason: "C_lack"}
-displace.R_c: {value: 2.0, unit: m, source: open, reason: "circle to consider around the object centre: about 13 cycles of handling ahead"}
+displace.R_c: {value: 2.5, unit: m, source: open, reason: "circle to consider around the object centre: a box found ahead is displaced while it is still 1.5 m or more clear of the formation, so the holders can keep moving"}
 displace.clearance: {value: 0.15, unit: m, source: open, reason: "a box must end this far outside the object's swept area"}
 
 # --- handle an object (Table I, Sec. IV-C) ---------------------------------------------

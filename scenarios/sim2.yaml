@@ -17,5 +17,5 @@ world: {size: [12.0, 8.0]}
 object: {pose: [2.0, 4.0, 0.0], goal: [10.0, 4.0]}
 robots: {count: 2}
 obstacles:
-  - {type: box, pose: [6.3, 4.3, 0.0]}
-  - {type: box, pose: [6.3, 3.7, 0.0]}
+  - {type: box, pose: [6.0, 4.3, 0.0]}
+  - {type: box, pose: [7.0, 3.7, 0.0]}

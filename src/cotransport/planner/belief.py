@@ -15,7 +15,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point, Pose, Ring
-from cotransport.geometry import body_to_world, rect_polygon
+from cotransport.geometry import body_to_world, rect_polygon, swept_area
 
 
 class TimerGrid:
@@ -222,6 +222,19 @@ class Belief:
         parts += [shapely.Point(body_to_world((x, y, th), g)).buffer(self.robot_radius, 8)
                   for g in self.grasp_positions]
         return shapely.union_all(parts).convex_hull  # type: ignore[return-value]
+
+    def next_sweep(self, step: float) -> BaseGeometry:
+        """What the formation sweeps if the object moves `step` metres towards its first
+        subgoal in the coming cycle (the area the suppression conditions look at)."""
+        here = self.formation_footprint()
+        if not self.subgoals:
+            return here
+        (x, y), (tx, ty) = self.object_position, self.subgoals[0]
+        d = math.hypot(tx - x, ty - y)
+        if d < 1e-9:
+            return here
+        k = min(step, d) / d
+        return swept_area(here, (x, y), (x + (tx - x) * k, y + (ty - y) * k))
 
     def free_robots(self) -> list[RobotState]:
         return [r for r in self.robots.values() if r.free]

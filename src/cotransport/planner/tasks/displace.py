@@ -27,7 +27,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point
-from cotransport.geometry import distance, path_swept_area, shortest_path, swept_area
+from cotransport.geometry import distance, path_swept_area, shortest_path
 from cotransport.planner.belief import Belief, KnownObstacle, RobotState
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.tasks.base import (
@@ -37,7 +37,6 @@ from cotransport.planner.tasks.base import (
     Task,
     register_task,
 )
-
 
 BACK_OFF = 0.3  # m the robot steps back from a box it has pushed into place
 PUSH_MARGIN = 0.1  # m a box is pushed beyond the clearance the template asks for
@@ -76,16 +75,7 @@ class DisplaceMovable(Task):
 
     def next_sweep(self, belief: Belief) -> BaseGeometry:
         """The area the object would sweep in the coming cycle (Sec. IV-C condition 1)."""
-        if not belief.subgoals:
-            return belief.formation_footprint()
-        start, target = belief.object_position, belief.subgoals[0]
-        d = distance(start, target)
-        step = min(self.params["robot.speed_handling"] * self.params["cycle_s"], d)
-        if d < 1e-9:
-            return belief.formation_footprint()
-        end = (start[0] + (target[0] - start[0]) * step / d,
-               start[1] + (target[1] - start[1]) * step / d)
-        return swept_area(belief.formation_footprint(), start, end)
+        return belief.next_sweep(self.params["robot.speed_handling"] * self.params["cycle_s"])
 
     def in_the_way(self, belief: Belief, ob: KnownObstacle, area: BaseGeometry) -> bool:
         return ob.polygon.distance(area) < self.params["displace.clearance"]
@@ -132,13 +122,16 @@ class DisplaceMovable(Task):
         if not assigned:
             return None
         sweep = self.next_sweep(belief)
+        # A robot that has just let go still stands in the formation: only the ground the
+        # formation would newly cover counts for it.
+        ahead = sweep.difference(belief.formation_footprint())
         radius = self.params["robot.radius"]
         clearance = self.params["displace.clearance"]
         for a in assigned:
             ob = belief.obstacles.known.get(a.instance.data["obstacle"])
             if ob is not None and ob.polygon.distance(sweep) < clearance:
                 return "stop_displacing"
-            if shapely.Point(a.robot.position).distance(sweep) < radius + clearance:
+            if shapely.Point(a.robot.position).distance(ahead) < radius:
                 return "stop_displacing"
         return None
 

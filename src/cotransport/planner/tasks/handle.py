@@ -192,9 +192,19 @@ class HandleObject(Task):
     def stop_reason(self, belief: Belief, assigned: Sequence[Assigned]) -> str | None:
         if self.reached(belief):
             return "reached"
-        holding = [a for a in assigned if a.robot.grasping == a.instance.data["grasp"]]
+        holding = [a for a in assigned if a.robot.grasping is not None]
         if len(holding) < int(self.params["object.min_holders"]):
             return "stop_waiting"
+        # A free robot on its way back (or idle) in the ground the formation would newly
+        # cover: wait for it rather than run it over (the motion planners keep the group's
+        # motion consistent, Sec. II-A). Displacing robots are the displace task's concern.
+        step = self.params["robot.speed_handling"] * self.params["cycle_s"]
+        ahead = belief.next_sweep(step).difference(belief.formation_footprint())
+        radius = self.params["robot.radius"]
+        for r in belief.robots.values():
+            if r.grasping is None and r.free and \
+                    shapely.Point(r.position).distance(ahead) < radius:
+                return "stop_waiting"
         return None
 
     def object_velocity(self, belief: Belief, moving: bool) -> Point:
@@ -212,14 +222,28 @@ class HandleObject(Task):
         others = belief.obstacles.polygons()
         w, h = belief.world_size
         parts: dict[str, CommandPart] = {}
+        # A holder keeps the hole it holds whichever grasp instance it was given: letting
+        # go to walk to another hole would only jolt the object (the paper's guard against
+        # chattering, Sec. II-A). Robots coming back take the free holes nearest them.
+        held = {a.robot.grasping for a in assigned if a.robot.grasping is not None}
+        holes = self.grasp_world(belief)
         for a in assigned:
-            g = a.instance.data["grasp"]
+            if a.robot.grasping is not None:
+                parts[a.robot.id] = CommandPart(velocity=velocity, grasp=a.robot.grasping)
+        coming = [a for a in assigned if a.robot.grasping is None]
+        wanted = {a.robot.id: a.instance.data["grasp"] for a in coming}
+        taken = set(held)
+        for a in sorted(coming, key=lambda a: distance(a.robot.position, a.instance.target)):
+            g = wanted[a.robot.id]
+            if g in taken:
+                free_holes = [k for k in range(len(holes)) if k not in taken]
+                if not free_holes:
+                    continue
+                g = min(free_holes, key=lambda k: distance(a.robot.position, holes[k]))
+            taken.add(g)
             robot = a.robot
-            if robot.grasping == g:
-                parts[robot.id] = CommandPart(velocity=velocity, grasp=g)
-                continue
             # Approach ("h" in Fig. 13): to a point just outside the hole, then into it.
-            hole = a.instance.target
+            hole = holes[g]
             cx, cy = belief.object_position
             d = distance(hole, (cx, cy))
             out = (hole[0] + (hole[0] - cx) / d * 0.15, hole[1] + (hole[1] - cy) / d * 0.15)
@@ -228,9 +252,6 @@ class HandleObject(Task):
             path = shortest_path(robot.position, out, [footprint, *others, *robots],
                                  clearance=radius + 0.02, bounds=(0.0, 0.0, w, h))
             parts[robot.id] = CommandPart(
-                path=(*path[1:], hole),
-                speed=self.params["robot.speed_alone"],
-                grasp=g,
-                release=robot.grasping is not None,
+                path=(*path[1:], hole), speed=self.params["robot.speed_alone"], grasp=g,
             )
         return parts

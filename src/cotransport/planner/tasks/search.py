@@ -86,14 +86,16 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping, Sequence
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
 import shapely
 from shapely.geometry import Polygon
+from shapely.geometry.polygon import orient
 
 from cotransport.driver import Point
+from cotransport.geometry import rect_ring
 from cotransport.planner.belief import Belief, RobotState
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.tasks.base import (
@@ -110,7 +112,8 @@ STOP_UNSEARCHED = "stop_unsearched"
 # sum of many physics sub-step ticks.
 _SEEN_TOL = 1e-6
 
-# Cell centres this close to a footprint's edge count as under it (metres).
+# Cell centres this close to the truck's edge count as under it (metres): a grid line can
+# run exactly along its side.
 _EDGE_TOL = 1e-6
 
 # Occluders are grown by this much (metres) for the line-of-sight test, so that a line
@@ -169,92 +172,124 @@ def circular_runs(bits: np.ndarray) -> list[tuple[int, int]]:
     return runs
 
 
-def bearing_groups(bearing_deg: np.ndarray, bin_deg: float, closing_bins: int) -> list[np.ndarray]:
-    """Fig. 4(a), (b): index arrays of the points of each run of the closed histogram.
+def group_labels(bearing_deg: np.ndarray, bin_deg: float, closing_bins: int) -> np.ndarray:
+    """Fig. 4(a), (b): the group (run of the closed radial histogram) of each point.
 
-    The bin count is 360 / bin_deg rounded, so that the bins tile the circle.
+    The bin count is 360 / bin_deg rounded, so that the bins tile the circle. Closing
+    never clears a bin, so every point gets a group, numbered 0, 1, ... in scan order.
     """
     b = np.mod(np.asarray(bearing_deg, dtype=float), 360.0)
+    label = np.full(b.size, -1)
     if b.size == 0:
-        return []
+        return label
     nbins = max(1, round(360.0 / bin_deg))
     bins = np.minimum((b * (nbins / 360.0)).astype(int), nbins - 1)
     closed = circular_closing(np.bincount(bins, minlength=nbins) > 0, closing_bins)
-    groups = []
-    for start, length in circular_runs(closed):
-        members = np.flatnonzero(np.mod(bins - start, nbins) < length)
-        if members.size:
-            groups.append(members)
-    return groups
+    of_bin = np.full(nbins, -1)
+    for g, (start, length) in enumerate(circular_runs(closed)):
+        of_bin[np.mod(np.arange(start, start + length), nbins)] = g
+    return of_bin[bins]
+
+
+def split_labels(labels: np.ndarray, angle_deg: np.ndarray, max_span_deg: float) -> np.ndarray:
+    """Cut every labelled set of points into equal angular parts no wider than
+    `max_span_deg`; returns new labels 0, 1, ... (one per part), all sets at once.
+
+    Each set's circle is opened at the widest empty gap between its points' angles, so a
+    set that wraps past 0/360 degrees (or a full ring) is measured along itself.
+    """
+    labels = np.asarray(labels)
+    n = labels.size
+    if n == 0:
+        return labels.copy()
+    a = np.mod(np.asarray(angle_deg, dtype=float), 360.0)
+    order = np.lexsort((a, labels))
+    k, s = labels[order], a[order]
+    new = np.empty(n, dtype=bool)
+    new[0] = True
+    np.not_equal(k[1:], k[:-1], out=new[1:])
+    start = np.flatnonzero(new)
+    seg = np.cumsum(new) - 1  # set number of each sorted point
+    nxt = np.arange(1, n + 1)
+    nxt[np.append(start[1:], n) - 1] = start  # the next point round the circle, per set
+    gap = np.mod(s[nxt] - s, 360.0)
+    widest = np.maximum.reduceat(gap, start)
+    extent = np.where(widest > 0, 360.0 - widest, 0.0)  # each set's angular span
+    at = np.minimum.reduceat(np.where(gap == widest[seg], np.arange(n), n), start)
+    cut = s[nxt[at]]  # where each set's span begins
+    parts = np.maximum(1, np.ceil(extent / max_span_deg - 1e-9)).astype(int)
+    u = np.mod(s - cut[seg], 360.0)
+    scale = np.where(extent > 0, parts / np.where(extent > 0, extent, 1.0), 0.0)
+    part = np.minimum((u * scale[seg]).astype(int), parts[seg] - 1)
+    ends = np.cumsum(parts)
+    key = ends[seg] - parts[seg] + part  # distinct per (set, part)
+    present = np.zeros(int(ends[-1]), dtype=bool)
+    present[key] = True
+    out = np.empty(n, dtype=int)
+    out[order] = (np.cumsum(present) - 1)[key]  # renumbered 0, 1, ... without gaps
+    return out
+
+
+def _members(labels: np.ndarray) -> list[np.ndarray]:
+    """Index arrays of the points of each label 0, 1, ..., in label order."""
+    if labels.size == 0:
+        return []
+    order = np.argsort(labels, kind="stable")
+    return np.split(order, np.flatnonzero(np.diff(labels[order])) + 1)
+
+
+def bearing_groups(bearing_deg: np.ndarray, bin_deg: float, closing_bins: int) -> list[np.ndarray]:
+    """Fig. 4(a), (b): index arrays of the points of each group."""
+    return _members(group_labels(bearing_deg, bin_deg, closing_bins))
 
 
 def angular_split(angle_deg: np.ndarray, max_span_deg: float) -> list[np.ndarray]:
-    """Cut points into equal angular parts no wider than `max_span_deg` (index arrays).
-
-    The circle is opened at the widest empty gap between the points' angles, so a group
-    that wraps past 0/360 (or a full ring) is measured along itself.
-    """
-    a = np.mod(np.asarray(angle_deg, dtype=float), 360.0)
-    n = a.size
-    if n <= 1:
-        return [np.arange(n)] if n else []
-    s = np.sort(a)
-    gaps = np.empty(n)
-    gaps[:-1] = s[1:] - s[:-1]
-    gaps[-1] = s[0] + 360.0 - s[-1]
-    widest = int(np.argmax(gaps))
-    extent = 360.0 - float(gaps[widest])  # the points' span along the circle
-    parts = max(1, math.ceil(extent / max_span_deg - 1e-9))
-    if parts == 1:
-        return [np.arange(n)]
-    u = np.mod(a - s[(widest + 1) % n], 360.0)
-    label = np.minimum((u * (parts / extent)).astype(int), parts - 1)
-    order = np.argsort(label, kind="stable")
-    bounds = np.searchsorted(label[order], np.arange(1, parts))
-    return [idx for idx in np.split(order, bounds) if idx.size]
+    """Index arrays of equal angular parts no wider than `max_span_deg` of one set."""
+    a = np.asarray(angle_deg, dtype=float)
+    return _members(split_labels(np.zeros(a.size, dtype=int), a, max_span_deg))
 
 
 def bearing_pieces(bearing_deg: np.ndarray, bin_deg: float, closing_bins: int,
                    max_span_deg: float) -> list[np.ndarray]:
-    """Groups of Fig. 4(b), each cut into pieces no wider than `max_span_deg`."""
+    """The groups of Fig. 4(b), each cut into pieces no wider than `max_span_deg`."""
     b = np.asarray(bearing_deg, dtype=float)
-    return [g[p] for g in bearing_groups(b, bin_deg, closing_bins)
-            for p in angular_split(b[g], max_span_deg)]
+    return _members(split_labels(group_labels(b, bin_deg, closing_bins), b, max_span_deg))
 
 
 def _crossed(apex: np.ndarray, px: np.ndarray, py: np.ndarray,
              e0: np.ndarray, e1: np.ndarray) -> np.ndarray:
     """Whether the segment apex -> (px, py) properly crosses any edge e0[k] -> e1[k]."""
-    ax, ay = apex
+    ax, ay = float(apex[0]), float(apex[1])
     qx, qy = px[:, None], py[:, None]
-
-    def orient(ox, oy, bx, by, cx, cy):  # sign of the turn o -> b -> c
-        return (bx - ox) * (cy - oy) - (by - oy) * (cx - ox)
-
-    d1 = orient(ax, ay, qx, qy, e0[:, 0], e0[:, 1])
-    d2 = orient(ax, ay, qx, qy, e1[:, 0], e1[:, 1])
-    d3 = orient(e0[:, 0], e0[:, 1], e1[:, 0], e1[:, 1], ax, ay)
-    d4 = orient(e0[:, 0], e0[:, 1], e1[:, 0], e1[:, 1], qx, qy)
+    x0, y0, x1, y1 = e0[:, 0], e0[:, 1], e1[:, 0], e1[:, 1]
+    d1 = (qx - ax) * (y0 - ay) - (qy - ay) * (x0 - ax)  # which side of the sight line
+    d2 = (qx - ax) * (y1 - ay) - (qy - ay) * (x1 - ax)  # each edge end lies on
+    d3 = (x1 - x0) * (ay - y0) - (y1 - y0) * (ax - x0)  # and which side of the edge
+    d4 = (x1 - x0) * (qy - y0) - (y1 - y0) * (qx - x0)  # the apex and the cell lie on
     return ((d1 * d2 < 0) & (d3 * d4 < 0)).any(axis=1)
+
+
+def _segment_distance(p: np.ndarray, e0: np.ndarray, e1: np.ndarray) -> np.ndarray:
+    """Distance from point p to each segment e0[k] -> e1[k]."""
+    d = e1 - e0
+    t = np.clip(((p - e0) * d).sum(axis=1) / np.maximum((d * d).sum(axis=1), 1e-18), 0.0, 1.0)
+    q = e0 + t[:, None] * d - p
+    return np.hypot(q[:, 0], q[:, 1])
+
+
+def _grown(coords: np.ndarray, by: float) -> np.ndarray:
+    """A convex outline pushed out by about `by` (each vertex away from the centroid)."""
+    d = coords - coords.mean(axis=0)
+    return coords + d / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)[:, None] * by
 
 
 # --- per-cycle state --------------------------------------------------------------------
 
 
 @dataclass(slots=True)
-class _Occluder:
-    owner: str | None  # the robot whose body this is, if any
-    coords: np.ndarray  # (k, 2) vertices of the outline grown by _GRAZE, not closed
-    polygon: Polygon | None  # for the "standing inside it" test; None for the object
-    ends: np.ndarray = field(init=False)  # (k, 2): the other end of each edge
-
-    def __post_init__(self) -> None:
-        self.ends = np.roll(self.coords, -1, axis=0)
-
-
-@dataclass(slots=True)
 class _Area:
-    """The limited area of one cycle, as compact arrays over its cells."""
+    """The limited area of one cycle, as compact arrays over its cells, and the edges
+    that can block a line of sight (the object, known obstacles, robots' bodies)."""
 
     key: tuple[Any, ...]
     flat: np.ndarray  # flat indices into the timer grid
@@ -263,7 +298,12 @@ class _Area:
     age: np.ndarray
     bearing: np.ndarray  # degrees in [0, 360) from the object centre
     gray: np.ndarray
-    occluders: list[_Occluder]
+    e0: np.ndarray  # (m, 2) edge starts
+    e1: np.ndarray  # (m, 2) edge ends
+    edge_robot: np.ndarray  # (m,) index into robot_ids of the body an edge belongs to, or -1
+    edge_obstacle: np.ndarray  # (m,) index into obstacles, or -1
+    robot_ids: list[str]
+    obstacles: list[Polygon]
     viewers_key: tuple[Any, ...] | None = None
     viewers: np.ndarray | None = None  # per cell: index into `free` of its viewer, or -1
 
@@ -277,8 +317,13 @@ class _Piece:
     viewer: str
 
 
-def a_cell(params: Mapping[str, Any]) -> float:
-    return float(params["grid.cell"])
+def _under_object(belief: Belief, x: np.ndarray, y: np.ndarray, tol: float) -> np.ndarray:
+    """Whether points lie on or under the object's footprint (in its body frame)."""
+    ox, oy, th = belief.object_pose
+    c, s = math.cos(th), math.sin(th)
+    dx, dy = x - ox, y - oy
+    half_l, half_w = belief.object_size[0] / 2 + tol, belief.object_size[1] / 2 + tol
+    return (np.abs(c * dx + s * dy) <= half_l) & (np.abs(-s * dx + c * dy) <= half_w)
 
 
 @register_task
@@ -296,6 +341,8 @@ class SearchAround(Task):
         # Cells a shot was turned to and did not see: flat index -> (robot, position).
         self._tried: dict[int, tuple[str, Point]] = {}
         self._tried_version = 0
+        self._union_key: tuple[int, ...] | None = None
+        self._union_geom: Any = None
         self._generated = False
         self._unsearched = True  # nothing has been searched before the first cycle
         self.unsearched_ids: list[str] = []  # why the object stops (readable)
@@ -319,46 +366,61 @@ class SearchAround(Task):
             return self._area
         ox, oy = belief.object_position
         r_s, cell = float(self.param("R_s")), timer.cell
+        rr = float(self.params["robot.radius"])
         i0 = max(0, math.floor((ox - r_s) / cell))
         i1 = max(i0, min(timer.nx, math.floor((ox + r_s) / cell) + 1))
         j0 = max(0, math.floor((oy - r_s) / cell))
         j1 = max(j0, min(timer.ny, math.floor((oy + r_s) / cell) + 1))
-        ii, jj = np.mgrid[i0:i1, j0:j1]
-        ii, jj = ii.ravel(), jj.ravel()
-        cx, cy = timer.cx[ii, jj], timer.cy[ii, jj]
+        cx = timer.cx[i0:i1, j0:j1].ravel()
+        cy = timer.cy[i0:i1, j0:j1].ravel()
+        flat = (np.arange(i0, i1)[:, None] * timer.ny + np.arange(j0, j1)[None, :]).ravel()
         w, h = belief.world_size
         keep = ((cx - ox) ** 2 + (cy - oy) ** 2 <= r_s * r_s) & (cx <= w) & (cy <= h)
-        footprint = belief.object_footprint()
+        keep &= ~_under_object(belief, cx, cy, _EDGE_TOL)
         obstacles = belief.obstacles.polygons()
-        rr = float(self.params["robot.radius"])
-        if keep.any():
-            # A centre on an edge (a grid line along the truck's side) is under it too.
-            keep &= ~shapely.intersects_xy(footprint.buffer(_EDGE_TOL), cx, cy)
-            if obstacles:
-                # The known-obstacle mask, once per cycle, for the whole area at once.
-                under = shapely.union_all(obstacles).buffer(_EDGE_TOL)
-                keep &= ~shapely.intersects_xy(under, cx, cy)
-            for robot in belief.robots.values():
-                rx, ry = robot.position
-                keep &= (cx - rx) ** 2 + (cy - ry) ** 2 > rr * rr
-        ii, jj, cx, cy = ii[keep], jj[keep], cx[keep], cy[keep]
-        age = timer.age[ii, jj]
+        if obstacles and keep.any():
+            # The known-obstacle mask, once per cycle, for the whole area at once.
+            keep &= ~shapely.intersects_xy(self._union(obstacles), cx, cy)
+        robots = list(belief.robots.values())
+        if robots:
+            pos = np.array([r.position for r in robots], dtype=float)
+            d2 = (cx[:, None] - pos[None, :, 0]) ** 2 + (cy[:, None] - pos[None, :, 1]) ** 2
+            keep &= (d2 > rr * rr).all(axis=1)
+        flat, cx, cy = flat[keep], cx[keep], cy[keep]
+        age = timer.age.ravel()[flat]
 
-        def outline(poly: Polygon) -> np.ndarray:
-            grown = poly.buffer(_GRAZE, join_style="mitre")
-            return np.asarray(grown.exterior.coords)[:-1]  # type: ignore[attr-defined]
-
-        occluders = [_Occluder(None, outline(footprint), None)]
-        occluders += [_Occluder(None, outline(p), p) for p in obstacles]
+        # What can block a line of sight, as one stack of edges.
+        size = (belief.object_size[0] + 2 * _GRAZE, belief.object_size[1] + 2 * _GRAZE)
+        outlines = [np.array(rect_ring(belief.object_pose, size))]
+        owners: list[tuple[int, int]] = [(-1, -1)]
+        for k, poly in enumerate(obstacles):
+            ccw = orient(poly, 1.0)
+            outlines.append(_grown(np.asarray(ccw.exterior.coords)[:-1], _GRAZE))
+            owners.append((-1, k))
         octagon = np.array([(math.cos(k * math.pi / 4), math.sin(k * math.pi / 4))
                             for k in range(8)]) * ((rr + _GRAZE) / math.cos(math.pi / 8))
-        occluders += [_Occluder(r.id, octagon + np.asarray(r.position), None)
-                      for r in belief.robots.values()]
+        for k, robot in enumerate(robots):
+            outlines.append(octagon + np.asarray(robot.position))
+            owners.append((k, -1))
+        e0 = np.vstack(outlines)
+        e1 = np.vstack([np.concatenate((o[1:], o[:1])) for o in outlines])
+        counts = [len(o) for o in outlines]
         self._area = _Area(
-            key=key, flat=np.ravel_multi_index((ii, jj), timer.age.shape), x=cx, y=cy,
+            key=key, flat=flat, x=cx, y=cy,
             age=age, bearing=np.mod(np.degrees(np.arctan2(cy - oy, cx - ox)), 360.0),
-            gray=age > self.t_old, occluders=occluders)
+            gray=age > self.t_old, e0=e0, e1=e1,
+            edge_robot=np.repeat([o[0] for o in owners], counts),
+            edge_obstacle=np.repeat([o[1] for o in owners], counts),
+            robot_ids=[r.id for r in robots], obstacles=obstacles)
         return self._area
+
+    def _union(self, obstacles: list[Polygon]) -> Any:
+        """The union of the known obstacles, kept while the map does not change."""
+        key = tuple(map(id, obstacles))
+        if self._union_key != key:
+            self._union_key, self._union_geom = key, shapely.union_all(obstacles)
+            shapely.prepare(self._union_geom)
+        return self._union_geom
 
     def gray_cells(self, belief: Belief) -> list[Point]:
         """Centres of the gray cells of the limited area (the trace's `gray_cells`):
@@ -383,8 +445,13 @@ class SearchAround(Task):
         half_cell2 = (float(self.params["grid.cell"]) / 2) ** 2
         viewer = np.full(a.x.shape, -1)
         best = np.full(a.x.shape, np.inf)
+        robot_xy = np.array([r.position for r in free], dtype=float).reshape(-1, 2)
+        body_xy = a.e0[a.edge_robot >= 0].reshape(-1, 8, 2).mean(axis=1)  # robot centres
+        inside = np.zeros((len(free), len(a.obstacles)), dtype=bool)
+        for k, poly in enumerate(a.obstacles):
+            inside[:, k] = shapely.contains_xy(poly, robot_xy[:, 0], robot_xy[:, 1])
         for k, robot in enumerate(free):
-            apex = np.asarray(robot.position, dtype=float)
+            apex = robot_xy[k]
             d2 = (a.x - apex[0]) ** 2 + (a.y - apex[1]) ** 2
             idx = np.flatnonzero((d2 <= reach * reach) & (d2 < best))
             if idx.size == 0:
@@ -393,22 +460,19 @@ class SearchAround(Task):
                       and (px - apex[0]) ** 2 + (py - apex[1]) ** 2 <= half_cell2]
             if failed:
                 idx = idx[~np.isin(a.flat[idx], failed)]
-            e0, e1 = [], []
-            for occ in a.occluders:
-                if occ.owner == robot.id:
-                    continue
-                c = occ.coords
-                if np.hypot(*(c - apex).T).min() > reach:
-                    continue  # too far to hide anything in range
-                if occ.owner is not None and np.hypot(*(c.mean(axis=0) - apex)) < rr:
-                    continue  # overlapping another robot's body: ignore it
-                if occ.polygon is not None and shapely.contains_xy(occ.polygon, *apex):
-                    continue  # standing in it (pushing a box): it hides nothing from here
-                e0.append(c)
-                e1.append(occ.ends)
-            if e0 and idx.size:
-                hidden = _crossed(apex, a.x[idx], a.y[idx], np.vstack(e0), np.vstack(e1))
-                idx = idx[~hidden]
+            # Not its own body, nor one it overlaps, nor an obstacle it stands in (a box
+            # it is pushing, as measured): those hide nothing from where it stands. Nor
+            # an edge out of range: it cannot cross a line of sight shorter than that.
+            skip_robot = np.append(np.hypot(*(body_xy - apex).T) < rr, False)
+            skip_obstacle = np.append(inside[k], False)
+            use = ~skip_robot[a.edge_robot] & ~skip_obstacle[a.edge_obstacle]
+            use &= _segment_distance(apex, a.e0, a.e1) <= reach
+            # A sight line enters a body through an edge that faces the apex (outlines
+            # run anticlockwise): the edges facing away need no test.
+            d = a.e1 - a.e0
+            use &= d[:, 0] * (apex[1] - a.e0[:, 1]) - d[:, 1] * (apex[0] - a.e0[:, 0]) < 0
+            if idx.size and use.any():
+                idx = idx[~_crossed(apex, a.x[idx], a.y[idx], a.e0[use], a.e1[use])]
             viewer[idx] = k
             best[idx] = d2[idx]
         a.viewers_key, a.viewers = key, viewer
@@ -416,51 +480,38 @@ class SearchAround(Task):
 
     def _pieces(self, belief: Belief, a: _Area, select: np.ndarray,
                 free: Sequence[RobotState]) -> list[_Piece]:
-        """Fig. 4: group the selected cells by bearing, then cut them into one-shot parts
-        (by viewer, by the angle the viewer sees them at, by bearing)."""
-        sel = np.flatnonzero(select)
+        """Fig. 4: group the selected cells by bearing, then cut them into one-shot parts:
+        by viewer, by the angle the viewer sees them at, by bearing from the object."""
+        viewer = self._viewers(a, free)
+        sel = np.flatnonzero(select & (viewer >= 0))  # nobody can see the others now (4b)
         if sel.size == 0:
             return []
-        viewer = self._viewers(a, free)
-        span = float(self.param("max_span_deg"))
-        shot = float(self.params["sensor.angle_deg"])
-        parts: list[np.ndarray] = []
-        owners: list[int] = []
-        for group in bearing_groups(a.bearing[sel], float(self.param("bin_deg")),
-                                    int(self.param("closing_bins"))):
-            cells = sel[group]
-            cells = cells[viewer[cells] >= 0]  # nobody can see the others now (4b)
-            for v in np.unique(viewer[cells]).tolist():
-                mine = cells[viewer[cells] == v]
-                vx, vy = free[v].position
-                seen_at = np.degrees(np.arctan2(a.y[mine] - vy, a.x[mine] - vx))
-                for sub in angular_split(seen_at, shot):
-                    part = mine[sub]
-                    for piece in angular_split(a.bearing[part], span):
-                        parts.append(part[piece])
-                        owners.append(v)
-        if not parts:
-            return []
-        # The pieces' statistics in one pass: sums per piece label.
-        label = np.repeat(np.arange(len(parts)), [p.size for p in parts])
-        cells = np.concatenate(parts)
+        bearing = a.bearing[sel]
+        group = group_labels(bearing, float(self.param("bin_deg")),
+                             int(self.param("closing_bins")))
+        v = viewer[sel]
+        robot_xy = np.array([r.position for r in free], dtype=float)
+        seen_at = np.degrees(np.arctan2(a.y[sel] - robot_xy[v, 1], a.x[sel] - robot_xy[v, 0]))
+        label = split_labels(group * len(free) + v, seen_at, float(self.params["sensor.angle_deg"]))
+        label = split_labels(label, bearing, float(self.param("max_span_deg")))
+        # The pieces' statistics in one pass: sums per label.
         count = np.bincount(label)
-        tx = np.bincount(label, a.x[cells]) / count
-        ty = np.bincount(label, a.y[cells]) / count
+        tx = np.bincount(label, a.x[sel]) / count
+        ty = np.bincount(label, a.y[sel]) / count
         cap = max(belief.t, self.t_old + self.cycle_s)  # never seen: as old as the run
-        mean_age = np.bincount(label, np.minimum(a.age[cells], cap)) / count
+        mean_age = np.bincount(label, np.minimum(a.age[sel], cap)) / count
         ox, oy = belief.object_position
-        bearing = np.mod(np.degrees(np.arctan2(ty - oy, tx - ox)), 360.0)
-        out = [_Piece(p, (float(x), float(y)), float(m), float(b), free[v].id)
-               for p, x, y, m, b, v in zip(parts, tx, ty, mean_age, bearing, owners,
-                                           strict=True)]
+        where = np.mod(np.degrees(np.arctan2(ty - oy, tx - ox)), 360.0)
+        out = [_Piece(sel[m], (float(tx[p]), float(ty[p])), float(mean_age[p]), float(where[p]),
+                      free[int(v[m[0]])].id)
+               for p, m in enumerate(_members(label))]
         out.sort(key=lambda p: p.bearing_deg)  # readable ids: anticlockwise from +x
         return out
 
     def _instance(self, iid: str, piece: _Piece, required: bool, a: _Area,
                   belief: Belief) -> TaskInstance:
         unit = self.cycle_s if self.param("unit_cycles") else 1.0
-        ii, jj = np.unravel_index(a.flat[piece.cells], belief.timer.age.shape)
+        ii, jj = np.divmod(a.flat[piece.cells], belief.timer.ny)
         return TaskInstance(
             id=iid, task=self.name, ability=self.ability, priority=self.priority,
             required=required, target=piece.target,
@@ -474,7 +525,7 @@ class SearchAround(Task):
         """Table I, "Search around": one required instance per group of gray cells that one
         robot can search in one cycle (N_min of them), plus up to N_freerob look-ahead."""
         a = self._limited_area(belief)
-        pieces = self._pieces(belief, a, a.gray, free)
+        pieces = self._pieces(belief, a, a.gray, free) if free else []
         instances = [self._instance(f"s{belief.cycle}-{k}", p, True, a, belief)
                      for k, p in enumerate(pieces)]
         self._required = [(inst.id, a.flat[p.cells])
@@ -503,7 +554,7 @@ class SearchAround(Task):
             if (gx, gy) != (ox, oy):
                 heading = math.degrees(math.atan2(gy - oy, gx - ox))
 
-        def ahead(bearing_deg: np.ndarray | float) -> np.ndarray | float:
+        def ahead(bearing_deg: Any) -> Any:
             return 1.0 if heading is None else 2.0 + np.cos(np.radians(bearing_deg - heading))
 
         idx = np.flatnonzero(waiting)
@@ -556,8 +607,8 @@ class SearchAround(Task):
             self._tried_version += bool(stale)
             return
         xs, ys = timer.cx.ravel(), timer.cy.ravel()
-        under = shapely.union_all([belief.object_footprint(), *belief.obstacles.polygons()])
-        under = under.buffer(_EDGE_TOL)
+        obstacles = belief.obstacles.polygons()
+        union = shapely.union_all(obstacles) if obstacles else None
         rr2 = float(self.params["robot.radius"]) ** 2
         robots = np.array([r.position for r in belief.robots.values()], dtype=float)
         left: list[str] = []
@@ -568,14 +619,15 @@ class SearchAround(Task):
                 continue
             px, py = xs[cells], ys[cells]
             # Cells now known to lie under something no sensor sees through do not count.
-            keep = ~shapely.intersects_xy(under, px, py)
+            keep = ~_under_object(belief, px, py, _EDGE_TOL)
+            if union is not None:
+                keep &= ~shapely.intersects_xy(union, px, py)
             for rx, ry in robots.reshape(-1, 2):
                 keep &= (px - rx) ** 2 + (py - ry) ** 2 > rr2
             unseen = keep & (age[cells] > limit)
             if 2 * int(unseen.sum()) > int(keep.sum()):
                 left.append(iid)
-                who = self._assigned[iid]
-                self._tried.update(dict.fromkeys(cells[unseen].tolist(), who))
+                self._tried.update(dict.fromkeys(cells[unseen].tolist(), self._assigned[iid]))
         self._tried_version += bool(stale) or len(self._tried) != tried
         self.unsearched_ids = left
         self._unsearched = bool(left)
