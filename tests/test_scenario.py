@@ -77,7 +77,7 @@ def test_describe(tmp_path: Path) -> None:
     text = describe(load_scenario(write(tmp_path, GOOD)))
     assert text.splitlines()[0] == "sim1: Simulation 1 of the paper, robot group A"
     assert "4 robots" in text and "1 box (box1)" in text and "2 walls" in text
-    assert "search.T_old = 12.0 (paper: 15.0)" in text
+    assert f"search.T_old = 12.0 (paper: {defaults()['search.T_old']})" in text
     assert 3 <= len(text.splitlines()) <= 10
 
 
