@@ -100,17 +100,20 @@ def shortest_path(
     """Shortest collision-free polyline for a disc of radius `clearance` (visibility graph).
 
     Obstacles are inflated by `clearance`; nodes are the inflated hulls' vertices (pushed
-    out a hair so that edges along them do not graze). An obstacle that contains the start
-    (the robot is already touching it) is ignored, as is one containing the goal, so that a
-    robot can always leave or approach. Returns [start, ..., goal]; [start, goal] when the
+    out a hair so that edges along them do not graze). An obstacle closer to the start or
+    the goal than `clearance` is inflated only that far, so that a robot touching it can
+    leave it and approach it, but never cuts through it. Returns [start, ..., goal]; [start, goal] when the
     straight line is free or no path exists (the physics then stops the robot at contact).
     """
     inflated = []
     for ob in obstacles:
-        grown = ob.buffer(clearance, quad_segs=2)
-        if grown.contains(SPoint(start)) or grown.contains(SPoint(goal)):
+        # A robot touching an obstacle (a holder beside the object, a pusher at its box)
+        # must still go round it: inflate that one only as far as the robot stands off.
+        # Only an obstacle the start or goal lies inside is ignored.
+        margin = min(clearance, ob.distance(SPoint(start)), ob.distance(SPoint(goal))) - 1e-3
+        if margin <= 0.0:
             continue
-        inflated.append(grown)
+        inflated.append(ob.buffer(margin, quad_segs=2))
     if not inflated:
         return [start, goal]
     blocked = shapely.union_all(inflated)

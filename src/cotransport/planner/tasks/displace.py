@@ -108,6 +108,15 @@ class DisplaceMovable(Task):
         if ob is None or not ob.removable:
             return True
         out = not self.in_the_way(belief, ob, self.path_area(belief))
+        if robot.done:
+            # The robot pushed the box along the planned line to its destination: that is
+            # where the group now believes it stands, until a sensor says otherwise (the
+            # sector next to a pushing robot is too narrow to have seen it go).
+            push = self._pushes.get(ob.id)
+            if push is not None:
+                ob.polygon = push.destination
+                c = ob.centre
+                belief.events.append(f"{robot.id} displaced {ob.id} to ({c[0]:.2f}, {c[1]:.2f})")
         if robot.done or out:
             self._pushes.pop(ob.id, None)
             return True
@@ -204,8 +213,11 @@ class DisplaceMovable(Task):
             rel = (robot.position[0] - c[0], robot.position[1] - c[1])
             along_n = rel[0] * n[0] + rel[1] * n[1]
             lateral = abs(rel[0] * -n[1] + rel[1] * n[0])
-            in_contact = (along_n < b_lo and lateral < 0.12
-                          and distance(robot.position, behind) < 0.12)
+            # On the push line at or past the contact point: keep pushing. (Past it is
+            # normal: the box ahead has moved since it was last seen.)
+            in_contact = (lateral < 0.12
+                          and along_n >= b_lo - radius - 0.03 - 0.1
+                          and along_n < b_lo - radius - 0.03 + remaining)
             if in_contact:
                 path: list[Point] = [end, back]
             else:
