@@ -6,13 +6,15 @@ Everything here works on plain tuples and shapely geometries; nothing imports ph
 from __future__ import annotations
 
 import heapq
+import itertools
 import math
 from collections.abc import Iterable, Sequence
 
+import numpy as np
 import shapely
 import shapely.affinity
-import shapely.prepared
-from shapely.geometry import LineString, Point as SPoint, Polygon
+from shapely.geometry import LineString, Polygon
+from shapely.geometry import Point as SPoint
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point, Pose, Ring
@@ -73,7 +75,7 @@ def path_swept_area(footprint: Polygon, waypoints: Sequence[Point]) -> BaseGeome
         return footprint
     parts = []
     placed = footprint
-    for a, b in zip(waypoints[:-1], waypoints[1:], strict=True):
+    for a, b in itertools.pairwise(waypoints):
         parts.append(swept_area(placed, a, b))
         placed = shapely.affinity.translate(placed, b[0] - a[0], b[1] - a[1])
     return shapely.union_all(parts)
@@ -102,8 +104,9 @@ def shortest_path(
     Obstacles are inflated by `clearance`; nodes are the inflated hulls' vertices (pushed
     out a hair so that edges along them do not graze). An obstacle closer to the start or
     the goal than `clearance` is inflated only that far, so that a robot touching it can
-    leave it and approach it, but never cuts through it. Returns [start, ..., goal]; [start, goal] when the
-    straight line is free or no path exists (the physics then stops the robot at contact).
+    leave it and approach it, but never cuts through it. Returns [start, ..., goal];
+    [start, goal] when the straight line is free or no path exists (the physics then stops
+    the robot at contact).
     """
     inflated = []
     for ob in obstacles:
@@ -113,7 +116,9 @@ def shortest_path(
         margin = min(clearance, ob.distance(SPoint(start)), ob.distance(SPoint(goal))) - 1e-3
         if margin <= 0.0:
             continue
-        inflated.append(ob.buffer(margin, quad_segs=2))
+        # Mitred corners: as safe as round ones, and a rectangle keeps four vertices, so
+        # the visibility graph stays small.
+        inflated.append(ob.buffer(margin, join_style="mitre", mitre_limit=2.0))
     if not inflated:
         return [start, goal]
     blocked = shapely.union_all(inflated)
@@ -121,19 +126,25 @@ def shortest_path(
         return [start, goal]
     nodes: list[Point] = [start, goal]
     for g in inflated:
-        hull = g.buffer(1e-3, quad_segs=2).convex_hull
+        hull = g.buffer(1e-3, join_style="mitre", mitre_limit=2.0).convex_hull
         for x, y in list(hull.exterior.coords)[:-1]:
             if bounds is not None:
                 x0, y0, x1, y1 = bounds
-                if not (x0 + clearance <= x <= x1 - clearance and y0 + clearance <= y <= y1 - clearance):
+                inside_x = x0 + clearance <= x <= x1 - clearance
+                if not (inside_x and y0 + clearance <= y <= y1 - clearance):
                     continue
             nodes.append((float(x), float(y)))
-    prepared = shapely.prepared.prep(blocked)
-
-    def free(i: int, j: int) -> bool:
-        return not prepared.intersects(LineString([nodes[i], nodes[j]]))
-
+    # The visibility graph in one vectorised test: every node pair's segment at once.
+    xy = np.asarray(nodes)
     n = len(nodes)
+    ii, jj = np.triu_indices(n, k=1)
+    segments = shapely.linestrings(np.stack([xy[ii], xy[jj]], axis=1))
+    shapely.prepare(blocked)
+    visible = ~shapely.intersects(blocked, segments)
+    length = np.hypot(*(xy[ii] - xy[jj]).T)
+    graph = np.full((n, n), np.inf)
+    graph[ii[visible], jj[visible]] = length[visible]
+    graph[jj[visible], ii[visible]] = length[visible]
     dist = [math.inf] * n
     prev = [-1] * n
     dist[0] = 0.0
@@ -144,14 +155,12 @@ def shortest_path(
             continue
         if i == 1:
             break
-        for j in range(n):
-            if j == i or dist[j] <= d:
-                continue
-            nd = d + distance(nodes[i], nodes[j])
-            if nd < dist[j] and free(i, j):
+        for j in np.flatnonzero(np.isfinite(graph[i])):
+            nd = d + graph[i, j]
+            if nd < dist[j]:
                 dist[j] = nd
                 prev[j] = i
-                heapq.heappush(heap, (nd, j))
+                heapq.heappush(heap, (nd, int(j)))
     if prev[1] == -1:
         return [start, goal]
     out = [1]
@@ -161,4 +170,4 @@ def shortest_path(
 
 
 def path_length(path: Sequence[Point]) -> float:
-    return sum(distance(a, b) for a, b in zip(path[:-1], path[1:], strict=True))
+    return sum(distance(a, b) for a, b in itertools.pairwise(path))

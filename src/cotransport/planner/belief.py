@@ -201,6 +201,7 @@ class Belief:
     events: list[str] = field(default_factory=list)
     grasp_positions: tuple[Point, ...] = ()  # object frame
     robot_radius: float = 0.0
+    _formation: dict[Pose, Polygon] = field(default_factory=dict, repr=False, compare=False)
 
     @property
     def object_position(self) -> Point:
@@ -218,10 +219,17 @@ class Belief:
         x, y, th = self.object_pose
         if at is not None:
             x, y = at
-        parts = [rect_polygon((x, y, th), self.object_size)]
-        parts += [shapely.Point(body_to_world((x, y, th), g)).buffer(self.robot_radius, 8)
-                  for g in self.grasp_positions]
-        return shapely.union_all(parts).convex_hull  # type: ignore[return-value]
+        key = (x, y, th)
+        cached = self._formation.get(key)
+        if cached is None:
+            parts = [rect_polygon((x, y, th), self.object_size)]
+            parts += [shapely.Point(body_to_world((x, y, th), g)).buffer(self.robot_radius, 8)
+                      for g in self.grasp_positions]
+            cached = shapely.union_all(parts).convex_hull
+            if len(self._formation) > 64:  # poses change every cycle: keep it small
+                self._formation.clear()
+            self._formation[key] = cached
+        return cached  # type: ignore[return-value]
 
     def next_sweep(self, step: float) -> BaseGeometry:
         """What the formation sweeps if the object moves `step` metres towards its first

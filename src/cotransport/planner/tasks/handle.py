@@ -247,7 +247,7 @@ class HandleObject(Task):
             cx, cy = belief.object_position
             d = distance(hole, (cx, cy))
             out = (hole[0] + (hole[0] - cx) / d * 0.15, hole[1] + (hole[1] - cy) / d * 0.15)
-            robots = [shapely.Point(r.position).buffer(radius, quad_segs=4)
+            robots = [shapely.Point(r.position).buffer(radius, quad_segs=2)
                       for r in belief.robots.values() if r.id != robot.id]
             path = shortest_path(robot.position, out, [footprint, *others, *robots],
                                  clearance=radius + 0.02, bounds=(0.0, 0.0, w, h))

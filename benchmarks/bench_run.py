@@ -1,0 +1,86 @@
+"""Whole-run speed: real-time factor and planning time per scenario, headless.
+
+    python benchmarks/bench_run.py [scenario.yaml ...]
+
+Prints, for each scenario (default: scenarios/*.yaml), the simulated time, the wall time
+of the run, the real-time factor (simulated seconds per wall second), the planning step's
+(Steps 1-6) median and maximum, and where the wall time goes (planning vs physics and
+sensing). Figures are printed, never asserted; record them with the machine in
+docs/performance.md.
+"""
+
+from __future__ import annotations
+
+import os
+import platform
+import statistics
+import sys
+import time
+from pathlib import Path
+
+from cotransport import Simulation, load_scenario
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def machine() -> str:
+    model = "unknown CPU"
+    try:
+        for line in Path("/proc/cpuinfo").read_text().splitlines():
+            if line.startswith("model name"):
+                model = line.split(":", 1)[1].strip()
+                break
+    except OSError:
+        pass
+    return f"{model}, {os.cpu_count()} cores, Python {platform.python_version()}"
+
+
+def bench(path: Path) -> dict[str, float | str]:
+    sim = Simulation(load_scenario(path))
+    advance = sim.fleet.advance
+    fleet_time = 0.0
+
+    def timed_advance(duration: float) -> None:
+        nonlocal fleet_time
+        t0 = time.perf_counter()
+        advance(duration)
+        fleet_time += time.perf_counter() - t0
+
+    sim.fleet.advance = timed_advance  # type: ignore[method-assign]
+    t0 = time.perf_counter()
+    result = sim.run()
+    wall = time.perf_counter() - t0
+    plan = [r["planning_time_s"] for r in result.trace.records]
+    solve = [r["solver"]["time_s"] for r in result.trace.records]
+    return {
+        "scenario": path.stem,
+        "status": result.status,
+        "sim_s": result.summary["time_s"],
+        "wall_s": wall,
+        "rtf": result.summary["time_s"] / wall if wall else float("inf"),
+        "plan_med_ms": 1e3 * statistics.median(plan),
+        "plan_max_ms": 1e3 * max(plan),
+        "solve_med_ms": 1e3 * statistics.median(solve),
+        "fleet_share": fleet_time / wall,
+        "robots": len(sim.scenario.robots),
+    }
+
+
+def main(argv: list[str]) -> None:
+    paths = [Path(a) for a in argv] or sorted((ROOT / "scenarios").glob("*.yaml"))
+    print(f"machine: {machine()}")
+    head = (f"{'scenario':<11} {'robots':>6} {'status':>9} {'sim s':>7} {'wall s':>7} "
+            f"{'RTF':>6} {'plan med ms':>11} {'plan max ms':>11} {'solve med ms':>12} "
+            f"{'physics+sensing':>15}")
+    print(head)
+    print("-" * len(head))
+    for p in paths:
+        r = bench(p)
+        print(f"{r['scenario']:<11} {r['robots']:>6} {r['status']:>9} {r['sim_s']:>7.0f} "
+              f"{r['wall_s']:>7.2f} {r['rtf']:>6.0f} {r['plan_med_ms']:>11.1f} "
+              f"{r['plan_max_ms']:>11.1f} {r['solve_med_ms']:>12.2f} "
+              f"{100 * r['fleet_share']:>14.0f}%")
+
+
+if __name__ == "__main__":
+    main(sys.argv[1:])
