@@ -8,15 +8,14 @@ from __future__ import annotations
 
 import argparse
 import json
-import os
 import sys
-import tempfile
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
 from cotransport import __version__
 from cotransport.errors import EXIT_BAD_INPUT, InputError
+from cotransport.trace import atomic_write_text
 
 EXIT_REACHED, EXIT_NOT_REACHED, EXIT_ERROR, EXIT_INTERRUPTED = 0, 1, 3, 130
 
@@ -26,18 +25,8 @@ OUTPUTS = ("trace.jsonl", "summary.json", "snapshots.png", "instances.png", "rol
 
 
 def write_json_atomic(path: Path, data: Any) -> None:
-    """Write to a temporary file beside `path`, then rename: never a half-written file."""
-    fd, tmp = tempfile.mkstemp(dir=path.parent, prefix=f".{path.name}.", suffix=".tmp")
-    try:
-        with os.fdopen(fd, "w", encoding="utf-8") as fh:
-            json.dump(data, fh, indent=2)
-            fh.write("\n")
-            fh.flush()
-            os.fsync(fh.fileno())
-        os.replace(tmp, path)
-    except BaseException:
-        Path(tmp).unlink(missing_ok=True)
-        raise
+    """Write beside `path`, then rename over it: a crash never leaves half a file."""
+    atomic_write_text(path, json.dumps(data, indent=2) + "\n")
 
 
 def _parser() -> argparse.ArgumentParser:
@@ -108,6 +97,7 @@ def _run(args: argparse.Namespace) -> int:
     progress = Progress(scenario.duration, header=sim.header,
                         enabled=False if args.quiet else None)
     code = EXIT_ERROR
+    result = None
     try:
         result = sim.run(on_cycle=progress.update)
         code = EXIT_REACHED if result.reached else EXIT_NOT_REACHED
@@ -123,14 +113,13 @@ def _run(args: argparse.Namespace) -> int:
         progress.close()
         summary = sim.summary()
         write_json_atomic(out / "summary.json", summary)
-    if code in (EXIT_REACHED, EXIT_NOT_REACHED):
-        if not args.no_plots or args.animate:
-            from cotransport import viz
+    if result is not None and result.trace.records and (not args.no_plots or args.animate):
+        from cotransport import viz
 
-            if not args.no_plots:
-                viz.write_figures(result.trace, out)
-            if args.animate:
-                viz.write_animation(result.trace, Path(args.animate))
+        if not args.no_plots:
+            viz.write_figures(result.trace, out)
+        if args.animate:
+            viz.write_animation(result.trace, Path(args.animate))
     if not args.quiet:
         for line in summary_lines(summary, out):
             print(line)
