@@ -214,6 +214,16 @@ def test_worked_example_four_robots_two_displace_two_hold_and_search() -> None:
 
 # --- fallback ----------------------------------------------------------------------------
 
+def break_solvers(monkeypatch: pytest.MonkeyPatch, milp_stub: object) -> None:
+    """`milp` replaced by `milp_stub`; `linprog` (the LP stage) raises, so that the program
+    reaches the branch-and-bound call as it would when the LP stage cannot settle it."""
+    def no_lp(*args: object, **kwargs: object) -> OptimizeResult:
+        raise RuntimeError("no LP")
+
+    monkeypatch.setattr(assignment_mod, "linprog", no_lp)
+    monkeypatch.setattr(assignment_mod, "milp", milp_stub)
+
+
 def fallback_problem() -> tuple[list[TaskInstance], list[str], np.ndarray, dict[str, int]]:
     rng = np.random.default_rng(3)
     insts = [inst(f"s{k}", "search", S, k < 2, config=5.0) for k in range(4)]
@@ -230,7 +240,7 @@ def test_fallback_on_solver_error(monkeypatch: pytest.MonkeyPatch) -> None:
     def broken(*args: object, **kwargs: object) -> OptimizeResult:
         raise RuntimeError("HiGHS exploded")
 
-    monkeypatch.setattr(assignment_mod, "milp", broken)
+    break_solvers(monkeypatch, broken)
     res = assign(insts, ids, w, n_min)
     assert res.status.startswith("fallback: solver error") and "HiGHS exploded" in res.status
     assert res.relaxed == ("handle",)  # 2 displacing + max(2 searching, 3 holding) > 4
@@ -241,7 +251,7 @@ def test_fallback_on_solver_error(monkeypatch: pytest.MonkeyPatch) -> None:
 def test_fallback_on_time_out_without_incumbent(monkeypatch: pytest.MonkeyPatch) -> None:
     insts, ids, w, n_min = fallback_problem()
     best = assign(insts, ids, w, n_min)
-    monkeypatch.setattr(assignment_mod, "milp", lambda *a, **k: OptimizeResult(
+    break_solvers(monkeypatch, lambda *a, **k: OptimizeResult(
         status=1, x=None, message="Time limit reached"))
     res = assign(insts, ids, w, n_min)
     assert res.status == "fallback: time limit reached; greedy"
@@ -261,7 +271,7 @@ def test_time_out_keeps_a_better_solver_incumbent(monkeypatch: pytest.MonkeyPatc
     def broken(*args: object, **kwargs: object) -> OptimizeResult:
         raise RuntimeError("no solver")
 
-    monkeypatch.setattr(assignment_mod, "milp", broken)
+    break_solvers(monkeypatch, broken)
     greedy = assign(insts, ids, w, n_min)
     assert greedy.objective < best.objective - 1e-6  # this problem fools the greedy
 
@@ -375,7 +385,8 @@ def test_greedy_fallback_is_feasible_for_the_same_relaxation(problem: tuple) -> 
                           (0.0, 0.0)) for k in range(len(tasks))]
     ids = [f"r{j}" for j in range(n_r)]
     best = assign(insts, ids, w, n_min, priorities=prio)
-    with mock.patch.object(assignment_mod, "milp", side_effect=MemoryError("boom")):
+    with mock.patch.object(assignment_mod, "milp", side_effect=MemoryError("boom")), \
+            mock.patch.object(assignment_mod, "linprog", side_effect=MemoryError("boom")):
         res = assign(insts, ids, w, n_min, priorities=prio)
     # (with no pair worth a variable the solver is not called: status "optimal")
     assert res.status == "fallback: solver error: MemoryError: boom" or not res.robot_of
@@ -471,3 +482,177 @@ def test_matches_the_literal_program_on_larger_problems(problem: tuple) -> None:
     assert math.isclose(res.objective, best, rel_tol=1e-9, abs_tol=1e-6)
     check_feasible(res, insts, ids, n_min)
 
+
+
+# --- the exact shortcuts 4 and 5 (exchange pruning, LP stage) -----------------------------
+
+def test_forced_instances_leave_no_sensing_slot_for_optional_ones() -> None:
+    # N_min = both required search instances: they take both sensing slots, so no optional
+    # sensing instance can be held and shortcut 4 drops all their pairs. The one acting
+    # instance never has to yield its best robot to another acting instance.
+    insts = [inst("s0", "search", S), inst("s1", "search", S)]
+    insts += [inst(f"o{k}", "search", S, required=False) for k in range(3)]
+    insts += [inst("h0", "handle", A, required=False)]
+    w = np.array([[1.0, 2.0], [3.0, 1.0], [50.0, 60.0], [40.0, 9.0], [8.0, 7.0], [5.0, 6.0]])
+    ids = ["r0", "r1"]
+    prob_prog: dict[str, object] = {}
+    real = assignment_mod._program
+
+    def spy(*args: object) -> object:
+        prob_prog["prog"] = real(*args)  # type: ignore[arg-type]
+        return prob_prog["prog"]
+
+    with mock.patch.object(assignment_mod, "_program", side_effect=spy):
+        res = assign(insts, ids, w, {"search": 2})
+    cand = prob_prog["prog"].cand  # type: ignore[attr-defined]
+    assert not cand[2:5].any() and cand[:2].all()
+    assert cand[5].tolist() == [False, True]  # the only acting instance: its best robot
+    assert res.robot_of == {"s0": "r1", "s1": "r0", "h0": "r1"}
+    best, _ = exhaustive([S, S, S, S, S, A], ["search"] * 6, [True, True] + [False] * 4, w,
+                         {"search": 2}, PRIO)
+    assert res.objective == pytest.approx(best)
+
+
+def test_fractional_lp_relaxation_goes_to_branch_and_bound() -> None:
+    abilities = [B, B, B, A, S, B]
+    tasks = ["t1", "t0", "t1", "t1", "t0", "t1"]
+    required = [False, True, True, True, True, True]
+    w = np.array([[6.0, 9, 6], [2, 5, 7], [-3, -4, 19], [1, 12, 17], [12, 0, 16], [-2, 6, 4]])
+    insts = [TaskInstance(f"i{k}", tasks[k], abilities[k], 1, required[k], (0.0, 0.0))
+             for k in range(6)]
+    ids = ["r0", "r1", "r2"]
+    with mock.patch.object(assignment_mod, "milp", side_effect=milp) as spy:
+        res = assign(insts, ids, w, {})
+    assert spy.call_count == 1  # the LP stage could not settle it: its LP is fractional
+    assert res.status == "optimal"
+    best, _ = exhaustive(abilities, tasks, required, w, {}, {"t0": 1, "t1": 1})
+    assert res.objective == pytest.approx(best) == 45.0
+
+
+def test_lp_stage_failure_leaves_the_program_to_the_milp(monkeypatch: pytest.MonkeyPatch
+                                                         ) -> None:
+    insts, ids, w, n_min = fallback_problem()
+    best = assign(insts, ids, w, n_min)
+
+    def no_lp(*args: object, **kwargs: object) -> OptimizeResult:
+        raise RuntimeError("no LP")
+
+    monkeypatch.setattr(assignment_mod, "linprog", no_lp)
+    res = assign(insts, ids, w, n_min)
+    assert res.status == "optimal" and res.objective == pytest.approx(best.objective)
+
+
+def structured_problem(n_r: int, seed: int) -> tuple[list[TaskInstance], list[str],
+                                                       np.ndarray, dict[str, int]]:
+    """Like the benchmark: required and optional search, displacing, handling; weights a
+    task term less a distance-like spread, so that robots compete for the same instances."""
+    rng = np.random.default_rng(seed)
+    n_s, n_d = max(1, 5 * n_r // 8), max(1, n_r // 4)
+    insts = [inst(f"s{k}", "search", S, config=float(rng.uniform(5, 10))) for k in range(n_s)]
+    insts += [inst(f"la{k}", "search", S, False, config=float(rng.uniform(1, 5)))
+              for k in range(n_r)]
+    insts += [inst(f"d{k}", "displace", B) for k in range(n_d)]
+    insts += [inst(f"h{k}", "handle", A) for k in range(n_r)]
+    term = np.array([100.0 * i.config_task * (4.0 if i.task == "handle" else 1.0)
+                     for i in insts])
+    w = term[:, None] - rng.uniform(0, 300, (len(insts), n_r))
+    return insts, [f"r{j}" for j in range(n_r)], w, {"search": n_s, "displace": n_d,
+                                                       "handle": 2}
+
+
+@pytest.mark.parametrize("seed", range(4))
+def test_shortcuts_agree_with_the_plain_milp_on_structured_problems(seed: int) -> None:
+    insts, ids, w, n_min = structured_problem(24, seed)
+    res = assign(insts, ids, w, n_min)
+    with mock.patch.object(assignment_mod, "LP_FIRST", False), \
+            mock.patch.object(assignment_mod, "EXACT_PRUNING", False):
+        plain = assign(insts, ids, w, n_min)
+    assert res.status == plain.status == "optimal" and res.relaxed == plain.relaxed
+    assert math.isclose(res.objective, plain.objective, rel_tol=1e-9, abs_tol=1e-6)
+    check_feasible(res, insts, ids, n_min)
+
+
+@st.composite
+def crowded_problems(draw: st.DrawFn) -> tuple:
+    """More instances than robots and N_min often all of a task's required instances:
+    where shortcut 4 prunes."""
+    n_r = draw(st.integers(1, 4))
+    n_i = draw(st.integers(4, 16))
+    prio = {f"t{k}": draw(st.integers(1, 3)) for k in range(3)}
+    abilities = draw(st.lists(st.sampled_from([S, A, B]), min_size=n_i, max_size=n_i))
+    tasks = draw(st.lists(st.sampled_from(list(prio)), min_size=n_i, max_size=n_i))
+    required = draw(st.lists(st.booleans(), min_size=n_i, max_size=n_i))
+    seed = draw(st.integers(0, 2**32 - 1))
+    w = np.random.default_rng(seed).integers(-20, 60, (n_i, n_r)).astype(float)  # ties
+    n_req = {k: sum(1 for t, r in zip(tasks, required, strict=True) if t == k and r)
+             for k in prio}
+    n_min = {k: draw(st.integers(0, max(0, n_req[k]))) for k in prio if draw(st.booleans())}
+    return n_r, abilities, tasks, required, w, n_min, prio
+
+
+@settings(max_examples=80, deadline=None)
+@given(crowded_problems(), st.booleans())
+def test_exchange_pruning_and_a_tiny_core_keep_the_optimum(problem: tuple, lp: bool) -> None:
+    """Shortcut 4 alone (MILP over the pruned pairs), or with shortcut 5 started from a
+    core too small to meet the N_min rows (greedy seed, several rounds, fixing)."""
+    n_r, abilities, tasks, required, w, n_min, prio = problem
+    insts = [TaskInstance(f"i{k}", tasks[k], abilities[k], prio[tasks[k]], required[k],
+                          (0.0, 0.0)) for k in range(len(tasks))]
+    ids = [f"r{j}" for j in range(n_r)]
+    best, relaxed = literal_program(abilities, tasks, required, w, n_min, prio)
+    with mock.patch.object(assignment_mod, "LP_FIRST", lp), \
+            mock.patch.object(assignment_mod, "CORE_PER_INSTANCE", 1), \
+            mock.patch.object(assignment_mod, "CORE_PER_ROBOT", 0):
+        res = assign(insts, ids, w, n_min, priorities=prio)
+    assert res.status == "optimal"
+    assert set(res.relaxed) == relaxed
+    assert math.isclose(res.objective, best, rel_tol=1e-9, abs_tol=1e-6)
+    check_feasible(res, insts, ids, n_min)
+
+
+@st.composite
+def competing_problems(draw: st.DrawFn) -> tuple:
+    """Up to 10 robots, 1-4 instances per robot, weights with a per-instance offset (robots
+    compete for the same instances), many sense+act instances (fractional LPs)."""
+    n_r = draw(st.integers(3, 10))
+    n_i = draw(st.integers(n_r, 4 * n_r))
+    abilities = draw(st.lists(st.sampled_from([S, A, B, B]), min_size=n_i, max_size=n_i))
+    tasks = draw(st.lists(st.sampled_from(["t0", "t1", "t2"]), min_size=n_i, max_size=n_i))
+    required = draw(st.lists(st.booleans(), min_size=n_i, max_size=n_i))
+    rng = np.random.default_rng(draw(st.integers(0, 2**32 - 1)))
+    w = rng.integers(-50, 200, (n_i, n_r)) + 100.0 * rng.integers(0, 3, n_i)[:, None]
+    n_min = {k: draw(st.integers(0, n_r // 2)) for k in ("t0", "t1", "t2")}
+    core = draw(st.sampled_from([(1, 0), (2, 0), (4, 1), (16, 3)]))
+    return n_r, abilities, tasks, required, w.astype(float), n_min, core
+
+
+@settings(max_examples=60, deadline=None)
+@given(competing_problems())
+def test_lp_stage_rounds_and_fixing_agree_with_the_plain_milp(problem: tuple) -> None:
+    n_r, abilities, tasks, required, w, n_min, core = problem
+    insts = [TaskInstance(f"i{k}", tasks[k], abilities[k], int(tasks[k][1]) + 1, required[k],
+                          (0.0, 0.0)) for k in range(len(tasks))]
+    ids = [f"r{j}" for j in range(n_r)]
+    with mock.patch.object(assignment_mod, "CORE_PER_INSTANCE", core[0]), \
+            mock.patch.object(assignment_mod, "CORE_PER_ROBOT", core[1]):
+        res = assign(insts, ids, w, n_min)
+    with mock.patch.object(assignment_mod, "LP_FIRST", False), \
+            mock.patch.object(assignment_mod, "EXACT_PRUNING", False):
+        plain = assign(insts, ids, w, n_min)
+    assert res.status == plain.status == "optimal" and res.relaxed == plain.relaxed
+    assert math.isclose(res.objective, plain.objective, rel_tol=1e-9, abs_tol=1e-6)
+    check_feasible(res, insts, ids, n_min)
+
+
+def test_core_that_cannot_meet_n_min_is_seeded_with_the_greedy() -> None:
+    # Both required instances prefer r0: a core of each instance's best robot is infeasible.
+    insts = [inst("s0", "search", S), inst("s1", "search", S)]
+    insts += [inst(f"o{k}", "search", S, required=False) for k in range(3)]
+    w = np.array([[10.0, 1, 0.5], [9, 2, 0.5], [5, 4, 3], [5, 4, 3], [5, 4, 3]])
+    with mock.patch.object(assignment_mod, "CORE_PER_INSTANCE", 1), \
+            mock.patch.object(assignment_mod, "CORE_PER_ROBOT", 0), \
+            mock.patch.object(assignment_mod, "_greedy", side_effect=assignment_mod._greedy) \
+            as greedy:
+        res = assign(insts, ["r0", "r1", "r2"], w, {"search": 2})
+    assert greedy.call_count == 1 and res.status == "optimal"
+    assert res.robot_of == {"s0": "r0", "s1": "r1", "o0": "r2"} and res.objective == 15.0

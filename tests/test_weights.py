@@ -7,6 +7,7 @@ import math
 import numpy as np
 import pytest
 import shapely
+import shapely.affinity
 from shapely.geometry import LineString, box
 from shapely.geometry import Point as SPoint
 
@@ -139,14 +140,18 @@ def _reference(robot_xy: np.ndarray, target_xy: np.ndarray, occluders: list,
 
 def test_vectorised_rule_matches_pairwise_reference() -> None:
     rng = np.random.default_rng(7)
-    for _ in range(5):
+    for k in range(5):
         robots = rng.uniform(-4, 4, (12, 2))
         targets = rng.uniform(-4, 4, (20, 2))
         targets[:4] = [GRASPS[0], GRASPS[3], (2.0, 2.0), (-2.0, 1.0)]  # a grasp, box centres
         obs = [OBJECT, box(1.7, 1.8, 2.3, 2.2), box(-2.3, 0.8, -1.7, 1.2),
-               shapely.Polygon([(0, -3), (1, -2.5), (0.5, -2)])]
+               shapely.Polygon([(0, -3), (1, -2.5), (0.5, -2)]),
+               shapely.affinity.rotate(box(2.6, -1.4, 3.6, -1.0), 30 * k),
+               shapely.Polygon([(-4, -4), (-1.5, -4), (-1.5, -1.5), (-4, -1.5)],
+                               [[(-3.5, -3.5), (-2, -3.5), (-2, -2), (-3.5, -2)]]),
+               shapely.MultiPolygon([box(3.0, 2.5, 3.3, 3.0), box(3.5, 2.5, 3.8, 3.0)]),
+               LineString([(-3.5, 2.5), (-2.5, 3.5), (-1.5, 3.0)]), SPoint(0.5, 3.5)]
         got = occlusion_matrix(robots, targets, obs, robot_radius=R)
         want, margin = _reference(robots, targets, obs, graze=0.05)
-        differ = got != want
-        assert (margin[differ] < 1e-3).all()  # only the buffer's polygonal arcs may differ
-        assert differ.sum() <= 2
+        # exact distances on both sides: only a tie at exactly R - graze could differ
+        assert (got == want).all(), margin[got != want]

@@ -16,8 +16,10 @@ constraints from the lower priority level until it becomes solvable": P = 1 is t
 highest level, so the N_min rows of the whole level with the largest P are dropped
 first, then the next, until feasible; with all dropped the program is always feasible.
 
-Three exact shortcuts keep this within a planning cycle (the result is still optimal for
-the final program):
+Five exact shortcuts keep this within a planning cycle (the result is still optimal for
+the final program). With 128 robots and 368 instances HiGHS's branch-and-bound on the
+program took 0.5-0.6 s, nearly all of it its first LP; with 4 and 5 the solve takes about
+0.1 s (`benchmarks/bench_assignment.py`).
 
 1. Feasibility is decided by counting, not by calling the solver. Every pair (i, j) is
    allowed, so the N_min rows can be met iff each task has enough required instances and
@@ -35,11 +37,63 @@ the final program):
    solve at 64 robots, 17 times at 128); it is off by default, as is its feasibility-jump
    heuristic (`HIGHS_OPTIONS`). `mip_rel_gap` is 0 so that "optimal" means optimal (up to
    HiGHS's absolute gap, 1e-6, far below any difference of weights that matters).
+4. Exchange pruning (`_exchange_keep`). Order the pairs by weight, ties by index: one
+   strict order, so "better" means the same for a robot's instances and an instance's
+   robots. An instance is forced when its kept row is tight (N_min = all the task's
+   required instances: every feasible solution holds each). Counting as in 1 bounds what
+   any feasible solution holds of each kind: sense-only and act-only instances at most
+   n_r - B_min each (B_min sense+act instances are forced by the rows, each takes a whole
+   robot), sense+act ones at most n_r - max(S_min, A_min); less the forced ones, at most
+   m_X non-forced instances of kind X.
+   a. Robot side. Let robot j hold a non-forced instance i of kind X that ranks, for j,
+      below m_X better ones: among the non-forced instances of kind X if i is uncounted,
+      among those of its own row and kind if it is counted. Other robots hold at most
+      m_X - 1 of them, so one is free, and j can take it instead of i: the capacity and
+      instance rows still hold, and so do the N_min rows (an uncounted instance counts
+      nowhere; a counted one is replaced within its row); PI does not drop.
+   b. Instance side. Instance i of kind X needs a robot with its slot(s) for X free. If
+      robot j ranks, for i, below k_X better robots, k_X being the number of instances
+      that can take such a slot (sense-only + sense+act for a sensing slot, act-only +
+      sense+act for an acting one, all instances for sense+act), the others block at
+      most k_X - 1 of them: i can move to a free one; PI does not drop.
+   Each exchange strictly raises PI with ties broken by the order (w - eps * position),
+   so from any optimal solution they end at an optimal solution on kept pairs only (an
+   exchange away from a positive uncounted pair lands on one, so 2 and 4 combine). The
+   pairs ranked too low are dropped: a third of them at 128 robots (most look-ahead
+   search pairs, each robot's handling pairs below its 96th).
+5. LP stage with reduced-cost fixing (`_lp_search`). Any row duals y >= 0 (u_j, v_j of
+   robot j's capacity rows, p_i of instance i's, q_k of the N_min rows) bound every
+   feasible X, since its rows hold and each instance is held at most once:
+       PI(X) <= U := sum u + sum v + sum p - sum_k N_min,k q_k + sum_i max(0, max_j rc_ij),
+       rc_ij = w_ij - u_j [i senses] - v_j [i acts] - p_i + q_k [i counted by row k].
+   So the LP relaxation over a small core of pairs is enough when its duals, priced over
+   every candidate pair in numpy, give U within 1e-6 of a 0-1 solution in hand (the LP
+   solution itself when it is 0/1 within 1e-9, as it nearly always is here). Otherwise
+   the pairs of positive reduced cost join the core and the LP is solved again (column
+   generation), warm-started through the costs (`_solve_lp`). Each round also fixes
+   pairs: a solution holding (i, j) has PI <= U - (max_j' rc_ij' - rc_ij), so once that
+   is below the best 0-1 solution found, (i, j) is in no better one. When fewer pairs are
+   left open than the core has, the LP is solved over them: if integral it is optimal;
+   if fractional, branch-and-bound runs over the open pairs only, and the better of its
+   optimum and the incumbent is the optimum. The first core is each instance's 16 best
+   robots and each robot's 3 best instances of each kind, plus the greedy's pairs
+   (`_greedy` always meets the kept rows) should it not meet the N_min rows. At 128
+   robots: 3 LPs over 2-8 thousand of the 28 thousand pairs left by 4, about 1,500, 900
+   and 500 dual simplex iterations.
+
+Tried and dropped (measured at 128 robots): the LP over all pairs, then the integrality
+check (0.30-0.35 s, integral, only half the time of branch-and-bound); interior point
+(`highs-ipm`, 3 times slower than dual simplex, also on the small LPs); primal simplex
+(3-4 times slower); HiGHS's dual edge weights (devex as fast as the default, Dantzig
+slower), crash, scaling, pricing and dualisation options (no gain);
+splitting the program into independent parts: every pair is allowed, so the capacity
+rows connect all instances and it never splits.
 
 A solver error, a time-out (`time_limit`, params `solver_time_limit`) or any non-optimal
 status never raises: the documented greedy (`_greedy`) is used instead, with the
-reason in `status` as "fallback: <reason>" (or the solver's incumbent, when it has one
-and it is better).
+reason in `status` as "fallback: <reason>" (or a solver's incumbent, from the LP stage or
+the branch-and-bound, when there is one and it is better). Trouble in the LP stage
+itself only hands the program to the branch-and-bound.
 """
 
 from __future__ import annotations
@@ -52,7 +106,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.optimize import Bounds, LinearConstraint, OptimizeResult, milp
+from scipy.optimize import Bounds, LinearConstraint, OptimizeResult, linprog, milp
 
 from cotransport.planner.instances import Ability, TaskInstance
 
@@ -63,6 +117,16 @@ _UNPLACED = math.inf  # priority of a constrained task with no instances: the lo
 # integral or nearly so: it cost 3-4 ms of a 4-robot solve's 6 and about a quarter of a
 # 128-robot solve, and found nothing the LP does not. Optimality is unaffected.
 HIGHS_OPTIONS: dict[str, object] = {"mip_heuristic_run_feasibility_jump": False}
+EXACT_PRUNING = True  # shortcut 4; off reproduces the earlier program (benchmarks)
+LP_FIRST = True  # shortcut 5; off sends the program straight to branch-and-bound
+
+# Shortcut 5's first core: each instance's best robots and each robot's best instances of
+# each kind (measured at 64-128 robots: 8-32 and 1-6 were all within 30 % of this).
+CORE_PER_INSTANCE = 16
+CORE_PER_ROBOT = 3
+MAX_LP_ROUNDS = 10
+_TOL = 1e-6  # absolute optimality tolerance, as HiGHS's mip_abs_gap
+_INTEGRAL = 1e-9  # an LP solution this close to 0/1 is a 0-1 solution
 
 
 @dataclass(frozen=True)
@@ -98,6 +162,7 @@ class _Problem:
     required: np.ndarray  # (n_i,) bool
     task_of: list[str]
     priority: np.ndarray  # (n_i,) float
+    kind: np.ndarray  # (n_i,) int: 0 sense only, 1 act only, 2 sense+act
 
 
 def task_priorities(
@@ -229,33 +294,206 @@ def _greedy(
     return robot_of
 
 
-def _build(prob: _Problem, need: Mapping[str, int]
-           ) -> tuple[np.ndarray, np.ndarray, np.ndarray, sp.csr_array, np.ndarray, np.ndarray]:
-    """The MILP in matrix form: variables (ii, jj), cost, A, row bounds.
+@dataclass(frozen=True)
+class _Program:
+    """The 0-1 program at one relaxation level: the kept N_min rows and the candidate pairs."""
 
-    Rows: sensing capacity of each robot, acting capacity of each robot, each instance
-    once, then one N_min row per kept task. Built with index arithmetic (COO -> CSR).
-    """
-    n_i, n_r = prob.w.shape
+    need: dict[str, int]
+    row: np.ndarray  # (n_i,) the kept N_min row counting instance i, -1 if none
+    n_min: np.ndarray  # (n_rows,) the right-hand sides of those rows
+    cand: np.ndarray  # (n_i, n_r) bool: the pairs that get a variable
+
+
+def _program(prob: _Problem, need: Mapping[str, int]) -> _Program:
     tasks = list(need)
-    row_of_task = {k: r for r, k in enumerate(tasks)}
-    task_row = np.array([row_of_task.get(k, -1) for k in prob.task_of], dtype=np.int64)
-    counted = prob.required & (task_row >= 0)
-    keep = counted[:, None] | (prob.w > 0)  # shortcut 2 of the module docstring
-    ii, jj = np.nonzero(keep)
-    n_v = len(ii)
-    v = np.arange(n_v)
-    s_m, a_m, c_m = prob.senses[ii], prob.acts[ii], counted[ii]
-    rows = np.concatenate([jj[s_m], n_r + jj[a_m], 2 * n_r + ii,
-                           2 * n_r + n_i + task_row[ii[c_m]]])
+    row_of = {k: r for r, k in enumerate(tasks)}
+    row = np.array([row_of.get(k, -1) if req else -1
+                    for k, req in zip(prob.task_of, prob.required, strict=True)], dtype=np.int64)
+    n_min = np.array([need[k] for k in tasks], dtype=float)
+    cand = (row >= 0)[:, None] | (prob.w > 0)  # shortcut 2 of the module docstring
+    if EXACT_PRUNING:
+        cand &= _exchange_keep(prob, row, n_min)
+    return _Program(dict(need), row, n_min, cand)
+
+
+def _ranks(w: np.ndarray, axis: int) -> np.ndarray:
+    """Rank of every entry along `axis`, best (largest) first, ties by index (0 = best)."""
+    order = np.argsort(-w, axis=axis, kind="stable")
+    rank = np.empty_like(order)
+    shape = [1, 1]
+    shape[axis] = w.shape[axis]
+    np.put_along_axis(rank, order, np.arange(w.shape[axis]).reshape(shape), axis=axis)
+    return rank
+
+
+def _exchange_keep(prob: _Problem, row: np.ndarray, n_min: np.ndarray) -> np.ndarray:
+    """The pairs that survive shortcut 4 of the module docstring (an exact exchange argument)."""
+    n_i, n_r = prob.w.shape
+    kind = prob.kind
+    counted = row >= 0
+    cnt = np.zeros((len(n_min), 3), dtype=np.int64)
+    np.add.at(cnt, (row[counted], kind[counted]), 1)
+    s, a, b = cnt.T
+    b_min = int(np.maximum(0, n_min - s - a).sum())  # fewest sense+act instances any solution holds
+    s_min = int(np.maximum(0, n_min - a - b).sum())
+    a_min = int(np.maximum(0, n_min - s - b).sum())
+    tight = n_min >= cnt.sum(axis=1)  # N_min = all its required instances: each one is held
+    forced = counted & np.append(tight, False)[row]  # row -1 picks the appended False
+    held = (n_r - b_min, n_r - b_min, n_r - max(s_min, a_min))  # most instances of a kind held
+    keep = np.ones((n_i, n_r), dtype=bool)
+    for x in range(3):
+        of_x = kind == x
+        m = held[x] - int(np.count_nonzero(forced & of_x))  # most non-forced ones held
+        # (list, judged): an uncounted instance may be swapped for any non-forced one of its
+        # kind, a counted one only for one of its own row and kind
+        groups = [(of_x & ~forced, of_x & ~counted)]
+        groups += [(of_x & (row == r),) * 2 for r in np.flatnonzero(~tight)]
+        for members, judged in groups:
+            idx = np.flatnonzero(members)
+            if len(idx) <= m or not judged.any():
+                continue
+            if m <= 0:
+                keep[judged] = False
+                continue
+            rank = _ranks(prob.w[idx], axis=0)
+            sel = judged[idx]
+            keep[idx[sel]] &= rank[sel] < m
+    # Instance side: a robot ranked below as many robots as there are instances that could
+    # occupy the slot(s) it needs always leaves one of them free.
+    n_kind = np.bincount(kind, minlength=3)
+    slots = (n_kind[0] + n_kind[2], n_kind[1] + n_kind[2], n_i)
+    for x in range(3):
+        if slots[x] < n_r and (kind == x).any():
+            idx = np.flatnonzero(kind == x)
+            keep[idx] &= _ranks(prob.w[idx], axis=1) < slots[x]
+    return keep
+
+
+def _matrix(prob: _Problem, prog: _Program, ii: np.ndarray, jj: np.ndarray,
+            nmin_sign: float) -> sp.csr_array:
+    """Rows: sensing capacity of each robot, acting capacity of each robot, each instance
+    once, then one N_min row per kept task (entries `nmin_sign`). COO -> CSR."""
+    n_i, n_r = prob.w.shape
+    v = np.arange(len(ii))
+    s_m, a_m = prob.senses[ii], prob.acts[ii]
+    r_i = prog.row[ii]
+    c_m = r_i >= 0
+    rows = np.concatenate([jj[s_m], n_r + jj[a_m], 2 * n_r + ii, 2 * n_r + n_i + r_i[c_m]])
     cols = np.concatenate([v[s_m], v[a_m], v, v[c_m]])
-    n_rows = 2 * n_r + n_i + len(tasks)
-    a_mat = sp.csr_array((np.ones(len(rows)), (rows, cols)), shape=(n_rows, n_v))
+    vals = np.ones(len(rows))
+    vals[len(rows) - int(np.count_nonzero(c_m)):] = nmin_sign
+    return sp.csr_array((vals, (rows, cols)), shape=(2 * n_r + n_i + len(prog.n_min), len(ii)))
+
+
+def _build(prob: _Problem, prog: _Program, mask: np.ndarray
+           ) -> tuple[np.ndarray, np.ndarray, np.ndarray, sp.csr_array, np.ndarray, np.ndarray]:
+    """The MILP over the pairs in `mask`: variables (ii, jj), cost, A, row bounds."""
+    n_i, n_r = prob.w.shape
+    ii, jj = np.nonzero(mask)
+    a_mat = _matrix(prob, prog, ii, jj, 1.0)
+    n_rows = a_mat.shape[0]
     lb = np.full(n_rows, -np.inf)
     ub = np.ones(n_rows)
-    lb[2 * n_r + n_i:] = [need[k] for k in tasks]
+    lb[2 * n_r + n_i:] = prog.n_min
     ub[2 * n_r + n_i:] = np.inf
     return ii, jj, -prob.w[ii, jj], a_mat, lb, ub
+
+
+def _price(prob: _Problem, prog: _Program, lam: np.ndarray
+           ) -> tuple[np.ndarray, np.ndarray, float]:
+    """Reduced costs of every candidate pair under the row duals `lam` (>= 0, rows as in
+    `_matrix`), their row maxima (>= 0) and the bound on PI that `lam` proves (shortcut 5)."""
+    n_i, n_r = prob.w.shape
+    u, v = lam[:n_r], lam[n_r:2 * n_r]
+    p, q = lam[2 * n_r:2 * n_r + n_i], lam[2 * n_r + n_i:]
+    q_i = np.append(q, 0.0)[prog.row]  # row -1 picks the appended 0
+    rc = prob.w - (p - q_i)[:, None]
+    rc -= prob.senses[:, None] * u[None, :]
+    rc -= prob.acts[:, None] * v[None, :]
+    rc[~prog.cand] = -np.inf
+    rmax = np.maximum(rc.max(axis=1), 0.0)
+    bound = float(u.sum() + v.sum() + p.sum() - q @ prog.n_min + rmax.sum())
+    return rc, rmax, bound
+
+
+def _top(score: np.ndarray, k: int, axis: int) -> np.ndarray:
+    """The (up to) k largest finite entries along `axis` (ties arbitrary)."""
+    n = score.shape[axis]
+    if k <= 0:
+        return np.zeros(score.shape, dtype=bool)
+    if k >= n:
+        return np.isfinite(score)
+    top = np.zeros(score.shape, dtype=bool)
+    idx = np.argpartition(-score, k - 1, axis=axis).take(np.arange(k), axis=axis)
+    np.put_along_axis(top, idx, True, axis=axis)
+    return top & np.isfinite(score)
+
+
+@dataclass
+class _Search:
+    """What the LP stage (shortcut 5) established."""
+
+    best: dict[int, int] | None  # the best feasible 0-1 solution met (instance -> robot)
+    best_pi: float
+    open_pairs: np.ndarray  # pairs not excluded: a solution better than `best` uses only these
+    proven: bool  # `best` is optimal
+
+
+def _lp_search(prob: _Problem, prog: _Program, split: Mapping[str, tuple[int, int, int]],
+               presolve: bool, deadline: float) -> _Search:
+    """Shortcut 5 of the module docstring: LP relaxations over a growing core of pairs."""
+    cand = prog.cand
+    score = np.where(cand, prob.w, -np.inf)
+    core = _top(score, CORE_PER_INSTANCE, axis=1)
+    for x in range(3):
+        of_x = prob.kind == x
+        core[of_x] |= _top(score[of_x], CORE_PER_ROBOT, axis=0)
+    out = _Search(None, -math.inf, cand.copy(), False)
+    seeded = False
+    lam: np.ndarray | None = None
+    for _ in range(MAX_LP_ROUNDS):
+        if time.perf_counter() >= deadline:
+            break
+        ii, jj = np.nonzero(core)
+        try:
+            res, lam = _solve_lp(prob, prog, ii, jj, lam, presolve, deadline)
+        except Exception:  # the LP stage only saves time: leave the program to the MILP
+            break
+        if res.status == 2 and not seeded:  # the core cannot meet the N_min rows
+            for i, j in _greedy(prob, split).items():  # a feasible seed, always
+                core[i, j] = True
+            seeded = True
+            continue
+        if res.status != 0 or res.x is None or lam is None:
+            break
+        x = res.x
+        if np.abs(x - np.round(x)).max(initial=0.0) <= _INTEGRAL:
+            on = x > 0.5
+            sol = {int(i): int(j) for i, j in zip(ii[on], jj[on], strict=True)}
+            if _feasible(prob, sol, prog.need) and _pi(prob, sol) > out.best_pi:
+                out.best, out.best_pi = sol, _pi(prob, sol)
+        rc, rmax, bound = _price(prob, prog, lam)
+        if out.best is not None:
+            gap = bound - out.best_pi
+            if gap <= _TOL:
+                out.proven = True
+                return out
+            # reduced-cost fixing: a solution holding (i, j) has PI <= bound - slack_ij
+            out.open_pairs &= (rmax[:, None] - rc) <= gap + _TOL
+            outside = out.open_pairs & ~core
+            if not outside.any() and out.best_pi >= -res.fun - _TOL:
+                out.proven = True  # the core LP bounds every open pair
+                return out
+            if np.count_nonzero(out.open_pairs) <= np.count_nonzero(core):
+                if not outside.any() and not (core & ~out.open_pairs).any():
+                    break  # the LP over the open pairs is fractional: branch-and-bound
+                core = out.open_pairs.copy()  # fewer pairs than a grown core: LP over them
+                continue
+        grow = out.open_pairs & ~core & (rc > _TOL * 1e-3)  # pairs that would improve the LP
+        if not grow.any():
+            break  # the core LP is the LP of the program, and fractional: branch-and-bound
+        core |= grow
+    return out
 
 
 def assign(
@@ -294,6 +532,8 @@ def assign(
         required=np.array([inst.required for inst in instances], dtype=bool),
         task_of=[inst.task for inst in instances],
         priority=np.array([prio[inst.task] for inst in instances], dtype=float),
+        kind=np.array([2 if inst.ability is Ability.BOTH else 0 if inst.ability.senses else 1
+                       for inst in instances], dtype=np.int64),
     )
     avail: dict[str, list[int]] = {}
     for inst in instances:
@@ -321,24 +561,40 @@ def assign(
         if split is not None and _required_robots(split) <= n_r:
             break
         drop_level()
+    assert split is not None
 
     if n_i == 0 or n_r == 0:
         return _result(prob, {}, tuple(relaxed), "empty", t0)
 
+    deadline = t0 + time_limit
     while True:
-        ii, jj, cost, a_mat, lb, ub = _build(prob, need)
-        if len(ii) == 0:  # nothing is worth assigning and nothing is needed
+        prog = _program(prob, need)
+        if not prog.cand.any():  # nothing is worth assigning and nothing is needed
             return _result(prob, {}, tuple(relaxed), "optimal", t0)
+        search = _Search(None, -math.inf, prog.cand, False)
+        if LP_FIRST and time.perf_counter() < deadline:
+            search = _lp_search(prob, prog, split, presolve, deadline)
+            if search.proven:
+                return _result(prob, search.best or {}, tuple(relaxed), "optimal", t0)
+        inc = search.best  # a feasible solution; the MILP need only look at the open pairs
+        if inc is not None and not search.open_pairs.any():
+            return _result(prob, inc, tuple(relaxed), "optimal", t0)
+        ii, jj, cost, a_mat, lb, ub = _build(prob, prog, search.open_pairs)
         try:
-            res = _solve_milp(cost, a_mat, lb, ub, presolve, t0 + time_limit)
+            res = _solve_milp(cost, a_mat, lb, ub, presolve, deadline)
         except Exception as exc:  # the solver must never stop the cycle
             reason = f"solver error: {type(exc).__name__}: {exc}"
-            return _result(prob, _greedy(prob, split), tuple(relaxed),
-                           f"fallback: {reason}", t0)
+            robot_of, how = _fallback(prob, split, inc, None)
+            status = f"fallback: {reason}" + ("; solver incumbent" if how != "greedy" else "")
+            return _result(prob, robot_of, tuple(relaxed), status, t0)
         if res.status == 0 and res.x is not None:
             on = np.flatnonzero(res.x > 0.5)
             robot_of = {int(ii[p]): int(jj[p]) for p in on}
+            if inc is not None and _pi(prob, inc) >= _pi(prob, robot_of):
+                robot_of = inc
             return _result(prob, robot_of, tuple(relaxed), "optimal", t0)
+        if res.status == 2 and inc is not None:  # no open solution: none beats the incumbent
+            return _result(prob, inc, tuple(relaxed), "optimal", t0)
         if res.status == 2 and kept > 0:  # counting said feasible; trust the solver
             drop_level()
             split = _required_split(need, avail_t)
@@ -346,13 +602,23 @@ def assign(
             continue
         reason = {1: "time limit reached", 2: "solver reports infeasible",
                   3: "solver reports unbounded"}.get(res.status, f"solver status {res.status}")
-        robot_of = _greedy(prob, split)
-        status = f"fallback: {reason}; greedy"
+        sol = None
         if res.x is not None:  # a time-out may leave a feasible incumbent
-            inc = {int(ii[p]): int(jj[p]) for p in np.flatnonzero(res.x > 0.5)}
-            if _feasible(prob, inc, need) and _pi(prob, inc) > _pi(prob, robot_of):
-                robot_of, status = inc, f"fallback: {reason}; solver incumbent"
-        return _result(prob, robot_of, tuple(relaxed), status, t0)
+            sol = {int(ii[p]): int(jj[p]) for p in np.flatnonzero(res.x > 0.5)}
+            if not _feasible(prob, sol, need):
+                sol = None
+        robot_of, how = _fallback(prob, split, inc, sol)
+        return _result(prob, robot_of, tuple(relaxed), f"fallback: {reason}; {how}", t0)
+
+
+def _fallback(prob: _Problem, split: Mapping[str, tuple[int, int, int]],
+              *incumbents: dict[int, int] | None) -> tuple[dict[int, int], str]:
+    """The greedy, or a feasible solver solution when it is better."""
+    robot_of, how = _greedy(prob, split), "greedy"
+    for inc in incumbents:
+        if inc is not None and _pi(prob, inc) > _pi(prob, robot_of):
+            robot_of, how = inc, "solver incumbent"
+    return robot_of, how
 
 
 def _feasible(prob: _Problem, robot_of: Mapping[int, int], need: Mapping[str, int]) -> bool:
@@ -368,6 +634,44 @@ def _feasible(prob: _Problem, robot_of: Mapping[int, int], need: Mapping[str, in
             got[prob.task_of[i]] = got.get(prob.task_of[i], 0) + 1
     return bool((s <= 1).all() and (a <= 1).all()) and all(
         got.get(k, 0) >= n for k, n in need.items())
+
+
+def _solve_lp(prob: _Problem, prog: _Program, ii: np.ndarray, jj: np.ndarray,
+              shift: np.ndarray | None, presolve: bool, deadline: float
+              ) -> tuple[OptimizeResult, np.ndarray | None]:
+    """The LP relaxation over the pairs (ii, jj) by HiGHS's dual simplex; returns the result
+    (`x` over the pairs, `fun` = -PI) and the row duals (>= 0, rows as in `_matrix`, the
+    N_min rows negated into <= rows), None when HiGHS gives none.
+
+    With `shift` (duals of an earlier round) the rows get explicit slacks and the costs are
+    shifted by `shift`: the same LP (the objective moves by the constant shift . b), but
+    HiGHS's dual simplex, which starts from y = 0, starts at y = `shift`: pairs that priced
+    out stay at 0 instead of all starting at their upper bound. A warm start through the
+    objective; it took 30-70 % fewer iterations in the later rounds.
+    """
+    n_i, n_r = prob.w.shape
+    a_ub = _matrix(prob, prog, ii, jj, -1.0)
+    b_ub = np.concatenate([np.ones(2 * n_r + n_i), -prog.n_min])
+    cost = -prob.w[ii, jj]
+    options = {"presolve": presolve, "time_limit": max(1e-3, deadline - time.perf_counter())}
+    if shift is None:
+        res = linprog(cost, A_ub=a_ub, b_ub=b_ub, bounds=(0.0, 1.0), method="highs-ds",
+                      options=options)
+        duals = res.ineqlin.marginals if res.status == 0 else None
+        return res, None if duals is None else np.maximum(-duals, 0.0)
+    n_rows = len(b_ub)
+    a_eq = sp.hstack([a_ub, sp.eye_array(n_rows, format="csr")], format="csr")
+    bounds = np.zeros((len(ii) + n_rows, 2))
+    bounds[:len(ii), 1] = 1.0
+    bounds[len(ii):, 1] = np.inf
+    res = linprog(np.concatenate([cost + a_ub.T @ shift, shift]), A_eq=a_eq, b_eq=b_ub,
+                  bounds=bounds, method="highs-ds", options=options)
+    if res.status != 0 or res.x is None or res.eqlin.marginals is None:
+        return res, None
+    # back to the original LP: x without the slacks, fun without the constant, duals unshifted
+    res.x = res.x[:len(ii)]
+    res.fun = float(res.fun - shift @ b_ub)
+    return res, np.maximum(shift - res.eqlin.marginals, 0.0)
 
 
 def _solve_milp(cost: np.ndarray, a_mat: sp.csr_array, lb: np.ndarray, ub: np.ndarray,
