@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import itertools
 from pathlib import Path
 
 import shapely
@@ -39,7 +40,7 @@ def test_goal_is_first_subgoal_and_wall_in_the_beeline_adds_a_detour() -> None:
     wall = b.obstacles.known["ob1"].polygon
     pts = [b.object_position, *b.subgoals]
     fp = b.object_footprint()
-    for a, c in zip(pts[:-1], pts[1:], strict=True):
+    for a, c in itertools.pairwise(pts):
         leg = swept_area(shapely.affinity.translate(fp, a[0] - 2.0, a[1] - 4.0), a, c)
         assert not leg.intersects(wall)
 

@@ -25,7 +25,7 @@ _EXPORTS = {
     "Trace": "cotransport.trace",
 }
 
-__all__ = [*_EXPORTS, "__version__"]
+__all__ = ["RunResult", "Scenario", "Simulation", "Trace", "__version__", "load_scenario", "viz"]
 
 if TYPE_CHECKING:
     from cotransport.scenario import load_scenario
