@@ -15,6 +15,7 @@ The template, step by step (numpy on the `TimerGrid` arrays, once per cycle):
    no sensor sees them, and left in, the cells under the holders would stay gray for as
    long as they hold and stop the object for ever.)
 2. Gray cells: timer > `search.T_old` ("When the information is older than T_old").
+   `gray_cells` returns these (the trace's `gray_cells`).
 3. Fig. 4(a), (b): "we divide the limited area around the transport object in a radial
    pattern and generate the histogram by counting the number of the included gray cells.
    [...] the histogram is converted into a sequence of 1 or 0, and the contraction and
@@ -22,28 +23,33 @@ The template, step by step (numpy on the `TimerGrid` arrays, once per cycle):
    centre, a closing (dilate, then erode) on the *circular* sequence that bridges gaps of
    up to `search.closing_bins` empty bins (across 0/360 deg too). Each run of ones is a
    group; a fully gray ring is one 360-deg group.
-4. Fig. 4(c), "Adjusted to robots' searchable area", in three cuts, so that each piece is
-   one that "can be searched by one robot in one cycle":
-   a. each group is cut into equal bearing pieces no wider than `search.max_span_deg`;
-   b. a gray cell is kept only if a free robot can see it from where it stands: within
-      `sensor.range`, and no edge of the object, of a known obstacle or of another robot
-      crosses the line of sight. Each kept cell goes to its *viewer*, the nearest free
-      robot that sees it, and a piece is cut by viewer. A cell no free robot can see can
-      only be searched by moving, not by stopping: demanding it would stop the object for
-      ever (e.g. the far side of the truck when both holders stand on one side). This
-      also drops the cells farther than any sensor can reach;
-   c. a piece is cut again, by the angle at which its viewer sees its cells, into equal
-      parts no wider than `sensor.angle_deg`: one shot of the 20-degree sector turned to
-      the part's centroid then covers most of it (a 45-degree piece seen from beside the
-      object needs two to four shots; one would leave it "unsearched" every cycle).
+4. Fig. 4(c), "Adjusted to robots' searchable area": each group is cut into parts that
+   "can be searched by one robot in one cycle", in three cuts:
+   a. by viewer. A gray cell is kept only if a free robot can see it from where it
+      stands: within `sensor.range`, and no edge of the object, of a known obstacle or of
+      another robot's body crosses the line of sight. Its viewer is the nearest such
+      robot. A cell no free robot can see can be searched only by moving, not by
+      stopping: demanding it would stop the object for ever (e.g. the far side of the
+      truck when both holders stand on one side). This also drops the cells farther than
+      any sensor can reach;
+   b. by the angle at which the viewer sees the cells, into equal parts no wider than
+      `sensor.angle_deg`: one shot of the sector turned to the part's centroid then
+      covers most of it. (A 45-degree piece of the disc holds ~23 cells; a shot from
+      beside the object sees 4-7 of them, so it would be "unsearched" every cycle.)
+   c. by bearing from the object centre, into equal parts no wider than
+      `search.max_span_deg` (rarely needed after b).
    One required instance per part: target = centroid of its cells (the sensor is turned
    to it, d_ij is measured to it, Table I(f)); C_config-task = the "average timer count"
-   of its cells (in cycles when `search.unit_cycles`); N_min = the number of parts.
+   of its cells (in cycles when `search.unit_cycles`); N_min = the number of parts. The
+   part's viewer is in `data["viewer"]`, its cells (i, j) in `data["cells"]`.
 5. Look-ahead (Table I(b), N_max = N_min + N_freerob), when `search.lookahead`: up to
    N_freerob optional instances over the area's cells that have not expired and were not
-   seen in the last cycle, grouped and cut the same way, the oldest first, preferring
-   the direction of travel (towards the first subgoal: ahead weighs three times behind).
-   They keep idle sensors useful and never count toward N_min.
+   seen in the last cycle, the oldest first, preferring the direction of travel (towards
+   the first subgoal: ahead weighs three times behind), cut the same way. They keep idle
+   sensors useful and never count toward N_min. Their C_config-task is the average timer
+   count in units of T_old (at most 1), so that a filler never outbids a displacing
+   instance (C0 C_num 1.0) for a robot's sensor: in cycles, with T_old = 90 s, it would
+   reach 30 and keep the robots of Sim 2 from ever leaving the object to displace.
 
 Never-seen cells (timer +inf) count as `max(t, T_old + cycle_s)` seconds old: a cell not
 seen since the start is at least as old as the run, so never-seen cells rank at least as
@@ -58,28 +64,31 @@ integrated, decides it: a previous required instance was left unsearched when it
 assigned, or when more than half of its still observable cells (not now inside a known
 obstacle, under the object or a robot) were not seen during the last cycle. Half, not
 all: a shot that saw most of its part searched it, and the few cells it missed are gray
-again next cycle as a smaller part; "all" would let a single cell nobody can see (an
-unknown obstacle's shadow, an odometry error) stop the object for ever. Before the first
-cycle nothing has been searched: the first cycle is "stop_unsearched" (Fig. 13 shows
-stop1 from the start).
+again next cycle as a smaller part; "all" would let a single cell nobody can see stop the
+object for ever. Cells that a shot was turned to and did not see are remembered with the
+robot and its position; that robot is not their viewer again until it has moved (half a
+cell) or someone sees them: the line of sight is blocked by something not yet on the map,
+and the same shot would fail again, so such cells stop the object for one cycle, not for
+ever. Before the first cycle nothing has been searched: the first cycle is
+"stop_unsearched" (Fig. 13 shows stop1 from the start).
 
-The search budget (paper-reading.md; `SearchAround.budget` computes these numbers from
-the parameters; the kinematic check behind the last line is in tests/test_search.py).
-With the defaults of configs/paper.yaml (R_s 1.6 m, T_old 15 s, 0.2 m cells, object
-1.2 x 0.6 m moving 0.3 m a cycle, sensor 1.5 m / 20 deg):
+The search budget (paper-reading.md; `SearchAround.budget` computes the first four lines
+from the parameters; tests/test_search.py runs the kinematic check behind the rest). With
+configs/paper.yaml (R_s 1.6 m, T_old 90 s, 0.2 m cells, a 1.2 x 0.6 m object moving
+0.3 m a cycle, sensor 1.5 m / 20 deg, two holders):
 
 - the limited area holds ~183 cells (the 8.0 m^2 disc minus the 0.72 m^2 object);
 - one shot covers (20/360) pi 1.5^2 / 0.04 = 9.8 cells, but from a holder standing
   0.58 m from the object centre only ~4-7 of them fall inside the disc;
-- a 0.3 m move brings 2 R_s 0.3 / 0.04 = 24 never-seen cells, a crescent over the leading
-  180 deg: about 4-6 one-shot parts, i.e. 2-3 cycles of two robots' sensing;
-- the whole area expires every T_old / cycle_s = 5 cycles: 183 / 5 = 37 cells a cycle to
-  refresh, three times what two robots refresh (~12 a cycle).
-
-So with the defaults the 2-robot group goes bankrupt: N_min stays far above 2 and the
-object never moves (and the 4-robot group barely moves). Keeping the expiry demand
-(area / (T_old / cycle_s)) under half of what the group can refresh needs a smaller disc
-or a longer T_old; see the final report to the lead for the suggested values.
+- a 0.3 m move uncovers 2 R_s 0.3 / 0.04 = 24 cells, a crescent over the leading 180 deg;
+- the whole area expires every T_old / cycle_s = 30 cycles: 183 / 30 = 6 cells a cycle to
+  refresh, well under the ~12 that two sensors refresh (T_old = 15 s would need 37);
+- at the start the whole disc is never-seen: ~26 one-shot parts, 11-14 cycles of two
+  sensors (10 with four) before the first move;
+- then each pair of moving cycles leaves ~13 new gray cells in ~4-8 required parts (the
+  rest is seen in passing or hidden), searched in 3-5 stopped cycles: the object moves
+  ~27% (holders on opposite sides) to ~38% (same side) of the cycles, ~40% with four
+  robots. With T_old of 15-30 s the same check never moves (bankruptcy).
 """
 
 from __future__ import annotations
@@ -341,7 +350,7 @@ class SearchAround(Task):
         # Cells a shot was turned to and did not see: flat index -> (robot, position).
         self._tried: dict[int, tuple[str, Point]] = {}
         self._tried_version = 0
-        self._union_key: tuple[int, ...] | None = None
+        self._union_of: tuple[Polygon, ...] = ()
         self._union_geom: Any = None
         self._generated = False
         self._unsearched = True  # nothing has been searched before the first cycle
@@ -416,9 +425,10 @@ class SearchAround(Task):
 
     def _union(self, obstacles: list[Polygon]) -> Any:
         """The union of the known obstacles, kept while the map does not change."""
-        key = tuple(map(id, obstacles))
-        if self._union_key != key:
-            self._union_key, self._union_geom = key, shapely.union_all(obstacles)
+        same = len(obstacles) == len(self._union_of) and all(
+            p is q for p, q in zip(obstacles, self._union_of, strict=True))
+        if not same:  # holding the polygons keeps their identities from being reused
+            self._union_of, self._union_geom = tuple(obstacles), shapely.union_all(obstacles)
             shapely.prepare(self._union_geom)
         return self._union_geom
 
@@ -427,6 +437,10 @@ class SearchAround(Task):
         "cells whose timer shows time exceeding a threshold [gray cells in Fig. 4(c)]"."""
         a = self._limited_area(belief)
         return list(zip(a.x[a.gray].tolist(), a.y[a.gray].tolist(), strict=True))
+
+    def trace_fields(self, belief: Belief) -> dict[str, Any]:
+        """The trace's `gray_cells`: [[x, y], ...], from this cycle's cached area."""
+        return {"gray_cells": [[round(x, 3), round(y, 3)] for x, y in self.gray_cells(belief)]}
 
     def _viewers(self, a: _Area, free: Sequence[RobotState]) -> np.ndarray:
         """Fig. 4(c), "Adjusted to robots' searchable area": for each cell of the area, the
@@ -511,6 +525,11 @@ class SearchAround(Task):
     def _instance(self, iid: str, piece: _Piece, required: bool, a: _Area,
                   belief: Belief) -> TaskInstance:
         unit = self.cycle_s if self.param("unit_cycles") else 1.0
+        if not required:
+            # A look-ahead is filler for idle sensors: counted in units of T_old (<= 1) its
+            # weight stays under C0 C_num, so it never outbids a displacing instance
+            # (C0 C_num 1.0) for a robot's sensor; in cycles it would, with T_old >> 7.
+            unit = self.t_old
         ii, jj = np.divmod(a.flat[piece.cells], belief.timer.ny)
         return TaskInstance(
             id=iid, task=self.name, ability=self.ability, priority=self.priority,
