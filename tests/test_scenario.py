@@ -132,12 +132,12 @@ def test_listed_robots_and_ids(tmp_path: Path) -> None:
 
 
 def test_box_at_goal_is_fine_and_known_tasks(tmp_path: Path) -> None:
-    text = BASE + "obstacles: [{type: box, pose: [10, 4, 0]}]\ntasks: [search, landmark]\n"
+    text = BASE + "obstacles: [{type: box, pose: [10, 4, 0]}]\ntasks: [search, sweeping]\n"
     path = write(tmp_path, text)
-    with pytest.raises(InputError, match=r"tasks\[1\]: unknown task 'landmark'"):
+    with pytest.raises(InputError, match=r"tasks\[1\]: unknown task 'sweeping'"):
         load_scenario(path)
-    s = load_scenario(path, known_tasks=["search", "displace", "handle", "landmark"])
-    assert s.tasks == ("search", "landmark")
+    s = load_scenario(path, known_tasks=["search", "displace", "handle", "sweeping"])
+    assert s.tasks == ("search", "sweeping")
 
 
 def test_scenario_from_dict() -> None:

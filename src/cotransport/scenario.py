@@ -486,7 +486,12 @@ def scenario_from_dict(
         params.update(check_overrides(overrides, file=COMMAND_LINE, key_prefix="--set"))
 
     # Tasks.
-    known = tuple(known_tasks) if known_tasks is not None else DEFAULT_TASKS
+    if known_tasks is None:
+        # Built-in tasks and plugins (the planning core loads no physics or plotting).
+        from cotransport.planner.tasks.base import registered_tasks
+
+        known_tasks = registered_tasks()
+    known = tuple(known_tasks)
     if not top.tasks:
         _fail(file, "tasks", f"names no task; give some of {', '.join(known)}")
     for i, task in enumerate(top.tasks):

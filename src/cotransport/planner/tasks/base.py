@@ -63,9 +63,13 @@ class Task(ABC):
 
     name: ClassVar[str]
     ability: ClassVar[Ability]
+    #: A plugin's own parameters (without the `<name>.` prefix), used where the run's
+    #: parameter table has none: `{"priority": 2, "C_surp": 1.0, "C_lack": 8.0}`.
+    defaults: ClassVar[dict[str, Any]] = {}
 
     def __init__(self, params: Params) -> None:
-        self.params = params
+        own = {f"{self.name}.{k}": v for k, v in self.defaults.items()}
+        self.params: Params = {**own, **params} if own else params
 
     def param(self, key: str) -> Any:
         return self.params[f"{self.name}.{key}"]
