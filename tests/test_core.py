@@ -62,3 +62,15 @@ def test_step_returns_the_record_and_run_ends(tmp_path: Path) -> None:
     assert result.status in {"reached", "timeout", "deadlock"}
     assert result.trace.records[-1]["cycle"] == len(result.trace.records) - 1
     assert result.summary["cycles"] == len(result.trace.records)
+
+
+def test_a_robot_that_does_not_report_is_not_assigned() -> None:
+    """Sec. II-A: a robot whose communication fails is regarded as not existing."""
+    sim = Simulation(load_scenario(SMALL))
+    sim.step()
+    reports = {rid: d.report() for rid, d in sim.fleet.drivers.items()}
+    del reports["r2"]
+    plan = sim.planner.cycle(reports, sim.t)
+    assert "r2" not in plan.commands
+    assert all(set(w) == {"r1"} for w in plan.record["weights"].values())
+    assert not any(i["assigned"] == "r2" for i in plan.record["instances"])

@@ -95,6 +95,7 @@ class Planner:
         self.bound: dict[str, TaskInstance] = {}  # robot id -> its indefinite instance
         self.correction: dict[str, Point] = {}  # robot id -> odometry offset (landmarks)
         self.last_shot: dict[str, dict[str, Any]] = {}  # for the trace only
+        self._reported: set[str] = set()  # robots heard from this cycle
 
     def task(self, name: str) -> Task:
         return next(t for t in self.tasks if t.name == name)
@@ -193,11 +194,14 @@ class Planner:
         first = not b.robots
         b.t = t
         b.events = []
+        self._reported = set(reports)
         self._integrate(reports, t, first)
         for task in self.tasks:
             task.observe(b)
         self._release_finished()
-        free = b.free_robots()
+        # Sec. II-A: "If the communication from a certain robot fails in Step 1, the robot
+        # is regarded as not existing" for this cycle.
+        free = [r for r in b.free_robots() if r.id in reports]
         free_ids = [r.id for r in free]
 
         # Step 3: the templates.
@@ -271,6 +275,8 @@ class Planner:
                 break
         commands = {}
         for rid, robot in b.robots.items():
+            if rid not in self._reported:
+                continue
             bound = self.bound.get(rid)
             act_inst = bound or by_id.get(result.act.get(rid, ""))
             sense_inst = bound or by_id.get(result.sense.get(rid, ""))
