@@ -34,7 +34,9 @@ sensor.angle_deg: {value: 20.0, unit: deg, source: "Table II", reason: "sector i
 sensor.shots_per_cycle: {value: 1, unit: shots, source: "Sec. VI-A", reason: "the head turns, then one image is captured and processed per cycle"}
 sensor.position_noise: {value: 0.0, unit: m, source: open, reason: "std. dev. of a detection's position error; 0 in the simulations, on in the experiment"}
 sensor.detect_fraction: {value: 0.05, unit: "", source: open, reason: "an obstacle is seen when this fraction of its outline (or 0.15 m, whichever is less) lies in the visible region: 0.1 m of a box, enough for the mark to be read"}
-odometry.drift: {value: 0.0, unit: m/m, source: open, reason: "std. dev. of dead-reckoning error per metre travelled; 0 in the simulations, on in the experiment"}
+odometry.drift: {value: 0.0, unit: m/m, source: open, reason: "dead-reckoning error, a random walk: std. dev. after L metres is drift x sqrt(L x 1 m); 0 in the simulations, on in the experiment"}
+sensor.landmark_noise: {value: 0.01, unit: m, source: open, reason: "std. dev. of the landmark measurement on the object: a known mark read at close range (Sec. VI-A), far better than an obstacle's shape"}
+odometry.max_correction: {value: 0.3, unit: m, source: open, reason: "a landmark fix that would move a robot's estimate further than this is taken for a misreading and ignored"}
 odometry.landmark_correction: {value: false, unit: "", source: "Sec. VI-B", reason: "correct the pose by measuring the landmark on the object when it is in view"}
 
 # --- the world --------------------------------------------------------------------------

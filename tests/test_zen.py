@@ -243,7 +243,8 @@ def test_zero_drift_reports_the_true_pose_exactly() -> None:
 
 
 def drifting(seed: int, **over: Any) -> SimFleet:
-    params = {"odometry.drift": 0.05, "odometry.landmark_correction": True, **over}
+    params = {"odometry.drift": 0.05, "odometry.landmark_correction": True,
+              "sensor.landmark_noise": 0.0, **over}
     return SimFleet(make_scenario([(3.0, 5.0, 0.0)], seed=seed, **params))
 
 
@@ -265,7 +266,7 @@ def test_drift_departs_reproducibly_and_the_landmark_is_measured() -> None:
     true = d.true_pose()
     err = d.odometry_error
     assert pose_a == pose_b and pose_a != pose_c  # same seed, same error
-    assert math.hypot(*err) > 1e-4  # about 0.05 x sqrt(1.8 m x 3 mm) per axis
+    assert math.hypot(*err) > 0.01  # about 0.05 x sqrt(1.8 m) per axis
     assert pose_a[0] - true[0] == pytest.approx(err[0])
     # The landmark: the truck's pose in the robot's odometry frame.
     assert shot_a.landmark is not None

@@ -101,7 +101,8 @@ class ObstacleMap:
         self.merge_radius = merge_radius
         self.known: dict[str, KnownObstacle] = {}
         self.moving: set[str] = set()  # ids of obstacles being displaced
-        self.moving_gate = 0.0  # how far one of those may move in a cycle
+        self.settling: set[str] = set()  # displaced, not yet seen where they now stand
+        self.moving_gate = 0.0  # how far one of those may be from where it is believed
         self._next = 1
 
     def integrate(self, ring: Ring, t: float, robot_id: str) -> str | None:
@@ -109,8 +110,8 @@ class ObstacleMap:
 
         Two boxes cannot stand closer than their depth, so a detection whose centre is
         within `merge_radius` of a known obstacle's centre is that obstacle. An obstacle
-        in `moving` (being displaced) may have moved up to `moving_gate` more since it was
-        last seen.
+        in `moving` (being displaced) or `settling` (displaced, believed at its planned
+        destination, not seen there yet) may be up to `moving_gate` further off.
         """
         poly = Polygon(ring)
         if not poly.is_valid or poly.area <= 0.0:
@@ -119,11 +120,18 @@ class ObstacleMap:
         best, best_d = None, math.inf
         for ob in self.known.values():
             d = ob.polygon.centroid.distance(c)
-            gate = self.merge_radius + (self.moving_gate if ob.id in self.moving else 0.0)
+            moved = ob.id in self.moving or ob.id in self.settling
+            gate = self.merge_radius + (self.moving_gate if moved else 0.0)
             if d <= gate and d - gate < best_d:
                 best, best_d = ob, d - gate
         if best is not None:
             offset = best.polygon.centroid.distance(c)
+            if best.id in self.settling:  # seen again after its push: back to the plain gate
+                self.settling.discard(best.id)
+                best.detections += 1
+                best.last_seen = t
+                best.polygon = poly
+                return f"{robot_id} found displaced {best.id} at ({c.x:.2f}, {c.y:.2f})"
             best.detections += 1
             best.last_seen = t
             was = best.removable

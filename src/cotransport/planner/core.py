@@ -127,9 +127,12 @@ class Planner:
                     old = self.correction.get(rid, (0.0, 0.0))
                     ox, oy = b.object_pose[0], b.object_pose[1]
                     new = (ox - shot.landmark[0], oy - shot.landmark[1])
-                    if math.hypot(new[0] - old[0], new[1] - old[1]) > 0.01:
-                        b.events.append(f"{rid} corrected its odometry by "
-                                        f"{math.hypot(new[0] - old[0], new[1] - old[1]):.3f} m "
+                    jump = math.hypot(new[0] - old[0], new[1] - old[1])
+                    if jump > p["odometry.max_correction"]:
+                        b.events.append(f"{rid} ignored a landmark fix {jump:.2f} m off")
+                        continue
+                    if jump > 0.01:
+                        b.events.append(f"{rid} corrected its odometry by {jump:.3f} m "
                                         "from the landmark on the object")
                     self.correction[rid] = new
             state.pose = self._pose(rid, rep.pose)

@@ -79,6 +79,7 @@ class SimZenDriver:
         self.detect_fraction = float(params["sensor.detect_fraction"])
         self.drift = float(params["odometry.drift"])
         self.landmark_correction = bool(params["odometry.landmark_correction"])
+        self.landmark_noise = float(params["sensor.landmark_noise"])
         self.bounds = (0.0, 0.0, world.world_size[0], world.world_size[1])
 
         self._base = world.robots[robot_id]  # body, drive and grasp of this robot
@@ -246,10 +247,11 @@ class SimZenDriver:
             x, y = self._base.body.position
             d = math.hypot(x - self._pos[0], y - self._pos[1])
             if d > 0.0:
-                # Random walk: each step adds an error of std drift x distance travelled.
+                # Random walk whose variance grows with the distance travelled: after L
+                # metres the error has std drift x sqrt(L x 1 m), whatever the step rate.
                 if len(self._normals) < 2:
                     self._normals = self._odo_rng.standard_normal(_NORMALS_BLOCK).tolist()
-                s = self.drift * d
+                s = self.drift * math.sqrt(d)
                 self._err[0] += s * self._normals.pop()
                 self._err[1] += s * self._normals.pop()
             self._pos = (x, y)
@@ -296,8 +298,9 @@ class SimZenDriver:
         if self.landmark_correction and lengths[-1] >= LANDMARK_OUTLINE:
             # Sec. VI-B: the landmark on the object gives its pose relative to the robot.
             bx, by, bth = world.truck_pose()
-            nx, ny = (self._sense_rng.normal(0.0, self.position_noise, 2)
-                      if self.position_noise > 0.0 else (0.0, 0.0))
+            # The mark is measured at close range, far better than an obstacle's shape.
+            nx, ny = (self._sense_rng.normal(0.0, self.landmark_noise, 2)
+                      if self.landmark_noise > 0.0 else (0.0, 0.0))
             landmark = (bx + err[0] + float(nx), by + err[1] + float(ny), bth)
         return SensorShot(apex=(ox, oy, self._heading), visible=rings_of(vis, err),
                           detections=dets, landmark=landmark)

@@ -115,6 +115,7 @@ class DisplaceMovable(Task):
             push = self._pushes.get(ob.id)
             if push is not None:
                 ob.polygon = push.destination
+                belief.obstacles.settling.add(ob.id)
                 c = ob.centre
                 belief.events.append(f"{robot.id} displaced {ob.id} to ({c[0]:.2f}, {c[1]:.2f})")
         if robot.done or out:

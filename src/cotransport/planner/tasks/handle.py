@@ -251,7 +251,11 @@ class HandleObject(Task):
                       for r in belief.robots.values() if r.id != robot.id]
             path = shortest_path(robot.position, out, [footprint, *others, *robots],
                                  clearance=radius + 0.02, bounds=(0.0, 0.0, w, h))
+            # With no sensing instance of its own, a robot coming back looks at the
+            # object: the landmark on it corrects its dead reckoning before it grasps
+            # (Sec. VI-B, Fig. 12(e)).
             parts[robot.id] = CommandPart(
                 path=(*path[1:], hole), speed=self.params["robot.speed_alone"], grasp=g,
+                sensor_target=belief.object_position,
             )
         return parts
