@@ -72,6 +72,7 @@ displace.priority: {value: 2, unit: "", source: "Table I(d)", reason: "P = 2"}
 displace.C_surp: {value: 1.0, unit: "", source: "Table I(e)", reason: "C_surp"}
 displace.C_lack: {value: 8.0, unit: "", source: "Table I(e)", reason: "C_lack"}
 displace.R_c: {value: 2.5, unit: m, source: open, reason: "circle to consider around the object centre: a box found ahead is displaced while it is still 1.5 m or more clear of the formation, so the holders can keep moving"}
+displace.stall_cycles: {value: 8, unit: cycles, source: "Sec. VI-B", reason: "the progress monitor the paper asks for: a robot no nearer the end of its push for this many cycles (24 s, longer than any approach here) gives the instance up"}
 displace.clearance: {value: 0.15, unit: m, source: open, reason: "a box must end this far outside the object's swept area"}
 
 # --- handle an object (Table I, Sec. IV-C) ---------------------------------------------

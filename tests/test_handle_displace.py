@@ -118,3 +118,17 @@ def test_displacing_robot_in_the_next_sweep_stops_the_object() -> None:
     gen2 = d.generate(b2, [far])
     assert d.stop_reason(b2, [Assigned(gen2.instances[0], far)]) is None
     assert rect_polygon((3.9, 4.0, 0.0), (0.6, 0.4)).distance(d.next_sweep(b2)) > 0.15
+
+
+def test_a_displacing_robot_that_makes_no_progress_gives_up() -> None:
+    """The progress monitor of Sec. VI-B: stuck for displace.stall_cycles, it lets go."""
+    r = RobotState("r1", (2.3, 4.5, 0.0))
+    b = belief({"r1": r})
+    HandleObject(PARAMS).observe(b)
+    d = DisplaceMovable(PARAMS)
+    b.obstacles.integrate(rect_ring((3.5, 4.1, 0.0), (0.6, 0.4)), 0.0, "r1")
+    inst = d.generate(b, [r]).instances[0]
+    d.plan(b, [Assigned(inst, r)], moving=False)
+    results = [d.finished(b, inst, r) for _ in range(PARAMS["displace.stall_cycles"] + 1)]
+    assert results[:-1] == [False] * PARAMS["displace.stall_cycles"] and results[-1]
+    assert any("gave up displacing ob1" in e for e in b.events)

@@ -65,6 +65,7 @@ class DisplaceMovable(Task):
     def __init__(self, params) -> None:  # type: ignore[no-untyped-def]
         super().__init__(params)
         self._pushes: dict[str, PushPlan] = {}  # obstacle id -> its planned destination
+        self._progress: dict[str, tuple[float, int]] = {}  # id -> (closest yet, stalled)
 
     # --- the handling path and what it sweeps ------------------------------------------
 
@@ -120,7 +121,24 @@ class DisplaceMovable(Task):
                 belief.events.append(f"{robot.id} displaced {ob.id} to ({c[0]:.2f}, {c[1]:.2f})")
         if robot.done or out:
             self._pushes.pop(ob.id, None)
+            self._progress.pop(ob.id, None)
             return True
+        # The upper-level monitor Sec. VI-B asks for ("to add the upper-level process that
+        # monitors the progress of the task execution"): a robot that has come no nearer
+        # the end of its push for `displace.stall_cycles` cycles gives the instance up;
+        # the template offers the box again if it is still in the way.
+        push = self._pushes.get(ob.id)
+        if push is not None:
+            left = distance(robot.position, push.destination.centroid.coords[0])
+            best, stalled = self._progress.get(ob.id, (float("inf"), 0))
+            stalled = 0 if left < best - 0.05 else stalled + 1
+            self._progress[ob.id] = (min(best, left), stalled)
+            if stalled >= int(self.param("stall_cycles")):
+                belief.events.append(f"{robot.id} gave up displacing {ob.id}: no progress "
+                                     f"for {stalled} cycles")
+                self._pushes.pop(ob.id, None)
+                self._progress.pop(ob.id, None)
+                return True
         return False
 
     # --- suppression --------------------------------------------------------------------
