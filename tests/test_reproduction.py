@@ -71,11 +71,13 @@ def test_experiment_one_displaces_one_searches(runs: Callable[[str], RunResult])
 
 
 @pytest.mark.xfail(strict=True, reason=(
-    "src/: a landmark measurement carries the detection noise (sensor.position_noise, "
-    "0.1 m, world/zen.py SimZenDriver.shoot) and replaces the odometry offset outright "
-    "(planner/core.py Planner._integrate), while the simulated dead-reckoning error stays "
-    "under 5 mm (world/zen.py SimZenDriver.after_step draws a per-physics-step error of std "
-    "drift x step length, so the error grows as drift x sqrt(L x step), not drift x sqrt(L)); "
+    "a robot coming back to the object looks at it only when it has no sensing instance "
+    "(planner/tasks/handle.py), but with two robots the assignment always gives the "
+    "returning robot a search instance (sensing is free while it walks), so its sensor is "
+    "turned to gray cells and the landmark on the truck is seen only by chance; the "
+    "paper's robot measured it deliberately before grasping (Fig. 12(e)). Needs a "
+    "localisation task (the paper's task (2), Sec. III-A) or a rule giving the landmark "
+    "precedence over optional search.")); "
     "and no robot turns its sensor to the truck on its way back, so a landmark is seen "
     "only by chance. A 'correction' therefore moves the estimate about 0.1 m away from "
     "the truth, or never happens. See the final report to the lead."))
