@@ -77,10 +77,7 @@ def test_experiment_one_displaces_one_searches(runs: Callable[[str], RunResult])
     "turned to gray cells and the landmark on the truck is seen only by chance; the "
     "paper's robot measured it deliberately before grasping (Fig. 12(e)). Needs a "
     "localisation task (the paper's task (2), Sec. III-A) or a rule giving the landmark "
-    "precedence over optional search.")); "
-    "and no robot turns its sensor to the truck on its way back, so a landmark is seen "
-    "only by chance. A 'correction' therefore moves the estimate about 0.1 m away from "
-    "the truth, or never happens. See the final report to the lead."))
+    "precedence over optional search."))
 def test_experiment_landmark_correction(runs: Callable[[str], RunResult]) -> None:
     failures = stories.check_landmark(runs("experiment").trace)
     assert not failures, _explain("experiment (landmark)", failures)
