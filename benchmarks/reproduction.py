@@ -230,7 +230,7 @@ def rows_experiment(trace: Trace, tl: dict[str, Any], results: dict[str, Any]) -
             "before 72 s (Fig. 12(e))",
             ", ".join(f"{r} by {d:.3f} m at {t:g} s" for t, r, d in tl["landmark"]) or "never",
             not landmark,
-            why="Not reproduced; src/ gaps, see 'What does not happen yet' below: "
+            why="Not reproduced; see 'What does not happen yet' below: "
                 + "; ".join(landmark)),
         Row("The same object detected twice at different positions, merged",
             "- (Sec. VI-B, Fig. 13)",
@@ -378,12 +378,15 @@ def render(results: dict[str, Any]) -> str:
         "## What does not happen yet",
         "",
         "The landmark correction of the experiment (Sec. VI-B, Fig. 12(e)) is marked "
-        "`xfail(strict=True)` in tests/test_reproduction.py, with the reason: the "
-        "simulated dead-reckoning error stays at a few millimetres (the random walk in "
-        "world/zen.py scales with the physics step), a landmark measurement carries the "
-        "full detection noise (sensor.position_noise) and replaces the odometry offset, "
-        "and no robot turns its sensor to the truck before grasping, so a landmark is "
-        "measured only by chance.",
+        "`xfail(strict=True)` in tests/test_reproduction.py. The drift model and the "
+        "landmark measurement are in place (drift grows as sqrt(distance); the landmark "
+        "has its own small noise and a jump guard), and a robot coming back to the object "
+        "looks at it when it has no sensing instance of its own; but with two robots the "
+        "assignment always gives the returning robot a required search instance, so its "
+        "sensor is turned to gray cells and the landmark on the truck is seen only by "
+        "chance. The paper's robot measured it deliberately before grasping: this needs "
+        "its task (2), 'recognizing own position by measuring known landmarks' (Sec. "
+        "III-A), as a task plugin.",
         "",
     ]
     return "\n".join(lines)
