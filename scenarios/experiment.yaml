@@ -38,3 +38,7 @@ object: {pose: [1.5, 3.0, 0.0], goal: [6.5, 3.0]}
 robots: {count: 2}
 obstacles:
   - {type: box, pose: [3.0, 2.4, 0.0]}
+# The paper's task (2), "recognizing own position by measuring known landmarks" (Sec.
+# III-A), runs beside the three of Table I here: the experiment's robot measured the
+# landmark on the object before grasping again (Sec. VI-B, Fig. 12(e)).
+tasks: [search, displace, handle, localize]

@@ -70,14 +70,6 @@ def test_experiment_one_displaces_one_searches(runs: Callable[[str], RunResult])
     assert not failures, _explain("experiment", failures)
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "a robot coming back to the object looks at it only when it has no sensing instance "
-    "(planner/tasks/handle.py), but with two robots the assignment always gives the "
-    "returning robot a search instance (sensing is free while it walks), so its sensor is "
-    "turned to gray cells and the landmark on the truck is seen only by chance; the "
-    "paper's robot measured it deliberately before grasping (Fig. 12(e)). Needs a "
-    "localisation task (the paper's task (2), Sec. III-A) or a rule giving the landmark "
-    "precedence over optional search."))
 def test_experiment_landmark_correction(runs: Callable[[str], RunResult]) -> None:
     failures = stories.check_landmark(runs("experiment").trace)
     assert not failures, _explain("experiment (landmark)", failures)

@@ -181,6 +181,7 @@ class RobotState:
     grasping: int | None = None
     bound: str | None = None  # id of the unfinished indefinite instance it is bound to
     done: bool = False  # declared completion during the last cycle
+    landmark_fixes: int = 0  # odometry corrections from a landmark so far
 
     @property
     def position(self) -> Point:

@@ -135,6 +135,7 @@ class Planner:
                         b.events.append(f"{rid} corrected its odometry by {jump:.3f} m "
                                         "from the landmark on the object")
                     self.correction[rid] = new
+                    state.landmark_fixes += 1
             state.pose = self._pose(rid, rep.pose)
             b.robots[rid] = state
         # The object's pose from its holders' poses and the grasp offsets (compliance

@@ -4,4 +4,4 @@
 (`BUILTIN`) and any plugin registered under the entry point group `cotransport.tasks`.
 """
 
-BUILTIN = ("search", "displace", "handle")
+BUILTIN = ("search", "displace", "handle", "localize")

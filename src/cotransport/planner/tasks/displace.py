@@ -183,8 +183,11 @@ class DisplaceMovable(Task):
         footprint = belief.formation_footprint(at=a)
         f_lo, f_hi = _project(footprint, a, n)
         b_lo, b_hi = _project(ob.polygon, a, n)
-        # Aim past the clearance by a margin, so the box is out of the way for certain.
-        clearance = self.params["displace.clearance"] + PUSH_MARGIN
+        # Aim past the clearance by a margin, so the box is out of the way for certain:
+        # at least two standard deviations of the sensor's position noise, so that a
+        # noisy sighting of the displaced box does not put it back in the way.
+        margin = max(PUSH_MARGIN, 2.0 * float(self.params["sensor.position_noise"]))
+        clearance = self.params["displace.clearance"] + margin
         # Distance to push along +n (box's low edge past the footprint's high edge) or -n.
         options = [(n, f_hi + clearance - b_lo), ((-n[0], -n[1]), b_hi - (f_lo - clearance))]
         options.sort(key=lambda o: o[1])

@@ -1,0 +1,111 @@
+"""The "recognize own position" task: the paper's task (2), a sensing-only task.
+
+Sec. III-A lists, among the tasks of a transport, "(2) recognizing own position by
+measuring known landmarks", a task that needs only the "sensing" ability. Table I does not
+detail it; the experiment of Sec. VI-B does it: the robot coming back to the object
+"corrected its positioning error because of the dead reckoning by measuring the landmark
+put on the handling object, and grasped the object at 72 s" (Fig. 12(e)).
+
+Template: one required instance for each free robot that is not grasping, stands within
+`sensor.range` of the object centre (the landmark is on the object) and has travelled more
+than `localize.min_travel` metres since its last landmark fix (`RobotState.landmark_fixes`,
+counted by the planner's Step 2). Its target is the robot's own position: d_ij is 0 for
+that robot and C1 d_ij for any other, so the assignment gives it to the robot that needs
+the fix. C_config-task is 1; N_min = the number of instances; term one cycle (the
+template generates it again until a fix arrives or the robot grasps).
+
+Motion planner: the sensing half only, the sensor turned to the object, where the
+landmark is (`CommandPart(sensor_target=belief.object_position)`); the acting half stays
+another task's (the approach of "handle").
+
+Priority. Levels are relaxed "from the lower priority level until it becomes solvable"
+(Sec. III-C): the largest P first, a whole level at once. With two robots the search
+template asks for more one-shot parts than there are sensors, so level 1 (search) is
+relaxed in most cycles; sharing it, this task's N_min row would be relaxed with it and the
+returning robot's sensor would go to the heavier search weights, which is the failure this
+task exists to fix. So `localize.priority` is 0, above the paper's three levels: its row is
+the last to go. It can never make the program infeasible on its own: its instances are
+sensing-only, at most one per free robot, and N_min equals their number, so a program
+keeping only this row is always solvable; it takes at most the sensors of the robots that
+need a fix, for one or a few cycles, while they walk back to the object.
+"""
+
+from __future__ import annotations
+
+from collections.abc import Sequence
+from typing import Any, ClassVar
+
+from cotransport.driver import Point
+from cotransport.geometry import distance
+from cotransport.planner.belief import Belief, RobotState
+from cotransport.planner.instances import Ability, TaskInstance
+from cotransport.planner.tasks.base import (
+    Assigned,
+    CommandPart,
+    Generated,
+    Task,
+    register_task,
+)
+
+
+@register_task
+class Localize(Task):
+    """Task (2) of Sec. III-A, "recognizing own position by measuring known landmarks"."""
+
+    name = "localize"
+    ability = Ability.SENSE
+    defaults: ClassVar[dict[str, Any]] = {
+        # Above search's P = 1: see the module docstring.
+        "priority": 0,
+        "C_surp": 1.0,
+        "C_lack": 1.0,
+        # Metres walked (as dead-reckoned) before a robot asks for a new fix: with
+        # odometry.drift 0.02 m/m the error's std. dev. after 1 m is 0.02 m, near the
+        # +-25 mm a grasp can absorb (the ZEN hand's compliance, Sec. VI-A).
+        "min_travel": 1.0,
+    }
+
+    def __init__(self, params: Any) -> None:
+        super().__init__(params)
+        # Robot id -> (its position at the last observe, metres walked since its last fix,
+        # its fix count then).
+        self._walk: dict[str, tuple[Point, float, int]] = {}
+
+    def travelled(self, robot_id: str) -> float:
+        """Metres walked by `robot_id` since its last landmark fix (0 if never seen)."""
+        walk = self._walk.get(robot_id)
+        return walk[1] if walk else 0.0
+
+    def observe(self, belief: Belief) -> None:
+        """After Step 2: add each robot's step since the last cycle; a new fix resets it."""
+        for rid, robot in belief.robots.items():
+            prev = self._walk.get(rid)
+            if prev is None or robot.landmark_fixes != prev[2]:
+                self._walk[rid] = (robot.position, 0.0, robot.landmark_fixes)
+            else:
+                step = distance(prev[0], robot.position)
+                self._walk[rid] = (robot.position, prev[1] + step, prev[2])
+
+    def needs_fix(self, belief: Belief, robot: RobotState) -> bool:
+        """Not grasping, within sensor range of the landmark (the object centre), and
+        walked more than `localize.min_travel` since its last fix."""
+        return (robot.grasping is None
+                and distance(robot.position, belief.object_position)
+                <= float(self.params["sensor.range"])
+                and self.travelled(robot.id) > float(self.param("min_travel")))
+
+    def generate(self, belief: Belief, free: Sequence[RobotState]) -> Generated:
+        """One required instance per free robot that needs a fix; target its own position."""
+        instances = [
+            TaskInstance(id=f"l{belief.cycle}-{r.id}", task=self.name, ability=self.ability,
+                         priority=self.priority, required=True, target=r.position,
+                         config_task=1.0, term="cycle", data={"robot": r.id})
+            for r in free if self.needs_fix(belief, r)
+        ]
+        return Generated(instances=instances, n_min=len(instances))
+
+    def plan(self, belief: Belief, assigned: Sequence[Assigned], moving: bool
+             ) -> dict[str, CommandPart]:
+        """Turn the assigned robot's sensor to the object, where the landmark is."""
+        return {a.robot.id: CommandPart(sensor_target=belief.object_position)
+                for a in assigned if a.instance.task == self.name}
