@@ -375,18 +375,17 @@ def render(results: dict[str, Any]) -> str:
                      f"{p['median'] * 1000:.1f} ms | {p['max'] * 1000:.1f} ms |")
     lines += ["", PLANNING_WHY, ""]
     lines += [
-        "## What does not happen yet",
+        "## Beyond Table I",
         "",
-        "The landmark correction of the experiment (Sec. VI-B, Fig. 12(e)) is marked "
-        "`xfail(strict=True)` in tests/test_reproduction.py. The drift model and the "
-        "landmark measurement are in place (drift grows as sqrt(distance); the landmark "
-        "has its own small noise and a jump guard), and a robot coming back to the object "
-        "looks at it when it has no sensing instance of its own; but with two robots the "
-        "assignment always gives the returning robot a required search instance, so its "
-        "sensor is turned to gray cells and the landmark on the truck is seen only by "
-        "chance. The paper's robot measured it deliberately before grasping: this needs "
-        "its task (2), 'recognizing own position by measuring known landmarks' (Sec. "
-        "III-A), as a task plugin.",
+        "The experiment's robot measured the landmark on the object deliberately before "
+        "grasping again (Sec. VI-B, Fig. 12(e)). Table I details only three tasks, so "
+        "scenarios/experiment.yaml adds the paper's task (2), 'recognizing own position by "
+        "measuring known landmarks' (Sec. III-A), as a task plugin "
+        "(src/cotransport/planner/tasks/localize.py): one required sensing instance for a "
+        "free robot near the object that has walked more than 1 m since its last fix, at "
+        "priority 0 so that its N_min is the last to be relaxed. Without it, the two-robot "
+        "assignment gives the returning robot a required search instance every cycle and "
+        "the landmark is seen only by chance.",
         "",
     ]
     return "\n".join(lines)
