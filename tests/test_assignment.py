@@ -361,13 +361,19 @@ def small_problems(draw: st.DrawFn) -> tuple:
     return n_r, abilities, tasks, required, w, n_min, prio
 
 
+def build(n_r: int, abilities: list, tasks: list, required: list, prio: dict
+          ) -> tuple[list[TaskInstance], list[str]]:
+    """The instances and robot ids of a generated problem."""
+    insts = [TaskInstance(f"i{k}", tasks[k], abilities[k], prio[tasks[k]], required[k],
+                          (0.0, 0.0)) for k in range(len(tasks))]
+    return insts, [f"r{j}" for j in range(n_r)]
+
+
 @settings(max_examples=300, deadline=None)
 @given(small_problems())
 def test_matches_exhaustive_search(problem: tuple) -> None:
     n_r, abilities, tasks, required, w, n_min, prio = problem
-    insts = [TaskInstance(f"i{k}", tasks[k], abilities[k], prio[tasks[k]], required[k],
-                          (0.0, 0.0)) for k in range(len(tasks))]
-    ids = [f"r{j}" for j in range(n_r)]
+    insts, ids = build(n_r, abilities, tasks, required, prio)
     best, relaxed = exhaustive(abilities, tasks, required, w, n_min, prio)
     res = assign(insts, ids, w, n_min, priorities=prio)
     assert res.status == "optimal"
@@ -381,9 +387,7 @@ def test_matches_exhaustive_search(problem: tuple) -> None:
 @given(small_problems())
 def test_greedy_fallback_is_feasible_for_the_same_relaxation(problem: tuple) -> None:
     n_r, abilities, tasks, required, w, n_min, prio = problem
-    insts = [TaskInstance(f"i{k}", tasks[k], abilities[k], prio[tasks[k]], required[k],
-                          (0.0, 0.0)) for k in range(len(tasks))]
-    ids = [f"r{j}" for j in range(n_r)]
+    insts, ids = build(n_r, abilities, tasks, required, prio)
     best = assign(insts, ids, w, n_min, priorities=prio)
     with mock.patch.object(assignment_mod, "milp", side_effect=MemoryError("boom")), \
             mock.patch.object(assignment_mod, "linprog", side_effect=MemoryError("boom")):
@@ -472,9 +476,7 @@ def medium_problems(draw: st.DrawFn) -> tuple:
 @given(medium_problems())
 def test_matches_the_literal_program_on_larger_problems(problem: tuple) -> None:
     n_r, abilities, tasks, required, w, n_min, prio = problem
-    insts = [TaskInstance(f"i{k}", tasks[k], abilities[k], prio[tasks[k]], required[k],
-                          (0.0, 0.0)) for k in range(len(tasks))]
-    ids = [f"r{j}" for j in range(n_r)]
+    insts, ids = build(n_r, abilities, tasks, required, prio)
     best, relaxed = literal_program(abilities, tasks, required, w, n_min, prio)
     res = assign(insts, ids, w, n_min, priorities=prio)
     assert res.status == "optimal"
@@ -596,9 +598,7 @@ def test_exchange_pruning_and_a_tiny_core_keep_the_optimum(problem: tuple, lp: b
     """Shortcut 4 alone (MILP over the pruned pairs), or with shortcut 5 started from a
     core too small to meet the N_min rows (greedy seed, several rounds, fixing)."""
     n_r, abilities, tasks, required, w, n_min, prio = problem
-    insts = [TaskInstance(f"i{k}", tasks[k], abilities[k], prio[tasks[k]], required[k],
-                          (0.0, 0.0)) for k in range(len(tasks))]
-    ids = [f"r{j}" for j in range(n_r)]
+    insts, ids = build(n_r, abilities, tasks, required, prio)
     best, relaxed = literal_program(abilities, tasks, required, w, n_min, prio)
     with mock.patch.object(assignment_mod, "LP_FIRST", lp), \
             mock.patch.object(assignment_mod, "CORE_PER_INSTANCE", 1), \

@@ -85,13 +85,6 @@ def distance(a: Sequence[float], b: Sequence[float]) -> float:
     return math.hypot(a[0] - b[0], a[1] - b[1])
 
 
-def corridor(a: Point, b: Point, radius: float) -> BaseGeometry:
-    """The segment a-b swept by a disc of `radius` (a robot moving in a straight line)."""
-    if distance(a, b) < 1e-9:
-        return SPoint(a).buffer(radius, quad_segs=4)
-    return LineString([a, b]).buffer(radius, quad_segs=4)
-
-
 def shortest_path(
     start: Point,
     goal: Point,
@@ -167,7 +160,3 @@ def shortest_path(
     while out[-1] != 0:
         out.append(prev[out[-1]])
     return [nodes[k] for k in reversed(out)]
-
-
-def path_length(path: Sequence[Point]) -> float:
-    return sum(distance(a, b) for a, b in itertools.pairwise(path))

@@ -13,7 +13,7 @@ from __future__ import annotations
 import datetime as _dt
 import statistics
 from collections.abc import Callable
-from dataclasses import dataclass, field
+from dataclasses import dataclass
 from pathlib import Path
 from typing import Any
 
@@ -24,8 +24,6 @@ from cotransport.planner.core import Planner, PlannerSetup
 from cotransport.spec import Scenario
 from cotransport.trace import Trace, TraceWriter
 
-END_STATUSES = ("reached", "timeout", "deadlock")
-
 
 @dataclass
 class RunResult:
@@ -33,7 +31,6 @@ class RunResult:
     reason: str
     summary: dict[str, Any]
     trace: Trace
-    records: list[dict[str, Any]] = field(default_factory=list)
 
     @property
     def reached(self) -> bool:
@@ -146,7 +143,7 @@ class Simulation:
             self._writer.close()
             self._writer = None
         trace = Trace.from_records(self.header, self.records, end)
-        return RunResult(summary["status"], summary["reason"], summary, trace, self.records)
+        return RunResult(summary["status"], summary["reason"], summary, trace)
 
     def run(self, on_cycle: Callable[[dict[str, Any]], None] | None = None) -> RunResult:
         """Step until the object reaches its goal, the time limit or a deadlock."""

@@ -26,7 +26,7 @@ import shapely.affinity
 from shapely.geometry import Polygon
 
 from cotransport.driver import Point, Pose, RobotCommand, RobotReport
-from cotransport.geometry import body_to_world, distance
+from cotransport.geometry import body_to_world, ring_of
 from cotransport.planner.assignment import Assignment, assign
 from cotransport.planner.belief import Belief, ObstacleMap, RobotState, TimerGrid
 from cotransport.planner.instances import TaskInstance
@@ -355,7 +355,7 @@ class Planner:
             "solver": {"status": result.status, "time_s": _r(result.time_s, 6)},
             "planning_time_s": _r(planning_time, 6),
             "known_obstacles": [
-                {"id": o.id, "polygon": [_pt(c) for c in list(o.polygon.exterior.coords)[:-1]],
+                {"id": o.id, "polygon": [_pt(c) for c in ring_of(o.polygon)],
                  "removable": o.removable}
                 for o in b.obstacles.known.values()
             ],
@@ -364,7 +364,3 @@ class Planner:
         for task in self.tasks:
             record.update(task.trace_fields(b))
         return record
-
-
-def object_distance_to_goal(belief: Belief) -> float:
-    return distance(belief.object_position, belief.goal)
