@@ -29,13 +29,15 @@ from cotransport.spec import ObstacleSpec, Scenario
 
 G = 9.81  # m/s^2, for floor friction mu * m * g
 
-# Collision categories: robots get one bit each above these, so that the truck's mask can
-# drop exactly the robots that hold it (the stick slider sits in the hole).
+# Collision categories (for queries) and collision types (for the handler that lets a
+# holding robot's base overlap the truck: the stick slider sits in the hole). One type for
+# all robots, not a category bit per robot: a 32-bit mask would cap the team at 29.
 CAT_STATIC = 1
 CAT_BOX = 2
 CAT_TRUCK = 4
-_ROBOT_BIT0 = 8
-_ALL = pymunk.ShapeFilter.ALL_MASKS()
+CAT_ROBOT = 8
+COLL_TRUCK = 1
+COLL_ROBOT = 2
 
 #: Contact friction between bodies (robot on box, box on wall). Open: a small value keeps a
 #: pushed box from squirting sideways without letting robots stick to walls they graze.
@@ -100,16 +102,15 @@ def _floor_friction(space: pymunk.Space, body: pymunk.Body, force: float, lever:
 class _Robot:
     """One robot base: the body, its kinematic control body and the force-limited drive."""
 
-    __slots__ = ("bit", "body", "control", "drive", "grasp", "id", "shape")
+    __slots__ = ("body", "control", "drive", "grasp", "id", "shape")
 
     def __init__(self, rid: str, body: pymunk.Body, shape: pymunk.Circle,
-                 control: pymunk.Body, drive: pymunk.PivotJoint, bit: int) -> None:
+                 control: pymunk.Body, drive: pymunk.PivotJoint) -> None:
         self.id = rid
         self.body = body
         self.shape = shape
         self.control = control
         self.drive = drive
-        self.bit = bit
         self.grasp: tuple[int, pymunk.SlideJoint] | None = None
 
 
@@ -157,11 +158,13 @@ class PhysicsWorld:
         self.robots: dict[str, _Robot] = {}
         self._separating: dict[str, float] = {}  # released robot -> time of release
         self._seating: set[str] = set()  # grasps still looser than the compliance
-        for i, spec in enumerate(scenario.robots):
+        #: Robot shapes that pass through the truck: holders and robots just released.
+        self._through: set[pymunk.Shape] = set()
+        for spec in scenario.robots:
             self.robots[spec.id] = self._add_robot(
                 spec.id, spec.pose, float(p["robot.mass"]), float(p["robot.max_force"]),
-                _ROBOT_BIT0 << i,
             )
+        space.on_collision(COLL_ROBOT, COLL_TRUCK, pre_solve=self._robot_truck)
 
     # --- construction --------------------------------------------------------------------
 
@@ -211,7 +214,8 @@ class PhysicsWorld:
         body.angle = float(pose[2])
         shape = pymunk.Poly.create_box(body, size)
         shape.friction = CONTACT_FRICTION
-        shape.filter = pymunk.ShapeFilter(categories=CAT_TRUCK, mask=_ALL)
+        shape.filter = pymunk.ShapeFilter(categories=CAT_TRUCK)
+        shape.collision_type = COLL_TRUCK
         self.space.add(body, shape)
         self.truck_shape = shape
         hl, hw = size[0] / 2.0, size[1] / 2.0
@@ -222,14 +226,14 @@ class PhysicsWorld:
         _floor_friction(self.space, body, resistance, math.hypot(hl, hw))
         return body
 
-    def _add_robot(self, rid: str, pose: Pose, mass: float, max_force: float, bit: int
-                   ) -> _Robot:
+    def _add_robot(self, rid: str, pose: Pose, mass: float, max_force: float) -> _Robot:
         body = pymunk.Body(mass, math.inf)  # infinite moment: the omni base never turns
         body.position = (float(pose[0]), float(pose[1]))
         body.angle = float(pose[2])
         shape = pymunk.Circle(body, self.robot_radius)
         shape.friction = CONTACT_FRICTION
-        shape.filter = pymunk.ShapeFilter(categories=bit, mask=_ALL)
+        shape.filter = pymunk.ShapeFilter(categories=CAT_ROBOT)
+        shape.collision_type = COLL_ROBOT
         control = pymunk.Body(body_type=pymunk.Body.KINEMATIC)
         control.position = body.position
         # The "tank" pattern: the control body carries the commanded velocity; the pivot
@@ -238,7 +242,7 @@ class PhysicsWorld:
         drive.max_bias = 0.0
         drive.max_force = max_force
         self.space.add(body, shape, control, drive)
-        return _Robot(rid, body, shape, control, drive, bit)
+        return _Robot(rid, body, shape, control, drive)
 
     # --- stepping and control -------------------------------------------------------------
 
@@ -319,11 +323,12 @@ class PhysicsWorld:
         return True
 
     def _update_truck_mask(self) -> None:
-        held = 0
-        for r in self.robots.values():
-            if r.grasp is not None or r.id in self._separating:
-                held |= r.bit
-        self.truck_shape.filter = pymunk.ShapeFilter(categories=CAT_TRUCK, mask=_ALL ^ held)
+        self._through = {r.shape for r in self.robots.values()
+                         if r.grasp is not None or r.id in self._separating}
+
+    def _robot_truck(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
+        if arbiter.shapes[0] in self._through or arbiter.shapes[1] in self._through:
+            arbiter.process_collision = False
 
     # --- true state -------------------------------------------------------------------
 

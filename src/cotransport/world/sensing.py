@@ -165,7 +165,10 @@ def visible_outline(visible: BaseGeometry, footprints: Sequence[ArrayLike]
     n = len(footprints)
     if n == 0:
         return np.zeros(0), np.zeros(0)
-    lines = shapely.linearrings([np.asarray(f, dtype=float) for f in footprints])
+    # Footprints differ in vertex count (boxes 4, walls any): one flat array with indices.
+    arrays = [np.asarray(f, dtype=float) for f in footprints]
+    indices = np.repeat(np.arange(n), [len(a) for a in arrays])
+    lines = shapely.linearrings(np.concatenate(arrays), indices=indices)
     perimeters = shapely.length(lines)
     out = np.zeros(n)
     if visible.is_empty:
