@@ -160,3 +160,64 @@ def shortest_path(
     while out[-1] != 0:
         out.append(prev[out[-1]])
     return [nodes[k] for k in reversed(out)]
+
+
+def visibility_path(start: Point, goal: Point, blocked: BaseGeometry,
+                    region: Polygon) -> list[Point] | None:
+    """Shortest polyline from `start` to `goal` for a point that must stay in the convex
+    `region` and out of the interior of `blocked`; None when there is none.
+
+    A shortest path among polygons bends only at their convex corners, so the visibility
+    graph's nodes are those corners (every ring, holes included), pushed out a hair;
+    edges are the node pairs whose segment does not enter `blocked`. Dijkstra on the
+    sparse graph (scipy) gives the path.
+    """
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    tol = 1e-6
+    inner = blocked.buffer(-tol) if not blocked.is_empty else blocked
+    grown_region = region.buffer(tol)
+    for p in (start, goal):
+        if not grown_region.contains(SPoint(p)) or inner.contains(SPoint(p)):
+            return None
+    if inner.is_empty or not LineString([start, goal]).intersects(inner):
+        return [start, goal]
+    nodes: list[Point] = [start, goal]
+    polys = [g for g in shapely.get_parts(blocked) if isinstance(g, Polygon)]
+    for poly in polys:
+        poly = shapely.geometry.polygon.orient(poly, sign=1.0)
+        for ring in (poly.exterior, *poly.interiors):
+            xy = np.asarray(ring.coords[:-1], dtype=float)
+            if len(xy) < 3:
+                continue
+            prev, nxt = np.roll(xy, 1, axis=0), np.roll(xy, -1, axis=0)
+            a, b = xy - prev, nxt - xy
+            convex = a[:, 0] * b[:, 1] - a[:, 1] * b[:, 0] > 1e-12  # obstacle on the left
+            u1 = (prev - xy) / np.maximum(np.hypot(*(prev - xy).T), 1e-12)[:, None]
+            u2 = (nxt - xy) / np.maximum(np.hypot(*(nxt - xy).T), 1e-12)[:, None]
+            out = -(u1 + u2)
+            out /= np.maximum(np.hypot(*out.T), 1e-12)[:, None]
+            pts = xy[convex] + 1e-4 * out[convex]
+            nodes.extend((float(x), float(y)) for x, y in pts)
+    xy = np.asarray(nodes)
+    keep = shapely.contains_xy(grown_region, xy[:, 0], xy[:, 1])
+    keep[:2] = True
+    keep[2:] &= ~shapely.contains_xy(inner, xy[2:, 0], xy[2:, 1])
+    xy = xy[keep]
+    n = len(xy)
+    ii, jj = np.triu_indices(n, k=1)
+    segments = shapely.linestrings(np.stack([xy[ii], xy[jj]], axis=1))
+    shapely.prepare(inner)
+    free = ~shapely.intersects(inner, segments)
+    length = np.hypot(*(xy[ii] - xy[jj]).T)
+    graph = csr_matrix((length[free], (ii[free], jj[free])), shape=(n, n))
+    dist, pred = dijkstra(graph, directed=False, indices=0, return_predecessors=True)
+    if not np.isfinite(dist[1]):
+        return None
+    out_idx = [1]
+    while out_idx[-1] != 0:
+        out_idx.append(int(pred[out_idx[-1]]))
+    path = [(float(xy[k, 0]), float(xy[k, 1])) for k in reversed(out_idx)]
+    path[0], path[-1] = start, goal
+    return path

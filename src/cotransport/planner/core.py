@@ -34,7 +34,7 @@ from cotransport.planner.tasks.base import Assigned, CommandPart, Task, register
 from cotransport.planner.weights import c_num, weight_matrix
 
 #: When several tasks would keep the object still, the status names the first of these.
-STOP_PRECEDENCE = ("reached", "stop_waiting", "stop_displacing", "stop_unsearched")
+STOP_PRECEDENCE = ("reached", "stop_no_route", "stop_waiting", "stop_displacing", "stop_unsearched")
 
 
 @dataclass

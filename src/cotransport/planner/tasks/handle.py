@@ -25,9 +25,10 @@ import shapely.affinity
 from shapely.geometry import Polygon
 
 from cotransport.driver import Point
-from cotransport.geometry import body_to_world, distance, shortest_path, swept_area
+from cotransport.geometry import body_to_world, distance, path_swept_area, shortest_path
 from cotransport.planner.belief import Belief, RobotState
 from cotransport.planner.instances import Ability, TaskInstance
+from cotransport.planner.route import FormationPlanner, footprint_vertices
 from cotransport.planner.tasks.base import (
     Assigned,
     CommandPart,
@@ -36,20 +37,19 @@ from cotransport.planner.tasks.base import (
     register_task,
 )
 
-MAX_SUBGOALS = 24  # a guard: a path needing more detours than this is not a beeline world
-
-
-def _support(poly: Polygon, origin: Point, axis: Point) -> tuple[float, float]:
-    """Min and max of the projection of `poly`'s vertices on `axis`, relative to `origin`."""
-    vals = [(x - origin[0]) * axis[0] + (y - origin[1]) * axis[1]
-            for x, y in poly.exterior.coords]
-    return min(vals), max(vals)
+#: An unremovable obstacle closer than this (m) to the formation's swept path blocks it.
+ROUTE_MARGIN = 0.05
 
 
 @register_task
 class HandleObject(Task):
     name = "handle"
     ability = Ability.ACT
+
+    def __init__(self, params) -> None:  # type: ignore[no-untyped-def]
+        super().__init__(params)
+        self._planner: FormationPlanner | None = None
+        self.no_route = False  # what is known leaves the formation no way to the goal
 
     # --- geometry helpers ---------------------------------------------------------------
 
@@ -84,79 +84,56 @@ class HandleObject(Task):
                                                     belief.subgoals[0]) <= tol:
             reached = belief.subgoals.pop(0)
             belief.events.append(f"object reached subgoal ({reached[0]:.2f}, {reached[1]:.2f})")
-        # Step 3: detour around each unremovable obstacle in the beeline's swept area.
-        for _ in range(MAX_SUBGOALS):
-            if len(belief.subgoals) >= MAX_SUBGOALS or not self._detour(belief):
-                break
+        # Step 3: when an unremovable obstacle lies in what the formation sweeps along
+        # the subgoal list, plan the route again around everything known.
+        if self._path_blocked(belief):
+            self._replan(belief)
 
-    def _detour(self, belief: Belief) -> bool:
-        """Insert subgoals beside the first unremovable obstacle in the current leg's swept
-        area; return whether the path changed."""
-        start = belief.object_position
-        target = belief.subgoals[0]
-        length = distance(start, target)
-        if length < 1e-6:
+    def unremovable(self, belief: Belief) -> list[Polygon]:
+        """What the handling path must go round: obstacles that will not be displaced."""
+        return [ob.polygon for ob in belief.obstacles.known.values() if not ob.removable]
+
+    def _path_blocked(self, belief: Belief) -> bool:
+        walls = self.unremovable(belief)
+        if not walls:
             return False
-        clearance = self.params["handle.subgoal_clearance"]
+        sweep = path_swept_area(belief.formation_footprint(),
+                                [belief.object_position, *belief.subgoals])
+        return any(w.distance(sweep) < ROUTE_MARGIN for w in walls)
+
+    def _replan(self, belief: Belief) -> None:
+        """The subgoal list anew: the formation's shortest route to the goal among the
+        known unremovable obstacles (`cotransport.planner.route`), as far from them as
+        `handle.subgoal_clearance` where there is room, closer where there is not."""
+        start, goal = belief.object_position, belief.goal
+        walls = self.unremovable(belief)
         footprint = belief.formation_footprint()
-        sweep = swept_area(footprint, start, target)
-        blocking = [ob for ob in belief.obstacles.known.values()
-                    if not ob.removable and ob.polygon.intersects(sweep)]
-        if not blocking:
-            return False
-        u = ((target[0] - start[0]) / length, (target[1] - start[1]) / length)
-        n = (-u[1], u[0])
-        # Treat touching blockers as one: the detour must clear them all.
-        ob_id = min(blocking, key=lambda o: o.polygon.distance(footprint)).id
-        group = shapely.union_all([o.polygon for o in blocking])
-        group_poly = group.convex_hull
-        s_lo, s_hi = _support(group_poly, start, u)
-        t_lo, t_hi = _support(group_poly, start, n)
-        fu_lo, fu_hi = _support(footprint, start, u)
-        fn_lo, fn_hi = _support(footprint, start, n)
-        # Entry and exit points on a line parallel to the beeline, beside the obstacle:
-        # before the entry the footprint is entirely short of the obstacle along u, after
-        # the exit entirely past it, and between the two it passes beside it.
-        s_in = max(0.0, s_lo - fu_hi - clearance)
-        s_out = s_hi - fu_lo + clearance
-        sides = {
-            "left": t_hi - fn_lo + clearance,
-            "right": t_lo - fn_hi - clearance,
-        }
-        best: tuple[float, list[Point]] | None = None
-        for offset in sorted(sides.values(), key=abs):
-            pts = [
-                (start[0] + u[0] * s + n[0] * offset, start[1] + u[1] * s + n[1] * offset)
-                for s in (s_in, s_out)
-            ]
-            cost = self._placement_cost(belief, pts, footprint, start)
-            if best is None or cost < best[0]:
-                best = (cost, pts)
-            if cost == 0.0:
+        clearance = float(self.params["handle.subgoal_clearance"])
+        route = None
+        for c in (clearance, clearance / 2, ROUTE_MARGIN, 0.0):
+            route = self._router(belief).route(
+                start, goal, walls, footprint_vertices(footprint, start, c))
+            if route is not None:
                 break
-        assert best is not None
-        pts = best[1]
-        belief.subgoals[0:0] = pts
-        where = ", ".join(f"({x:.2f}, {y:.2f})" for x, y in pts)
-        belief.events.append(f"subgoal added at {where} beside unremovable {ob_id}")
-        return True
+        if route is None:
+            if not self.no_route:
+                belief.events.append("no known route for the object to the goal: it waits")
+            self.no_route = True
+            return
+        self.no_route = False
+        old = list(belief.subgoals)
+        belief.subgoals[:] = [(float(x), float(y)) for x, y in route[1:]]
+        if belief.subgoals != old:
+            added = belief.subgoals[:-1]
+            where = ", ".join(f"({x:.2f}, {y:.2f})" for x, y in added) or "none"
+            blocking = [ob.id for ob in belief.obstacles.known.values() if not ob.removable]
+            belief.events.append(f"subgoal added at {where}: route around unremovable "
+                                 f"{', '.join(blocking)}")
 
-    def _placement_cost(self, belief: Belief, pts: Sequence[Point], footprint: Polygon,
-                        start: Point) -> float:
-        """How badly a detour fits: footprint out of the workspace or on other walls."""
-        w, h = belief.world_size
-        ws = Polygon([(0, 0), (w, 0), (w, h), (0, h)])
-        walls = belief.obstacles.polygons(removable=False)
-        cost = 0.0
-        prev = start
-        placed = footprint
-        for p in pts:
-            leg = swept_area(placed, prev, p)
-            cost += leg.difference(ws).area
-            cost += sum(leg.intersection(wall).area for wall in walls)
-            placed = shapely.affinity.translate(placed, p[0] - prev[0], p[1] - prev[1])
-            prev = p
-        return cost
+    def _router(self, belief: Belief) -> FormationPlanner:
+        if self._planner is None or self._planner.world_size != belief.world_size:
+            self._planner = FormationPlanner(belief.world_size)
+        return self._planner
 
     # --- Step 3: the template ----------------------------------------------------------
 
@@ -192,6 +169,8 @@ class HandleObject(Task):
     def stop_reason(self, belief: Belief, assigned: Sequence[Assigned]) -> str | None:
         if self.reached(belief):
             return "reached"
+        if self.no_route:
+            return "stop_no_route"
         holding = [a for a in assigned if a.robot.grasping is not None]
         if len(holding) < int(self.params["object.min_holders"]):
             return "stop_waiting"
