@@ -29,6 +29,7 @@ from cotransport.driver import Point, Pose, RobotCommand, RobotReport
 from cotransport.geometry import body_to_world, ring_of
 from cotransport.planner.assignment import Assignment, assign
 from cotransport.planner.belief import Belief, ObstacleMap, RobotState, TimerGrid
+from cotransport.planner.clearing import formation_path, make_way
 from cotransport.planner.instances import TaskInstance
 from cotransport.planner.tasks.base import Assigned, CommandPart, Task, registered_tasks
 from cotransport.planner.weights import c_num, weight_matrix
@@ -278,6 +279,7 @@ class Planner:
                 velocity = part.velocity
                 break
         commands = {}
+        way = None  # the formation's path, computed once when a robot must leave it
         for rid, robot in b.robots.items():
             if rid not in self._reported:
                 continue
@@ -288,10 +290,22 @@ class Planner:
             sense = parts[sense_inst.task].get(rid) if sense_inst else None
             if act is None:
                 # No acting instance: a holder keeps holding (moving along with the
-                # others when the object moves), anyone else stays where it is.
-                act = (CommandPart(velocity=velocity if moving else (0.0, 0.0),
-                                   grasp=robot.grasping)
-                       if robot.grasping is not None else CommandPart())
+                # others when the object moves); a robot whose sensing instance needs a
+                # viewpoint goes there; anyone else keeps out of the formation's way.
+                if robot.grasping is not None:
+                    act = CommandPart(velocity=velocity if moving else (0.0, 0.0),
+                                      grasp=robot.grasping)
+                elif sense is not None and sense.path:
+                    act = CommandPart(path=sense.path, speed=sense.speed)
+                else:
+                    if way is None:
+                        way = formation_path(b)
+                    out = make_way(b, robot, float(self.params["robot.radius"]), way)
+                    act = CommandPart()
+                    if out:
+                        act = CommandPart(path=tuple(out),
+                                          speed=float(self.params["robot.speed_alone"]))
+                        b.events.append(f"{rid} makes way for the object")
             sensor_target = (sense.sensor_target if sense is not None else None) \
                 or act.sensor_target
             for part in (act, sense):

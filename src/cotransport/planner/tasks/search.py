@@ -106,6 +106,7 @@ from shapely.geometry.polygon import orient
 from cotransport.driver import Point
 from cotransport.geometry import rect_ring
 from cotransport.planner.belief import Belief, RobotState
+from cotransport.planner.clearing import formation_path, route, viewpoint
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.tasks.base import (
     Assigned,
@@ -602,8 +603,29 @@ class SearchAround(Task):
         """Turn each assigned robot's sensor to its instance's target ("the time to turn
         its head to the target position", Sec. VI-A); the acting half is another task's."""
         self._remember(assigned)
-        return {x.robot.id: CommandPart(sensor_target=x.instance.target)
-                for x in assigned if x.instance.task == self.name}
+        parts: dict[str, CommandPart] = {}
+        reach = float(self.params["sensor.range"])
+        radius = float(self.params["robot.radius"])
+        keep_out = None
+        for x in assigned:
+            if x.instance.task != self.name:
+                continue
+            part = CommandPart(sensor_target=x.instance.target)
+            robot, target = x.robot, x.instance.target
+            # Table I gives the search task a motion planner: a robot whose base is free
+            # (not holding; the core uses this path only if no acting instance moves it)
+            # and that cannot see its part from where it stands goes to a viewpoint
+            # within range, out of the formation's way.
+            far = math.dist(robot.position, target) > 0.9 * reach
+            if robot.grasping is None and (far or x.instance.data.get("viewer") != robot.id):
+                if keep_out is None:
+                    keep_out = formation_path(belief)
+                spot = viewpoint(belief, robot, target, 0.8 * reach, radius, keep_out)
+                if spot is not None and math.dist(spot, robot.position) > 0.05:
+                    part.path = tuple(route(belief, robot, spot, radius))
+                    part.speed = float(self.params["robot.speed_alone"])
+            parts[robot.id] = part
+        return parts
 
     # --- suppressing motion (Sec. IV-C, condition 2) ---
 
