@@ -68,6 +68,29 @@ def _pt(p: Sequence[float]) -> list[float]:
     return [_r(v) for v in p]
 
 
+def _wrap(a: float) -> float:
+    return (a + math.pi) % (2.0 * math.pi) - math.pi
+
+
+def _holder_heading(holders: Sequence[RobotState], grasps: Sequence[Sequence[float]],
+                    th: float) -> tuple[float, float]:
+    """The heading that best maps the holders' grasp positions (object frame) onto their
+    reported positions (2-D Procrustes), and the largest spread of the grasp positions."""
+    local = [grasps[r.grasping] for r in holders]  # type: ignore[index]
+    lx = sum(g[0] for g in local) / len(local)
+    ly = sum(g[1] for g in local) / len(local)
+    wx = sum(r.pose[0] for r in holders) / len(holders)
+    wy = sum(r.pose[1] for r in holders) / len(holders)
+    num = den = 0.0
+    for g, r in zip(local, holders, strict=True):
+        ax, ay = g[0] - lx, g[1] - ly
+        bx, by = r.pose[0] - wx, r.pose[1] - wy
+        num += ax * by - ay * bx
+        den += ax * bx + ay * by
+    spread = max(math.dist(a, c) for a in local for c in local)
+    return (math.atan2(num, den) if num or den else th), spread
+
+
 class Planner:
     """The task-assignment planner of Fig. 2 (the "one robot plans for all" style, Sec. V-A)."""
 
@@ -113,44 +136,16 @@ class Planner:
         p = self.params
         if not first:
             b.timer.tick(p["cycle_s"])
-        grasps = p["object.grasp_positions"]
         for rid, rep in reports.items():
             b.events.extend(rep.events)
             state = b.robots.get(rid) or RobotState(rid, rep.pose)
             state.grasping = rep.grasping
             state.done = rep.done
-            for shot in rep.shots:
-                if shot.landmark is not None and p["odometry.landmark_correction"] \
-                        and rep.grasping is None:
-                    # The landmark gives the object's pose in this robot's odometry frame;
-                    # the object's pose is known from its holders, so the difference is
-                    # this robot's dead-reckoning error (Sec. VI-B, Fig. 12(e)).
-                    old = self.correction.get(rid, (0.0, 0.0))
-                    ox, oy = b.object_pose[0], b.object_pose[1]
-                    new = (ox - shot.landmark[0], oy - shot.landmark[1])
-                    jump = math.hypot(new[0] - old[0], new[1] - old[1])
-                    if jump > p["odometry.max_correction"]:
-                        b.events.append(f"{rid} ignored a landmark fix {jump:.2f} m off")
-                        continue
-                    if jump > 0.01:
-                        b.events.append(f"{rid} corrected its odometry by {jump:.3f} m "
-                                        "from the landmark on the object")
-                    self.correction[rid] = new
-                    state.landmark_fixes += 1
             state.pose = self._pose(rid, rep.pose)
             b.robots[rid] = state
-        # The object's pose from its holders' poses and the grasp offsets (compliance
-        # lets each differ by up to 25 mm; the mean is the estimate). Nobody holds it:
-        # nothing moves it, the last estimate stands.
-        holders = [r for r in b.robots.values() if r.grasping is not None]
-        if holders:
-            th = b.object_pose[2]
-            xs, ys = [], []
-            for r in holders:
-                gx, gy = body_to_world((0.0, 0.0, th), grasps[r.grasping])
-                xs.append(r.pose[0] - gx)
-                ys.append(r.pose[1] - gy)
-            b.object_pose = (sum(xs) / len(xs), sum(ys) / len(ys), th)
+        held = self._estimate_object(reports)
+        if p["odometry.landmark_correction"] and held:
+            self._correct_odometry(reports)
         # Obstacles being displaced may have moved up to one cycle's push since last seen.
         b.obstacles.moving = {str(inst.data["obstacle"]) for inst in self.bound.values()
                               if "obstacle" in inst.data}
@@ -175,6 +170,87 @@ class Planner:
                     if event:
                         b.events.append(event)
                 b.events.extend(b.obstacles.clear_unseen(visible, t))
+
+    def _sightings(self, reports: Mapping[str, RobotReport]) -> list[Pose]:
+        """The object's pose as each landmark reading of this cycle gives it, moved from
+        the reader's odometry frame into the group's by that robot's correction."""
+        out = []
+        for rid, rep in reports.items():
+            dx, dy = self.correction.get(rid, (0.0, 0.0))
+            out += [(s.landmark[0] + dx, s.landmark[1] + dy, s.landmark[2])
+                    for s in rep.shots if s.landmark is not None]
+        return out
+
+    def _estimate_object(self, reports: Mapping[str, RobotReport]) -> bool:
+        """Step 2, the object's pose: heading from the landmark readings when there are
+        any, else from the holders when they say it turned by more than the hands'
+        compliance explains; position from the holders (each pose minus its grasp offset,
+        averaged: the compliance lets each differ by up to 25 mm), else from the landmark
+        readings. With neither, nothing has moved it that the group knows of: the last
+        estimate stands. Returns whether some robot holds the object."""
+        b = self.belief
+        grasps = self.params["object.grasp_positions"]
+        holders = [r for r in b.robots.values() if r.grasping is not None and r.id in reports]
+        seen = self._sightings(reports)
+        x, y, th = b.object_pose
+        # Readings are taken only when they say more than their noise: a sub-degree or
+        # centimetre jitter would only shake the grasp positions from cycle to cycle.
+        if seen:
+            mean = math.atan2(sum(math.sin(s[2]) for s in seen),
+                              sum(math.cos(s[2]) for s in seen))
+            if abs(_wrap(mean - th)) > math.radians(1.5):
+                th = mean
+        elif len(holders) >= 2:
+            fit, baseline = _holder_heading(holders, grasps, th)
+            slack = 2.0 * float(self.params["robot.compliance"]) / max(baseline, 1e-6)
+            if abs(_wrap(fit - th)) > slack:
+                th = fit
+        if holders:
+            xs, ys = [], []
+            for r in holders:
+                gx, gy = body_to_world((0.0, 0.0, th), grasps[r.grasping])
+                xs.append(r.pose[0] - gx)
+                ys.append(r.pose[1] - gy)
+            x, y = sum(xs) / len(xs), sum(ys) / len(ys)
+        elif seen:
+            sx, sy = sum(s[0] for s in seen) / len(seen), sum(s[1] for s in seen) / len(seen)
+            if math.dist((sx, sy), (x, y)) > 0.05:
+                x, y = sx, sy
+        if math.dist((x, y), b.object_pose[:2]) > 0.05 and not holders:
+            b.events.append(f"object seen at ({x:.2f}, {y:.2f}), "
+                            f"{math.dist((x, y), b.object_pose[:2]):.2f} m from where it was "
+                            "believed")
+        if abs(_wrap(th - b.object_pose[2])) > math.radians(2.0):
+            b.events.append(f"object heading now {math.degrees(th):.1f} deg")
+        b.object_pose = (x, y, th)
+        return bool(holders)
+
+    def _correct_odometry(self, reports: Mapping[str, RobotReport]) -> None:
+        """The landmark gives the object's pose in a robot's odometry frame; the object's
+        pose is known from its holders, so the difference is that robot's dead-reckoning
+        error, kept as a per-robot offset (Sec. VI-B, Fig. 12(e))."""
+        b = self.belief
+        p = self.params
+        ox, oy = b.object_pose[0], b.object_pose[1]
+        for rid, rep in reports.items():
+            state = b.robots[rid]
+            if rep.grasping is not None:
+                continue
+            for shot in rep.shots:
+                if shot.landmark is None:
+                    continue
+                old = self.correction.get(rid, (0.0, 0.0))
+                new = (ox - shot.landmark[0], oy - shot.landmark[1])
+                jump = math.hypot(new[0] - old[0], new[1] - old[1])
+                if jump > p["odometry.max_correction"]:
+                    b.events.append(f"{rid} ignored a landmark fix {jump:.2f} m off")
+                    continue
+                if jump > 0.01:
+                    b.events.append(f"{rid} corrected its odometry by {jump:.3f} m "
+                                    "from the landmark on the object")
+                self.correction[rid] = new
+                state.landmark_fixes += 1
+            state.pose = self._pose(rid, rep.pose)
 
     def _release_finished(self) -> None:
         """Step 1: robots whose indefinite instance is complete become free again."""

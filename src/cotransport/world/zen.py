@@ -295,13 +295,19 @@ class SimZenDriver:
         dets = detections(obstacles, lengths[:-1] >= need - 1e-12, self._sense_rng,
                           self.position_noise, offset=err)
         landmark: Pose | None = None
-        if self.landmark_correction and lengths[-1] >= LANDMARK_OUTLINE:
-            # Sec. VI-B: the landmark on the object gives its pose relative to the robot.
+        if lengths[-1] >= LANDMARK_OUTLINE:
+            # Sec. VI-B: the landmark on the object gives its pose relative to the robot,
+            # heading included; whether the planner corrects odometry with it is its
+            # choice (odometry.landmark_correction), the measurement is always made.
             bx, by, bth = world.truck_pose()
             # The mark is measured at close range, far better than an obstacle's shape.
-            nx, ny = (self._sense_rng.normal(0.0, self.landmark_noise, 2)
-                      if self.landmark_noise > 0.0 else (0.0, 0.0))
-            landmark = (bx + err[0] + float(nx), by + err[1] + float(ny), bth)
+            if self.landmark_noise > 0.0:
+                nx, ny, nth = self._sense_rng.normal(0.0, self.landmark_noise, 3)
+            else:
+                nx = ny = nth = 0.0
+            # Heading error: the position error across the object's length.
+            landmark = (bx + err[0] + float(nx), by + err[1] + float(ny),
+                        bth + float(nth) / float(world.object_size[0]))
         return SensorShot(apex=(ox, oy, self._heading), visible=rings_of(vis, err),
                           detections=dets, landmark=landmark)
 
