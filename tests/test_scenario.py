@@ -206,8 +206,9 @@ BAD = [
      "  - {type: wall, size: [1.0, -2.0], pose: [6, 6, 0]}\n", "obstacles[2].size",
      "must be two positive numbers"),
     # robots
-    (WORLD + OBJECT + "robots: {count: 5}\n", "robots.count",
-     "only 4 grasp positions (object.grasp_positions); list the robots with poses instead"),
+    (WORLD + OBJECT + "robots: {count: 500}\n", "robots.count",
+     "500 robots but only 4 fit: 4 at the grasp positions (object.grasp_positions) and 0 "
+     "around the object; list the robots with poses instead"),
     (WORLD + OBJECT + "robots: {count: 0}\n", "robots.count", "at least 1"),
     (WORLD + OBJECT + "robots: {count: two}\n", "robots.count", "must be an integer"),
     (WORLD + OBJECT + "robots: []\n", "robots", "no robots"),
@@ -309,3 +310,30 @@ def test_not_utf8(tmp_path: Path) -> None:
     path.write_bytes(b"name: caf\xe9\n")
     with pytest.raises(InputError, match="not UTF-8"):
         load_scenario(path)
+
+
+def test_count_above_the_grasp_positions_places_spare_robots(tmp_path: Path) -> None:
+    text = GOOD.replace("robots: {count: 4}", "robots: {count: 12}")
+    s = load_scenario(write(tmp_path, text))
+    params = s.params
+    radius = params["robot.radius"]
+    assert [r.id for r in s.robots] == [f"r{k}" for k in range(1, 13)]
+    grasps = params["object.grasp_positions"]
+    for r, (gx, gy) in zip(s.robots[:4], grasps, strict=True):
+        assert r.pose == pytest.approx((2.0 + gx, 4.0 + gy, 0.0))
+    # The spare ones: clear of the formation's start footprint, the obstacles and each other.
+    from shapely.geometry import Point
+    from shapely.ops import unary_union
+
+    truck = Polygon([(1.4, 3.7), (2.6, 3.7), (2.6, 4.3), (1.4, 4.3)])
+    formation = unary_union([truck] + [Point(2.0 + gx, 4.0 + gy).buffer(radius)
+                                       for gx, gy in grasps]).convex_hull
+    for r in s.robots[4:]:
+        disc = Point(r.pose[:2]).buffer(radius)
+        assert not disc.intersects(formation)
+        assert all(not disc.intersects(Polygon(o.polygon)) for o in s.obstacles)
+    for a in s.robots:
+        for b in s.robots:
+            if a is not b:
+                assert math.dist(a.pose[:2], b.pose[:2]) >= 2 * radius
+    assert load_scenario(write(tmp_path, text)).robots == s.robots  # deterministic

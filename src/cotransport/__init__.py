@@ -23,15 +23,18 @@ _EXPORTS = {
     "Simulation": "cotransport.simulation",
     "RunResult": "cotransport.simulation",
     "Trace": "cotransport.trace",
+    "generate": "cotransport.worldgen",
 }
 
-__all__ = ["RunResult", "Scenario", "Simulation", "Trace", "__version__", "load_scenario", "viz"]
+__all__ = ["RunResult", "Scenario", "Simulation", "Trace", "__version__", "generate",
+           "load_scenario", "viz"]
 
 if TYPE_CHECKING:
     from cotransport.scenario import load_scenario
     from cotransport.simulation import RunResult, Simulation
     from cotransport.spec import Scenario
     from cotransport.trace import Trace
+    from cotransport.worldgen import generate
 
 
 def __getattr__(name: str) -> Any:

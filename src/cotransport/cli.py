@@ -1,4 +1,4 @@
-"""The command line: `cotransport run | validate | render`.
+"""The command line: `cotransport run | validate | render | generate`.
 
 Exit codes: 0 the object reached its goal; 1 it did not (timeout, deadlock); 2 bad input;
 3 an internal error (the summary says which); 130 interrupted (Ctrl-C).
@@ -58,7 +58,25 @@ def _parser() -> argparse.ArgumentParser:
     ren.add_argument("run_dir", help="a directory written by `cotransport run`")
     ren.add_argument("--times", help="snapshot times in s, comma-separated, e.g. 0,48,90")
     ren.add_argument("--animate", metavar="FILE", help="also write an animation (.gif or .mp4)")
+
+    gen = sub.add_parser("generate", help="write a random, valid, solvable scenario")
+    gen.add_argument("--seed", required=True, help="generator seed (a whole number >= 0)")
+    for key, text in (("robots", "2-16"), ("boxes", "0-15"), ("walls", "0-5"),
+                      ("size", "6-30 m, the longer side")):
+        gen.add_argument(f"--{key}", metavar="A-B", help=f"range or number (default {text}, "
+                         "or the family's)")
+    gen.add_argument("--noise", action=argparse.BooleanOptionalAction, default=None,
+                     help="sensor noise and odometry drift on (--no-noise: off; default: "
+                          "drawn)")
+    gen.add_argument("--family", help="a preset: " + ", ".join(_family_names()))
+    gen.add_argument("-o", "--out", required=True, metavar="FILE.yaml", help="file to write")
     return ap
+
+
+def _family_names() -> list[str]:
+    from cotransport.worldgen.world import FAMILIES
+
+    return list(FAMILIES)
 
 
 def _prepare_out(out: Path, overwrite: bool) -> None:
@@ -159,9 +177,34 @@ def _render(args: argparse.Namespace) -> int:
     return 0
 
 
+def _generate(args: argparse.Namespace) -> int:
+    from cotransport.params import COMMAND_LINE
+    from cotransport.worldgen.world import GenerateError, generate_world, parse_range
+
+    try:
+        seed = int(args.seed)
+    except ValueError:
+        raise GenerateError(COMMAND_LINE, "--seed", f"must be a whole number, got {args.seed!r}") \
+            from None
+    ranges = {key: parse_range(key, getattr(args, key)) for key in ("robots", "boxes", "walls",
+              "size") if getattr(args, key) is not None}
+    # Keep a single number single, so the header's command reads as the user wrote it.
+    given = {k: (v[0] if v[0] == v[1] else v) for k, v in ranges.items()}
+    out = Path(args.out)
+    if out.is_dir():
+        raise InputError(args.out, "-o", "is a directory; give a file name, e.g. w.yaml")
+    world = generate_world(seed, noise=args.noise, family=args.family, **given)
+    try:
+        atomic_write_text(out, world.yaml_text(args.out))
+    except OSError as exc:
+        raise InputError(args.out, "-o", f"cannot write ({exc.strerror or exc})") from None
+    print(f"{args.out}: {world.data['description']}; route {world.route.length:.2f} m")
+    return 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    handlers = {"run": _run, "validate": _validate, "render": _render}
+    handlers = {"run": _run, "validate": _validate, "render": _render, "generate": _generate}
     try:
         return handlers[args.command](args)
     except InputError as exc:

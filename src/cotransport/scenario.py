@@ -20,6 +20,14 @@ obstacles:
 tasks: [search, displace, handle]
 extra: {}                     # free-form, carried into Scenario.extra
 ```
+
+`robots: {count: n}` puts the first robots at the grasp positions (object.grasp_positions,
+in their listed order), headed like the object. Robots beyond the grasp positions are
+spare: they are placed deterministically on rings around the formation (the truck plus a
+robot at every grasp position), the first ring one robot radius plus 0.1 m off it, each
+next ring one robot diameter plus 0.1 m further, robots 0.1 m apart along a ring, keeping
+clear of the workspace edge, the walls and the boxes. When they do not all fit, the error
+names robots.count.
 """
 
 from __future__ import annotations
@@ -528,7 +536,7 @@ def scenario_from_dict(
     )
 
     # The robots.
-    robots = _robots(top.robots, params, pose, file)
+    robots = _robots(top.robots, params, pose, file, world, placed)
     radius = float(params["robot.radius"])
     discs = []
     for key, label, r in robots:
@@ -560,24 +568,36 @@ def scenario_from_dict(
 
 
 def _robots(
-    raw: Any, params: Mapping[str, Any], object_pose: tuple[float, float, float], file: str
+    raw: Any,
+    params: Mapping[str, Any],
+    object_pose: tuple[float, float, float],
+    file: str,
+    world: Polygon,
+    placed: Sequence[tuple[str, ObstacleSpec, Polygon]],
 ) -> list[tuple[str, str, RobotSpec]]:
     """(key path, label for messages, spec) per robot: at grasp positions, or as listed."""
     if isinstance(raw, Mapping):
         n = _validate(_RobotCount, raw, file, ("robots",)).count
         grasps = params["object.grasp_positions"]
-        if n > len(grasps):
-            _fail(
-                file,
-                "robots.count",
-                f"{n} robots but the object has only {len(grasps)} grasp positions "
-                "(object.grasp_positions); list the robots with poses instead",
-            )
         out = []
         for k, g in enumerate(grasps[:n]):
             x, y = body_to_world(object_pose, g)
             label = f" at grasp position {k} ({x:.2f}, {y:.2f})"
             out.append(("robots.count", label, RobotSpec(f"r{k + 1}", (x, y, object_pose[2]))))
+        if n > len(grasps):
+            spare = spare_positions(n - len(grasps), params, object_pose, world,
+                                    [p for _, _, p in placed])
+            if len(spare) < n - len(grasps):
+                _fail(
+                    file,
+                    "robots.count",
+                    f"{n} robots but only {len(grasps) + len(spare)} fit: "
+                    f"{len(grasps)} at the grasp positions (object.grasp_positions) and "
+                    f"{len(spare)} around the object; list the robots with poses instead",
+                )
+            for k, (x, y) in enumerate(spare, start=len(grasps)):
+                label = f" (spare, placed at ({x:.2f}, {y:.2f}))"
+                out.append(("robots.count", label, RobotSpec(f"r{k + 1}", (x, y, object_pose[2]))))
         return out
     if isinstance(raw, list):
         if not raw:
@@ -594,6 +614,57 @@ def _robots(
     hint = f"; write robots: {{count: {raw}}}" if isinstance(raw, int) else ""
     _fail(file, "robots", f"must be {{count: n}} or a list of {{id, pose}}, got {_short(raw)}"
           + hint)
+
+
+#: Gap (m) between a spare robot and the formation, the other robots and the obstacles.
+SPARE_GAP = 0.1
+
+
+def spare_positions(
+    n: int,
+    params: Mapping[str, Any],
+    object_pose: tuple[float, float, float],
+    world: Polygon,
+    obstacles: Sequence[Polygon],
+) -> list[tuple[float, float]]:
+    """Up to `n` positions for robots beyond the grasp positions, on rings around the
+    formation (the truck plus a robot disc at every grasp position, convex hull), clear
+    of the workspace edge, of `obstacles` and of each other. Deterministic: the rings go
+    outwards, each walked from its first vertex, so the same scenario gives the same
+    places."""
+    radius = float(params["robot.radius"])
+    pitch = 2.0 * radius + SPARE_GAP
+    x0, y0, x1, y1 = world.bounds
+    # Each robot needs about pitch^2 of floor: refuse at once what cannot fit at all.
+    if n <= 0 or n * pitch * pitch > (x1 - x0) * (y1 - y0):
+        return []
+    parts = [rect_polygon(object_pose, params["object.size"])]
+    parts += [SPoint(body_to_world(object_pose, g)).buffer(radius, quad_segs=8)
+              for g in params["object.grasp_positions"]]
+    hull = shapely.union_all(parts).convex_hull
+    blocked = shapely.union_all(list(obstacles)) if obstacles else None
+    if blocked is not None:
+        shapely.prepare(blocked)
+    reach = math.hypot(x1 - x0, y1 - y0)
+    out: list[tuple[float, float]] = []
+    offset = radius + SPARE_GAP
+    while len(out) < n and offset <= reach:
+        ring = hull.buffer(offset, quad_segs=16).exterior
+        steps = max(1, int(ring.length // pitch))
+        for k in range(steps):
+            p = ring.interpolate(k * ring.length / steps)
+            x, y = float(p.x), float(p.y)
+            if not (x0 + radius <= x <= x1 - radius and y0 + radius <= y <= y1 - radius):
+                continue
+            if blocked is not None and blocked.distance(p) < radius + SPARE_GAP:
+                continue
+            if any(math.dist((x, y), q) < pitch for q in out):
+                continue
+            out.append((round(x, 3), round(y, 3)))
+            if len(out) == n:
+                break
+        offset += pitch
+    return out
 
 
 def load_scenario(
