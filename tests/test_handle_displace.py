@@ -98,9 +98,63 @@ def test_two_boxes_get_destinations_that_do_not_overlap() -> None:
     b.obstacles.integrate(rect_ring((3.8, 4.6, 0.0), (0.6, 0.4)), 0.0, "r1")
     gen = d.generate(b, [r1, r2])
     assert gen.n_min == 2
-    d.plan(b, [Assigned(gen.instances[0], r1), Assigned(gen.instances[1], r2)], moving=False)
+    both = [Assigned(gen.instances[0], r1), Assigned(gen.instances[1], r2)]
+    d.plan(b, both, moving=False)
+    # Each blocks the other's pusher on one side: ob1 goes up, shoving ob2 ahead of it
+    # (a chain push); ob2, whose pusher has no room below it and which may not be pushed
+    # down through a box being pushed, waits to be seen where it ends up.
+    assert d._pushes["ob1"].n[1] > 0
+    assert "ob2" not in d._pushes and "ob2" in d._boxed
+    # Seen again clear of ob1's destination, it gets a push that does not overlap it.
+    b.obstacles.known["ob2"].polygon = rect_polygon((3.8, 5.6, 0.0), (0.6, 0.4))
+    d.plan(b, both, moving=False)
     a, c = d._pushes["ob1"].destination, d._pushes["ob2"].destination
     assert not a.intersects(c)
+
+
+def test_box_whose_every_push_another_box_blocks_waits() -> None:
+    r1 = RobotState("r1", (2.3, 4.5, 0.0))
+    b = belief({"r1": r1})
+    HandleObject(PARAMS).observe(b)
+    d = DisplaceMovable(PARAMS)
+    b.obstacles.integrate(rect_ring((3.8, 4.0, 0.0), (0.6, 0.4)), 0.0, "r1")  # on the path
+    # Boxes right above and below it: no room for a pusher on either side.
+    b.obstacles.integrate(rect_ring((3.8, 4.45, 0.0), (0.6, 0.4)), 0.0, "r1")
+    b.obstacles.integrate(rect_ring((3.8, 3.55, 0.0), (0.6, 0.4)), 0.0, "r1")
+    gen = d.generate(b, [r1])
+    inst = next(i for i in gen.instances if i.data["obstacle"] == "ob1")
+    d.plan(b, [Assigned(inst, r1)], moving=False)
+    assert "ob1" not in d._pushes and "ob1" in d._boxed
+    assert b.obstacles.known["ob1"].removable
+
+
+def test_box_against_a_wall_is_pushed_away_from_it_or_gone_round() -> None:
+    r = RobotState("r1", (2.3, 4.5, 0.0))
+    b = belief({"r1": r})
+    HandleObject(PARAMS).observe(b)
+    d = DisplaceMovable(PARAMS)
+    # A wall right above a box on the path: the pusher cannot stand between them to
+    # push it down, nor the box go up: reclassed unremovable, the path goes round it.
+    b.obstacles.integrate(rect_ring((3.8, 4.3, 0.0), (0.6, 0.4)), 0.0, "r1")
+    b.obstacles.integrate(rect_ring((3.8, 5.6, 0.0), (3.0, 1.6)), 0.0, "r1")
+    gen = d.generate(b, [r])
+    parts = d.plan(b, [Assigned(gen.instances[0], r)], moving=False)
+    assert not b.obstacles.known["ob1"].removable
+    assert any("reclassed unremovable" in e for e in parts["r1"].events)
+    # Walled in above and below (a corridor): no push clears the path; it is reclassed
+    # unremovable for good, and a re-detection does not make it removable again.
+    b2 = belief({"r1": r})
+    HandleObject(PARAMS).observe(b2)
+    d2 = DisplaceMovable(PARAMS)
+    b2.obstacles.integrate(rect_ring((3.8, 4.0, 0.0), (0.6, 0.4)), 0.0, "r1")
+    b2.obstacles.integrate(rect_ring((3.8, 5.0, 0.0), (3.0, 1.6)), 0.0, "r1")
+    b2.obstacles.integrate(rect_ring((3.8, 3.0, 0.0), (3.0, 1.6)), 0.0, "r1")
+    gen = d2.generate(b2, [r])
+    d2.plan(b2, [Assigned(gen.instances[0], r)], moving=False)
+    assert not b2.obstacles.known["ob1"].removable
+    b2.obstacles.integrate(rect_ring((3.81, 4.0, 0.0), (0.6, 0.4)), 3.0, "r1")
+    assert not b2.obstacles.known["ob1"].removable
+    assert d2.generate(b2, [r]).n_min == 0
 
 
 def test_displacing_robot_in_the_next_sweep_stops_the_object() -> None:

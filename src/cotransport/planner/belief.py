@@ -103,6 +103,10 @@ class ObstacleMap:
         self.moving: set[str] = set()  # ids of obstacles being displaced
         self.settling: set[str] = set()  # displaced, not yet seen where they now stand
         self.moving_gate = 0.0  # how far one of those may be from where it is believed
+        #: Removable by size, but found not to be: no push can clear it, or pushes did
+        #: not move it. Reclassed unremovable for good, so it is gone round, never
+        #: offered again.
+        self.unpushable: dict[str, str] = {}
         self._next = 1
 
     def integrate(self, ring: Ring, t: float, robot_id: str) -> str | None:
@@ -136,7 +140,8 @@ class ObstacleMap:
             best.last_seen = t
             was = best.removable
             best.polygon = poly
-            best.removable = classify_removable(poly, self.box_size, self.tol)
+            best.removable = (classify_removable(poly, self.box_size, self.tol)
+                              and best.id not in self.unpushable)
             if offset > 0.05 and best.id not in self.moving:
                 return (f"{robot_id} detected {best.id} again {offset:.2f} m from its known "
                         f"position: merged duplicate detection")
@@ -149,6 +154,14 @@ class ObstacleMap:
         self.known[oid] = KnownObstacle(oid, poly, removable, 1, t, t)
         kind = "removable" if removable else "unremovable"
         return f"{robot_id} detected {kind} obstacle {oid} at ({c.x:.2f}, {c.y:.2f})"
+
+    def reclass_unremovable(self, oid: str, why: str) -> str:
+        """Mark a known obstacle as not removable after all; returns the event."""
+        self.unpushable[oid] = why
+        ob = self.known.get(oid)
+        if ob is not None:
+            ob.removable = False
+        return f"{oid} reclassed unremovable: {why}"
 
     def clear_unseen(self, visible: BaseGeometry, t: float) -> list[str]:
         """Drop known obstacles that a shot saw through: an obstacle occludes its own

@@ -27,7 +27,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point
-from cotransport.geometry import distance, path_swept_area, shortest_path
+from cotransport.geometry import distance, path_swept_area, shortest_path, swept_area
 from cotransport.planner.belief import Belief, KnownObstacle, RobotState
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.tasks.base import (
@@ -40,6 +40,8 @@ from cotransport.planner.tasks.base import (
 
 BACK_OFF = 0.3  # m the robot steps back from a box it has pushed into place
 PUSH_MARGIN = 0.1  # m a box is pushed beyond the clearance the template asks for
+GIVE_UPS = 2  # pushes given up before a box is taken for unremovable
+BOXED = "boxed"  # every push of a box is blocked by other boxes, for now
 
 
 @dataclass(frozen=True, slots=True)
@@ -66,6 +68,8 @@ class DisplaceMovable(Task):
         super().__init__(params)
         self._pushes: dict[str, PushPlan] = {}  # obstacle id -> its planned destination
         self._progress: dict[str, tuple[float, int]] = {}  # id -> (closest yet, stalled)
+        self._given_up: dict[str, int] = {}  # id -> pushes given up by the monitor
+        self._boxed: set[str] = set()  # ids whose every push other boxes block, for now
 
     # --- the handling path and what it sweeps ------------------------------------------
 
@@ -122,14 +126,16 @@ class DisplaceMovable(Task):
         if robot.done or out:
             self._pushes.pop(ob.id, None)
             self._progress.pop(ob.id, None)
+            self._boxed.discard(ob.id)
             return True
         # The upper-level monitor Sec. VI-B asks for ("to add the upper-level process that
         # monitors the progress of the task execution"): a robot that has come no nearer
         # the end of its push for `displace.stall_cycles` cycles gives the instance up;
         # the template offers the box again if it is still in the way.
         push = self._pushes.get(ob.id)
-        if push is not None:
-            left = distance(robot.position, push.destination.centroid.coords[0])
+        if push is not None or ob.id in self._boxed:
+            left = (distance(robot.position, push.destination.centroid.coords[0])
+                    if push is not None else float("inf"))
             best, stalled = self._progress.get(ob.id, (float("inf"), 0))
             stalled = 0 if left < best - 0.05 else stalled + 1
             self._progress[ob.id] = (min(best, left), stalled)
@@ -138,6 +144,13 @@ class DisplaceMovable(Task):
                                      f"for {stalled} cycles")
                 self._pushes.pop(ob.id, None)
                 self._progress.pop(ob.id, None)
+                self._boxed.discard(ob.id)
+                # A box that pushes did not move is not removable after all (it may be
+                # pinned, or a wall of box size): the second time, it is gone round.
+                self._given_up[ob.id] = self._given_up.get(ob.id, 0) + 1
+                if self._given_up[ob.id] >= GIVE_UPS:
+                    belief.events.append(belief.obstacles.reclass_unremovable(
+                        ob.id, f"{GIVE_UPS} pushes made no progress"))
                 return True
         return False
 
@@ -165,10 +178,13 @@ class DisplaceMovable(Task):
 
     # --- Step 5: the motion planner -----------------------------------------------------
 
-    def _push_plan(self, belief: Belief, ob: KnownObstacle) -> PushPlan:
+    def _push_plan(self, belief: Belief, ob: KnownObstacle) -> PushPlan | str | None:
         """Push perpendicular to the path leg nearest the box, towards the nearer edge of
         the swept area, far enough to clear it; further if the destination would overlap
-        another box's destination or a known obstacle (Fig. 5)."""
+        another box's destination or a known obstacle (Fig. 5). The box and its pusher
+        must sweep only free space (a box against a wall or another box is pushed the
+        other way); BOXED when only other boxes are in the way of every push, None when
+        walls are."""
         waypoints = [belief.object_position, *belief.subgoals]
         c = ob.centre
         best_leg, best_d = (waypoints[0], waypoints[-1]), float("inf")
@@ -194,19 +210,62 @@ class DisplaceMovable(Task):
         w, h = belief.world_size
         workspace = Polygon([(0, 0), (w, 0), (w, h), (0, h)])
         taken = [p.destination for k, p in self._pushes.items() if k != ob.id]
-        others = [o.polygon for o in belief.obstacles.known.values() if o.id != ob.id]
+        radius = float(self.params["robot.radius"])
+        walls = [o.polygon for o in belief.obstacles.known.values()
+                 if o.id != ob.id and not o.removable]
+        boxes = [o.polygon for o in belief.obstacles.known.values()
+                 if o.id != ob.id and o.removable]
+        # First among everything known. Failing that, a chain push: the box may shove
+        # other boxes ahead of it, but its pusher must find room behind it. Failing that,
+        # if a push would do with the other boxes gone, wait for them (BOXED); if even
+        # that fails, only walls and the workspace are in the way: no push will do (None).
+        # A box another robot is pushing is not there to be shoved along: fixed too.
+        pushed = [o.polygon for o in belief.obstacles.known.values()
+                  if o.id != ob.id and o.id in self._pushes]
+        walled = shapely.union_all([*walls, belief.object_footprint()])
+        fixed = shapely.union_all([walled, *pushed])
+        everything = shapely.union_all([fixed, *boxes])
+        for sweep_solid, pusher_solid, verdict in ((everything, everything, None),
+                                                   (fixed, everything, None),
+                                                   (walled, walled, BOXED)):
+            plan = self._first_push(ob, options, workspace, taken, sweep_solid,
+                                    pusher_solid, radius)
+            if plan is not None:
+                return plan if verdict is None else BOXED
+        return None
+
+    def _first_push(self, ob: KnownObstacle, options: list[tuple[Point, float]],
+                    workspace: Polygon, taken: list[Polygon], solid: BaseGeometry,
+                    pusher_solid: BaseGeometry, radius: float) -> PushPlan | None:
+        c = ob.centre
+        inner = workspace.buffer(-1e-3)
+        shapely.prepare(solid)
+        shapely.prepare(pusher_solid)
         for extra_steps in range(0, 12):
             for axis, dist in options:
                 dist = max(dist, 0.0) + 0.1 * extra_steps
                 dest = shapely.affinity.translate(ob.polygon, axis[0] * dist, axis[1] * dist)
                 if not workspace.contains(dest):
                     continue
-                if any(dest.intersects(t) for t in taken + others):
+                if any(dest.intersects(t) for t in taken):
+                    continue
+                # Into free space: the box's sweep, and the pusher's from behind the box
+                # to where the push ends, must meet nothing known.
+                lo, _ = _project(ob.polygon, c, axis)
+                behind = (c[0] + axis[0] * (lo - radius - 0.03),
+                          c[1] + axis[1] * (lo - radius - 0.03))
+                end = (behind[0] + axis[0] * dist, behind[1] + axis[1] * dist)
+                pusher = shapely.LineString([behind, end]).buffer(radius, quad_segs=4)
+                if not inner.contains(pusher.buffer(-0.02)):
+                    continue
+                # The pusher needs room behind the box; what it then sweeps, the boxes it
+                # shoves ahead of it have left.
+                if shapely.Point(behind).buffer(radius, quad_segs=4).intersects(pusher_solid) \
+                        or pusher.intersects(solid) \
+                        or swept_area(ob.polygon, c, dest.centroid.coords[0]).intersects(solid):
                     continue
                 return PushPlan(axis, dist, dest)
-        axis, dist = options[0]
-        return PushPlan(axis, max(dist, 0.0),
-                        shapely.affinity.translate(ob.polygon, axis[0] * dist, axis[1] * dist))
+        return None
 
     def plan(self, belief: Belief, assigned: Sequence[Assigned], moving: bool
              ) -> dict[str, CommandPart]:
@@ -219,8 +278,24 @@ class DisplaceMovable(Task):
             robot = a.robot
             push = self._pushes.get(ob.id)
             if push is None or robot.done:
-                push = self._push_plan(belief, ob)
+                plan = self._push_plan(belief, ob)
+                if not isinstance(plan, PushPlan):
+                    events = []
+                    if plan is None:
+                        # Walled in: the path goes round it instead (the instance ends
+                        # next cycle, as the box is no longer removable).
+                        events.append(belief.obstacles.reclass_unremovable(
+                            ob.id, "no push into free space clears the path"))
+                    else:  # other boxes first; the progress monitor bounds the wait
+                        self._pushes.pop(ob.id, None)
+                        self._boxed.add(ob.id)
+                        events.append(f"{robot.id} waits: other boxes block every push "
+                                      f"of {ob.id}")
+                    parts[robot.id] = CommandPart(sensor_target=ob.centre, events=events)
+                    continue
+                push = plan
                 self._pushes[ob.id] = push
+                self._boxed.discard(ob.id)
             n = push.n
             c = ob.centre
             b_lo, _ = _project(ob.polygon, c, n)
