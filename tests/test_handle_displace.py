@@ -118,9 +118,10 @@ def test_box_whose_every_push_another_box_blocks_waits() -> None:
     HandleObject(PARAMS).observe(b)
     d = DisplaceMovable(PARAMS)
     b.obstacles.integrate(rect_ring((3.8, 4.0, 0.0), (0.6, 0.4)), 0.0, "r1")  # on the path
-    # Boxes right above and below it: no room for a pusher on either side.
-    b.obstacles.integrate(rect_ring((3.8, 4.45, 0.0), (0.6, 0.4)), 0.0, "r1")
-    b.obstacles.integrate(rect_ring((3.8, 3.55, 0.0), (0.6, 0.4)), 0.0, "r1")
+    # Boxes all round it: no room for a pusher on any side.
+    for x, y in ((3.8, 4.45), (3.8, 3.55), (3.15, 4.45), (3.15, 3.55), (4.45, 4.45),
+                 (4.45, 3.55), (3.15, 4.0), (4.45, 4.0)):
+        b.obstacles.integrate(rect_ring((x, y, 0.0), (0.6, 0.4)), 0.0, "r1")
     gen = d.generate(b, [r1])
     inst = next(i for i in gen.instances if i.data["obstacle"] == "ob1")
     d.plan(b, [Assigned(inst, r1)], moving=False)

@@ -107,6 +107,7 @@ class ObstacleMap:
         #: not move it. Reclassed unremovable for good, so it is gone round, never
         #: offered again.
         self.unpushable: dict[str, str] = {}
+        self.restored: set[str] = set()  # given their one more chance
         self._next = 1
 
     def integrate(self, ring: Ring, t: float, robot_id: str) -> str | None:
@@ -162,6 +163,18 @@ class ObstacleMap:
         if ob is not None:
             ob.removable = False
         return f"{oid} reclassed unremovable: {why}"
+
+    def restore(self, oid: str) -> str | None:
+        """Give an obstacle reclassed unremovable one more chance (once): the only route
+        for the object runs through it. Returns the event, or None if not allowed."""
+        if oid not in self.unpushable or oid in self.restored:
+            return None
+        del self.unpushable[oid]
+        self.restored.add(oid)
+        ob = self.known.get(oid)
+        if ob is not None:
+            ob.removable = classify_removable(ob.polygon, self.box_size, self.tol)
+        return f"{oid} offered for displacing again: the object's only route runs through it"
 
     def clear_unseen(self, visible: BaseGeometry, t: float) -> list[str]:
         """Drop known obstacles that a shot saw through: an obstacle occludes its own

@@ -384,7 +384,7 @@ class Planner:
                         b.events.append(f"{rid} makes way for the object")
             sensor_target = (sense.sensor_target if sense is not None else None) \
                 or act.sensor_target
-            for part in (act, sense):
+            for part in (act, sense) if sense is not act else (act,):
                 if part is not None:
                     b.events.extend(part.events)
             commands[rid] = RobotCommand(

@@ -18,6 +18,7 @@ adjusted so that the final destinations do not overlap with each other (Fig. 5).
 from __future__ import annotations
 
 import itertools
+import math
 from collections.abc import Sequence
 from dataclasses import dataclass
 
@@ -57,6 +58,17 @@ def _project(poly: BaseGeometry, origin: Point, axis: Point) -> tuple[float, flo
     coords = shapely.get_coordinates(poly)
     vals = (coords[:, 0] - origin[0]) * axis[0] + (coords[:, 1] - origin[1]) * axis[1]
     return float(vals.min()), float(vals.max())
+
+
+def _clearing_distance(box: Polygon, axis: Point, area: BaseGeometry, clearance: float,
+                       longest: float = 2.0) -> float | None:
+    """How far `box` must be pushed along `axis` to stand `clearance` clear of `area`
+    (to 5 cm), or None if no push up to `longest` metres does it."""
+    for k in range(1, int(longest / 0.05) + 1):
+        d = 0.05 * k
+        if shapely.affinity.translate(box, axis[0] * d, axis[1] * d).distance(area) >= clearance:
+            return d
+    return None
 
 
 @register_task
@@ -222,16 +234,34 @@ class DisplaceMovable(Task):
         # A box another robot is pushing is not there to be shoved along: fixed too.
         pushed = [o.polygon for o in belief.obstacles.known.values()
                   if o.id != ob.id and o.id in self._pushes]
-        walled = shapely.union_all([*walls, belief.object_footprint()])
+        holders = [shapely.Point(r.position).buffer(radius, quad_segs=4)
+                   for r in belief.robots.values() if r.grasping is not None]
+        walled = shapely.union_all([*walls, *holders, belief.object_footprint()])
         fixed = shapely.union_all([walled, *pushed])
         everything = shapely.union_all([fixed, *boxes])
+        # The paper's push is perpendicular to the path; where walls or the workspace
+        # leave no room for it (a box against a wall), oblique pushes, up to along the
+        # path, each as far as it must go to clear the path's swept area.
+        area = self.path_area(belief)
+        oblique = []
+        for sign in (1.0, -1.0):
+            for deg in (30.0, 60.0, 90.0):
+                t = math.radians(deg) * sign
+                for base in (n, (-n[0], -n[1])):
+                    axis = (base[0] * math.cos(t) - base[1] * math.sin(t),
+                            base[0] * math.sin(t) + base[1] * math.cos(t))
+                    d = _clearing_distance(ob.polygon, axis, area, clearance)
+                    if d is not None:
+                        oblique.append((axis, d))
+        oblique.sort(key=lambda o: o[1])
         for sweep_solid, pusher_solid, verdict in ((everything, everything, None),
                                                    (fixed, everything, None),
                                                    (walled, walled, BOXED)):
-            plan = self._first_push(ob, options, workspace, taken, sweep_solid,
-                                    pusher_solid, radius)
-            if plan is not None:
-                return plan if verdict is None else BOXED
+            for opts in (options, oblique):
+                plan = self._first_push(ob, opts, workspace, taken, sweep_solid,
+                                        pusher_solid, radius)
+                if plan is not None:
+                    return plan if verdict is None else BOXED
         return None
 
     def _first_push(self, ob: KnownObstacle, options: list[tuple[Point, float]],

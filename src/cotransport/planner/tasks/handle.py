@@ -115,6 +115,8 @@ class HandleObject(Task):
                 start, goal, walls, footprint_vertices(footprint, start, c))
             if route is not None:
                 break
+        if route is None and self._second_chance(belief, start, goal, footprint):
+            return self._replan(belief)
         if route is None:
             if not self.no_route:
                 belief.events.append("no known route for the object to the goal: it waits")
@@ -129,6 +131,23 @@ class HandleObject(Task):
             blocking = [ob.id for ob in belief.obstacles.known.values() if not ob.removable]
             belief.events.append(f"subgoal added at {where}: route around unremovable "
                                  f"{', '.join(blocking)}")
+
+    def _second_chance(self, belief: Belief, start: Point, goal: Point,
+                       footprint: Polygon) -> bool:
+        """No route among what is known, but one without the boxes that pushes could not
+        clear: offer those on it for displacing once more. Returns whether any was."""
+        obs = belief.obstacles
+        walls = [ob.polygon for ob in obs.known.values()
+                 if not ob.removable and ob.id not in obs.unpushable]
+        route = self._router(belief).route(start, goal, walls,
+                                           footprint_vertices(footprint, start, 0.0))
+        if route is None:
+            return False
+        sweep = path_swept_area(footprint, route)
+        events = [obs.restore(oid) for oid in list(obs.unpushable)
+                  if oid in obs.known and obs.known[oid].polygon.intersects(sweep)]
+        belief.events.extend(e for e in events if e)
+        return any(events)
 
     def _router(self, belief: Belief) -> FormationPlanner:
         if self._planner is None or self._planner.world_size != belief.world_size:
