@@ -18,6 +18,11 @@ obstacles:
   - {type: wall, size: [1.0, 2.0], pose: [6.0, 5.0, 0.0]}
   - {type: wall, polygon: [[7, 1], [8, 1], [7.5, 2]]}
 tasks: [search, displace, handle]
+faults:                       # optional; see cotransport.faults and docs/decisions.md
+  - {kind: breakdown, robot: r3, at: 60}        # stops for good at 60 s, lets go, silent
+  - {kind: silent, robot: r2, from: 30, to: 60} # reports and commands lost in [30, 60) s
+  - {kind: message_loss, p: 0.2}                # each report, each command lost w.p. 0.2
+  - {kind: sensor_miss, p: 0.5, robot: r1}      # each shot lost w.p. 0.5 (robot: optional)
 extra: {}                     # free-form, carried into Scenario.extra
 ```
 """
@@ -51,7 +56,7 @@ from cotransport.params import (
     parse_quantity,
     suggest,
 )
-from cotransport.spec import ObstacleSpec, RobotSpec, Scenario
+from cotransport.spec import FaultSpec, ObstacleSpec, RobotSpec, Scenario
 
 #: The tasks a scenario may name when the caller gives no list (the paper's three).
 DEFAULT_TASKS = ("search", "displace", "handle")
@@ -206,9 +211,10 @@ class _Strict(BaseModel):
     @classmethod
     def _known_keys(cls, data: Any) -> Any:
         if isinstance(data, Mapping):
-            names = list(cls.model_fields)
+            # A field may be spelt by its alias in the file (`from`, a Python keyword).
+            names = [f.alias or n for n, f in cls.model_fields.items()]
             for key in data:
-                if key not in cls.model_fields:
+                if key not in names:
                     hint = suggest(str(key), names)
                     tail = f"did you mean {hint[0]}?" if hint else f"expected {', '.join(names)}"
                     raise PydanticCustomError(
@@ -262,6 +268,50 @@ class _Wall(_Strict):
 _OBSTACLE_TYPES: dict[str, type[_Strict]] = {"box": _Box, "wall": _Wall}
 
 
+def _time(value: Any) -> float:
+    t = _number(value, "s")
+    if t < 0:
+        raise _bad(f"must be zero or positive, got {t!r}")
+    return t
+
+
+def _probability(value: Any) -> float:
+    if isinstance(value, bool) or not isinstance(value, int | float):
+        raise _bad(f"must be a probability between 0 and 1, got {_short(value)}")
+    p = float(value)
+    if not 0.0 <= p <= 1.0:
+        raise _bad(f"must be a probability between 0 and 1, got {p!r}")
+    return p
+
+
+TimeT = Annotated[float, PlainValidator(_time)]
+Probability = Annotated[float, PlainValidator(_probability)]
+
+
+class _Breakdown(_Strict):
+    kind: str
+    robot: Ident
+    at: TimeT
+
+
+class _Silent(_Strict):
+    kind: str
+    robot: Ident
+    from_: TimeT = Field(alias="from")
+    to: TimeT
+
+
+class _Loss(_Strict):
+    kind: str
+    p: Probability
+    robot: Ident | None = None
+
+
+_FAULT_KINDS: dict[str, type[_Strict]] = {
+    "breakdown": _Breakdown, "silent": _Silent, "message_loss": _Loss, "sensor_miss": _Loss,
+}
+
+
 class _ScenarioFile(_Strict):
     name: Ident | None = None  # None: the file's stem
     description: Annotated[str, PlainValidator(_text)] = ""
@@ -273,6 +323,7 @@ class _ScenarioFile(_Strict):
     robots: Any
     obstacles: Annotated[Any, PlainValidator(_list_or_none)] = Field(default_factory=list)
     tasks: list[str] = Field(default_factory=lambda: list(DEFAULT_TASKS))
+    faults: Annotated[Any, PlainValidator(_list_or_none)] = Field(default_factory=list)
     extra: Annotated[dict[Any, Any], PlainValidator(_mapping)] = Field(default_factory=dict)
 
 
@@ -437,6 +488,43 @@ def _obstacles(raw: Any, params: Mapping[str, Any], file: str) -> list[tuple[str
     return out
 
 
+def _faults(raw: Any, robot_ids: Sequence[str], file: str) -> tuple[FaultSpec, ...]:
+    """The `faults:` list, each robot named checked against the scenario's robots."""
+    if not isinstance(raw, list):
+        _fail(file, "faults", f"must be a list of faults, got {_short(raw)}")
+    out: list[FaultSpec] = []
+    broken: dict[str, str] = {}
+    kinds = ", ".join(_FAULT_KINDS)
+    for i, item in enumerate(raw):
+        loc = ("faults", i)
+        if not isinstance(item, Mapping):
+            _fail(file, loc, f"must be a mapping with a kind ({kinds}), got {_short(item)}")
+        kind = item.get("kind")
+        if kind is None:
+            _fail(file, (*loc, "kind"), f"required key is missing ({kinds})")
+        if kind not in _FAULT_KINDS:
+            hint = suggest(str(kind), _FAULT_KINDS)
+            tail = f"did you mean {hint[0]}?" if hint else f"expected {kinds}"
+            _fail(file, (*loc, "kind"), f"unknown fault kind {kind!r}; {tail}")
+        m = _validate(_FAULT_KINDS[kind], item, file, loc)
+        robot = getattr(m, "robot", None)
+        if robot is not None and robot not in robot_ids:
+            _fail(file, (*loc, "robot"), f"no robot {robot!r} (robots: {', '.join(robot_ids)})")
+        if isinstance(m, _Breakdown):
+            if robot in broken:
+                _fail(file, (*loc, "robot"), f"robot {robot!r} already breaks down "
+                      f"({broken[robot]})")
+            broken[m.robot] = _key_path(loc)
+            out.append(FaultSpec("breakdown", m.robot, start=m.at))
+        elif isinstance(m, _Silent):
+            if m.to <= m.from_:
+                _fail(file, (*loc, "to"), f"must be after from ({m.from_:g} s), got {m.to:g} s")
+            out.append(FaultSpec("silent", m.robot, start=m.from_, end=m.to))
+        else:
+            out.append(FaultSpec(kind, robot, p=m.p))  # type: ignore[union-attr]
+    return tuple(out)
+
+
 def _check_placement(
     file: str,
     key: str,
@@ -541,6 +629,7 @@ def scenario_from_dict(
             if math.dist(r.pose[:2], other.pose[:2]) < 2 * radius - _EPS:
                 _fail(file, key, f"{what} overlaps robot {other.id}")
         discs.append(r)
+    faults = _faults(top.faults, [r.id for _, _, r in robots], file)
 
     return Scenario(
         name=top.name or Path(file).stem,
@@ -556,6 +645,7 @@ def scenario_from_dict(
         tasks=tuple(top.tasks),
         source=file,
         extra=MappingProxyType(dict(top.extra)),
+        faults=faults,
     )
 
 
@@ -627,6 +717,15 @@ def _count_of(ids: Sequence[str], one: str, many: str) -> str:
     return f"{text} ({', '.join(ids)})" if ids else text
 
 
+def _fault_text(f: FaultSpec) -> str:
+    who = f.robot or "every robot"
+    if f.kind == "breakdown":
+        return f"{who} breaks down at {_fmt(f.start)} s"
+    if f.kind == "silent":
+        return f"{who} silent {_fmt(f.start)}-{_fmt(f.end)} s"
+    return f"{f.kind.replace('_', ' ')} p={_fmt(f.p)} ({who})"
+
+
 def describe(scenario: Scenario) -> str:
     """A few lines summing up a scenario, for `cotransport validate`."""
     s = scenario
@@ -648,6 +747,7 @@ def describe(scenario: Scenario) -> str:
         + ", ".join(f"{r.id} ({r.pose[0]:.2f}, {r.pose[1]:.2f})" for r in s.robots),
         f"  obstacles: {_count_of(boxes, 'box', 'boxes')}, {_count_of(walls, 'wall', 'walls')}",
         f"  tasks: {', '.join(s.tasks)}",
+        *([f"  faults: {'; '.join(_fault_text(f) for f in s.faults)}"] if s.faults else []),
         "  params as in configs/paper.yaml"
         if not changed
         else "  params changed: " + "; ".join(changed),

@@ -7,6 +7,7 @@ workspace, the object and its goal, the robots' start poses, the parameters).
 
 from __future__ import annotations
 
+import math
 from collections.abc import Mapping
 from dataclasses import asdict, dataclass, field
 from typing import Any, Literal
@@ -16,7 +17,9 @@ import numpy as np
 from cotransport.driver import Point, Pose, Ring
 
 #: The independent random streams of a run, in a fixed order (same seed, same trace).
-STREAMS = ("sensing", "odometry", "scenario")
+#: New streams are appended only: `SeedSequence.spawn` gives child i the same state
+#: whatever the count, so appending leaves every earlier stream (and old traces) unchanged.
+STREAMS = ("sensing", "odometry", "scenario", "message_loss", "sensor_miss")
 
 
 def streams(seed: int) -> dict[str, np.random.Generator]:
@@ -42,6 +45,38 @@ class ObstacleSpec:
     size: tuple[float, float] | None = None  # boxes and rectangular walls
 
 
+#: The kinds of fault a scenario may inject (see `cotransport.faults`).
+FAULT_KINDS = ("breakdown", "silent", "message_loss", "sensor_miss")
+
+
+@dataclass(frozen=True, slots=True)
+class FaultSpec:
+    """One injected fault (scenario key `faults:`; semantics in `cotransport.faults`).
+
+    breakdown: `robot` stops for good at `start` s. silent: `robot`'s reports and commands
+    are lost for `start` <= t < `end`. message_loss / sensor_miss: each report and command
+    (each sensor shot) is lost with probability `p`, for `robot` or, if None, for every robot.
+    """
+
+    kind: Literal["breakdown", "silent", "message_loss", "sensor_miss"]
+    robot: str | None = None
+    start: float = 0.0
+    end: float = math.inf
+    p: float = 0.0
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"kind": self.kind}
+        if self.robot is not None:
+            out["robot"] = self.robot
+        if self.kind == "breakdown":
+            out["at"] = self.start
+        elif self.kind == "silent":
+            out["from"], out["to"] = self.start, self.end
+        else:
+            out["p"] = self.p
+        return out
+
+
 @dataclass(frozen=True, slots=True)
 class Scenario:
     name: str
@@ -57,6 +92,7 @@ class Scenario:
     tasks: tuple[str, ...] = ("search", "displace", "handle")
     source: str = ""
     extra: Mapping[str, Any] = field(default_factory=dict)
+    faults: tuple[FaultSpec, ...] = ()
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-ready form, as written in the trace header."""
@@ -72,5 +108,6 @@ class Scenario:
             "tasks": list(self.tasks),
             "params": dict(self.params),
             "extra": dict(self.extra),
+            "faults": [f.to_dict() for f in self.faults],
             "source": self.source,
         }
