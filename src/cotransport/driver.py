@@ -94,8 +94,9 @@ class RobotDriver(Protocol):
     def send(self, command: RobotCommand) -> None:
         """Take the orders for the next cycle (replacing the previous ones)."""
 
-    def report(self) -> RobotReport:
-        """Report pose, grasp state and what was sensed since the last report."""
+    def report(self) -> RobotReport | None:
+        """Report pose, grasp state and what was sensed since the last report; None when
+        nothing is heard from the robot (a breakdown, a real robot's time-out)."""
 
 
 class Fleet(Protocol):

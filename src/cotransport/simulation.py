@@ -19,6 +19,7 @@ from typing import Any
 
 from cotransport import __version__
 from cotransport.driver import Fleet, RobotReport
+from cotransport.faults import FaultLink
 from cotransport.geometry import distance
 from cotransport.planner.core import Planner, PlannerSetup
 from cotransport.spec import Scenario
@@ -49,6 +50,8 @@ class Simulation:
 
             fleet = SimFleet(scenario)
         self.fleet = fleet
+        # Communication faults sit between the planner and the drivers (cotransport.faults).
+        self.link = FaultLink(scenario.faults, list(fleet.drivers), scenario.seed)
         self.planner = Planner(PlannerSetup(
             world_size=scenario.world_size, object_pose=scenario.object_pose,
             goal=scenario.goal, params=scenario.params, tasks=scenario.tasks,
@@ -78,14 +81,23 @@ class Simulation:
         return self.status is not None
 
     def _reports(self) -> dict[str, RobotReport]:
-        return {rid: d.report() for rid, d in self.fleet.drivers.items()}
+        """What reaches the planner: the drivers' reports through the fault link."""
+        return self.link.reports({rid: d.report() for rid, d in self.fleet.drivers.items()},
+                                 self.t)
+
+    def _fault_events(self) -> list[str]:
+        drain = getattr(self.fleet, "drain_faults", None)
+        return [*(drain() if drain is not None else []), *self.link.drain()]
 
     def step(self) -> dict[str, Any]:
         """Plan one cycle (Steps 1-6), execute it (Step 7), and return its record."""
         if self.done:
             raise RuntimeError(f"the run has ended ({self.status})")
-        plan = self.planner.cycle(self._reports(), self.t)
+        reports = self._reports()
+        plan = self.planner.cycle(reports, self.t)
         record = plan.record
+        # Ground truth of the faults (the planner only saw who reported).
+        record["faults"] = self._fault_events()
         truth = getattr(self.fleet, "ground_truth", None)
         if truth is not None:
             record["truth"] = truth()
@@ -107,7 +119,7 @@ class Simulation:
         if self._writer:
             self._writer.record(record)
         if not self.done:
-            for rid, cmd in plan.commands.items():
+            for rid, cmd in self.link.commands(plan.commands, self.t).items():
                 self.fleet.drivers[rid].send(cmd)
             self.fleet.advance(self.params["cycle_s"])
             self.t += self.params["cycle_s"]

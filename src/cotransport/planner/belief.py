@@ -7,6 +7,7 @@ from each robot." The planner uses nothing else about the world.
 from __future__ import annotations
 
 import math
+from collections.abc import Collection
 from dataclasses import dataclass, field
 
 import numpy as np
@@ -70,6 +71,7 @@ class KnownObstacle:
     detections: int = 1
     first_seen: float = 0.0
     last_seen: float = 0.0
+    robot: str | None = None  # a robot not heard from, standing where it was last seen
 
     @property
     def centre(self) -> Point:
@@ -119,6 +121,8 @@ class ObstacleMap:
         c = poly.centroid
         best, best_d = None, math.inf
         for ob in self.known.values():
+            if ob.robot is not None:  # sensors do not report robots: never merged into
+                continue
             d = ob.polygon.centroid.distance(c)
             moved = ob.id in self.moving or ob.id in self.settling
             gate = self.merge_radius + (self.moving_gate if moved else 0.0)
@@ -156,8 +160,8 @@ class ObstacleMap:
         there any more (a box that was pushed away, or a noisy ghost). Returns events."""
         events = []
         for oid, ob in list(self.known.items()):
-            if ob.last_seen >= t:
-                continue  # detected in this very integration step
+            if ob.last_seen >= t or ob.robot is not None:
+                continue  # detected in this very integration step; or a robot
             core = ob.polygon.buffer(-0.05)
             if core.is_empty or not visible.intersects(core):
                 continue
@@ -166,6 +170,16 @@ class ObstacleMap:
                 c = ob.centre
                 events.append(f"{oid} not seen at ({c[0]:.2f}, {c[1]:.2f}): removed from the map")
         return events
+
+    def add_robot(self, robot_id: str, position: Point, radius: float, t: float) -> str:
+        """An unremovable obstacle of robot size where an unheard robot was last seen."""
+        oid = f"{robot_id}-unheard"
+        poly = shapely.Point(position).buffer(radius, quad_segs=4)
+        self.known[oid] = KnownObstacle(oid, poly, False, 0, t, t, robot=robot_id)
+        return oid
+
+    def remove_robot(self, robot_id: str) -> None:
+        self.known.pop(f"{robot_id}-unheard", None)
 
     def polygons(self, removable: bool | None = None) -> list[Polygon]:
         return [o.polygon for o in self.known.values()
@@ -182,15 +196,22 @@ class RobotState:
     bound: str | None = None  # id of the unfinished indefinite instance it is bound to
     done: bool = False  # declared completion during the last cycle
     landmark_fixes: int = 0  # odometry corrections from a landmark so far
+    unheard: int = 0  # consecutive cycles without a report (0: it reported this cycle)
 
     @property
     def position(self) -> Point:
         return (self.pose[0], self.pose[1])
 
     @property
+    def heard(self) -> bool:
+        return self.unheard == 0
+
+    @property
     def free(self) -> bool:
-        """Sec. III-B: free robots "have finished the instances already assigned to them"."""
-        return self.bound is None
+        """Sec. III-B: free robots "have finished the instances already assigned to them";
+        a robot not heard from this cycle is not free (Sec. II-A: "regarded as not
+        existing")."""
+        return self.bound is None and self.unheard == 0
 
 
 @dataclass
@@ -211,6 +232,9 @@ class Belief:
     grasp_positions: tuple[Point, ...] = ()  # object frame
     robot_radius: float = 0.0
     _formation: dict[Pose, Polygon] = field(default_factory=dict, repr=False, compare=False)
+    #: Unheard robot id -> the subgoal list when it went unheard (see `hear`).
+    _silence_subgoals: dict[str, list[Point]] = field(default_factory=dict, repr=False,
+                                                      compare=False)
 
     @property
     def object_position(self) -> Point:
@@ -252,6 +276,41 @@ class Belief:
             return here
         k = min(step, d) / d
         return swept_area(here, (x, y), (x + (tx - x) * k, y + (ty - y) * k))
+
+    def hear(self, reported: Collection[str]) -> None:
+        """Step 1 for the robots that did not report (Sec. II-A: "If the communication
+        from a certain robot fails in Step 1, the robot is regarded as not existing").
+
+        Called after the reports have updated the robots that did report. A robot known
+        from earlier reports but not heard this cycle is dropped from the plan: not a
+        holder (its grasp is unknown), not free, not commanded; the place it was last
+        seen becomes an unremovable obstacle of robot size, which the motion planners
+        avoid and the handling path detours around. When it reports again the obstacle
+        is taken back, and so are the subgoals added since it went unheard (detours
+        around it, made with a robot that may have been with the object all along); the
+        handling planner detours again around whatever still blocks the way. A robot
+        never heard from is not known at all.
+        """
+        for rid, r in self.robots.items():
+            if rid in reported:
+                if r.unheard:
+                    self.obstacles.remove_robot(rid)
+                    before = self._silence_subgoals.pop(rid, None)
+                    if before is not None and any(s not in before for s in self.subgoals):
+                        self.subgoals = [s for s in self.subgoals if s in before] \
+                            or self.subgoals[-1:]
+                    self.events.append(f"{rid} heard again after {r.unheard} "
+                                       f"cycle{'s' if r.unheard > 1 else ''}")
+                    r.unheard = 0
+                continue
+            if r.unheard == 0:
+                self.obstacles.add_robot(rid, r.position, self.robot_radius, self.t)
+                self._silence_subgoals[rid] = list(self.subgoals)
+                self.events.append(f"{rid} not heard: regarded as not existing; an obstacle "
+                                   f"where last seen ({r.pose[0]:.2f}, {r.pose[1]:.2f})")
+            r.unheard += 1
+            r.grasping = None
+            r.done = False
 
     def free_robots(self) -> list[RobotState]:
         return [r for r in self.robots.values() if r.free]

@@ -138,6 +138,7 @@ class Planner:
                     state.landmark_fixes += 1
             state.pose = self._pose(rid, rep.pose)
             b.robots[rid] = state
+        b.hear(reports)  # those not heard from: not holders, not free, obstacles
         # The object's pose from its holders' poses and the grasp offsets (compliance
         # lets each differ by up to 25 mm; the mean is the estimate). Nobody holds it:
         # nothing moves it, the last estimate stands.
@@ -181,7 +182,14 @@ class Planner:
         for rid, inst in list(self.bound.items()):
             robot = b.robots[rid]
             task = self.task(inst.task)
-            if task.finished(b, inst, robot):
+            if robot.unheard >= self.params["unheard_release_cycles"]:
+                # Not lost for ever with its silent robot: the template may offer the
+                # instance (e.g. the box) to someone else. One lost report is not enough.
+                del self.bound[rid]
+                robot.bound = None
+                b.events.append(f"{rid} released from {inst.task} {inst.id}: not heard "
+                                f"for {robot.unheard} cycles")
+            elif task.finished(b, inst, robot):
                 del self.bound[rid]
                 robot.bound = None
                 b.events.append(f"{rid} finished {inst.task} {inst.id}")
@@ -327,6 +335,7 @@ class Planner:
                 "sense": sense, "act": act,
                 "task": bound.task if bound else act_task,
                 "grasping": r.grasping,
+                "heard": r.heard,
                 "sensor": self.last_shot.get(rid),
             })
         rows = []
@@ -356,7 +365,7 @@ class Planner:
             "planning_time_s": _r(planning_time, 6),
             "known_obstacles": [
                 {"id": o.id, "polygon": [_pt(c) for c in ring_of(o.polygon)],
-                 "removable": o.removable}
+                 "removable": o.removable, **({"robot": o.robot} if o.robot else {})}
                 for o in b.obstacles.known.values()
             ],
             "events": list(b.events),

@@ -10,6 +10,9 @@ from __future__ import annotations
 from collections.abc import Callable
 from typing import Any
 
+import numpy as np
+
+from cotransport.faults import loss_probability
 from cotransport.spec import Scenario, streams
 from cotransport.world.physics import PhysicsWorld
 from cotransport.world.zen import SimZenDriver
@@ -27,11 +30,33 @@ class SimFleet:
         # One child stream per robot: a robot's noise does not depend on the others' work.
         odometry = rngs["odometry"].spawn(n)
         sensing = rngs["sensing"].spawn(n)
-        self.drivers: dict[str, SimZenDriver] = {
-            spec.id: SimZenDriver(spec.id, self.world, scenario.params, odometry[i], sensing[i])
-            for i, spec in enumerate(scenario.robots)
-        }
+        missing = rngs["sensor_miss"].spawn(n)
+        faults = scenario.faults
+        self.drivers: dict[str, SimZenDriver] = {}
+        for i, spec in enumerate(scenario.robots):
+            miss = loss_probability(faults, "sensor_miss", spec.id)
+            self.drivers[spec.id] = SimZenDriver(
+                spec.id, self.world, scenario.params, odometry[i], sensing[i],
+                miss_p=miss, miss_rng=np.random.default_rng(missing[i]) if miss > 0 else None,
+            )
         self.time = 0.0
+        #: Breakdowns still to come, (time, robot id) in time order (cotransport.faults).
+        self._breakdowns = sorted((f.start, f.robot) for f in faults
+                                  if f.kind == "breakdown" and f.robot is not None)
+        self.fault_events: list[str] = []  # since the last `drain_faults`
+        self._break_due(0.0)
+
+    def _break_due(self, now: float) -> None:
+        while self._breakdowns and self._breakdowns[0][0] <= now + 1e-9:
+            _, rid = self._breakdowns.pop(0)
+            held = self.drivers[rid].break_down()
+            self.fault_events.append(f"{rid} broke down" + (" and let go of the object"
+                                                            if held else ""))
+
+    def drain_faults(self) -> list[str]:
+        """The fault events since the last call (for the trace)."""
+        events, self.fault_events = self.fault_events, []
+        return events
 
     def advance(self, duration: float, on_step: Callable[[], None] | None = None) -> None:
         """Run round(duration * physics_hz) physics steps (Step 7 of the cycle).
@@ -44,12 +69,14 @@ class SimFleet:
         for d in drivers:
             d.begin_cycle(n)
         dt = world.dt
-        for _ in range(n):
+        for k in range(n):
             for d in drivers:
                 d.control(dt)
             world.step()
             for d in drivers:
                 d.after_step()
+            if self._breakdowns:
+                self._break_due(self.time + (k + 1) * dt)
             if on_step is not None:
                 on_step()
         self.time += n * dt
@@ -60,7 +87,8 @@ class SimFleet:
         return {
             "object_pose": [float(x), float(y), float(th)],
             "robots": [
-                {"id": rid, "pose": [float(v) for v in d.true_pose()]}
+                {"id": rid, "pose": [float(v) for v in d.true_pose()],
+                 **({"broken": True} if d.broken else {})}
                 for rid, d in self.drivers.items()
             ],
             "obstacles": [

@@ -62,11 +62,17 @@ class SimZenDriver:
         params: Mapping[str, Any],
         odometry_rng: np.random.Generator,
         sensing_rng: np.random.Generator,
+        miss_p: float = 0.0,
+        miss_rng: np.random.Generator | None = None,
     ) -> None:
         self.robot_id = robot_id
         self.world = world
         self._odo_rng = odometry_rng
         self._sense_rng = sensing_rng
+        # Faults (cotransport.faults): each shot lost with probability miss_p.
+        self._miss_p = miss_p if miss_rng is not None else 0.0
+        self._miss_rng = miss_rng
+        self.broken = False
         self.speed_alone = float(params["robot.speed_alone"])
         self.speed_handling = float(params["robot.speed_handling"])
         self.grasp_reach = float(params["robot.grasp_reach"])
@@ -94,6 +100,7 @@ class SimZenDriver:
         self._target: Point | None = None
 
         self._cmd: RobotCommand | None = None
+        self._fresh = False  # a command arrived since the last cycle began
         self._wp = 0
         self._reached = False
         self._release_pending = False
@@ -111,16 +118,21 @@ class SimZenDriver:
         """Take the orders for the next cycle, replacing the previous ones."""
         if command.robot_id != self.robot_id:
             raise ValueError(f"command for {command.robot_id} sent to {self.robot_id}")
+        if self.broken:
+            return  # nobody is listening
         self._cmd = command
+        self._fresh = True
         self._wp = 0
         self._reached = False
         self._arrived = False
         self._release_pending = command.release
         self._target = command.sensor_target  # None: the head keeps its heading
 
-    def report(self) -> RobotReport:
+    def report(self) -> RobotReport | None:
         """Pose (odometry), grasp state, and the shots, events and completion since the
-        previous report; the buffers are cleared."""
+        previous report; the buffers are cleared. None once broken down: it sends nothing."""
+        if self.broken:
+            return None
         ox, oy = self._odom_position()
         rep = RobotReport(
             robot_id=self.robot_id,
@@ -139,6 +151,13 @@ class SimZenDriver:
 
     def begin_cycle(self, n_steps: int) -> None:
         """Spread the cycle's shots over its `n_steps` physics steps, the last at its end."""
+        cmd = self._cmd
+        if not self._fresh and cmd is not None and cmd.velocity is not None:
+            # No new orders (a lost command): a velocity is an order for one cycle, so the
+            # robot stops there, keeping its grasp; a path is followed to its end.
+            self._cmd = RobotCommand(self.robot_id, task=cmd.task, grasp=cmd.grasp,
+                                     sensor_target=cmd.sensor_target)
+        self._fresh = False
         k = max(self.shots_per_cycle, 0)
         self._step = 0
         self._shot_steps = frozenset(
@@ -258,14 +277,24 @@ class SimZenDriver:
         else:
             self._stale = True  # without drift, read the position only when it is needed
         self._step += 1
-        if self._step in self._shot_steps:
-            self._shots.append(self.shoot())
+        if self._step in self._shot_steps and not self.broken:
+            if self._miss_p > 0.0 and self._miss_rng.random() < self._miss_p:  # type: ignore[union-attr]
+                self._aim()  # the head still turns; the exposure is lost whole
+            else:
+                self._shots.append(self.shoot())
 
     # --- sensing ------------------------------------------------------------------------
 
     def _odom_position(self) -> Point:
         px, py = self._true_xy()
         return (px + self._err[0], py + self._err[1])
+
+    def _aim(self) -> None:
+        if self._target is not None:
+            ox, oy = self._odom_position()
+            tx, ty = self._target[0] - ox, self._target[1] - oy
+            if tx * tx + ty * ty > 1e-12:
+                self._heading = math.atan2(ty, tx)
 
     def shoot(self) -> SensorShot:
         """One exposure: aim the head, compute the visible region, find obstacles.
@@ -275,10 +304,7 @@ class SimZenDriver:
         """
         world = self.world
         ox, oy = self._odom_position()
-        if self._target is not None:
-            tx, ty = self._target[0] - ox, self._target[1] - oy
-            if tx * tx + ty * ty > 1e-12:
-                self._heading = math.atan2(ty, tx)
+        self._aim()
         px, py = self._true_xy()
         truck = world.truck_ring()
         boxes = list(world.box_rings().values())
@@ -306,6 +332,24 @@ class SimZenDriver:
                           detections=dets, landmark=landmark)
 
     # --- for the simulation (not the planner) ----------------------------------------
+
+    def break_down(self) -> bool:
+        """The breakdown fault: stop for good, let go of the object, never report again.
+
+        The body stays in the world, braked (the drive holds zero velocity with its force
+        limit), a passive obstacle. Returns whether the robot was holding the object.
+        """
+        if self.broken:
+            return False
+        self.broken = True
+        held = self.world.release(self.robot_id)
+        self._cmd = None
+        self._release_pending = False
+        self._drive(0.0, 0.0)
+        self._shots.clear()
+        self._events.clear()
+        self._done = False
+        return held
 
     def true_pose(self) -> Pose:
         """Ground truth of the base, for the fleet's ground truth and for tests."""

@@ -26,7 +26,7 @@ from shapely.geometry import Polygon
 
 from cotransport.driver import Point
 from cotransport.geometry import body_to_world, distance, shortest_path, swept_area
-from cotransport.planner.belief import Belief, RobotState
+from cotransport.planner.belief import Belief, KnownObstacle, RobotState
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.tasks.base import (
     Assigned,
@@ -101,7 +101,8 @@ class HandleObject(Task):
         footprint = belief.formation_footprint()
         sweep = swept_area(footprint, start, target)
         blocking = [ob for ob in belief.obstacles.known.values()
-                    if not ob.removable and ob.polygon.intersects(sweep)]
+                    if not ob.removable and (ob.polygon.intersects(sweep) if ob.robot is None
+                                             else self._robot_blocks(belief, ob, target))]
         if not blocking:
             return False
         u = ((target[0] - start[0]) / length, (target[1] - start[1]) / length)
@@ -140,6 +141,27 @@ class HandleObject(Task):
         where = ", ".join(f"({x:.2f}, {y:.2f})" for x, y in pts)
         belief.events.append(f"subgoal added at {where} beside unremovable {ob_id}")
         return True
+
+    def _robot_blocks(self, belief: Belief, ob: KnownObstacle, target: Point) -> bool:
+        """Whether a robot not heard from blocks the leg to `target` (see `Belief.hear`).
+
+        Only once it has been unheard for `unheard_release_cycles` cycles: a single lost
+        report would otherwise send the object round one of its own holders. And only if
+        the real bodies, the truck and the robots holding it, would run into it: it may
+        stand inside the formation's hull (a holder that broke down beside the truck).
+        """
+        robot = belief.robots.get(ob.robot or "")
+        if robot is None or robot.unheard < int(self.params["unheard_release_cycles"]):
+            return False
+        start = belief.object_position
+        radius = float(self.params["robot.radius"])
+        holes = self.grasp_world(belief)
+        bodies = [belief.object_footprint()]
+        bodies += [shapely.Point(holes[r.grasping]).buffer(radius, quad_segs=4)
+                   for r in belief.holders()]
+        moved = shapely.union_all([swept_area(b, start, target) for b in bodies])
+        ahead = moved.difference(shapely.union_all(bodies))
+        return bool(ob.polygon.intersection(ahead).area > 1e-4)
 
     def _placement_cost(self, belief: Belief, pts: Sequence[Point], footprint: Polygon,
                         start: Point) -> float:
