@@ -149,6 +149,7 @@ class HandleObject(Task):
         report would otherwise send the object round one of its own holders. And only if
         the real bodies, the truck and the robots holding it, would run into it: it may
         stand inside the formation's hull (a holder that broke down beside the truck).
+        Not if those bodies already overlap where it was last seen.
         """
         robot = belief.robots.get(ob.robot or "")
         if robot is None or robot.unheard < int(self.params["unheard_release_cycles"]):
@@ -159,9 +160,13 @@ class HandleObject(Task):
         bodies = [belief.object_footprint()]
         bodies += [shapely.Point(holes[r.grasping]).buffer(radius, quad_segs=4)
                    for r in belief.holders()]
+        here = shapely.union_all(bodies)
+        if ob.polygon.intersection(here).area > 1e-4:
+            # Where it was last seen, the bodies stand now: it has been pushed aside or
+            # its place is stale. No detour can clear it (and each would be "blocked").
+            return False
         moved = shapely.union_all([swept_area(b, start, target) for b in bodies])
-        ahead = moved.difference(shapely.union_all(bodies))
-        return bool(ob.polygon.intersection(ahead).area > 1e-4)
+        return bool(ob.polygon.intersection(moved.difference(here)).area > 1e-4)
 
     def _placement_cost(self, belief: Belief, pts: Sequence[Point], footprint: Polygon,
                         start: Point) -> float:
