@@ -143,6 +143,7 @@ class Planner:
             state.done = rep.done
             state.pose = self._pose(rid, rep.pose)
             b.robots[rid] = state
+        b.hear(reports)  # those not heard from: not holders, not free, obstacles
         held = self._estimate_object(reports)
         if p["odometry.landmark_correction"] and held:
             self._correct_odometry(reports)
@@ -258,7 +259,14 @@ class Planner:
         for rid, inst in list(self.bound.items()):
             robot = b.robots[rid]
             task = self.task(inst.task)
-            if task.finished(b, inst, robot):
+            if robot.unheard >= self.params["unheard_release_cycles"]:
+                # Not lost for ever with its silent robot: the template may offer the
+                # instance (e.g. the box) to someone else. One lost report is not enough.
+                del self.bound[rid]
+                robot.bound = None
+                b.events.append(f"{rid} released from {inst.task} {inst.id}: not heard "
+                                f"for {robot.unheard} cycles")
+            elif task.finished(b, inst, robot):
                 del self.bound[rid]
                 robot.bound = None
                 b.events.append(f"{rid} finished {inst.task} {inst.id}")
@@ -417,6 +425,7 @@ class Planner:
                 "sense": sense, "act": act,
                 "task": bound.task if bound else act_task,
                 "grasping": r.grasping,
+                "heard": r.heard,
                 "sensor": self.last_shot.get(rid),
             })
         rows = []
@@ -446,7 +455,7 @@ class Planner:
             "planning_time_s": _r(planning_time, 6),
             "known_obstacles": [
                 {"id": o.id, "polygon": [_pt(c) for c in ring_of(o.polygon)],
-                 "removable": o.removable}
+                 "removable": o.removable, **({"robot": o.robot} if o.robot else {})}
                 for o in b.obstacles.known.values()
             ],
             "events": list(b.events),

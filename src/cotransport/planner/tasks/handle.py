@@ -90,8 +90,25 @@ class HandleObject(Task):
             self._replan(belief)
 
     def unremovable(self, belief: Belief) -> list[Polygon]:
-        """What the handling path must go round: obstacles that will not be displaced."""
-        return [ob.polygon for ob in belief.obstacles.known.values() if not ob.removable]
+        """What the handling path must go round: obstacles that will not be displaced,
+        and robots not heard from (see `Belief.hear`) once they have been unheard for
+        `unheard_release_cycles` cycles (a single lost report would otherwise send the
+        object round one of its own holders) and unless they overlap the formation
+        where it stands (a holder that broke down beside the truck: no route can start
+        round it, and the truck moves away from it)."""
+        here = belief.formation_footprint()
+        out = []
+        for ob in belief.obstacles.known.values():
+            if ob.removable:
+                continue
+            if ob.robot is not None:
+                robot = belief.robots.get(ob.robot)
+                if robot is None or robot.unheard < int(self.params["unheard_release_cycles"]):
+                    continue
+                if ob.polygon.intersects(here):
+                    continue
+            out.append(ob.polygon)
+        return out
 
     def _path_blocked(self, belief: Belief) -> bool:
         walls = self.unremovable(belief)
@@ -128,7 +145,8 @@ class HandleObject(Task):
         if belief.subgoals != old:
             added = belief.subgoals[:-1]
             where = ", ".join(f"({x:.2f}, {y:.2f})" for x, y in added) or "none"
-            blocking = [ob.id for ob in belief.obstacles.known.values() if not ob.removable]
+            blocking = [ob.id for ob in belief.obstacles.known.values()
+                        if not ob.removable and ob.polygon in walls]
             belief.events.append(f"subgoal added at {where}: route around unremovable "
                                  f"{', '.join(blocking)}")
 
