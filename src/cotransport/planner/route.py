@@ -19,6 +19,7 @@ from collections.abc import Iterable, Sequence
 
 import numpy as np
 import shapely
+import shapely.ops
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
@@ -28,6 +29,8 @@ from cotransport.geometry import visibility_path
 #: A forbidden region is simplified by at most this much (m), outwards: a wall of 10,000
 #: vertices would otherwise put 10,000 nodes in the visibility graph.
 SIMPLIFY = 0.02
+#: How far (m) the formation may move to get out of a forbidden region it starts in.
+MAX_ESCAPE = 0.5
 
 
 def convex_parts(poly: Polygon) -> list[np.ndarray]:
@@ -89,7 +92,20 @@ class FormationPlanner:
             return None
         region = shapely.box(x0, y0, x1, y1)
         blocked = self.forbidden(obstacles, footprint)
-        return visibility_path(start, goal, blocked, region)
+        path = visibility_path(start, goal, blocked, region)
+        if path is not None or blocked.is_empty:
+            return path
+        # The formation's hull may already overlap an obstacle's corner where it stands
+        # (the real bodies need not): leave by the shortest way out, then route.
+        free = region.difference(blocked)
+        here = shapely.Point(start)
+        if free.is_empty or blocked.buffer(-1e-6).contains(here) is False:
+            return None
+        exit_ = shapely.ops.nearest_points(free.buffer(-1e-3), here)[0]
+        if exit_.distance(here) > MAX_ESCAPE:
+            return None
+        rest = visibility_path((exit_.x, exit_.y), goal, blocked, region)
+        return None if rest is None else [start, *rest]
 
 
 def footprint_vertices(footprint: Polygon, reference: Point, clearance: float) -> np.ndarray:

@@ -18,6 +18,7 @@ the object reaches the next subgoal configuration", without changing its orienta
 
 from __future__ import annotations
 
+import math
 from collections.abc import Sequence
 
 import shapely
@@ -39,6 +40,9 @@ from cotransport.planner.tasks.base import (
 
 #: An unremovable obstacle closer than this (m) to the formation's swept path blocks it.
 ROUTE_MARGIN = 0.05
+#: Turning the object back to its start heading: gain (1/s) and largest rate (rad/s).
+HEADING_GAIN = 0.3
+HEADING_RATE_MAX = 0.05
 
 
 @register_task
@@ -50,6 +54,7 @@ class HandleObject(Task):
         super().__init__(params)
         self._planner: FormationPlanner | None = None
         self.no_route = False  # what is known leaves the formation no way to the goal
+        self._heading_ref: float | None = None  # the object's heading at the start
 
     # --- geometry helpers ---------------------------------------------------------------
 
@@ -76,6 +81,8 @@ class HandleObject(Task):
     # --- Step 2 hook: the subgoal list (Sec. IV-C steps 1-3) ---------------------------
 
     def observe(self, belief: Belief) -> None:
+        if self._heading_ref is None:
+            self._heading_ref = belief.object_pose[2]
         if not belief.subgoals:
             belief.subgoals.append(belief.goal)  # "the goal configuration is added"
         tol = self.params["goal_tolerance"]
@@ -114,9 +121,11 @@ class HandleObject(Task):
         walls = self.unremovable(belief)
         if not walls:
             return False
-        sweep = path_swept_area(belief.formation_footprint(),
-                                [belief.object_position, *belief.subgoals])
-        return any(w.distance(sweep) < ROUTE_MARGIN for w in walls)
+        here = belief.formation_footprint()
+        sweep = path_swept_area(here, [belief.object_position, *belief.subgoals])
+        # Only what the formation would newly cover: where it stands is where it is.
+        ahead = sweep.difference(here.buffer(-ROUTE_MARGIN))
+        return any(w.distance(ahead) < ROUTE_MARGIN for w in walls)
 
     def _replan(self, belief: Belief) -> None:
         """The subgoal list anew: the formation's shortest route to the goal among the
@@ -223,6 +232,16 @@ class HandleObject(Task):
                 return "stop_waiting"
         return None
 
+    def heading_rate(self, belief: Belief) -> float:
+        """Turn rate (rad/s) back to the start heading: proportional, capped, with a
+        one-degree dead band (the holders' compliance alone explains that much)."""
+        if self._heading_ref is None:
+            return 0.0
+        err = (belief.object_pose[2] - self._heading_ref + math.pi) % (2 * math.pi) - math.pi
+        if abs(err) < math.radians(1.0):
+            return 0.0
+        return max(-HEADING_RATE_MAX, min(HEADING_RATE_MAX, -HEADING_GAIN * err))
+
     def object_velocity(self, belief: Belief, moving: bool) -> Point:
         if not moving:
             return (0.0, 0.0)
@@ -238,14 +257,24 @@ class HandleObject(Task):
         others = belief.obstacles.polygons()
         w, h = belief.world_size
         parts: dict[str, CommandPart] = {}
+        holes = self.grasp_world(belief)
         # A holder keeps the hole it holds whichever grasp instance it was given: letting
         # go to walk to another hole would only jolt the object (the paper's guard against
         # chattering, Sec. II-A). Robots coming back take the free holes nearest them.
         held = {a.robot.grasping for a in assigned if a.robot.grasping is not None}
-        holes = self.grasp_world(belief)
+        # The object translates "without changing its orientation" (Sec. IV-B): when
+        # uneven forces have turned it, the holders add a slow turn back to the heading
+        # it started with, each moving as its hole would on the turning body.
+        omega = self.heading_rate(belief)
+        cx, cy = belief.object_position
         for a in assigned:
-            if a.robot.grasping is not None:
-                parts[a.robot.id] = CommandPart(velocity=velocity, grasp=a.robot.grasping)
+            g = a.robot.grasping
+            if g is not None:
+                vx, vy = velocity
+                if omega:
+                    hx, hy = holes[g]
+                    vx, vy = vx - omega * (hy - cy), vy + omega * (hx - cx)
+                parts[a.robot.id] = CommandPart(velocity=(vx, vy), grasp=g)
         coming = [a for a in assigned if a.robot.grasping is None]
         wanted = {a.robot.id: a.instance.data["grasp"] for a in coming}
         taken = set(held)

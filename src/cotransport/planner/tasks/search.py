@@ -349,8 +349,12 @@ class SearchAround(Task):
         self._required: list[tuple[str, np.ndarray]] = []  # last cycle's (id, flat cells)
         self._assigned: dict[str, tuple[str, Point]] = {}  # id -> (robot, its position)
         # Cells a shot was turned to and did not see: flat index -> (robot, position).
-        self._tried: dict[int, tuple[str, Point]] = {}
+        #: cell -> {robot id: where it stood} for shots turned to the cell that did not
+        #: see it: every robot that failed, not only the last (two holders would
+        #: otherwise take turns at a cell that neither can see, for ever).
+        self._tried: dict[int, dict[str, Point]] = {}
         self._tried_version = 0
+        self._object_tol = max(_EDGE_TOL, float(params["robot.compliance"]))
         self._union_of: tuple[Polygon, ...] = ()
         self._union_geom: Any = None
         self._generated = False
@@ -385,8 +389,12 @@ class SearchAround(Task):
         cy = timer.cy[i0:i1, j0:j1].ravel()
         flat = (np.arange(i0, i1)[:, None] * timer.ny + np.arange(j0, j1)[None, :]).ravel()
         w, h = belief.world_size
-        keep = ((cx - ox) ** 2 + (cy - oy) ** 2 <= r_s * r_s) & (cx <= w) & (cy <= h)
-        keep &= ~_under_object(belief, cx, cy, _EDGE_TOL)
+        # Centres on the workspace's edge are never inside a (clipped) sector: out.
+        keep = ((cx - ox) ** 2 + (cy - oy) ** 2 <= r_s * r_s) & (cx < w - _EDGE_TOL) \
+            & (cy < h - _EDGE_TOL)
+        # The believed pose may be off by the hands' compliance: cells that close to the
+        # truck's edge may lie under it, and no shot would ever see them.
+        keep &= ~_under_object(belief, cx, cy, self._object_tol)
         obstacles = belief.obstacles.polygons()
         if obstacles and keep.any():
             # The known-obstacle mask, once per cycle, for the whole area at once.
@@ -471,7 +479,8 @@ class SearchAround(Task):
             idx = np.flatnonzero((d2 <= reach * reach) & (d2 < best))
             if idx.size == 0:
                 continue
-            failed = [f for f, (rid, (px, py)) in self._tried.items() if rid == robot.id
+            failed = [f for f, who in self._tried.items() for rid, (px, py) in who.items()
+                      if rid == robot.id
                       and (px - apex[0]) ** 2 + (py - apex[1]) ** 2 <= half_cell2]
             if failed:
                 idx = idx[~np.isin(a.flat[idx], failed)]
@@ -653,14 +662,14 @@ class SearchAround(Task):
         rr2 = float(self.params["robot.radius"]) ** 2
         robots = np.array([r.position for r in belief.robots.values()], dtype=float)
         left: list[str] = []
-        tried = len(self._tried)
+        tried = sum(len(w) for w in self._tried.values())
         for iid, cells in self._required:
             if iid not in self._assigned:
                 left.append(iid)
                 continue
             px, py = xs[cells], ys[cells]
             # Cells now known to lie under something no sensor sees through do not count.
-            keep = ~_under_object(belief, px, py, _EDGE_TOL)
+            keep = ~_under_object(belief, px, py, self._object_tol)
             if union is not None:
                 keep &= ~shapely.intersects_xy(union, px, py)
             for rx, ry in robots.reshape(-1, 2):
@@ -668,8 +677,10 @@ class SearchAround(Task):
             unseen = keep & (age[cells] > limit)
             if 2 * int(unseen.sum()) > int(keep.sum()):
                 left.append(iid)
-                self._tried.update(dict.fromkeys(cells[unseen].tolist(), self._assigned[iid]))
-        self._tried_version += bool(stale) or len(self._tried) != tried
+                rid, where = self._assigned[iid]
+                for f in cells[unseen].tolist():
+                    self._tried.setdefault(f, {})[rid] = where
+        self._tried_version += bool(stale) or sum(len(w) for w in self._tried.values()) != tried
         self.unsearched_ids = left
         self._unsearched = bool(left)
 
