@@ -108,8 +108,26 @@ def run_one(family: str, seed: int, work: Path, timeout: float) -> dict[str, Any
         if status not in STATUSES or proc.returncode >= 2:
             status = "error"
     row.update(status=status, reason=reason, time_s=summary.get("time_s"),
-               cycles=summary.get("cycles"))
+               cycles=summary.get("cycles"), **last_state(out / "trace.jsonl",
+                                                          scenario.goal))
     return row
+
+
+def last_state(trace: Path, goal: tuple[float, float]) -> dict[str, Any]:
+    """The object's planning status, holders and true distance to the goal at the end."""
+    try:
+        lines = trace.read_text(encoding="utf-8").splitlines()
+        last = next(json.loads(x) for x in reversed(lines) if x.startswith('{"cycle"'))
+    except (OSError, StopIteration, ValueError):
+        return {}
+    obj = last.get("object", {})
+    pose = (last.get("truth") or {}).get("object_pose") or obj.get("pose")
+    out: dict[str, Any] = {"object_status": obj.get("status"),
+                           "holders": len(obj.get("holders") or [])}
+    if pose:
+        out["goal_distance_m"] = round(float(((pose[0] - goal[0]) ** 2
+                                              + (pose[1] - goal[1]) ** 2) ** 0.5), 3)
+    return out
 
 
 def _fmt_ratio(values: list[float]) -> str:
@@ -150,8 +168,13 @@ def section(label: str, rows: list[dict[str, Any]], families: list[str], argv: s
     if not failures:
         lines.append("None.")
     for r in sorted(failures, key=lambda r: (r["family"], r["seed"])):
+        end = ""
+        if r.get("object_status"):
+            end = (f"; at the end the object was {r['object_status']} with "
+                   f"{r.get('holders', 0)} holders, {r.get('goal_distance_m', float('nan')):.2f} m "
+                   "from the goal")
         lines.append(
-            f"- {r['family']} seed {r['seed']}: **{r['status']}** ({r['reason']}); "
+            f"- {r['family']} seed {r['seed']}: **{r['status']}** ({r['reason']}{end}); "
             f"{r['robots']} robots, {r['boxes']} boxes, {r['walls']} walls, "
             f"{r['world_w']:g} x {r['world_h']:g} m, ideal {r['ideal_s']:.0f} s. "
             f"`{r['command']}`")
