@@ -18,6 +18,7 @@ obstacles:
   - {type: wall, size: [1.0, 2.0], pose: [6.0, 5.0, 0.0]}
   - {type: wall, polygon: [[7, 1], [8, 1], [7.5, 2]]}
 tasks: [search, displace, handle]
+assigner: paper               # or {name: random, p_optional: 0.5}; cotransport.planner.assigners
 extra: {}                     # free-form, carried into Scenario.extra
 ```
 """
@@ -274,6 +275,33 @@ class _ScenarioFile(_Strict):
     obstacles: Annotated[Any, PlainValidator(_list_or_none)] = Field(default_factory=list)
     tasks: list[str] = Field(default_factory=lambda: list(DEFAULT_TASKS))
     extra: Annotated[dict[Any, Any], PlainValidator(_mapping)] = Field(default_factory=dict)
+    assigner: Any = None  # checked by _assigner against the registry
+
+
+def _assigner(raw: Any, file: str, key: str) -> tuple[str, dict[str, Any]]:
+    """`assigner:` as a name or `{name: ..., <param>: ...}` -> (name, params)."""
+    from cotransport.planner.assigners import DEFAULT, check_assigner_params, registered_assigners
+
+    if raw is None:
+        return DEFAULT, {}
+    if isinstance(raw, str):
+        name, params = raw, {}
+    elif isinstance(raw, Mapping):
+        params = dict(raw)
+        name = params.pop("name", None)
+        if not isinstance(name, str):
+            _fail(file, f"{key}.name", "required: the assigner's name (e.g. paper, greedy)")
+    else:
+        _fail(file, key, f"must be a name or {{name: ..., params}}, got {_short(raw)}")
+    known = registered_assigners()
+    if name not in known:
+        hint = suggest(name, known)
+        tail = f"did you mean {hint[0]}?" if hint else f"known: {', '.join(sorted(known))}"
+        _fail(file, key, f"unknown assigner {name!r}; {tail}")
+    problem = check_assigner_params(name, params)
+    if problem:
+        _fail(file, key, problem)
+    return name, params
 
 
 # --- errors -------------------------------------------------------------------------
@@ -465,6 +493,7 @@ def scenario_from_dict(
     seed: int | None = None,
     overrides: Mapping[str, Any] | None = None,
     known_tasks: Iterable[str] | None = None,
+    assigner: Any = None,
 ) -> Scenario:
     """Validate an already-parsed scenario mapping (as read from YAML); see `load_scenario`."""
     if data is None:
@@ -478,6 +507,10 @@ def scenario_from_dict(
             seed = _seed(seed)
         except PydanticCustomError as exc:
             _fail(COMMAND_LINE, "--seed", exc.message())
+
+    assigner_name, assigner_params = (_assigner(top.assigner, file, "assigner")
+                                      if assigner is None
+                                      else _assigner(assigner, COMMAND_LINE, "--assigner"))
 
     # Parameters: defaults <- scenario params <- command-line overrides.
     params = defaults()
@@ -556,6 +589,8 @@ def scenario_from_dict(
         tasks=tuple(top.tasks),
         source=file,
         extra=MappingProxyType(dict(top.extra)),
+        assigner=assigner_name,
+        assigner_params=MappingProxyType(assigner_params),
     )
 
 
@@ -602,18 +637,21 @@ def load_scenario(
     seed: int | None = None,
     overrides: Mapping[str, Any] | None = None,
     known_tasks: Iterable[str] | None = None,
+    assigner: Any = None,
 ) -> Scenario:
     """Read and validate a scenario file.
 
     `seed` replaces the file's seed; `overrides` (e.g. from `params.parse_set`) are applied
     over the file's `params:` and reported as `--set KEY` in errors; `known_tasks` is the
-    list of task names a scenario may use (default: search, displace, handle).
+    list of task names a scenario may use (default: search, displace, handle); `assigner`
+    (a name or `{name: ..., params}`) replaces the file's `assigner:`, reported as `--assigner`.
     Raises `cotransport.errors.InputError` (one line) on any problem.
     """
     file = str(path)
     data = _read(path, file)
     return scenario_from_dict(
-        data, file=file, seed=seed, overrides=overrides, known_tasks=known_tasks
+        data, file=file, seed=seed, overrides=overrides, known_tasks=known_tasks,
+        assigner=assigner,
     )
 
 
@@ -647,7 +685,8 @@ def describe(scenario: Scenario) -> str:
         f"  {len(s.robots)} robots: "
         + ", ".join(f"{r.id} ({r.pose[0]:.2f}, {r.pose[1]:.2f})" for r in s.robots),
         f"  obstacles: {_count_of(boxes, 'box', 'boxes')}, {_count_of(walls, 'wall', 'walls')}",
-        f"  tasks: {', '.join(s.tasks)}",
+        f"  tasks: {', '.join(s.tasks)}; assigner {s.assigner}"
+        + "".join(f", {k} = {v!r}" for k, v in s.assigner_params.items()),
         "  params as in configs/paper.yaml"
         if not changed
         else "  params changed: " + "; ".join(changed),

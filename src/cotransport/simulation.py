@@ -11,6 +11,7 @@ in memory either way.
 from __future__ import annotations
 
 import datetime as _dt
+import math
 import statistics
 from collections.abc import Callable
 from dataclasses import dataclass
@@ -20,8 +21,9 @@ from typing import Any
 from cotransport import __version__
 from cotransport.driver import Fleet, RobotReport
 from cotransport.geometry import distance
+from cotransport.metrics import overridden, run_metrics
 from cotransport.planner.core import Planner, PlannerSetup
-from cotransport.spec import Scenario
+from cotransport.spec import Scenario, streams
 from cotransport.trace import Trace, TraceWriter
 
 
@@ -52,6 +54,8 @@ class Simulation:
         self.planner = Planner(PlannerSetup(
             world_size=scenario.world_size, object_pose=scenario.object_pose,
             goal=scenario.goal, params=scenario.params, tasks=scenario.tasks,
+            assigner=scenario.assigner, assigner_params=scenario.assigner_params,
+            assigner_rng=streams(scenario.seed)["assigner"],
         ))
         self.t = 0.0
         self.cycle = 0
@@ -67,6 +71,7 @@ class Simulation:
             "seed": scenario.seed,
             "scenario": scenario.to_dict(),
             "params": dict(scenario.params),
+            "assigner": {"name": scenario.assigner, "params": dict(scenario.assigner_params)},
             "started": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
         }
         self._writer = TraceWriter(trace_path) if trace_path is not None else None
@@ -130,6 +135,14 @@ class Simulation:
                                 "max": round(max(times), 6)},
             "robots": len(self.scenario.robots),
             "version": __version__,
+            "assigner": self.scenario.assigner,
+            "assigner_params": dict(self.scenario.assigner_params),
+            "params_overridden": overridden(self.scenario.params),
+            # One run gives its row of a sweep's results table (cotransport.metrics).
+            "metrics": {k: None if isinstance(v, float) and math.isnan(v) else v
+                        for k, v in run_metrics(self.records, status=self.status,
+                                                time_s=self.t,
+                                                object_path_m=self._object_path).items()},
         }
 
     def finish(self, status: str | None = None, reason: str = "") -> RunResult:

@@ -16,7 +16,7 @@ import numpy as np
 from cotransport.driver import Point, Pose, Ring
 
 #: The independent random streams of a run, in a fixed order (same seed, same trace).
-STREAMS = ("sensing", "odometry", "scenario")
+STREAMS = ("sensing", "odometry", "scenario", "assigner")  # appended: earlier ones unchanged
 
 
 def streams(seed: int) -> dict[str, np.random.Generator]:
@@ -57,6 +57,8 @@ class Scenario:
     tasks: tuple[str, ...] = ("search", "displace", "handle")
     source: str = ""
     extra: Mapping[str, Any] = field(default_factory=dict)
+    assigner: str = "paper"  # Step 4's method, cotransport.planner.assigners
+    assigner_params: Mapping[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-ready form, as written in the trace header."""
@@ -72,5 +74,6 @@ class Scenario:
             "tasks": list(self.tasks),
             "params": dict(self.params),
             "extra": dict(self.extra),
+            "assigner": {"name": self.assigner, **dict(self.assigner_params)},
             "source": self.source,
         }

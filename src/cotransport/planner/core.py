@@ -27,7 +27,9 @@ from shapely.geometry import Polygon
 
 from cotransport.driver import Point, Pose, RobotCommand, RobotReport
 from cotransport.geometry import body_to_world, ring_of
-from cotransport.planner.assignment import Assignment, assign
+from cotransport.planner.assigners import DEFAULT as DEFAULT_ASSIGNER
+from cotransport.planner.assigners import Assigner, make_assigner
+from cotransport.planner.assignment import Assignment
 from cotransport.planner.belief import Belief, ObstacleMap, RobotState, TimerGrid
 from cotransport.planner.instances import TaskInstance
 from cotransport.planner.tasks.base import Assigned, CommandPart, Task, registered_tasks
@@ -47,6 +49,10 @@ class PlannerSetup:
     goal: Point
     params: Mapping[str, Any]
     tasks: Sequence[str] = ("search", "displace", "handle")
+    #: Step 4's method (`cotransport.planner.assigners`), its parameters and random stream.
+    assigner: str = DEFAULT_ASSIGNER
+    assigner_params: Mapping[str, Any] = field(default_factory=dict)
+    assigner_rng: Any = None  # a numpy Generator; None: seeded 0
 
 
 @dataclass
@@ -78,6 +84,8 @@ class Planner:
         if unknown:
             raise ValueError(f"unknown task(s) {unknown}; known: {sorted(available)}")
         self.tasks: list[Task] = [available[name](p) for name in setup.tasks]
+        self.assigner: Assigner = make_assigner(setup.assigner, setup.assigner_params,
+                                                setup.assigner_rng)
         self.belief = Belief(
             t=0.0,
             cycle=0,
@@ -225,7 +233,8 @@ class Planner:
             C0=p["C0"], C1=p["C1"], alpha_occluded=p["alpha_occluded"],
             robot_radius=p["robot.radius"],
         )
-        result = assign(instances, free_ids, weights, n_min, time_limit=p["solver_time_limit"])
+        result = self.assigner.assign(instances, free_ids, weights, n_min,
+                                      time_limit=p["solver_time_limit"])
 
         # Step 5: suppression, then each task's motion planner.
         by_id = {i.id: i for i in instances}

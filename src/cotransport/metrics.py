@@ -1,0 +1,74 @@
+"""The metrics of one run, from its trace records: one row of a sweep's results table.
+
+The trace is the single source of truth; `Simulation.summary` (summary.json) and
+`cotransport.study` (results.parquet) both call `run_metrics`, so one run already gives its
+row. Keys are flat (column names):
+
+- `completion_time_s`: the time the object reached its goal (NaN when it did not);
+- `object_path_m`: length of the object's true path (0 when the fleet has no ground truth);
+- `displacements`: displace instances completed (events "... finished displace ...");
+- `cycles_<status>`: cycles in each object status (move, stop_waiting, reached, ...);
+- `share_<task>`: the robots' mean share of cycles on each task, and `share_idle`; a robot
+  is on the task of its acting instance (or the one it is bound to), else of its sensing
+  instance, else idle; `share_<robot>_<task>` the same per robot;
+- `planning_time_median_s` / `_max_s` (Steps 1-6) and `solver_time_median_s` / `_max_s`
+  (Step 4 alone, whatever the assigner).
+"""
+
+from __future__ import annotations
+
+import math
+import statistics
+from collections import Counter
+from collections.abc import Iterable, Mapping
+from typing import Any
+
+
+def _stats(values: list[float], name: str) -> dict[str, float]:
+    values = values or [math.nan]
+    return {f"{name}_median_s": round(statistics.median(values), 6),
+            f"{name}_max_s": round(max(values), 6)}
+
+
+def run_metrics(records: Iterable[Mapping[str, Any]], *, status: str | None = None,
+                time_s: float | None = None, object_path_m: float | None = None
+                ) -> dict[str, Any]:
+    """The flat metrics of a run (see the module docstring) from its cycle records."""
+    records = list(records)
+    statuses: Counter[str] = Counter()
+    per_robot: dict[str, Counter[str]] = {}
+    displacements = 0
+    for rec in records:
+        statuses[rec["object"]["status"]] += 1
+        task_of = {i["id"]: i["task"] for i in rec.get("instances", [])}
+        for r in rec.get("robots", []):
+            task = r.get("task") or task_of.get(r.get("sense") or "") or "idle"
+            per_robot.setdefault(r["id"], Counter())[task] += 1
+        displacements += sum(1 for e in rec.get("events", []) if " finished displace " in e)
+    n = len(records)
+    out: dict[str, Any] = {
+        "completion_time_s": float(time_s) if status == "reached" and time_s is not None
+        else math.nan,
+        "object_path_m": float(object_path_m) if object_path_m is not None else math.nan,
+        "displacements": displacements,
+        "cycles": n,
+    }
+    out.update({f"cycles_{s}": c for s, c in sorted(statuses.items())})
+    tasks = sorted({t for c in per_robot.values() for t in c})
+    for task in tasks:
+        shares = [c[task] / n for c in per_robot.values()] if n else [0.0]
+        out[f"share_{task}"] = round(sum(shares) / len(shares), 4)
+    for rid, counts in sorted(per_robot.items()):
+        for task in tasks:
+            out[f"share_{rid}_{task}"] = round(counts[task] / n, 4) if n else 0.0
+    out.update(_stats([r["planning_time_s"] for r in records], "planning_time"))
+    out.update(_stats([r["solver"]["time_s"] for r in records if "solver" in r], "solver_time"))
+    return out
+
+
+def overridden(params: Mapping[str, Any]) -> dict[str, Any]:
+    """The parameters whose value differs from configs/paper.yaml (what a run overrode)."""
+    from cotransport.params import defaults
+
+    base = defaults()
+    return {k: v for k, v in params.items() if base.get(k) != v}
