@@ -42,6 +42,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("scenario", help="scenario YAML file")
     run.add_argument("--out", required=True, help="output directory (must be new or empty)")
     run.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
+    run.add_argument("--assigner", default=None, metavar="NAME",
+                     help="Step 4's method: paper (default), greedy, hungarian, auction, "
+                          "random, or a plugin's name")
     run.add_argument("--set", action="append", default=[], metavar="KEY=VALUE",
                      help="override a parameter of configs/paper.yaml (repeatable)")
     run.add_argument("--overwrite", action="store_true",
@@ -79,7 +82,13 @@ def _run(args: argparse.Namespace) -> int:
     from cotransport.scenario import load_scenario
 
     overrides = parse_set(args.set)
-    scenario = load_scenario(args.scenario, seed=args.seed, overrides=overrides)
+    scenario = load_scenario(args.scenario, seed=args.seed, overrides=overrides,
+                             assigner=args.assigner)
+    if args.seed is not None:
+        from cotransport.randomness import warn_if_deterministic
+
+        # Choosing a seed is asking for a second sample of the scenario.
+        warn_if_deterministic(scenario, None)
     if args.animate:
         from cotransport.viz import check_animation_target
 

@@ -9,8 +9,9 @@ row. Keys are flat (column names):
 - `displacements`: displace instances completed (events "... finished displace ...");
 - `cycles_<status>`: cycles in each object status (move, stop_waiting, reached, ...);
 - `share_<task>`: the robots' mean share of cycles on each task, and `share_idle`; a robot
-  is on the task of its acting instance (or the one it is bound to), else of its sensing
-  instance, else idle; `share_<robot>_<task>` the same per robot;
+  is on the task of its acting instance (or the one it is bound to) and on that of its
+  sensing instance (both at once: a holder searching), idle with neither, so the shares
+  of a robot may sum past 1; `share_<robot>_<task>` the same per robot;
 - `planning_time_median_s` / `_max_s` (Steps 1-6) and `solver_time_median_s` / `_max_s`
   (Step 4 alone, whatever the assigner).
 """
@@ -42,8 +43,8 @@ def run_metrics(records: Iterable[Mapping[str, Any]], *, status: str | None = No
         statuses[rec["object"]["status"]] += 1
         task_of = {i["id"]: i["task"] for i in rec.get("instances", [])}
         for r in rec.get("robots", []):
-            task = r.get("task") or task_of.get(r.get("sense") or "") or "idle"
-            per_robot.setdefault(r["id"], Counter())[task] += 1
+            on = {r.get("task"), task_of.get(r.get("sense") or "")} - {None}
+            per_robot.setdefault(r["id"], Counter()).update(on or {"idle"})
         displacements += sum(1 for e in rec.get("events", []) if " finished displace " in e)
     n = len(records)
     out: dict[str, Any] = {
