@@ -23,14 +23,17 @@ _EXPORTS = {
     "Simulation": "cotransport.simulation",
     "RunResult": "cotransport.simulation",
     "Trace": "cotransport.trace",
+    "sweep": "cotransport.study",
 }
 
-__all__ = ["RunResult", "Scenario", "Simulation", "Trace", "__version__", "load_scenario", "viz"]
+__all__ = ["RunResult", "Scenario", "Simulation", "Trace", "__version__", "load_scenario", "sweep",
+           "viz"]
 
 if TYPE_CHECKING:
     from cotransport.scenario import load_scenario
     from cotransport.simulation import RunResult, Simulation
     from cotransport.spec import Scenario
+    from cotransport.study import sweep
     from cotransport.trace import Trace
 
 

@@ -1,7 +1,8 @@
-"""The command line: `cotransport run | validate | render`.
+"""The command line: `cotransport run | validate | render | sweep`.
 
-Exit codes: 0 the object reached its goal; 1 it did not (timeout, deadlock); 2 bad input;
-3 an internal error (the summary says which); 130 interrupted (Ctrl-C).
+Exit codes: 0 the object reached its goal (sweep: the sweep ran); 1 it did not (timeout,
+deadlock); 2 bad input; 3 an internal error (the summary says which; sweep: every run
+failed); 130 interrupted (Ctrl-C; a sweep resumes where it stopped).
 """
 
 from __future__ import annotations
@@ -18,6 +19,7 @@ from cotransport.errors import EXIT_BAD_INPUT, InputError
 from cotransport.trace import atomic_write_text
 
 EXIT_REACHED, EXIT_NOT_REACHED, EXIT_ERROR, EXIT_INTERRUPTED = 0, 1, 3, 130
+COMMAND_LINE_FILE = "command line"
 
 #: What `run` writes into --out; --overwrite removes exactly these first.
 OUTPUTS = ("trace.jsonl", "summary.json", "snapshots.png", "instances.png", "roles.png",
@@ -56,6 +58,19 @@ def _parser() -> argparse.ArgumentParser:
     val = sub.add_parser("validate", help="check a scenario without running it")
     val.add_argument("scenario", help="scenario YAML file")
     val.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
+
+    swp = sub.add_parser("sweep", help="run a parameter study on Dask; one table row per run")
+    swp.add_argument("sweep", help="sweep YAML file (scenarios, seeds, assigner, params, ...)")
+    swp.add_argument("--out", required=True,
+                     help="output directory; re-running with the same one resumes")
+    swp.add_argument("--workers", type=int, default=None,
+                     help="worker processes of the local cluster (default: one per core)")
+    swp.add_argument("--scheduler", metavar="ADDRESS", default=None,
+                     help="a running Dask scheduler (tcp://host:8786) instead of a local one")
+    swp.add_argument("--keep-traces", action="store_true",
+                     help="keep each run's trace in OUT/traces/")
+    swp.add_argument("--no-plots", action="store_true", help="do not draw OUT/sweep.png")
+    swp.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
 
     ren = sub.add_parser("render", help="draw the figures of an existing run from its trace")
     ren.add_argument("run_dir", help="a directory written by `cotransport run`")
@@ -168,9 +183,31 @@ def _render(args: argparse.Namespace) -> int:
     return 0
 
 
+def _sweep(args: argparse.Namespace) -> int:
+    from cotransport.study import load_sweep, run_sweep
+
+    if args.workers is not None and args.workers < 1:
+        raise InputError(str(args.workers), "--workers", "must be at least 1")
+    if args.workers is not None and args.scheduler:
+        raise InputError(COMMAND_LINE_FILE, "--workers",
+                         "applies to the local cluster only, not with --scheduler")
+    spec = load_sweep(args.sweep)
+    df = run_sweep(spec, args.out, workers=args.workers, scheduler=args.scheduler,
+                   keep_traces=args.keep_traces, progress=False if args.quiet else None,
+                   plots=not args.no_plots)
+    if not args.quiet:
+        counts = df["status"].value_counts().to_dict() if len(df) else {}
+        print(f"{len(df)} runs ({df.attrs.get('ran', 0)} run now, "
+              f"{df.attrs.get('skipped', 0)} found done): "
+              + ", ".join(f"{n} {s}" for s, n in sorted(counts.items())))
+        print(f"results: {Path(args.out) / 'results.parquet'}, "
+              f"{Path(args.out) / 'results.csv'}")
+    return EXIT_ERROR if len(df) and (df["status"] == "error").all() else 0
+
+
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    handlers = {"run": _run, "validate": _validate, "render": _render}
+    handlers = {"run": _run, "validate": _validate, "render": _render, "sweep": _sweep}
     try:
         return handlers[args.command](args)
     except InputError as exc:

@@ -8,6 +8,7 @@
     viz.write_figures(trace, out_dir)      # snapshots/instances/roles.png, tasks.csv/.md
     viz.write_animation(trace, "run.gif")  # or .mp4 with ffmpeg
     viz.render_run("out/")        # all of it from out/trace.jsonl (`cotransport render`)
+    viz.sweep(df, x="assigner")   # a sweep's results table: completion time, success rate
 
 Importing this package does not import matplotlib; the drawing modules are loaded the
 first time one of their functions is asked for.
@@ -26,17 +27,19 @@ from cotransport.viz.video import AnimationTargetError, check_animation_target, 
 if TYPE_CHECKING:
     from cotransport.viz.animation import animate, write_animation
     from cotransport.viz.figures import instances, roles, save_figure, snapshots, write_figures
+    from cotransport.viz.study import sweep
 
 # Lazy attributes (PEP 562): name -> module that defines it.
 _LAZY = {
     "snapshots": "figures", "instances": "figures", "roles": "figures",
     "write_figures": "figures", "save_figure": "figures",
     "animate": "animation", "write_animation": "animation",
+    "sweep": "study",
 }
 
 __all__ = ["AnimationTargetError", "animate", "check_animation_target", "find_ffmpeg",
-           "instances", "render_run", "roles", "save_figure", "snapshots", "write_animation",
-           "write_figures"]
+           "instances", "render_run", "roles", "save_figure", "snapshots", "sweep",
+           "write_animation", "write_figures"]
 
 
 def __getattr__(name: str) -> Any:

@@ -13,8 +13,8 @@ index). Rounds go on until no robot bids.
 **Bidding rule.** Robot j's bid on instance i is its weight w_ij of eq. (1): the task's
 C_num (from N_min and the number of free robots, which the auctioneer announces),
 C_config-task (sent with the instance) and the robot's own distance d_ij and occlusion
-alpha_ij, from its own pose and map. A robot bids only where the bid is positive on an
-optional instance; on a required instance any bid is accepted (it is needed).
+alpha_ij, from its own pose and map. While a task is short of N_min its required
+instances take any bid (they are needed); otherwise a robot bids only where w_ij > 0.
 
 **What is open.** Phase 1 serves N_min: only the required instances of the tasks still
 short of N_min at the highest such priority level are open; a task none of whose
@@ -44,12 +44,14 @@ def _fits_matrix(s: Slots, rows: np.ndarray) -> np.ndarray:
     return ok
 
 
-def _round(s: Slots, rows: np.ndarray) -> bool:
-    """One auction over open instances `rows`; False when no robot bids."""
+def _round(s: Slots, rows: np.ndarray, needed: bool) -> bool:
+    """One auction over open instances `rows`; False when no robot bids. `needed`: the
+    instances count toward an unmet N_min, so any bid is accepted."""
     if not len(rows):
         return False
     bids = np.where(_fits_matrix(s, rows), s.w[rows], -np.inf)
-    bids[~s.required[rows] & (bids <= 0)] = -np.inf  # no bid on an optional loss
+    if not needed:
+        bids[bids <= 0] = -np.inf  # no bid at a loss on what nobody needs
     best_k = np.argmax(bids, axis=0)  # each robot's favourite open instance
     best = bids[best_k, np.arange(bids.shape[1])]
     if not np.isfinite(best).any():
@@ -81,11 +83,11 @@ class AuctionAssigner(Assigner):
             tasks = [k for k in short if s.prio[k] == top]
             open_ = np.flatnonzero(s.required & np.isin(task_of, tasks)
                                    & ~np.isin(np.arange(len(instances)), list(s.robot_of)))
-            if not _round(s, open_):
+            if not _round(s, open_, True):
                 given_up.update(tasks)
         while True:  # phase 2: everything still open
             open_ = np.array([i for i in range(len(instances)) if i not in s.robot_of],
                              dtype=np.int64)
-            if not _round(s, open_):
+            if not _round(s, open_, False):
                 break
         return s.result("auction")

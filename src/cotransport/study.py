@@ -1,0 +1,574 @@
+"""Parameter studies: a sweep file expanded into runs, run on Dask, gathered in one table.
+
+    cotransport sweep sweeps/assigners.yaml --out results/ [--workers N] [--scheduler ADDR]
+
+    import cotransport
+    df = cotransport.sweep("sweeps/assigners.yaml", out="results/")   # a pandas DataFrame
+
+The sweep file (YAML; paths are relative to it):
+
+```yaml
+name: t_old                        # optional, default the file's stem
+scenarios: [../scenarios/sim1.yaml, {file: ../scenarios/sim2.yaml}, {generate: maze}]
+seeds: [1, 2, 3]                   # or {from: 1, count: 10}
+assigner: [paper, greedy]          # a name, {name: ..., params}, or a list of them
+robots: [2, 3, 4]                  # optional: robots.count (or the first n listed robots)
+params: {T_old: [45, 90, 180], sensor.position_noise: 0.1}   # a list is an axis
+duration: 300                      # optional, s, replaces each scenario's
+combine: product                   # or zip: the list-valued axes element by element
+```
+
+Scenarios and seeds are always crossed with the rest. `{generate: FAMILY}` asks
+`cotransport.generate.generate(seed, family=FAMILY)` (the robustness issue's generator)
+for one world per seed; without that module the entries are skipped with a warning.
+
+Execution: one task per run on a Dask distributed cluster, by default a `LocalCluster`
+of one single-threaded worker process per core (the runs are CPU-bound Python: threads
+would share the GIL), or the scheduler at `scheduler=` (a cluster of machines whose
+workers have cotransport installed). Each finished run is written at once to
+`DIR/runs/<run id>.json` (atomically), so a sweep stopped at any point resumes where it
+was: a run whose file exists is not run again. The run id hashes everything the run is
+made of (the scenario file's text too), so editing a scenario or the grid re-runs only
+what changed. A run that raises (or whose worker dies) is a row with status `error` and
+the error in `reason` and `error`; the sweep goes on. Traces are kept in
+`DIR/traces/<run id>.jsonl` only with `keep_traces`.
+
+The results, one row per run (inputs first, then `cotransport.metrics.run_metrics`), go to
+`DIR/results.parquet` and `DIR/results.csv`, and `DIR/sweep.png` draws them
+(`viz.sweep`). dask and pandas are imported only here, never by the planning core.
+"""
+
+from __future__ import annotations
+
+import dataclasses
+import hashlib
+import itertools
+import json
+import math
+import os
+import shutil
+import sys
+import tempfile
+import time
+import traceback
+from collections.abc import Iterable, Mapping, Sequence
+from pathlib import Path
+from typing import TYPE_CHECKING, Any
+
+from cotransport.errors import InputError
+from cotransport.trace import atomic_write_bytes, atomic_write_text
+
+if TYPE_CHECKING:
+    import pandas as pd
+
+    from cotransport.spec import Scenario
+
+SWEEP_KEYS = ("name", "description", "scenarios", "seeds", "assigner", "robots", "params",
+              "duration", "combine")
+#: What the results table's first columns are, in order (then the parameters, the outputs).
+INPUT_COLUMNS = ("sweep", "run_id", "scenario", "source", "seed", "assigner",
+                 "assigner_params", "robots", "duration")
+OUTPUT_COLUMNS = ("status", "reason", "error", "time_s", "wall_s", "stochastic")
+
+
+class SweepError(InputError):
+    """A sweep file is unreadable or malformed."""
+
+
+# --- the sweep file -------------------------------------------------------------------
+
+
+@dataclasses.dataclass(frozen=True)
+class Run:
+    """One run of a sweep: everything it is made of, and its id."""
+
+    run_id: str
+    scenario: str  # a file path, or "generate:<family>"
+    seed: int
+    assigner: Any  # a name or {name: ..., params}
+    robots: int | None
+    params: dict[str, Any]  # canonical parameter keys
+    duration: float | None
+    sweep: str = ""
+
+    def inputs(self) -> dict[str, Any]:
+        """The run's input columns (the parameters as `param.<key>`)."""
+        name, aparams = _assigner_parts(self.assigner)
+        row: dict[str, Any] = {
+            "sweep": self.sweep, "run_id": self.run_id,
+            "scenario": Path(self.scenario).stem if not self.scenario.startswith("generate:")
+            else self.scenario,
+            "source": self.scenario, "seed": self.seed, "assigner": name,
+            "assigner_params": json.dumps(aparams, sort_keys=True) if aparams else "",
+            "robots": self.robots, "duration": self.duration,
+        }
+        row.update({f"param.{k}": v for k, v in sorted(self.params.items())})
+        return row
+
+
+@dataclasses.dataclass(frozen=True)
+class SweepSpec:
+    name: str
+    runs: tuple[Run, ...]
+    file: str
+    text: str  # the sweep as YAML, copied to DIR/sweep.yaml
+
+
+def _assigner_parts(value: Any) -> tuple[str, dict[str, Any]]:
+    if isinstance(value, Mapping):
+        params = dict(value)
+        return str(params.pop("name", "")), params
+    return str(value), {}
+
+
+def _fail(file: str, key: str | None, message: str) -> Any:
+    raise SweepError(file, key, message)
+
+
+def _as_list(value: Any) -> list[Any]:
+    return list(value) if isinstance(value, list | tuple) else [value]
+
+
+def _seeds(raw: Any, file: str) -> list[int]:
+    if raw is None:
+        return [0]
+    if isinstance(raw, Mapping):
+        extra = set(raw) - {"from", "count"}
+        if extra or "count" not in raw:
+            _fail(file, "seeds", "must be a list of integers or {from: first, count: n}")
+        first, count = raw.get("from", 0), raw["count"]
+        if not all(isinstance(v, int) and not isinstance(v, bool) for v in (first, count)) \
+                or count < 1 or first < 0:
+            _fail(file, "seeds", f"from and count must be integers >= 0 and >= 1, got {raw!r}")
+        return list(range(first, first + count))
+    seeds = _as_list(raw)
+    for i, s in enumerate(seeds):
+        if not isinstance(s, int) or isinstance(s, bool) or s < 0:
+            _fail(file, f"seeds[{i}]", f"must be an integer >= 0, got {s!r}")
+    if len(set(seeds)) != len(seeds):
+        _fail(file, "seeds", "lists a seed twice")
+    return seeds
+
+
+def _scenarios(raw: Any, file: str, base: Path) -> list[str]:
+    if raw is None:
+        _fail(file, "scenarios", "required: scenario files (or {generate: family}) to run")
+    out = []
+    for i, item in enumerate(_as_list(raw)):
+        key = f"scenarios[{i}]"
+        if isinstance(item, Mapping) and set(item) == {"file"}:
+            item = item["file"]
+        if isinstance(item, str):
+            path = (base / item).resolve() if not Path(item).is_absolute() else Path(item)
+            if not path.is_file():
+                _fail(file, key, f"no such scenario file {item!r} (relative to the sweep file)")
+            out.append(str(path))
+        elif isinstance(item, Mapping) and set(item) == {"generate"} \
+                and isinstance(item["generate"], str):
+            out.append(f"generate:{item['generate']}")
+        else:
+            _fail(file, key, f"must be a file name, {{file: ...}} or {{generate: family}}, "
+                             f"got {item!r}")
+    if not out:
+        _fail(file, "scenarios", "lists no scenario")
+    return out
+
+
+def sweep_from_dict(data: Any, *, file: str = "<sweep>", base: str | Path = ".") -> SweepSpec:
+    """Validate a parsed sweep mapping and expand it into runs (see the module docstring)."""
+    from cotransport.params import canonical_key, check_overrides, defaults, suggest
+    from cotransport.planner.assigners import check_assigner_params
+
+    if not isinstance(data, Mapping):
+        _fail(file, None, "top level must be a mapping (scenarios:, seeds:, ...)")
+    for key in data:
+        if key not in SWEEP_KEYS:
+            hint = suggest(str(key), SWEEP_KEYS)
+            _fail(file, str(key), "unknown key; " + (f"did you mean {hint[0]}?" if hint
+                                                     else f"expected {', '.join(SWEEP_KEYS)}"))
+    base = Path(base)
+    name = str(data.get("name") or Path(file).stem)
+    scenarios = _scenarios(data.get("scenarios"), file, base)
+    seeds = _seeds(data.get("seeds"), file)
+    combine = data.get("combine", "product")
+    if combine not in ("product", "zip"):
+        _fail(file, "combine", f"must be product or zip, got {combine!r}")
+
+    axes: list[tuple[str, list[Any]]] = []  # (column, values); scalars are 1-long axes
+    assigners = _as_list(data.get("assigner", "paper"))
+    for i, a in enumerate(assigners):
+        aname, aparams = _assigner_parts(a)
+        problem = check_assigner_params(aname, aparams) if aname else "needs a name"
+        if problem:
+            _fail(file, f"assigner[{i}]" if isinstance(data.get("assigner"), list)
+                  else "assigner", problem)
+    axes.append(("assigner", assigners))
+    robots = data.get("robots")
+    if robots is not None:
+        values = _as_list(robots)
+        for v in values:
+            if not isinstance(v, int) or isinstance(v, bool) or v < 1:
+                _fail(file, "robots", f"must be integers >= 1, got {v!r}")
+        axes.append(("robots", values))
+    duration = data.get("duration")
+    if duration is not None:
+        values = _as_list(duration)
+        for v in values:
+            if isinstance(v, bool) or not isinstance(v, int | float) or not v > 0:
+                _fail(file, "duration", f"must be positive numbers of seconds, got {v!r}")
+        axes.append(("duration", [float(v) for v in values]))
+    params = data.get("params") or {}
+    if not isinstance(params, Mapping):
+        _fail(file, "params", f"must be a mapping of parameters to values, got {params!r}")
+    for key, value in params.items():
+        canon = canonical_key(str(key), file=file, key=f"params.{key}")
+        # A parameter whose value is a list (object.size) takes a list of lists as an axis.
+        vector = isinstance(defaults()[canon], list)
+        is_axis = isinstance(value, list) and (
+            not vector or (bool(value) and all(isinstance(v, list) for v in value)))
+        checked = []
+        for v in value if is_axis else [value]:
+            (_, cv), = check_overrides({canon: v}, file=file, key_prefix="params").items()
+            checked.append(cv)
+        if not checked:
+            _fail(file, f"params.{key}", "an empty list of values")
+        axes.append((f"param.{canon}", checked))
+
+    lists = [(k, v) for k, v in axes if len(v) > 1]
+    if combine == "zip" and lists:
+        n = len(lists[0][1])
+        bad = [k for k, v in lists if len(v) != n]
+        if bad:
+            _fail(file, "combine", f"zip needs axes of one length; {lists[0][0]} has {n}, "
+                                   f"{bad[0]} has {len(dict(lists)[bad[0]])}")
+        fixed = {k: v[0] for k, v in axes if len(v) == 1}
+        combos = [{**fixed, **{k: v[m] for k, v in lists}} for m in range(n)]
+    else:
+        keys = [k for k, _ in axes]
+        combos = [dict(zip(keys, c, strict=True))
+                  for c in itertools.product(*(v for _, v in axes))]
+
+    runs = []
+    texts = {s: Path(s).read_text(encoding="utf-8", errors="replace") for s in scenarios
+             if not s.startswith("generate:")}
+    for scenario, seed, combo in itertools.product(scenarios, seeds, combos):
+        p = {k[len("param."):]: v for k, v in combo.items() if k.startswith("param.")}
+        ident = json.dumps({"scenario": scenario, "text": texts.get(scenario, ""), "seed": seed,
+                            "assigner": combo["assigner"], "robots": combo.get("robots"),
+                            "params": p, "duration": combo.get("duration")},
+                           sort_keys=True, default=str)
+        run_id = hashlib.sha1(ident.encode()).hexdigest()[:16]
+        runs.append(Run(run_id, scenario, seed, combo["assigner"], combo.get("robots"), p,
+                        combo.get("duration"), name))
+    import yaml
+
+    return SweepSpec(name, tuple(runs), file, yaml.safe_dump(dict(data), sort_keys=False))
+
+
+def load_sweep(path: str | Path) -> SweepSpec:
+    """Read and validate a sweep file (one-line `SweepError` on any problem)."""
+    import yaml
+
+    p = Path(path)
+    file = str(path)
+    if not p.is_file():
+        _fail(file, None, "no such file")
+    try:
+        data = yaml.safe_load(p.read_text(encoding="utf-8"))
+    except (yaml.YAMLError, UnicodeDecodeError) as exc:
+        _fail(file, None, f"invalid YAML: {exc}")
+    return sweep_from_dict(data, file=file, base=p.parent)
+
+
+# --- one run (in a worker) ------------------------------------------------------------
+
+
+def _patched(data: Mapping[str, Any], run: Run, file: str) -> dict[str, Any]:
+    out = dict(data)
+    if run.robots is not None:
+        robots = out.get("robots")
+        if isinstance(robots, list):
+            if run.robots > len(robots):
+                _fail(file, "robots", f"the sweep asks {run.robots} robots; the scenario "
+                                      f"lists {len(robots)}")
+            out["robots"] = robots[:run.robots]
+        else:
+            out["robots"] = {"count": run.robots}
+    if run.duration is not None:
+        out["duration"] = run.duration
+    return out
+
+
+def build_scenario(run: Run) -> Scenario:
+    """The validated scenario of a run (InputError on a bad combination)."""
+    from cotransport.scenario import _read, scenario_from_dict
+
+    if run.scenario.startswith("generate:"):
+        return _generated(run)
+    data = _read(run.scenario, run.scenario)
+    if not isinstance(data, Mapping):
+        scenario_from_dict(data, file=run.scenario)  # raises its one-line error
+    return scenario_from_dict(_patched(data, run, run.scenario), file=run.scenario,
+                              seed=run.seed, overrides=run.params or None,
+                              assigner=run.assigner)
+
+
+def generator() -> Any | None:
+    """`cotransport.generate.generate` when that module exists (the robustness issue)."""
+    try:
+        from cotransport.generate import generate  # type: ignore[import-not-found]
+    except ImportError:
+        return None
+    return generate
+
+
+def _generated(run: Run) -> Scenario:
+    from cotransport.params import check_overrides
+    from cotransport.scenario import _assigner, scenario_from_dict
+    from cotransport.spec import Scenario
+
+    family = run.scenario.split(":", 1)[1]
+    gen = generator()
+    if gen is None:
+        raise InputError(run.scenario, None, "cotransport.generate is not available")
+    made = gen(run.seed, family=family)
+    if isinstance(made, Mapping):
+        return scenario_from_dict(_patched(made, run, run.scenario), file=run.scenario,
+                                  seed=run.seed, overrides=run.params or None,
+                                  assigner=run.assigner)
+    if not isinstance(made, Scenario):
+        raise TypeError(f"generate({run.seed}, family={family!r}) gave {type(made).__name__}")
+    params = dict(made.params)
+    params.update(check_overrides(run.params, file=run.scenario, key_prefix="params"))
+    name, aparams = _assigner(run.assigner, run.scenario, "assigner")
+    robots = made.robots
+    if run.robots is not None:
+        if run.robots > len(robots):
+            raise InputError(run.scenario, "robots", f"{run.robots} robots asked; the "
+                             f"generated world has {len(robots)}")
+        robots = robots[:run.robots]
+    return dataclasses.replace(made, params=params, seed=run.seed, assigner=name,
+                               assigner_params=aparams, robots=robots,
+                               duration=run.duration or made.duration)
+
+
+def run_one(run: Run, traces: str | None = None) -> dict[str, Any]:
+    """Run one sweep run to its end and return its row; never raises (an error is a row)."""
+    t0 = time.perf_counter()
+    row = run.inputs()
+    try:
+        from cotransport.randomness import random_sources
+        from cotransport.simulation import Simulation
+
+        scenario = build_scenario(run)
+        row["robots"] = len(scenario.robots)
+        row["duration"] = scenario.duration
+        row["stochastic"] = bool(random_sources(scenario))
+        path = Path(traces) / f"{run.run_id}.jsonl" if traces else None
+        result = Simulation(scenario, trace_path=path).run()
+        s = result.summary
+        row.update(status=s["status"], reason=s["reason"], error="", time_s=s["time_s"])
+        row.update({k: math.nan if v is None else v for k, v in s["metrics"].items()})
+    except Exception as exc:
+        row.update(status="error", reason=f"{type(exc).__name__}: {exc}",
+                   error=traceback.format_exc()[-4000:])
+    row["wall_s"] = round(time.perf_counter() - t0, 4)
+    return row
+
+
+# --- the sweep ------------------------------------------------------------------------
+
+
+def _rows_dir(out: Path) -> Path:
+    return out / "runs"
+
+
+def _done(out: Path) -> set[str]:
+    d = _rows_dir(out)
+    return {p.stem for p in d.glob("*.json")} if d.is_dir() else set()
+
+
+def _save_row(out: Path, row: Mapping[str, Any]) -> None:
+    atomic_write_text(_rows_dir(out) / f"{row['run_id']}.json",
+                      json.dumps(row, default=str, allow_nan=True) + "\n")
+
+
+def _error_row(run: Run, exc: BaseException) -> dict[str, Any]:
+    row = run.inputs()
+    row.update(status="error", reason=f"{type(exc).__name__}: {exc}",
+               error="".join(traceback.format_exception(exc))[-4000:], wall_s=math.nan)
+    return row
+
+
+def _check_inputs(spec: SweepSpec) -> list[Run]:
+    """Validate each distinct combination in this process (bad input stops the sweep before
+    it starts, with one line), warn about seeds that change nothing, drop generate entries
+    when there is no generator."""
+    from cotransport.randomness import warn_if_deterministic
+
+    if any(r.scenario.startswith("generate:") for r in spec.runs) and generator() is None:
+        print("cotransport: warning: the sweep's {generate: ...} scenarios are skipped: "
+              "cotransport.generate is not available", file=sys.stderr)
+    runs = [r for r in spec.runs
+            if not r.scenario.startswith("generate:") or generator() is not None]
+    seeds: dict[tuple[Any, ...], set[int]] = {}
+    first: dict[tuple[Any, ...], Run] = {}
+    for r in runs:
+        key = (r.scenario, json.dumps(r.assigner, sort_keys=True, default=str), r.robots,
+               json.dumps(r.params, sort_keys=True, default=str), r.duration)
+        seeds.setdefault(key, set()).add(r.seed)
+        first.setdefault(key, r)
+    for key, r in first.items():
+        if r.scenario.startswith("generate:"):
+            continue  # a generated world changes with its seed
+        scenario = build_scenario(r)
+        warn_if_deterministic(scenario, seeds[key])
+    return runs
+
+
+def _client(workers: int | None, scheduler: str | None) -> tuple[Any, Any]:
+    import logging
+
+    from dask.distributed import Client, LocalCluster
+
+    if scheduler:
+        return Client(scheduler), None
+    n = workers or os.cpu_count() or 1
+    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                           dashboard_address=None, silence_logs=logging.ERROR)
+    return Client(cluster), cluster
+
+
+def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
+              scheduler: str | None = None, client: Any = None, keep_traces: bool = False,
+              progress: bool | None = None, plots: bool = True) -> pd.DataFrame:
+    """Run every run of `spec` not yet in `out`, then write and return the results table.
+
+    `workers`: processes of the local cluster (default one per core); `scheduler`: the
+    address of a running Dask scheduler instead; `client`: a `dask.distributed.Client`
+    already made (its cluster is used as it is). `progress`: a progress bar on stderr
+    (default: when stderr is a terminal). The DataFrame's `attrs` say how many runs ran
+    now (`ran`) and were found done (`skipped`).
+    """
+    out = Path(out)
+    if out.exists() and not out.is_dir():
+        raise InputError(str(out), "--out", "exists and is not a directory")
+    runs = _check_inputs(spec)
+    _rows_dir(out).mkdir(parents=True, exist_ok=True)
+    atomic_write_text(out / "sweep.yaml", spec.text)
+    traces = None
+    if keep_traces:
+        traces = str((out / "traces").resolve())
+        Path(traces).mkdir(exist_ok=True)
+    done = _done(out)
+    todo = [r for r in runs if r.run_id not in done]
+    if todo:
+        _execute(todo, out, workers, scheduler, client, traces, progress)
+    df = results_table(out, runs)
+    df.attrs.update(ran=len(todo), skipped=len(runs) - len(todo))
+    _write_table(df, out)
+    if plots and len(df):
+        try:
+            from cotransport import viz
+
+            viz.save_figure(viz.sweep(df), out / "sweep.png")
+        except Exception as exc:  # a figure never costs the table
+            print(f"cotransport: warning: sweep.png not drawn: {exc}", file=sys.stderr)
+    return df
+
+
+def _execute(todo: Sequence[Run], out: Path, workers: int | None, scheduler: str | None,
+             client: Any, traces: str | None, progress: bool | None) -> None:
+    from dask.distributed import as_completed
+    from tqdm import tqdm
+
+    own = client is None
+    cluster = None
+    if own:
+        client, cluster = _client(workers, scheduler)
+    bar = tqdm(total=len(todo), unit="run", desc="sweep", file=sys.stderr,
+               disable=(not sys.stderr.isatty()) if progress is None else not progress)
+    try:
+        futures = {client.submit(run_one, r, traces, key=f"run-{r.run_id}", pure=False): r
+                   for r in todo}
+        for fut in as_completed(futures):
+            run = futures[fut]
+            try:
+                row = fut.result()
+            except Exception as exc:  # the worker died (KilledWorker) or could not unpickle
+                row = _error_row(run, exc)
+            _save_row(out, row)
+            bar.update(1)
+            if row["status"] == "error":
+                bar.write(f"cotransport: run {run.run_id} ({Path(run.scenario).stem}, seed "
+                          f"{run.seed}) failed: {row['reason']}", file=sys.stderr)
+    finally:
+        bar.close()
+        if own:
+            client.close()
+            if cluster is not None:
+                cluster.close()
+
+
+def results_table(out: str | Path, runs: Iterable[Run] | None = None) -> pd.DataFrame:
+    """The rows in `out/runs/` as a DataFrame, in the sweep's order when `runs` is given."""
+    import pandas as pd
+
+    d = _rows_dir(Path(out))
+    if runs is None:
+        files = sorted(d.glob("*.json"))
+    else:
+        files = [d / f"{r.run_id}.json" for r in runs if (d / f"{r.run_id}.json").exists()]
+    rows = [json.loads(f.read_text(encoding="utf-8")) for f in files]
+    df = pd.DataFrame(rows)
+    first = [c for c in INPUT_COLUMNS if c in df.columns]
+    params = sorted(c for c in df.columns if c.startswith("param."))
+    outs = [c for c in OUTPUT_COLUMNS if c in df.columns]
+    rest = [c for c in df.columns if c not in {*first, *params, *outs}]
+    return df[first + params + outs + rest]
+
+
+def _write_table(df: pd.DataFrame, out: Path) -> None:
+    atomic_write_text(out / "results.csv", df.to_csv(index=False))
+    try:
+        import io
+
+        buf = io.BytesIO()
+        # Columns mixing types (a parameter that is a list) go to parquet as text.
+        safe = df.copy()
+        for c in safe.columns:
+            if safe[c].map(lambda v: isinstance(v, list | dict)).any():
+                safe[c] = safe[c].map(lambda v: json.dumps(v) if isinstance(v, list | dict)
+                                      else v)
+        safe.to_parquet(buf, index=False)
+        atomic_write_bytes(out / "results.parquet", buf.getvalue())
+    except ImportError as exc:
+        print(f"cotransport: warning: results.parquet not written ({exc}); results.csv is",
+              file=sys.stderr)
+
+
+def sweep(spec: str | Path | Mapping[str, Any] | SweepSpec, out: str | Path | None = None,
+          *, workers: int | None = None, scheduler: str | None = None, client: Any = None,
+          keep_traces: bool = False, progress: bool | None = False, plots: bool = False
+          ) -> pd.DataFrame:
+    """Run a sweep and return its results as a pandas DataFrame (like Mesa's `batch_run`).
+
+    `spec` is a sweep file, a mapping as such a file holds (paths relative to the working
+    directory) or a `SweepSpec`. With `out` the sweep is resumable and its table written
+    there; without, it runs in a temporary directory that is removed afterwards.
+    """
+    if isinstance(spec, SweepSpec):
+        parsed = spec
+    elif isinstance(spec, Mapping):
+        parsed = sweep_from_dict(spec)
+    else:
+        parsed = load_sweep(spec)
+    if out is not None:
+        return run_sweep(parsed, out, workers=workers, scheduler=scheduler, client=client,
+                         keep_traces=keep_traces, progress=progress, plots=plots)
+    tmp = Path(tempfile.mkdtemp(prefix="cotransport-sweep-"))
+    try:
+        return run_sweep(parsed, tmp, workers=workers, scheduler=scheduler, client=client,
+                         keep_traces=False, progress=progress, plots=False)
+    finally:
+        shutil.rmtree(tmp, ignore_errors=True)
