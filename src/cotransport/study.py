@@ -435,7 +435,7 @@ def _client(workers: int | None, scheduler: str | None) -> tuple[Any, Any]:
         return Client(scheduler), None
     n = workers or os.cpu_count() or 1
     cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=None, silence_logs=logging.ERROR)
+                           dashboard_address=":0", silence_logs=logging.ERROR)
     return Client(cluster), cluster
 
 
@@ -477,6 +477,11 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
     return df
 
 
+def _warm() -> None:
+    import cotransport.simulation
+    import cotransport.world.fleet  # noqa: F401  (pymunk, shapely)
+
+
 def _execute(todo: Sequence[Run], out: Path, workers: int | None, scheduler: str | None,
              client: Any, traces: str | None, progress: bool | None) -> None:
     from dask.distributed import as_completed
@@ -489,6 +494,7 @@ def _execute(todo: Sequence[Run], out: Path, workers: int | None, scheduler: str
     bar = tqdm(total=len(todo), unit="run", desc="sweep", file=sys.stderr,
                disable=(not sys.stderr.isatty()) if progress is None else not progress)
     try:
+        client.run(_warm)  # imports once per worker, before the clock of any run starts
         futures = {client.submit(run_one, r, traces, key=f"run-{r.run_id}", pure=False): r
                    for r in todo}
         for fut in as_completed(futures):

@@ -1,0 +1,180 @@
+"""Sweeps on Dask (issue 8): rows and columns, resuming, failing runs, the CLI, the file.
+
+Kept small: tests/data/small.yaml cut to a few cycles, and one local cluster shared by
+the tests (two single-threaded worker processes, as `cotransport sweep` makes by default
+on this machine's two cores).
+"""
+
+from __future__ import annotations
+
+import json
+from collections.abc import Iterator, Mapping, Sequence
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
+
+from cotransport.cli import main
+from cotransport.errors import InputError
+from cotransport.planner.assigners import Assigner, register_assigner
+from cotransport.planner.assignment import Assignment
+from cotransport.planner.instances import TaskInstance
+from cotransport.study import SweepError, load_sweep, run_sweep, sweep, sweep_from_dict
+
+pytest.importorskip("dask.distributed")
+SMALL = Path(__file__).parent / "data" / "small.yaml"
+
+
+@pytest.fixture(scope="module")
+def client() -> Iterator[Any]:
+    from dask.distributed import Client, LocalCluster
+
+    with LocalCluster(n_workers=2, threads_per_worker=1, processes=True,
+                      dashboard_address=":0") as cluster, Client(cluster) as c:
+        yield c
+
+
+def spec(**extra: Any) -> dict[str, Any]:
+    return {"name": "t", "scenarios": [str(SMALL)], "seeds": [1, 2], "duration": 12,
+            **extra}
+
+
+def test_a_small_sweep_gives_one_row_per_run_with_its_inputs_and_metrics(
+        tmp_path: Path, client: Any) -> None:
+    s = spec(assigner=["paper", "greedy"], params={"T_old": [45, 90]})
+    df = sweep(s, tmp_path / "out", client=client)
+    assert len(df) == 2 * 2 * 2 and df.attrs["ran"] == 8
+    for col in ("scenario", "seed", "assigner", "param.search.T_old", "robots", "status",
+                "reason", "completion_time_s", "object_path_m", "displacements",
+                "cycles_stop_unsearched", "share_search", "share_handle", "share_r1_search",
+                "planning_time_median_s", "planning_time_max_s", "solver_time_median_s",
+                "solver_time_max_s", "wall_s"):
+        assert col in df.columns, col
+    assert sorted(set(zip(df["seed"], df["assigner"], df["param.search.T_old"],
+                          strict=True))) == sorted(
+        (seed, a, t) for seed in (1, 2) for a in ("greedy", "paper") for t in (45.0, 90.0))
+    assert set(df["status"]) == {"timeout"} and (df["time_s"] == 12).all()
+    assert (df["robots"] == 2).all() and (df["cycles"] == 4).all()
+    import pandas as pd
+
+    on_disk = pd.read_parquet(tmp_path / "out" / "results.parquet")
+    assert list(on_disk.columns) == list(df.columns) and len(on_disk) == 8
+    assert len(pd.read_csv(tmp_path / "out" / "results.csv")) == 8
+
+
+def test_a_resumed_sweep_runs_nothing_twice(tmp_path: Path, client: Any) -> None:
+    out = tmp_path / "out"
+    s = spec(assigner=["paper", "hungarian"])
+    first = sweep(s, out, client=client)
+    stamps = {p.name: p.stat().st_mtime_ns for p in (out / "runs").iterdir()}
+    again = sweep(s, out, client=client)
+    assert (first.attrs["ran"], again.attrs["ran"], again.attrs["skipped"]) == (4, 0, 4)
+    assert {p.name: p.stat().st_mtime_ns for p in (out / "runs").iterdir()} == stamps
+    # One run lost (a sweep stopped midway): only that one runs; a grown grid: only the new.
+    lost = sorted(stamps)[0]
+    (out / "runs" / lost).unlink()
+    assert sweep(s, out, client=client).attrs["ran"] == 1
+    grown = sweep(spec(assigner=["paper", "hungarian", "auction"]), out, client=client)
+    assert (grown.attrs["ran"], len(grown)) == (2, 6)
+    assert {p.name for p in (out / "runs").iterdir()} >= set(stamps)
+
+
+@register_assigner
+class Broken(Assigner):
+    """Fails on the second cycle: a bug in an assigner under study."""
+
+    name = "broken_for_tests"
+
+    def assign(self, instances: Sequence[TaskInstance], robot_ids: Sequence[str],
+               weights: np.ndarray, n_min: Mapping[str, int], *, time_limit: float = 1.0,
+               priorities: Mapping[str, int] | None = None) -> Assignment:
+        self.calls = getattr(self, "calls", 0) + 1
+        if self.calls == 2:
+            raise RuntimeError("the assigner under study has a bug")
+        return Assignment({}, {}, {}, 0.0, tuple(n_min), "broken", 0.0)
+
+
+def test_a_failing_run_becomes_a_row_with_its_error(tmp_path: Path) -> None:
+    # The plugin lives in this process: a cluster of threads here runs it.
+    from dask.distributed import Client, LocalCluster
+
+    s = spec(assigner=["paper", "broken_for_tests"], seeds=[1])
+    with LocalCluster(n_workers=1, threads_per_worker=2, processes=False,
+                      dashboard_address=":0") as cluster, Client(cluster) as c:
+        df = sweep(s, tmp_path / "out", client=c)
+        again = sweep(s, tmp_path / "out", client=c)
+    by = df.set_index("assigner")
+    assert by.loc["paper", "status"] == "timeout" and by.loc["paper", "error"] == ""
+    assert by.loc["broken_for_tests", "status"] == "error"
+    assert by.loc["broken_for_tests", "reason"] == \
+        "RuntimeError: the assigner under study has a bug"
+    assert "Traceback" in by.loc["broken_for_tests", "error"]
+    # A failed run is finished: resuming does not retry it.
+    assert again.attrs["ran"] == 0 and list(again["status"]) == list(df["status"])
+    rows = [json.loads(p.read_text()) for p in (tmp_path / "out" / "runs").glob("*.json")]
+    assert sorted(r["status"] for r in rows) == ["error", "timeout"]
+
+
+def test_the_sweep_command_writes_the_table_and_the_picture(tmp_path: Path, capsys: Any,
+                                                           monkeypatch: Any) -> None:
+    from cotransport import randomness
+
+    monkeypatch.setattr(randomness, "_warned", set())  # "once" is once per process
+    path = tmp_path / "s.yaml"
+    path.write_text(f"scenarios: [{SMALL}]\nseeds: [1, 2]\nduration: 9\n"
+                    "assigner: [paper, random]\n")
+    out = tmp_path / "out"
+    assert main(["sweep", str(path), "--out", str(out), "--workers", "2",
+                 "--keep-traces"]) == 0
+    io = capsys.readouterr()
+    assert "4 runs (4 run now, 0 found done): 4 timeout" in io.out
+    # paper on small.yaml is deterministic: two seeds of it draw the warning, once.
+    assert io.err.count("has no randomness") == 1
+    for name in ("results.parquet", "results.csv", "sweep.png", "sweep.yaml"):
+        assert (out / name).is_file(), name
+    assert len(list((out / "traces").glob("*.jsonl"))) == 4
+
+
+def test_bad_sweep_files_are_one_line_errors(tmp_path: Path, capsys: Any) -> None:
+    cases = [
+        ({"scenarios": [str(SMALL)], "seed": [1]}, "seed", "did you mean seeds?"),
+        ({"scenarios": ["nope.yaml"]}, "scenarios[0]", "no such scenario file"),
+        ({"scenarios": [str(SMALL)], "params": {"T_odl": [1]}}, "params.T_odl",
+         "unknown parameter"),
+        ({"scenarios": [str(SMALL)], "assigner": ["paper", "gredy"]}, "assigner[1]",
+         "unknown assigner"),
+        ({"scenarios": [str(SMALL)], "robots": [2, 3], "params": {"T_old": [1, 2, 3]},
+          "combine": "zip"}, "combine", "zip needs axes of one length"),
+        ({"scenarios": [str(SMALL)], "seeds": {"from": 1}}, "seeds", "count"),
+    ]
+    for data, key, msg in cases:
+        with pytest.raises(InputError) as err:
+            sweep_from_dict(data, file="s.yaml")
+        assert err.value.key == key and msg in err.value.message, (data, str(err.value))
+    bad = tmp_path / "bad.yaml"
+    bad.write_text("scenarios: [missing.yaml]\n")
+    assert main(["sweep", str(bad), "--out", str(tmp_path / "o")]) == 2
+    err = capsys.readouterr().err.strip()
+    assert err.count("\n") == 0 and "scenarios[0]" in err
+    with pytest.raises(SweepError):
+        load_sweep(tmp_path / "absent.yaml")
+
+
+def test_zip_and_robots_axes_expand_as_written() -> None:
+    s = sweep_from_dict({"scenarios": [str(SMALL)], "seeds": {"from": 5, "count": 2},
+                         "robots": [1, 2], "params": {"C0": [50.0, 200.0]},
+                         "combine": "zip"}, file="s.yaml")
+    got = [(r.seed, r.robots, r.params["C0"]) for r in s.runs]
+    assert got == [(5, 1, 50.0), (5, 2, 200.0), (6, 1, 50.0), (6, 2, 200.0)]
+    assert len({r.run_id for r in s.runs}) == 4
+    product = sweep_from_dict({"scenarios": [str(SMALL)], "robots": [1, 2],
+                               "params": {"C0": [50.0, 200.0]}}, file="s.yaml")
+    assert len(product.runs) == 4 and product.runs[0].seed == 0
+
+
+def test_run_sweep_refuses_a_file_as_out(tmp_path: Path) -> None:
+    f = tmp_path / "f"
+    f.write_text("x")
+    with pytest.raises(InputError):
+        run_sweep(sweep_from_dict(spec(), file="s.yaml"), f)
