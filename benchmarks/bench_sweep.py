@@ -1,0 +1,74 @@
+"""Sweep efficiency: the same 40-run sweep on 1 worker and on one worker per core.
+
+    python benchmarks/bench_sweep.py [--runs 40] [--duration 120] [--scenario sim2]
+
+The runs are one scenario with the experiment's noise (so each seed is a different run)
+cut to `--duration` s. Each cluster (LocalCluster, single-threaded worker processes) is
+started and warmed (imports done, here and in the workers) before its clock starts; the
+clock stops when the table is written. Parallel efficiency = T(1 worker) / (n x T(n
+workers)); the target is 90 % on 2 cores. Figures are printed, never asserted; record
+them in docs/performance.md with the machine and its load (the 2-core VM is shared).
+"""
+
+from __future__ import annotations
+
+import argparse
+import logging
+import os
+import platform
+import sys
+import tempfile
+import time
+from pathlib import Path
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def timed(n_workers: int, spec: dict, out: Path) -> tuple[float, float, int]:
+    from dask.distributed import Client, LocalCluster
+
+    from cotransport.study import _warm, sweep
+
+    with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
+                      dashboard_address=":0", silence_logs=logging.ERROR) as cluster, \
+            Client(cluster) as client:
+        client.run(_warm)
+        t0 = time.perf_counter()
+        df = sweep(spec, out, client=client)
+        wall = time.perf_counter() - t0
+    return wall, float(df["wall_s"].sum()), int((df["status"] == "error").sum())
+
+
+def main() -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--runs", type=int, default=40)
+    ap.add_argument("--duration", type=float, default=120.0)
+    ap.add_argument("--scenario", default="sim2")
+    ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    args = ap.parse_args()
+    spec = {"name": "bench", "scenarios": [str(ROOT / "scenarios" / f"{args.scenario}.yaml")],
+            "seeds": {"from": 1, "count": args.runs}, "duration": args.duration,
+            "params": {"sensor.position_noise": 0.1, "odometry.drift": 0.02}}
+    print(f"{platform.processor() or platform.machine()}, {os.cpu_count()} cores, Python "
+          f"{platform.python_version()}; {args.runs} runs of {args.scenario} cut to "
+          f"{args.duration:g} s; load average before {os.getloadavg()[0]:.2f}")
+    import pandas  # noqa: F401  (the table's imports, once, before either clock)
+    import pyarrow  # noqa: F401
+
+    results = {}
+    with tempfile.TemporaryDirectory() as tmp:
+        for n in (1, args.workers):
+            wall, busy, errors = timed(n, spec, Path(tmp) / f"w{n}")
+            results[n] = wall
+            print(f"{n} worker(s): {wall:7.2f} s wall, {busy:7.2f} s summed run time, "
+                  f"{args.runs / wall:5.2f} runs/s, {errors} errors, load average now "
+                  f"{os.getloadavg()[0]:.2f}")
+    n = args.workers
+    eff = results[1] / (n * results[n])
+    print(f"speed-up {results[1] / results[n]:.2f} on {n} workers; parallel efficiency "
+          f"{eff:.0%} (target 90 %)")
+    return 0
+
+
+if __name__ == "__main__":
+    sys.exit(main())
