@@ -6,8 +6,10 @@ The runs are one scenario with the experiment's noise (so each seed is a differe
 cut to `--duration` s. Each cluster (LocalCluster, single-threaded worker processes) is
 started and warmed (imports done, here and in the workers) before its clock starts; the
 clock stops when the table is written. Parallel efficiency = T(1 worker) / (n x T(n
-workers)); the target is 90 % on 2 cores. Figures are printed, never asserted; record
-them in docs/performance.md with the machine and its load (the 2-core VM is shared).
+workers)); the target is 90 % on 2 cores. "workers busy" is the summed run time over
+n x wall: 1 minus it is what the engine itself loses (scheduling, writing rows, the
+table). Figures are printed, never asserted; record them in docs/performance.md with the
+machine and its load (the 2-core VM is shared).
 """
 
 from __future__ import annotations
@@ -24,7 +26,7 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def timed(n_workers: int, spec: dict, out: Path) -> tuple[float, float, int]:
+def timed(n_workers: int, spec: dict, out: Path) -> tuple[float, float, float, int]:
     from dask.distributed import Client, LocalCluster
 
     from cotransport.study import _warm, sweep
@@ -36,7 +38,8 @@ def timed(n_workers: int, spec: dict, out: Path) -> tuple[float, float, int]:
         t0 = time.perf_counter()
         df = sweep(spec, out, client=client)
         wall = time.perf_counter() - t0
-    return wall, float(df["wall_s"].sum()), int((df["status"] == "error").sum())
+    return (wall, float(df["wall_s"].sum()), float(df["cpu_s"].sum()),
+            int((df["status"] == "error").sum()))
 
 
 def main() -> int:
@@ -58,15 +61,17 @@ def main() -> int:
     results = {}
     with tempfile.TemporaryDirectory() as tmp:
         for n in (1, args.workers):
-            wall, busy, errors = timed(n, spec, Path(tmp) / f"w{n}")
-            results[n] = wall
-            print(f"{n} worker(s): {wall:7.2f} s wall, {busy:7.2f} s summed run time, "
+            wall, busy, cpu, errors = timed(n, spec, Path(tmp) / f"w{n}")
+            results[n] = (wall, cpu)
+            print(f"{n} worker(s): {wall:7.2f} s wall, runs {busy:7.2f} s wall and "
+                  f"{cpu:7.2f} s CPU summed, workers busy {busy / (n * wall):4.0%}, "
                   f"{args.runs / wall:5.2f} runs/s, {errors} errors, load average now "
                   f"{os.getloadavg()[0]:.2f}")
     n = args.workers
-    eff = results[1] / (n * results[n])
-    print(f"speed-up {results[1] / results[n]:.2f} on {n} workers; parallel efficiency "
-          f"{eff:.0%} (target 90 %)")
+    (w1, c1), (wn, cn) = results[1], results[n]
+    print(f"speed-up {w1 / wn:.2f} on {n} workers; parallel efficiency {w1 / (n * wn):.0%} "
+          f"(target 90 %); CPU per run {c1 / args.runs:.2f} s and {cn / args.runs:.2f} s "
+          "(a low efficiency at equal CPU per run means the cores were shared)")
     return 0
 
 

@@ -97,7 +97,10 @@ def main() -> int:
             f"{platform.python_version()}, load average {load:.1f} at the end "
             f"(`python benchmarks/compare_assigners.py --seeds {args.seeds}"
             + (f" --duration {args.duration:g}" if args.duration else "") + "`, "
-            + time.strftime("%Y-%m-%d") + ").")
+            + time.strftime("%Y-%m-%d") + ")."
+            + (" The machine was shared (load above its core count): the times are inflated;"
+               " compare them within a table, and see docs/performance.md for planning time"
+               " on an idle machine." if load > (os.cpu_count() or 1) else ""))
     text = "\n\n".join([*parts, note])
     print(text)
     if not args.no_write:

@@ -184,3 +184,17 @@ def test_the_assigner_changes_the_run_and_the_seed_changes_only_random_ones() ->
     assert random_sources(load_scenario(SMALL, assigner="random")) == ["assigner random"]
     assert random_sources(load_scenario(SMALL, overrides={"odometry.drift": 0.02})) \
         == ["odometry.drift"]
+
+
+def test_the_planning_core_and_its_assigners_import_no_engine() -> None:
+    import subprocess
+    import sys
+
+    code = ("import sys; from cotransport.planner.core import Planner; "
+            "from cotransport.planner.assigners import registered_assigners; "
+            "registered_assigners(); "
+            "print(sorted({m.split('.')[0] for m in sys.modules} & "
+            "{'dask', 'distributed', 'pandas', 'pyarrow', 'pymunk', 'matplotlib'}))")
+    out = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         check=True).stdout.strip()
+    assert out == "[]"

@@ -68,7 +68,7 @@ SWEEP_KEYS = ("name", "description", "scenarios", "seeds", "assigner", "robots",
 #: What the results table's first columns are, in order (then the parameters, the outputs).
 INPUT_COLUMNS = ("sweep", "run_id", "scenario", "source", "seed", "assigner",
                  "assigner_params", "robots", "duration")
-OUTPUT_COLUMNS = ("status", "reason", "error", "time_s", "wall_s", "stochastic")
+OUTPUT_COLUMNS = ("status", "reason", "error", "time_s", "wall_s", "cpu_s", "stochastic")
 
 
 class SweepError(InputError):
@@ -354,7 +354,7 @@ def _generated(run: Run) -> Scenario:
 
 def run_one(run: Run, traces: str | None = None) -> dict[str, Any]:
     """Run one sweep run to its end and return its row; never raises (an error is a row)."""
-    t0 = time.perf_counter()
+    t0, c0 = time.perf_counter(), time.process_time()
     row = run.inputs()
     try:
         from cotransport.randomness import random_sources
@@ -373,6 +373,7 @@ def run_one(run: Run, traces: str | None = None) -> dict[str, Any]:
         row.update(status="error", reason=f"{type(exc).__name__}: {exc}",
                    error=traceback.format_exc()[-4000:])
     row["wall_s"] = round(time.perf_counter() - t0, 4)
+    row["cpu_s"] = round(time.process_time() - c0, 4)  # wall_s >> cpu_s: a shared machine
     return row
 
 
