@@ -25,7 +25,8 @@ for one world per seed; without that module the entries are skipped with a warni
 Execution: one task per run on a Dask distributed cluster, by default a `LocalCluster`
 of one single-threaded worker process per core (the runs are CPU-bound Python: threads
 would share the GIL), or the scheduler at `scheduler=` (a cluster of machines whose
-workers have cotransport installed). Each finished run is written at once to
+workers have the same cotransport installed and see the scenario files at the same
+paths, e.g. a shared file system; rows come back to this process, which writes them). Each finished run is written at once to
 `DIR/runs/<run id>.json` (atomically), so a sweep stopped at any point resumes where it
 was: a run whose file exists is not run again. The run id hashes everything the run is
 made of (the scenario file's text too), so editing a scenario or the grid re-runs only
