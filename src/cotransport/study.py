@@ -26,13 +26,13 @@ Execution: one task per run on a Dask distributed cluster, by default a `LocalCl
 of one single-threaded worker process per core (the runs are CPU-bound Python: threads
 would share the GIL), or the scheduler at `scheduler=` (a cluster of machines whose
 workers have the same cotransport installed and see the scenario files at the same
-paths, e.g. a shared file system; rows come back to this process, which writes them). Each finished run is written at once to
-`DIR/runs/<run id>.json` (atomically), so a sweep stopped at any point resumes where it
-was: a run whose file exists is not run again. The run id hashes everything the run is
-made of (the scenario file's text too), so editing a scenario or the grid re-runs only
-what changed. A run that raises (or whose worker dies) is a row with status `error` and
-the error in `reason` and `error`; the sweep goes on. Traces are kept in
-`DIR/traces/<run id>.jsonl` only with `keep_traces`.
+paths, e.g. a shared file system; rows come back to this process, which writes them).
+Each finished run is written at once to `DIR/runs/<run id>.json` (atomically), so a
+sweep stopped at any point resumes where it was: a run whose file exists is not run
+again. The run id hashes everything the run is made of (the scenario file's text too),
+so editing a scenario or the grid re-runs only what changed. A run that raises (or whose
+worker dies) is a row with status `error` and the error in `reason` and `error`; the
+sweep goes on. Traces are kept in `DIR/traces/<run id>.jsonl` only with `keep_traces`.
 
 The results, one row per run (inputs first, then `cotransport.metrics.run_metrics`), go to
 `DIR/results.parquet` and `DIR/results.csv`, and `DIR/sweep.png` draws them
