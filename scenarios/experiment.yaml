@@ -33,6 +33,7 @@ params:
   sensor.position_noise: 0.1
   odometry.drift: 0.02
   odometry.landmark_correction: true
+  sensor.landmark_noise: 0.01
 world: {size: [8.0, 6.0]}
 object: {pose: [1.5, 3.0, 0.0], goal: [6.5, 3.0]}
 robots: {count: 2}
