@@ -74,6 +74,10 @@ def _pt(p: Sequence[float]) -> list[float]:
     return [_r(v) for v in p]
 
 
+#: A turn (deg) of the object taken from the holders' positions alone.
+HOLDER_HEADING_SLACK_DEG = 5.0
+
+
 def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
@@ -211,7 +215,10 @@ class Planner:
                 th = mean
         elif len(holders) >= 2:
             fit, baseline = _holder_heading(holders, grasps, th)
-            slack = 2.0 * float(self.params["robot.compliance"]) / max(baseline, 1e-6)
+            # The holders' own dead reckoning errs too: only a turn well beyond what the
+            # compliance (and a few centimetres of drift) explain is taken from them.
+            slack = max(2.0 * float(self.params["robot.compliance"]) / max(baseline, 1e-6),
+                        math.radians(HOLDER_HEADING_SLACK_DEG))
             if abs(_wrap(fit - th)) > slack:
                 th = fit
         if holders:
@@ -404,13 +411,17 @@ class Planner:
             for part in (act, sense) if sense is not act else (act,):
                 if part is not None:
                     b.events.extend(part.events)
+            # Plans are in the group's frame; the robot steers by its own odometry, which
+            # its landmark correction says is off by (dx, dy): send targets in its frame.
+            dx, dy = self.correction.get(rid, (0.0, 0.0))
             commands[rid] = RobotCommand(
                 robot_id=rid,
                 task=act_inst.task if act_inst else None,
-                path=tuple(act.path or ()),
+                path=tuple((x - dx, y - dy) for x, y in act.path or ()),
                 speed=act.speed or 0.0,
                 velocity=act.velocity,
-                sensor_target=sensor_target,
+                sensor_target=None if sensor_target is None
+                else (sensor_target[0] - dx, sensor_target[1] - dy),
                 grasp=act.grasp,
                 release=act.release and robot.grasping is not None and act.grasp is None,
                 done_at_end=act.done_at_end,

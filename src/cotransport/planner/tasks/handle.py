@@ -40,6 +40,8 @@ from cotransport.planner.tasks.base import (
 
 #: An unremovable obstacle closer than this (m) to the formation's swept path blocks it.
 ROUTE_MARGIN = 0.05
+#: How far (m) a robot that missed its hole backs off to read the landmark again.
+RETRY_BACK_OFF = 0.8
 #: Turning the object back to its start heading: gain (1/s) and largest rate (rad/s).
 HEADING_GAIN = 0.3
 HEADING_RATE_MAX = 0.05
@@ -294,6 +296,20 @@ class HandleObject(Task):
             out = (hole[0] + (hole[0] - cx) / d * 0.15, hole[1] + (hole[1] - cy) / d * 0.15)
             robots = [shapely.Point(r.position).buffer(radius, quad_segs=2)
                       for r in belief.robots.values() if r.id != robot.id]
+            if distance(robot.position, hole) < float(self.params["robot.grasp_reach"]):
+                # It stands where it believes the hole is, yet holds nothing: its dead
+                # reckoning is off. Too close to read the landmark (the sector is a few
+                # centimetres wide beside the truck), it backs off to where it can, and
+                # comes in again next cycle with its odometry corrected.
+                back = (hole[0] + (hole[0] - cx) / d * RETRY_BACK_OFF,
+                        hole[1] + (hole[1] - cy) / d * RETRY_BACK_OFF)
+                path = shortest_path(robot.position, back, [footprint, *others, *robots],
+                                     clearance=radius + 0.02, bounds=(0.0, 0.0, w, h))
+                parts[robot.id] = CommandPart(
+                    path=tuple(path[1:]), speed=self.params["robot.speed_alone"],
+                    sensor_target=belief.object_position,
+                    events=[f"{robot.id} missed hole {g}: backs off to read the landmark"])
+                continue
             path = shortest_path(robot.position, out, [footprint, *others, *robots],
                                  clearance=radius + 0.02, bounds=(0.0, 0.0, w, h))
             # With no sensing instance of its own, a robot coming back looks at the
