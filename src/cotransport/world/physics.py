@@ -160,6 +160,8 @@ class PhysicsWorld:
         self._seating: set[str] = set()  # grasps still looser than the compliance
         #: Robot shapes that pass through the truck: holders and robots just released.
         self._through: set[pymunk.Shape] = set()
+        #: Robots that broke down (a fault): passive bodies, seen by the others' sensors.
+        self.broken: set[str] = set()
         for spec in scenario.robots:
             self.robots[spec.id] = self._add_robot(
                 spec.id, spec.pose, float(p["robot.mass"]), float(p["robot.max_force"]),

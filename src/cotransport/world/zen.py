@@ -314,8 +314,12 @@ class SimZenDriver:
         vis = visible_region((px, py, self._heading), self.range, self.angle_deg,
                              occluders, self.bounds)
         err = (self._err[0], self._err[1])
-        # Only boxes and walls are detected: robots and the truck are known to the planner.
+        # Boxes and walls are detected; working robots and the truck are known to the planner.
         obstacles = boxes + list(world.wall_rings.values())
+        # A robot that broke down is a passive body like any other: seen, it is mapped
+        # (the planner does not know it is a robot; by its size it may be pushed aside).
+        obstacles += [disc(world.robots[rid].body.position, self.radius)
+                      for rid in sorted(world.broken) if rid != self.robot_id]
         lengths, perimeters = visible_outline(vis, [*obstacles, truck])
         need = np.minimum(self.detect_fraction * perimeters[:-1], MIN_VISIBLE_OUTLINE)
         dets = detections(obstacles, lengths[:-1] >= need - 1e-12, self._sense_rng,
@@ -348,6 +352,7 @@ class SimZenDriver:
         if self.broken:
             return False
         self.broken = True
+        self.world.broken.add(self.robot_id)
         held = self.world.release(self.robot_id)
         self._cmd = None
         self._release_pending = False

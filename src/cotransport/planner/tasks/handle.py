@@ -43,8 +43,9 @@ ROUTE_MARGIN = 0.05
 #: How far (m) a robot that missed its hole backs off to read the landmark again.
 RETRY_BACK_OFF = 0.8
 #: Turning the object back to its start heading: gain (1/s) and largest rate (rad/s).
-HEADING_GAIN = 0.3
-HEADING_RATE_MAX = 0.05
+HEADING_GAIN = 0.1
+HEADING_RATE_MAX = 0.02
+HEADING_DEAD_BAND_DEG = 2.0
 
 
 @register_task
@@ -235,12 +236,12 @@ class HandleObject(Task):
         return None
 
     def heading_rate(self, belief: Belief) -> float:
-        """Turn rate (rad/s) back to the start heading: proportional, capped, with a
-        one-degree dead band (the holders' compliance alone explains that much)."""
+        """Turn rate (rad/s) back to the start heading: proportional, slow, capped, with a
+        dead band (the holders' compliance alone explains a degree or two)."""
         if self._heading_ref is None:
             return 0.0
         err = (belief.object_pose[2] - self._heading_ref + math.pi) % (2 * math.pi) - math.pi
-        if abs(err) < math.radians(1.0):
+        if abs(err) < math.radians(HEADING_DEAD_BAND_DEG):
             return 0.0
         return max(-HEADING_RATE_MAX, min(HEADING_RATE_MAX, -HEADING_GAIN * err))
 
