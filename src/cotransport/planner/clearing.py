@@ -119,3 +119,23 @@ def viewpoint(belief: Belief, robot: RobotState, target: Point, reach: float,
             continue
         return c
     return None
+
+
+def look_ahead(position: Point, path: Sequence[Point], target: Point, reach: float,
+               distance: float = 1.0) -> Point:
+    """Where a moving robot turns its sensor: at `target` once it is within `reach` of
+    it, else `distance` metres ahead along its path, so that what stands in its way is
+    seen before it runs into it (a robot looking at the object it walks back to would
+    press for ever against a wall it never saw)."""
+    if math.dist(position, target) <= reach or not path:
+        return target
+    left = distance
+    here = position
+    for p in path:
+        d = math.dist(here, p)
+        if d >= left and d > 1e-9:
+            k = left / d
+            return (here[0] + (p[0] - here[0]) * k, here[1] + (p[1] - here[1]) * k)
+        left -= d
+        here = p
+    return path[-1] if math.dist(position, path[-1]) > 1e-6 else target

@@ -31,7 +31,7 @@ from cotransport.planner.assigners import DEFAULT as DEFAULT_ASSIGNER
 from cotransport.planner.assigners import Assigner, make_assigner
 from cotransport.planner.assignment import Assignment
 from cotransport.planner.belief import Belief, ObstacleMap, RobotState, TimerGrid
-from cotransport.planner.clearing import formation_path, make_way
+from cotransport.planner.clearing import formation_path, look_ahead, make_way
 from cotransport.planner.instances import TaskInstance
 from cotransport.planner.tasks.base import Assigned, CommandPart, Task, registered_tasks
 from cotransport.planner.weights import c_num, weight_matrix
@@ -373,7 +373,9 @@ class Planner:
                     act = CommandPart()
                     if out:
                         act = CommandPart(path=tuple(out),
-                                          speed=float(self.params["robot.speed_alone"]))
+                                          speed=float(self.params["robot.speed_alone"]),
+                                          sensor_target=look_ahead(robot.position, out,
+                                                                   out[-1], 0.0))
                         b.events.append(f"{rid} makes way for the object")
             sensor_target = (sense.sensor_target if sense is not None else None) \
                 or act.sensor_target

@@ -355,6 +355,7 @@ class DisplaceMovable(Task):
                                       clearance=radius + 0.03, bounds=(0.0, 0.0, w, h))
                 path = [*route[1:], end, back]
             parts[robot.id] = CommandPart(
-                path=tuple(path), speed=speed, sensor_target=c, release=True, done_at_end=True,
+                path=tuple(path), speed=speed, release=True, done_at_end=True,
+                sensor_target=c,
             )
         return parts

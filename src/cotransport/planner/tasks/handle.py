@@ -28,6 +28,7 @@ from shapely.geometry import Polygon
 from cotransport.driver import Point
 from cotransport.geometry import body_to_world, distance, path_swept_area, shortest_path
 from cotransport.planner.belief import Belief, RobotState
+from cotransport.planner.clearing import look_ahead
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.route import FormationPlanner, footprint_vertices
 from cotransport.planner.tasks.base import (
@@ -58,6 +59,7 @@ class HandleObject(Task):
         self._planner: FormationPlanner | None = None
         self.no_route = False  # what is known leaves the formation no way to the goal
         self._heading_ref: float | None = None  # the object's heading at the start
+        self._approached: dict[str, tuple[int, int]] = {}  # robot -> (hole, cycle) sent
 
     # --- geometry helpers ---------------------------------------------------------------
 
@@ -297,11 +299,14 @@ class HandleObject(Task):
             out = (hole[0] + (hole[0] - cx) / d * 0.15, hole[1] + (hole[1] - cy) / d * 0.15)
             robots = [shapely.Point(r.position).buffer(radius, quad_segs=2)
                       for r in belief.robots.values() if r.id != robot.id]
-            if distance(robot.position, hole) < float(self.params["robot.grasp_reach"]):
-                # It stands where it believes the hole is, yet holds nothing: its dead
-                # reckoning is off. Too close to read the landmark (the sector is a few
-                # centimetres wide beside the truck), it backs off to where it can, and
-                # comes in again next cycle with its odometry corrected.
+            tried = self._approached.get(robot.id) == (g, belief.cycle - 1)
+            reach = float(self.params["robot.grasp_reach"])
+            if tried and distance(robot.position, hole) < reach:
+                # It was sent into this hole last cycle and stands where it believes the
+                # hole is, yet holds nothing: its dead reckoning is off. Too close to
+                # read the landmark (the sector is a few centimetres wide beside the
+                # truck), it backs off to where it can, and comes in again next cycle
+                # with its odometry corrected.
                 back = (hole[0] + (hole[0] - cx) / d * RETRY_BACK_OFF,
                         hole[1] + (hole[1] - cy) / d * RETRY_BACK_OFF)
                 path = shortest_path(robot.position, back, [footprint, *others, *robots],
@@ -316,8 +321,11 @@ class HandleObject(Task):
             # With no sensing instance of its own, a robot coming back looks at the
             # object: the landmark on it corrects its dead reckoning before it grasps
             # (Sec. VI-B, Fig. 12(e)).
+            self._approached[robot.id] = (g, belief.cycle)
+            way = (*path[1:], hole)
             parts[robot.id] = CommandPart(
-                path=(*path[1:], hole), speed=self.params["robot.speed_alone"], grasp=g,
-                sensor_target=belief.object_position,
+                path=way, speed=self.params["robot.speed_alone"], grasp=g,
+                sensor_target=look_ahead(robot.position, way, belief.object_position,
+                                         float(self.params["sensor.range"])),
             )
         return parts
