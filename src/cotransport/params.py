@@ -197,6 +197,95 @@ _BOUNDS: dict[str, str | None] = {
 }
 
 
+# Limits, in each parameter's unit, so that any value that passes runs in bounded time and
+# memory (issue 7, item 5): (least, most), None where the sign rule above is enough. They
+# are generous, orders of magnitude around the paper's numbers; the reason for each
+# is beside it. A parameter not listed gets `_DEFAULT_LIMIT` (its magnitude), so that no
+# value can overflow the objective or the physics. Cross-parameter limits (cells of the
+# timer grid, cycles of a run) are checked in cotransport.scenario.
+_DEFAULT_LIMIT = (None, 1e6)
+_LIMITS: dict[str, tuple[float | None, float | None]] = {
+    # Tens of cycles a second down to one a minute; a longer cycle is a different system.
+    "cycle_s": (0.1, 60.0),
+    # At least 10 steps a second (slower tunnels, see paper.yaml), at most 1000.
+    "physics_hz": (10, 1000),
+    "goal_tolerance": (None, 10.0),
+    "deadlock_cycles": (1, 10_000),  # a run has at most MAX_CYCLES cycles anyway
+    "object.size": (0.01, 100.0),
+    "object.mass": (0.01, 1e5),  # pymunk stays stable within ~1e6 mass ratios
+    "object.rolling_friction": (None, 1e6),
+    "object.grasp_positions": (-100.0, 100.0),  # m from the object's centre
+    "object.min_holders": (1, 1000),
+    "robot.radius": (0.01, 10.0),
+    "robot.speed_alone": (None, 10.0),
+    "robot.speed_handling": (None, 10.0),
+    "robot.mass": (0.01, 1e5),
+    "robot.max_force": (None, 1e6),
+    "robot.compliance": (None, 10.0),
+    "robot.grasp_reach": (None, 10.0),
+    "robot.arrive_tolerance": (None, 10.0),
+    "sensor.range": (None, 100.0),
+    # Below a degree a shot sees no cell, and the search splits the gray area into pieces
+    # no wider than a shot: a 1e-9 degree sensor would make millions of instances.
+    "sensor.angle_deg": (1.0, 360.0),
+    "sensor.shots_per_cycle": (1, 100),
+    "sensor.position_noise": (None, 10.0),
+    "odometry.drift": (None, 10.0),
+    "sensor.landmark_noise": (None, 10.0),
+    "odometry.max_correction": (None, 1000.0),
+    "box.size": (0.01, 100.0),
+    "box.mass": (0.01, 1e5),
+    "box.friction": (None, 100.0),
+    "grid.cell": (0.01, 100.0),  # and at most MAX_GRID_CELLS cells over the world
+    "merge_radius": (None, 100.0),
+    "removable_tolerance": (None, 100.0),
+    # Weights: a weight is about C0 * P + C1 * alpha * distance; these keep every weight
+    # and the objective (a sum over up to ~1e4 instances) far from float overflow and
+    # within the coefficient range a MILP solver handles.
+    "C0": (None, 1e6),
+    "C1": (None, 1e6),
+    "alpha_occluded": (None, 1e6),
+    "solver_time_limit": (0.001, 600.0),
+    "search.priority": (1, 1000),
+    "displace.priority": (1, 1000),
+    "handle.priority": (1, 1000),
+    "search.C_surp": (None, 1e6),
+    "search.C_lack": (None, 1e6),
+    "displace.C_surp": (None, 1e6),
+    "displace.C_lack": (None, 1e6),
+    "handle.C_surp": (None, 1e6),
+    "handle.C_lack": (None, 1e6),
+    "search.T_old": (None, 1e6),
+    "search.R_s": (None, 1000.0),
+    # At least a degree: 360 bins at most in the radial histogram.
+    "search.bin_deg": (1.0, 360.0),
+    "search.closing_bins": (None, 360),
+    "search.max_span_deg": (1.0, 360.0),
+    "displace.R_c": (None, 1000.0),
+    "displace.stall_cycles": (1, 10_000),
+    "displace.clearance": (None, 100.0),
+    "handle.n_min": (1, 1000),
+    "handle.subgoal_clearance": (None, 100.0),
+}
+
+#: The longest list of points a parameter (object.grasp_positions) may hold.
+MAX_POINTS = 1000
+
+
+def limits_of(full: str) -> tuple[float | None, float | None]:
+    """(least, most) a numeric parameter may take, in its unit (None: the sign rule)."""
+    return _LIMITS.get(full, _DEFAULT_LIMIT)
+
+
+def _check_limits(value: float, full: str, unit: str, file: str, key: str) -> None:
+    lo, hi = limits_of(full)
+    shown_unit = f" {unit}" if unit else ""
+    if lo is not None and value < lo:
+        raise ParamError(file, key, f"at least {lo:g}{shown_unit} (got {value:g})")
+    if hi is not None and value > hi:
+        raise ParamError(file, key, f"at most {hi:g}{shown_unit} (got {value:g})")
+
+
 def _bound(full: str) -> str | None:
     if full in _BOUNDS:
         return _BOUNDS[full]
@@ -217,8 +306,10 @@ def _check_bound(value: float, bound: str | None, file: str, key: str) -> None:
         raise ParamError(file, key, f"must be {need}, got {value!r}")
 
 
-def _coerce(value: Any, default: Any, unit: str, bound: str | None, file: str, key: str) -> Any:
-    """`value` converted to the type of `default` (raising ParamError naming `key`)."""
+def _coerce(value: Any, default: Any, unit: str, bound: str | None, file: str, key: str,
+            full: str | None = None) -> Any:
+    """`value` converted to the type of `default` (raising ParamError naming `key`); a
+    number is also held within the limits of parameter `full`."""
     where = f" ({unit})" if unit else ""
     if isinstance(default, bool):
         if isinstance(value, bool):
@@ -231,6 +322,8 @@ def _coerce(value: Any, default: Any, unit: str, bound: str | None, file: str, k
             except UnitError as exc:
                 _raise(file, key, str(exc))
         if isinstance(default, int):
+            if isinstance(value, float) and value.is_integer():
+                value = int(value)  # 1e3 (read as a float) is a fine count
             if isinstance(value, bool) or not isinstance(value, int):
                 _raise(file, key, f"expected an integer{where}, got {value!r}")
         elif isinstance(value, bool) or not isinstance(value, int | float):
@@ -240,6 +333,8 @@ def _coerce(value: Any, default: Any, unit: str, bound: str | None, file: str, k
         else:
             value = float(value)
         _check_bound(value, bound, file, key)
+        if full is not None:
+            _check_limits(value, full, unit, file, key)
         return value
     if isinstance(default, list):
         if not isinstance(value, list | tuple):
@@ -248,14 +343,16 @@ def _coerce(value: Any, default: Any, unit: str, bound: str | None, file: str, k
             # A list of points (grasp positions): any count, each shaped like the first.
             if not value:
                 _raise(file, key, "expected at least one entry")
+            if len(value) > MAX_POINTS:
+                _raise(file, key, f"at most {MAX_POINTS} entries (got {len(value)})")
             return [
-                _coerce(v, default[0], unit, bound, file, f"{key}[{i}]")
+                _coerce(v, default[0], unit, bound, file, f"{key}[{i}]", full)
                 for i, v in enumerate(value)
             ]
         if len(value) != len(default):
             _raise(file, key, f"expected {len(default)} values like {default!r}, got {value!r}")
         return [
-            _coerce(v, d, unit, bound, file, f"{key}[{i}]")
+            _coerce(v, d, unit, bound, file, f"{key}[{i}]", full)
             for i, (v, d) in enumerate(zip(value, default, strict=True))
         ]
     if type(value) is not type(default):
@@ -299,7 +396,8 @@ def check_overrides(
 def _check_one(name: str, value: Any, *, file: str, shown: str) -> tuple[str, Any]:
     full = canonical_key(name, file=file, key=shown)
     entry = _table()[full]
-    return full, _coerce(value, entry["value"], str(entry["unit"]), _bound(full), file, shown)
+    return full, _coerce(value, entry["value"], str(entry["unit"]), _bound(full), file, shown,
+                         full)
 
 
 def resolve(

@@ -24,6 +24,7 @@ extra: {}                     # free-form, carried into Scenario.extra
 
 from __future__ import annotations
 
+import json
 import math
 import re
 from collections.abc import Iterable, Mapping, Sequence
@@ -58,6 +59,42 @@ DEFAULT_TASKS = ("search", "displace", "handle")
 
 _EPS = 1e-9  # m^2 / m: touching is fine, overlapping is not
 
+# --- limits (issue 7, item 5): whatever passes runs in bounded time and memory --------
+# Generous, far past any world drawn by hand; each refusal names the key and the limit.
+
+#: Largest scenario file read, in bytes (a 100,000-vertex wall takes some 3 MB).
+MAX_FILE_BYTES = 8 * 1024 * 1024
+#: Most YAML nodes after expanding anchors and aliases (a billion-laughs file has 1e9).
+MAX_YAML_NODES = 2_000_000
+#: Most characters of scalars after expanding aliases.
+MAX_YAML_CHARS = 16 * 1024 * 1024
+#: Deepest nesting of YAML collections.
+MAX_YAML_DEPTH = 64
+#: Longest name or id, and longest description, in characters.
+MAX_NAME_CHARS = 200
+MAX_TEXT_CHARS = 100_000
+#: Largest `extra:` mapping, as JSON (it is copied into every trace header).
+MAX_EXTRA_BYTES = 1024 * 1024
+#: Most robots: the team is bounded by time and memory only, and this is far past both
+#: the paper's 4-6 robots and what one cycle plans in seconds.
+MAX_ROBOTS = 10_000
+#: Most obstacles, and most vertices of one wall polygon.
+MAX_OBSTACLES = 10_000
+MAX_VERTICES = 100_000
+#: Longest side of the workspace (m).
+MAX_WORLD_M = 10_000.0
+#: Most cells of the timer grid (world.size / grid.cell): three float arrays of this size
+#: are kept and scanned every cycle (the paper's 12 x 8 m at 0.2 m has 2,400).
+MAX_GRID_CELLS = 1_000_000
+#: Most cycles of a run (duration / cycle_s): the trace and the run's records grow by one
+#: record a cycle (the paper's runs have some 200).
+MAX_CYCLES = 10_000
+#: Most physics steps of a run (duration x physics_hz).
+MAX_PHYSICS_STEPS = 10_000_000
+#: Largest seed (numpy's SeedSequence takes any, but a seed is written in file names and
+#: tables; 2**63 - 1 keeps it an int64 everywhere).
+MAX_SEED = 2**63 - 1
+
 # --- value types (pydantic plain validators with one-line messages) -----------------
 
 
@@ -79,6 +116,8 @@ def _number(value: Any, unit: str, *, positive: bool = False) -> float:
             raise _bad(str(exc)) from None
     if isinstance(value, bool) or not isinstance(value, int | float):
         raise _bad(f"expected a number ({unit}), got {_short(value)}")
+    if isinstance(value, int) and abs(value) > 1e300:  # math.isfinite would overflow
+        raise _bad(f"expected a finite number ({unit}), got {_short(value)}")
     if not math.isfinite(value):
         raise _bad(f"expected a finite number ({unit}), got {_short(value)}")
     if positive and value <= 0:
@@ -108,6 +147,13 @@ def _size(value: Any) -> tuple[float, float]:
     return _numbers(value, ("m", "m"), "two positive numbers [length, width] (m)", positive=True)
 
 
+def _world_size(value: Any) -> tuple[float, float]:
+    size = _size(value)
+    if max(size) > MAX_WORLD_M:
+        raise _bad(f"at most {MAX_WORLD_M:g} m a side (got {_fmt(max(size))} m)")
+    return size
+
+
 def _point(value: Any) -> tuple[float, float]:
     return _numbers(value, ("m", "m"), "[x, y] (m)")
 
@@ -119,6 +165,8 @@ def _pose(value: Any) -> tuple[float, float, float]:
 def _polygon(value: Any) -> tuple[tuple[float, float], ...]:
     if not isinstance(value, list | tuple) or len(value) < 3:
         raise _bad(f"must be a list of at least three [x, y] points (m), got {_short(value)}")
+    if len(value) > MAX_VERTICES:
+        raise _bad(f"at most {MAX_VERTICES:,} vertices (got {len(value):,})")
     points = []
     for i, p in enumerate(value):
         try:
@@ -148,7 +196,9 @@ def _seed(value: Any) -> int:
     if isinstance(value, bool) or not isinstance(value, int):
         raise _bad(f"must be an integer, got {_short(value)}")
     if value < 0:
-        raise _bad(f"must be zero or positive, got {value}")
+        raise _bad(f"must be zero or positive, got {_short(value)}")
+    if value > MAX_SEED:
+        raise _bad(f"at most 2**63 - 1 (got {_short(value)})")
     return value
 
 
@@ -156,7 +206,9 @@ def _count(value: Any) -> int:
     if isinstance(value, bool) or not isinstance(value, int):
         raise _bad(f"must be an integer, got {_short(value)}")
     if value < 1:
-        raise _bad(f"must be at least 1, got {value}")
+        raise _bad(f"must be at least 1, got {_short(value)}")
+    if value > MAX_ROBOTS:
+        raise _bad(f"at most {MAX_ROBOTS:,} robots (got {_short(value)})")
     return value
 
 
@@ -165,6 +217,8 @@ def _ident(value: Any) -> str:
         raise _bad(f"must be a string, got {_short(value)} (quote it)")
     if not value.strip():
         raise _bad("must not be empty")
+    if len(value) > MAX_NAME_CHARS:
+        raise _bad(f"at most {MAX_NAME_CHARS} characters (got {len(value):,})")
     return value
 
 
@@ -173,6 +227,8 @@ def _text(value: Any) -> str:
         return ""
     if not isinstance(value, str):
         raise _bad(f"must be a string, got {_short(value)}")
+    if len(value) > MAX_TEXT_CHARS:
+        raise _bad(f"at most {MAX_TEXT_CHARS:,} characters (got {len(value):,})")
     return value
 
 
@@ -218,7 +274,7 @@ class _Strict(BaseModel):
 
 
 class _World(_Strict):
-    size: Size
+    size: Annotated[tuple[float, float], PlainValidator(_world_size)]
 
 
 class _Object(_Strict):
@@ -321,7 +377,11 @@ def _validate(model: type[_M], data: Any, file: str, loc: tuple = ()) -> _M:
 # --- reading ------------------------------------------------------------------------
 
 
-class _Loader(yaml.SafeLoader):
+# libyaml's parser when PyYAML has it: some ten times faster on long polygons.
+_SafeLoader: type = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
+
+
+class _Loader(_SafeLoader):  # type: ignore[misc, valid-type]
     """SafeLoader that refuses duplicate keys (PyYAML would silently keep the last)."""
 
     def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
@@ -342,6 +402,63 @@ class _Loader(yaml.SafeLoader):
         return super().construct_mapping(node, deep=deep)
 
 
+def _check_expansion(root: yaml.Node, file: str) -> None:
+    """Refuse a document whose anchors and aliases expand past the limits.
+
+    PyYAML shares an aliased node's object, so loading a billion-laughs file is cheap; but
+    everything after (validation, the JSON of the trace header) walks the expanded tree.
+    The expanded size is counted per distinct node (memoised), so this takes time in the
+    file's size, not in the expansion's.
+    """
+    sizes: dict[int, tuple[int, int]] = {}  # id(node) -> (nodes, characters) expanded
+    open_: set[int] = set()
+
+    def size(node: yaml.Node, depth: int) -> tuple[int, int]:
+        key = id(node)
+        if key in sizes:
+            return sizes[key]
+        if key in open_:
+            _fail(file, None, "an alias refers to a node that contains it (a recursive "
+                  "anchor); scenario files must be trees")
+        if depth > MAX_YAML_DEPTH:
+            _fail(file, None, f"nested deeper than {MAX_YAML_DEPTH} levels")
+        if isinstance(node, yaml.ScalarNode):
+            out = (1, len(node.value))
+        else:
+            open_.add(key)
+            children = (node.value if isinstance(node, yaml.SequenceNode)
+                        else [n for pair in node.value for n in pair])
+            nodes, chars = 1, 0
+            for child in children:
+                n, c = size(child, depth + 1)
+                nodes, chars = nodes + n, chars + c
+                if nodes > MAX_YAML_NODES:
+                    _fail(file, None, f"expands (anchors and aliases included) to more than "
+                          f"{MAX_YAML_NODES:,} YAML nodes")
+                if chars > MAX_YAML_CHARS:
+                    _fail(file, None, f"expands (anchors and aliases included) to more than "
+                          f"{MAX_YAML_CHARS:,} characters of text")
+            open_.discard(key)
+            out = (nodes, chars)
+        sizes[key] = out
+        return out
+
+    size(root, 0)
+
+
+def _parse(text: str, file: str) -> Any:
+    """`yaml.load` with the expansion checked between composing and constructing."""
+    loader = _Loader(text)
+    try:
+        node = loader.get_single_node()
+        if node is None:
+            return None
+        _check_expansion(node, file)
+        return loader.construct_document(node)
+    finally:
+        loader.dispose()
+
+
 def _read(path: str | Path, file: str) -> Any:
     p = Path(path)
     if not p.exists():
@@ -351,18 +468,28 @@ def _read(path: str | Path, file: str) -> Any:
     if not p.is_file():
         _fail(file, None, "is not a regular file")
     try:
-        text = p.read_text(encoding="utf-8")
+        with p.open("rb") as fh:
+            raw = fh.read(MAX_FILE_BYTES + 1)
+        if len(raw) > MAX_FILE_BYTES:
+            _fail(file, None, f"is larger than {MAX_FILE_BYTES // 2**20} MB, the most a "
+                  "scenario file may be")
+        text = raw.decode("utf-8")
     except UnicodeDecodeError:
         _fail(file, None, "is not UTF-8 text")
     except OSError as exc:
         _fail(file, None, f"cannot read ({exc.strerror or exc})")
     try:
-        return yaml.load(text, Loader=_Loader)  # a SafeLoader subclass
+        return _parse(text, file)  # a SafeLoader subclass
     except yaml.YAMLError as exc:
         mark = getattr(exc, "problem_mark", None)
         problem = getattr(exc, "problem", None) or str(exc)
         at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
         _fail(file, None, f"invalid YAML{at}: {problem}")
+    except RecursionError:
+        _fail(file, None, f"nested deeper than {MAX_YAML_DEPTH} levels")
+    except (ValueError, TypeError, OverflowError) as exc:
+        # A scalar the constructor cannot make: an int of 5,000 digits, a bad date, ...
+        _fail(file, None, f"invalid YAML: {exc}")
 
 
 # --- building the scenario ----------------------------------------------------------
@@ -407,6 +534,8 @@ def _obstacles(raw: Any, params: Mapping[str, Any], file: str) -> list[tuple[str
     """(key path, spec) per obstacle, ids assigned, polygons resolved."""
     if not isinstance(raw, list):
         _fail(file, "obstacles", f"must be a list of obstacles, got {_short(raw)}")
+    if len(raw) > MAX_OBSTACLES:
+        _fail(file, "obstacles", f"at most {MAX_OBSTACLES:,} obstacles (got {len(raw):,})")
     parsed: list[tuple[str, Any]] = []
     for i, item in enumerate(raw):
         loc = ("obstacles", i)
@@ -437,6 +566,18 @@ def _obstacles(raw: Any, params: Mapping[str, Any], file: str) -> list[tuple[str
     return out
 
 
+class _Placed:
+    """The obstacles as placed, with a spatial index: checking thousands of robots and
+    boxes against each other stays near-linear, not quadratic."""
+
+    def __init__(self, obstacles: Sequence[tuple[str, ObstacleSpec, Polygon]]) -> None:
+        self.items = list(obstacles)
+        self.tree = shapely.STRtree([poly for _, _, poly in self.items])
+
+    def candidates(self, shape: shapely.Geometry) -> list[int]:
+        return sorted(int(k) for k in self.tree.query(shape))  # in file order
+
+
 def _check_placement(
     file: str,
     key: str,
@@ -444,12 +585,18 @@ def _check_placement(
     shape: shapely.Geometry,
     world: Polygon,
     size_text: str,
-    obstacles: Sequence[tuple[str, ObstacleSpec, Polygon]],
+    obstacles: _Placed,
     kinds: tuple[str, ...] = ("wall", "box"),
+    before: int | None = None,
 ) -> None:
+    """`shape` inside the world and clear of `obstacles` of `kinds` (boxes only among the
+    first `before` obstacles, when given)."""
     if not _inside(shape, world):
         _fail(file, key, f"{what} lies (partly) outside the workspace {size_text}")
-    for where, spec, poly in obstacles:
+    for k in obstacles.candidates(shape):
+        where, spec, poly = obstacles.items[k]
+        if spec.type == "box" and before is not None and k >= before:
+            continue
         if spec.type in kinds and _overlaps(shape, poly):
             _fail(file, key, f"{what} overlaps {spec.type} {spec.id} ({where})")
 
@@ -506,12 +653,13 @@ def scenario_from_dict(
     width, height = top.world.size
     world = shapely.box(0.0, 0.0, width, height)
     size_text = f"{_fmt(width)} x {_fmt(height)} m"
+    _check_budget(top, params, file)
     specs = _obstacles(top.obstacles, params, file)
-    placed = [(w, s, Polygon(s.polygon)) for w, s in specs]
-    for n, (w, spec, poly) in enumerate(placed):
+    placed = _Placed([(w, s, Polygon(s.polygon)) for w, s in specs])
+    for n, (w, spec, poly) in enumerate(placed.items):
         if spec.type == "box":  # inside, clear of every wall and of the boxes before it
-            others = [p for k, p in enumerate(placed) if p[1].type == "wall" or k < n]
-            _check_placement(file, w, f"box {spec.id}", poly, world, size_text, others)
+            _check_placement(file, w, f"box {spec.id}", poly, world, size_text, placed,
+                             before=n)
         elif poly.intersection(world).area <= _EPS:
             _fail(file, w, f"wall {spec.id} lies outside the workspace {size_text}")
 
@@ -530,18 +678,25 @@ def scenario_from_dict(
     # The robots.
     robots = _robots(top.robots, params, pose, file)
     radius = float(params["robot.radius"])
-    discs = []
-    for key, label, r in robots:
+    centres = shapely.points([r.pose[:2] for _, _, r in robots])
+    near = shapely.STRtree(centres)
+    for n, (key, label, r) in enumerate(robots):
         disc = SPoint(r.pose[0], r.pose[1]).buffer(radius, quad_segs=16)
         what = f"robot {r.id} (radius {_fmt(radius)} m){label}"
         _check_placement(file, key, what, disc, world, size_text, placed)
         if _overlaps(disc, footprint):
             _fail(file, key, f"{what} overlaps the object")
-        for other in discs:
-            if math.dist(r.pose[:2], other.pose[:2]) < 2 * radius - _EPS:
+        for k in sorted(int(k) for k in near.query(centres[n], "dwithin", 2 * radius)):
+            other = robots[k][2]
+            if k < n and math.dist(r.pose[:2], other.pose[:2]) < 2 * radius - _EPS:
                 _fail(file, key, f"{what} overlaps robot {other.id}")
-        discs.append(r)
+    holders = int(params["object.min_holders"])
+    if len(robots) < holders:
+        _fail(file, "robots", f"{len(robots)} robot{'s' if len(robots) != 1 else ''} but the "
+              f"object needs at least {holders} to be carried (object.min_holders)")
 
+    extra = dict(top.extra)
+    _check_json(extra, file, "extra")
     return Scenario(
         name=top.name or Path(file).stem,
         world_size=(width, height),
@@ -555,8 +710,63 @@ def scenario_from_dict(
         duration=top.duration,
         tasks=tuple(top.tasks),
         source=file,
-        extra=MappingProxyType(dict(top.extra)),
+        extra=MappingProxyType(extra),
     )
+
+
+def _check_budget(top: _ScenarioFile, params: Mapping[str, Any], file: str) -> None:
+    """The limits that join several values: cells of the timer grid, cycles and physics
+    steps of a run, grasp positions for the holders needed."""
+    width, height = top.world.size
+    cell = float(params["grid.cell"])
+    cells = math.ceil(width / cell - 1e-9) * math.ceil(height / cell - 1e-9)
+    if cells > MAX_GRID_CELLS:
+        _fail(file, "world.size", f"{width:g} x {height:g} m on cells of grid.cell = "
+              f"{_fmt(cell)} m is {cells:,} timer-grid cells; at most {MAX_GRID_CELLS:,} "
+              "(make the world smaller or grid.cell larger)")
+    cycle = float(params["cycle_s"])
+    cycles = math.ceil(top.duration / cycle - 1e-9)
+    if cycles > MAX_CYCLES:
+        _fail(file, "duration", f"{top.duration:g} s is {cycles:,} cycles of cycle_s = "
+              f"{_fmt(cycle)} s; at most {MAX_CYCLES:,} cycles "
+              f"({MAX_CYCLES * cycle:g} s at this cycle)")
+    hz = float(params["physics_hz"])
+    steps = round(top.duration * hz)
+    if steps > MAX_PHYSICS_STEPS:
+        _fail(file, "duration", f"{top.duration:g} s at physics_hz = {_fmt(hz)} Hz is "
+              f"{steps:,} physics steps; at most {MAX_PHYSICS_STEPS:,} "
+              f"({MAX_PHYSICS_STEPS / hz:g} s at this rate)")
+    grasps = len(params["object.grasp_positions"])
+    holders = int(params["object.min_holders"])
+    if holders > grasps:
+        _fail(file, "params.object.min_holders", f"{holders} holders needed but the object "
+              f"has only {grasps} grasp positions (object.grasp_positions)")
+
+
+def _check_json(value: Any, file: str, key: str) -> None:
+    """`value` can be written as JSON (the trace header embeds it) and is not too big."""
+    stack: list[tuple[str, Any]] = [(key, value)]
+    while stack:
+        where, v = stack.pop()
+        if isinstance(v, Mapping):
+            for k, item in v.items():
+                if not isinstance(k, str):
+                    _fail(file, where, f"key {_short(k)} is not a string; JSON keys are "
+                          "strings (quote it)")
+                stack.append((f"{where}.{k}", item))
+        elif isinstance(v, list | tuple):
+            stack.extend((f"{where}[{i}]", item) for i, item in enumerate(v))
+        elif isinstance(v, float) and not math.isfinite(v):
+            _fail(file, where, f"{v!r} cannot be written as JSON; use a finite number")
+        elif isinstance(v, int) and abs(v) > 2**63:
+            _fail(file, where, "an integer this large cannot be read back by most JSON "
+                  "readers; quote it")
+        elif not (v is None or isinstance(v, str | int | float | bool)):
+            _fail(file, where, f"a {type(v).__name__} ({_short(v)}) cannot be written as "
+                  "JSON; quote it, or use a string, number, list or mapping")
+    size = len(json.dumps(value, separators=(",", ":")))
+    if size > MAX_EXTRA_BYTES:
+        _fail(file, key, f"at most {MAX_EXTRA_BYTES // 1024} kB as JSON (got {size // 1024} kB)")
 
 
 def _robots(
@@ -582,6 +792,8 @@ def _robots(
     if isinstance(raw, list):
         if not raw:
             _fail(file, "robots", "no robots; give {count: n} or a list of {id, pose}")
+        if len(raw) > MAX_ROBOTS:
+            _fail(file, "robots", f"at most {MAX_ROBOTS:,} robots (got {len(raw):,})")
         listed = [_validate(_Robot, r, file, ("robots", i)) for i, r in enumerate(raw)]
         where = [f"robots[{i}]" for i in range(len(listed))]
         _check_unique([r.id for r in listed], file, where)
