@@ -50,8 +50,8 @@ def bench(path: Path) -> dict[str, float | str]:
     t0 = time.perf_counter()
     result = sim.run()
     wall = time.perf_counter() - t0
-    plan = [r["planning_time_s"] for r in result.trace.records]
-    solve = [r["solver"]["time_s"] for r in result.trace.records]
+    plan = [r["wall"]["planning_time_s"] for r in result.trace.records]
+    solve = [r["wall"]["solver_time_s"] for r in result.trace.records]
     return {
         "scenario": path.stem,
         "status": result.status,

@@ -475,7 +475,7 @@ def timeline(trace: Any) -> dict[str, Any]:
                        if d > MOVED), None)
     back = {rid: first(trace, lambda r, rid=rid, t=ts[-1]: r["t"] > t and rid in holders(r))
             for rid, ts in spans.items()}
-    planning = [float(r["planning_time_s"]) for r in recs]
+    planning = [float(r["wall"]["planning_time_s"]) for r in recs]
     return {
         "first_removable": next((t for t, m in det if m[2] == "removable"), None),
         "first_unremovable": next((t for t, m in det if m[2] == "unremovable"), None),

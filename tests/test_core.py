@@ -8,6 +8,7 @@ import sys
 from pathlib import Path
 
 from cotransport import Simulation, load_scenario
+from cotransport.trace import without_wall_clock
 
 SMALL = Path(__file__).parent / "data" / "small.yaml"
 
@@ -25,27 +26,39 @@ def test_planning_core_imports_neither_physics_nor_plotting() -> None:
     assert out.stdout.strip() == ""
 
 
-def test_same_seed_same_trace(tmp_path: Path) -> None:
-    def trace(name: str) -> list[dict]:
-        sim = Simulation(load_scenario(SMALL), trace_path=tmp_path / name)
-        for _ in range(12):
-            if sim.done:
-                break
-            sim.step()
-        sim.finish()
-        lines = (tmp_path / name).read_text().splitlines()
-        out = [json.loads(x) for x in lines]
-        for rec in out:
-            rec.pop("planning_time_s", None)  # wall time, the only thing allowed to differ
-            if "solver" in rec:
-                rec["solver"].pop("time_s", None)
-            if "header" in rec:
-                rec["header"].pop("started", None)
-        return out
+NOISY = {"sensor.position_noise": 0.05, "odometry.drift": 0.02}
 
-    a, b = trace("a.jsonl"), trace("b.jsonl")
-    assert len(a) > 5
+
+def _stripped_trace(path: Path, seed: int) -> tuple[bytes, list[dict]]:
+    """Run 12 cycles of the noisy small scenario; return its trace without the wall-clock
+    fields, re-serialised (bytes) and parsed."""
+    sim = Simulation(load_scenario(SMALL, seed=seed, overrides=NOISY), trace_path=path)
+    for _ in range(12):
+        if sim.done:
+            break
+        sim.step()
+    sim.finish()
+    lines = [json.loads(x) for x in path.read_text().splitlines()]
+    # The wall-clock fields are there, and only under "wall".
+    assert set(lines[0]["header"]["wall"]) == {"started"}
+    for rec in lines[1:-1]:
+        assert set(rec["wall"]) == {"planning_time_s", "solver_time_s"}
+        assert "time_s" not in rec["solver"] and "planning_time_s" not in rec
+    kept = [without_wall_clock(x) for x in lines]
+    text = "\n".join(json.dumps(x, separators=(",", ":"), allow_nan=False) for x in kept)
+    return text.encode(), kept
+
+
+def test_same_seed_same_trace_byte_for_byte(tmp_path: Path) -> None:
+    """Issue 7, item 6: with noise on (so the seed matters), two runs with one seed agree
+    byte for byte once the wall-clock fields are removed; another seed does not."""
+    a, parsed = _stripped_trace(tmp_path / "a.jsonl", 5)
+    b, _ = _stripped_trace(tmp_path / "b.jsonl", 5)
+    assert len(parsed) > 5
+    assert all("wall" not in x and "wall" not in x.get("header", {}) for x in parsed)
     assert a == b
+    c, _ = _stripped_trace(tmp_path / "c.jsonl", 6)
+    assert c != a
 
 
 def test_step_returns_the_record_and_run_ends(tmp_path: Path) -> None:
@@ -53,7 +66,8 @@ def test_step_returns_the_record_and_run_ends(tmp_path: Path) -> None:
     rec = sim.step()
     assert rec["cycle"] == 0 and rec["t"] == 0.0
     assert {"object", "robots", "instances", "weights", "n_min", "relaxed", "objective",
-            "solver", "planning_time_s", "known_obstacles", "events"} <= rec.keys()
+            "solver", "wall", "known_obstacles", "events"} <= rec.keys()
+    assert set(rec["wall"]) == {"planning_time_s", "solver_time_s"}
     assert rec["object"]["status"] in {"move", "stop_unsearched", "stop_waiting",
                                        "stop_displacing", "reached"}
     for inst in rec["instances"]:

@@ -213,3 +213,42 @@ def test_summary_lines(tmp_path: Path) -> None:
     assert "median 0.0123 s, max 0.0456 s" in text
     assert f"outputs in {tmp_path}: summary.json, trace.jsonl" in text
     assert summary_lines({"status": "interrupted"}, None)[0].startswith("? (seed ?): interrupted")
+
+
+def test_format_1_traces_are_read_as_format_2(tmp_path: Path,
+                                              run: tuple[dict, list[dict], dict]) -> None:
+    """0.1.0 wrote the wall-clock fields at top level; `Trace.load` moves them under "wall"."""
+    header, records, end = (json.loads(json.dumps(x)) for x in run)
+    old_header = {k: v for k, v in header.items() if k not in ("format", "wall")}
+    old_header["started"] = header["wall"]["started"]
+    lines = [{"header": old_header}]
+    for rec in records:
+        old = {k: v for k, v in rec.items() if k != "wall"}
+        old["solver"] = {**rec["solver"], "time_s": rec["wall"]["solver_time_s"]}
+        old["planning_time_s"] = rec["wall"]["planning_time_s"]
+        lines.append(old)
+    lines.append({"end": end})
+    path = tmp_path / "trace.jsonl"
+    path.write_text("".join(json.dumps(x) + "\n" for x in lines))
+    trace = Trace.load(path)
+    assert trace.header == header and trace.records == records and trace.end == end
+    # A newer format than this reader knows is refused, not misread.
+    path.write_text(json.dumps({"header": {**header, "format": 99}}) + "\n")
+    with pytest.raises(TraceError, match="trace format 99"):
+        Trace.load(path)
+
+
+@pytest.mark.parametrize(
+    ("text", "fragment"),
+    [
+        ('{"header": 5}\n', "no header"),
+        ('{"header": {}}\n{"cycle": 0}\n', "`t` is not a number"),
+        ('{"header": {}}\n{"cycle": 0, "t": 0, "object": {}}\n{"end": {}}\n', "object.pose"),
+        ('{"header": {}}\n{"cycle": "a", "t": 0}\n', "`cycle` is not an integer"),
+    ],
+)
+def test_foreign_lines_are_refused(tmp_path: Path, text: str, fragment: str) -> None:
+    path = tmp_path / "trace.jsonl"
+    path.write_text(text)
+    with pytest.raises(TraceError, match=fragment):
+        Trace.load(path)

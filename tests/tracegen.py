@@ -94,8 +94,8 @@ def make_trace(n_cycles: int = 40, seed: int = 1, extra_task: str | None = None
         ],
         "tasks": tasks, "params": dict(PARAMS), "extra": {}, "source": "tracegen",
     }
-    header = {"version": "0.1.0", "seed": seed, "scenario": scenario, "params": dict(PARAMS),
-              "started": "2026-12-14T01:00:00+00:00"}
+    header = {"format": 2, "version": "0.1.0", "seed": seed, "scenario": scenario,
+              "params": dict(PARAMS), "wall": {"started": "2026-12-14T01:00:00+00:00"}}
 
     box = list(BOX0)
     pose = {rid: [obj[0] + gx, obj[1] + gy, 0.0] for rid, (gx, gy) in zip(ids, grasps, strict=True)}
@@ -250,8 +250,9 @@ def make_trace(n_cycles: int = 40, seed: int = 1, extra_task: str | None = None
             "robots": robots, "instances": instances, "weights": weights, "n_min": n_min,
             "relaxed": ["handle"] if status == "stop_waiting" else [],
             "objective": _r(sum(max(w.values(), default=0.0) for w in weights.values())),
-            "solver": {"status": "optimal", "time_s": _r(rng.uniform(0.002, 0.01))},
-            "planning_time_s": _r(rng.uniform(0.01, 0.05)),
+            "solver": {"status": "optimal"},
+            "wall": {"planning_time_s": _r(rng.uniform(0.01, 0.05)),
+                     "solver_time_s": _r(rng.uniform(0.002, 0.01))},
             "known_obstacles": [dict(k) for k in known], "gray_cells": gray,
             "truth": {"object_pose": [_r(v) for v in obj],
                       "robots": [{"id": r["id"], "pose": r["pose"]} for r in robots],

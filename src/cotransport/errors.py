@@ -39,3 +39,9 @@ class ScenarioError(InputError):
 
 class ParamError(InputError):
     """A parameter override names no parameter or has the wrong type, unit or sign."""
+
+
+class Terminated(BaseException):
+    """The process was sent SIGTERM. Raised by the command line's signal handler so that a
+    run ends as on Ctrl-C (trace end line and summary saying "terminated"); a
+    BaseException, like KeyboardInterrupt, so that no `except Exception` swallows it."""

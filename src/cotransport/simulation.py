@@ -19,15 +19,16 @@ from typing import Any
 
 from cotransport import __version__
 from cotransport.driver import Fleet, RobotReport
+from cotransport.errors import Terminated
 from cotransport.geometry import distance
 from cotransport.planner.core import Planner, PlannerSetup
 from cotransport.spec import Scenario
-from cotransport.trace import Trace, TraceWriter
+from cotransport.trace import TRACE_FORMAT, Trace, TraceWriter
 
 
 @dataclass
 class RunResult:
-    status: str  # reached | timeout | deadlock | interrupted | error
+    status: str  # reached | timeout | deadlock | interrupted | terminated | error
     reason: str
     summary: dict[str, Any]
     trace: Trace
@@ -63,11 +64,14 @@ class Simulation:
         self._object_path = 0.0
         self._last_truth_pose: list[float] | None = None
         self.header = {
+            "format": TRACE_FORMAT,
             "version": __version__,
             "seed": scenario.seed,
             "scenario": scenario.to_dict(),
             "params": dict(scenario.params),
-            "started": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds"),
+            # Wall-clock fields live under "wall" (docs/trace.md): all else is a function
+            # of the scenario and its seed.
+            "wall": {"started": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")},
         }
         self._writer = TraceWriter(trace_path) if trace_path is not None else None
         if self._writer:
@@ -117,7 +121,7 @@ class Simulation:
         return record
 
     def summary(self) -> dict[str, Any]:
-        times = [r["planning_time_s"] for r in self.records] or [0.0]
+        times = [r["wall"]["planning_time_s"] for r in self.records] or [0.0]
         return {
             "scenario": self.scenario.name,
             "seed": self.scenario.seed,
@@ -154,6 +158,9 @@ class Simulation:
                     on_cycle(record)
         except KeyboardInterrupt:
             self.finish("interrupted", "interrupted by the user")
+            raise
+        except Terminated:
+            self.finish("terminated", "terminated by a signal (SIGTERM)")
             raise
         except Exception as exc:
             self.finish("error", f"{type(exc).__name__}: {exc}")

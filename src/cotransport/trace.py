@@ -57,6 +57,57 @@ class TraceWriter:
 #: File name of the trace inside a run directory.
 TRACE_NAME = "trace.jsonl"
 
+#: The header's `format`: 2 groups the wall-clock fields under `wall` (a trace without
+#: `format` is 1, with `started`, `planning_time_s` and `solver.time_s` at top level;
+#: `Trace.load` reads it into format 2).
+TRACE_FORMAT = 2
+
+#: The key under which the header and every record keep their wall-clock fields: the only
+#: ones in which two runs of one scenario and seed may differ.
+WALL = "wall"
+
+
+def without_wall_clock(line: Mapping[str, Any]) -> dict[str, Any]:
+    """A trace line (header, cycle record or end) without its wall-clock fields: what must
+    be equal, byte for byte, between two runs with the same seed."""
+    out = {k: v for k, v in line.items() if k != WALL}
+    if isinstance(out.get("header"), Mapping):
+        out["header"] = {k: v for k, v in out["header"].items() if k != WALL}
+    return out
+
+
+def _upgrade(header: dict[str, Any], records: list[dict[str, Any]]) -> None:
+    """Format 1 -> 2 in place: move the wall-clock fields under `wall`."""
+    if "format" in header:
+        return
+    header["format"] = TRACE_FORMAT
+    if "started" in header:
+        header[WALL] = {"started": header.pop("started")}
+    for rec in records:
+        wall: dict[str, Any] = {}
+        if "planning_time_s" in rec:
+            wall["planning_time_s"] = rec.pop("planning_time_s")
+        solver = rec.get("solver")
+        if isinstance(solver, dict) and "time_s" in solver:
+            wall["solver_time_s"] = solver.pop("time_s")
+        if wall:
+            rec[WALL] = wall
+
+
+def _check_record(obj: dict[str, Any], where: str) -> None:
+    """Enough of a cycle record's shape that the readers here can use it."""
+    if not isinstance(obj.get("cycle"), int) or isinstance(obj.get("cycle"), bool):
+        raise TraceError(f"{where}: not a cycle record (`cycle` is not an integer)")
+    if not isinstance(obj.get("t"), int | float) or isinstance(obj.get("t"), bool):
+        raise TraceError(f"{where}: not a cycle record (`t` is not a number)")
+    ob = obj.get("object")
+    pose = ob.get("pose") if isinstance(ob, dict) else None
+    if not (isinstance(pose, list) and len(pose) == 3
+            and all(isinstance(v, int | float) for v in pose)):
+        raise TraceError(f"{where}: not a cycle record (no `object.pose` [x, y, theta])")
+    if not isinstance(obj.get("robots", []), list):
+        raise TraceError(f"{where}: not a cycle record (`robots` is not a list)")
+
 #: Fig. 13's letters for the built-in tasks; plugin tasks get their name's first letter.
 TASK_LETTERS: dict[str, str] = {"search": "S", "displace": "D", "handle": "H"}
 
@@ -162,23 +213,31 @@ class Trace:
             if not isinstance(obj, dict):
                 raise TraceError(f"{path}:{n}: expected a JSON object, got {type(obj).__name__}")
             objs.append(obj)
-        if not objs or "header" not in objs[0]:
+        if not objs or not isinstance(objs[0].get("header"), dict):
             raise TraceError(f"{path}: no header line (is this a cotransport trace?)")
         header = objs[0]["header"]
+        if not isinstance(header.get("scenario", {}), dict):
+            raise TraceError(f"{path}: the header's scenario is not a mapping")
+        fmt = header.get("format", 1)
+        if not isinstance(fmt, int) or fmt > TRACE_FORMAT:
+            raise TraceError(f"{path}: trace format {fmt!r}; this cotransport reads up to "
+                             f"{TRACE_FORMAT} (upgrade cotransport)")
         records: list[dict[str, Any]] = []
         end: dict[str, Any] | None = None
-        for obj in objs[1:]:
+        for (n, _), obj in zip(lines[1:], objs[1:], strict=False):
             if end is not None:
                 warnings.append(f"{path}: lines after the end line ignored")
                 break
             if "end" in obj and "cycle" not in obj:
-                end = obj["end"]
+                end = obj["end"] if isinstance(obj["end"], dict) else {}
             elif "cycle" in obj:
+                _check_record(obj, f"{path}:{n}")
                 records.append(obj)
             else:
                 warnings.append(f"{path}: a line that is neither a cycle nor the end skipped")
         if end is None:
             warnings.append(f"{path}: no end line: the run was interrupted or crashed")
+        _upgrade(header, records)
         return cls(header, records, end, warnings, path)
 
     @classmethod

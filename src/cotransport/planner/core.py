@@ -352,8 +352,10 @@ class Planner:
             "n_min": dict(n_min),
             "relaxed": list(result.relaxed),
             "objective": _r(result.objective, 3),
-            "solver": {"status": result.status, "time_s": _r(result.time_s, 6)},
-            "planning_time_s": _r(planning_time, 6),
+            "solver": {"status": result.status},
+            # Wall-clock times, the only fields two runs of one seed may differ in.
+            "wall": {"planning_time_s": _r(planning_time, 6),
+                     "solver_time_s": _r(result.time_s, 6)},
             "known_obstacles": [
                 {"id": o.id, "polygon": [_pt(c) for c in ring_of(o.polygon)],
                  "removable": o.removable}
