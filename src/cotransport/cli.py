@@ -1,27 +1,39 @@
 """The command line: `cotransport run | validate | render`.
 
-Exit codes: 0 the object reached its goal; 1 it did not (timeout, deadlock); 2 bad input;
-3 an internal error (the summary says which); 130 interrupted (Ctrl-C).
+Exit codes: 0 the object reached its goal; 1 it did not (timeout, deadlock); 2 bad input
+(one line on stderr, nothing run); 3 an internal error (one line on stderr, the traceback
+in `<out>/error.log`, the summary's status "error"); 130 interrupted (Ctrl-C); 143
+terminated (SIGTERM). On 130 and 143 the trace has its end line and the summary is written.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import signal
 import sys
-from collections.abc import Sequence
+import threading
+import traceback
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
+from types import FrameType
 from typing import Any
 
 from cotransport import __version__
-from cotransport.errors import EXIT_BAD_INPUT, InputError
-from cotransport.trace import atomic_write_text
+from cotransport.errors import EXIT_BAD_INPUT, InputError, Terminated
+from cotransport.trace import TraceError, atomic_write_text, temp_path_for
 
 EXIT_REACHED, EXIT_NOT_REACHED, EXIT_ERROR, EXIT_INTERRUPTED = 0, 1, 3, 130
+#: 128 + SIGTERM, what a shell reports for a process SIGTERM ended.
+EXIT_TERMINATED = 143
+
+#: Where an internal error's traceback goes (in --out for `run`, the run dir for `render`).
+ERROR_LOG = "error.log"
 
 #: What `run` writes into --out; --overwrite removes exactly these first.
 OUTPUTS = ("trace.jsonl", "summary.json", "snapshots.png", "instances.png", "roles.png",
-           "tasks.csv", "tasks.md")
+           "tasks.csv", "tasks.md", ERROR_LOG)
 
 
 def write_json_atomic(path: Path, data: Any) -> None:
@@ -69,9 +81,46 @@ def _prepare_out(out: Path, overwrite: bool) -> None:
         if clash and not overwrite:
             raise InputError(str(out), "--out", f"already holds results ({', '.join(clash)}); "
                              "choose a new directory or pass --overwrite")
+    else:
+        clash = []
+    try:
         for name in clash:
             (out / name).unlink()
-    out.mkdir(parents=True, exist_ok=True)
+        out.mkdir(parents=True, exist_ok=True)
+        probe = temp_path_for(out / "probe")  # writable? find out now, not after the run
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise InputError(str(out), "--out", f"cannot write there ({exc.strerror or exc})") \
+            from None
+
+
+def _check_animate(target: str) -> None:
+    from cotransport.viz import check_animation_target
+
+    try:
+        check_animation_target(target)
+    except ValueError as exc:
+        raise InputError(target, "--animate", str(exc)) from None
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(f"{type(exc).__name__}: {exc}".split())
+
+
+def _report_internal(folder: Path | None, what: str, exc: BaseException) -> None:
+    """One line on stderr; the traceback in `folder`/error.log (stderr when that fails)."""
+    text = "".join(traceback.format_exception(exc))
+    where = ""
+    if folder is not None:
+        try:
+            atomic_write_text(folder / ERROR_LOG, text)
+            where = f" (traceback in {folder / ERROR_LOG})"
+        except OSError:
+            pass
+    if not where:
+        sys.stderr.write(text)
+    print(f"cotransport: internal error {what}: {_one_line(exc)}{where}", file=sys.stderr)
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -81,45 +130,54 @@ def _run(args: argparse.Namespace) -> int:
     overrides = parse_set(args.set)
     scenario = load_scenario(args.scenario, seed=args.seed, overrides=overrides)
     if args.animate:
-        from cotransport.viz import check_animation_target
-
-        try:
-            check_animation_target(args.animate)
-        except ValueError as exc:
-            raise InputError(args.animate, "--animate", str(exc)) from None
+        _check_animate(args.animate)
     out = Path(args.out)
     _prepare_out(out, args.overwrite)
 
     from cotransport.progress import Progress, summary_lines
     from cotransport.simulation import Simulation
 
-    sim = Simulation(scenario, trace_path=out / "trace.jsonl")
+    try:
+        sim = Simulation(scenario, trace_path=out / "trace.jsonl")
+    except Exception as exc:  # building the world failed: nothing ran
+        write_json_atomic(out / "summary.json", {
+            "scenario": scenario.name, "seed": scenario.seed, "status": "error",
+            "reason": f"setting up the run: {_one_line(exc)}", "time_s": 0.0, "cycles": 0,
+            "robots": len(scenario.robots), "version": __version__})
+        _report_internal(out, "setting up the run", exc)
+        return EXIT_ERROR
     progress = Progress(scenario.duration, header=sim.header,
                         enabled=False if args.quiet else None)
     code = EXIT_ERROR
     result = None
+    failure: Exception | None = None
     try:
         result = sim.run(on_cycle=progress.update)
         code = EXIT_REACHED if result.reached else EXIT_NOT_REACHED
     except KeyboardInterrupt:
         code = EXIT_INTERRUPTED
-    except Exception as exc:  # the summary records it; the traceback goes to stderr
-        import traceback
-
-        traceback.print_exc()
-        print(f"cotransport: internal error: {type(exc).__name__}: {exc}", file=sys.stderr)
+    except Terminated:
+        code = EXIT_TERMINATED
+    except Exception as exc:  # the run finished its trace and says "error"
+        failure = exc
         code = EXIT_ERROR
     finally:
         progress.close()
         summary = sim.summary()
         write_json_atomic(out / "summary.json", summary)
+    if failure is not None:
+        _report_internal(out, "during the run", failure)
     if result is not None and result.trace.records and (not args.no_plots or args.animate):
         from cotransport import viz
 
-        if not args.no_plots:
-            viz.write_figures(result.trace, out)
-        if args.animate:
-            viz.write_animation(result.trace, Path(args.animate))
+        try:
+            if not args.no_plots:
+                viz.write_figures(result.trace, out)
+            if args.animate:
+                viz.write_animation(result.trace, Path(args.animate))
+        except Exception as exc:  # the run and its trace stand; only a drawing failed
+            _report_internal(out, "drawing the figures", exc)
+            code = EXIT_ERROR
     if not args.quiet:
         for line in summary_lines(summary, out):
             print(line)
@@ -150,25 +208,50 @@ def _render(args: argparse.Namespace) -> int:
             raise InputError(args.times, "--times", "expected numbers in s, e.g. 0,48,90") \
                 from None
     if args.animate:
-        try:
-            viz.check_animation_target(args.animate)
-        except ValueError as exc:
-            raise InputError(args.animate, "--animate", str(exc)) from None
-    for path in viz.render_run(run_dir, times=times, animate=args.animate):
+        _check_animate(args.animate)
+    try:
+        paths = viz.render_run(run_dir, times=times, animate=args.animate)
+    except TraceError:
+        raise  # an unreadable trace is bad input: one line, exit 2
+    except Exception as exc:
+        _report_internal(run_dir, "drawing the figures", exc)
+        return EXIT_ERROR
+    for path in paths:
         print(path)
     return 0
+
+
+@contextmanager
+def _sigterm_raises() -> Iterator[None]:
+    """While inside, SIGTERM raises `Terminated` (once; a second one kills as usual)."""
+    if threading.current_thread() is not threading.main_thread():
+        yield  # signal handlers can only be set from the main thread
+        return
+
+    def handler(signum: int, frame: FrameType | None) -> None:
+        signal.signal(signal.SIGTERM, signal.SIG_DFL)
+        raise Terminated()
+
+    previous = signal.signal(signal.SIGTERM, handler)
+    try:
+        yield
+    finally:
+        signal.signal(signal.SIGTERM, previous)
 
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     handlers = {"run": _run, "validate": _validate, "render": _render}
     try:
-        return handlers[args.command](args)
-    except InputError as exc:
+        with _sigterm_raises():
+            return handlers[args.command](args)
+    except (InputError, TraceError) as exc:
         print(f"cotransport: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED
+    except Terminated:
+        return EXIT_TERMINATED
 
 
 if __name__ == "__main__":

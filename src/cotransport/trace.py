@@ -199,6 +199,8 @@ class Trace:
             raise TraceError(f"{path}: no such trace file") from None
         except UnicodeDecodeError as exc:
             raise TraceError(f"{path}: not a UTF-8 text file ({exc.reason})") from None
+        except OSError as exc:
+            raise TraceError(f"{path}: cannot read ({exc.strerror or exc})") from None
         lines = [(n, line) for n, line in enumerate(text.splitlines(), 1) if line.strip()]
         warnings: list[str] = []
         objs: list[dict[str, Any]] = []

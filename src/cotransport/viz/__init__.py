@@ -49,16 +49,20 @@ def render_run(run_dir: str | os.PathLike[str], times: Sequence[float] | None = 
                animate: str | os.PathLike[str] | None = None) -> list[Path]:
     """Draw everything for a run directory from its `trace.jsonl`; return the files written.
 
-    Works on an interrupted run (no end line) too. `times` picks the snapshot panels;
+    Works on an interrupted run (no end line) too; a trace that cannot be read, or holds
+    no cycle, raises `cotransport.trace.TraceError`. `times` picks the snapshot panels;
     `animate` is a .gif/.mp4 path (relative to the working directory) to write as well.
     """
-    from cotransport.trace import Trace
+    from cotransport.trace import Trace, TraceError
     from cotransport.viz.figures import write_figures
 
     if animate is not None:
         check_animation_target(animate)  # before drawing anything: fail fast
     run_dir = Path(run_dir)
     trace = Trace.load(run_dir)
+    if not trace.records:
+        raise TraceError(f"{trace.path}: holds no cycle records, nothing to draw (the run "
+                         "ended before its first cycle)")
     out_dir = run_dir if run_dir.is_dir() else run_dir.parent
     paths = write_figures(trace, out_dir, times)
     if animate is not None:
