@@ -859,6 +859,16 @@ def spare_positions(
         shapely.prepare(blocked)
     reach = math.hypot(x1 - x0, y1 - y0)
     out: list[tuple[float, float]] = []
+    # Placed positions hashed by pitch-sized cell: a new one is checked against the 3 x 3
+    # cells around it, not against all (10,000 spare robots validate in seconds).
+    cells: dict[tuple[int, int], list[tuple[float, float]]] = {}
+
+    def crowded(x: float, y: float) -> bool:
+        i, j = int(x // pitch), int(y // pitch)
+        return any(math.dist((x, y), q) < pitch
+                   for di in (-1, 0, 1) for dj in (-1, 0, 1)
+                   for q in cells.get((i + di, j + dj), ()))
+
     offset = radius + SPARE_GAP
     while len(out) < n and offset <= reach:
         ring = hull.buffer(offset, quad_segs=16).exterior
@@ -870,9 +880,11 @@ def spare_positions(
                 continue
             if blocked is not None and blocked.distance(p) < radius + SPARE_GAP:
                 continue
-            if any(math.dist((x, y), q) < pitch for q in out):
+            if crowded(x, y):
                 continue
-            out.append((round(x, 3), round(y, 3)))
+            q = (round(x, 3), round(y, 3))
+            out.append(q)
+            cells.setdefault((int(q[0] // pitch), int(q[1] // pitch)), []).append(q)
             if len(out) == n:
                 break
         offset += pitch
