@@ -70,10 +70,11 @@ _EPS = 1e-9  # m^2 / m: touching is fine, overlapping is not
 # --- limits (issue 7, item 5): whatever passes runs in bounded time and memory --------
 # Generous, far past any world drawn by hand; each refusal names the key and the limit.
 
-#: Largest scenario file read, in bytes (a 100,000-vertex wall takes some 3 MB).
-MAX_FILE_BYTES = 8 * 1024 * 1024
+#: Largest scenario file read, in bytes (a 20,000-vertex wall takes some 0.5 MB; YAML is
+#: read at some 1 MB/s).
+MAX_FILE_BYTES = 4 * 1024 * 1024
 #: Most YAML nodes after expanding anchors and aliases (a billion-laughs file has 1e9).
-MAX_YAML_NODES = 2_000_000
+MAX_YAML_NODES = 1_000_000
 #: Most characters of scalars after expanding aliases.
 MAX_YAML_CHARS = 16 * 1024 * 1024
 #: Deepest nesting of YAML collections.
@@ -86,9 +87,11 @@ MAX_EXTRA_BYTES = 1024 * 1024
 #: Most robots: the team is bounded by time and memory only, and this is far past both
 #: the paper's 4-6 robots and what one cycle plans in seconds.
 MAX_ROBOTS = 10_000
-#: Most obstacles, and most vertices of one wall polygon.
+#: Most obstacles, and most vertices of one wall polygon. GEOS's validity check is
+#: quadratic on spiky outlines (a 10,000-point star: 0.5 s; 20,000: 2 s; 50,000: 12 s;
+#: 100,000: a minute), so the cap is at 20,000, twice the 10,000 issue 7 asks for.
 MAX_OBSTACLES = 10_000
-MAX_VERTICES = 100_000
+MAX_VERTICES = 20_000
 #: Longest side of the workspace (m).
 MAX_WORLD_M = 10_000.0
 #: Most cells of the timer grid (world.size / grid.cell): three float arrays of this size
@@ -530,12 +533,23 @@ def _check_unique(ids: list[str | None], file: str, where: list[str]) -> None:
         first[ident] = loc
 
 
+# The cheap predicates first: an overlay of a polygon with thousands of vertices takes
+# seconds, `intersects` and `covers` a few milliseconds.
+
+
 def _overlaps(a: shapely.Geometry, b: shapely.Geometry) -> bool:
-    return a.intersection(b).area > _EPS
+    # Interiors meet (a predicate, no overlay), then the overlap is more than rounding.
+    return bool(shapely.relate_pattern(a, b, "T********")) and a.intersection(b).area > _EPS
 
 
 def _inside(shape: shapely.Geometry, world: Polygon) -> bool:
-    return shape.difference(world).area <= _EPS
+    return bool(world.covers(shape)) or shape.difference(world).area <= _EPS
+
+
+def _outside(shape: shapely.Geometry, world: Polygon) -> bool:
+    if world.covers(shape):
+        return False
+    return not world.intersects(shape) or shape.intersection(world).area <= _EPS
 
 
 def _obstacles(raw: Any, params: Mapping[str, Any], file: str) -> list[tuple[str, ObstacleSpec]]:
@@ -668,7 +682,7 @@ def scenario_from_dict(
         if spec.type == "box":  # inside, clear of every wall and of the boxes before it
             _check_placement(file, w, f"box {spec.id}", poly, world, size_text, placed,
                              before=n)
-        elif poly.intersection(world).area <= _EPS:
+        elif _outside(poly, world):
             _fail(file, w, f"wall {spec.id} lies outside the workspace {size_text}")
 
     # The object, at its start and at its goal (a box there is fine: it can be moved).
