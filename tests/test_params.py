@@ -245,3 +245,54 @@ def test_wheel_copy_is_preferred(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
         monkeypatch.undo()
         params._table.cache_clear()
     assert params.defaults()["cycle_s"] == 3.0
+
+
+def test_every_numeric_parameter_has_limits_its_default_keeps() -> None:
+    """Issue 7, item 5: each number of paper.yaml has explicit bounds, and the paper's value
+    lies within them (a new parameter must choose its own)."""
+    from cotransport.params import _LIMITS, limits_of
+
+    for key, entry in param_table().items():
+        value = entry["value"]
+        if isinstance(value, bool) or not isinstance(value, int | float | list):
+            continue
+        assert key in _LIMITS, f"{key} has no entry in params._LIMITS"
+        lo, hi = limits_of(key)
+        flat = [v for row in value for v in (row if isinstance(row, list) else [row])] \
+            if isinstance(value, list) else [value]
+        for v in flat:
+            assert (lo is None or v >= lo) and (hi is None or v <= hi), key
+    assert check_overrides({}, file="f") == {}
+
+
+@pytest.mark.parametrize(
+    ("key", "value", "message"),
+    [
+        ("physics_hz", 1e9, "f: params.physics_hz: at most 1000 Hz (got 1e+09)"),
+        ("physics_hz", 5, "f: params.physics_hz: at least 10 Hz (got 5)"),
+        ("sensor.angle_deg", 1e-9, "f: params.sensor.angle_deg: at least 1 deg (got 1e-09)"),
+        ("cycle_s", "1e6 s", "f: params.cycle_s: at most 60 s (got 1e+06)"),
+        ("search.bin_deg", 1e-6, "f: params.search.bin_deg: at least 1 deg (got 1e-06)"),
+        ("C0", 1e308, "f: params.C0: at most 1e+06 (got 1e+308)"),
+        ("object.grasp_positions", [[1e9, 0.0]],
+         "f: params.object.grasp_positions[0][0]: at most 100 m (got 1e+09)"),
+        ("object.grasp_positions", [[0.3, 0.5]] * 1001,
+         "f: params.object.grasp_positions: at most 1000 entries (got 1001)"),
+        ("deadlock_cycles", 10**400, "f: params.deadlock_cycles: at most 10000 cycles (got "),
+    ],
+    ids=["hz-high", "hz-low", "angle", "cycle", "bin", "C0", "grasp-far", "grasp-many",
+         "huge-int"],
+)
+def test_limits_name_the_key_and_the_limit(key: str, value: object, message: str) -> None:
+    with pytest.raises(ParamError) as info:
+        check_overrides({key: value}, file="f")
+    assert str(info.value).startswith(message)
+    assert len(str(info.value)) < 200
+
+
+def test_whole_floats_fit_integer_parameters() -> None:
+    assert check_overrides({"physics_hz": 120.0}, file="f") == {"physics_hz": 120}
+    with pytest.raises(ParamError, match="expected an integer"):
+        check_overrides({"physics_hz": 120.5}, file="f")
+    with pytest.raises(ParamError, match="expected a finite number"):
+        check_overrides({"cycle_s": 10**400}, file="f")

@@ -337,3 +337,104 @@ def test_count_above_the_grasp_positions_places_spare_robots(tmp_path: Path) -> 
             if a is not b:
                 assert math.dist(a.pose[:2], b.pose[:2]) >= 2 * radius
     assert load_scenario(write(tmp_path, text)).robots == s.robots  # deterministic
+
+
+# --- limits (issue 7, item 5): what cannot run in bounded time and memory is refused ----
+
+LAUGHS = "".join(
+    f"l{k}: &l{k} [{', '.join([f'*l{k - 1}'] * 9)}]\n" for k in range(1, 10)
+)
+HOSTILE = [
+    # (text, key or None, fragment of the message naming the limit)
+    ("world: {size: [10000, 10000]}\n" + OBJECT + ROBOTS, "world.size",
+     "2,500,000,000 timer-grid cells; at most 1,000,000"),
+    ("world: {size: [20000, 8]}\n" + OBJECT + ROBOTS, "world.size", "at most 10000 m a side"),
+    (BASE + "params: {sensor.angle_deg: 1.0e-9}\n", "params.sensor.angle_deg",
+     "at least 1 deg (got 1e-09)"),
+    (BASE + "params: {physics_hz: 1000000000}\n", "params.physics_hz",
+     "at most 1000 Hz (got 1e+09)"),
+    (BASE + "params: {cycle_s: 1000000}\n", "params.cycle_s", "at most 60 s"),
+    (BASE + "params: {bin_deg: 1.0e-6}\n", "params.bin_deg", "at least 1 deg"),
+    (BASE + "params: {C0: 1.0e+308}\n", "params.C0", "at most 1e+06 (got 1e+308)"),
+    (BASE + "params: {C1: 1.0e+308}\n", "params.C1", "at most 1e+06"),
+    (BASE + "params: {handle.C_surp: 1.0e+300}\n", "params.handle.C_surp", "at most"),
+    ("duration: 1000000\n" + BASE, "duration", "333,334 cycles of cycle_s = 3 s; at most 10,000"),
+    ("duration: 20000\n" + BASE + "params: {physics_hz: 1000}\n", "duration",
+     "20,000,000 physics steps; at most 10,000,000"),
+    ("seed: " + "9" * 30 + "\n" + BASE, "seed", "at most 2**63 - 1"),
+    (WORLD + OBJECT + "robots: {count: 10001}\n", "robots.count", "at most 10,000 robots"),
+    (WORLD + OBJECT + "robots: [{pose: [6, 6, 0]}]\n", "robots",
+     "1 robot but the object needs at least 2 to be carried (object.min_holders)"),
+    (BASE + "params: {min_holders: 5}\n", "params.object.min_holders",
+     "only 4 grasp positions"),
+    ("name: " + "n" * 201 + "\n" + BASE, "name", "at most 200 characters"),
+    ("description: " + "d" * 100_001 + "\n" + BASE, "description", "at most 100,000 characters"),
+    (BASE + "extra: {when: 2024-01-01}\n", "extra.when", "a date"),
+    (BASE + "extra: {x: [1, .nan]}\n", "extra.x[1]", "cannot be written as JSON"),
+    (BASE + "extra: {x: !!binary aGVsbG8=}\n", "extra.x", "a bytes"),
+    (BASE + "extra: {x: !!set {a, b}}\n", "extra.x", "a set"),
+    (BASE + "extra: {1: 2}\n", "extra", "not a string"),
+    (BASE + "extra: {x: " + "1" * 5000 + "}\n", None, "invalid YAML: Exceeds the limit"),
+    (BASE + "extra: {x: '" + "x" * 1_100_000 + "'}\n", "extra", "at most 1024 kB as JSON"),
+    (BASE + "l0: &l0 [lol, lol, lol, lol, lol, lol, lol, lol, lol]\n" + LAUGHS, None,
+     "expands (anchors and aliases included) to more than 1,000,000 YAML nodes"),
+    (BASE + "extra: &r {x: *r}\n", None, "recursive anchor"),
+    (BASE + "extra: " + "[" * 80 + "]" * 80 + "\n", None, "nested deeper than 64 levels"),
+]
+
+
+@pytest.mark.parametrize(("text", "key", "fragment"), HOSTILE,
+                         ids=[str(i) for i in range(len(HOSTILE))])
+def test_hostile_values_are_refused_naming_the_limit(tmp_path: Path, text: str,
+                                                     key: str | None, fragment: str) -> None:
+    path = write(tmp_path, text, "bad.yaml")
+    with pytest.raises(InputError) as info:
+        load_scenario(path)
+    err = info.value
+    assert "\n" not in str(err)
+    assert (err.file, err.key) == (str(path), key)
+    assert fragment in err.message, err.message
+
+
+def test_a_huge_file_is_refused_before_it_is_parsed(tmp_path: Path) -> None:
+    """A 60 MB description: the size cap answers before YAML reads a byte of it."""
+    path = tmp_path / "big.yaml"
+    with path.open("w") as fh:
+        fh.write(BASE + "description: ")
+        fh.write("d" * 60_000_000)
+    with pytest.raises(InputError, match="larger than 4 MB"):
+        load_scenario(path)
+
+
+def _ring(n: int, cx: float, cy: float, r_in: float, r_out: float) -> list[list[float]]:
+    """A star (concave) of `n` vertices, alternating between two radii."""
+    return [[round(cx + (r_out if k % 2 else r_in) * math.cos(2 * math.pi * k / n), 6),
+             round(cy + (r_out if k % 2 else r_in) * math.sin(2 * math.pi * k / n), 6)]
+            for k in range(n)]
+
+
+def test_a_wall_of_10000_vertices_is_accepted_and_runs(tmp_path: Path) -> None:
+    from cotransport import Simulation
+
+    wall = {"type": "wall", "polygon": _ring(10_000, 8.0, 4.0, 0.5, 0.8)}
+    data = {"world": {"size": [12, 8]}, "object": {"pose": [2, 4, 0], "goal": [5, 4]},
+            "robots": {"count": 2}, "obstacles": [wall]}
+    path = tmp_path / "star.yaml"
+    path.write_text(__import__("json").dumps(data))  # JSON is YAML
+    s = load_scenario(path)
+    assert len(s.obstacles[0].polygon) == 10_000
+    sim = Simulation(s)
+    for _ in range(2):
+        sim.step()
+    assert sim.finish("timeout", "test").trace.records
+    wall["polygon"] = _ring(20_002, 8.0, 4.0, 0.5, 0.8)
+    with pytest.raises(InputError, match=r"obstacles\[0\].polygon: at most 20,000 vertices"):
+        scenario_from_dict(data)
+
+
+def test_the_robot_cap_validates() -> None:
+    """10,000 robots (the cap) are placed and checked with spatial indexes, not pairwise."""
+    data = {"world": {"size": [120, 120]}, "object": {"pose": [60, 60, 0], "goal": [62, 60]},
+            "robots": {"count": 10_000}}
+    s = scenario_from_dict(data)
+    assert len(s.robots) == 10_000 and len({r.pose[:2] for r in s.robots}) == 10_000

@@ -230,6 +230,7 @@ _LIMITS: dict[str, tuple[float | None, float | None]] = {
     "sensor.angle_deg": (1.0, 360.0),
     "sensor.shots_per_cycle": (1, 100),
     "sensor.position_noise": (None, 10.0),
+    "sensor.detect_fraction": (None, 1.0),  # and positive: the sign rule says (0, 1]
     "odometry.drift": (None, 10.0),
     "sensor.landmark_noise": (None, 10.0),
     "odometry.max_correction": (None, 1000.0),
@@ -277,13 +278,20 @@ def limits_of(full: str) -> tuple[float | None, float | None]:
     return _LIMITS.get(full, _DEFAULT_LIMIT)
 
 
+def _num(value: float) -> str:
+    try:
+        return f"{value:g}"
+    except OverflowError:  # an int past float range
+        return f"an integer of {int(value).bit_length() * 0.30103:.0f} digits"
+
+
 def _check_limits(value: float, full: str, unit: str, file: str, key: str) -> None:
     lo, hi = limits_of(full)
     shown_unit = f" {unit}" if unit else ""
     if lo is not None and value < lo:
-        raise ParamError(file, key, f"at least {lo:g}{shown_unit} (got {value:g})")
+        raise ParamError(file, key, f"at least {lo:g}{shown_unit} (got {_num(value)})")
     if hi is not None and value > hi:
-        raise ParamError(file, key, f"at most {hi:g}{shown_unit} (got {value:g})")
+        raise ParamError(file, key, f"at most {hi:g}{shown_unit} (got {_num(value)})")
 
 
 def _bound(full: str) -> str | None:
@@ -328,8 +336,9 @@ def _coerce(value: Any, default: Any, unit: str, bound: str | None, file: str, k
                 _raise(file, key, f"expected an integer{where}, got {value!r}")
         elif isinstance(value, bool) or not isinstance(value, int | float):
             _raise(file, key, f"expected a number{where}, got {value!r}")
-        elif not math.isfinite(value):
-            _raise(file, key, f"expected a finite number{where}, got {value!r}")
+        elif (isinstance(value, int) and abs(value) > 1e300) or not math.isfinite(value):
+            shown = _num(value) if isinstance(value, int) else repr(value)
+            _raise(file, key, f"expected a finite number{where}, got {shown}")
         else:
             value = float(value)
         _check_bound(value, bound, file, key)
