@@ -3,9 +3,14 @@
 from __future__ import annotations
 
 import json
+import os
+import signal
 import subprocess
 import sys
+import time
 from pathlib import Path
+
+import pytest
 
 SMALL = Path(__file__).parent / "data" / "small.yaml"
 
@@ -53,3 +58,130 @@ def test_bad_input_is_one_line_and_exit_2(tmp_path: Path) -> None:
 def test_validate_prints_a_summary() -> None:
     res = cli("validate", str(SMALL))
     assert res.returncode == 0 and "valid" in res.stdout
+
+
+# --- issue 7, item 5: hostile input, errors before and inside the run, SIGTERM ----------
+
+def one_line_error(res: subprocess.CompletedProcess[str], code: int = 2) -> str:
+    assert res.returncode == code, (res.returncode, res.stderr)
+    assert res.stderr.count("\n") == 1 and "Traceback" not in res.stderr, res.stderr
+    return res.stderr
+
+
+def test_hostile_scenarios_are_one_line_exit_2(tmp_path: Path) -> None:
+    laughs = tmp_path / "laughs.yaml"
+    laughs.write_text(SMALL.read_text() + "l0: &l0 [lol, lol, lol, lol, lol, lol, lol, lol]\n"
+                      + "".join(f"l{k}: &l{k} [{', '.join([f'*l{k - 1}'] * 9)}]\n"
+                                for k in range(1, 10)))
+    err = one_line_error(cli("validate", str(laughs)))
+    assert "laughs.yaml" in err and "YAML nodes" in err
+    err = one_line_error(cli("run", str(laughs), "--out", str(tmp_path / "o")))
+    assert not (tmp_path / "o").exists()
+    huge = tmp_path / "huge.yaml"
+    huge.write_text(SMALL.read_text().replace("size: [6.0, 4.0]", "size: [10000, 10000]"))
+    err = one_line_error(cli("validate", str(huge)))
+    assert "world.size" in err and "grid.cell" in err and "at most 1,000,000" in err
+    err = one_line_error(cli("validate", str(SMALL), "--set", "physics_hz=1e9"))
+    assert "--set physics_hz: at most 1000 Hz" in err
+
+
+def test_errors_before_the_run_are_one_line_exit_2(tmp_path: Path) -> None:
+    a_file = tmp_path / "a_file"
+    a_file.write_text("x")
+    err = one_line_error(cli("run", str(SMALL), "--out", str(a_file / "sub")))
+    assert "--out" in err and "cannot write there" in err
+    err = one_line_error(cli("run", str(SMALL), "--out", str(a_file)))
+    assert "exists and is not a directory" in err
+    err = one_line_error(cli("run", str(SMALL), "--out", str(tmp_path / "o"),
+                             "--animate", str(tmp_path / "missing" / "run.gif")))
+    assert "--animate" in err and "does not exist" in err
+    assert not (tmp_path / "o").exists()
+
+
+@pytest.mark.skipif(not hasattr(os, "geteuid") or os.geteuid() == 0,
+                    reason="root writes anywhere")
+def test_an_unwritable_out_is_one_line_exit_2(tmp_path: Path) -> None:
+    locked = tmp_path / "locked"
+    locked.mkdir()
+    locked.chmod(0o500)
+    try:
+        err = one_line_error(cli("run", str(SMALL), "--out", str(locked / "o")))
+        assert "cannot write there" in err
+        err = one_line_error(cli("run", str(SMALL), "--out", str(locked)))
+        assert "cannot write there" in err
+    finally:
+        locked.chmod(0o700)
+
+
+def test_a_failure_inside_the_run_is_exit_3_with_a_summary(tmp_path: Path) -> None:
+    """The planner raises in cycle 2: one line on stderr, the traceback in error.log, the
+    trace ends with status "error", and so does the summary."""
+    out = tmp_path / "o"
+    code = (
+        "import sys\n"
+        "from cotransport.planner import core\n"
+        "real = core.Planner.cycle\n"
+        "def cycle(self, reports, t):\n"
+        "    if t > 5: raise ZeroDivisionError('planted for the test')\n"
+        "    return real(self, reports, t)\n"
+        "core.Planner.cycle = cycle\n"
+        "from cotransport.cli import main\n"
+        f"sys.exit(main(['run', {str(SMALL)!r}, '--out', {str(out)!r}, '--quiet']))\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=600)
+    err = one_line_error(res, 3)
+    assert "internal error during the run: ZeroDivisionError: planted for the test" in err
+    assert "error.log" in err
+    assert "Traceback" in (out / "error.log").read_text()
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "error" and "planted for the test" in summary["reason"]
+    end = json.loads((out / "trace.jsonl").read_text().splitlines()[-1])["end"]
+    assert end["status"] == "error" and end["cycles"] == 2
+
+
+def test_render_refuses_what_is_not_a_trace(tmp_path: Path) -> None:
+    cases = {
+        "empty": b"",
+        "foreign": b'{"name": "not ours"}\n{"cycle": 0}\n',
+        "binary": bytes(range(256)) * 8,
+        "header-only": b'{"header": {"format": 2, "scenario": {}}}\n',
+        "bad-record": b'{"header": {}}\n{"cycle": 0, "t": 0, "object": 3}\n',
+    }
+    for name, data in cases.items():
+        run_dir = tmp_path / name
+        run_dir.mkdir()
+        (run_dir / "trace.jsonl").write_bytes(data)
+        err = one_line_error(cli("render", str(run_dir)))
+        assert name in err, err
+    err = one_line_error(cli("render", str(tmp_path / "nowhere")))
+    assert "no trace.jsonl" in err
+
+
+def test_sigterm_ends_the_run_like_ctrl_c(tmp_path: Path) -> None:
+    long = tmp_path / "long.yaml"
+    long.write_text(SMALL.read_text().replace("duration: 240", "duration: 3000")
+                    .replace("goal: [3.5, 2.0]", "goal: [5.0, 1.0]"))
+    out = tmp_path / "o"
+    proc = subprocess.Popen([sys.executable, "-m", "cotransport", "run", str(long),
+                             "--out", str(out), "--quiet"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        trace = out / "trace.jsonl"
+        deadline = time.monotonic() + 300
+        while time.monotonic() < deadline and proc.poll() is None:
+            if trace.exists() and len(trace.read_text().splitlines()) >= 3:
+                break
+            time.sleep(0.1)
+        assert proc.poll() is None, proc.communicate()
+        proc.send_signal(signal.SIGTERM)
+        _, stderr = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 143, stderr
+    assert "Traceback" not in stderr
+    end = json.loads(trace.read_text().splitlines()[-1])["end"]
+    assert end["status"] == "terminated" and end["cycles"] >= 2
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "terminated" and "SIGTERM" in summary["reason"]
