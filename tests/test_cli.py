@@ -185,3 +185,22 @@ def test_sigterm_ends_the_run_like_ctrl_c(tmp_path: Path) -> None:
     assert end["status"] == "terminated" and end["cycles"] >= 2
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "terminated" and "SIGTERM" in summary["reason"]
+
+
+def test_a_failure_building_the_world_is_exit_3_with_a_summary(tmp_path: Path) -> None:
+    out = tmp_path / "o"
+    code = (
+        "import sys\n"
+        "from cotransport.world import fleet\n"
+        "def boom(self, scenario): raise RuntimeError('no physics today')\n"
+        "fleet.SimFleet.__init__ = boom\n"
+        "from cotransport.cli import main\n"
+        f"sys.exit(main(['run', {str(SMALL)!r}, '--out', {str(out)!r}, '--quiet']))\n"
+    )
+    res = subprocess.run([sys.executable, "-c", code], capture_output=True, text=True,
+                         timeout=600)
+    err = one_line_error(res, 3)
+    assert "setting up the run: RuntimeError: no physics today" in err
+    summary = json.loads((out / "summary.json").read_text())
+    assert summary["status"] == "error" and "no physics today" in summary["reason"]
+    assert "Traceback" in (out / "error.log").read_text()

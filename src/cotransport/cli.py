@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import argparse
 import json
+import math
 import signal
 import sys
 import threading
@@ -114,12 +115,17 @@ def _prepare_out(out: Path, overwrite: bool) -> None:
 
 
 def _check_animate(target: str) -> None:
+    """The format is known and the folder is there: refuse before the run, not after it."""
     from cotransport.viz import check_animation_target
 
     try:
         check_animation_target(target)
     except ValueError as exc:
         raise InputError(target, "--animate", str(exc)) from None
+    folder = Path(target).parent
+    if not folder.is_dir():
+        what = "is not a folder" if folder.exists() else "does not exist"
+        raise InputError(target, "--animate", f"its folder {folder} {what}")
 
 
 def _one_line(exc: BaseException) -> str:
@@ -222,9 +228,11 @@ def _render(args: argparse.Namespace) -> int:
     if args.times:
         try:
             times = [float(x) for x in args.times.split(",") if x.strip()]
+            if not all(math.isfinite(t) for t in times) or len(times) > 100:
+                raise ValueError
         except ValueError:
-            raise InputError(args.times, "--times", "expected numbers in s, e.g. 0,48,90") \
-                from None
+            raise InputError(args.times, "--times", "expected at most 100 finite numbers in "
+                             "s, e.g. 0,48,90") from None
     if args.animate:
         _check_animate(args.animate)
     try:

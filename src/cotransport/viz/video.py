@@ -48,12 +48,6 @@ def check_animation_target(path: str | os.PathLike[str]) -> Path:
         raise AnimationTargetError(f"no file extension: use {known}")
     if suffix not in FORMATS:
         raise AnimationTargetError(f"unknown animation format '{path.suffix}': use {known}")
-    folder = path.parent
-    if not folder.is_dir():
-        what = "is not a folder" if folder.exists() else "does not exist"
-        raise AnimationTargetError(f"its folder {folder} {what}")
-    if not os.access(folder, os.W_OK):
-        raise AnimationTargetError(f"its folder {folder} is not writable")
     if FORMATS[suffix] == "ffmpeg" and find_ffmpeg() is None:
         raise AnimationTargetError(f"an .mp4 needs ffmpeg and none was found: {FFMPEG_HINT}; "
                                    "or write a .gif")
