@@ -211,6 +211,7 @@ _LIMITS: dict[str, tuple[float | None, float | None]] = {
     "physics_hz": (10, 1000),
     "goal_tolerance": (None, 10.0),
     "deadlock_cycles": (1, 10_000),  # a run has at most MAX_CYCLES cycles anyway
+    "unheard_release_cycles": (None, 10_000),
     "object.size": (0.01, 100.0),
     "object.mass": (0.01, 1e5),  # pymunk stays stable within ~1e6 mass ratios
     "object.rolling_friction": (None, 1e6),

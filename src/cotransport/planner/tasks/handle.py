@@ -90,8 +90,25 @@ class HandleObject(Task):
             self._replan(belief)
 
     def unremovable(self, belief: Belief) -> list[Polygon]:
-        """What the handling path must go round: obstacles that will not be displaced."""
-        return [ob.polygon for ob in belief.obstacles.known.values() if not ob.removable]
+        """What the handling path must go round: obstacles that will not be displaced,
+        and robots not heard from (see `Belief.hear`) once they have been unheard for
+        `unheard_release_cycles` cycles (a single lost report would otherwise send the
+        object round one of its own holders) and unless they overlap the formation
+        where it stands (a holder that broke down beside the truck: no route can start
+        round it, and the truck moves away from it)."""
+        here = belief.formation_footprint()
+        out = []
+        for ob in belief.obstacles.known.values():
+            if ob.removable:
+                continue
+            if ob.robot is not None:
+                robot = belief.robots.get(ob.robot)
+                if robot is None or robot.unheard < int(self.params["unheard_release_cycles"]):
+                    continue
+                if ob.polygon.intersects(here):
+                    continue
+            out.append(ob.polygon)
+        return out
 
     def _path_blocked(self, belief: Belief) -> bool:
         walls = self.unremovable(belief)
@@ -115,6 +132,8 @@ class HandleObject(Task):
                 start, goal, walls, footprint_vertices(footprint, start, c))
             if route is not None:
                 break
+        if route is None and self._second_chance(belief, start, goal, footprint):
+            return self._replan(belief)
         if route is None:
             if not self.no_route:
                 belief.events.append("no known route for the object to the goal: it waits")
@@ -126,9 +145,27 @@ class HandleObject(Task):
         if belief.subgoals != old:
             added = belief.subgoals[:-1]
             where = ", ".join(f"({x:.2f}, {y:.2f})" for x, y in added) or "none"
-            blocking = [ob.id for ob in belief.obstacles.known.values() if not ob.removable]
+            blocking = [ob.id for ob in belief.obstacles.known.values()
+                        if not ob.removable and ob.polygon in walls]
             belief.events.append(f"subgoal added at {where}: route around unremovable "
                                  f"{', '.join(blocking)}")
+
+    def _second_chance(self, belief: Belief, start: Point, goal: Point,
+                       footprint: Polygon) -> bool:
+        """No route among what is known, but one without the boxes that pushes could not
+        clear: offer those on it for displacing once more. Returns whether any was."""
+        obs = belief.obstacles
+        walls = [ob.polygon for ob in obs.known.values()
+                 if not ob.removable and ob.id not in obs.unpushable]
+        route = self._router(belief).route(start, goal, walls,
+                                           footprint_vertices(footprint, start, 0.0))
+        if route is None:
+            return False
+        sweep = path_swept_area(footprint, route)
+        events = [obs.restore(oid) for oid in list(obs.unpushable)
+                  if oid in obs.known and obs.known[oid].polygon.intersects(sweep)]
+        belief.events.extend(e for e in events if e)
+        return any(events)
 
     def _router(self, belief: Belief) -> FormationPlanner:
         if self._planner is None or self._planner.world_size != belief.world_size:
