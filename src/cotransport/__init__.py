@@ -24,15 +24,17 @@ _EXPORTS = {
     "RunResult": "cotransport.simulation",
     "Trace": "cotransport.trace",
     "generate": "cotransport.worldgen",
+    "sweep": "cotransport.study",
 }
 
 __all__ = ["RunResult", "Scenario", "Simulation", "Trace", "__version__", "generate",
-           "load_scenario", "viz"]
+           "load_scenario", "sweep", "viz"]
 
 if TYPE_CHECKING:
     from cotransport.scenario import load_scenario
     from cotransport.simulation import RunResult, Simulation
     from cotransport.spec import Scenario
+    from cotransport.study import sweep
     from cotransport.trace import Trace
     from cotransport.worldgen import generate
 

@@ -19,7 +19,7 @@ from cotransport.driver import Point, Pose, Ring
 #: The independent random streams of a run, in a fixed order (same seed, same trace).
 #: New streams are appended only: `SeedSequence.spawn` gives child i the same state
 #: whatever the count, so appending leaves every earlier stream (and old traces) unchanged.
-STREAMS = ("sensing", "odometry", "scenario", "message_loss", "sensor_miss")
+STREAMS = ("sensing", "odometry", "scenario", "message_loss", "sensor_miss", "assigner")
 
 
 def streams(seed: int) -> dict[str, np.random.Generator]:
@@ -93,6 +93,8 @@ class Scenario:
     source: str = ""
     extra: Mapping[str, Any] = field(default_factory=dict)
     faults: tuple[FaultSpec, ...] = ()
+    assigner: str = "paper"  # Step 4's method, cotransport.planner.assigners
+    assigner_params: Mapping[str, Any] = field(default_factory=dict)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-ready form, as written in the trace header."""
@@ -109,5 +111,6 @@ class Scenario:
             "params": dict(self.params),
             "extra": dict(self.extra),
             "faults": [f.to_dict() for f in self.faults],
+            "assigner": {"name": self.assigner, **dict(self.assigner_params)},
             "source": self.source,
         }
