@@ -200,8 +200,13 @@ def _run(args: argparse.Namespace) -> int:
     code = EXIT_ERROR
     result = None
     failure: Exception | None = None
+    def on_cycle(record: dict[str, Any]) -> None:
+        progress.update(record)
+        _SIGNALS.check()  # inside run(): it finishes the trace as "terminated"
+
     try:
-        result = sim.run(on_cycle=progress.update)
+        _SIGNALS.deferring = True
+        result = sim.run(on_cycle=on_cycle)
         code = EXIT_REACHED if result.reached else EXIT_NOT_REACHED
     except KeyboardInterrupt:
         code = EXIT_INTERRUPTED
@@ -211,9 +216,11 @@ def _run(args: argparse.Namespace) -> int:
         failure = exc
         code = EXIT_ERROR
     finally:
+        _SIGNALS.deferring = False
         progress.close()
         summary = sim.summary()
         write_json_atomic(out / "summary.json", summary)
+    _SIGNALS.check()  # a signal that came as the run ended: the summary is written
     if failure is not None:
         _report_internal(out, "during the run", failure)
     if result is not None and result.trace.records and (not args.no_plots or args.animate):
@@ -272,22 +279,52 @@ def _render(args: argparse.Namespace) -> int:
     return 0
 
 
-@contextmanager
-def _sigterm_raises() -> Iterator[None]:
-    """While inside, SIGTERM raises `Terminated` (once; a second one kills as usual)."""
-    if threading.current_thread() is not threading.main_thread():
-        yield  # signal handlers can only be set from the main thread
-        return
+class _Signals:
+    """SIGTERM raises `Terminated`, as Ctrl-C raises KeyboardInterrupt, but not inside a
+    run: there the handler only notes it and the run stops at the end of the cycle.
 
-    def handler(signum: int, frame: FrameType | None) -> None:
-        signal.signal(signal.SIGTERM, signal.SIG_DFL)
-        raise Terminated()
+    Raising from a signal handler can land inside pymunk's collision callbacks, where
+    cffi prints the exception and swallows it: the run would go on and leave a traceback
+    on stderr. Between cycles nothing is swallowed. A second signal acts at once.
+    """
 
-    previous = signal.signal(signal.SIGTERM, handler)
-    try:
-        yield
-    finally:
-        signal.signal(signal.SIGTERM, previous)
+    def __init__(self) -> None:
+        self.deferring = False
+        self.pending: BaseException | None = None
+
+    def _handler(self, make: type[BaseException], restore: Any) -> Any:
+        def handler(signum: int, frame: FrameType | None) -> None:
+            signal.signal(signum, restore)  # a second signal acts at once
+            if not self.deferring:
+                raise make()
+            self.pending = make()
+
+        return handler
+
+    @contextmanager
+    def installed(self) -> Iterator[None]:
+        if threading.current_thread() is not threading.main_thread():
+            yield  # signal handlers can only be set from the main thread
+            return
+        before = {sig: signal.getsignal(sig) for sig in (signal.SIGTERM, signal.SIGINT)}
+        signal.signal(signal.SIGTERM, self._handler(Terminated, signal.SIG_DFL))
+        if before[signal.SIGINT] is signal.default_int_handler:  # not when Ctrl-C is off
+            signal.signal(signal.SIGINT,
+                          self._handler(KeyboardInterrupt, signal.default_int_handler))
+        try:
+            yield
+        finally:
+            for sig, handler in before.items():
+                signal.signal(sig, handler)
+
+    def check(self) -> None:
+        """Raise the signal noted while deferring (called between cycles)."""
+        if self.pending is not None:
+            pending, self.pending = self.pending, None
+            raise pending
+
+
+_SIGNALS = _Signals()
 
 
 def _generate(args: argparse.Namespace) -> int:
@@ -342,7 +379,7 @@ def main(argv: Sequence[str] | None = None) -> int:
     handlers = {"run": _run, "validate": _validate, "render": _render, "generate": _generate,
                 "sweep": _sweep}
     try:
-        with _sigterm_raises():
+        with _SIGNALS.installed():
             return handlers[args.command](args)
     except (InputError, TraceError) as exc:
         print(f"cotransport: {exc}", file=sys.stderr)
