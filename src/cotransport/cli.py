@@ -1,29 +1,43 @@
 """The command line: `cotransport run | validate | render | generate | sweep`.
 
 Exit codes: 0 the object reached its goal (sweep: the sweep ran); 1 it did not (timeout,
-deadlock); 2 bad input; 3 an internal error (the summary says which; sweep: every run
-failed); 130 interrupted (Ctrl-C; a sweep resumes where it stopped).
+deadlock); 2 bad input (one line on stderr, nothing run); 3 an internal error (one line on
+stderr, the traceback in `<out>/error.log`, the summary's status "error"; sweep: every run
+failed); 130 interrupted (Ctrl-C; a sweep resumes where it stopped); 143 terminated
+(SIGTERM). On 130 and 143 the trace has its end line and the summary is written.
 """
 
 from __future__ import annotations
 
 import argparse
 import json
+import math
+import signal
 import sys
-from collections.abc import Sequence
+import threading
+import traceback
+from collections.abc import Iterator, Sequence
+from contextlib import contextmanager
 from pathlib import Path
+from types import FrameType
 from typing import Any
 
 from cotransport import __version__
-from cotransport.errors import EXIT_BAD_INPUT, InputError
-from cotransport.trace import atomic_write_text
+from cotransport.errors import EXIT_BAD_INPUT, InputError, Terminated
+from cotransport.trace import TraceError, atomic_write_text, temp_path_for
 
 EXIT_REACHED, EXIT_NOT_REACHED, EXIT_ERROR, EXIT_INTERRUPTED = 0, 1, 3, 130
+#: 128 + SIGTERM, what a shell reports for a process SIGTERM ended.
+EXIT_TERMINATED = 143
+
+#: Where an internal error's traceback goes (in --out for `run`, the run dir for `render`).
+ERROR_LOG = "error.log"
+
 COMMAND_LINE_FILE = "command line"
 
 #: What `run` writes into --out; --overwrite removes exactly these first.
 OUTPUTS = ("trace.jsonl", "summary.json", "snapshots.png", "instances.png", "roles.png",
-           "tasks.csv", "tasks.md")
+           "tasks.csv", "tasks.md", ERROR_LOG)
 
 
 def write_json_atomic(path: Path, data: Any) -> None:
@@ -105,9 +119,51 @@ def _prepare_out(out: Path, overwrite: bool) -> None:
         if clash and not overwrite:
             raise InputError(str(out), "--out", f"already holds results ({', '.join(clash)}); "
                              "choose a new directory or pass --overwrite")
+    else:
+        clash = []
+    try:
         for name in clash:
             (out / name).unlink()
-    out.mkdir(parents=True, exist_ok=True)
+        out.mkdir(parents=True, exist_ok=True)
+        probe = temp_path_for(out / "probe")  # writable? find out now, not after the run
+        probe.write_bytes(b"")
+        probe.unlink()
+    except OSError as exc:
+        raise InputError(str(out), "--out", f"cannot write there ({exc.strerror or exc})") \
+            from None
+
+
+def _check_animate(target: str) -> None:
+    """The format is known and the folder is there: refuse before the run, not after it."""
+    from cotransport.viz import check_animation_target
+
+    try:
+        check_animation_target(target)
+    except ValueError as exc:
+        raise InputError(target, "--animate", str(exc)) from None
+    folder = Path(target).parent
+    if not folder.is_dir():
+        what = "is not a folder" if folder.exists() else "does not exist"
+        raise InputError(target, "--animate", f"its folder {folder} {what}")
+
+
+def _one_line(exc: BaseException) -> str:
+    return " ".join(f"{type(exc).__name__}: {exc}".split())
+
+
+def _report_internal(folder: Path | None, what: str, exc: BaseException) -> None:
+    """One line on stderr; the traceback in `folder`/error.log (stderr when that fails)."""
+    text = "".join(traceback.format_exception(exc))
+    where = ""
+    if folder is not None:
+        try:
+            atomic_write_text(folder / ERROR_LOG, text)
+            where = f" (traceback in {folder / ERROR_LOG})"
+        except OSError:
+            pass
+    if not where:
+        sys.stderr.write(text)
+    print(f"cotransport: internal error {what}: {_one_line(exc)}{where}", file=sys.stderr)
 
 
 def _run(args: argparse.Namespace) -> int:
@@ -123,45 +179,61 @@ def _run(args: argparse.Namespace) -> int:
         # Choosing a seed is asking for a second sample of the scenario.
         warn_if_deterministic(scenario, None)
     if args.animate:
-        from cotransport.viz import check_animation_target
-
-        try:
-            check_animation_target(args.animate)
-        except ValueError as exc:
-            raise InputError(args.animate, "--animate", str(exc)) from None
+        _check_animate(args.animate)
     out = Path(args.out)
     _prepare_out(out, args.overwrite)
 
     from cotransport.progress import Progress, summary_lines
     from cotransport.simulation import Simulation
 
-    sim = Simulation(scenario, trace_path=out / "trace.jsonl")
+    try:
+        sim = Simulation(scenario, trace_path=out / "trace.jsonl")
+    except Exception as exc:  # building the world failed: nothing ran
+        write_json_atomic(out / "summary.json", {
+            "scenario": scenario.name, "seed": scenario.seed, "status": "error",
+            "reason": f"setting up the run: {_one_line(exc)}", "time_s": 0.0, "cycles": 0,
+            "robots": len(scenario.robots), "version": __version__})
+        _report_internal(out, "setting up the run", exc)
+        return EXIT_ERROR
     progress = Progress(scenario.duration, header=sim.header,
                         enabled=False if args.quiet else None)
     code = EXIT_ERROR
     result = None
+    failure: Exception | None = None
+    def on_cycle(record: dict[str, Any]) -> None:
+        progress.update(record)
+        _SIGNALS.check()  # inside run(): it finishes the trace as "terminated"
+
     try:
-        result = sim.run(on_cycle=progress.update)
+        _SIGNALS.deferring = True
+        result = sim.run(on_cycle=on_cycle)
         code = EXIT_REACHED if result.reached else EXIT_NOT_REACHED
     except KeyboardInterrupt:
         code = EXIT_INTERRUPTED
-    except Exception as exc:  # the summary records it; the traceback goes to stderr
-        import traceback
-
-        traceback.print_exc()
-        print(f"cotransport: internal error: {type(exc).__name__}: {exc}", file=sys.stderr)
+    except Terminated:
+        code = EXIT_TERMINATED
+    except Exception as exc:  # the run finished its trace and says "error"
+        failure = exc
         code = EXIT_ERROR
     finally:
+        _SIGNALS.deferring = False
         progress.close()
         summary = sim.summary()
         write_json_atomic(out / "summary.json", summary)
+    _SIGNALS.check()  # a signal that came as the run ended: the summary is written
+    if failure is not None:
+        _report_internal(out, "during the run", failure)
     if result is not None and result.trace.records and (not args.no_plots or args.animate):
         from cotransport import viz
 
-        if not args.no_plots:
-            viz.write_figures(result.trace, out)
-        if args.animate:
-            viz.write_animation(result.trace, Path(args.animate))
+        try:
+            if not args.no_plots:
+                viz.write_figures(result.trace, out)
+            if args.animate:
+                viz.write_animation(result.trace, Path(args.animate))
+        except Exception as exc:  # the run and its trace stand; only a drawing failed
+            _report_internal(out, "drawing the figures", exc)
+            code = EXIT_ERROR
     if not args.quiet:
         for line in summary_lines(summary, out):
             print(line)
@@ -188,17 +260,71 @@ def _render(args: argparse.Namespace) -> int:
     if args.times:
         try:
             times = [float(x) for x in args.times.split(",") if x.strip()]
+            if not all(math.isfinite(t) for t in times) or len(times) > 100:
+                raise ValueError
         except ValueError:
-            raise InputError(args.times, "--times", "expected numbers in s, e.g. 0,48,90") \
-                from None
+            raise InputError(args.times, "--times", "expected at most 100 finite numbers in "
+                             "s, e.g. 0,48,90") from None
     if args.animate:
-        try:
-            viz.check_animation_target(args.animate)
-        except ValueError as exc:
-            raise InputError(args.animate, "--animate", str(exc)) from None
-    for path in viz.render_run(run_dir, times=times, animate=args.animate):
+        _check_animate(args.animate)
+    try:
+        paths = viz.render_run(run_dir, times=times, animate=args.animate)
+    except TraceError:
+        raise  # an unreadable trace is bad input: one line, exit 2
+    except Exception as exc:
+        _report_internal(run_dir, "drawing the figures", exc)
+        return EXIT_ERROR
+    for path in paths:
         print(path)
     return 0
+
+
+class _Signals:
+    """SIGTERM raises `Terminated`, as Ctrl-C raises KeyboardInterrupt, but not inside a
+    run: there the handler only notes it and the run stops at the end of the cycle.
+
+    Raising from a signal handler can land inside pymunk's collision callbacks, where
+    cffi prints the exception and swallows it: the run would go on and leave a traceback
+    on stderr. Between cycles nothing is swallowed. A second signal acts at once.
+    """
+
+    def __init__(self) -> None:
+        self.deferring = False
+        self.pending: BaseException | None = None
+
+    def _handler(self, make: type[BaseException], restore: Any) -> Any:
+        def handler(signum: int, frame: FrameType | None) -> None:
+            signal.signal(signum, restore)  # a second signal acts at once
+            if not self.deferring:
+                raise make()
+            self.pending = make()
+
+        return handler
+
+    @contextmanager
+    def installed(self) -> Iterator[None]:
+        if threading.current_thread() is not threading.main_thread():
+            yield  # signal handlers can only be set from the main thread
+            return
+        before = {sig: signal.getsignal(sig) for sig in (signal.SIGTERM, signal.SIGINT)}
+        signal.signal(signal.SIGTERM, self._handler(Terminated, signal.SIG_DFL))
+        if before[signal.SIGINT] is signal.default_int_handler:  # not when Ctrl-C is off
+            signal.signal(signal.SIGINT,
+                          self._handler(KeyboardInterrupt, signal.default_int_handler))
+        try:
+            yield
+        finally:
+            for sig, handler in before.items():
+                signal.signal(sig, handler)
+
+    def check(self) -> None:
+        """Raise the signal noted while deferring (called between cycles)."""
+        if self.pending is not None:
+            pending, self.pending = self.pending, None
+            raise pending
+
+
+_SIGNALS = _Signals()
 
 
 def _generate(args: argparse.Namespace) -> int:
@@ -253,12 +379,15 @@ def main(argv: Sequence[str] | None = None) -> int:
     handlers = {"run": _run, "validate": _validate, "render": _render, "generate": _generate,
                 "sweep": _sweep}
     try:
-        return handlers[args.command](args)
-    except InputError as exc:
+        with _SIGNALS.installed():
+            return handlers[args.command](args)
+    except (InputError, TraceError) as exc:
         print(f"cotransport: {exc}", file=sys.stderr)
         return EXIT_BAD_INPUT
     except KeyboardInterrupt:
         return EXIT_INTERRUPTED
+    except Terminated:
+        return EXIT_TERMINATED
 
 
 if __name__ == "__main__":

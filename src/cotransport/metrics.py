@@ -62,8 +62,10 @@ def run_metrics(records: Iterable[Mapping[str, Any]], *, status: str | None = No
     for rid, counts in sorted(per_robot.items()):
         for task in tasks:
             out[f"share_{rid}_{task}"] = round(counts[task] / n, 4) if n else 0.0
-    out.update(_stats([r["planning_time_s"] for r in records], "planning_time"))
-    out.update(_stats([r["solver"]["time_s"] for r in records if "solver" in r], "solver_time"))
+    walls = [r["wall"] for r in records if "wall" in r]  # wall-clock (docs/trace.md)
+    out.update(_stats([w["planning_time_s"] for w in walls], "planning_time"))
+    out.update(_stats([w["solver_time_s"] for w in walls if "solver_time_s" in w],
+                      "solver_time"))
     return out
 
 
