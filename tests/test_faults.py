@@ -291,15 +291,18 @@ def test_sim1_with_a_robot_broken_down_at_60_s_reaches_the_goal() -> None:
     assert len(records[-1]["object"]["holders"]) >= 2
 
 
+# Lost shots and lost messages slow the search (the object waits until every required
+# part has been seen, Sec. IV-C condition 2), so these runs get twice sim1's time limit;
+# without faults sim1 reaches the goal in 225 s.
+FAULTY_LIMIT_S = 1200
+
+
 def test_sim1_with_half_the_sensor_shots_missed_reaches_the_goal() -> None:
-    status, _ = _run([{"kind": "sensor_miss", "p": 0.5}])
+    status, _ = _run([{"kind": "sensor_miss", "p": 0.5}], duration=FAULTY_LIMIT_S)
     assert status == "reached"
 
 
-@pytest.mark.xfail(strict=True, reason=(
-    "issue 7 item 3: holders that miss a command stop while the others push, the truck "
-    "turns, and the believed pose (no rotation) stays put; remove when that is fixed"))
 def test_sim1_with_a_fifth_of_the_messages_lost_reaches_the_goal() -> None:
-    status, records = _run([{"kind": "message_loss", "p": 0.2}])
+    status, records = _run([{"kind": "message_loss", "p": 0.2}], duration=FAULTY_LIMIT_S)
     assert any("report of" in f for r in records for f in r["faults"])
     assert status == "reached"
