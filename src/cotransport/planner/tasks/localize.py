@@ -9,7 +9,8 @@ put on the handling object, and grasped the object at 72 s" (Fig. 12(e)).
 Template: one required instance for each free robot that is not grasping, stands within
 `sensor.range` of the object centre (the landmark is on the object) and has travelled more
 than `localize.min_travel` metres since its last landmark fix (`RobotState.landmark_fixes`,
-counted by the planner's Step 2). Its target is the robot's own position: d_ij is 0 for
+counted by the planner's Step 2), unless it has looked from where it stands for
+`MAX_TRIES` cycles in a row without a fix (the mark is hidden from there). Its target is the robot's own position: d_ij is 0 for
 that robot and C1 d_ij for any other, so the assignment gives it to the robot that needs
 the fix. C_config-task is 1; N_min = the number of instances; term one cycle (the
 template generates it again until a fix arrives or the robot grasps).
@@ -47,6 +48,12 @@ from cotransport.planner.tasks.base import (
     register_task,
 )
 
+#: Cycles in a row a robot may look for the landmark from one place without a fix; then
+#: it is not asked again until it has moved (the mark is hidden from there: a required
+#: instance that cannot be done would hold its sensor for ever).
+MAX_TRIES = 3
+MOVED = 0.1  # m
+
 
 @register_task
 class Localize(Task):
@@ -70,6 +77,9 @@ class Localize(Task):
         # Robot id -> (its position at the last observe, metres walked since its last fix,
         # its fix count then).
         self._walk: dict[str, tuple[Point, float, int]] = {}
+        # Robot id -> (where it stood, cycles in a row it looked from there without a fix).
+        self._failed: dict[str, tuple[Point, int]] = {}
+        self._asked: dict[str, int] = {}  # robot id -> fix count when last assigned
 
     def travelled(self, robot_id: str) -> float:
         """Metres walked by `robot_id` since its last landmark fix (0 if never seen)."""
@@ -79,6 +89,14 @@ class Localize(Task):
     def observe(self, belief: Belief) -> None:
         """After Step 2: add each robot's step since the last cycle; a new fix resets it."""
         for rid, robot in belief.robots.items():
+            asked = self._asked.pop(rid, None)
+            if asked is not None:
+                if robot.landmark_fixes != asked:
+                    self._failed.pop(rid, None)
+                else:  # it looked and got no fix: the mark is hidden from there
+                    where, n = self._failed.get(rid, (robot.position, 0))
+                    near = distance(where, robot.position) <= MOVED
+                    self._failed[rid] = (robot.position, n + 1 if near else 1)
             prev = self._walk.get(rid)
             if prev is None or robot.landmark_fixes != prev[2]:
                 self._walk[rid] = (robot.position, 0.0, robot.landmark_fixes)
@@ -89,7 +107,10 @@ class Localize(Task):
     def needs_fix(self, belief: Belief, robot: RobotState) -> bool:
         """Not grasping, within sensor range of the landmark (the object centre), and
         walked more than `localize.min_travel` since its last fix."""
-        return (robot.grasping is None
+        failed = self._failed.get(robot.id)
+        hidden = (failed is not None and failed[1] >= MAX_TRIES
+                  and distance(failed[0], robot.position) <= MOVED)
+        return (robot.grasping is None and not hidden
                 and distance(robot.position, belief.object_position)
                 <= float(self.params["sensor.range"])
                 and self.travelled(robot.id) > float(self.param("min_travel")))
@@ -107,5 +128,7 @@ class Localize(Task):
     def plan(self, belief: Belief, assigned: Sequence[Assigned], moving: bool
              ) -> dict[str, CommandPart]:
         """Turn the assigned robot's sensor to the object, where the landmark is."""
-        return {a.robot.id: CommandPart(sensor_target=belief.object_position)
-                for a in assigned if a.instance.task == self.name}
+        mine = [a for a in assigned if a.instance.task == self.name]
+        for a in mine:
+            self._asked[a.robot.id] = a.robot.landmark_fixes
+        return {a.robot.id: CommandPart(sensor_target=belief.object_position) for a in mine}
