@@ -11,7 +11,8 @@ Template: one required instance for each free robot that is not grasping, stands
 than `localize.min_travel` metres since its last landmark fix (`RobotState.landmark_fixes`,
 counted by the planner's Step 2), unless it has looked from where it stands for
 `MAX_TRIES` cycles in a row without a fix (the mark is hidden from there). Its target
-is the robot's own position: d_ij is 0 for that robot and C1 d_ij for any other, so the assignment gives it to the robot that needs
+is the robot's own position: d_ij is 0 for that robot and C1 d_ij for any other, so the
+assignment gives it to the robot that needs
 the fix. C_config-task is 1; N_min = the number of instances; term one cycle (the
 template generates it again until a fix arrives or the robot grasps).
 
