@@ -42,6 +42,7 @@ from cotransport.planner.tasks.base import (
 BACK_OFF = 0.3  # m the robot steps back from a box it has pushed into place
 PUSH_MARGIN = 0.1  # m a box is pushed beyond the clearance the template asks for
 GIVE_UPS = 2  # pushes given up before a box is taken for unremovable
+COS_30 = math.cos(math.radians(30.0))
 BOXED = "boxed"  # every push of a box is blocked by other boxes, for now
 
 
@@ -82,6 +83,7 @@ class DisplaceMovable(Task):
         self._progress: dict[str, tuple[float, int]] = {}  # id -> (closest yet, stalled)
         self._given_up: dict[str, int] = {}  # id -> pushes given up by the monitor
         self._boxed: set[str] = set()  # ids whose every push other boxes block, for now
+        self._failed_axes: dict[str, list[Point]] = {}  # id -> directions pushes stalled
 
     # --- the handling path and what it sweeps ------------------------------------------
 
@@ -154,6 +156,8 @@ class DisplaceMovable(Task):
             if stalled >= int(self.param("stall_cycles")):
                 belief.events.append(f"{robot.id} gave up displacing {ob.id}: no progress "
                                      f"for {stalled} cycles")
+                if push is not None:  # something unseen stops it that way: try another
+                    self._failed_axes.setdefault(ob.id, []).append(push.n)
                 self._pushes.pop(ob.id, None)
                 self._progress.pop(ob.id, None)
                 self._boxed.discard(ob.id)
@@ -254,6 +258,12 @@ class DisplaceMovable(Task):
                     if d is not None:
                         oblique.append((axis, d))
         oblique.sort(key=lambda o: o[1])
+        # Not again the way a push already stalled (within 30 degrees).
+        failed = self._failed_axes.get(ob.id, [])
+        def fresh(opts: list[tuple[Point, float]]) -> list[tuple[Point, float]]:
+            return [o for o in opts if all(o[0][0] * f[0] + o[0][1] * f[1] < COS_30
+                                           for f in failed)]
+        options, oblique = fresh(options), fresh(oblique)
         for sweep_solid, pusher_solid, verdict in ((everything, everything, None),
                                                    (fixed, everything, None),
                                                    (walled, walled, BOXED)):
