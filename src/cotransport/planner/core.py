@@ -74,6 +74,29 @@ def _pt(p: Sequence[float]) -> list[float]:
     return [_r(v) for v in p]
 
 
+#: A turn of the object (deg) taken from the holders' positions when no reading says it.
+HOLDER_SLACK_DEG = 3.0
+
+
+def _holder_heading(holders: Sequence[RobotState], grasps: Sequence[Sequence[float]],
+                    th: float) -> tuple[float, float]:
+    """The heading that best maps the holders' grasp positions (object frame) onto their
+    reported positions (2-D Procrustes), and the largest spread of the grasp positions."""
+    local = [grasps[r.grasping] for r in holders]  # type: ignore[index]
+    lx = sum(g[0] for g in local) / len(local)
+    ly = sum(g[1] for g in local) / len(local)
+    wx = sum(r.pose[0] for r in holders) / len(holders)
+    wy = sum(r.pose[1] for r in holders) / len(holders)
+    num = den = 0.0
+    for g, r in zip(local, holders, strict=True):
+        ax, ay = g[0] - lx, g[1] - ly
+        bx, by = r.pose[0] - wx, r.pose[1] - wy
+        num += ax * by - ay * bx
+        den += ax * bx + ay * by
+    spread = max(math.dist(a, c) for a in local for c in local)
+    return (math.atan2(num, den) if num or den else th), spread
+
+
 def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
@@ -173,9 +196,9 @@ class Planner:
 
     def _estimate_object(self, reports: Mapping[str, RobotReport]) -> bool:
         """Step 2, the object's pose: heading from the landmark readings when there are
-        any (not from the holders' positions: the compliance lets each wander 25 mm, and
-        while they turn the object back they stretch it: a fit to them chases its own
-        command); position from the holders (each pose minus its grasp offset, averaged),
+        any, else from a fit to the holders' positions when it says the object turned by
+        more than the compliance explains (and 3 degrees); position from the holders
+        (each pose minus its grasp offset, averaged),
         else from the landmark readings. With neither, nothing has moved it that the
         group knows of: the last estimate stands. Returns whether some robot holds it."""
         b = self.belief
@@ -190,6 +213,14 @@ class Planner:
                               sum(math.cos(s[2]) for s in seen))
             if abs(_wrap(mean - th)) > math.radians(1.5):
                 th = mean
+        elif len(holders) >= 2:
+            # Beside the truck the holders cannot read the mark; their positions tell a
+            # turn once it is well beyond what the compliance (and some drift) explains.
+            fit, baseline = _holder_heading(holders, grasps, th)
+            slack = max(2.0 * float(self.params["robot.compliance"]) / max(baseline, 1e-6),
+                        math.radians(HOLDER_SLACK_DEG))
+            if abs(_wrap(fit - th)) > slack:
+                th = fit
         if holders:
             xs, ys = [], []
             for r in holders:

@@ -19,9 +19,10 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
 
+import numpy as np
 import shapely
 import shapely.affinity
 from shapely.geometry import Polygon
@@ -267,16 +268,50 @@ class DisplaceMovable(Task):
         for sweep_solid, pusher_solid, verdict in ((everything, everything, None),
                                                    (fixed, everything, None),
                                                    (walled, walled, BOXED)):
+            # The paper's perpendicular pushes first, then oblique ones. Once a push of
+            # this box has stalled (something unseen stopped it), into space the group
+            # has seen first, then into any space not known to be taken.
+            checks = (self._seen_by(belief), None) if failed else (None,)
             for opts in (options, oblique):
-                plan = self._first_push(ob, opts, workspace, taken, sweep_solid,
-                                        pusher_solid, radius)
-                if plan is not None:
-                    return plan if verdict is None else BOXED
+                for seen in checks:
+                    plan = self._first_push(ob, opts, workspace, taken, sweep_solid,
+                                            pusher_solid, radius, seen)
+                    if plan is not None:
+                        return plan if verdict is None else BOXED
         return None
+
+    @staticmethod
+    def _seen_by(belief: Belief) -> Callable[[BaseGeometry], bool]:
+        """Whether the group has ever seen (most of) the cells under a footprint."""
+        timer = belief.timer
+
+        def seen(geom: BaseGeometry) -> bool:
+            x0, y0, x1, y1 = geom.bounds
+            i0, i1 = max(0, int(x0 / timer.cell)), min(timer.nx, int(x1 / timer.cell) + 1)
+            j0, j1 = max(0, int(y0 / timer.cell)), min(timer.ny, int(y1 / timer.cell) + 1)
+            if i1 <= i0 or j1 <= j0:
+                return False
+            inside = shapely.contains_xy(geom, timer.cx[i0:i1, j0:j1], timer.cy[i0:i1, j0:j1])
+            if not inside.any():
+                return True  # smaller than a cell: nothing to tell
+            ages = timer.age[i0:i1, j0:j1][inside]
+            return bool(np.isfinite(ages).mean() >= 0.8)
+
+        return seen
+
+    @staticmethod
+    def _blocked_now(belief: Belief, ob: KnownObstacle, push: PushPlan) -> bool:
+        walls = [o.polygon for o in belief.obstacles.known.values()
+                 if o.id != ob.id and not o.removable]
+        if not walls:
+            return False
+        sweep = swept_area(ob.polygon, ob.centre, push.destination.centroid.coords[0])
+        return any(w.intersects(sweep) for w in walls)
 
     def _first_push(self, ob: KnownObstacle, options: list[tuple[Point, float]],
                     workspace: Polygon, taken: list[Polygon], solid: BaseGeometry,
-                    pusher_solid: BaseGeometry, radius: float) -> PushPlan | None:
+                    pusher_solid: BaseGeometry, radius: float,
+                    seen: Callable[[BaseGeometry], bool] | None = None) -> PushPlan | None:
         c = ob.centre
         inner = workspace.buffer(-1e-3)
         shapely.prepare(solid)
@@ -288,6 +323,8 @@ class DisplaceMovable(Task):
                 if not workspace.contains(dest):
                     continue
                 if any(dest.intersects(t) for t in taken):
+                    continue
+                if seen is not None and not seen(dest):
                     continue
                 # Into free space: the box's sweep, and the pusher's from behind the box
                 # to where the push ends, must meet nothing known.
@@ -317,6 +354,8 @@ class DisplaceMovable(Task):
             ob = belief.obstacles.known[a.instance.data["obstacle"]]
             robot = a.robot
             push = self._pushes.get(ob.id)
+            if push is not None and self._blocked_now(belief, ob, push):
+                push = None  # a wall has been seen where the box was to go: plan again
             if push is None or robot.done:
                 plan = self._push_plan(belief, ob)
                 if not isinstance(plan, PushPlan):
