@@ -11,28 +11,15 @@ docs/performance.md.
 
 from __future__ import annotations
 
-import os
-import platform
 import statistics
 import sys
 import time
 from pathlib import Path
 
 from cotransport import Simulation, load_scenario
+from machine import machine
 
 ROOT = Path(__file__).resolve().parents[1]
-
-
-def machine() -> str:
-    model = "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{model}, {os.cpu_count()} cores, Python {platform.python_version()}"
 
 
 def bench(path: Path) -> dict[str, float | str]:

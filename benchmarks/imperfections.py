@@ -13,8 +13,6 @@ from __future__ import annotations
 
 import argparse
 import datetime as dt
-import os
-import platform
 import time
 from concurrent.futures import ProcessPoolExecutor
 from pathlib import Path
@@ -23,6 +21,7 @@ from typing import Any
 import yaml
 
 from cotransport.trace import atomic_write_text
+from machine import machine
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "imperfections.md"
@@ -65,8 +64,8 @@ def main() -> None:
         "# sim1-3 with the experiment's imperfections",
         "",
         f"`python benchmarks/imperfections.py --seeds {args.seeds}` on "
-        f"{dt.datetime.now(dt.UTC):%Y-%m-%d %H:%M} UTC; {os.cpu_count()} cores, Python "
-        f"{platform.python_version()}; {time.perf_counter() - t0:.0f} s of wall time.",
+        f"{dt.datetime.now(dt.UTC):%Y-%m-%d %H:%M} UTC; {machine()}; "
+        f"{time.perf_counter() - t0:.0f} s of wall time.",
         "",
         "Each simulation with sensor.position_noise 0.1 m, odometry.drift 0.02 m/m, "
         "sensor.landmark_noise 0.01 m, odometry.landmark_correction on and the localize "

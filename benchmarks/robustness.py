@@ -24,7 +24,6 @@ import argparse
 import datetime as dt
 import json
 import os
-import platform
 import re
 import shutil
 import statistics
@@ -39,24 +38,13 @@ from typing import Any
 
 from cotransport.trace import atomic_write_text, temp_path_for
 from cotransport.worldgen import BENCHMARK_FAMILIES, FAMILIES, generate_world
+from machine import machine
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "robustness.md"
 RESULTS = ROOT / "benchmarks" / "results"
 STATUSES = ("reached", "timeout", "deadlock", "error", "hang")
 _LABEL = re.compile(r"[A-Za-z0-9_.-]+")
-
-
-def machine() -> str:
-    model = "unknown CPU"
-    try:
-        for line in Path("/proc/cpuinfo").read_text().splitlines():
-            if line.startswith("model name"):
-                model = line.split(":", 1)[1].strip()
-                break
-    except OSError:
-        pass
-    return f"{model}, {os.cpu_count()} cores, Python {platform.python_version()}"
 
 
 def plan(worlds: int, families: list[str], seed_base: int) -> list[tuple[str, int]]:

@@ -172,9 +172,6 @@ def visibility_path(start: Point, goal: Point, blocked: BaseGeometry,
     edges are the node pairs whose segment does not enter `blocked`. Dijkstra on the
     sparse graph (scipy) gives the path.
     """
-    from scipy.sparse import csr_matrix
-    from scipy.sparse.csgraph import dijkstra
-
     tol = 1e-6
     inner = blocked.buffer(-tol) if not blocked.is_empty else blocked
     grown_region = region.buffer(tol)
@@ -209,15 +206,29 @@ def visibility_path(start: Point, goal: Point, blocked: BaseGeometry,
     ii, jj = np.triu_indices(n, k=1)
     segments = shapely.linestrings(np.stack([xy[ii], xy[jj]], axis=1))
     shapely.prepare(inner)
-    free = ~shapely.intersects(inner, segments)
+    order = graph_path(xy, ~shapely.intersects(inner, segments), ii, jj)
+    if order is None:
+        return None
+    path = [(float(xy[k, 0]), float(xy[k, 1])) for k in order]
+    path[0], path[-1] = start, goal
+    return path
+
+
+def graph_path(xy: np.ndarray, free: np.ndarray, ii: np.ndarray, jj: np.ndarray
+               ) -> list[int] | None:
+    """Node indices of the shortest path from node 0 to node 1 of a visibility graph:
+    nodes `xy` (n, 2), candidate edges (ii, jj) of which `free` are usable, weighted by
+    length (scipy's Dijkstra on the sparse graph). None when node 1 is not reachable."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    n = len(xy)
     length = np.hypot(*(xy[ii] - xy[jj]).T)
     graph = csr_matrix((length[free], (ii[free], jj[free])), shape=(n, n))
     dist, pred = dijkstra(graph, directed=False, indices=0, return_predecessors=True)
     if not np.isfinite(dist[1]):
         return None
-    out_idx = [1]
-    while out_idx[-1] != 0:
-        out_idx.append(int(pred[out_idx[-1]]))
-    path = [(float(xy[k, 0]), float(xy[k, 1])) for k in reversed(out_idx)]
-    path[0], path[-1] = start, goal
-    return path
+    out = [1]
+    while out[-1] != 0:
+        out.append(int(pred[out[-1]]))
+    return out[::-1]

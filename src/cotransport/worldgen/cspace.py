@@ -21,7 +21,6 @@ The route is the shortest path in C_free (a visibility graph over its reflex ver
 
 from __future__ import annotations
 
-import heapq
 import itertools
 import math
 from collections.abc import Mapping, Sequence
@@ -36,7 +35,7 @@ from shapely.geometry import Point as SPoint
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point
-from cotransport.geometry import body_to_world, rect_polygon
+from cotransport.geometry import body_to_world, graph_path, rect_polygon
 
 #: Sides of the polygon standing in for a robot disc (circumscribed, so it contains it).
 DISC_SIDES = 12
@@ -138,32 +137,10 @@ def shortest_route(region: Polygon, start: Point, goal: Point) -> list[Point]:
     n = len(nodes)
     ii, jj = np.triu_indices(n, k=1)
     segments = shapely.linestrings(np.stack([xy[ii], xy[jj]], axis=1))
-    ok = shapely.covers(inside, segments)
-    length = np.hypot(*(xy[ii] - xy[jj]).T)
-    adj: list[list[tuple[int, float]]] = [[] for _ in range(n)]
-    for a, b, d in zip(ii[ok], jj[ok], length[ok], strict=True):
-        adj[a].append((int(b), float(d)))
-        adj[b].append((int(a), float(d)))
-    dist = [math.inf] * n
-    prev = [-1] * n
-    dist[0] = 0.0
-    heap = [(0.0, 0)]
-    while heap:
-        d, i = heapq.heappop(heap)
-        if d > dist[i]:
-            continue
-        if i == 1:
-            break
-        for j, w in adj[i]:
-            if d + w < dist[j]:
-                dist[j], prev[j] = d + w, i
-                heapq.heappush(heap, (d + w, j))
-    if prev[1] == -1:  # cannot happen for points of one component; keep it honest
+    order = graph_path(xy, shapely.covers(inside, segments), ii, jj)
+    if order is None:  # cannot happen for points of one component; keep it honest
         raise ValueError("no route inside the region")
-    out = [1]
-    while out[-1] != 0:
-        out.append(prev[out[-1]])
-    return [nodes[k] for k in reversed(out)]
+    return [nodes[k] for k in order]
 
 
 @dataclass(frozen=True)
