@@ -93,14 +93,15 @@ class FormationPlanner:
         region = shapely.box(x0, y0, x1, y1)
         blocked = self.forbidden(obstacles, footprint)
         path = visibility_path(start, goal, blocked, region)
-        if path is not None or blocked.is_empty:
+        if path is not None:
             return path
-        # The formation's hull may already overlap an obstacle's corner where it stands
-        # (the real bodies need not): leave by the shortest way out, then route.
+        # The formation's hull may already overlap an obstacle's corner or the border
+        # where it stands (the real bodies need not): leave by the shortest way out,
+        # then route.
         free = region.difference(blocked)
         here = shapely.Point(start)
-        if free.is_empty or blocked.buffer(-1e-6).contains(here) is False:
-            return None
+        if free.is_empty or free.buffer(1e-6).contains(here):
+            return None  # it stands free: there is just no way
         exit_ = shapely.ops.nearest_points(free.buffer(-1e-3), here)[0]
         if exit_.distance(here) > MAX_ESCAPE:
             return None

@@ -281,7 +281,14 @@ class HandleObject(Task):
                     vx, vy = vx - omega * (hy - cy), vy + omega * (hx - cx)
                 parts[a.robot.id] = CommandPart(velocity=(vx, vy), grasp=g)
         coming = [a for a in assigned if a.robot.grasping is None]
-        wanted = {a.robot.id: a.instance.data["grasp"] for a in coming}
+        # A robot on its way keeps the hole it was heading for (the instances say how
+        # many come; switching holes every cycle, robots crossing the crowd round the
+        # truck never arrive: the chattering Sec. II-A warns of).
+        wanted = {}
+        for a in coming:
+            before = self._approached.get(a.robot.id)
+            keep = before is not None and before[1] == belief.cycle - 1
+            wanted[a.robot.id] = before[0] if keep else a.instance.data["grasp"]
         taken = set(held)
         for a in sorted(coming, key=lambda a: distance(a.robot.position, a.instance.target)):
             g = wanted[a.robot.id]
