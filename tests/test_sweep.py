@@ -178,3 +178,19 @@ def test_run_sweep_refuses_a_file_as_out(tmp_path: Path) -> None:
     f.write_text("x")
     with pytest.raises(InputError):
         run_sweep(sweep_from_dict(spec(), file="s.yaml"), f)
+
+
+def test_a_generated_family_is_a_scenario_of_the_sweep() -> None:
+    """`{generate: FAMILY}` entries use the world generator (cotransport.worldgen); the
+    sweep's robots and params axes patch the generated world like a file's."""
+    from cotransport.study import Run, build_scenario
+    from cotransport.worldgen import generate_world
+
+    run = Run(run_id="x", scenario="generate:small", seed=4, assigner="greedy", robots=2,
+              params={"search.T_old": 45.0}, duration=120.0)
+    scenario = build_scenario(run)
+    world = generate_world(4, family="small").scenario()
+    assert scenario.world_size == world.world_size
+    assert scenario.object_pose == world.object_pose
+    assert len(scenario.robots) == 2 and scenario.assigner == "greedy"
+    assert scenario.params["search.T_old"] == 45.0 and scenario.duration == 120.0
