@@ -84,14 +84,23 @@ class FormationPlanner:
         return (-x0, -y0, w - x1, h - y1)
 
     def route(self, start: Point, goal: Point, obstacles: Sequence[Polygon],
-              footprint: np.ndarray) -> list[Point] | None:
+              footprint: np.ndarray, goal_slack: float = 0.0) -> list[Point] | None:
         """[start, subgoal, ..., goal] for the footprint (vertices relative to its reference
-        point) among `obstacles`; None when what is known leaves no way."""
+        point) among `obstacles`; None when what is known leaves no way. A goal that what
+        is known covers by less than `goal_slack` (a wall measured a few centimetres off)
+        is approached as near as it can be instead."""
         x0, y0, x1, y1 = self.allowed_box(footprint)
         if x1 < x0 or y1 < y0:
             return None
         region = shapely.box(x0, y0, x1, y1)
         blocked = self.forbidden(obstacles, footprint)
+        if goal_slack > 0.0:
+            free = region.difference(blocked).buffer(-1e-3)
+            g = shapely.Point(goal)
+            if not free.is_empty and not free.contains(g):
+                near = shapely.ops.nearest_points(free, g)[0]
+                if near.distance(g) <= goal_slack:
+                    goal = (float(near.x), float(near.y))
         path = visibility_path(start, goal, blocked, region)
         if path is not None:
             return path

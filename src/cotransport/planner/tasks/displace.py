@@ -85,6 +85,8 @@ class DisplaceMovable(Task):
         self._given_up: dict[str, int] = {}  # id -> pushes given up by the monitor
         self._boxed: set[str] = set()  # ids whose every push other boxes block, for now
         self._failed_axes: dict[str, list[Point]] = {}  # id -> directions pushes stalled
+        # id -> (where a box stood, the push declared done): checked when it is seen again.
+        self._verify: dict[str, tuple[Point, PushPlan]] = {}
 
     # --- the handling path and what it sweeps ------------------------------------------
 
@@ -122,6 +124,28 @@ class DisplaceMovable(Task):
             ))
         return Generated(instances, len(instances))
 
+    def observe(self, belief: Belief) -> None:
+        """After Step 2: a box seen again after a push declared done, nearer where it stood
+        than where it was to go, did not move with its pusher (something unseen holds it,
+        or the pusher slid off it). That counts as a push given up, in that direction."""
+        obs = belief.obstacles
+        for oid, (before, push) in list(self._verify.items()):
+            ob = obs.known.get(oid)
+            if ob is None:
+                del self._verify[oid]
+                continue
+            if oid in obs.settling:
+                continue  # not seen since
+            del self._verify[oid]
+            to = push.destination.centroid.coords[0]
+            if distance(ob.centre, before) < distance(ob.centre, to):
+                belief.events.append(f"{oid} did not move with its push")
+                self._failed_axes.setdefault(oid, []).append(push.n)
+                self._given_up[oid] = self._given_up.get(oid, 0) + 1
+                if self._given_up[oid] >= GIVE_UPS:
+                    belief.events.append(obs.reclass_unremovable(
+                        oid, f"{GIVE_UPS} pushes made no progress"))
+
     def finished(self, belief: Belief, instance: TaskInstance, robot: RobotState) -> bool:
         """Completion: the robot declared it, or the obstacle no longer needs displacing."""
         ob = belief.obstacles.known.get(instance.data["obstacle"])
@@ -134,6 +158,7 @@ class DisplaceMovable(Task):
             # sector next to a pushing robot is too narrow to have seen it go).
             push = self._pushes.get(ob.id)
             if push is not None:
+                self._verify[ob.id] = (ob.centre, push)
                 ob.polygon = push.destination
                 belief.obstacles.settling.add(ob.id)
                 c = ob.centre

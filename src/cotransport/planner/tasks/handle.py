@@ -143,7 +143,8 @@ class HandleObject(Task):
         route = None
         for c in (clearance, clearance / 2, ROUTE_MARGIN, 0.0):
             route = self._router(belief).route(
-                start, goal, walls, footprint_vertices(footprint, start, c))
+                start, goal, walls, footprint_vertices(footprint, start, c),
+                goal_slack=0.5 * float(self.params["goal_tolerance"]))
             if route is not None:
                 break
         if route is None and self._second_chance(belief, start, goal, footprint):
