@@ -14,6 +14,7 @@ from shapely.geometry import Polygon
 from cotransport.geometry import visibility_path
 from cotransport.planner.belief import Belief, ObstacleMap, RobotState, TimerGrid
 from cotransport.planner.clearing import formation_path, make_way, viewpoint
+from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.route import FormationPlanner, footprint_vertices
 from cotransport.planner.tasks.base import Assigned
 from cotransport.planner.tasks.handle import HandleObject
@@ -133,12 +134,9 @@ def test_a_search_instance_brings_a_far_robot_within_range() -> None:
     b = _belief({"r3": far})
     s = SearchAround(PARAMS)
     HandleObject(PARAMS).observe(b)
-    gen = s.generate(b, [far])
-    inst = next(i for i in gen.instances if i.required) if gen.instances else None
-    if inst is None:  # nothing the far robot can see: make one by hand
-        from cotransport.planner.instances import Ability, TaskInstance
-        inst = TaskInstance("s0-0", "search", Ability.SENSE, 1, True, (3.0, 5.0),
-                            data={"viewer": "r1"})
+    # A part cut for another robot's view (r1), 6 m from this one.
+    inst = TaskInstance("s0-0", "search", Ability.SENSE, 1, True, (3.0, 5.0),
+                        data={"viewer": "r1"})
     parts = s.plan(b, [Assigned(inst, far)], moving=False)
     path = parts["r3"].path
     assert path and math.dist(path[-1], inst.target) <= PARAMS["sensor.range"]

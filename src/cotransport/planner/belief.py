@@ -9,6 +9,7 @@ from __future__ import annotations
 import math
 from collections.abc import Collection
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 import shapely
@@ -16,7 +17,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point, Pose, Ring
-from cotransport.geometry import body_to_world, rect_polygon, swept_area
+from cotransport.geometry import body_to_world, path_swept_area, rect_polygon, swept_area
 
 
 class TimerGrid:
@@ -258,6 +259,8 @@ class Belief:
     grasp_positions: tuple[Point, ...] = ()  # object frame
     robot_radius: float = 0.0
     _formation: dict[Pose, Polygon] = field(default_factory=dict, repr=False, compare=False)
+    _path_sweep: tuple[Any, BaseGeometry] | None = field(default=None, repr=False,
+                                                         compare=False)
     #: Unheard robot id -> the subgoal list when it went unheard (see `hear`).
     _silence_subgoals: dict[str, list[Point]] = field(default_factory=dict, repr=False,
                                                       compare=False)
@@ -289,6 +292,18 @@ class Belief:
                 self._formation.clear()
             self._formation[key] = cached
         return cached  # type: ignore[return-value]
+
+    def path_sweep(self) -> BaseGeometry:
+        """What the formation sweeps from where it is along the remaining subgoal list
+        (displacing's "area that can be swept by the motion of the handling object",
+        Sec. IV-B; the ground spare robots keep out of). Cached on pose and subgoals:
+        several tasks ask every cycle."""
+        key = (tuple(self.object_pose), tuple(self.subgoals))
+        if self._path_sweep is None or self._path_sweep[0] != key:
+            area = path_swept_area(self.formation_footprint(),
+                                   [self.object_position, *self.subgoals])
+            self._path_sweep = (key, area)
+        return self._path_sweep[1]
 
     def next_sweep(self, step: float) -> BaseGeometry:
         """What the formation sweeps if the object moves `step` metres towards its first

@@ -21,7 +21,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point
-from cotransport.geometry import path_swept_area, shortest_path
+from cotransport.geometry import shortest_path
 from cotransport.planner.belief import Belief, RobotState
 
 #: How far (m) beyond a robot's radius it keeps from the formation's path.
@@ -30,8 +30,7 @@ MARGIN = 0.15
 
 def formation_path(belief: Belief) -> BaseGeometry:
     """What the formation sweeps from where it is along the remaining subgoal list."""
-    return path_swept_area(belief.formation_footprint(),
-                           [belief.object_position, *belief.subgoals])
+    return belief.path_sweep()
 
 
 def standing_room(belief: Belief, robot: RobotState, keep_out: BaseGeometry,

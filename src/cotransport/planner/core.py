@@ -198,9 +198,9 @@ class Planner:
         """Step 2, the object's pose: heading from the landmark readings when there are
         any, else from a fit to the holders' positions when it says the object turned by
         more than the compliance explains (and 3 degrees); position from the holders
-        (each pose minus its grasp offset, averaged),
-        else from the landmark readings. With neither, nothing has moved it that the
-        group knows of: the last estimate stands. Returns whether some robot holds it."""
+        (each pose minus its grasp offset, averaged), else from the landmark readings.
+        With neither, nothing has moved it that the group knows of: the last estimate
+        stands. Returns whether some robot holds it."""
         b = self.belief
         grasps = self.params["object.grasp_positions"]
         holders = [r for r in b.robots.values() if r.grasping is not None and r.id in reports]

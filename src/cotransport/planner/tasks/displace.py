@@ -29,7 +29,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point
-from cotransport.geometry import distance, path_swept_area, shortest_path, swept_area
+from cotransport.geometry import distance, shortest_path, swept_area
 from cotransport.planner.belief import Belief, KnownObstacle, RobotState
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.tasks.base import (
@@ -92,8 +92,7 @@ class DisplaceMovable(Task):
 
     def path_area(self, belief: Belief) -> BaseGeometry:
         """The area the object sweeps from where it is along the remaining subgoal list."""
-        waypoints = [belief.object_position, *belief.subgoals]
-        return path_swept_area(belief.formation_footprint(), waypoints)
+        return belief.path_sweep()
 
     def next_sweep(self, belief: Belief) -> BaseGeometry:
         """The area the object would sweep in the coming cycle (Sec. IV-C condition 1)."""
@@ -140,11 +139,18 @@ class DisplaceMovable(Task):
             to = push.destination.centroid.coords[0]
             if distance(ob.centre, before) < distance(ob.centre, to):
                 belief.events.append(f"{oid} did not move with its push")
-                self._failed_axes.setdefault(oid, []).append(push.n)
-                self._given_up[oid] = self._given_up.get(oid, 0) + 1
-                if self._given_up[oid] >= GIVE_UPS:
-                    belief.events.append(obs.reclass_unremovable(
-                        oid, f"{GIVE_UPS} pushes made no progress"))
+                self._give_up(belief, oid, push.n)
+
+    def _give_up(self, belief: Belief, oid: str, axis: Point | None) -> None:
+        """A push of `oid` that made no progress. Something unseen stopped it along `axis`:
+        that way is not tried again. A box that pushes did not move is not removable
+        after all (pinned, or a wall of box size): the second time, it is gone round."""
+        if axis is not None:
+            self._failed_axes.setdefault(oid, []).append(axis)
+        self._given_up[oid] = self._given_up.get(oid, 0) + 1
+        if self._given_up[oid] >= GIVE_UPS:
+            belief.events.append(belief.obstacles.reclass_unremovable(
+                oid, f"{GIVE_UPS} pushes made no progress"))
 
     def finished(self, belief: Belief, instance: TaskInstance, robot: RobotState) -> bool:
         """Completion: the robot declared it, or the obstacle no longer needs displacing."""
@@ -182,17 +188,10 @@ class DisplaceMovable(Task):
             if stalled >= int(self.param("stall_cycles")):
                 belief.events.append(f"{robot.id} gave up displacing {ob.id}: no progress "
                                      f"for {stalled} cycles")
-                if push is not None:  # something unseen stops it that way: try another
-                    self._failed_axes.setdefault(ob.id, []).append(push.n)
                 self._pushes.pop(ob.id, None)
                 self._progress.pop(ob.id, None)
                 self._boxed.discard(ob.id)
-                # A box that pushes did not move is not removable after all (it may be
-                # pinned, or a wall of box size): the second time, it is gone round.
-                self._given_up[ob.id] = self._given_up.get(ob.id, 0) + 1
-                if self._given_up[ob.id] >= GIVE_UPS:
-                    belief.events.append(belief.obstacles.reclass_unremovable(
-                        ob.id, f"{GIVE_UPS} pushes made no progress"))
+                self._give_up(belief, ob.id, push.n if push is not None else None)
                 return True
         return False
 

@@ -127,7 +127,7 @@ class HandleObject(Task):
         if not walls:
             return False
         here = belief.formation_footprint()
-        sweep = path_swept_area(here, [belief.object_position, *belief.subgoals])
+        sweep = belief.path_sweep()
         # Only what the formation would newly cover: where it stands is where it is.
         ahead = sweep.difference(here.buffer(-ROUTE_MARGIN))
         return any(w.distance(ahead) < ROUTE_MARGIN for w in walls)
