@@ -90,7 +90,10 @@ COMPLIANCE = 0.025
 #: sweeping over it: 1 cm^2, above the physics engine's contact slop.
 OVERLAP = 1e-4
 
-_DETECT = re.compile(r"^(\S+) detected (removable|unremovable) obstacle (\S+) at")
+_DETECT = re.compile(r"^(\S+) detected (?:(removable|unremovable) )?obstacle (\S+) at")
+#: An obstacle seen only in part is classed later, when more of it has been seen.
+_UNREMOVABLE = re.compile(r"^(ob\d+) (?:seen larger than a box: unremovable|outline seen "
+                          r"whole: unremovable|reclassed unremovable)")
 _MERGED = re.compile(r"^(\S+) detected (\S+) again ([0-9.]+) m from its known position: "
                      r"merged duplicate detection")
 _CORRECTED = re.compile(r"^(\S+) corrected its odometry by ([0-9.]+) m")
@@ -344,7 +347,10 @@ def check_sim3(trace: Any) -> list[str]:
     changed to go around it (a subgoal, Sec. IV-C); the object never sweeps over it."""
     out = check_common(trace, ("search", "handle"))
     recs = trace.records
-    found = [t for t, m in events(trace, _DETECT) if m[2] == "unremovable"]
+    # Found: first detected, of an obstacle classed unremovable then or once more of it
+    # was seen (a wall is seen in part; Sec. V-A classes by size).
+    later = {m[1] for _, m in events(trace, _UNREMOVABLE)}
+    found = [t for t, m in events(trace, _DETECT) if m[2] == "unremovable" or m[3] in later]
     out += PAPER["sim3_detect"].check("the unremovable object was detected",
                                       found[0] if found else None)
     if not any(len(r["object"]["subgoals"]) > 1 for r in recs):

@@ -5,6 +5,7 @@ from __future__ import annotations
 import itertools
 from pathlib import Path
 
+import pytest
 import shapely
 import yaml
 
@@ -187,3 +188,64 @@ def test_a_displacing_robot_that_makes_no_progress_gives_up() -> None:
     results = [d.finished(b, inst, r) for _ in range(PARAMS["displace.stall_cycles"] + 1)]
     assert results[:-1] == [False] * PARAMS["displace.stall_cycles"] and results[-1]
     assert any("gave up displacing ob1" in e for e in b.events)
+
+
+# --- obstacles seen only in part (issue 7) ------------------------------------------------
+
+
+def _cut(poly: shapely.Polygon, keep: shapely.Polygon) -> tuple:
+    """The measured piece of `poly` inside `keep`, and its cut (as the sensor gives it)."""
+    piece = poly.intersection(keep)
+    cut = piece.exterior.difference(poly.exterior.buffer(1e-6))
+    segs = []
+    for line in shapely.get_parts(cut):
+        xy = list(line.coords)
+        segs += list(itertools.pairwise(xy))
+    return tuple(piece.exterior.coords[:-1]), tuple(segs)
+
+
+def test_a_partly_seen_obstacle_is_classed_only_once_its_whole_outline_is_seen() -> None:
+    obs = ObstacleMap((0.6, 0.4), 0.1, PARAMS["merge_radius"])
+    box = rect_polygon((5.0, 4.0, 0.0), (0.6, 0.4))
+    left = _cut(box, shapely.box(0.0, 0.0, 5.05, 8.0))
+    ev = obs.integrate(*left[:1], 0.0, "r1", left[1])
+    assert "partly seen: size unknown" in ev
+    ob = obs.known["ob1"]
+    assert not ob.complete and not ob.removable and obs.maybe_removable(ob)
+    right = _cut(box, shapely.box(4.95, 0.0, 12.0, 8.0))
+    assert obs.integrate(right[0], 3.0, "r2", right[1]) == "ob1 outline seen whole: removable"
+    assert ob.complete and ob.removable and ob.polygon.area == pytest.approx(0.24)
+
+
+def test_a_partly_seen_wall_is_never_taken_for_a_box() -> None:
+    obs = ObstacleMap((0.6, 0.4), 0.1, PARAMS["merge_radius"])
+    wall = rect_polygon((5.0, 4.0, 0.0), (3.0, 0.3))
+    a = _cut(wall, shapely.box(0.0, 0.0, 4.0, 8.0))  # 0.5 m of it: could be a box
+    assert "size unknown" in obs.integrate(a[0], 0.0, "r1", a[1])
+    b = _cut(wall, shapely.box(3.8, 0.0, 4.6, 8.0))  # the next piece: now more than a box
+    assert obs.integrate(b[0], 3.0, "r1", b[1]) == "ob1 seen larger than a box: unremovable"
+    ob = obs.known["ob1"]
+    assert not ob.removable and not obs.maybe_removable(ob)
+    c = _cut(wall, shapely.box(4.5, 0.0, 9.0, 8.0))  # the rest: whole, and no box
+    assert obs.integrate(c[0], 6.0, "r1", c[1]) == "ob1 outline seen whole: unremovable"
+
+
+def test_an_obstacle_that_may_be_a_box_is_approached_and_looked_at_not_pushed() -> None:
+    robots = {"r1": RobotState("r1", (3.0, 6.0, 0.0))}
+    b = belief(robots)
+    HandleObject(PARAMS).observe(b)
+    box = rect_polygon((4.0, 4.0, 0.0), (0.6, 0.4))  # in the beeline
+    piece, cut = _cut(box, shapely.box(0.0, 0.0, 3.9, 8.0))
+    b.obstacles.integrate(piece, 0.0, "r1", cut)
+    d = DisplaceMovable(PARAMS)
+    gen = d.generate(b, list(robots.values()))
+    assert [i.data["obstacle"] for i in gen.instances] == ["ob1"]
+    part = d.plan(b, [Assigned(gen.instances[0], robots["r1"])], moving=False)["r1"]
+    assert not part.done_at_end  # no push: its size is unknown
+    assert part.sensor_target[0] > 3.9  # turned past where the outline was cut off
+    # Not seen whole after the progress monitor's cycles: gone round, never offered again.
+    for _ in range(int(PARAMS["displace.stall_cycles"]) + 1):
+        if d.finished(b, gen.instances[0], robots["r1"]):
+            break
+    assert "ob1" in b.obstacles.unpushable
+    assert d.generate(b, list(robots.values())).instances == []

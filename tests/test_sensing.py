@@ -169,3 +169,52 @@ def test_rings_are_ccw_and_shifted() -> None:
     assert all(Polygon(r).exterior.is_ccw for r in rings)
     moved = shapely.affinity.translate(vis, 1.0, 2.0)
     assert shapely.union_all([Polygon(r) for r in rings]).symmetric_difference(moved).area < 1e-9
+
+
+# --- partial outlines (issue 7: "an outline that runs into unseen or occluded space is of
+# unknown size") ---------------------------------------------------------------------------
+
+
+def _pieces(apex: tuple[float, float, float], occluders: list[np.ndarray],
+            footprints: list[np.ndarray], owners: list[frozenset[int]], angle: float = 20.0):
+    from cotransport.world.sensing import outline_pieces, sector_shadows
+
+    view, cast = sector_shadows(apex, 1.5, angle, occluders, BOUNDS)
+    assert cast is not None
+    return outline_pieces(view, cast, footprints, owners)
+
+
+def _cut_length(cut) -> float:
+    return sum(math.dist(a, b) for a, b in cut)
+
+
+def test_a_wall_wider_than_the_sector_is_measured_in_part_with_its_cuts() -> None:
+    wall = rect(1.0, 0.0, 0.2, 3.0)  # 3 m across the axis: the 20-degree sector sees 0.35 m
+    ((piece, cut),) = _pieces((0.0, 0.0, 0.0), [wall], [wall], [frozenset({0})])
+    p = Polygon(piece)
+    assert p.within(Polygon(wall).buffer(1e-9))
+    assert 0.3 < p.bounds[3] - p.bounds[1] < 0.45  # what the sector spans at 0.9-1.1 m
+    assert cut  # runs out of the sector on both sides
+    # The cuts lie on the sector's sides, not on the wall's outline.
+    side = sector((0.0, 0.0, 0.0), 1.5, 20.0).exterior.buffer(1e-6)
+    assert all(side.contains(LineString(seg)) for seg in cut)
+
+
+def test_a_box_wholly_in_the_field_has_no_cut() -> None:
+    small = rect(1.2, 0.0, 0.2, 0.2)
+    ((piece, cut),) = _pieces((0.0, 0.0, 0.0), [small], [small], [frozenset({0})])
+    assert cut == ()
+    assert Polygon(piece).equals_exact(Polygon(small), 1e-9)
+
+
+def test_an_outline_hidden_in_part_by_another_body_is_cut_at_its_shadow() -> None:
+    front = rect(0.6, 0.06, 0.1, 0.1)  # a small body in front of the lower half
+    back = rect(1.2, 0.0, 0.2, 0.4)
+    # Aimed so that `back` fits the sector: only the other body can cut it.
+    ((piece, cut),) = _pieces((0.0, 0.0, 0.0), [front, back], [back], [frozenset({1})],
+                              angle=60.0)
+    assert cut
+    assert Polygon(piece).area < 0.9 * Polygon(back).area
+    # Its own back does not hide its shape: alone, the same footprint comes whole.
+    ((alone, none),) = _pieces((0.0, 0.0, 0.0), [back], [back], [frozenset({0})], angle=60.0)
+    assert none == () and Polygon(alone).area == pytest.approx(Polygon(back).area)

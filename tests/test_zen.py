@@ -223,13 +223,21 @@ def test_detections_and_visible_region_in_a_shot() -> None:
     (shot,) = d.report().shots
     assert len(shot.detections) == 1
     assert Polygon(shot.detections[0].polygon).centroid.x == pytest.approx(3.2)
+    assert shot.detections[0].complete
     assert shot.landmark is None  # landmark correction is off in the paper's config
     region = Polygon(shot.visible[0])
     assert region.area < 0.39 * 0.9  # the box's shadow is cut out of the sector
     d.send(RobotCommand("r1", sensor_target=(2.0, 3.0)))
     fleet.advance(3.0)
     (shot,) = d.report().shots
-    assert [Polygon(t.polygon).centroid.y for t in shot.detections] == [pytest.approx(3.3)]
+    # The box came whole (its mark gives its model); a wall only as the part in view,
+    # cut off where the sector ends.
+    (wall,) = shot.detections
+    assert not wall.complete
+    piece = Polygon(wall.polygon)
+    assert piece.within(Polygon(obstacles[1].polygon).buffer(1e-6))
+    assert piece.area < 0.5 * 2.0 * 0.2
+    assert sum(math.dist(a, b) for a, b in wall.cut) > 0.2
 
 
 def test_zero_drift_reports_the_true_pose_exactly() -> None:

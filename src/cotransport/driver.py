@@ -56,6 +56,14 @@ class Detection:
     """
 
     polygon: Ring
+    #: Where the measured outline runs into unseen or occluded space (segments of
+    #: `polygon`'s boundary that are not the obstacle's outline): empty when the whole
+    #: footprint was in the sensor's field, so its size is known.
+    cut: tuple[tuple[Point, Point], ...] = ()
+
+    @property
+    def complete(self) -> bool:
+        return not self.cut
 
 
 @dataclass(frozen=True, slots=True)

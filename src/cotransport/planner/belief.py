@@ -6,6 +6,7 @@ from each robot." The planner uses nothing else about the world.
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Collection
 from dataclasses import dataclass, field
@@ -13,6 +14,7 @@ from typing import Any
 
 import numpy as np
 import shapely
+import shapely.affinity
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
@@ -73,6 +75,11 @@ class KnownObstacle:
     first_seen: float = 0.0
     last_seen: float = 0.0
     robot: str | None = None  # a robot not heard from, standing where it was last seen
+    #: Whether its whole outline has been measured. A footprint seen only in part (cut
+    #: off by the sensor's field or another body) is of unknown size: never removable.
+    complete: bool = True
+    #: Where the outline measured so far still runs into unseen space (lines).
+    cuts: BaseGeometry | None = None
 
     @property
     def centre(self) -> Point:
@@ -92,16 +99,72 @@ def classify_removable(poly: Polygon, box_size: tuple[float, float], tol: float)
     return hi <= bhi + tol and lo <= blo + tol
 
 
+def _join(a: Polygon, b: Polygon, gap: float) -> Polygon:
+    """Two measured pieces of one outline as one polygon; pieces that measurement error
+    left apart (by at most `gap`) are bridged, and failing that their hull is taken."""
+    u = a.union(b)
+    if isinstance(u, Polygon):
+        return u
+    u = u.buffer(gap, join_style="mitre").buffer(-gap, join_style="mitre")
+    return u if isinstance(u, Polygon) and not u.is_empty else a.union(b).convex_hull
+
+
+def _shift_over(known: Polygon, piece: Polygon, reach: float) -> Polygon:
+    """A wholly known outline moved to where a piece seen of it says it stands: the
+    translation (within `reach`) that covers most of the piece, the smallest of those.
+
+    A coarse grid, then a fine one round its best: vectorised intersections, cheap for
+    the one or two boxes being displaced."""
+    best = (0.0, 0.0)
+    for step, span in ((0.1, reach), (0.02, 0.1), (0.005, 0.02)):
+        k = max(1, math.ceil(span / step))
+        d = np.arange(-k, k + 1) * step
+        dx, dy = (g.ravel() for g in np.meshgrid(best[0] + d, best[1] + d))
+        moved = np.array([shapely.affinity.translate(known, float(a), float(b))
+                          for a, b in zip(dx, dy, strict=True)], dtype=object)
+        cover = shapely.area(shapely.intersection(moved, piece))
+        top = cover >= cover.max() - 1e-6
+        norm = np.where(top, np.hypot(dx, dy), np.inf)
+        i = int(np.argmin(norm))
+        best = (float(dx[i]), float(dy[i]))
+    return shapely.affinity.translate(known, *best)  # type: ignore[return-value]
+
+
+def beyond_cut(ob: KnownObstacle, turn: int = 0) -> Point:
+    """A point 0.15 m past the middle of a cut of a measured outline, on the side away
+    from what was measured: where the rest of the obstacle would be. `turn` picks among
+    the cut segments, longest first, so that looks that found nothing go elsewhere."""
+    poly = ob.polygon
+    segs = []
+    for line in shapely.get_parts(ob.cuts):
+        xy = np.asarray(line.coords, dtype=float)
+        segs += [(a, b) for a, b in itertools.pairwise(xy)]
+    segs.sort(key=lambda ab: -float(np.hypot(*(ab[1] - ab[0]))))
+    a, b = segs[turn % len(segs)]
+    mid = (a + b) / 2.0
+    d = b - a
+    n = np.array([-d[1], d[0]]) / max(float(np.hypot(*d)), 1e-12)
+    inside = poly.buffer(1e-6).contains(shapely.Point(*(mid + 0.01 * n)))
+    p = mid - 0.15 * n if inside else mid + 0.15 * n
+    return (float(p[0]), float(p[1]))
+
+
 class ObstacleMap:
     """Merged detections (Sec. VI-B): "we set an area around the already detected object
     and checked the possibility of duplication". A detection that falls in that area
     updates the known obstacle instead of adding one; the event names the merge and the
     offset between the two measurements."""
 
-    def __init__(self, box_size: tuple[float, float], tol: float, merge_radius: float) -> None:
+    def __init__(self, box_size: tuple[float, float], tol: float, merge_radius: float,
+                 noise: float = 0.0) -> None:
         self.box_size = box_size
         self.tol = tol
         self.merge_radius = merge_radius
+        #: The sensor's position error (std): pieces measured with independent errors
+        #: are up to about twice that apart.
+        self.noise = noise
+        #: A piece within this of a partly seen obstacle may continue it.
+        self.gap = 0.05 + 2.0 * noise
         self.known: dict[str, KnownObstacle] = {}
         self.moving: set[str] = set()  # ids of obstacles being displaced
         self.settling: set[str] = set()  # displaced, not yet seen where they now stand
@@ -113,29 +176,28 @@ class ObstacleMap:
         self.restored: set[str] = set()  # given their one more chance
         self._next = 1
 
-    def integrate(self, ring: Ring, t: float, robot_id: str) -> str | None:
+    def integrate(self, ring: Ring, t: float, robot_id: str,
+                  cut: tuple[tuple[Point, Point], ...] = ()) -> str | None:
         """Add or merge one detection; return a readable event when the map changed.
 
         Two boxes cannot stand closer than their depth, so a detection whose centre is
         within `merge_radius` of a known obstacle's centre is that obstacle. An obstacle
         in `moving` (being displaced) or `settling` (displaced, believed at its planned
         destination, not seen there yet) may be up to `moving_gate` further off.
+
+        A detection with a `cut` measured only part of the footprint (see `_piece`).
         """
         poly = Polygon(ring)
         if not poly.is_valid or poly.area <= 0.0:
             return None
+        best = self._nearest(poly)
+        if cut:
+            return self._piece(poly, shapely.multilinestrings([list(seg) for seg in cut]),
+                               best, t, robot_id)
         c = poly.centroid
-        best, best_d = None, math.inf
-        for ob in self.known.values():
-            if ob.robot is not None:  # sensors do not report robots: never merged into
-                continue
-            d = ob.polygon.centroid.distance(c)
-            moved = ob.id in self.moving or ob.id in self.settling
-            gate = self.merge_radius + (self.moving_gate if moved else 0.0)
-            if d <= gate and d - gate < best_d:
-                best, best_d = ob, d - gate
         if best is not None:
             offset = best.polygon.centroid.distance(c)
+            best.complete, best.cuts = True, None
             if best.id in self.settling:  # seen again after its push: back to the plain gate
                 self.settling.discard(best.id)
                 best.detections += 1
@@ -160,6 +222,101 @@ class ObstacleMap:
         self.known[oid] = KnownObstacle(oid, poly, removable, 1, t, t)
         kind = "removable" if removable else "unremovable"
         return f"{robot_id} detected {kind} obstacle {oid} at ({c.x:.2f}, {c.y:.2f})"
+
+    def _nearest(self, poly: Polygon) -> KnownObstacle | None:
+        """The known obstacle a detection is of, by the centre gate (see `integrate`)."""
+        c = poly.centroid
+        best, best_d = None, math.inf
+        for ob in self.known.values():
+            if ob.robot is not None:  # sensors do not report robots: never merged into
+                continue
+            d = ob.polygon.centroid.distance(c)
+            moved = ob.id in self.moving or ob.id in self.settling
+            gate = self.merge_radius + (self.moving_gate if moved else 0.0)
+            if d <= gate and d - gate < best_d:
+                best, best_d = ob, d - gate
+        return best
+
+    def _piece(self, poly: Polygon, cut: BaseGeometry, best: KnownObstacle | None, t: float,
+               robot_id: str) -> str | None:
+        """Merge a piece of a footprint, cut off where the sensor could not see (issue 7:
+        "an obstacle is removable only when its whole outline has been seen to fit the
+        box size; an outline that runs into unseen or occluded space is of unknown size").
+
+        A piece continues a partly seen obstacle when it overlaps it or when the one's
+        cut meets the other (within `gap`): the pieces are joined, and a cut that another
+        piece reaches across is closed. When no cut is left the outline is whole and the
+        obstacle is classed by its size (with twice the sensor error more tolerance: the
+        pieces were measured with independent errors). A piece that fits inside a wholly
+        seen obstacle only confirms it; one that does not means the obstacle moved (when
+        it is being displaced: its known outline is shifted over the piece) or is larger
+        than it was measured (its size is unknown again).
+        """
+        if best is None:
+            best = self._continued(poly, cut)
+        c = poly.centroid
+        if best is None:
+            oid = f"ob{self._next}"
+            self._next += 1
+            self.known[oid] = KnownObstacle(oid, poly, False, 1, t, t, complete=False,
+                                            cuts=cut)
+            if not self._fits(poly):  # what was seen is already more than a box
+                return (f"{robot_id} detected unremovable obstacle {oid} at "
+                        f"({c.x:.2f}, {c.y:.2f}), partly seen: larger than a box")
+            return (f"{robot_id} detected obstacle {oid} at ({c.x:.2f}, {c.y:.2f}), "
+                    f"partly seen: size unknown")
+        best.detections += 1
+        best.last_seen = t
+        if best.complete:
+            moved = best.id in self.moving or best.id in self.settling
+            if poly.within(best.polygon.buffer(self.gap, quad_segs=2)):
+                if best.id in self.settling:
+                    self.settling.discard(best.id)
+                    return f"{robot_id} found displaced {best.id} at ({c.x:.2f}, {c.y:.2f})"
+                return None
+            if moved:
+                best.polygon = _shift_over(best.polygon, poly, self.moving_gate + self.gap)
+                self.settling.discard(best.id)
+                return (f"{robot_id} found displaced {best.id} at "
+                        f"({best.centre[0]:.2f}, {best.centre[1]:.2f})")
+            joined = _join(best.polygon, poly, self.gap)
+            bridge = joined.boundary.difference(shapely.union_all(
+                [best.polygon.boundary, poly.boundary]).buffer(1e-6, quad_segs=1))
+            best.polygon = joined
+            best.complete, best.removable = False, False
+            best.cuts = shapely.union_all([cut, bridge])
+            return f"{best.id} seen larger than measured: size unknown"
+        joined = _join(best.polygon, poly, self.gap)
+        # Where the pieces had to be bridged, the bridge's edges were not measured: cut.
+        bridge = joined.boundary.difference(
+            shapely.union_all([best.polygon.boundary, poly.boundary]).buffer(1e-6, quad_segs=1))
+        cuts = shapely.union_all([g for g in (best.cuts, cut, bridge) if g is not None])
+        still = cuts.difference(joined.buffer(-1e-4, quad_segs=1))
+        grew = self._fits(best.polygon) and not self._fits(joined)
+        best.polygon = joined
+        best.cuts = still
+        if still.length >= 0.01:
+            return f"{best.id} seen larger than a box: unremovable" if grew else None
+        best.complete, best.cuts = True, None
+        best.removable = self._fits(joined) and best.id not in self.unpushable
+        kind = "removable" if best.removable else "unremovable"
+        return f"{best.id} outline seen whole: {kind}"
+
+    def _continued(self, poly: Polygon, cut: BaseGeometry) -> KnownObstacle | None:
+        """A partly seen obstacle that this piece continues (see `_piece`), if any."""
+        best, best_d = None, math.inf
+        for ob in self.known.values():
+            if ob.robot is not None or ob.complete:
+                continue
+            d = ob.polygon.distance(poly)
+            if d > self.gap:
+                continue
+            overlap = ob.polygon.intersection(poly).area > 0.2 * min(ob.polygon.area, poly.area)
+            meets = (ob.cuts is not None and ob.cuts.distance(poly) <= self.gap) or \
+                cut.distance(ob.polygon) <= self.gap
+            if (overlap or meets) and d < best_d:
+                best, best_d = ob, d
+        return best
 
     def reclass_unremovable(self, oid: str, why: str) -> str:
         """Mark a known obstacle as not removable after all; returns the event."""
@@ -207,6 +364,16 @@ class ObstacleMap:
 
     def remove_robot(self, robot_id: str) -> None:
         self.known.pop(f"{robot_id}-unheard", None)
+
+    def _fits(self, poly: Polygon) -> bool:
+        """Whether measured pieces fit the box size (their errors were independent)."""
+        return classify_removable(poly, self.box_size, self.tol + 2.0 * self.noise)
+
+    def maybe_removable(self, ob: KnownObstacle) -> bool:
+        """Seen only in part, and what was seen fits the box size: it may be a box, and
+        looking at the rest of it (from near) says whether it is."""
+        return (not ob.complete and ob.robot is None and ob.id not in self.unpushable
+                and self._fits(ob.polygon))
 
     def polygons(self, removable: bool | None = None) -> list[Polygon]:
         return [o.polygon for o in self.known.values()

@@ -124,7 +124,7 @@ class Planner:
             robots={},
             timer=TimerGrid(tuple(setup.world_size), p["grid.cell"]),  # type: ignore[arg-type]
             obstacles=ObstacleMap(tuple(p["box.size"]), p["removable_tolerance"],  # type: ignore[arg-type]
-                                  p["merge_radius"]),
+                                  p["merge_radius"], p["sensor.position_noise"]),
             grasp_positions=tuple(tuple(g) for g in p["object.grasp_positions"]),  # type: ignore[misc]
             robot_radius=p["robot.radius"],
         )
@@ -179,7 +179,9 @@ class Planner:
                 b.timer.observe(visible)
                 for det in shot.detections:
                     ring = tuple((x + dx, y + dy) for x, y in det.polygon)
-                    event = b.obstacles.integrate(ring, t, rid)
+                    cut = tuple(((a[0] + dx, a[1] + dy), (c[0] + dx, c[1] + dy))
+                                for a, c in det.cut)
+                    event = b.obstacles.integrate(ring, t, rid, cut)
                     if event:
                         b.events.append(event)
                 b.events.extend(b.obstacles.clear_unseen(visible, t))

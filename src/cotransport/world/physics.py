@@ -145,6 +145,7 @@ class PhysicsWorld:
         self.wall_rings: dict[str, np.ndarray] = {}
         #: Convex pieces of every wall, world frame (static: computed once).
         self.wall_pieces: list[np.ndarray] = []
+        self.wall_piece_owner: list[str] = []  # the wall id of each piece
         self.box_ids: list[str] = []
         self._boxes: dict[str, tuple[pymunk.Body, np.ndarray]] = {}
         for ob in scenario.obstacles:
@@ -189,6 +190,7 @@ class PhysicsWorld:
             shape.filter = pymunk.ShapeFilter(categories=CAT_STATIC)
             self.space.add(shape)
             self.wall_pieces.append(piece)
+            self.wall_piece_owner.append(ob.id)
 
     def _add_box(self, ob: ObstacleSpec, mass: float, mu: float) -> None:
         # A box is convex (the hull guards typos); footprints are kept counter-clockwise.

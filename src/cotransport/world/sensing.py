@@ -12,6 +12,7 @@ module returns the visible region and the detections. Occluders are convex polyg
 from __future__ import annotations
 
 import functools
+import itertools
 import math
 from collections.abc import Sequence
 
@@ -108,21 +109,81 @@ def visible_region(
     `occluders` are convex vertex arrays (n, 2), world frame: the other robots (`disc`),
     the truck, boxes and wall pieces. Those out of reach are dropped before any geometry.
     """
+    view, cast = sector_shadows(apex_pose, range_, angle_deg, occluders, workspace_bounds)
+    if cast is None:
+        return Polygon()
+    if cast:
+        view = view.difference(shapely.union_all([s for _, s in cast]))
+    return view
+
+
+def sector_shadows(
+    apex_pose: Pose,
+    range_: float,
+    angle_deg: float,
+    occluders: Sequence[ArrayLike],
+    workspace_bounds: tuple[float, float, float, float],
+) -> tuple[BaseGeometry, list[tuple[int, Polygon]] | None]:
+    """The sector clipped to the workspace, and the non-empty shadow of each occluder in
+    it as (occluder index, shadow); None for the shadows when the apex is inside one."""
     ax, ay, th = float(apex_pose[0]), float(apex_pose[1]), float(apex_pose[2])
     half = 0.5 * math.radians(angle_deg)
     window = (th - half - 1e-9, th + half + 1e-9)
     view = sector((ax, ay, th), range_, angle_deg)
     view = view.intersection(box(*workspace_bounds))
-    shadows = []
+    cast: list[tuple[int, Polygon]] = []
     for i in _within_reach(occluders, ax, ay, range_):
         s = shadow((ax, ay), occluders[i], range_, window)
         if s is None:
-            return Polygon()
+            return view, None
         if not s.is_empty:
-            shadows.append(s)
-    if shadows:
-        view = view.difference(shapely.union_all(shadows))
-    return view
+            cast.append((int(i), s))
+    return view, cast
+
+
+def outline_pieces(
+    view: BaseGeometry,
+    cast: Sequence[tuple[int, Polygon]],
+    footprints: Sequence[ArrayLike],
+    owners: Sequence[frozenset[int]],
+) -> list[tuple[np.ndarray, tuple[tuple[Point, Point], ...]]]:
+    """What the sensor measures of each footprint: the part in its field, and where it is
+    cut off (issue 7: "an outline that runs into unseen or occluded space is of unknown
+    size").
+
+    Sec. IV: robots detect "obstacles' shape inside the limited stretch of their sensing
+    area". The field of footprint k is the sector (range, interior angle, workspace) minus
+    the shadows of every *other* body (`owners[k]` are the occluder indices of its own
+    pieces: an obstacle's own back does not hide its shape). The piece is the footprint
+    inside that field; the cut is the part of the piece's boundary that is not the
+    footprint's outline (the sector's arc or sides, another body's shadow): empty when the
+    whole footprint was in the field. A footprint split in two by a shadow gives its
+    largest part. Returns (piece vertices, cut segments) per footprint.
+    """
+    out: list[tuple[np.ndarray, tuple[tuple[Point, Point], ...]]] = []
+    for f, own in zip(footprints, owners, strict=True):
+        foot = shapely.orient_polygons(Polygon(np.asarray(f, dtype=float)))
+        others = [s for i, s in cast if i not in own]
+        field = view.difference(shapely.union_all(others)) if others else view
+        if field.covers(foot):
+            out.append((np.asarray(foot.exterior.coords[:-1]), ()))
+            continue
+        parts = [g for g in shapely.get_parts(foot.intersection(field))
+                 if isinstance(g, Polygon) and g.area > 1e-9]
+        if not parts:  # seen only along an edge of the field: a sliver of it, cut
+            parts = [g for g in shapely.get_parts(foot.intersection(field.buffer(0.02)))
+                     if isinstance(g, Polygon) and g.area > 1e-9] or [foot]
+        piece = shapely.orient_polygons(max(parts, key=lambda g: g.area))
+        piece = piece.simplify(1e-7)
+        cut = piece.exterior.difference(foot.exterior.buffer(EDGE_BUFFER, quad_segs=1))
+        segs: list[tuple[Point, Point]] = []
+        for line in shapely.get_parts(cut):
+            xy = np.asarray(getattr(line, "coords", []), dtype=float)
+            segs += [((float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
+                     for a, b in itertools.pairwise(xy)
+                     if math.hypot(*(b - a)) > 1e-6]
+        out.append((np.asarray(piece.exterior.coords[:-1]), tuple(segs)))
+    return out
 
 
 def _within_reach(polygons: Sequence[ArrayLike], ax: float, ay: float, reach: float
@@ -212,8 +273,10 @@ def detections(
     rng: np.random.Generator,
     noise: float,
     offset: Point = (0.0, 0.0),
+    cuts: Sequence[tuple[tuple[Point, Point], ...]] | None = None,
 ) -> tuple[Detection, ...]:
-    """The detections of the obstacles selected by `mask` (see `detect`)."""
+    """The detections of the obstacles selected by `mask` (see `detect`). `cuts` (per
+    obstacle) marks the measured outline as cut off there; the same error shifts both."""
     k = int(mask.sum())
     if k == 0:
         return ()
@@ -224,5 +287,9 @@ def detections(
     for (dx, dy), i in zip(shifts, np.flatnonzero(mask), strict=True):
         f = np.asarray(obstacles[i], dtype=float)
         ring = shapely.orient_polygons(Polygon(f)).exterior.coords[:-1]
-        out.append(Detection(polygon=tuple((x + dx, y + dy) for x, y in ring)))
+        cut = cuts[i] if cuts is not None else ()
+        out.append(Detection(
+            polygon=tuple((x + dx, y + dy) for x, y in ring),
+            cut=tuple(((a[0] + dx, a[1] + dy), (b[0] + dx, b[1] + dy)) for a, b in cut),
+        ))
     return tuple(out)

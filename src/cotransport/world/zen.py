@@ -19,6 +19,9 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
+import shapely
+from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point, Pose, RobotCommand, RobotReport, SensorShot
 from cotransport.world.physics import PhysicsWorld
@@ -26,9 +29,10 @@ from cotransport.world.sensing import (
     MIN_VISIBLE_OUTLINE,
     detections,
     disc,
+    outline_pieces,
     rings_of,
+    sector_shadows,
     visible_outline,
-    visible_region,
 )
 
 #: Gain of the final approach, 1/s: v = K d. K * dt << 1 and the deceleration it asks for
@@ -308,22 +312,50 @@ class SimZenDriver:
         px, py = self._true_xy()
         truck = world.truck_ring()
         boxes = list(world.box_rings().values())
-        occluders = [disc(r.body.position, self.radius)
-                     for rid, r in world.robots.items() if rid != self.robot_id]
+        others = [rid for rid in world.robots if rid != self.robot_id]
+        occluders = [disc(world.robots[rid].body.position, self.radius) for rid in others]
+        first_box = len(occluders) + 1
         occluders += [truck, *boxes, *world.wall_pieces]
-        vis = visible_region((px, py, self._heading), self.range, self.angle_deg,
-                             occluders, self.bounds)
+        view, cast = sector_shadows((px, py, self._heading), self.range, self.angle_deg,
+                                    occluders, self.bounds)
+        if cast is None:
+            vis: BaseGeometry = Polygon()
+        elif cast:
+            vis = view.difference(shapely.union_all([sh for _, sh in cast]))
+        else:
+            vis = view
         err = (self._err[0], self._err[1])
         # Boxes and walls are detected; working robots and the truck are known to the planner.
-        obstacles = boxes + list(world.wall_rings.values())
         # A robot that broke down is a passive body like any other: seen, it is mapped
         # (the planner does not know it is a robot; by its size it may be pushed aside).
-        obstacles += [disc(world.robots[rid].body.position, self.radius)
-                      for rid in sorted(world.broken) if rid != self.robot_id]
+        broken = [rid for rid in sorted(world.broken) if rid != self.robot_id]
+        obstacles = [*boxes, *world.wall_rings.values(),
+                     *(disc(world.robots[rid].body.position, self.radius) for rid in broken)]
+        first_piece = first_box + len(boxes)
+        owners = [frozenset({first_box + k}) for k in range(len(boxes))]
+        owners += [frozenset(first_piece + k for k, w in enumerate(world.wall_piece_owner)
+                             if w == wid) for wid in world.wall_rings]
+        owners += [frozenset({others.index(rid)}) for rid in broken]
         lengths, perimeters = visible_outline(vis, [*obstacles, truck])
         need = np.minimum(self.detect_fraction * perimeters[:-1], MIN_VISIBLE_OUTLINE)
-        dets = detections(obstacles, lengths[:-1] >= need - 1e-12, self._sense_rng,
-                          self.position_noise, offset=err)
+        mask = lengths[:-1] >= need - 1e-12
+        # What is measured of each seen obstacle. A box carries a mark that gives its
+        # model (Sec. VI-A: "we put a mark on the side of a movable object and give
+        # robots its size ... beforehand"): seen, its whole footprint is known. Of
+        # anything else only the part in the sensor's field is, cut off where the field
+        # ends or another body hides it.
+        pieces: list[np.ndarray] = list(obstacles)
+        cuts: list[tuple[tuple[Point, Point], ...]] = [()] * len(obstacles)
+        unmarked = mask.copy()
+        unmarked[: len(boxes)] = False
+        if cast is not None and unmarked.any():
+            idx = np.flatnonzero(unmarked)
+            for k, (piece, cut) in zip(idx, outline_pieces(
+                    view, cast, [obstacles[k] for k in idx], [owners[k] for k in idx]),
+                    strict=True):
+                pieces[k], cuts[k] = piece, cut
+        dets = detections(pieces, mask, self._sense_rng, self.position_noise, offset=err,
+                          cuts=cuts)
         landmark: Pose | None = None
         if lengths[-1] >= LANDMARK_OUTLINE:
             # Sec. VI-B: the landmark on the object gives its pose relative to the robot,

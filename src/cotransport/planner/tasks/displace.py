@@ -30,7 +30,8 @@ from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point
 from cotransport.geometry import distance, shortest_path, swept_area
-from cotransport.planner.belief import Belief, KnownObstacle, RobotState
+from cotransport.planner.belief import Belief, KnownObstacle, RobotState, beyond_cut
+from cotransport.planner.clearing import formation_path, route, viewpoint
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.tasks.base import (
     Assigned,
@@ -87,6 +88,7 @@ class DisplaceMovable(Task):
         self._failed_axes: dict[str, list[Point]] = {}  # id -> directions pushes stalled
         # id -> (where a box stood, the push declared done): checked when it is seen again.
         self._verify: dict[str, tuple[Point, PushPlan]] = {}
+        self._looking: dict[str, int] = {}  # id -> cycles spent looking at its outline
 
     # --- the handling path and what it sweeps ------------------------------------------
 
@@ -110,7 +112,7 @@ class DisplaceMovable(Task):
         instances = []
         for ob in belief.obstacles.known.values():
             iid = f"d-{ob.id}"
-            if not ob.removable or iid in busy:
+            if not (ob.removable or belief.obstacles.maybe_removable(ob)) or iid in busy:
                 continue
             if distance(ob.centre, belief.object_position) > R_c:
                 continue
@@ -137,7 +139,9 @@ class DisplaceMovable(Task):
                 continue  # not seen since
             del self._verify[oid]
             to = push.destination.centroid.coords[0]
-            if distance(ob.centre, before) < distance(ob.centre, to):
+            # Believed near its destination already when the push ended (seen on the
+            # way): nothing to tell apart.
+            if distance(before, to) > 0.1 and distance(ob.centre, before) < distance(ob.centre, to):
                 belief.events.append(f"{oid} did not move with its push")
                 self._give_up(belief, oid, push.n)
 
@@ -155,9 +159,24 @@ class DisplaceMovable(Task):
     def finished(self, belief: Belief, instance: TaskInstance, robot: RobotState) -> bool:
         """Completion: the robot declared it, or the obstacle no longer needs displacing."""
         ob = belief.obstacles.known.get(instance.data["obstacle"])
-        if ob is None or not ob.removable:
+        if ob is None or not (ob.removable or belief.obstacles.maybe_removable(ob)):
+            self._looking.pop(instance.data["obstacle"], None)
             return True
         out = not self.in_the_way(belief, ob, self.path_area(belief))
+        if not ob.complete:
+            # Inspecting (see `_look`): bounded like a push by the progress monitor.
+            looked = self._looking.get(ob.id, 0) + 1
+            self._looking[ob.id] = looked
+            if out:
+                self._looking.pop(ob.id, None)
+                return True
+            if looked > int(self.param("stall_cycles")):
+                self._looking.pop(ob.id, None)
+                belief.events.append(belief.obstacles.reclass_unremovable(
+                    ob.id, f"its outline was not seen whole in {looked - 1} cycles"))
+                return True
+            return False
+        self._looking.pop(ob.id, None)
         if robot.done:
             # The robot pushed the box along the planned line to its destination: that is
             # where the group now believes it stands, until a sensor says otherwise (the
@@ -368,6 +387,25 @@ class DisplaceMovable(Task):
                 return PushPlan(axis, dist, dest)
         return None
 
+    def _look(self, belief: Belief, ob: KnownObstacle, robot: RobotState) -> CommandPart:
+        """An obstacle seen only in part that may be a box is not pushed (issue 7: "an
+        outline that runs into unseen or occluded space is of unknown size and is not
+        pushed"): "a robot first approaches a removable object" (Sec. IV-B), and on the
+        way it looks at the rest of it, from a viewpoint with a clear line of sight past
+        where the outline was cut off. Once the whole outline is seen the obstacle is a
+        box (pushed) or not (gone round; the instance ends)."""
+        target = beyond_cut(ob, self._looking.get(ob.id, 0))
+        reach = float(self.params["sensor.range"])
+        radius = float(self.params["robot.radius"])
+        spot = viewpoint(belief, robot, target, 0.6 * reach, radius, formation_path(belief))
+        if spot is None:  # no room off the formation's path: stand on it for a look
+            spot = viewpoint(belief, robot, target, 0.6 * reach, radius, shapely.Polygon())
+        path: tuple[Point, ...] = ()
+        if spot is not None and math.dist(spot, robot.position) > 0.05:
+            path = tuple(route(belief, robot, spot, radius))
+        return CommandPart(path=path, speed=float(self.params["robot.speed_alone"]),
+                           release=True, sensor_target=target)
+
     def plan(self, belief: Belief, assigned: Sequence[Assigned], moving: bool
              ) -> dict[str, CommandPart]:
         radius = self.params["robot.radius"]
@@ -377,6 +415,9 @@ class DisplaceMovable(Task):
         for a in assigned:
             ob = belief.obstacles.known[a.instance.data["obstacle"]]
             robot = a.robot
+            if not ob.complete:
+                parts[robot.id] = self._look(belief, ob, robot)
+                continue
             push = self._pushes.get(ob.id)
             if push is not None and self._blocked_now(belief, ob, push):
                 push = None  # a wall has been seen where the box was to go: plan again

@@ -111,8 +111,8 @@ class HandleObject(Task):
         here = belief.formation_footprint()
         out = []
         for ob in belief.obstacles.known.values():
-            if ob.removable:
-                continue
+            if ob.removable or belief.obstacles.maybe_removable(ob):
+                continue  # to be displaced, or seen in part and may be a box (displace)
             if ob.robot is not None:
                 robot = belief.robots.get(ob.robot)
                 if robot is None or robot.unheard < int(self.params["unheard_release_cycles"]):

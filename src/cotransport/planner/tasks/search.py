@@ -105,7 +105,7 @@ from shapely.geometry.polygon import orient
 
 from cotransport.driver import Point
 from cotransport.geometry import rect_ring
-from cotransport.planner.belief import Belief, RobotState
+from cotransport.planner.belief import Belief, RobotState, beyond_cut
 from cotransport.planner.clearing import formation_path, route, viewpoint
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.tasks.base import (
@@ -327,6 +327,10 @@ class _Piece:
     viewer: str
 
 
+#: Shots turned to the cut-off outline of one partly seen obstacle, at most.
+_MAX_LOOKS = 4
+
+
 def _under_object(belief: Belief, x: np.ndarray, y: np.ndarray, tol: float) -> np.ndarray:
     """Whether points lie on or under the object's footprint (in its body frame)."""
     ox, oy, th = belief.object_pose
@@ -360,6 +364,8 @@ class SearchAround(Task):
         self._generated = False
         self._unsearched = True  # nothing has been searched before the first cycle
         self.unsearched_ids: list[str] = []  # why the object stops (readable)
+        self._looks: dict[str, int] = {}  # obstacle id -> shots turned to its cut outline
+        self._looked: set[str] = set()  # outline instances counted in _looks
 
     @property
     def cycle_s(self) -> float:
@@ -561,9 +567,50 @@ class SearchAround(Task):
                           for inst, p in zip(instances, pieces, strict=True)]
         self._assigned = {}
         self._generated = True
+        if free:
+            instances += self._outlines(belief, free)
         if self.param("lookahead") and free:
             instances += self._lookahead(belief, a, free)
         return Generated(instances=instances, n_min=len(pieces))
+
+    def _outlines(self, belief: Belief, free: Sequence[RobotState]) -> list[TaskInstance]:
+        """Look at the rest of an obstacle seen only in part (issue 7: "an outline that
+        runs into unseen or occluded space is of unknown size and is not pushed").
+
+        Sec. V-A: "Robots estimate whether the observed obstacle is removable or not by its
+        size", and a size is known only once the whole outline has been measured. For each
+        partly seen obstacle that matters (within R_s of the object, or near the
+        formation's path), one optional instance turns a sensor to just beyond where its
+        outline was cut off. Weighted as a never-seen part of the area: it is the most
+        urgent thing to look at that does not stop the object. Offered `_MAX_LOOKS` times
+        per obstacle at most; an outline that stays cut off is gone round.
+        """
+        ox, oy = belief.object_position
+        r_s = float(self.param("R_s"))
+        margin = float(self.params["robot.radius"]) * 2.0
+        sweep = None
+        unit = self.cycle_s if self.param("unit_cycles") else 1.0
+        cap = max(belief.t, self.t_old + self.cycle_s)  # as old as a never-seen cell
+        here = shapely.Point(ox, oy)
+        out: list[TaskInstance] = []
+        for ob in belief.obstacles.known.values():
+            if ob.complete or ob.robot is not None or ob.cuts is None or ob.cuts.is_empty:
+                continue
+            if self._looks.get(ob.id, 0) >= _MAX_LOOKS:
+                continue
+            if ob.polygon.distance(here) > r_s:
+                if sweep is None:
+                    sweep = belief.path_sweep()
+                if sweep.is_empty or ob.polygon.distance(sweep) > margin:
+                    continue
+            target = beyond_cut(ob)
+            viewer = min(free, key=lambda r: math.dist(r.position, target))
+            out.append(TaskInstance(
+                id=f"s{belief.cycle}-{ob.id}", task=self.name, ability=self.ability,
+                priority=self.priority, required=False, target=target,
+                config_task=cap / unit, term="cycle",
+                data={"cells": (), "outline": ob.id, "viewer": viewer.id}))
+        return out
 
     def _lookahead(self, belief: Belief, a: _Area,
                    free: Sequence[RobotState]) -> list[TaskInstance]:
@@ -604,6 +651,11 @@ class SearchAround(Task):
 
     def _remember(self, assigned: Sequence[Assigned]) -> None:
         for x in assigned:
+            if x.instance.task == self.name and "outline" in x.instance.data \
+                    and x.instance.id not in self._looked:
+                self._looked.add(x.instance.id)
+                oid = str(x.instance.data["outline"])
+                self._looks[oid] = self._looks.get(oid, 0) + 1
             if x.instance.task == self.name and x.instance.required:
                 self._assigned[x.instance.id] = (x.robot.id, x.robot.position)
 
