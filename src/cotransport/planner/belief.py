@@ -109,27 +109,6 @@ def _join(a: Polygon, b: Polygon, gap: float) -> Polygon:
     return u if isinstance(u, Polygon) and not u.is_empty else a.union(b).convex_hull
 
 
-def _shift_over(known: Polygon, piece: Polygon, reach: float) -> Polygon:
-    """A wholly known outline moved to where a piece seen of it says it stands: the
-    translation (within `reach`) that covers most of the piece, the smallest of those.
-
-    A coarse grid, then a fine one round its best: vectorised intersections, cheap for
-    the one or two boxes being displaced."""
-    best = (0.0, 0.0)
-    for step, span in ((0.1, reach), (0.02, 0.1), (0.005, 0.02)):
-        k = max(1, math.ceil(span / step))
-        d = np.arange(-k, k + 1) * step
-        dx, dy = (g.ravel() for g in np.meshgrid(best[0] + d, best[1] + d))
-        moved = np.array([shapely.affinity.translate(known, float(a), float(b))
-                          for a, b in zip(dx, dy, strict=True)], dtype=object)
-        cover = shapely.area(shapely.intersection(moved, piece))
-        top = cover >= cover.max() - 1e-6
-        norm = np.where(top, np.hypot(dx, dy), np.inf)
-        i = int(np.argmin(norm))
-        best = (float(dx[i]), float(dy[i]))
-    return shapely.affinity.translate(known, *best)  # type: ignore[return-value]
-
-
 def beyond_cut(ob: KnownObstacle, turn: int = 0) -> Point:
     """A point 0.15 m past the middle of a cut of a measured outline, on the side away
     from what was measured: where the rest of the obstacle would be. `turn` picks among
@@ -185,18 +164,27 @@ class ObstacleMap:
         in `moving` (being displaced) or `settling` (displaced, believed at its planned
         destination, not seen there yet) may be up to `moving_gate` further off.
 
-        A detection with a `cut` measured only part of the footprint (see `_piece`).
+        A detection with a `cut` measured only part of the footprint (see `_piece`); one
+        without measured all of it, and takes in the pieces of it seen before.
         """
         poly = Polygon(ring)
         if not poly.is_valid or poly.area <= 0.0:
             return None
-        best = self._nearest(poly)
         if cut:
             return self._piece(poly, shapely.multilinestrings([list(seg) for seg in cut]),
-                               best, t, robot_id)
+                               t, robot_id)
         c = poly.centroid
+        best = self._nearest(poly)
+        grown = poly.buffer(self.gap, quad_segs=2)
+        for ob in [o for o in self.known.values() if not o.complete and o is not best]:
+            if ob.polygon.within(grown):  # a piece of what is now seen whole
+                del self.known[ob.id]
+                best = best or ob
         if best is not None:
+            if best.id not in self.known:
+                self.known[best.id] = best
             offset = best.polygon.centroid.distance(c)
+            partly = not best.complete
             best.complete, best.cuts = True, None
             if best.id in self.settling:  # seen again after its push: back to the plain gate
                 self.settling.discard(best.id)
@@ -210,11 +198,14 @@ class ObstacleMap:
             best.polygon = poly
             best.removable = (classify_removable(poly, self.box_size, self.tol)
                               and best.id not in self.unpushable)
+            kind = "removable" if best.removable else "unremovable"
+            if partly:
+                return f"{best.id} outline seen whole: {kind}"
             if offset > 0.05 and best.id not in self.moving:
                 return (f"{robot_id} detected {best.id} again {offset:.2f} m from its known "
                         f"position: merged duplicate detection")
             if was != best.removable:
-                return f"{best.id} reclassed {'removable' if best.removable else 'unremovable'}"
+                return f"{best.id} reclassed {kind}"
             return None
         oid = f"ob{self._next}"
         self._next += 1
@@ -224,37 +215,45 @@ class ObstacleMap:
         return f"{robot_id} detected {kind} obstacle {oid} at ({c.x:.2f}, {c.y:.2f})"
 
     def _nearest(self, poly: Polygon) -> KnownObstacle | None:
-        """The known obstacle a detection is of, by the centre gate (see `integrate`)."""
+        """The wholly seen obstacle a whole detection is of, by the centre gate (see
+        `integrate`)."""
         c = poly.centroid
         best, best_d = None, math.inf
         for ob in self.known.values():
-            if ob.robot is not None:  # sensors do not report robots: never merged into
+            if ob.robot is not None or not ob.complete:  # sensors do not report robots
                 continue
             d = ob.polygon.centroid.distance(c)
             moved = ob.id in self.moving or ob.id in self.settling
             gate = self.merge_radius + (self.moving_gate if moved else 0.0)
-            if d <= gate and d - gate < best_d:
-                best, best_d = ob, d - gate
+            # The nearest within its gate: a box being pushed (wide gate) must not take
+            # the detection of a box that stands exactly where it was seen.
+            if d <= gate and d < best_d:
+                best, best_d = ob, d
         return best
 
-    def _piece(self, poly: Polygon, cut: BaseGeometry, best: KnownObstacle | None, t: float,
-               robot_id: str) -> str | None:
+    def _piece(self, poly: Polygon, cut: BaseGeometry, t: float, robot_id: str) -> str | None:
         """Merge a piece of a footprint, cut off where the sensor could not see (issue 7:
         "an obstacle is removable only when its whole outline has been seen to fit the
         box size; an outline that runs into unseen or occluded space is of unknown size").
 
-        A piece continues a partly seen obstacle when it overlaps it or when the one's
-        cut meets the other (within `gap`): the pieces are joined, and a cut that another
-        piece reaches across is closed. When no cut is left the outline is whole and the
-        obstacle is classed by its size (with twice the sensor error more tolerance: the
-        pieces were measured with independent errors). A piece that fits inside a wholly
-        seen obstacle only confirms it; one that does not means the obstacle moved (when
-        it is being displaced: its known outline is shifted over the piece) or is larger
-        than it was measured (its size is unknown again).
+        Only unmarked obstacles come in pieces (a box's mark gives its whole footprint).
+        A piece inside a wholly seen obstacle confirms it. A piece continues a partly
+        seen obstacle when they overlap or when the one's cut meets the other (within
+        `gap`): the pieces are joined, and a cut that another piece reaches across is
+        closed; the edges of a bridge between pieces were not measured, so they are cut.
+        When no cut is left the outline is whole and the obstacle is classed by its size
+        (with twice the sensor error more tolerance: the pieces were measured with
+        independent errors). Once the part seen no longer fits a box it is known to be
+        unremovable, whatever the rest.
         """
-        if best is None:
-            best = self._continued(poly, cut)
         c = poly.centroid
+        for ob in self.known.values():
+            if ob.complete and ob.robot is None and poly.within(
+                    ob.polygon.buffer(self.gap, quad_segs=2)):
+                ob.detections += 1
+                ob.last_seen = t
+                return None
+        best = self._continued(poly, cut)
         if best is None:
             oid = f"ob{self._next}"
             self._next += 1
@@ -267,25 +266,6 @@ class ObstacleMap:
                     f"partly seen: size unknown")
         best.detections += 1
         best.last_seen = t
-        if best.complete:
-            moved = best.id in self.moving or best.id in self.settling
-            if poly.within(best.polygon.buffer(self.gap, quad_segs=2)):
-                if best.id in self.settling:
-                    self.settling.discard(best.id)
-                    return f"{robot_id} found displaced {best.id} at ({c.x:.2f}, {c.y:.2f})"
-                return None
-            if moved:
-                best.polygon = _shift_over(best.polygon, poly, self.moving_gate + self.gap)
-                self.settling.discard(best.id)
-                return (f"{robot_id} found displaced {best.id} at "
-                        f"({best.centre[0]:.2f}, {best.centre[1]:.2f})")
-            joined = _join(best.polygon, poly, self.gap)
-            bridge = joined.boundary.difference(shapely.union_all(
-                [best.polygon.boundary, poly.boundary]).buffer(1e-6, quad_segs=1))
-            best.polygon = joined
-            best.complete, best.removable = False, False
-            best.cuts = shapely.union_all([cut, bridge])
-            return f"{best.id} seen larger than measured: size unknown"
         joined = _join(best.polygon, poly, self.gap)
         # Where the pieces had to be bridged, the bridge's edges were not measured: cut.
         bridge = joined.boundary.difference(

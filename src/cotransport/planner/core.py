@@ -481,7 +481,8 @@ class Planner:
                      "solver_time_s": _r(result.time_s, 6)},
             "known_obstacles": [
                 {"id": o.id, "polygon": [_pt(c) for c in ring_of(o.polygon)],
-                 "removable": o.removable, **({"robot": o.robot} if o.robot else {})}
+                 "removable": o.removable, **({"robot": o.robot} if o.robot else {}),
+                 **({"partial": True} if not o.complete else {})}
                 for o in b.obstacles.known.values()
             ],
             "events": list(b.events),
