@@ -194,6 +194,7 @@ _BOUNDS: dict[str, str | None] = {
     "sensor.detect_fraction": "(0,1]",
     "alpha_occluded": ">0",
     "handle.n_min": ">0",
+    "trace.motion_hz": ">=0",  # 0: no pose samples in the trace
 }
 
 
@@ -209,6 +210,8 @@ _LIMITS: dict[str, tuple[float | None, float | None]] = {
     "cycle_s": (0.1, 60.0),
     # At least 10 steps a second (slower tunnels, see paper.yaml), at most 1000.
     "physics_hz": (10, 1000),
+    # Sampled on physics steps: a rate above physics_hz samples every step.
+    "trace.motion_hz": (None, 1000),
     "goal_tolerance": (None, 10.0),
     "deadlock_cycles": (1, 10_000),  # a run has at most MAX_CYCLES cycles anyway
     "unheard_release_cycles": (None, 10_000),

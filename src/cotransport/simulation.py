@@ -82,6 +82,7 @@ class Simulation:
             "wall": {"started": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")},
         }
         self._writer = TraceWriter(trace_path) if trace_path is not None else None
+        self._written = 0  # records written to the trace so far
         if self._writer:
             self._writer.header(self.header)
 
@@ -125,17 +126,29 @@ class Simulation:
                 self.reason = (f"nothing changed for {self._unchanged} cycles "
                                f"(object status {plan.status})")
         self.records.append(record)
-        if self._writer:
-            self._writer.record(record)
         if not self.done:
             for rid, cmd in self.link.commands(plan.commands, self.t).items():
                 self.fleet.drivers[rid].send(cmd)
             self.fleet.advance(self.params["cycle_s"])
+            # The true motion that executed this plan (sampled by the fleet, if it can).
+            drain = getattr(self.fleet, "drain_motion", None)
+            motion = drain() if drain is not None else None
+            if motion is not None and "truth" in record:
+                record["truth"]["motion"] = motion
             self.t += self.params["cycle_s"]
             self.cycle += 1
             if self.t >= self.scenario.duration - 1e-9:
                 self.status, self.reason = "timeout", f"time limit of {self.scenario.duration:g} s"
+        self._write_records()
         return record
+
+    def _write_records(self) -> None:
+        # A record is written once its cycle has run, so that it carries its motion; a run
+        # stopped inside a cycle (finish) writes that cycle's record without it.
+        if self._writer:
+            for record in self.records[self._written:]:
+                self._writer.record(record)
+        self._written = len(self.records)
 
     def summary(self) -> dict[str, Any]:
         times = [r["wall"]["planning_time_s"] for r in self.records] or [0.0]
@@ -168,6 +181,7 @@ class Simulation:
         summary = self.summary()
         end = {k: summary[k] for k in ("status", "reason", "time_s", "cycles")}
         if self._writer:
+            self._write_records()
             self._writer.end(end)
             self._writer.close()
             self._writer = None

@@ -57,10 +57,11 @@ class TraceWriter:
 #: File name of the trace inside a run directory.
 TRACE_NAME = "trace.jsonl"
 
-#: The header's `format`: 2 groups the wall-clock fields under `wall` (a trace without
-#: `format` is 1, with `started`, `planning_time_s` and `solver.time_s` at top level;
-#: `Trace.load` reads it into format 2).
-TRACE_FORMAT = 2
+#: The header's `format`: 3 adds the sampled true motion (`truth.motion`), the object's
+#: `why` and the tasks' `priority` levels, all optional to a reader; 2 groups the
+#: wall-clock fields under `wall` (a trace without `format` is 1, with `started`,
+#: `planning_time_s` and `solver.time_s` at top level; `Trace.load` reads it as format 2).
+TRACE_FORMAT = 3
 
 #: The key under which the header and every record keep their wall-clock fields: the only
 #: ones in which two runs of one scenario and seed may differ.
@@ -77,10 +78,11 @@ def without_wall_clock(line: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _upgrade(header: dict[str, Any], records: list[dict[str, Any]]) -> None:
-    """Format 1 -> 2 in place: move the wall-clock fields under `wall`."""
+    """Format 1 -> 2 in place: move the wall-clock fields under `wall`. Format 2 reads as
+    it is: what 3 adds is optional (docs/trace.md, "Formats")."""
     if "format" in header:
         return
-    header["format"] = TRACE_FORMAT
+    header["format"] = 2
     if "started" in header:
         header[WALL] = {"started": header.pop("started")}
     for rec in records:

@@ -341,9 +341,12 @@ class Planner:
         for rid, inst in self.bound.items():
             if inst.id not in result.robot_of:  # still bound from an earlier cycle
                 per_task[inst.task].append(Assigned(inst, b.robots[rid]))
-        reasons = {task.stop_reason(b, per_task[task.name]) for task in self.tasks} - {None}
+        stops = {task.name: task.stop_reason(b, per_task[task.name]) for task in self.tasks}
+        reasons = set(stops.values()) - {None}
         status = next((s for s in STOP_PRECEDENCE if s in reasons),
                       min(reasons) if reasons else "move")  # type: ignore[type-var]
+        why = "; ".join(task.stop_why for task in self.tasks
+                        if stops[task.name] == status and task.stop_why)
         moving = status == "move"
         parts: dict[str, dict[str, CommandPart]] = {}
         for task in self.tasks:
@@ -354,6 +357,7 @@ class Planner:
 
         record = self._record(t, status, instances, result, weights, free_ids, n_min,
                               planning_time)
+        record["object"]["why"] = why
         # Progress, for deadlock detection: where things are (to 5 cm), who holds, what is
         # known, who is bound to what; not the one-cycle assignments, which may flicker.
         change_key = (
@@ -471,6 +475,8 @@ class Planner:
             "instances": rows,
             "weights": w,
             "n_min": dict(n_min),
+            # Each task's priority level P (1 the highest): what `relaxed` drops, lowest first.
+            "priority": {task.name: task.priority for task in self.tasks},
             "relaxed": list(result.relaxed),
             "objective": _r(result.objective, 3),
             "solver": {"status": result.status},

@@ -56,15 +56,18 @@ def snapshot_indices(trace: Trace, times: Sequence[float] | None = None) -> list
     return [trace.index_at(t) for t in times]
 
 
-def snapshots(trace: Trace, times: Sequence[float] | None = None) -> Figure:
+def snapshots(trace: Trace, times: Sequence[float] | None = None, *,
+              crop: bool = False) -> Figure:
     """Panels of the workspace at several times, like Figs. 6-8, with one shared legend.
 
     `times` in seconds; each panel shows the record in force then. By default six panels
-    spread over the run, including the first displacing assignment and the end.
+    spread over the run, including the first displacing assignment and the end. `crop`
+    shows only the region where things happened (`layout.activity_bounds`).
     """
     indices = snapshot_indices(trace, times)
-    st = SceneStyle(trace)
-    W, H = st.world
+    st = SceneStyle(trace, crop=crop)
+    x0, y0, x1, y1 = st.bounds
+    W, H = x1 - x0, y1 - y0
     n = len(indices)
     ncols = min(n, 3 if W >= H else 4)
     nrows = -(-n // ncols)
@@ -84,7 +87,7 @@ def snapshots(trace: Trace, times: Sequence[float] | None = None) -> Figure:
         ax.set_xlabel("x [m]", fontsize=8)
     for ax in axes[:, 0]:
         ax.set_ylabel("y [m]", fontsize=8)
-    fig.legend(handles=legend_handles(st), loc="outside lower center", ncol=4, fontsize=8,
+    fig.legend(handles=legend_handles(st), loc="outside lower center", ncol=3, fontsize=8,
                frameon=False)
     fig.suptitle(_figure_title(trace, "snapshots"), fontsize=11)
     return fig
@@ -262,11 +265,12 @@ def save_figure(fig: Figure, path: str | os.PathLike[str], dpi: float | None = N
 
 
 def write_figures(trace: Trace, out_dir: str | os.PathLike[str],
-                  times: Sequence[float] | None = None) -> list[Path]:
-    """Write snapshots.png, instances.png, roles.png, tasks.csv and tasks.md into `out_dir`."""
+                  times: Sequence[float] | None = None, *, crop: bool = False) -> list[Path]:
+    """Write snapshots.png, instances.png, roles.png, tasks.csv and tasks.md into `out_dir`
+    (`crop`: the snapshots show only where things happened)."""
     out = Path(out_dir)
     out.mkdir(parents=True, exist_ok=True)
-    paths = [save_figure(snapshots(trace, times), out / "snapshots.png"),
+    paths = [save_figure(snapshots(trace, times, crop=crop), out / "snapshots.png"),
              save_figure(instances(trace), out / "instances.png"),
              save_figure(roles(trace), out / "roles.png")]
     return paths + trace.write_table(out)

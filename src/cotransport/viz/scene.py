@@ -7,8 +7,7 @@ with the simulator's ground truth (obstacles not yet known) drawn faint undernea
 
 from __future__ import annotations
 
-import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
 from matplotlib.axes import Axes
@@ -18,16 +17,17 @@ from matplotlib.patches import Circle, Patch, Polygon, Rectangle
 
 from cotransport.geometry import rect_ring
 from cotransport.trace import Trace
-from cotransport.viz import style
+from cotransport.viz import layout, style
 
 # Drawing order, bottom to top.
 Z_CELLS, Z_TRUTH, Z_KNOWN, Z_PATH, Z_OBJECT, Z_SENSOR, Z_ROBOT, Z_TEXT = 2, 3, 4, 5, 6, 7, 8, 9
 
 
 class SceneStyle:
-    """What a scene needs to know once per trace: sizes from the header, task colours."""
+    """What a scene needs to know once per trace: sizes from the header, task colours,
+    obstacle names; `crop` limits the pictures to where things happened."""
 
-    def __init__(self, trace: Trace) -> None:
+    def __init__(self, trace: Trace, *, crop: bool = False) -> None:
         p = trace.params
         self.world = _world_size(trace)
         self.cell = float(p.get("grid.cell", 0.2))
@@ -40,6 +40,11 @@ class SceneStyle:
         self.colours = style.task_colours(trace.task_names())
         self.instance_tasks = trace.instance_tasks()
         self.path = trace.object_path()
+        self.names = layout.obstacle_names(trace)
+        W, H = self.world
+        self.bounds: tuple[float, float, float, float] = \
+            layout.activity_bounds(trace, robot_radius=self.robot_radius) if crop \
+            else (-0.15, -0.15, W + 0.15, H + 0.15)
 
 
 def _world_size(trace: Trace) -> tuple[float, float]:
@@ -57,15 +62,6 @@ def _world_size(trace: Trace) -> tuple[float, float]:
     return (max(xs) + 1.0, max(ys) + 1.0)
 
 
-def sector_ring(apex: Sequence[float], radius: float, angle_deg: float, n: int = 16
-                ) -> list[tuple[float, float]]:
-    """The full sensing sector (Table II), for its outline."""
-    x, y, th = apex[0], apex[1], apex[2]
-    half = math.radians(angle_deg) / 2.0
-    return [(x, y)] + [(x + radius * math.cos(th - half + 2 * half * k / n),
-                        y + radius * math.sin(th - half + 2 * half * k / n)) for k in range(n + 1)]
-
-
 def robot_tasks(robot: Mapping[str, Any], lookup: Mapping[str, str]
                 ) -> tuple[str | None, str | None]:
     """(sensing task, acting task) of one robot record; None where it has nothing."""
@@ -81,12 +77,30 @@ def _short_id(rid: str) -> str:
     return digits or rid[:2]
 
 
+def _units_per_point(ax: Axes) -> float:
+    """Data units per typographic point on `ax` (equal aspect), for sizing labels."""
+    fig = ax.get_figure()
+    assert fig is not None
+    pos = ax.get_position()
+    fw, fh = fig.get_size_inches()
+    x0, x1 = ax.get_xlim()
+    y0, y1 = ax.get_ylim()
+    return max(abs(x1 - x0) / max(pos.width * fw * 72, 1e-6),
+               abs(y1 - y0) / max(pos.height * fh * 72, 1e-6))
+
+
 def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None, *,
-               title: str | None = None, fontsize: float = 8.0) -> None:
-    """Draw record `index` of `trace` on `ax` (which is not cleared first)."""
+               title: str | None = None, fontsize: float = 8.0, tau: float = 0.0) -> None:
+    """Draw record `index` of `trace` on `ax` (which is not cleared first), `tau` seconds
+    into its cycle (the poses of `layout.poses_at`)."""
     st = st or SceneStyle(trace)
     rec = trace.records[index]
+    poses = layout.poses_at(rec, tau)
     W, H = st.world
+    x0, y0, x1, y1 = st.bounds
+    ax.set_xlim(x0, x1)
+    ax.set_ylim(y0, y1)
+    ax.set_aspect("equal", adjustable="box")
     ax.add_patch(Rectangle((0, 0), W, H, fill=False, lw=1.6, ec="black", zorder=Z_TRUTH))
 
     # Gray cells: the area that needs searching (Sec. V-B: "small squares in gray color").
@@ -100,24 +114,22 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
     # Ground truth faint underneath, the planner's map solid on top.
     truth = rec.get("truth", {}).get("obstacles", trace.scenario.get("obstacles", []))
     for ob in truth:
-        ax.add_patch(Polygon(ob["polygon"], closed=True, fc=style.TRUTH_COLOUR, ec="#8C8C8C",
+        ring = layout.moved_ring(ob["polygon"], poses.boxes.get(str(ob["id"])))
+        ax.add_patch(Polygon(ring, closed=True, fc=style.TRUTH_COLOUR, ec="#8C8C8C",
                              lw=0.8, ls="--", alpha=0.6, zorder=Z_TRUTH))
-    for ob in rec.get("known_obstacles", []):
+    known = rec.get("known_obstacles", [])
+    for ob in known:
         removable = bool(ob.get("removable"))
         colour = style.KNOWN_REMOVABLE_COLOUR if removable else style.KNOWN_FIXED_COLOUR
         ax.add_patch(Polygon(ob["polygon"], closed=True, fc=colour, ec="black", lw=0.8,
                              alpha=0.85, hatch="///" if removable else None, zorder=Z_KNOWN))
-        cx = sum(p[0] for p in ob["polygon"]) / len(ob["polygon"])
-        cy = max(p[1] for p in ob["polygon"])
-        ax.text(cx, cy + 0.05, str(ob["id"]), ha="center", va="bottom", fontsize=fontsize - 1.5,
-                color=colour, zorder=Z_TEXT)
 
     # The object's path so far, its planned subgoals and the goal.
-    path = st.path[: index + 1]
+    pose = poses.object
+    path = [*st.path[:index + 1], (pose[0], pose[1])] if tau > 0 else st.path[: index + 1]
     if len(path) > 1:
         ax.plot(*zip(*path, strict=True), color="black", lw=1.0, zorder=Z_PATH)
     obj = rec["object"]
-    pose = obj["pose"]
     subgoals = obj.get("subgoals") or []
     if subgoals:
         line = [(pose[0], pose[1])] + [(s[0], s[1]) for s in subgoals]
@@ -128,60 +140,109 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
         ax.add_patch(Circle(st.goal, st.goal_tolerance, fill=False, ec="black", lw=1.2,
                             zorder=Z_PATH))
         ax.plot(*st.goal, marker=".", color="black", markersize=3, zorder=Z_PATH)
-    ax.add_patch(Polygon(rect_ring((pose[0], pose[1], pose[2]), st.object_size), closed=True,
-                         fc=style.OBJECT_COLOUR, ec="black", lw=1.0, zorder=Z_OBJECT))
+    # The truck where the planner believes it; the true one faint when they differ.
+    if layout.apart(poses.true_object, pose):
+        ax.add_patch(Polygon(rect_ring(poses.true_object, st.object_size), closed=True,
+                             fill=False, ec="#6B6B6B", lw=0.9, ls=":", zorder=Z_OBJECT))
+    body = rect_ring((pose[0], pose[1], pose[2]), st.object_size)
+    ax.add_patch(Polygon(body, closed=True, fc=style.OBJECT_COLOUR, ec="black", lw=1.0,
+                         zorder=Z_OBJECT))
 
-    # Robots: the sector and its visible part coloured by the sensing task, the body by
-    # the acting task; a thick rim while grasping.
+    # Robots: the body coloured by the acting task, a thick rim while grasping; the last
+    # shot's sector by the sensing task that aimed it (its visible part filled), and a
+    # thin line to where this cycle's sensing instance will look.
     lookup = st.instance_tasks
+    aimed = layout.shot_tasks(trace, index, lookup)
+    targets = {str(i["id"]): i["target"] for i in rec.get("instances", [])}
     for rob in rec.get("robots", []):
+        rid = str(rob["id"])
         sense, act = robot_tasks(rob, lookup)
         sensor = rob.get("sensor")
-        if sensor and sense is not None:
-            colour = st.colours.get(sense, "#777777")
+        x, y = poses.robots.get(rid, rob["pose"])[:2]
+        if sensor:
+            colour = st.colours.get(aimed.get(rid) or "", style.NO_SENSING_COLOUR)
             for ring in sensor.get("visible", []):
                 ax.add_patch(Polygon(ring, closed=True, fc=colour, ec="none", alpha=0.28,
                                      zorder=Z_SENSOR))
-            ax.add_patch(Polygon(sector_ring(sensor["apex"], st.sensor_range, st.sensor_angle),
+            ax.add_patch(Polygon(layout.sector_ring(sensor["apex"], st.sensor_range,
+                                                    st.sensor_angle),
                                  closed=True, fill=False, ec=colour, lw=0.6, alpha=0.8,
                                  zorder=Z_SENSOR))
-        x, y = rob["pose"][0], rob["pose"][1]
+        target = targets.get(str(rob.get("sense")))
+        if sense is not None and target is not None and rob.get("sense") != rob.get("act"):
+            ax.plot([x, target[0]], [y, target[1]], color=st.colours.get(sense, "#777777"),
+                    lw=0.7, ls=(0, (1, 1.5)), zorder=Z_SENSOR)
+        true_pose = poses.true_robots.get(rid)
+        if layout.apart(true_pose, (x, y)):
+            assert true_pose is not None
+            ax.add_patch(Circle(true_pose[:2], st.robot_radius, fill=False, ec="#6B6B6B",
+                                lw=0.7, ls=":", zorder=Z_ROBOT))
         fc = st.colours.get(act, "#777777") if act else style.IDLE_COLOUR
         grasping = rob.get("grasping") is not None
         apart = act == "handle" and not grasping
         ax.add_patch(Circle((x, y), st.robot_radius, fc=fc, ec="black",
                             lw=1.6 if grasping else 0.8, ls="--" if apart else "-",
                             alpha=0.55 if apart else 1.0, zorder=Z_ROBOT))
-        ax.text(x, y, _short_id(str(rob["id"])), ha="center", va="center",
+        ax.text(x, y, _short_id(rid), ha="center", va="center",
                 fontsize=fontsize - 1.5, color="white" if act else "black",
                 fontweight="bold", zorder=Z_TEXT)
 
-    ax.set_xlim(-0.15, W + 0.15)
-    ax.set_ylim(-0.15, H + 0.15)
-    ax.set_aspect("equal", adjustable="box")
+    # Obstacle labels beside their bodies, off the robots, the sectors and the truck.
+    label_size = fontsize - 1.5
+    upp = _units_per_point(ax)
+    names = st.names[index] if index < len(st.names) else {}
+    items = [(str(ob["id"]), ob["polygon"], names.get(str(ob["id"]), str(ob["id"])))
+             for ob in known]
+    if items:
+        blocked = layout.blockers(rec, robot_radius=st.robot_radius,
+                                  sensor_range=st.sensor_range, sensor_angle=st.sensor_angle,
+                                  object_ring=body)
+        spots = layout.place_labels(items, blocked, 0.62 * label_size * upp,
+                                    1.25 * label_size * upp, st.bounds)
+        for (key, _, text), ob in zip(items, known, strict=True):
+            if key not in spots:
+                continue
+            colour = style.KNOWN_REMOVABLE_COLOUR if ob.get("removable") \
+                else style.KNOWN_FIXED_COLOUR
+            ax.text(*spots[key], text, ha="center", va="center", fontsize=label_size,
+                    color=colour, zorder=Z_TEXT)
+
     ax.tick_params(labelsize=fontsize - 1)
     if title is None:
-        title = scene_title(trace, index)
+        title = scene_title(trace, index, tau)
     ax.set_title(title, fontsize=fontsize + 1, loc="left")
 
 
-def scene_title(trace: Trace, index: int) -> str:
+def scene_title(trace: Trace, index: int, tau: float = 0.0) -> str:
     rec = trace.records[index]
     status = style.status_name(rec["object"].get("status", "?"))
-    text = f"t = {float(rec['t']):g} s (cycle {rec['cycle']}): {status}"
+    t = float(rec["t"]) + tau
+    text = f"t = {t:.1f} s (cycle {rec['cycle']}): {status}" if tau > 0 \
+        else f"t = {t:g} s (cycle {rec['cycle']}): {status}"
     if index == len(trace.records) - 1 and trace.end is None:
         text += ", trace ends here (no end line)"
     return text
 
 
 def legend_handles(st: SceneStyle) -> list[Any]:
-    """The shared legend of the scene pictures."""
+    """The shared legend of the scene pictures: the task colours first, then what the
+    colours mean on a robot and its sector, then the map."""
     handles: list[Any] = [
-        Patch(fc=colour, ec="black", label=f"robot / sector: {style.task_label(task)}")
+        Patch(fc=colour, ec="black", label=f"task: {style.task_label(task)}")
         for task, colour in st.colours.items()
     ]
     handles += [
-        Patch(fc=style.IDLE_COLOUR, ec="black", label="robot: no acting task"),
+        Line2D([], [], color="black", lw=0, marker="o", markersize=8, mfc="#BBBBBB",
+               label="robot body: colour of its acting task (white: none)"),
+        Patch(fc="#BBBBBB", ec="#555555", alpha=0.6,
+              label="sector: its last shot, colour of the sensing task that aimed it; "
+                    "filled: what it saw"),
+        Patch(fill=False, ec="#555555",
+              label="outline-only sector: the shot saw nothing (hidden or lost)"),
+        Line2D([], [], color="#555555", lw=0.9, ls=(0, (1, 1.5)),
+               label="to where this cycle's sensing instance looks"),
+        Line2D([], [], color="black", lw=0, marker="o", markersize=7, mfc="#DDDDDD", mew=1.8,
+               label="thick rim: grasping; dashed: handling, apart"),
         Patch(fc=style.GRAY_CELL_COLOUR, alpha=0.55, ec="white", label="cell that needs searching"),
         Patch(fc=style.KNOWN_REMOVABLE_COLOUR, ec="black", hatch="///", alpha=0.85,
               label="known obstacle, removable"),
@@ -189,13 +250,13 @@ def legend_handles(st: SceneStyle) -> list[Any]:
               label="known obstacle, unremovable"),
         Patch(fc=style.TRUTH_COLOUR, ec="#8C8C8C", ls="--", alpha=0.6,
               label="obstacle (ground truth)"),
-        Patch(fc=style.OBJECT_COLOUR, ec="black", label="handling object"),
+        Patch(fc=style.OBJECT_COLOUR, ec="black", label="handling object (planner's estimate)"),
+        Patch(fill=False, ec="#6B6B6B", ls=":",
+              label=f"true truck / robot, where > {layout.TRUTH_APART_M * 100:.0f} cm off"),
         Line2D([], [], color="black", lw=1.0, label="object path so far"),
         Line2D([], [], color="black", lw=0.9, ls=(0, (3, 2)), marker="x", markersize=4,
                label="planned subgoals"),
         Line2D([], [], color="black", lw=0, marker="o", markersize=7, mfc="none",
                label="goal (tolerance)"),
-        Line2D([], [], color="black", lw=0, marker="o", markersize=7, mfc="#DDDDDD", mew=1.8,
-               label="thick rim: grasping; dashed: handling, apart"),
     ]
     return handles

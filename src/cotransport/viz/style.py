@@ -42,6 +42,7 @@ STATUS_NAMES: dict[str, str] = {
 }
 
 IDLE_COLOUR = "#FFFFFF"
+NO_SENSING_COLOUR = "#777777"  # a shot no sensing instance aimed
 OBJECT_COLOUR = "#F0E442"  # the truck: yellow, like no task
 GRAY_CELL_COLOUR = "#9A9A9A"
 KNOWN_REMOVABLE_COLOUR = "#A0522D"

@@ -45,6 +45,11 @@ class SimFleet:
                                   if f.kind == "breakdown" and f.robot is not None)
         self.fault_events: list[str] = []  # since the last `drain_faults`
         self._break_due(0.0)
+        # Pose samples within a cycle (the trace's truth.motion): every this many physics
+        # steps; 0 for none.
+        hz = float(scenario.params.get("trace.motion_hz", 0.0))
+        self.sample_every = max(1, round(1.0 / (hz * self.world.dt))) if hz > 0 else 0
+        self._samples: list[tuple[Any, ...]] = []
 
     def _break_due(self, now: float) -> None:
         while self._breakdowns and self._breakdowns[0][0] <= now + 1e-9:
@@ -69,6 +74,8 @@ class SimFleet:
         for d in drivers:
             d.begin_cycle(n)
         dt = world.dt
+        every = self.sample_every
+        self._samples = [self._poses()] if every else []
         for k in range(n):
             for d in drivers:
                 d.control(dt)
@@ -77,9 +84,43 @@ class SimFleet:
                 d.after_step()
             if self._breakdowns:
                 self._break_due(self.time + (k + 1) * dt)
+            if every and (k + 1) % every == 0:
+                self._samples.append(self._poses())
             if on_step is not None:
                 on_step()
         self.time += n * dt
+
+    def _poses(self) -> tuple[Any, ...]:
+        w = self.world
+        return (w.truck_pose(), [d.true_pose() for d in self.drivers.values()],
+                {bid: w.box_pose(bid) for bid in w.box_ids})
+
+    def drain_motion(self) -> dict[str, Any] | None:
+        """The true poses sampled during the last `advance`, JSON-ready, for the trace's
+        `truth.motion` (docs/trace.md); None when sampling is off or nothing ran.
+
+        Sample k is at the cycle's start + k * dt. Poses to the millimetre and the
+        milliradian; a box is listed only if it moved (1 mm or 1 mrad).
+        """
+        samples, self._samples = self._samples, []
+        if not samples:
+            return None
+
+        def pose(p: Any) -> list[float]:
+            return [round(float(p[0]), 3), round(float(p[1]), 3), round(float(p[2]), 3)]
+
+        boxes: dict[str, list[list[float]]] = {}
+        for bid in samples[0][2]:
+            track = [pose(s[2][bid]) for s in samples]
+            if any(max(abs(a - b) for a, b in zip(q, track[0], strict=True)) >= 1e-3
+                   for q in track[1:]):
+                boxes[bid] = track
+        return {
+            "dt": round(self.sample_every * self.world.dt, 6),
+            "object": [pose(s[0]) for s in samples],
+            "robots": [[pose(s[1][k]) for s in samples] for k in range(len(self.drivers))],
+            "boxes": boxes,
+        }
 
     def ground_truth(self) -> dict[str, Any]:
         """The true state, JSON-ready, for the trace (the planner never reads it)."""

@@ -68,6 +68,8 @@ class Task(ABC):
     defaults: ClassVar[dict[str, Any]] = {}
 
     def __init__(self, params: Params) -> None:
+        #: Why this task stopped the object this cycle (set by `stop_reason`); "" if not.
+        self.stop_why = ""
         own = {f"{self.name}.{k}": v for k, v in self.defaults.items()}
         self.params: Params = {**own, **params} if own else params
 
@@ -102,7 +104,10 @@ class Task(ABC):
 
     def stop_reason(self, belief: Belief, assigned: Sequence[Assigned]) -> str | None:
         """The object-motion status this task imposes, if it must keep the object still
-        (e.g. "stop_displacing"); None lets it move. Called before `plan`."""
+        (e.g. "stop_displacing"); None lets it move. Called before `plan`. An override
+        that stops the object sets `stop_why` to say why, readably (the trace's
+        `object.why`)."""
+        self.stop_why = ""
         return None
 
     def finished(self, belief: Belief, instance: TaskInstance, robot: RobotState) -> bool:

@@ -201,6 +201,7 @@ class DisplaceMovable(Task):
         """Sec. IV-C condition 1: "when some of the robots are executing the 'displace
         movable objects' task on the path" -- read as: the box being displaced, or the
         robot displacing it, lies in what the object sweeps in the coming cycle."""
+        self.stop_why = ""
         if not assigned:
             return None
         sweep = self.next_sweep(belief)
@@ -210,10 +211,15 @@ class DisplaceMovable(Task):
         radius = self.params["robot.radius"]
         clearance = self.params["displace.clearance"]
         for a in assigned:
-            ob = belief.obstacles.known.get(a.instance.data["obstacle"])
+            oid = a.instance.data["obstacle"]
+            ob = belief.obstacles.known.get(oid)
             if ob is not None and ob.polygon.distance(sweep) < clearance:
+                self.stop_why = (f"{oid}, displaced by {a.robot.id} ({a.instance.id}), lies in "
+                                 "what the object sweeps next cycle")
                 return "stop_displacing"
             if shapely.Point(a.robot.position).distance(ahead) < radius:
+                self.stop_why = (f"{a.robot.id}, displacing {oid} ({a.instance.id}), stands "
+                                 "where the object goes next cycle")
                 return "stop_displacing"
         return None
 

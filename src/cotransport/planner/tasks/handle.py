@@ -219,12 +219,19 @@ class HandleObject(Task):
     # --- suppression and Step 5: the motion planner -------------------------------------
 
     def stop_reason(self, belief: Belief, assigned: Sequence[Assigned]) -> str | None:
+        self.stop_why = ""
         if self.reached(belief):
+            self.stop_why = "the object's centre is within the goal tolerance"
             return "reached"
         if self.no_route:
+            self.stop_why = "what is known leaves the formation no route to the goal"
             return "stop_no_route"
         holding = [a for a in assigned if a.robot.grasping is not None]
-        if len(holding) < int(self.params["object.min_holders"]):
+        need = int(self.params["object.min_holders"])
+        if len(holding) < need:
+            coming = sorted(a.robot.id for a in assigned if a.robot.grasping is None)
+            self.stop_why = (f"{len(holding)} of the {need} robots needed hold the object"
+                             + (f"; on their way: {', '.join(coming)}" if coming else ""))
             return "stop_waiting"
         # A free robot on its way back (or idle) in the ground the formation would newly
         # cover: wait for it rather than run it over (the motion planners keep the group's
@@ -235,6 +242,7 @@ class HandleObject(Task):
         for r in belief.robots.values():
             if r.grasping is None and r.free and \
                     shapely.Point(r.position).distance(ahead) < radius:
+                self.stop_why = f"{r.id} stands where the object goes next cycle"
                 return "stop_waiting"
         return None
 

@@ -327,6 +327,18 @@ class _Piece:
     viewer: str
 
 
+def _unsearched_why(ids: Sequence[str], how: Mapping[str, str], most: int = 6) -> str:
+    """`stop_why` of stop1, e.g. "the last cycle's required search left unsearched: 4
+    unassigned (s12-0, s12-4, s12-6, s12-7); s12-2 (2 of 2 cells not seen)"."""
+    idle = [i for i in ids if how.get(i) == "unassigned"]
+    parts = []
+    if idle:
+        shown = ", ".join(idle[:most]) + (", ..." if len(idle) > most else "")
+        parts.append(f"{len(idle)} unassigned ({shown})")
+    parts += [f"{i} ({how.get(i, '?')})" for i in ids if how.get(i) != "unassigned"]
+    return "the last cycle's required search left unsearched: " + "; ".join(parts)
+
+
 def _under_object(belief: Belief, x: np.ndarray, y: np.ndarray, tol: float) -> np.ndarray:
     """Whether points lie on or under the object's footprint (in its body frame)."""
     ox, oy, th = belief.object_pose
@@ -360,6 +372,7 @@ class SearchAround(Task):
         self._generated = False
         self._unsearched = True  # nothing has been searched before the first cycle
         self.unsearched_ids: list[str] = []  # why the object stops (readable)
+        self.unsearched_how: dict[str, str] = {}  # ... and how each was left unsearched
 
     @property
     def cycle_s(self) -> float:
@@ -663,9 +676,11 @@ class SearchAround(Task):
         robots = np.array([r.position for r in belief.robots.values()], dtype=float)
         left: list[str] = []
         tried = sum(len(w) for w in self._tried.values())
+        how: dict[str, str] = {}
         for iid, cells in self._required:
             if iid not in self._assigned:
                 left.append(iid)
+                how[iid] = "unassigned"
                 continue
             px, py = xs[cells], ys[cells]
             # Cells now known to lie under something no sensor sees through do not count.
@@ -677,17 +692,25 @@ class SearchAround(Task):
             unseen = keep & (age[cells] > limit)
             if 2 * int(unseen.sum()) > int(keep.sum()):
                 left.append(iid)
+                how[iid] = f"{int(unseen.sum())} of {int(keep.sum())} cells not seen"
                 rid, where = self._assigned[iid]
                 for f in cells[unseen].tolist():
                     self._tried.setdefault(f, {})[rid] = where
         self._tried_version += bool(stale) or sum(len(w) for w in self._tried.values()) != tried
         self.unsearched_ids = left
+        self.unsearched_how = how
         self._unsearched = bool(left)
 
     def stop_reason(self, belief: Belief, assigned: Sequence[Assigned]) -> str | None:
         """The paper's stop1, "stop to sense remaining unsearched area" (Fig. 13), when the
         previous cycle left a required area unsearched; None lets the object move."""
         self._remember(assigned)
+        self.stop_why = ""
+        if self._unsearched:
+            if self.unsearched_ids == ["start"]:
+                self.stop_why = "nothing is searched yet"
+            else:
+                self.stop_why = _unsearched_why(self.unsearched_ids, self.unsearched_how)
         return STOP_UNSEARCHED if self._unsearched else None
 
     # --- the numbers of the module docstring ---

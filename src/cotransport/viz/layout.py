@@ -1,0 +1,350 @@
+"""What a picture of one cycle needs beyond the trace's own fields, shared by the figures,
+the animation and `cotransport view` (no matplotlib here).
+
+- `poses_at`: where to draw the truck and the robots at any time within a cycle. The
+  planner's estimate (the record) carried along by the true motion sampled since the
+  cycle's start (`truth.motion`), so motion is smooth between cycles and exact at each.
+- `obstacle_names`: a known obstacle's label, saying when it was displaced and when the
+  planner's map renamed a box it had lost and found again (matched on the ground truth).
+- `place_labels`: label positions off the robots, the sectors, the truck and the bodies.
+- `activity_bounds`: the region where things happened, for a cropped picture.
+- `shot_tasks`: the sensing task that aimed each robot's last shot.
+"""
+
+from __future__ import annotations
+
+import math
+from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
+from typing import Any
+
+import shapely
+from shapely.geometry import Point as SPoint
+from shapely.geometry import Polygon, box
+
+from cotransport.trace import Trace
+
+Pose = tuple[float, float, float]
+
+#: The true truck (or robot) is drawn faintly when it is this far (m) from the estimate.
+TRUTH_APART_M = 0.03
+#: A box counts as displaced once its true centre moved this far (m) from its start.
+DISPLACED_M = 0.05
+
+
+# --- poses within a cycle ------------------------------------------------------------------
+
+
+def _lerp_pose(track: Sequence[Sequence[float]], dt: float, tau: float) -> Pose:
+    """Linear interpolation of a sampled pose track at `tau` s after its first sample."""
+    if not track:
+        raise ValueError("empty track")
+    u = max(0.0, tau / dt) if dt > 0 else 0.0
+    k = min(int(u), len(track) - 1)
+    if k >= len(track) - 1:
+        x, y, th = track[-1][:3]
+        return (float(x), float(y), float(th))
+    f = u - k
+    a, b = track[k], track[k + 1]
+    dth = (b[2] - a[2] + math.pi) % (2 * math.pi) - math.pi
+    return (a[0] + f * (b[0] - a[0]), a[1] + f * (b[1] - a[1]), a[2] + f * dth)
+
+
+def _carried(belief: Sequence[float], start: Sequence[float], now: Sequence[float]) -> Pose:
+    # The true displacement since the cycle's start applied to the estimate at its start.
+    return (belief[0] + now[0] - start[0], belief[1] + now[1] - start[1],
+            belief[2] + now[2] - start[2])
+
+
+@dataclass(frozen=True)
+class CyclePoses:
+    """Poses to draw at one moment: the planner's (carried) and the true ones."""
+
+    object: Pose
+    true_object: Pose | None
+    robots: dict[str, Pose]
+    true_robots: dict[str, Pose]
+    #: Boxes the true motion moved: id -> (dx, dy, dtheta about the start centre, centre).
+    boxes: dict[str, tuple[float, float, float, tuple[float, float]]]
+
+
+def poses_at(record: Mapping[str, Any], tau: float = 0.0) -> CyclePoses:
+    """Poses `tau` seconds into the cycle of `record` (0: the record's own poses).
+
+    Without `truth.motion` (an older trace, sampling off, the last cycle) nothing moves
+    within the cycle.
+    """
+    obj = tuple(float(v) for v in record["object"]["pose"][:3])
+    truth = record.get("truth") or {}
+    motion = truth.get("motion") if tau > 0 else None
+    robots = {str(r["id"]): tuple(float(v) for v in r["pose"][:3])
+              for r in record.get("robots", [])}
+    true_robots = {str(r["id"]): tuple(float(v) for v in r["pose"][:3])
+                   for r in truth.get("robots", [])}
+    true_obj = tuple(float(v) for v in truth["object_pose"][:3]) \
+        if truth.get("object_pose") else None
+    boxes: dict[str, tuple[float, float, float, tuple[float, float]]] = {}
+    if motion:
+        dt = float(motion["dt"])
+        track = motion.get("object") or []
+        if track:
+            now = _lerp_pose(track, dt, tau)
+            obj = _carried(obj, track[0], now)
+            true_obj = now
+        ids = [str(r["id"]) for r in truth.get("robots", [])]
+        for rid, rtrack in zip(ids, motion.get("robots") or [], strict=False):
+            if not rtrack:
+                continue
+            now = _lerp_pose(rtrack, dt, tau)
+            if rid in robots:
+                robots[rid] = _carried(robots[rid], rtrack[0], now)
+            true_robots[rid] = now
+        for bid, btrack in (motion.get("boxes") or {}).items():
+            now = _lerp_pose(btrack, dt, tau)
+            x0, y0, th0 = btrack[0][:3]
+            boxes[str(bid)] = (now[0] - x0, now[1] - y0, now[2] - th0, (x0, y0))
+    return CyclePoses(obj, true_obj, robots, true_robots, boxes)  # type: ignore[arg-type]
+
+
+def moved_ring(ring: Sequence[Sequence[float]],
+               move: tuple[float, float, float, tuple[float, float]] | None
+               ) -> list[tuple[float, float]]:
+    """A polygon moved rigidly by a `CyclePoses.boxes` entry (rotation about its start)."""
+    if move is None:
+        return [(float(p[0]), float(p[1])) for p in ring]
+    dx, dy, dth, (cx, cy) = move
+    c, s = math.cos(dth), math.sin(dth)
+    return [(cx + c * (p[0] - cx) - s * (p[1] - cy) + dx,
+             cy + s * (p[0] - cx) + c * (p[1] - cy) + dy) for p in ring]
+
+
+def apart(a: Sequence[float] | None, b: Sequence[float] | None,
+          limit: float = TRUTH_APART_M) -> bool:
+    """Whether two poses are further apart than `limit` (position only)."""
+    if a is None or b is None:
+        return False
+    return math.hypot(a[0] - b[0], a[1] - b[1]) > limit
+
+
+# --- which sensing task aimed a shot ---------------------------------------------------------
+
+
+def shot_tasks(trace: Trace, index: int, lookup: Mapping[str, str] | None = None
+               ) -> dict[str, str | None]:
+    """Robot id -> the sensing task that aimed the last shot in record `index`.
+
+    A record's `sensor` is the last shot of the cycle before (the view the plan was made
+    from): the previous record's sensing instance aimed it. None at the first cycle or
+    when the robot had no sensing instance then.
+    """
+    lookup = lookup if lookup is not None else trace.instance_tasks()
+    out: dict[str, str | None] = {}
+    prev = trace.records[index - 1] if index > 0 else None
+    before = {str(r["id"]): r for r in prev.get("robots", [])} if prev else {}
+    for rob in trace.records[index].get("robots", []):
+        rid = str(rob["id"])
+        was = before.get(rid)
+        sense = was.get("sense") if was else None
+        out[rid] = lookup.get(str(sense), "?") if sense is not None else None
+    return out
+
+
+# --- obstacle names ---------------------------------------------------------------------------
+
+
+def _poly(ring: Sequence[Sequence[float]]) -> Polygon | None:
+    if len(ring) < 3:
+        return None
+    poly = Polygon([(float(p[0]), float(p[1])) for p in ring])
+    return poly if poly.is_valid else poly.buffer(0)
+
+
+def _best_match(known: Polygon, truth: Mapping[str, Polygon]) -> str | None:
+    best, area = None, 0.0
+    for tid, tp in truth.items():
+        a = known.intersection(tp).area
+        if a > area + 1e-9:
+            best, area = tid, a
+    if best is None:  # no overlap (noise): the nearest within half a metre
+        near = [(known.distance(tp), tid) for tid, tp in truth.items()]
+        near = [x for x in near if x[0] < 0.5]
+        best = min(near)[1] if near else None
+    return best
+
+
+def obstacle_names(trace: Trace) -> list[dict[str, str]]:
+    """Per record, known obstacle id -> its label.
+
+    The id, then in parentheses: "displaced" once the box it is has moved from where the
+    scenario put it, and "was ob2" when the map lost a box (e.g. pushed out of view) and
+    now knows it under a new id. Both come from the ground truth; a trace without it
+    (a real fleet) gets the ids, and "displaced" after a displacing instance on the
+    obstacle finished (an event).
+    """
+    start: dict[str, tuple[float, float]] = {}
+    for ob in trace.scenario.get("obstacles", []):
+        poly = _poly(ob.get("polygon", []))
+        if poly is not None:
+            start[str(ob["id"])] = (poly.centroid.x, poly.centroid.y)
+    first_name: dict[str, str] = {}  # truth id -> the first known id matched to it
+    finished: set[str] = set()
+    out: list[dict[str, str]] = []
+    for rec in trace.records:
+        truth_obs = (rec.get("truth") or {}).get("obstacles")
+        truth = {}
+        for ob in truth_obs or []:
+            poly = _poly(ob.get("polygon", []))
+            if poly is not None:
+                truth[str(ob["id"])] = poly
+        for ev in rec.get("events", []):
+            if " finished displace d-" in ev:
+                finished.add(ev.rsplit(" d-", 1)[1])
+        names: dict[str, str] = {}
+        for ob in rec.get("known_obstacles", []):
+            kid = str(ob["id"])
+            notes: list[str] = []
+            poly = _poly(ob.get("polygon", []))
+            tid = _best_match(poly, truth) if poly is not None and truth else None
+            if tid is not None:
+                was = first_name.setdefault(tid, kid)
+                if was != kid:
+                    notes.append(f"was {was}")
+                c = truth[tid].centroid
+                s = start.get(tid)
+                if s is not None and math.hypot(c.x - s[0], c.y - s[1]) > DISPLACED_M:
+                    notes.append("displaced")
+            elif truth_obs is None and kid in finished:
+                notes.append("displaced")
+            names[kid] = kid + (f" ({', '.join(notes)})" if notes else "")
+        out.append(names)
+    return out
+
+
+# --- label placement --------------------------------------------------------------------------
+
+
+def sector_ring(apex: Sequence[float], radius: float, angle_deg: float, n: int = 16
+                ) -> list[tuple[float, float]]:
+    """The full sensing sector (Table II), for its outline."""
+    x, y, th = apex[0], apex[1], apex[2]
+    half = math.radians(angle_deg) / 2.0
+    return [(x, y)] + [(x + radius * math.cos(th - half + 2 * half * k / n),
+                        y + radius * math.sin(th - half + 2 * half * k / n)) for k in range(n + 1)]
+
+
+def blockers(record: Mapping[str, Any], *, robot_radius: float, sensor_range: float,
+             sensor_angle: float, object_ring: Sequence[Sequence[float]] | None = None,
+             extra: Sequence[Any] = ()) -> Any:
+    """What a label must not cover in a record: robots (along their sampled motion too),
+    sensor sectors, the truck and the known obstacles' bodies; one shapely geometry."""
+    geoms: list[Any] = []
+    for rob in record.get("robots", []):
+        geoms.append(SPoint(rob["pose"][0], rob["pose"][1]).buffer(robot_radius * 1.15))
+        sensor = rob.get("sensor")
+        if sensor and sensor.get("apex"):
+            geoms.append(Polygon(sector_ring(sensor["apex"], sensor_range, sensor_angle)))
+    motion = (record.get("truth") or {}).get("motion") or {}
+    for track in motion.get("robots") or []:
+        if len(track) > 1:
+            line = shapely.LineString([(p[0], p[1]) for p in track])
+            geoms.append(line.buffer(robot_radius * 1.15))
+    if object_ring is not None:
+        geoms.append(Polygon([(p[0], p[1]) for p in object_ring]))
+    for ob in record.get("known_obstacles", []):
+        poly = _poly(ob.get("polygon", []))
+        if poly is not None:
+            geoms.append(poly)
+    geoms += list(extra)
+    return shapely.union_all(geoms) if geoms else Polygon()
+
+
+def place_labels(items: Sequence[tuple[str, Sequence[Sequence[float]], str]], blocked: Any,
+                 char_w: float, char_h: float,
+                 bounds: tuple[float, float, float, float] | None = None
+                 ) -> dict[str, tuple[float, float]]:
+    """Centres of the text boxes of `items` (key, the body's polygon, text), each beside
+    its body where it covers the least of `blocked`, of the labels placed before and of
+    what lies outside `bounds` (x0, y0, x1, y1).
+
+    Candidates go round the body (above, below, right, left, then the corners) and then
+    further out; the first with nothing covered wins, else the least covered.
+    """
+    placed: list[Any] = []
+    out: dict[str, tuple[float, float]] = {}
+    frame = box(*bounds) if bounds is not None else None
+    for key, ring, text in items:
+        poly = _poly(ring)
+        if poly is None:
+            continue
+        x0, y0, x1, y1 = poly.bounds
+        cx, cy = (x0 + x1) / 2, (y0 + y1) / 2
+        w, h = max(1, len(text)) * char_w, char_h
+        best: tuple[float, int, tuple[float, float]] | None = None
+        order = 0
+        for gap in (0.4 * char_h, 1.6 * char_h, 3.2 * char_h):
+            for px, py in ((cx, y1 + gap + h / 2), (cx, y0 - gap - h / 2),
+                           (x1 + gap + w / 2, cy), (x0 - gap - w / 2, cy),
+                           (x1 + gap + w / 2, y1 + gap + h / 2),
+                           (x0 - gap - w / 2, y1 + gap + h / 2),
+                           (x1 + gap + w / 2, y0 - gap - h / 2),
+                           (x0 - gap - w / 2, y0 - gap - h / 2)):
+                rect = box(px - w / 2, py - h / 2, px + w / 2, py + h / 2)
+                cost = rect.intersection(blocked).area if not blocked.is_empty else 0.0
+                cost += sum(rect.intersection(p).area for p in placed)
+                if frame is not None:
+                    cost += rect.area - rect.intersection(frame).area
+                order += 1
+                if best is None or cost < best[0] - 1e-12:
+                    best = (cost, order, (px, py))
+                if cost <= 1e-12:
+                    break
+            if best is not None and best[0] <= 1e-12:
+                break
+        assert best is not None
+        px, py = best[2]
+        out[key] = (px, py)
+        placed.append(box(px - w / 2, py - h / 2, px + w / 2, py + h / 2))
+    return out
+
+
+# --- the region where things happened -----------------------------------------------------------
+
+
+def activity_bounds(trace: Trace, *, margin: float = 0.6, robot_radius: float = 0.2
+                    ) -> tuple[float, float, float, float]:
+    """(x0, y0, x1, y1) holding every robot, the object's path, its goal, the subgoals,
+    the known obstacles and the gray cells of the run, plus `margin`, within the world."""
+    xs: list[float] = []
+    ys: list[float] = []
+
+    def add(x: float, y: float, r: float = 0.0) -> None:
+        xs.extend((x - r, x + r))
+        ys.extend((y - r, y + r))
+
+    for rec in trace.records:
+        ox, oy = rec["object"]["pose"][:2]
+        add(ox, oy, 0.8)
+        for s in rec["object"].get("subgoals") or []:
+            add(s[0], s[1])
+        for rob in rec.get("robots", []):
+            add(rob["pose"][0], rob["pose"][1], robot_radius)
+            sensor = rob.get("sensor")
+            for ring in (sensor or {}).get("visible", []):
+                for p in ring:
+                    add(p[0], p[1])
+        for ob in rec.get("known_obstacles", []):
+            for p in ob.get("polygon", []):
+                add(p[0], p[1])
+        for c in rec.get("gray_cells", []):
+            add(c[0], c[1])
+    goal = trace.goal
+    if goal is not None:
+        add(goal[0], goal[1], 0.3)
+    size = trace.scenario.get("world", {}).get("size")
+    if not xs:
+        return (0.0, 0.0, float(size[0]) if size else 1.0, float(size[1]) if size else 1.0)
+    x0, y0, x1, y1 = min(xs) - margin, min(ys) - margin, max(xs) + margin, max(ys) + margin
+    if size:
+        x0, y0 = max(x0, -0.15), max(y0, -0.15)
+        x1, y1 = min(x1, float(size[0]) + 0.15), min(y1, float(size[1]) + 0.15)
+    return (x0, y0, x1, y1)
