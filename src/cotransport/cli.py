@@ -1,4 +1,4 @@
-"""The command line: `cotransport run | validate | render | generate | sweep`.
+"""The command line: `cotransport run | validate | render | view | generate | sweep`.
 
 Exit codes: 0 the object reached its goal (sweep: the sweep ran); 1 it did not (timeout,
 deadlock); 2 bad input (one line on stderr, nothing run); 3 an internal error (one line on
@@ -37,7 +37,7 @@ COMMAND_LINE_FILE = "command line"
 
 #: What `run` writes into --out; --overwrite removes exactly these first.
 OUTPUTS = ("trace.jsonl", "summary.json", "snapshots.png", "instances.png", "roles.png",
-           "tasks.csv", "tasks.md", ERROR_LOG)
+           "tasks.csv", "tasks.md", "view.html", ERROR_LOG)
 
 
 def write_json_atomic(path: Path, data: Any) -> None:
@@ -66,7 +66,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--overwrite", action="store_true",
                      help="replace the outputs of an earlier run in --out")
     run.add_argument("--no-plots", action="store_true", help="write no figures")
-    run.add_argument("--animate", metavar="FILE", help="also write an animation (.gif or .mp4)")
+    _animation_options(run)
+    run.add_argument("--crop", action="store_true",
+                     help="snapshots show only the region where things happened")
     run.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
 
     val = sub.add_parser("validate", help="check a scenario without running it")
@@ -89,7 +91,15 @@ def _parser() -> argparse.ArgumentParser:
     ren = sub.add_parser("render", help="draw the figures of an existing run from its trace")
     ren.add_argument("run_dir", help="a directory written by `cotransport run`")
     ren.add_argument("--times", help="snapshot times in s, comma-separated, e.g. 0,48,90")
-    ren.add_argument("--animate", metavar="FILE", help="also write an animation (.gif or .mp4)")
+    _animation_options(ren)
+    ren.add_argument("--crop", action="store_true",
+                     help="snapshots and animation show only where things happened")
+
+    vw = sub.add_parser("view", help="write DIR/view.html: the run replayed in any browser, "
+                        "cycle by cycle (one file, no server)")
+    vw.add_argument("run_dir", help="a directory written by `cotransport run`")
+    vw.add_argument("-o", "--out", metavar="FILE.html", default=None,
+                    help="where to write the page (default: DIR/view.html)")
 
     gen = sub.add_parser("generate", help="write a random, valid, solvable scenario")
     gen.add_argument("--seed", required=True, help="generator seed (a whole number >= 0)")
@@ -103,6 +113,33 @@ def _parser() -> argparse.ArgumentParser:
     gen.add_argument("--family", help="a preset: " + ", ".join(_family_names()))
     gen.add_argument("-o", "--out", required=True, metavar="FILE.yaml", help="file to write")
     return ap
+
+
+def _animation_options(cmd: argparse.ArgumentParser) -> None:
+    cmd.add_argument("--animate", metavar="FILE", help="also write an animation (.gif or .mp4)")
+    cmd.add_argument("--fps", type=float, default=None,
+                     help="animation frames per second (default 10)")
+    cmd.add_argument("--dpi", type=float, default=None, help="animation resolution (default 100)")
+    cmd.add_argument("--frame-step", type=float, default=None, metavar="S",
+                     help="simulated seconds between frames (default: the trace's pose "
+                          "sampling, 0.5 s; a cycle, 3 s, without it)")
+
+
+def _animation_args(args: argparse.Namespace) -> dict[str, Any]:
+    """--fps, --dpi, --frame-step checked; bad ones are bad input (exit 2)."""
+    out: dict[str, Any] = {}
+    for key, name, lo, hi in (("fps", "--fps", 0.1, 120.0), ("dpi", "--dpi", 20.0, 600.0),
+                              ("frame_step", "--frame-step", 0.01, 3600.0)):
+        value = getattr(args, key, None)
+        if value is None:
+            continue
+        if not args.animate:
+            raise InputError(COMMAND_LINE_FILE, name, "applies to --animate only")
+        if not (math.isfinite(value) and lo <= value <= hi):
+            raise InputError(COMMAND_LINE_FILE, name, f"must lie within {lo:g}-{hi:g}, "
+                             f"got {value:g}")
+        out[key] = value
+    return out
 
 
 def _family_names() -> list[str]:
@@ -180,6 +217,7 @@ def _run(args: argparse.Namespace) -> int:
         warn_if_deterministic(scenario, None)
     if args.animate:
         _check_animate(args.animate)
+    anim = _animation_args(args)
     out = Path(args.out)
     _prepare_out(out, args.overwrite)
 
@@ -228,9 +266,9 @@ def _run(args: argparse.Namespace) -> int:
 
         try:
             if not args.no_plots:
-                viz.write_figures(result.trace, out)
+                viz.write_figures(result.trace, out, crop=args.crop)
             if args.animate:
-                viz.write_animation(result.trace, Path(args.animate))
+                viz.write_animation(result.trace, Path(args.animate), crop=args.crop, **anim)
         except Exception as exc:  # the run and its trace stand; only a drawing failed
             _report_internal(out, "drawing the figures", exc)
             code = EXIT_ERROR
@@ -267,8 +305,10 @@ def _render(args: argparse.Namespace) -> int:
                              "s, e.g. 0,48,90") from None
     if args.animate:
         _check_animate(args.animate)
+    anim = _animation_args(args)
     try:
-        paths = viz.render_run(run_dir, times=times, animate=args.animate)
+        paths = viz.render_run(run_dir, times=times, animate=args.animate, crop=args.crop,
+                               **anim)
     except TraceError:
         raise  # an unreadable trace is bad input: one line, exit 2
     except Exception as exc:
@@ -276,6 +316,34 @@ def _render(args: argparse.Namespace) -> int:
         return EXIT_ERROR
     for path in paths:
         print(path)
+    return 0
+
+
+def _view(args: argparse.Namespace) -> int:
+    from cotransport.viz.viewer import write_view
+
+    run_dir = Path(args.run_dir)
+    trace_file = run_dir / "trace.jsonl" if run_dir.is_dir() else run_dir
+    if not trace_file.is_file():
+        raise InputError(str(run_dir), None, "holds no trace.jsonl (not a run directory)")
+    target = Path(args.out) if args.out else trace_file.parent / "view.html"
+    if target.is_dir():
+        raise InputError(str(target), "--out", "is a directory; give a file name, e.g. view.html")
+    if not target.parent.is_dir():
+        raise InputError(str(target), "--out", f"its folder {target.parent} does not exist")
+    from cotransport.trace import Trace
+
+    trace = Trace.load(trace_file)  # TraceError: bad input, exit 2
+    try:
+        path = write_view(trace, target)
+    except TraceError:
+        raise
+    except OSError as exc:
+        raise InputError(str(target), "--out", f"cannot write ({exc.strerror or exc})") from None
+    except Exception as exc:
+        _report_internal(trace_file.parent, "writing the view", exc)
+        return EXIT_ERROR
+    print(path)
     return 0
 
 
@@ -376,8 +444,8 @@ def _sweep(args: argparse.Namespace) -> int:
 
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
-    handlers = {"run": _run, "validate": _validate, "render": _render, "generate": _generate,
-                "sweep": _sweep}
+    handlers = {"run": _run, "validate": _validate, "render": _render, "view": _view,
+                "generate": _generate, "sweep": _sweep}
     try:
         with _SIGNALS.installed():
             return handlers[args.command](args)

@@ -4,10 +4,11 @@
     viz.snapshots(trace)          # Figs. 6-8: the workspace at six times
     viz.instances(trace)          # Fig. 9: generated instances per task and cycle
     viz.roles(trace)              # Fig. 13 (right): each robot's assignments over time
-    viz.animate(trace)            # one frame per cycle
+    viz.animate(trace)            # smooth: a frame every pose sample (0.5 s)
     viz.write_figures(trace, out_dir)      # snapshots/instances/roles.png, tasks.csv/.md
     viz.write_animation(trace, "run.gif")  # or .mp4 with ffmpeg
     viz.render_run("out/")        # all of it from out/trace.jsonl (`cotransport render`)
+    viz.write_view("out/")        # out/view.html: the run replayed (`cotransport view`)
     viz.sweep(df, x="assigner")   # a sweep's results table: completion time, success rate
 
 Importing this package does not import matplotlib; the drawing modules are loaded the
@@ -28,6 +29,7 @@ if TYPE_CHECKING:
     from cotransport.viz.animation import animate, write_animation
     from cotransport.viz.figures import instances, roles, save_figure, snapshots, write_figures
     from cotransport.viz.study import sweep
+    from cotransport.viz.viewer import view_html, write_view
 
 # Lazy attributes (PEP 562): name -> module that defines it.
 _LAZY = {
@@ -35,11 +37,12 @@ _LAZY = {
     "write_figures": "figures", "save_figure": "figures",
     "animate": "animation", "write_animation": "animation",
     "sweep": "study",
+    "write_view": "viewer", "view_html": "viewer",
 }
 
 __all__ = ["AnimationTargetError", "animate", "check_animation_target", "find_ffmpeg",
            "instances", "render_run", "roles", "save_figure", "snapshots", "sweep",
-           "write_animation", "write_figures"]
+           "view_html", "write_animation", "write_figures", "write_view"]
 
 
 def __getattr__(name: str) -> Any:
@@ -49,12 +52,15 @@ def __getattr__(name: str) -> Any:
 
 
 def render_run(run_dir: str | os.PathLike[str], times: Sequence[float] | None = None,
-               animate: str | os.PathLike[str] | None = None) -> list[Path]:
+               animate: str | os.PathLike[str] | None = None, *, crop: bool = False,
+               **animation: Any) -> list[Path]:
     """Draw everything for a run directory from its `trace.jsonl`; return the files written.
 
     Works on an interrupted run (no end line) too; a trace that cannot be read, or holds
     no cycle, raises `cotransport.trace.TraceError`. `times` picks the snapshot panels;
-    `animate` is a .gif/.mp4 path (relative to the working directory) to write as well.
+    `animate` is a .gif/.mp4 path (relative to the working directory) to write as well,
+    with `animation` passed to `write_animation` (fps, dpi, frame_step). `crop` limits
+    the snapshots and the animation to where things happened.
     """
     from cotransport.trace import Trace, TraceError
     from cotransport.viz.figures import write_figures
@@ -67,9 +73,9 @@ def render_run(run_dir: str | os.PathLike[str], times: Sequence[float] | None = 
         raise TraceError(f"{trace.path}: holds no cycle records, nothing to draw (the run "
                          "ended before its first cycle)")
     out_dir = run_dir if run_dir.is_dir() else run_dir.parent
-    paths = write_figures(trace, out_dir, times)
+    paths = write_figures(trace, out_dir, times, crop=crop)
     if animate is not None:
         from cotransport.viz.animation import write_animation
 
-        paths.append(write_animation(trace, animate))
+        paths.append(write_animation(trace, animate, crop=crop, **animation))
     return paths

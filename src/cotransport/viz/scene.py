@@ -41,6 +41,7 @@ class SceneStyle:
         self.instance_tasks = trace.instance_tasks()
         self.path = trace.object_path()
         self.names = layout.obstacle_names(trace)
+        self.label_spots: dict[tuple[int, float, float], dict[str, tuple[float, float]]] = {}
         W, H = self.world
         self.bounds: tuple[float, float, float, float] = \
             layout.activity_bounds(trace, robot_radius=self.robot_radius) if crop \
@@ -194,11 +195,17 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
     items = [(str(ob["id"]), ob["polygon"], names.get(str(ob["id"]), str(ob["id"])))
              for ob in known]
     if items:
-        blocked = layout.blockers(rec, robot_radius=st.robot_radius,
-                                  sensor_range=st.sensor_range, sensor_angle=st.sensor_angle,
-                                  object_ring=body)
-        spots = layout.place_labels(items, blocked, 0.62 * label_size * upp,
-                                    1.25 * label_size * upp, st.bounds)
+        # Placed against the whole cycle's motion: the same spots for every frame of it.
+        key = (index, round(upp, 6), label_size)
+        spots = st.label_spots.get(key)
+        if spots is None:
+            start_body = rect_ring(tuple(obj["pose"][:3]), st.object_size)  # type: ignore[arg-type]
+            blocked = layout.blockers(rec, robot_radius=st.robot_radius,
+                                      sensor_range=st.sensor_range,
+                                      sensor_angle=st.sensor_angle, object_ring=start_body)
+            spots = layout.place_labels(items, blocked, 0.62 * label_size * upp,
+                                        1.25 * label_size * upp, st.bounds)
+            st.label_spots[key] = spots
         for (key, _, text), ob in zip(items, known, strict=True):
             if key not in spots:
                 continue
@@ -233,12 +240,12 @@ def legend_handles(st: SceneStyle) -> list[Any]:
     ]
     handles += [
         Line2D([], [], color="black", lw=0, marker="o", markersize=8, mfc="#BBBBBB",
-               label="robot body: colour of its acting task (white: none)"),
+               label="robot body: colour of its acting task\n(white: none)"),
         Patch(fc="#BBBBBB", ec="#555555", alpha=0.6,
-              label="sector: its last shot, colour of the sensing task that aimed it; "
+              label="sector: its last shot, colour of the sensing\ntask that aimed it; "
                     "filled: what it saw"),
         Patch(fill=False, ec="#555555",
-              label="outline-only sector: the shot saw nothing (hidden or lost)"),
+              label="outline-only sector: the shot saw nothing\n(all hidden, or the shot lost)"),
         Line2D([], [], color="#555555", lw=0.9, ls=(0, (1, 1.5)),
                label="to where this cycle's sensing instance looks"),
         Line2D([], [], color="black", lw=0, marker="o", markersize=7, mfc="#DDDDDD", mew=1.8,

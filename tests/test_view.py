@@ -1,0 +1,256 @@
+"""`cotransport view`: the page is self-contained, and in a real browser (headless Chromium
+through Playwright, the system's Chromium) it shows what the trace says.
+
+The run is sim1 cut to 17 cycles: the boxes are found and the displacing starts, so the
+matrix holds search, displace and handle instances. Screenshots go to the test's temporary
+folder, or to $COTRANSPORT_SCREENSHOTS when set (to look at them).
+"""
+
+from __future__ import annotations
+
+import json
+import os
+import re
+import shutil
+from pathlib import Path
+from typing import Any
+
+import pytest
+
+from cotransport import cli
+from cotransport.trace import Trace
+from cotransport.viz.viewer import view_html
+from tracegen import write_trace
+
+ROOT = Path(__file__).resolve().parents[1]
+CYCLES = 17
+
+
+def _chromium() -> str:
+    """The system's Chromium (CI installs it with apt-get; Playwright downloads nothing)."""
+    for name in (os.environ.get("CHROMIUM"), "chromium", "chromium-browser", "google-chrome"):
+        if name and (path := shutil.which(name)):
+            return path
+    pytest.fail("no Chromium found: apt-get install -y chromium (or set CHROMIUM to one)")
+
+
+@pytest.fixture(scope="module")
+def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
+    tmp = tmp_path_factory.mktemp("view")
+    text = (ROOT / "scenarios" / "sim1.yaml").read_text()
+    scenario = tmp / "sim1-short.yaml"
+    scenario.write_text(re.sub(r"(?m)^duration: .*$", f"duration: {CYCLES * 3}", text))
+    out = tmp / "run"
+    assert cli.main(["run", str(scenario), "--out", str(out), "--no-plots", "--quiet"]) == 1
+    assert cli.main(["view", str(out)]) == 0
+    return out
+
+
+@pytest.fixture(scope="module")
+def browser() -> Any:
+    sync_api = pytest.importorskip("playwright.sync_api")
+    with sync_api.sync_playwright() as pw:
+        browser = pw.chromium.launch(executable_path=_chromium())
+        yield browser
+        browser.close()
+
+
+def _shots_dir(tmp_path: Path) -> Path:
+    folder = Path(os.environ.get("COTRANSPORT_SCREENSHOTS") or tmp_path)
+    folder.mkdir(parents=True, exist_ok=True)
+    return folder
+
+
+class Page:
+    """A page of the viewer with its console errors and any network request it made."""
+
+    def __init__(self, browser: Any, path: Path) -> None:
+        self.errors: list[str] = []
+        self.requests: list[str] = []
+        self.page = browser.new_page(viewport={"width": 1500, "height": 950})
+        self.page.on("console",
+                     lambda m: self.errors.append(m.text) if m.type == "error" else None)
+        self.page.on("pageerror", lambda e: self.errors.append(str(e)))
+
+        def route(r: Any) -> None:
+            if not r.request.url.startswith("file:"):
+                self.requests.append(r.request.url)
+                r.abort()
+            else:
+                r.continue_()
+
+        self.page.route("**/*", route)
+        self.page.goto(path.as_uri())
+
+    def text(self, selector: str) -> str:
+        return str(self.page.locator(selector).inner_text()).strip()
+
+
+def _frames(trace: Trace) -> list[tuple[int, float]]:
+    """The page's timeline, worked out from the trace: a frame per pose sample."""
+    out: list[tuple[int, float]] = []
+    for k, rec in enumerate(trace.records):
+        motion = rec["truth"].get("motion")
+        last = k == len(trace.records) - 1
+        span = (trace.records[k + 1]["t"] - rec["t"]) if not last else \
+            ((len(motion["object"]) - 1) * motion["dt"] if motion else 0.0)
+        n = max(1, round(span / motion["dt"])) if motion else 1
+        out += [(k, j * span / n) for j in range(n)]
+        if last and motion and span > 0:
+            out.append((k, span))
+    return out
+
+
+def _check_cycle(page: Page, rec: dict[str, Any]) -> None:
+    """The panels show record `rec` of the trace."""
+    assert page.text("#cycle") == str(rec["cycle"])
+    assert page.text("#status") == rec["object"]["status"]
+    assert rec["object"]["why"] in page.text("#why")
+    assert page.text("#objective") == f"{rec['objective']:.3f}"
+    assert page.text("#solver-status") == rec["solver"]["status"]
+    # The weight matrix: a row per instance, a column per free robot, the values.
+    free = [r["id"] for r in rec["robots"] if r["free"]]
+    heads = page.page.locator("#matrix thead th.robot-col").all_inner_texts()
+    assert heads == free
+    rows = page.page.locator("#matrix tbody tr").all()
+    assert [r.get_attribute("data-inst") for r in rows] == [i["id"] for i in rec["instances"]]
+    cells = page.page.eval_on_selector_all(
+        "#matrix td.w", "tds => tds.map(t => [t.dataset.inst, t.dataset.robot, t.textContent,"
+        " t.classList.contains('chosen')])")
+    got = {(i, r): float(v) for i, r, v, _ in cells}
+    want = {(i, r): round(w, 1) for i, row in rec["weights"].items() for r, w in row.items()}
+    assert got == pytest.approx(want, abs=0.051)
+    chosen = {(i, r) for i, r, _, c in cells if c}
+    assert chosen == {(i["id"], i["assigned"]) for i in rec["instances"]
+                      if i["assigned"] in free}
+    # Instances and the robot each went to; N_min per task; the relaxed levels.
+    inst_rows = page.page.eval_on_selector_all(
+        "#instances tbody tr", "trs => trs.map(t => [t.dataset.inst, t.cells[6].textContent])")
+    assert inst_rows == [[i["id"], i["assigned"] or "-"] for i in rec["instances"]]
+    levels = page.page.eval_on_selector_all(
+        "#levels tbody tr", "trs => trs.map(t => [t.dataset.task, t.cells[2].textContent, "
+        "t.cells[5].textContent])")
+    for task, n_min, constraint in levels:
+        assert n_min == str(rec["n_min"][task])
+        assert (constraint == "relaxed") == (task in rec["relaxed"])
+    relaxed = page.text("#relaxed-levels")
+    assert (relaxed == "none") == (not rec["relaxed"])
+
+
+def test_view_is_self_contained(run_dir: Path) -> None:
+    html = (run_dir / "view.html").read_text()
+    assert "<script src" not in html and "<link" not in html and "@import" not in html
+    # The only URL is the SVG namespace (an identifier, never fetched).
+    urls = set(re.findall(r"https?://[^\s\"'<>)]+", html))
+    assert urls <= {"http://www.w3.org/2000/svg"}, urls
+    data = json.loads(re.search(r'<script type="application/json" id="cotransport-data">'
+                                r"(.*?)</script>", html, re.S).group(1))
+    trace = Trace.load(run_dir)
+    assert data["records"] == trace.records
+    assert len(trace.records) == CYCLES
+
+
+def test_view_in_chromium(run_dir: Path, browser: Any, tmp_path: Path) -> None:
+    trace = Trace.load(run_dir)
+    frames = _frames(trace)
+    page = Page(browser, run_dir / "view.html")
+    shots = _shots_dir(tmp_path)
+    assert page.text("#cycle") == "0"
+    assert int(page.page.get_attribute("#slider", "max")) == len(frames) - 1
+    # The richest cycle: the most instances, with the displacing robots among them.
+    k = max(range(len(trace.records)),
+            key=lambda i: (any(r["task"] == "displace" for r in trace.records[i]["robots"]),
+                           len(trace.records[i]["instances"])))
+    rec = trace.records[k]
+    f = frames.index((k, 0.0))
+    page.page.locator("#slider").fill(str(f + 3))  # 1.5 s into the cycle
+    assert frames[f + 3] == (k, 1.5)
+    assert page.text("#time") == f"{rec['t'] + 1.5:.1f}"
+    _check_cycle(page, rec)
+    # The robots have moved along their sampled true motion, carried from the estimate.
+    motion = rec["truth"]["motion"]
+    for j, rob in enumerate(rec["robots"]):
+        track = motion["robots"][j]
+        cx = float(page.page.get_attribute(f"#robot-{rob['id']} circle", "cx"))
+        want = rob["pose"][0] + track[3][0] - track[0][0]
+        assert cx == pytest.approx(want, abs=1e-3)
+    page.page.screenshot(path=str(shots / "view-cycle.png"))
+
+    # Hovering a robot highlights it, its matrix column and the instances it went to.
+    rid = next(r["id"] for r in rec["robots"] if r["free"] and r["act"])
+    page.page.hover(f"#robot-{rid}")
+    hl_cols = page.page.eval_on_selector_all("#matrix th.robot-col.hl",
+                                             "ths => ths.map(t => t.textContent)")
+    assert hl_cols == [rid]
+    hl_insts = set(page.page.eval_on_selector_all(
+        "#instances tbody tr.hl", "trs => trs.map(t => t.dataset.inst)"))
+    rob = next(r for r in rec["robots"] if r["id"] == rid)
+    assert hl_insts == {rob["sense"], rob["act"]} - {None}
+    assert page.page.locator(f"#robot-{rid}.hl").count() == 1
+    page.page.screenshot(path=str(shots / "view-hover-robot.png"))
+    # Hovering an instance's row highlights the robot it went to and its matrix row.
+    inst = next(i for i in rec["instances"] if i["assigned"] and i["task"] == "displace")
+    page.page.hover(f"#instances tbody tr[data-inst='{inst['id']}']")
+    assert page.page.locator(f"#robot-{inst['assigned']}.hl").count() == 1
+    hl_cells = page.page.eval_on_selector_all(
+        "#matrix td.w.hl", "tds => tds.map(t => t.dataset.inst)")
+    assert hl_cells and set(hl_cells) == {inst["id"]}
+
+    # Keyboard: a cycle forward and back; the panels follow.
+    page.page.mouse.move(5, 5)
+    page.page.keyboard.press("ArrowRight")
+    _check_cycle(page, trace.records[k + 1])
+    assert page.text("#time") == f"{trace.records[k + 1]['t']:g}"
+    page.page.keyboard.press("ArrowLeft")
+    page.page.keyboard.press("ArrowLeft")
+    _check_cycle(page, trace.records[k - 1])
+    # Play runs the clock on (at 1x, from the start: far from the end); pause stops it.
+    page.page.keyboard.press("Home")
+    assert page.text("#cycle") == "0"
+    page.page.select_option("#speed", "1")
+    page.page.click("#play")
+    page.page.wait_for_timeout(700)
+    page.page.click("#play")
+    paused = float(page.text("#time"))
+    assert 0 < paused < 3
+    page.page.wait_for_timeout(200)
+    assert float(page.text("#time")) == paused
+    # The last frame: the trace's last cycle.
+    page.page.keyboard.press("End")
+    _check_cycle(page, trace.records[-1])
+    page.page.screenshot(path=str(shots / "view-end.png"))
+    assert page.errors == []
+    assert page.requests == []
+    page.page.close()
+
+
+def test_view_of_an_old_trace(tmp_path: Path, browser: Any) -> None:
+    """A format-2 trace (no pose samples, no `why`, no `priority`) opens, one frame a
+    cycle, with a note saying why motion jumps."""
+    run = tmp_path / "old"
+    write_trace(run, n_cycles=12, end=False)
+    trace = Trace.load(run)
+    assert trace.header["format"] == 2
+    path = run / "view.html"
+    path.write_text(view_html(trace))
+    page = Page(browser, path)
+    assert int(page.page.get_attribute("#slider", "max")) == len(trace.records) - 1
+    assert "no pose samples" in page.text("#warnings")
+    page.page.locator("#slider").fill("5")
+    assert page.text("#cycle") == str(trace.records[5]["cycle"])
+    assert page.text("#status") == trace.records[5]["object"]["status"]
+    page.page.keyboard.press("End")
+    assert "no end line" in page.text("#within")
+    page.page.screenshot(path=str(_shots_dir(tmp_path) / "view-old-trace.png"))
+    assert page.errors == []
+    assert page.requests == []
+    page.page.close()
+
+
+def test_view_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    assert cli.main(["view", str(tmp_path)]) == 2
+    assert "holds no trace.jsonl" in capsys.readouterr().err
+    (tmp_path / "trace.jsonl").write_text('{"header": {"format": 3, "scenario": {}}}\n')
+    assert cli.main(["view", str(tmp_path)]) == 2
+    assert "no cycle records" in capsys.readouterr().err
+    assert not (tmp_path / "view.html").exists()
