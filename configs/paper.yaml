@@ -11,7 +11,7 @@ physics_hz: {value: 60, unit: Hz, source: open, reason: "pymunk step rate; 0.2 m
 goal_tolerance: {value: 0.15, unit: m, source: open, reason: "half a cycle's travel at handling speed (0.3 m / 2): the object stops within it"}
 deadlock_cycles: {value: 40, unit: cycles, source: open, reason: "two simulated minutes with no motion, no new knowledge and no assignment change ends the run as deadlock"}
 unheard_release_cycles: {value: 2, unit: cycles, source: open, reason: "Sec. II-A regards a robot that does not report as not existing; one bound to an indefinite instance (a displacing robot) and not heard for this many consecutive cycles is released from it, so the template can offer the instance to another; a single lost report is not enough"}
-trace.motion_hz: {value: 2.0, unit: Hz, source: open, reason: "how often the trace samples the true poses within a cycle (truth.motion), for smooth replay in `cotransport view` and `--animate`; 0 turns it off. Rounded to a whole number of physics steps; 2 Hz adds about 15 % to a sim1 trace"}
+trace.motion_hz: {value: 2.0, unit: Hz, source: open, reason: "how often the trace samples the true poses within a cycle (truth.motion), for smooth replay in `cotransport view` and `--animate`; 0 turns it off. Rounded to a whole number of physics steps; at 2 Hz a sim1 cycle (4 robots) gains 0.69 kB, 13 % of its trace (docs/trace.md)"}
 
 # --- the handling object (the truck) -------------------------------------------------
 object.size: {value: [1.2, 0.6], unit: m, source: "Table II", reason: "a 1.2 x 0.6 m rectangle"}

@@ -204,3 +204,26 @@ def test_a_failure_building_the_world_is_exit_3_with_a_summary(tmp_path: Path) -
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "error" and "no physics today" in summary["reason"]
     assert "Traceback" in (out / "error.log").read_text()
+
+
+def test_render_animation_options(tmp_path: Path) -> None:
+    """--fps, --dpi, --frame-step and --crop reach the animation; bad values are bad input."""
+    from PIL import Image
+
+    from tracegen import write_trace
+
+    run = tmp_path / "run"
+    write_trace(run, n_cycles=6)
+    gif = tmp_path / "a.gif"
+    res = cli("render", str(run), "--animate", str(gif), "--fps", "20", "--dpi", "40",
+              "--frame-step", "6", "--crop")
+    assert res.returncode == 0, res.stderr
+    with Image.open(gif) as im:
+        assert im.n_frames == 3 + 1  # t = 0, 6, 12 and the last cycle (15 s)
+        assert im.info["duration"] == 50  # ms a frame at 20 fps
+    for args, key in ((["--fps", "0"], "--fps"), (["--dpi", "nan"], "--dpi"),
+                      (["--frame-step", "-1"], "--frame-step")):
+        res = cli("render", str(run), "--animate", str(gif), *args)
+        assert res.returncode == 2 and key in res.stderr and "Traceback" not in res.stderr
+    res = cli("render", str(run), "--fps", "10")
+    assert res.returncode == 2 and "applies to --animate only" in res.stderr

@@ -3,15 +3,18 @@ animation targets are checked before anything is drawn."""
 
 from __future__ import annotations
 
+import itertools
 import sys
 from pathlib import Path
 
 import pytest
 from PIL import Image
+from shapely.geometry import box
 
 from cotransport import viz
 from cotransport.trace import Trace
-from cotransport.viz import video
+from cotransport.viz import layout, video
+from cotransport.viz.animation import frame_times
 from cotransport.viz.figures import default_indices
 from cotransport.viz.style import FALLBACK_COLOURS, TASK_COLOURS, task_colours
 from tracegen import make_trace, write_trace
@@ -100,13 +103,96 @@ def test_nothing_to_draw() -> None:
 def test_gif(tmp_path: Path) -> None:
     trace = Trace.from_records(*make_trace(n_cycles=5))
     anim = viz.animate(trace, fps=5, step=2, dpi=30)
-    assert list(anim.new_frame_seq()) == [0, 2, 4]
+    # No pose samples in this trace: a frame every `step` cycles, the last one always.
+    assert list(anim.new_frame_seq()) == [(0, 0.0), (2, 0.0), (4, 0.0)]
     assert "<img" in anim.to_jshtml()  # what a notebook shows
     path = viz.write_animation(trace, tmp_path / "run.gif", fps=5, dpi=50)
     with Image.open(path) as im:
         assert im.format == "GIF" and im.n_frames == 5
         assert im.size[0] > 200
     assert [p.name for p in tmp_path.iterdir()] == ["run.gif"]
+
+
+def _with_motion(header: dict, records: list[dict], end: dict, dt: float = 0.5) -> Trace:
+    """The fake trace with `truth.motion`: straight lines between the records' true poses."""
+    for rec, nxt in itertools.pairwise(records):
+        n = round((nxt["t"] - rec["t"]) / dt)
+
+        def track(a: list[float], b: list[float], n: int = n) -> list[list[float]]:
+            return [[a[i] + (b[i] - a[i]) * j / n for i in range(3)] for j in range(n + 1)]
+
+        truth, later = rec["truth"], nxt["truth"]
+        rec["truth"]["motion"] = {
+            "dt": dt, "object": track(truth["object_pose"], later["object_pose"]),
+            "robots": [track(r["pose"], q["pose"])
+                       for r, q in zip(truth["robots"], later["robots"], strict=True)],
+            "boxes": {}}
+    return Trace.from_records(header, records, end)
+
+
+def test_smooth_frames_follow_the_sampled_motion() -> None:
+    trace = _with_motion(*make_trace(n_cycles=6))
+    frames = frame_times(trace)
+    # Six frames a cycle (0.5 s samples of a 3 s cycle), the last cycle once.
+    assert frames[:7] == [(0, 0.0), (0, 0.5), (0, 1.0), (0, 1.5), (0, 2.0), (0, 2.5), (1, 0.0)]
+    assert frames[-1] == (len(trace.records) - 1, 0.0)
+    assert frame_times(trace, frame_step=6.0)[:3] == [(0, 0.0), (2, 0.0), (4, 0.0)]
+    rec, nxt = trace.records[1], trace.records[2]
+    half = layout.poses_at(rec, 1.5)
+    # The estimate carried by the true motion: halfway at half the cycle, exact at its ends.
+    for rob in rec["robots"]:
+        true0 = next(r["pose"] for r in rec["truth"]["robots"] if r["id"] == rob["id"])
+        true1 = next(r["pose"] for r in nxt["truth"]["robots"] if r["id"] == rob["id"])
+        want = [rob["pose"][i] + (true1[i] - true0[i]) / 2 for i in range(2)]
+        assert half.robots[rob["id"]][:2] == pytest.approx(want, abs=1e-9)
+    assert layout.poses_at(rec, 0.0).object == tuple(rec["object"]["pose"])
+
+
+def test_labels_off_robots_and_sectors() -> None:
+    trace = Trace.from_records(*make_trace())
+    for index in (10, 20, 30):
+        rec = trace.records[index]
+        blocked = layout.blockers(rec, robot_radius=0.2, sensor_range=1.5, sensor_angle=20.0)
+        items = [(o["id"], o["polygon"], o["id"]) for o in rec["known_obstacles"]]
+        spots = layout.place_labels(items, blocked, 0.12, 0.25, (0.0, 0.0, 8.0, 5.0))
+        assert set(spots) == {o["id"] for o in rec["known_obstacles"]}
+        for key, (x, y) in spots.items():
+            w = 0.12 * len(key)
+            label = box(x - w / 2, y - 0.125, x + w / 2, y + 0.125)
+            assert label.intersection(blocked).area < 1e-9, (index, key)
+
+
+def test_obstacle_names_keep_the_story() -> None:
+    """A box displaced keeps its id with a note; a box lost and found again under a new
+    id says which it was."""
+    header, records, end = make_trace()
+    trace = Trace.from_records(header, records, end)
+    names = layout.obstacle_names(trace)
+    moved = [n for n in names if any("displaced" in v for v in n.values())]
+    assert moved, "the fake run displaces box ob1"
+    # Rename the box in the later records, as the planner does after losing it.
+    late = next(k for k, n in enumerate(names) if "displaced" in n.get("ob1", ""))
+    for rec in records[late:]:
+        for ob in rec["known_obstacles"]:
+            if ob["id"] == "ob1":
+                ob["id"] = "ob9"
+    names = layout.obstacle_names(Trace.from_records(header, records, end))
+    assert names[late]["ob9"] == "ob9 (was ob1, displaced)"
+
+
+def test_crop_and_readable_frames(tmp_path: Path) -> None:
+    trace = _with_motion(*make_trace(n_cycles=8))
+    x0, y0, x1, y1 = layout.activity_bounds(trace)
+    # Within the world's frame, and smaller: nothing happened near its right edge.
+    assert (x0, y0) >= (-0.15 - 1e-9, -0.15 - 1e-9) and (x1, y1) <= (8.15 + 1e-9, 5.15 + 1e-9)
+    assert x1 - x0 < 8.3 - 0.5
+    fig = viz.snapshots(trace, times=[0, 12], crop=True)
+    ax = next(a for a in fig.axes if a.get_visible())
+    assert ax.get_xlim() == pytest.approx((x0, x1))
+    path = viz.write_animation(trace, tmp_path / "a.gif", fps=8, dpi=40, frame_step=1.5,
+                               crop=True)
+    with Image.open(path) as im:
+        assert im.n_frames == len(frame_times(trace, frame_step=1.5))
 
 
 def _no_ffmpeg(monkeypatch: pytest.MonkeyPatch) -> None:
