@@ -288,7 +288,9 @@ def place_labels(items: Sequence[tuple[str, Sequence[Sequence[float]], str]], bl
                            (x0 - gap - w / 2, y1 + gap + h / 2),
                            (x1 + gap + w / 2, y0 - gap - h / 2),
                            (x0 - gap - w / 2, y0 - gap - h / 2)):
-                rect = box(px - w / 2, py - h / 2, px + w / 2, py + h / 2)
+                # A little clearance round the text: touching a sector's edge reads as on it.
+                pad = 0.2 * char_h
+                rect = box(px - w / 2 - pad, py - h / 2 - pad, px + w / 2 + pad, py + h / 2 + pad)
                 cost = rect.intersection(blocked).area if not blocked.is_empty else 0.0
                 cost += sum(rect.intersection(p).area for p in placed)
                 if frame is not None:
