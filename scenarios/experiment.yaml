@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # The experiment of Miyata et al. (2002), Sec. VI, Table III, Fig. 11-13: two ZEN robots,
 # a truck, and one movable box whose position is not known beforehand.
 #

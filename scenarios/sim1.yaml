@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # Simulation 1 of Miyata et al. (2002), Sec. V-B, Fig. 6 and Fig. 9: robot group A (four
 # robots) in an unknown world with two removable boxes on the path.
 #

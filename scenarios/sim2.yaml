@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # Simulation 2 of Miyata et al. (2002), Sec. V-B, Fig. 7: robot group B (two robots) in
 # the world of Simulation 1; only the robot count differs from sim1.yaml.
 #

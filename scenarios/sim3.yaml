@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=scenario.schema.json
 # Simulation 3 of Miyata et al. (2002), Sec. V-B, Fig. 8: robot group A (four robots) with
 # an unremovable object in the way.
 #

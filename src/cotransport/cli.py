@@ -1,4 +1,5 @@
-"""The command line: `cotransport run | validate | render | generate | sweep`.
+"""The command line: `cotransport run | validate | render | generate | sweep | scenarios |
+schema`.
 
 Exit codes: 0 the object reached its goal (sweep: the sweep ran); 1 it did not (timeout,
 deadlock); 2 bad input (one line on stderr, nothing run); 3 an internal error (one line on
@@ -54,8 +55,9 @@ def _parser() -> argparse.ArgumentParser:
     ap.add_argument("--version", action="version", version=f"cotransport {__version__}")
     sub = ap.add_subparsers(dest="command", required=True)
 
+    scenario_help = "scenario YAML file, or the name of a shipped one (cotransport scenarios)"
     run = sub.add_parser("run", help="run a scenario and write its trace and summary")
-    run.add_argument("scenario", help="scenario YAML file")
+    run.add_argument("scenario", help=scenario_help)
     run.add_argument("--out", required=True, help="output directory (must be new or empty)")
     run.add_argument("--seed", type=int, default=None, help="override the scenario's seed")
     run.add_argument("--assigner", default=None, metavar="NAME",
@@ -70,7 +72,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
 
     val = sub.add_parser("validate", help="check a scenario without running it")
-    val.add_argument("scenario", help="scenario YAML file")
+    val.add_argument("scenario", help=scenario_help)
     val.add_argument("--set", action="append", default=[], metavar="KEY=VALUE")
 
     swp = sub.add_parser("sweep", help="run a parameter study on Dask; one table row per run")
@@ -87,9 +89,15 @@ def _parser() -> argparse.ArgumentParser:
     swp.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
 
     ren = sub.add_parser("render", help="draw the figures of an existing run from its trace")
-    ren.add_argument("run_dir", help="a directory written by `cotransport run`")
+    ren.add_argument("run_dir", help="a directory written by `cotransport run`, or its "
+                                     "trace.jsonl")
     ren.add_argument("--times", help="snapshot times in s, comma-separated, e.g. 0,48,90")
     ren.add_argument("--animate", metavar="FILE", help="also write an animation (.gif or .mp4)")
+
+    lst = sub.add_parser("scenarios", help="list the shipped scenarios, or print one")
+    lst.add_argument("name", nargs="?", help="print this scenario's YAML (to copy and change)")
+
+    sub.add_parser("schema", help="print the JSON Schema of a scenario file (for editors)")
 
     gen = sub.add_parser("generate", help="write a random, valid, solvable scenario")
     gen.add_argument("--seed", required=True, help="generator seed (a whole number >= 0)")
@@ -111,19 +119,36 @@ def _family_names() -> list[str]:
     return list(FAMILIES)
 
 
+def _old_animation(out: Path) -> Path | None:
+    """The animation an earlier run in `out` wrote (its summary's `animation`), when it
+    lies inside `out`: --overwrite removes it with the rest. One elsewhere is left alone."""
+    try:
+        name = json.loads((out / "summary.json").read_text(encoding="utf-8")).get("animation")
+    except (OSError, ValueError, AttributeError):
+        return None
+    if not isinstance(name, str) or not name:
+        return None
+    path = (out / name).resolve()
+    return path if path.parent == out.resolve() and path.is_file() else None
+
+
 def _prepare_out(out: Path, overwrite: bool) -> None:
     if out.exists() and not out.is_dir():
         raise InputError(str(out), "--out", "exists and is not a directory")
     if out.is_dir():
-        clash = [name for name in OUTPUTS if (out / name).exists()]
+        clash = [out / name for name in OUTPUTS if (out / name).exists()]
+        animation = _old_animation(out)
+        if animation is not None:
+            clash.append(animation)
         if clash and not overwrite:
-            raise InputError(str(out), "--out", f"already holds results ({', '.join(clash)}); "
-                             "choose a new directory or pass --overwrite")
+            raise InputError(str(out), "--out", "already holds results ("
+                             + ", ".join(p.name for p in clash)
+                             + "); choose a new directory or pass --overwrite")
     else:
         clash = []
     try:
-        for name in clash:
-            (out / name).unlink()
+        for path in clash:
+            path.unlink()
         out.mkdir(parents=True, exist_ok=True)
         probe = temp_path_for(out / "probe")  # writable? find out now, not after the run
         probe.write_bytes(b"")
@@ -173,6 +198,7 @@ def _run(args: argparse.Namespace) -> int:
     overrides = parse_set(args.set)
     scenario = load_scenario(args.scenario, seed=args.seed, overrides=overrides,
                              assigner=args.assigner)
+    _warn(scenario)
     if args.seed is not None:
         from cotransport.randomness import warn_if_deterministic
 
@@ -219,7 +245,11 @@ def _run(args: argparse.Namespace) -> int:
         _SIGNALS.deferring = False
         progress.close()
         summary = sim.summary()
+        if args.animate:
+            summary["animation"] = _relative(Path(args.animate), out)
         write_json_atomic(out / "summary.json", summary)
+        if code in (EXIT_INTERRUPTED, EXIT_TERMINATED):
+            _say_stopped(summary, out)
     _SIGNALS.check()  # a signal that came as the run ended: the summary is written
     if failure is not None:
         _report_internal(out, "during the run", failure)
@@ -234,10 +264,39 @@ def _run(args: argparse.Namespace) -> int:
         except Exception as exc:  # the run and its trace stand; only a drawing failed
             _report_internal(out, "drawing the figures", exc)
             code = EXIT_ERROR
+        except (KeyboardInterrupt, Terminated):
+            print(f"cotransport: interrupted while drawing the figures; the run's trace and "
+                  f"summary in {out} are complete (cotransport render {out} draws them)",
+                  file=sys.stderr)
+            raise
     if not args.quiet:
         for line in summary_lines(summary, out):
             print(line)
     return code
+
+
+def _relative(path: Path, folder: Path) -> str:
+    """`path` relative to `folder` when inside it, else absolute (as the summary keeps it)."""
+    try:
+        return str(path.resolve().relative_to(folder.resolve()))
+    except ValueError:
+        return str(path.resolve())
+
+
+def _say_stopped(summary: dict[str, Any], out: Path) -> None:
+    """The one line after Ctrl-C or SIGTERM: how far the run got, where its outputs are."""
+    how = "interrupted" if summary.get("status") == "interrupted" else "terminated"
+    print(f"cotransport: {how} at {summary.get('time_s', 0):g} s simulated "
+          f"({summary.get('cycles', 0)} cycles); the partial trace and summary are in {out} "
+          f"(cotransport render {out} draws them)", file=sys.stderr)
+
+
+def _warn(scenario: Any) -> None:
+    """The scenario's warnings (cotransport.advice) on stderr, one line each."""
+    from cotransport.advice import warnings
+
+    for text in warnings(scenario):
+        print(f"cotransport: warning: {scenario.source}: {text}", file=sys.stderr)
 
 
 def _validate(args: argparse.Namespace) -> int:
@@ -245,17 +304,74 @@ def _validate(args: argparse.Namespace) -> int:
     from cotransport.scenario import describe, load_scenario
 
     scenario = load_scenario(args.scenario, overrides=parse_set(args.set))
-    print(f"{args.scenario}: valid")
+    print(f"{scenario.source}: valid")
     print(describe(scenario))
+    _warn(scenario)
     return 0
+
+
+def _scenarios(args: argparse.Namespace) -> int:
+    from cotransport import shipped
+
+    names = shipped.names()
+    if args.name is not None:
+        path = shipped.path(args.name)
+        if path is None:
+            from cotransport.params import suggest
+
+            hint = suggest(args.name, names)
+            tail = f"did you mean {hint[0]}?" if hint else f"shipped: {', '.join(names)}"
+            raise InputError(COMMAND_LINE_FILE, "scenarios",
+                             f"no shipped scenario {args.name!r}; {tail}")
+        sys.stdout.write(path.read_text(encoding="utf-8"))
+        return 0
+    width = max((len(n) for n in names), default=0)
+    for name in names:
+        print(f"{name:<{width}}  {shipped.description(name)}")
+    print(f"\n{len(names)} scenarios in {shipped.folder()}; run one by name "
+          "(cotransport run sim1 --out runs/sim1), or copy one to change it "
+          "(cotransport scenarios sim1 > mine.yaml)")
+    return 0
+
+
+def _schema(args: argparse.Namespace) -> int:
+    from cotransport.schema import schema_text
+
+    sys.stdout.write(schema_text())
+    return 0
+
+
+def _time_notes(trace: Any, times: Sequence[float]) -> list[str]:
+    """What `render --times` draws other than asked: a time before the first or after the
+    last cycle (clamped), and times that fall in one cycle (the same panel twice)."""
+    starts = trace.times()
+    notes = []
+    first: dict[int, float] = {}
+    for t in times:
+        k = trace.index_at(t)
+        shown = starts[k]
+        if t < starts[0] - 1e-6:
+            notes.append(f"--times {t:g}: before the first cycle; drawn at {shown:g} s")
+        elif t > starts[-1] + trace.cycle_s - 1e-6:
+            notes.append(f"--times {t:g}: after the last cycle ({starts[-1]:g} s); drawn "
+                         f"at {shown:g} s")
+        if k in first:
+            notes.append(f"--times {t:g}: the same cycle as {first[k]:g} (the record at "
+                         f"{shown:g} s, cycles are {trace.cycle_s:g} s); drawn twice")
+        else:
+            first[k] = t
+    return notes
 
 
 def _render(args: argparse.Namespace) -> int:
     from cotransport import viz
+    from cotransport.trace import TRACE_NAME, Trace
 
-    run_dir = Path(args.run_dir)
-    if not (run_dir / "trace.jsonl").is_file():
-        raise InputError(str(run_dir), None, "holds no trace.jsonl (not a run directory)")
+    given = Path(args.run_dir)
+    run_dir = given.parent if given.is_file() else given
+    if not (given.is_file() or (given / TRACE_NAME).is_file()):
+        raise InputError(str(given), None, f"holds no {TRACE_NAME} (not a run directory "
+                         "or a trace file)")
     times = None
     if args.times:
         try:
@@ -267,8 +383,14 @@ def _render(args: argparse.Namespace) -> int:
                              "s, e.g. 0,48,90") from None
     if args.animate:
         _check_animate(args.animate)
+    trace = Trace.load(given)
+    for text in trace.warnings:  # a torn last line, no end line, lines after the end
+        print(f"cotransport: warning: {text}", file=sys.stderr)
+    if times is not None and trace.records:
+        for text in _time_notes(trace, times):
+            print(f"cotransport: note: {text}", file=sys.stderr)
     try:
-        paths = viz.render_run(run_dir, times=times, animate=args.animate)
+        paths = viz.render_run(given, times=times, animate=args.animate)
     except TraceError:
         raise  # an unreadable trace is bad input: one line, exit 2
     except Exception as exc:
@@ -361,9 +483,16 @@ def _sweep(args: argparse.Namespace) -> int:
         raise InputError(COMMAND_LINE_FILE, "--workers",
                          "applies to the local cluster only, not with --scheduler")
     spec = load_sweep(args.sweep)
-    df = run_sweep(spec, args.out, workers=args.workers, scheduler=args.scheduler,
-                   keep_traces=args.keep_traces, progress=False if args.quiet else None,
-                   plots=not args.no_plots)
+    try:
+        df = run_sweep(spec, args.out, workers=args.workers, scheduler=args.scheduler,
+                       keep_traces=args.keep_traces, progress=False if args.quiet else None,
+                       plots=not args.no_plots)
+    except (KeyboardInterrupt, Terminated):
+        done = len(list((Path(args.out) / "runs").glob("*.json")))
+        print(f"cotransport: interrupted; {done} finished runs are kept in "
+              f"{Path(args.out) / 'runs'} (the same command resumes the sweep)",
+              file=sys.stderr)
+        raise
     if not args.quiet:
         counts = df["status"].value_counts().to_dict() if len(df) else {}
         print(f"{len(df)} runs ({df.attrs.get('ran', 0)} run now, "
@@ -377,7 +506,7 @@ def _sweep(args: argparse.Namespace) -> int:
 def main(argv: Sequence[str] | None = None) -> int:
     args = _parser().parse_args(argv)
     handlers = {"run": _run, "validate": _validate, "render": _render, "generate": _generate,
-                "sweep": _sweep}
+                "sweep": _sweep, "scenarios": _scenarios, "schema": _schema}
     try:
         with _SIGNALS.installed():
             return handlers[args.command](args)

@@ -60,6 +60,22 @@ def _describe_unit(unit: str) -> str:
     return f"{_a(q)} in {unit}" if q else (f"a number in {unit}" if unit else "a plain number")
 
 
+def units_like(unit: str) -> list[str]:
+    """The spellings `parse_quantity` converts to `unit` (the unit itself if it has no
+    known quantity)."""
+    q = _QUANTITY_OF.get(unit)
+    return list(_UNITS[q]) if q else ([unit] if unit else [])
+
+
+def quantity_pattern(unit: str) -> str:
+    """A regular expression (JSON Schema `pattern`) for the strings `parse_quantity`
+    accepts for `unit`: a number, then optionally one of `units_like(unit)`."""
+    number = r"[-+]?(\d+\.?\d*|\.\d+)([eE][-+]?\d+)?"
+    spelt = "|".join(re.escape(u) for u in sorted(units_like(unit), key=len, reverse=True))
+    tail = rf"(\s*({spelt}))?" if spelt else ""
+    return rf"^\s*{number}{tail}\s*$"
+
+
 def parse_quantity(text: str, unit: str) -> int | float:
     """`"12 s"`, `"20 cm"`, `"1e-3"` -> the number expressed in `unit`.
 

@@ -44,11 +44,19 @@ import re
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from types import MappingProxyType
-from typing import Annotated, Any, NoReturn, TypeVar
+from typing import Annotated, Any, Literal, NoReturn, TypeVar
 
 import shapely
 import yaml
-from pydantic import BaseModel, ConfigDict, Field, PlainValidator, ValidationError, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    PlainValidator,
+    ValidationError,
+    WithJsonSchema,
+    model_validator,
+)
 from pydantic_core import PydanticCustomError
 from shapely.geometry import Point as SPoint
 from shapely.geometry import Polygon
@@ -56,6 +64,7 @@ from shapely.geometry.polygon import orient
 from shapely.validation import explain_validity
 from yaml.constructor import ConstructorError
 
+from cotransport import shipped
 from cotransport.errors import ScenarioError
 from cotransport.geometry import body_to_world, rect_polygon, rect_ring, ring_of
 from cotransport.params import (
@@ -261,13 +270,61 @@ def _list_or_none(value: Any) -> Any:
     return [] if value is None else value  # checked item by item later
 
 
-Size = Annotated[tuple[float, float], PlainValidator(_size)]
-PointT = Annotated[tuple[float, float], PlainValidator(_point)]
-Pose = Annotated[tuple[float, float, float], PlainValidator(_pose)]
-PolygonT = Annotated[tuple[tuple[float, float], ...], PlainValidator(_polygon)]
-Ident = Annotated[str, PlainValidator(_ident)]
+# --- what the JSON Schema says of each value type (`cotransport schema`) ------------
+# The validators above are the rules; these describe them to editors and to the reference
+# page (docs/scenarios.md, cotransport.schema). "x-unit" and "x-default" are annotations
+# of ours, which JSON Schema allows and editors ignore.
+
+
+def _json_number(unit: str, **bounds: float) -> dict[str, Any]:
+    """A number, or a string "<number> <unit>" in a unit of the same quantity."""
+    from cotransport.params import quantity_pattern
+
+    number: dict[str, Any] = {"type": "number", **bounds}
+    return {"anyOf": [number, {"type": "string", "pattern": quantity_pattern(unit)}],
+            "x-unit": unit}
+
+
+def _json_vector(units: Sequence[str], **bounds: float) -> dict[str, Any]:
+    """A list of len(units) numbers (each may be a quantity string), in that order."""
+    from cotransport.params import quantity_pattern
+
+    kinds = sorted(set(units))
+    strings = [{"type": "string", "pattern": quantity_pattern(u)} for u in kinds]
+    items = {"anyOf": [{"type": "number", **bounds}, *strings]}
+    n = len(units)
+    return {"type": "array", "items": items, "minItems": n, "maxItems": n,
+            "x-unit": ", ".join(units)}
+
+
+def _schema(schema: dict[str, Any]) -> WithJsonSchema:
+    return WithJsonSchema(schema)
+
+
+_POSITIVE = {"exclusiveMinimum": 0}
+Size = Annotated[tuple[float, float], PlainValidator(_size),
+                 _schema(_json_vector(("m", "m"), **_POSITIVE))]
+PointT = Annotated[tuple[float, float], PlainValidator(_point), _schema(_json_vector(("m", "m")))]
+Pose = Annotated[tuple[float, float, float], PlainValidator(_pose),
+                 _schema(_json_vector(("m", "m", "rad")))]
+PolygonT = Annotated[tuple[tuple[float, float], ...], PlainValidator(_polygon), _schema({
+    "type": "array", "items": _json_vector(("m", "m")), "minItems": 3,
+    "maxItems": MAX_VERTICES, "x-unit": "m"})]
+Ident = Annotated[str, PlainValidator(_ident), _schema(
+    {"type": "string", "minLength": 1, "maxLength": MAX_NAME_CHARS})]
 
 # --- the schema ---------------------------------------------------------------------
+
+
+def _field(description: str, *, example: Any = None, default_text: str | None = None,
+           **kwargs: Any) -> Any:
+    """A pydantic Field with the description (and an example) the reference page shows."""
+    extra: dict[str, Any] = {}
+    if default_text is not None:
+        extra["x-default"] = default_text
+    return Field(description=description,
+                 examples=None if example is None else [example],
+                 json_schema_extra=extra or None, **kwargs)
 
 
 class _Strict(BaseModel):
@@ -292,36 +349,64 @@ class _Strict(BaseModel):
 
 
 class _World(_Strict):
-    size: Annotated[tuple[float, float], PlainValidator(_world_size)]
+    """The workspace: a rectangle from (0, 0), walled all round."""
+
+    size: Annotated[tuple[float, float], PlainValidator(_world_size), _schema(
+        _json_vector(("m", "m"), exclusiveMinimum=0, maximum=MAX_WORLD_M))] = _field(
+        f"[length along x, width along y]; at most {MAX_WORLD_M:g} m a side",
+        example=[12.0, 8.0])
 
 
 class _Object(_Strict):
-    pose: Pose
-    goal: PointT
+    """The handling object (the truck, object.size) and where it goes."""
+
+    pose: Pose = _field("where the object's centre starts and its heading (0: length "
+                        "along x)", example=[2.0, 4.0, 0.0])
+    goal: PointT = _field("where its centre is to go; reached within goal_tolerance",
+                          example=[10.0, 4.0])
 
 
 class _RobotCount(_Strict):
-    count: Annotated[int, PlainValidator(_count)]
+    """So many robots, placed by the program: first at the grasp positions."""
+
+    count: Annotated[int, PlainValidator(_count), _schema(
+        {"type": "integer", "minimum": 1, "maximum": MAX_ROBOTS})] = _field(
+        "robots r1..rn: the first at object.grasp_positions in order, headed like the "
+        "object; any beyond them on rings around the formation", example=4)
 
 
 class _Robot(_Strict):
-    id: Ident | None = None
-    pose: Pose
+    """One robot where you put it."""
+
+    id: Ident | None = _field("its name in the trace", example="r1", default=None,
+                              default_text="r1, r2, ... (ids not given elsewhere)")
+    pose: Pose = _field("its centre and heading", example=[2.3, 4.5, 0.0])
 
 
 class _Box(_Strict):
-    type: str
-    id: Ident | None = None
-    pose: Pose
-    size: Size | None = None  # None: the box.size parameter
+    """A movable obstacle (a box the robots can push aside), unknown to the robots."""
+
+    type: Literal["box"] = _field("the obstacle's kind", example="box")
+    id: Ident | None = _field("its name in the trace", example="boxA", default=None,
+                              default_text="box1, box2, ...")
+    pose: Pose = _field("its centre and heading", example=[4.6, 4.7, 0.0])
+    size: Size | None = _field("[length, width]", example=[0.6, 0.4], default=None,
+                               default_text="the parameter box.size")
 
 
 class _Wall(_Strict):
-    type: str
-    id: Ident | None = None
-    pose: Pose | None = None
-    size: Size | None = None
-    polygon: PolygonT | None = None
+    """An immovable obstacle: a rectangle (pose and size) or a polygon."""
+
+    type: Literal["wall"] = _field("the obstacle's kind", example="wall")
+    id: Ident | None = _field("its name in the trace", example="pillar", default=None,
+                              default_text="wall1, wall2, ...")
+    pose: Pose | None = _field("a rectangle's centre and heading (with size)",
+                               example=[3.6, 4.5, 0.0], default=None)
+    size: Size | None = _field("a rectangle's [length, width] (with pose)",
+                               example=[1.0, 2.0], default=None)
+    polygon: PolygonT | None = _field(
+        f"its outline, [x, y] points (at least 3, at most {MAX_VERTICES:,}, a simple "
+        "polygon; instead of pose and size)", example=[[7, 1], [8, 1], [7.5, 2]], default=None)
 
     @model_validator(mode="after")
     def _one_shape(self) -> _Wall:
@@ -351,27 +436,37 @@ def _probability(value: Any) -> float:
     return float(value)
 
 
-TimeT = Annotated[float, PlainValidator(_time)]
-Probability = Annotated[float, PlainValidator(_probability)]
+TimeT = Annotated[float, PlainValidator(_time), _schema(_json_number("s", minimum=0))]
+Probability = Annotated[float, PlainValidator(_probability), _schema(
+    {"type": "number", "minimum": 0, "maximum": 1})]
 
 
 class _Breakdown(_Strict):
-    kind: str
-    robot: Ident
-    at: TimeT
+    """A robot stops for good: it lets go, reports nothing, ignores commands."""
+
+    kind: Literal["breakdown"] = _field("the fault's kind", example="breakdown")
+    robot: Ident = _field("which robot (an id of robots)", example="r3")
+    at: TimeT = _field("from when", example=60)
 
 
 class _Silent(_Strict):
-    kind: str
-    robot: Ident
-    from_: TimeT = Field(alias="from")
-    to: TimeT
+    """A robot's reports and commands are lost for a while (Sec. II-A)."""
+
+    kind: Literal["silent"] = _field("the fault's kind", example="silent")
+    robot: Ident = _field("which robot (an id of robots)", example="r2")
+    from_: TimeT = _field("from when", example=30, alias="from")
+    to: TimeT = _field("until when (after from)", example=60)
 
 
 class _Loss(_Strict):
-    kind: str
-    p: Probability
-    robot: Ident | None = None
+    """Each report and command (message_loss), or each sensor shot (sensor_miss), is lost
+    at random, drawn from the run's seed."""
+
+    kind: Literal["message_loss", "sensor_miss"] = _field("the fault's kind",
+                                                          example="message_loss")
+    p: Probability = _field("the probability that each one is lost", example=0.2)
+    robot: Ident | None = _field("only this robot's", example="r1", default=None,
+                                 default_text="every robot's")
 
 
 _FAULT_KINDS: dict[str, type[_Strict]] = {
@@ -379,20 +474,66 @@ _FAULT_KINDS: dict[str, type[_Strict]] = {
 }
 
 
+def _passed(value: Any) -> Any:
+    return value  # checked by the function named beside the field
+
+
+def _described(schema: Any, check: Any = _passed) -> PlainValidator:
+    """A field checked by `check` and then by hand (it needs the rest of the file);
+    `schema` is the type its JSON Schema shows."""
+    return PlainValidator(check, json_schema_input_type=schema)
+
+
 class _ScenarioFile(_Strict):
-    name: Ident | None = None  # None: the file's stem
-    description: Annotated[str, PlainValidator(_text)] = ""
-    seed: Annotated[int, PlainValidator(_seed)] = 0
-    duration: Annotated[float, PlainValidator(_duration)] = 600.0
-    params: Annotated[dict[Any, Any], PlainValidator(_mapping)] = Field(default_factory=dict)
-    world: _World
-    object: _Object
-    robots: Any
-    obstacles: Annotated[Any, PlainValidator(_list_or_none)] = Field(default_factory=list)
-    tasks: list[str] = Field(default_factory=lambda: list(DEFAULT_TASKS))
-    faults: Annotated[Any, PlainValidator(_list_or_none)] = Field(default_factory=list)
-    extra: Annotated[dict[Any, Any], PlainValidator(_mapping)] = Field(default_factory=dict)
-    assigner: Any = None  # checked by _assigner against the registry
+    """A scenario: the workspace, the object and its goal, the robots, the obstacles (which
+    the robots do not know), the tasks, and what differs from configs/paper.yaml."""
+
+    name: Ident | None = _field("shown in outputs and the trace", example="sim1", default=None,
+                                default_text="the file's name without .yaml")
+    description: Annotated[str, PlainValidator(_text), _schema(
+        {"type": ["string", "null"], "maxLength": MAX_TEXT_CHARS})] = _field(
+        "one line on what the scenario is", example="Simulation 1 of the paper", default="")
+    seed: Annotated[int, PlainValidator(_seed), _schema(
+        {"type": "integer", "minimum": 0, "maximum": MAX_SEED})] = _field(
+        "the run's seed: every random stream is drawn from it (`run --seed` replaces it)",
+        example=1, default=0)
+    duration: Annotated[float, PlainValidator(_duration), _schema(
+        _json_number("s", exclusiveMinimum=0))] = _field(
+        "the time limit; the run ends there as timeout", example=600, default=600.0)
+    params: Annotated[dict[Any, Any], PlainValidator(_mapping), _schema(
+        {"type": ["object", "null"]})] = _field(
+        "parameters that differ from configs/paper.yaml (full or unambiguous bare names, "
+        "or nested by namespace); see the parameter table", example={"T_old": 60},
+        default_factory=dict, default_text="none: every parameter as in configs/paper.yaml")
+    world: _World = _field("the workspace")
+    object: _Object = _field("the handling object")
+    robots: Annotated[Any, _described(_RobotCount | list[_Robot])] = _field(
+        "{count: n} robots placed at the grasp positions, or a list of {id, pose}",
+        example={"count": 4})
+    obstacles: Annotated[Any, _described(
+        list[Annotated[_Box | _Wall, Field(discriminator="type")]] | None,
+        _list_or_none)] = _field(
+        f"boxes and walls (at most {MAX_OBSTACLES:,}), unknown to the robots",
+        example=[{"type": "box", "pose": [4.6, 4.7, 0.0]}], default_factory=list,
+        default_text="none")
+    tasks: list[str] = _field(
+        "the task templates the planner runs, each listed once",
+        example=["search", "displace", "handle"],
+        default_factory=lambda: list(DEFAULT_TASKS), default_text=", ".join(DEFAULT_TASKS))
+    faults: Annotated[Any, _described(
+        list[Annotated[_Breakdown | _Silent | _Loss, Field(discriminator="kind")]] | None,
+        _list_or_none)] = _field(
+        f"failures to inject (at most {MAX_OBSTACLES:,}; cotransport.faults)",
+        example=[{"kind": "breakdown", "robot": "r3", "at": 60}], default_factory=list,
+        default_text="none")
+    extra: Annotated[dict[Any, Any], PlainValidator(_mapping), _schema(
+        {"type": ["object", "null"]})] = _field(
+        "free-form, carried into Scenario.extra and the trace header; JSON values only, "
+        f"at most {MAX_EXTRA_BYTES // 1024} kB", example={"note": "pilot"},
+        default_factory=dict, default_text="{}")
+    assigner: Annotated[Any, _described(str | dict[str, Any] | None)] = _field(
+        "Step 4's method: a name, or {name: ..., <its parameters>}", example="greedy",
+        default=None, default_text="paper")  # checked by _assigner against the registry
 
 
 def _assigner(raw: Any, file: str, key: str) -> tuple[str, dict[str, Any]]:
@@ -548,10 +689,21 @@ def _parse(text: str, file: str) -> Any:
         loader.dispose()
 
 
+def _no_such_file(given: str) -> str:
+    """The message for a missing file, naming the shipped scenarios when `given` is a name."""
+    known = shipped.names()
+    stem = shipped.name_of(given)
+    if stem is None or not known:
+        return "no such file"
+    hint = suggest(stem, known)
+    tail = f"did you mean {hint[0]}?" if hint else f"shipped: {', '.join(known)}"
+    return f"no such file, nor a shipped scenario of that name; {tail}"
+
+
 def _read(path: str | Path, file: str) -> Any:
     p = Path(path)
     if not p.exists():
-        _fail(file, None, "no such file")
+        _fail(file, None, _no_such_file(file))
     if p.is_dir():
         _fail(file, None, "is a directory, not a scenario file")
     if not p.is_file():
@@ -1045,8 +1197,11 @@ def load_scenario(
     over the file's `params:` and reported as `--set KEY` in errors; `known_tasks` is the
     list of task names a scenario may use (default: search, displace, handle); `assigner`
     (a name or `{name: ..., params}`) replaces the file's `assigner:`, reported as `--assigner`.
-    Raises `cotransport.errors.InputError` (one line) on any problem.
+    `path` may also name a shipped scenario (`"sim1"`, see `cotransport.shipped`) when no
+    file of that name exists. Raises `cotransport.errors.InputError` (one line) on any
+    problem.
     """
+    path = shipped.resolve(path)
     file = str(path)
     data = _read(path, file)
     return scenario_from_dict(
