@@ -204,3 +204,96 @@ def test_a_failure_building_the_world_is_exit_3_with_a_summary(tmp_path: Path) -
     summary = json.loads((out / "summary.json").read_text())
     assert summary["status"] == "error" and "no physics today" in summary["reason"]
     assert "Traceback" in (out / "error.log").read_text()
+
+
+# --- issue 9, items 4 and 6: scenarios by name, render, --overwrite, Ctrl-C ---------------
+
+ROOT = Path(__file__).resolve().parents[1]
+
+
+def test_shipped_scenarios_by_name_from_any_folder(tmp_path: Path) -> None:
+    (tmp_path / "sim1").mkdir()  # a run's output folder does not hide the scenario
+    res = cli("validate", "sim1", cwd=tmp_path)
+    assert res.returncode == 0, res.stderr
+    assert "sim1: Simulation 1" in res.stdout and "4 robots" in res.stdout
+    listed = cli("scenarios", cwd=tmp_path)
+    assert listed.returncode == 0
+    for name in ("sim1", "sim2", "sim3", "experiment"):
+        assert any(line.startswith(name + " ") and "robot" in line
+                   for line in listed.stdout.splitlines()), listed.stdout
+    shown = cli("scenarios", "sim3", cwd=tmp_path)
+    assert shown.stdout == (ROOT / "scenarios" / "sim3.yaml").read_text()
+    # A file of that name wins over the shipped scenario.
+    (tmp_path / "sim1.yaml").write_text(SMALL.read_text().replace("name: small", "name: mine"))
+    res = cli("validate", "sim1.yaml", cwd=tmp_path)
+    assert res.returncode == 0 and "mine" in res.stdout, res.stderr
+    err = one_line_error(cli("validate", "sim9", cwd=tmp_path))
+    assert "no such file, nor a shipped scenario" in err and "did you mean sim" in err
+    err = one_line_error(cli("scenarios", "sim9", cwd=tmp_path))
+    assert "did you mean sim" in err
+
+
+def test_validate_warns_when_t_old_is_too_short() -> None:
+    res = cli("validate", "sim2", "--set", "T_old=12")
+    assert res.returncode == 0
+    assert res.stderr.count("\n") == 1 and "warning" in res.stderr
+    assert "search.T_old = 12 s" in res.stderr and "deadlock" in res.stderr
+    assert cli("validate", "sim2").stderr == ""
+
+
+def test_render_overwrite_and_the_animation(tmp_path: Path) -> None:
+    out = tmp_path / "run"
+    # --animate into the --out folder the run is about to make.
+    res = cli("run", str(SMALL), "--out", str(out), "--quiet", "--no-plots",
+              "--animate", str(out / "run.gif"))
+    assert res.returncode in (0, 1), res.stderr
+    assert json.loads((out / "summary.json").read_text())["animation"] == "run.gif"
+    assert (out / "run.gif").stat().st_size > 0
+    # render takes the trace file too, and says what it draws other than asked.
+    res = cli("render", str(out / "trace.jsonl"), "--times", "0,1,9999")
+    assert res.returncode == 0, res.stderr
+    assert "--times 1: the same cycle as 0" in res.stderr
+    assert "--times 9999: after the last cycle" in res.stderr
+    assert (out / "snapshots.png").stat().st_size > 0
+    # ... and when the trace is torn or has no end line.
+    torn = tmp_path / "torn"
+    torn.mkdir()
+    (torn / "trace.jsonl").write_text((out / "trace.jsonl").read_text()[:-300])
+    res = cli("render", str(torn))
+    assert res.returncode == 0, res.stderr
+    assert "torn last line skipped" in res.stderr and "no end line" in res.stderr
+    # --overwrite removes the old animation with the other outputs.
+    again = one_line_error(cli("run", str(SMALL), "--out", str(out), "--quiet"))
+    assert "run.gif" in again
+    res = cli("run", str(SMALL), "--out", str(out), "--quiet", "--no-plots", "--overwrite")
+    assert res.returncode in (0, 1), res.stderr
+    assert not (out / "run.gif").exists() and not (out / "snapshots.png").exists()
+    assert "animation" not in json.loads((out / "summary.json").read_text())
+
+
+def test_ctrl_c_says_where_the_partial_outputs_are(tmp_path: Path) -> None:
+    long = tmp_path / "long.yaml"
+    long.write_text(SMALL.read_text().replace("duration: 240", "duration: 3000")
+                    .replace("goal: [3.5, 2.0]", "goal: [5.0, 1.0]"))
+    out = tmp_path / "o"
+    proc = subprocess.Popen([sys.executable, "-m", "cotransport", "run", str(long),
+                             "--out", str(out), "--quiet"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        trace = out / "trace.jsonl"
+        deadline = time.monotonic() + 300
+        while time.monotonic() < deadline and proc.poll() is None:
+            if trace.exists() and len(trace.read_text().splitlines()) >= 3:
+                break
+            time.sleep(0.1)
+        assert proc.poll() is None, proc.communicate()
+        proc.send_signal(signal.SIGINT)
+        stdout, stderr = proc.communicate(timeout=300)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    assert proc.returncode == 130, stderr
+    assert stderr.count("\n") == 1 and "Traceback" not in stderr, stderr
+    assert "interrupted at" in stderr and str(out) in stderr and "partial trace" in stderr
+    assert stdout == ""
+    assert json.loads((out / "summary.json").read_text())["status"] == "interrupted"

@@ -158,8 +158,9 @@ def _prepare_out(out: Path, overwrite: bool) -> None:
             from None
 
 
-def _check_animate(target: str) -> None:
-    """The format is known and the folder is there: refuse before the run, not after it."""
+def _check_animate(target: str, out: Path | None = None) -> None:
+    """The format is known and the folder is there (or is `out`, which the run makes):
+    refuse before the run, not after it."""
     from cotransport.viz import check_animation_target
 
     try:
@@ -167,6 +168,8 @@ def _check_animate(target: str) -> None:
     except ValueError as exc:
         raise InputError(target, "--animate", str(exc)) from None
     folder = Path(target).parent
+    if out is not None and folder.resolve() == out.resolve():
+        return
     if not folder.is_dir():
         what = "is not a folder" if folder.exists() else "does not exist"
         raise InputError(target, "--animate", f"its folder {folder} {what}")
@@ -204,9 +207,9 @@ def _run(args: argparse.Namespace) -> int:
 
         # Choosing a seed is asking for a second sample of the scenario.
         warn_if_deterministic(scenario, None)
-    if args.animate:
-        _check_animate(args.animate)
     out = Path(args.out)
+    if args.animate:
+        _check_animate(args.animate, out)
     _prepare_out(out, args.overwrite)
 
     from cotransport.progress import Progress, summary_lines
@@ -355,7 +358,7 @@ def _time_notes(trace: Any, times: Sequence[float]) -> list[str]:
         elif t > starts[-1] + trace.cycle_s - 1e-6:
             notes.append(f"--times {t:g}: after the last cycle ({starts[-1]:g} s); drawn "
                          f"at {shown:g} s")
-        if k in first:
+        elif k in first:
             notes.append(f"--times {t:g}: the same cycle as {first[k]:g} (the record at "
                          f"{shown:g} s, cycles are {trace.cycle_s:g} s); drawn twice")
         else:

@@ -69,10 +69,11 @@ def name_of(name: str) -> str | None:
 
 
 def resolve(given: str | os.PathLike[str]) -> Path:
-    """`given` as a path when something exists there; else the shipped scenario so named;
-    else `given` unchanged (the reader then says there is no such file)."""
+    """`given` when it is a file; else the shipped scenario so named (a folder `sim1/`,
+    say a run's output, does not hide the scenario sim1); else `given` unchanged (the
+    reader then says what is wrong with it)."""
     p = Path(given)
-    if p.exists():
+    if p.is_file():
         return p
     return path(str(given)) or p
 
