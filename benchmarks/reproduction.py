@@ -8,6 +8,12 @@ functions the regression tests use) and from the run summaries (planning time pe
 and writes the page atomically (write beside, then rename). With --runs DIR the traces
 and summaries are kept in DIR/<name>/ (then `cotransport render DIR/<name>` draws them).
 
+What depends on the machine (its CPU, the wall time of each run, the planning time per
+step) is in one marked block of the page, between the MACHINE_BEGIN and MACHINE_END
+comments. It is printed every time but rewritten only with --timings: without it the
+page's block is kept as it is, so that a run on another machine (or the same one, a
+second later) leaves the tree clean unless the reproduction itself changed.
+
 Every row of the tables is written below next to its paper reference, with the reason
 why ours differs where it does; a row is marked "differs" when our value is outside the
 tolerance of the regression tests (stories.PAPER) or the event did not happen.
@@ -287,6 +293,46 @@ def machine() -> str:
 # --- running and writing ----------------------------------------------------------------
 
 
+#: The marks around the page's machine-dependent block (kept unless --timings).
+MACHINE_BEGIN = ("<!-- machine-dependent: begin; rewritten only by "
+                 "`python benchmarks/reproduction.py --timings` -->")
+MACHINE_END = "<!-- machine-dependent: end -->"
+
+
+def machine_block(results: dict[str, Any]) -> str:
+    """Everything of the page that depends on the machine: the CPU, each run's wall time,
+    the planning time per step beside the paper's."""
+    lines = [
+        f"Our machine: {machine()}. The paper's: a SPARCstation20 (Sec. V-B, Sec. VI-A). "
+        "Ours: wall time of Steps 1-6 (`planning_time_s` of the summary); run: the wall "
+        "time of the whole run, in-process.",
+        "",
+        "| scenario | robots | paper (SPARCstation20) | ours, median | ours, max | run |",
+        "| --- | --- | --- | --- | --- | --- |",
+    ]
+    for name in SCENARIOS:
+        s = results[name]["summary"]
+        p = s["planning_time_s"]
+        lines.append(f"| {name} | {s['robots']} | {PAPER_PLANNING[name]} | "
+                     f"{p['median'] * 1000:.1f} ms | {p['max'] * 1000:.1f} ms | "
+                     f"{results[name]['wall_s']:.1f} s |")
+    return "\n".join(lines)
+
+
+def keep_machine_block(new: str, old: str | None) -> str:
+    """`new` with its machine-dependent block replaced by `old`'s, when `old` has one."""
+    if old is None or MACHINE_BEGIN not in old or MACHINE_END not in old:
+        return new
+
+    def split(text: str) -> tuple[str, str, str]:
+        head, rest = text.split(MACHINE_BEGIN, 1)
+        block, tail = rest.split(MACHINE_END, 1)
+        return head, block, tail
+
+    head, _, tail = split(new)
+    return head + MACHINE_BEGIN + split(old)[1] + MACHINE_END + tail
+
+
 def run_all(runs_dir: Path) -> dict[str, Any]:
     results: dict[str, Any] = {}
     for name in SCENARIOS:
@@ -319,7 +365,9 @@ def render(results: dict[str, Any]) -> str:
         "Robotics and Automation 18(5), 2002, Sec. V-VI; the design reading is "
         "../shared/design/paper-reading.md section 4.",
         "",
-        f"Our machine: {machine()}. The paper's: a SPARCstation20 (Sec. V-B, Sec. VI-A).",
+        "Machine-dependent figures (our machine, wall and planning times) are in one "
+        "marked section, \"Planning time per step\", rewritten only by "
+        "`python benchmarks/reproduction.py --timings`.",
         "",
         "\"differs\": the event did not happen, or its time is outside the tolerance of the "
         "regression tests (stories.PAPER; +-15 s, five cycles, for the times they do not "
@@ -336,8 +384,8 @@ def render(results: dict[str, Any]) -> str:
         lines += [
             f"## {TITLES[name]}",
             "",
-            f"From `cotransport run scenarios/{name}.yaml --out DIR` (seed {res['seed']}; "
-            f"run in-process by this script, {res['wall_s']:.1f} s wall).",
+            f"From `cotransport run {name} --out DIR` (seed {res['seed']}; run in-process "
+            "by this script).",
             "",
             "| paper | paper's time | ours | |",
             "| --- | --- | --- | --- |",
@@ -359,21 +407,8 @@ def render(results: dict[str, Any]) -> str:
             lines.append(f"{k}. {why}")
         if notes:
             lines.append("")
-    lines += [
-        "## Planning time per step",
-        "",
-        f"Ours: wall time of Steps 1-6 (`planning_time_s` of the summary), on {cpu_model()} "
-        f"({os.cpu_count()} logical CPUs). The paper's: SPARCstation20.",
-        "",
-        "| scenario | robots | paper (SPARCstation20) | ours, median | ours, max |",
-        "| --- | --- | --- | --- | --- |",
-    ]
-    for name in SCENARIOS:
-        s = results[name]["summary"]
-        p = s["planning_time_s"]
-        lines.append(f"| {name} | {s['robots']} | {PAPER_PLANNING[name]} | "
-                     f"{p['median'] * 1000:.1f} ms | {p['max'] * 1000:.1f} ms |")
-    lines += ["", PLANNING_WHY, ""]
+    lines += ["## Planning time per step", "", MACHINE_BEGIN, machine_block(results),
+              MACHINE_END, "", PLANNING_WHY, ""]
     lines += [
         "## Beyond Table I",
         "",
@@ -396,14 +431,26 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--runs", type=Path, help="keep the traces and summaries in DIR/<name>/")
     ap.add_argument("--out", type=Path, default=ROOT / "docs" / "reproduction.md",
                     help="the page to write (default: docs/reproduction.md)")
+    ap.add_argument("--timings", action="store_true",
+                    help="also rewrite the page's machine-dependent block (kept otherwise)")
     args = ap.parse_args(argv)
     if args.runs is not None:
         results = run_all(args.runs)
     else:
         with tempfile.TemporaryDirectory(prefix="reproduction-") as tmp:
             results = run_all(Path(tmp))
-    atomic_write_text(args.out, render(results) + "\n")
-    print(f"wrote {args.out}")
+    print(machine_block(results))
+    page = render(results) + "\n"
+    old = args.out.read_text(encoding="utf-8") if args.out.is_file() else None
+    if not args.timings:
+        page = keep_machine_block(page, old)
+    if page == old:
+        print(f"{args.out} unchanged")
+    else:
+        atomic_write_text(args.out, page)
+        print(f"wrote {args.out}" + ("" if args.timings else
+                                     " (its machine-dependent block kept; --timings "
+                                     "rewrites it)"))
     return 0
 
 
