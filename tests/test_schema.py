@@ -114,6 +114,11 @@ def test_load_scenario_by_name(tmp_path: Path, monkeypatch: pytest.MonkeyPatch) 
         load_scenario("sim22")
     with pytest.raises(InputError, match=r"no such file$"):
         load_scenario("nowhere/sim2")
+    from cotransport.study import sweep_from_dict
+
+    spec = sweep_from_dict({"scenarios": ["sim1", {"file": "sim3"}], "seeds": [1]},
+                           file="s.yaml", base=tmp_path)
+    assert [Path(r.scenario).name for r in spec.runs] == ["sim1.yaml", "sim3.yaml"]
 
 
 def test_t_old_warning() -> None:

@@ -9,7 +9,7 @@ The sweep file (YAML; paths are relative to it):
 
 ```yaml
 name: t_old                        # optional, default the file's stem
-scenarios: [../scenarios/sim1.yaml, {file: ../scenarios/sim2.yaml}, {generate: maze}]
+scenarios: [../scenarios/sim1.yaml, {file: sim2}, {generate: maze}]   # a path, a shipped name
 seeds: [1, 2, 3]                   # or {from: 1, count: 10}
 assigner: [paper, greedy]          # a name, {name: ..., params}, or a list of them
 robots: [2, 3, 4]                  # optional: robots.count (or the first n listed robots)
@@ -161,8 +161,13 @@ def _scenarios(raw: Any, file: str, base: Path) -> list[str]:
             item = item["file"]
         if isinstance(item, str):
             path = (base / item).resolve() if not Path(item).is_absolute() else Path(item)
+            if not path.is_file():  # a shipped scenario's name (cotransport.shipped)
+                from cotransport import shipped
+
+                path = shipped.path(item) or path
             if not path.is_file():
-                _fail(file, key, f"no such scenario file {item!r} (relative to the sweep file)")
+                _fail(file, key, f"no such scenario file {item!r} (relative to the sweep "
+                      "file), nor a shipped scenario of that name")
             out.append(str(path))
         elif isinstance(item, Mapping) and set(item) == {"generate"} \
                 and isinstance(item["generate"], str):
