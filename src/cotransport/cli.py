@@ -387,8 +387,9 @@ def _render(args: argparse.Namespace) -> int:
     if args.animate:
         _check_animate(args.animate)
     trace = Trace.load(given)
-    for text in trace.warnings:  # a torn last line, no end line, lines after the end
-        print(f"cotransport: warning: {text}", file=sys.stderr)
+    if trace.records:  # else render_run refuses it, one line, and no warning is news
+        for text in trace.warnings:  # a torn last line, no end line, lines after the end
+            print(f"cotransport: warning: {text}", file=sys.stderr)
     if times is not None and trace.records:
         for text in _time_notes(trace, times):
             print(f"cotransport: note: {text}", file=sys.stderr)
