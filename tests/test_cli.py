@@ -249,19 +249,16 @@ def test_render_overwrite_and_the_animation(tmp_path: Path) -> None:
     assert res.returncode in (0, 1), res.stderr
     assert json.loads((out / "summary.json").read_text())["animation"] == "run.gif"
     assert (out / "run.gif").stat().st_size > 0
-    # render takes the trace file too, and says what it draws other than asked.
-    res = cli("render", str(out / "trace.jsonl"), "--times", "0,1,9999")
+    # render takes the trace file too, and says what it draws other than asked, and when
+    # the trace is torn or has no end line.
+    torn = tmp_path / "torn.jsonl"
+    torn.write_text((out / "trace.jsonl").read_text()[:-300])
+    res = cli("render", str(torn), "--times", "0,1,9999")
     assert res.returncode == 0, res.stderr
     assert "--times 1: the same cycle as 0" in res.stderr
     assert "--times 9999: after the last cycle" in res.stderr
-    assert (out / "snapshots.png").stat().st_size > 0
-    # ... and when the trace is torn or has no end line.
-    torn = tmp_path / "torn"
-    torn.mkdir()
-    (torn / "trace.jsonl").write_text((out / "trace.jsonl").read_text()[:-300])
-    res = cli("render", str(torn))
-    assert res.returncode == 0, res.stderr
     assert "torn last line skipped" in res.stderr and "no end line" in res.stderr
+    assert (tmp_path / "snapshots.png").stat().st_size > 0
     # --overwrite removes the old animation with the other outputs.
     again = one_line_error(cli("run", str(SMALL), "--out", str(out), "--quiet"))
     assert "run.gif" in again
