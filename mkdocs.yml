@@ -46,8 +46,9 @@ plugins:
             separate_signature: true
             filters: ["!^_"]
 validation:
-  # A page that points at a file outside docs/ (the README, src/) reads on GitHub; here
-  # it is not a page. Links between pages, and anchors, are checked (and strict fails).
+  # Links between pages (relative .md links, which GitHub follows too) and their anchors
+  # are checked, and --strict fails on a broken one. Files outside docs/ (the README,
+  # src/, configs/) are named in backticks, not linked: they are not part of the site.
   links:
     not_found: warn
     anchors: warn
