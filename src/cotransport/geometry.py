@@ -5,7 +5,6 @@ Everything here works on plain tuples and shapely geometries; nothing imports ph
 
 from __future__ import annotations
 
-import heapq
 import itertools
 import math
 from collections.abc import Iterable, Sequence
@@ -99,7 +98,8 @@ def shortest_path(
     the goal than `clearance` is inflated only that far, so that a robot touching it can
     leave it and approach it, but never cuts through it. Returns [start, ..., goal];
     [start, goal] when the straight line is free or no path exists (the physics then stops
-    the robot at contact).
+    the robot at contact: callers must not send it so across the truck, which it would
+    shove, see `crosses`).
     """
     inflated = []
     for ob in obstacles:
@@ -110,8 +110,13 @@ def shortest_path(
         if margin <= 0.0:
             continue
         # Mitred corners: as safe as round ones, and a rectangle keeps four vertices, so
-        # the visibility graph stays small.
-        inflated.append(ob.buffer(margin, join_style="mitre", mitre_limit=2.0))
+        # the visibility graph stays small. A mitred corner reaches further than the
+        # margin, over a start or goal beside it (nothing would be visible from there):
+        # then round ones, inscribed, which stay within the margin.
+        grown = ob.buffer(margin, join_style="mitre", mitre_limit=2.0)
+        if grown.intersects(SPoint(start)) or grown.intersects(SPoint(goal)):
+            grown = ob.buffer(margin, quad_segs=2)
+        inflated.append(grown)
     if not inflated:
         return [start, goal]
     blocked = shapely.union_all(inflated)
@@ -129,37 +134,20 @@ def shortest_path(
             nodes.append((float(x), float(y)))
     # The visibility graph in one vectorised test: every node pair's segment at once.
     xy = np.asarray(nodes)
-    n = len(nodes)
-    ii, jj = np.triu_indices(n, k=1)
+    ii, jj = np.triu_indices(len(nodes), k=1)
     segments = shapely.linestrings(np.stack([xy[ii], xy[jj]], axis=1))
     shapely.prepare(blocked)
-    visible = ~shapely.intersects(blocked, segments)
-    length = np.hypot(*(xy[ii] - xy[jj]).T)
-    graph = np.full((n, n), np.inf)
-    graph[ii[visible], jj[visible]] = length[visible]
-    graph[jj[visible], ii[visible]] = length[visible]
-    dist = [math.inf] * n
-    prev = [-1] * n
-    dist[0] = 0.0
-    heap = [(0.0, 0)]
-    while heap:
-        d, i = heapq.heappop(heap)
-        if d > dist[i]:
-            continue
-        if i == 1:
-            break
-        for j in np.flatnonzero(np.isfinite(graph[i])):
-            nd = d + graph[i, j]
-            if nd < dist[j]:
-                dist[j] = nd
-                prev[j] = i
-                heapq.heappush(heap, (nd, int(j)))
-    if prev[1] == -1:
+    order = graph_path(xy, ~shapely.intersects(blocked, segments), ii, jj)
+    if order is None:
         return [start, goal]
-    out = [1]
-    while out[-1] != 0:
-        out.append(prev[out[-1]])
-    return [nodes[k] for k in reversed(out)]
+    return [nodes[k] for k in order]
+
+
+def crosses(path: Sequence[Point], body: BaseGeometry, inset: float = 0.05) -> bool:
+    """Whether a polyline runs through `body` (shrunk by `inset`, so that grazing or
+    leaving it from its edge does not count)."""
+    inner = body.buffer(-inset)
+    return len(path) >= 2 and not inner.is_empty and LineString(path).intersects(inner)
 
 
 def visibility_path(start: Point, goal: Point, blocked: BaseGeometry,

@@ -128,6 +128,11 @@ def beyond_cut(ob: KnownObstacle, turn: int = 0) -> Point:
     return (float(p[0]), float(p[1]))
 
 
+#: Chances an obstacle reclassed unremovable gets again when the object's only route runs
+#: through it: bounded, so that nothing is offered for ever.
+RESTORES = 3
+
+
 class ObstacleMap:
     """Merged detections (Sec. VI-B): "we set an area around the already detected object
     and checked the possibility of duplication". A detection that falls in that area
@@ -152,7 +157,7 @@ class ObstacleMap:
         #: not move it. Reclassed unremovable for good, so it is gone round, never
         #: offered again.
         self.unpushable: dict[str, str] = {}
-        self.restored: set[str] = set()  # given their one more chance
+        self.restored: dict[str, int] = {}  # id -> chances given again (<= RESTORES)
         self._next = 1
 
     def integrate(self, ring: Ring, t: float, robot_id: str,
@@ -307,15 +312,19 @@ class ObstacleMap:
         return f"{oid} reclassed unremovable: {why}"
 
     def restore(self, oid: str) -> str | None:
-        """Give an obstacle reclassed unremovable one more chance (once): the only route
-        for the object runs through it. Returns the event, or None if not allowed."""
-        if oid not in self.unpushable or oid in self.restored:
+        """Give an obstacle reclassed unremovable another chance (`RESTORES` times at
+        most): the only route for the object runs through it. Pushes that failed may do
+        once the others round it have moved, from another side (the displace planner
+        does not try a failed direction again). Returns the event, or None if not
+        allowed."""
+        if oid not in self.unpushable or self.restored.get(oid, 0) >= RESTORES:
             return None
         del self.unpushable[oid]
-        self.restored.add(oid)
+        self.restored[oid] = self.restored.get(oid, 0) + 1
         ob = self.known.get(oid)
         if ob is not None:
-            ob.removable = classify_removable(ob.polygon, self.box_size, self.tol)
+            ob.removable = ob.complete and classify_removable(ob.polygon, self.box_size,
+                                                              self.tol)
         return f"{oid} offered for displacing again: the object's only route runs through it"
 
     def clear_unseen(self, visible: BaseGeometry, t: float) -> list[str]:

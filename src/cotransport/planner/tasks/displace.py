@@ -29,7 +29,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point
-from cotransport.geometry import distance, shortest_path, swept_area
+from cotransport.geometry import crosses, distance, shortest_path, swept_area
 from cotransport.planner.belief import Belief, KnownObstacle, RobotState, beyond_cut
 from cotransport.planner.clearing import formation_path, route, viewpoint
 from cotransport.planner.instances import Ability, TaskInstance
@@ -474,8 +474,12 @@ class DisplaceMovable(Task):
                 route = shortest_path(robot.position, behind, obstacles,
                                       clearance=radius + 0.03, bounds=(0.0, 0.0, w, h))
                 path = [*route[1:], end, back]
+                # No way to the box but through the truck: wait where it stands (the
+                # progress monitor bounds the wait); it would shove the truck along.
+                if crosses([robot.position, *path], belief.object_footprint()):
+                    path = []
             parts[robot.id] = CommandPart(
-                path=tuple(path), speed=speed, release=True, done_at_end=True,
+                path=tuple(path), speed=speed, release=True, done_at_end=bool(path),
                 sensor_target=c,
             )
         return parts

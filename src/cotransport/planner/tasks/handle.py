@@ -26,7 +26,13 @@ import shapely.affinity
 from shapely.geometry import Polygon
 
 from cotransport.driver import Point
-from cotransport.geometry import body_to_world, distance, path_swept_area, shortest_path
+from cotransport.geometry import (
+    body_to_world,
+    crosses,
+    distance,
+    path_swept_area,
+    shortest_path,
+)
 from cotransport.planner.belief import Belief, RobotState
 from cotransport.planner.clearing import look_ahead
 from cotransport.planner.instances import Ability, TaskInstance
@@ -338,7 +344,9 @@ class HandleObject(Task):
             # object: the landmark on it corrects its dead reckoning before it grasps
             # (Sec. VI-B, Fig. 12(e)).
             self._approached[robot.id] = (g, belief.cycle)
-            way = (*path[1:], hole)
+            way: tuple[Point, ...] = (*path[1:], hole)
+            if crosses([robot.position, *way], footprint):
+                way = ()  # no way round to this hole now: never shove the truck across
             parts[robot.id] = CommandPart(
                 path=way, speed=self.params["robot.speed_alone"], grasp=g,
                 sensor_target=look_ahead(robot.position, way, belief.object_position,
