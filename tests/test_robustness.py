@@ -190,3 +190,43 @@ def test_holders_turn_a_turned_object_back() -> None:
     parts = h.plan(b, [Assigned(gen.instances[k], r) for k, r in enumerate(robots.values())],
                    moving=False)
     assert parts["r1"].velocity == (0.0, 0.0)
+
+
+# --- found by the benchmark (issue 7): the map, robot paths beside the truck ------------
+
+
+def test_a_box_being_pushed_does_not_take_the_detection_of_a_box_standing_still() -> None:
+    obs = ObstacleMap((0.6, 0.4), 0.1, PARAMS["merge_radius"])
+    ring = lambda x, y: tuple(map(tuple, np.asarray(  # noqa: E731
+        Polygon([(x - 0.3, y - 0.2), (x + 0.3, y - 0.2), (x + 0.3, y + 0.2),
+                 (x - 0.3, y + 0.2)]).exterior.coords[:-1])))
+    obs.integrate(ring(6.3, 0.9), 0.0, "r1")
+    obs.integrate(ring(6.3, 1.36), 0.0, "r1")  # against it, 0.46 m away
+    obs.moving, obs.moving_gate = {"ob2"}, 0.9  # ob2 is being pushed: a wide gate
+    obs.integrate(ring(6.3, 0.9), 3.0, "r2")  # ob1 seen again where it stands
+    assert np.allclose(obs.known["ob1"].centre, (6.3, 0.9))
+    assert np.allclose(obs.known["ob2"].centre, (6.3, 1.36))  # not moved onto ob1
+    assert len(obs.known) == 2
+
+
+def test_a_robot_beside_a_corner_finds_its_way_round_it() -> None:
+    """A mitred inflation reaches further than the margin at a corner: over a robot
+    standing 0.28 m from it, which then saw nothing and drove straight through."""
+    from cotransport.geometry import crosses, shortest_path
+
+    truck = shapely.Polygon([(3.16, 0.98), (4.11, 0.25), (4.48, 0.72), (3.53, 1.45)])
+    start, goal = (2.884, 0.966), (3.903, 1.579)
+    assert truck.distance(shapely.Point(start)) > 0.22
+    path = shortest_path(start, goal, [truck], clearance=0.22, bounds=(0.0, 0.0, 9.6, 6.3))
+    assert len(path) > 2 and not crosses(path, truck)
+    assert shapely.LineString(path).distance(truck) > 0.2
+
+
+def test_crosses_tells_a_path_through_a_body_from_one_along_or_off_it() -> None:
+    from cotransport.geometry import crosses
+
+    body = shapely.box(0.0, 0.0, 1.0, 1.0)
+    assert crosses([(-1.0, 0.5), (2.0, 0.5)], body)
+    assert not crosses([(-1.0, 1.0), (2.0, 1.0)], body)  # along its edge
+    assert not crosses([(-1.0, 2.0), (2.0, 2.0)], body)
+    assert not crosses([(0.5, 1.0)], body)  # no motion
