@@ -99,6 +99,17 @@ def classify_removable(poly: Polygon, box_size: tuple[float, float], tol: float)
     return hi <= bhi + tol and lo <= blo + tol
 
 
+#: Grid (m) that joined pieces and their cuts are snapped to.
+PRECISION = 1e-3
+
+
+def _snapped(poly: Polygon) -> Polygon:
+    """`poly` on the PRECISION grid, one polygon (the largest part if snapping split it)."""
+    g = shapely.set_precision(poly, PRECISION)
+    parts = [q for q in shapely.get_parts(g) if isinstance(q, Polygon) and not q.is_empty]
+    return max(parts, key=lambda q: q.area) if parts else poly
+
+
 def _join(a: Polygon, b: Polygon, gap: float) -> Polygon:
     """Two measured pieces of one outline as one polygon; pieces that measurement error
     left apart (by at most `gap`) are bridged, and failing that their hull is taken."""
@@ -277,6 +288,10 @@ class ObstacleMap:
             shapely.union_all([best.polygon.boundary, poly.boundary]).buffer(1e-6, quad_segs=1))
         cuts = shapely.union_all([g for g in (best.cuts, cut, bridge) if g is not None])
         still = cuts.difference(joined.buffer(-1e-4, quad_segs=1))
+        # On a 1 mm grid: pieces measured again and again must not grow the outline's
+        # vertex count (and every plan's geometry) without bound.
+        joined = _snapped(joined)
+        still = shapely.set_precision(still, PRECISION)
         grew = self._fits(best.polygon) and not self._fits(joined)
         best.polygon = joined
         best.cuts = still
