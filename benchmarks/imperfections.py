@@ -34,6 +34,10 @@ def with_imperfections(name: str) -> dict[str, Any]:
     """The scenario's mapping with the experiment's imperfections and the localize task."""
     data = yaml.safe_load((ROOT / "scenarios" / f"{name}.yaml").read_text())
     data["params"] = {**(data.get("params") or {}), **IMPERFECTIONS}
+    # The issue asks whether they reach the goal, not by when: with the localize task
+    # and noisy search the team is slower (sim2's two robots by about half), so the run
+    # gets twice the noise-free scenario's time limit, the same rule for all three.
+    data["duration"] = 2 * float(data["duration"])
     tasks = list(data.get("tasks") or ["search", "displace", "handle"])
     data["tasks"] = [*tasks, "localize"] if "localize" not in tasks else tasks
     return data

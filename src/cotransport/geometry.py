@@ -143,11 +143,16 @@ def shortest_path(
     return [nodes[k] for k in order]
 
 
-def crosses(path: Sequence[Point], body: BaseGeometry, inset: float = 0.05) -> bool:
-    """Whether a polyline runs through `body` (shrunk by `inset`, so that grazing or
-    leaving it from its edge does not count)."""
+def crosses(path: Sequence[Point], body: BaseGeometry, inset: float = 0.05,
+            clear: float = 0.1) -> bool:
+    """Whether a polyline from outside `body` (its start more than `clear` off it) runs
+    through it (shrunk by `inset`, so that grazing it does not count). A path that starts
+    at or in the body (a robot that has just let go, or one believed a little inside by
+    its dead reckoning) is leaving it, not crossing it."""
+    if len(path) < 2 or body.distance(SPoint(path[0])) <= clear:
+        return False
     inner = body.buffer(-inset)
-    return len(path) >= 2 and not inner.is_empty and LineString(path).intersects(inner)
+    return not inner.is_empty and LineString(path).intersects(inner)
 
 
 def visibility_path(start: Point, goal: Point, blocked: BaseGeometry,

@@ -80,6 +80,22 @@ class KnownObstacle:
     complete: bool = True
     #: Where the outline measured so far still runs into unseen space (lines).
     cuts: BaseGeometry | None = None
+    _extent: tuple[int, int, Polygon] | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def extent(self) -> Polygon:
+        """What paths must go round: the measured footprint, and for one seen only in
+        part also `EXTENT` beyond where its outline was cut off (its size is unknown:
+        paths drawn along a sliver of a wall ran into the rest of it)."""
+        if self.complete or self.cuts is None or self.cuts.is_empty:
+            return self.polygon
+        key = (id(self.polygon), id(self.cuts))
+        if self._extent is None or self._extent[:2] != key:
+            grown = self.polygon.union(self.cuts.buffer(EXTENT, quad_segs=2))
+            parts = [g for g in shapely.get_parts(grown) if isinstance(g, Polygon)]
+            grown = max(parts, key=lambda g: g.area) if len(parts) > 1 else grown
+            self._extent = (*key, grown if isinstance(grown, Polygon) else self.polygon)
+        return self._extent[2]
 
     @property
     def centre(self) -> Point:
@@ -98,6 +114,10 @@ def classify_removable(poly: Polygon, box_size: tuple[float, float], tol: float)
     blo, bhi = sorted(box_size)
     return hi <= bhi + tol and lo <= blo + tol
 
+
+#: How far (m) an obstacle seen only in part may go on past where its outline was cut
+#: off, for the paths round it: a robot's diameter and a half.
+EXTENT = 0.3
 
 #: Grid (m) that joined pieces and their cuts are snapped to.
 PRECISION = 1e-3
@@ -380,7 +400,8 @@ class ObstacleMap:
                 and self._fits(ob.polygon))
 
     def polygons(self, removable: bool | None = None) -> list[Polygon]:
-        return [o.polygon for o in self.known.values()
+        """What paths and lines of sight must go round (`KnownObstacle.extent`)."""
+        return [o.extent for o in self.known.values()
                 if removable is None or o.removable == removable]
 
 

@@ -277,7 +277,7 @@ class DisplaceMovable(Task):
         workspace = Polygon([(0, 0), (w, 0), (w, h), (0, h)])
         taken = [p.destination for k, p in self._pushes.items() if k != ob.id]
         radius = float(self.params["robot.radius"])
-        walls = [o.polygon for o in belief.obstacles.known.values()
+        walls = [o.extent for o in belief.obstacles.known.values()
                  if o.id != ob.id and not o.removable]
         boxes = [o.polygon for o in belief.obstacles.known.values()
                  if o.id != ob.id and o.removable]
@@ -350,7 +350,7 @@ class DisplaceMovable(Task):
 
     @staticmethod
     def _blocked_now(belief: Belief, ob: KnownObstacle, push: PushPlan) -> bool:
-        walls = [o.polygon for o in belief.obstacles.known.values()
+        walls = [o.extent for o in belief.obstacles.known.values()
                  if o.id != ob.id and not o.removable]
         if not walls:
             return False

@@ -125,7 +125,7 @@ class HandleObject(Task):
                     continue
                 if ob.polygon.intersects(here):
                     continue
-            out.append(ob.polygon)
+            out.append(ob.extent)
         return out
 
     def _path_blocked(self, belief: Belief) -> bool:
@@ -167,7 +167,7 @@ class HandleObject(Task):
             added = belief.subgoals[:-1]
             where = ", ".join(f"({x:.2f}, {y:.2f})" for x, y in added) or "none"
             blocking = [ob.id for ob in belief.obstacles.known.values()
-                        if not ob.removable and ob.polygon in walls]
+                        if not ob.removable and ob.extent in walls]
             belief.events.append(f"subgoal added at {where}: route around unremovable "
                                  f"{', '.join(blocking)}")
 
@@ -176,7 +176,7 @@ class HandleObject(Task):
         """No route among what is known, but one without the boxes that pushes could not
         clear: offer those on it for displacing once more. Returns whether any was."""
         obs = belief.obstacles
-        walls = [ob.polygon for ob in obs.known.values()
+        walls = [ob.extent for ob in obs.known.values()
                  if not ob.removable and ob.id not in obs.unpushable]
         route = self._router(belief).route(start, goal, walls,
                                            footprint_vertices(footprint, start, 0.0))
