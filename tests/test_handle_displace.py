@@ -140,9 +140,20 @@ def test_box_against_a_wall_is_pushed_away_from_it_or_gone_round() -> None:
     b.obstacles.integrate(rect_ring((3.8, 4.3, 0.0), (0.6, 0.4)), 0.0, "r1")
     b.obstacles.integrate(rect_ring((3.8, 5.6, 0.0), (3.0, 1.6)), 0.0, "r1")
     gen = d.generate(b, [r])
-    parts = d.plan(b, [Assigned(gen.instances[0], r)], moving=False)
+    d.plan(b, [Assigned(gen.instances[0], r)], moving=False)
+    # No push clears the path: the box goes as far aside as there is room (a third less
+    # of it on the path at least), then it is gone round.
+    push = d._pushes["ob1"]
+    area = d.path_area(b)
+    box = b.obstacles.known["ob1"].polygon
+    assert push.aside and push.length >= 0.3 - 1e-9
+    assert push.destination.intersection(area).area <= 2 / 3 * box.intersection(area).area
+    assert not push.destination.intersects(b.obstacles.known["ob2"].polygon)
+    r.done = True
+    assert d.finished(b, gen.instances[0], r)
     assert not b.obstacles.known["ob1"].removable
-    assert any("reclassed unremovable" in e for e in parts["r1"].events)
+    assert any("pushed as far aside" in e for e in b.events)
+    r.done = False
     # Walled in above and below (a corridor): no push clears the path; it is reclassed
     # unremovable for good, and a re-detection does not make it removable again.
     b2 = belief({"r1": r})

@@ -214,27 +214,32 @@ def test_shots_spread_over_the_cycle_and_head_aims_at_the_target() -> None:
     assert d.report().shots == ()  # the report cleared them
 
 
-def test_detections_and_visible_region_in_a_shot() -> None:
+@pytest.mark.parametrize("partial", [False, True])
+def test_detections_and_visible_region_in_a_shot(partial: bool) -> None:
     obstacles = (box("b1", (3.2, 2.0, 0.0)), box("w1", (2.0, 3.3, 0.0), (2.0, 0.2), "wall"))
-    fleet = SimFleet(make_scenario([(2.0, 2.0, 0.0)], obstacles))
+    fleet = SimFleet(make_scenario([(2.0, 2.0, 0.0)], obstacles,
+                                   **{"sensor.partial_outlines": partial}))
     d = fleet.drivers["r1"]
     d.send(RobotCommand("r1", sensor_target=(3.0, 2.0)))
     fleet.advance(3.0)
     (shot,) = d.report().shots
     assert len(shot.detections) == 1
     assert Polygon(shot.detections[0].polygon).centroid.x == pytest.approx(3.2)
-    assert shot.detections[0].complete
+    assert shot.detections[0].complete  # a box comes whole either way: its mark
     assert shot.landmark is None  # landmark correction is off in the paper's config
     region = Polygon(shot.visible[0])
     assert region.area < 0.39 * 0.9  # the box's shadow is cut out of the sector
     d.send(RobotCommand("r1", sensor_target=(2.0, 3.0)))
     fleet.advance(3.0)
     (shot,) = d.report().shots
-    # The box came whole (its mark gives its model); a wall only as the part in view,
-    # cut off where the sector ends.
     (wall,) = shot.detections
-    assert not wall.complete
     piece = Polygon(wall.polygon)
+    if not partial:  # Sec. IV: the obstacle's shape, whole
+        assert wall.complete and piece.centroid.y == pytest.approx(3.3)
+        assert piece.area == pytest.approx(2.0 * 0.2)
+        return
+    # Only the part in view, cut off where the sector ends.
+    assert not wall.complete
     assert piece.within(Polygon(obstacles[1].polygon).buffer(1e-6))
     assert piece.area < 0.5 * 2.0 * 0.2
     assert sum(math.dist(a, b) for a, b in wall.cut) > 0.2

@@ -101,7 +101,8 @@ def shortest_path(
     the robot at contact: callers must not send it so across the truck, which it would
     shove, see `crosses`).
     """
-    inflated = []
+    inflated: list[BaseGeometry] = []
+    covering: list[tuple[int, BaseGeometry, float]] = []  # mitred over the start or goal
     for ob in obstacles:
         # A robot touching an obstacle (a holder beside the object, a pusher at its box)
         # must still go round it: inflate that one only as far as the robot stands off.
@@ -110,15 +111,28 @@ def shortest_path(
         if margin <= 0.0:
             continue
         # Mitred corners: as safe as round ones, and a rectangle keeps four vertices, so
-        # the visibility graph stays small. A mitred corner reaches further than the
-        # margin, over a start or goal beside it (nothing would be visible from there):
-        # then round ones, inscribed, which stay within the margin.
+        # the visibility graph stays small.
         grown = ob.buffer(margin, join_style="mitre", mitre_limit=2.0)
         if grown.intersects(SPoint(start)) or grown.intersects(SPoint(goal)):
-            grown = ob.buffer(margin, quad_segs=2)
+            covering.append((len(inflated), ob, margin))
         inflated.append(grown)
     if not inflated:
         return [start, goal]
+    path = _visibility_route(start, goal, inflated, clearance, bounds)
+    if path is None and covering:
+        # A mitred corner reaches about 1.4 times the margin along its diagonal, over a
+        # start or goal beside it: nothing was visible from there. Those obstacles with
+        # round (inscribed) corners instead, which stay within the margin.
+        for k, ob, margin in covering:
+            inflated[k] = ob.buffer(margin, quad_segs=2)
+        path = _visibility_route(start, goal, inflated, clearance, bounds)
+    return [start, goal] if path is None else path
+
+
+def _visibility_route(start: Point, goal: Point, inflated: list[BaseGeometry],
+                      clearance: float, bounds: tuple[float, float, float, float] | None
+                      ) -> list[Point] | None:
+    """`shortest_path`'s search among obstacles already grown; None when there is none."""
     blocked = shapely.union_all(inflated)
     if not LineString([start, goal]).intersects(blocked):
         return [start, goal]
@@ -138,9 +152,7 @@ def shortest_path(
     segments = shapely.linestrings(np.stack([xy[ii], xy[jj]], axis=1))
     shapely.prepare(blocked)
     order = graph_path(xy, ~shapely.intersects(blocked, segments), ii, jj)
-    if order is None:
-        return [start, goal]
-    return [nodes[k] for k in order]
+    return None if order is None else [nodes[k] for k in order]
 
 
 def crosses(path: Sequence[Point], body: BaseGeometry, inset: float = 0.05,

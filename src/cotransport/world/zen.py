@@ -90,6 +90,7 @@ class SimZenDriver:
         self.drift = float(params["odometry.drift"])
         self.landmark_correction = bool(params["odometry.landmark_correction"])
         self.landmark_noise = float(params["sensor.landmark_noise"])
+        self.partial_outlines = bool(params["sensor.partial_outlines"])
         self.bounds = (0.0, 0.0, world.world_size[0], world.world_size[1])
 
         self._base = world.robots[robot_id]  # body, drive and grasp of this robot
@@ -339,7 +340,8 @@ class SimZenDriver:
         lengths, perimeters = visible_outline(vis, [*obstacles, truck])
         need = np.minimum(self.detect_fraction * perimeters[:-1], MIN_VISIBLE_OUTLINE)
         mask = lengths[:-1] >= need - 1e-12
-        # What is measured of each seen obstacle. A box carries a mark that gives its
+        # What is measured of each seen obstacle (with sensor.partial_outlines; else
+        # every footprint whole, as Sec. IV assumes). A box carries a mark that gives its
         # model (Sec. VI-A: "we put a mark on the side of a movable object and give
         # robots its size ... beforehand"): seen, its whole footprint is known. Of
         # anything else only the part in the sensor's field is, cut off where the field
@@ -348,7 +350,7 @@ class SimZenDriver:
         cuts: list[tuple[tuple[Point, Point], ...]] = [()] * len(obstacles)
         unmarked = mask.copy()
         unmarked[: len(boxes)] = False
-        if cast is not None and unmarked.any():
+        if self.partial_outlines and cast is not None and unmarked.any():
             idx = np.flatnonzero(unmarked)
             for k, (piece, cut) in zip(idx, outline_pieces(
                     view, cast, [obstacles[k] for k in idx], [owners[k] for k in idx]),

@@ -44,6 +44,8 @@ from cotransport.planner.tasks.base import (
 BACK_OFF = 0.3  # m the robot steps back from a box it has pushed into place
 PUSH_MARGIN = 0.1  # m a box is pushed beyond the clearance the template asks for
 GIVE_UPS = 2  # pushes given up before a box is taken for unremovable
+ASIDE_MIN = 0.3  # m: the least a box is pushed aside when no push clears the path
+ASIDE_GAIN = 2.0 / 3.0  # ... and what may stay of its overlap with the path, at most
 COS_30 = math.cos(math.radians(30.0))
 BOXED = "boxed"  # every push of a box is blocked by other boxes, for now
 
@@ -55,6 +57,9 @@ class PushPlan:
     n: Point
     length: float
     destination: Polygon
+    #: No push clears the path: the box goes as far aside as there is room, and is then
+    #: gone round (reclassed unremovable where it stands).
+    aside: bool = False
 
 
 def _project(poly: BaseGeometry, origin: Point, axis: Point) -> tuple[float, float]:
@@ -188,6 +193,9 @@ class DisplaceMovable(Task):
                 belief.obstacles.settling.add(ob.id)
                 c = ob.centre
                 belief.events.append(f"{robot.id} displaced {ob.id} to ({c[0]:.2f}, {c[1]:.2f})")
+                if push.aside:
+                    belief.events.append(belief.obstacles.reclass_unremovable(
+                        ob.id, "pushed as far aside as there was room; gone round"))
         if robot.done or out:
             self._pushes.pop(ob.id, None)
             self._progress.pop(ob.id, None)
@@ -327,6 +335,27 @@ class DisplaceMovable(Task):
                                             pusher_solid, radius, seen)
                     if plan is not None:
                         return plan if verdict is None else BOXED
+        return self._aside(ob, [*options, *oblique], workspace, taken, fixed, everything, radius,
+                           area)
+
+    def _aside(self, ob: KnownObstacle, opts: list[tuple[Point, float]], workspace: Polygon,
+               taken: list[Polygon], solid: BaseGeometry, pusher_solid: BaseGeometry,
+               radius: float, area: BaseGeometry) -> PushPlan | None:
+        """No push into free space clears the path (a box in a corridor, or hemmed in by
+        walls): push it as far aside as there is room, at least `ASIDE_MIN`, along the
+        direction that needs the least (shoving other boxes ahead of it if need be), so
+        that the route can go round it where it then stands. None when there is no room
+        for even that."""
+        for axis, need in sorted(opts, key=lambda o: o[1]):
+            dist = max(need, ASIDE_MIN)
+            while dist >= ASIDE_MIN - 1e-9:
+                plan = self._first_push(ob, [(axis, dist)], workspace, taken, solid,
+                                        pusher_solid, radius, None, steps=1)
+                # Aside means out of the way by much: a third less of it on the path.
+                if plan is not None and plan.destination.intersection(area).area \
+                        <= ASIDE_GAIN * ob.polygon.intersection(area).area:
+                    return PushPlan(plan.n, plan.length, plan.destination, aside=True)
+                dist -= 0.1
         return None
 
     @staticmethod
@@ -360,12 +389,13 @@ class DisplaceMovable(Task):
     def _first_push(self, ob: KnownObstacle, options: list[tuple[Point, float]],
                     workspace: Polygon, taken: list[Polygon], solid: BaseGeometry,
                     pusher_solid: BaseGeometry, radius: float,
-                    seen: Callable[[BaseGeometry], bool] | None = None) -> PushPlan | None:
+                    seen: Callable[[BaseGeometry], bool] | None = None,
+                    steps: int = 12) -> PushPlan | None:
         c = ob.centre
         inner = workspace.buffer(-1e-3)
         shapely.prepare(solid)
         shapely.prepare(pusher_solid)
-        for extra_steps in range(0, 12):
+        for extra_steps in range(0, steps):
             for axis, dist in options:
                 dist = max(dist, 0.0) + 0.1 * extra_steps
                 dest = shapely.affinity.translate(ob.polygon, axis[0] * dist, axis[1] * dist)

@@ -28,7 +28,6 @@ from shapely.geometry import Polygon
 from cotransport.driver import Point
 from cotransport.geometry import (
     body_to_world,
-    crosses,
     distance,
     path_swept_area,
     shortest_path,
@@ -345,8 +344,6 @@ class HandleObject(Task):
             # (Sec. VI-B, Fig. 12(e)).
             self._approached[robot.id] = (g, belief.cycle)
             way: tuple[Point, ...] = (*path[1:], hole)
-            if crosses([robot.position, *way], footprint):
-                way = ()  # no way round to this hole now: never shove the truck across
             parts[robot.id] = CommandPart(
                 path=way, speed=self.params["robot.speed_alone"], grasp=g,
                 sensor_target=look_ahead(robot.position, way, belief.object_position,
