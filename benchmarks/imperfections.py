@@ -73,7 +73,9 @@ def main() -> None:
         "",
         "Each simulation with sensor.position_noise 0.1 m, odometry.drift 0.02 m/m, "
         "sensor.landmark_noise 0.01 m, odometry.landmark_correction on and the localize "
-        "task added (Sec. VI's imperfections, as scenarios/experiment.yaml has them).",
+        "task added (Sec. VI's imperfections, as scenarios/experiment.yaml has them). "
+        "Each run has twice its scenario's time limit: the question is whether the team "
+        "reaches the goal with them, not by when (sim2's two robots are the slowest).",
         "",
         "| scenario | seeds | reached | time to goal, s (median / max) | not reached |",
         "|---|---:|---:|---:|---|",
