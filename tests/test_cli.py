@@ -158,7 +158,10 @@ def test_render_refuses_what_is_not_a_trace(tmp_path: Path) -> None:
     assert "no trace.jsonl" in err
 
 
-def test_sigterm_ends_the_run_like_ctrl_c(tmp_path: Path) -> None:
+def _signal_a_long_run(tmp_path: Path, sig: int) -> tuple[subprocess.Popen[str], str, str,
+                                                          Path]:
+    """Start a run that will not end by itself, send `sig` once it has written two
+    cycles; (the process, its stdout, its stderr, its --out)."""
     long = tmp_path / "long.yaml"
     long.write_text(SMALL.read_text().replace("duration: 240", "duration: 3000")
                     .replace("goal: [3.5, 2.0]", "goal: [5.0, 1.0]"))
@@ -174,11 +177,17 @@ def test_sigterm_ends_the_run_like_ctrl_c(tmp_path: Path) -> None:
                 break
             time.sleep(0.1)
         assert proc.poll() is None, proc.communicate()
-        proc.send_signal(signal.SIGTERM)
-        _, stderr = proc.communicate(timeout=300)
+        proc.send_signal(sig)
+        stdout, stderr = proc.communicate(timeout=300)
     finally:
         if proc.poll() is None:
             proc.kill()
+    return proc, stdout, stderr, out
+
+
+def test_sigterm_ends_the_run_like_ctrl_c(tmp_path: Path) -> None:
+    proc, _, stderr, out = _signal_a_long_run(tmp_path, signal.SIGTERM)
+    trace = out / "trace.jsonl"
     assert proc.returncode == 143, stderr
     assert "Traceback" not in stderr
     end = json.loads(trace.read_text().splitlines()[-1])["end"]
@@ -292,26 +301,7 @@ def test_render_overwrite_and_the_animation(tmp_path: Path) -> None:
 
 
 def test_ctrl_c_says_where_the_partial_outputs_are(tmp_path: Path) -> None:
-    long = tmp_path / "long.yaml"
-    long.write_text(SMALL.read_text().replace("duration: 240", "duration: 3000")
-                    .replace("goal: [3.5, 2.0]", "goal: [5.0, 1.0]"))
-    out = tmp_path / "o"
-    proc = subprocess.Popen([sys.executable, "-m", "cotransport", "run", str(long),
-                             "--out", str(out), "--quiet"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
-    try:
-        trace = out / "trace.jsonl"
-        deadline = time.monotonic() + 300
-        while time.monotonic() < deadline and proc.poll() is None:
-            if trace.exists() and len(trace.read_text().splitlines()) >= 3:
-                break
-            time.sleep(0.1)
-        assert proc.poll() is None, proc.communicate()
-        proc.send_signal(signal.SIGINT)
-        stdout, stderr = proc.communicate(timeout=300)
-    finally:
-        if proc.poll() is None:
-            proc.kill()
+    proc, stdout, stderr, out = _signal_a_long_run(tmp_path, signal.SIGINT)
     assert proc.returncode == 130, stderr
     assert stderr.count("\n") == 1 and "Traceback" not in stderr, stderr
     assert "interrupted at" in stderr and str(out) in stderr and "partial trace" in stderr

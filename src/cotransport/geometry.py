@@ -155,6 +155,16 @@ def _visibility_route(start: Point, goal: Point, inflated: list[BaseGeometry],
     return None if order is None else [nodes[k] for k in order]
 
 
+def line_segments(lines: BaseGeometry, min_length: float = 0.0) -> list[tuple[Point, Point]]:
+    """The straight segments of a (multi)line geometry, each longer than `min_length`."""
+    out: list[tuple[Point, Point]] = []
+    for line in shapely.get_parts(lines):
+        xy = shapely.get_coordinates(line)
+        out += [((float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
+                for a, b in itertools.pairwise(xy) if math.hypot(*(b - a)) > min_length]
+    return out
+
+
 def crosses(path: Sequence[Point], body: BaseGeometry, inset: float = 0.05,
             clear: float = 0.1) -> bool:
     """Whether a polyline from outside `body` (its start more than `clear` off it) runs

@@ -6,7 +6,6 @@ from each robot." The planner uses nothing else about the world.
 
 from __future__ import annotations
 
-import itertools
 import math
 from collections.abc import Collection
 from dataclasses import dataclass, field
@@ -19,7 +18,13 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point, Pose, Ring
-from cotransport.geometry import body_to_world, path_swept_area, rect_polygon, swept_area
+from cotransport.geometry import (
+    body_to_world,
+    line_segments,
+    path_swept_area,
+    rect_polygon,
+    swept_area,
+)
 
 
 class TimerGrid:
@@ -145,12 +150,8 @@ def beyond_cut(ob: KnownObstacle, turn: int = 0) -> Point:
     from what was measured: where the rest of the obstacle would be. `turn` picks among
     the cut segments, longest first, so that looks that found nothing go elsewhere."""
     poly = ob.polygon
-    segs = []
-    for line in shapely.get_parts(ob.cuts):
-        xy = np.asarray(line.coords, dtype=float)
-        segs += [(a, b) for a, b in itertools.pairwise(xy)]
-    segs.sort(key=lambda ab: -float(np.hypot(*(ab[1] - ab[0]))))
-    a, b = segs[turn % len(segs)]
+    segs = sorted(line_segments(ob.cuts), key=lambda ab: -math.dist(*ab))
+    a, b = (np.asarray(v, dtype=float) for v in segs[turn % len(segs)])
     mid = (a + b) / 2.0
     d = b - a
     n = np.array([-d[1], d[0]]) / max(float(np.hypot(*d)), 1e-12)
@@ -211,11 +212,13 @@ class ObstacleMap:
                                t, robot_id)
         c = poly.centroid
         best = self._nearest(poly)
-        grown = poly.buffer(self.gap, quad_segs=2)
-        for ob in [o for o in self.known.values() if not o.complete and o is not best]:
-            if ob.polygon.within(grown):  # a piece of what is now seen whole
-                del self.known[ob.id]
-                best = best or ob
+        partial = [o for o in self.known.values() if not o.complete and o is not best]
+        if partial:
+            grown = poly.buffer(self.gap, quad_segs=2)
+            for ob in partial:
+                if ob.polygon.within(grown):  # a piece of what is now seen whole
+                    del self.known[ob.id]
+                    best = best or ob
         if best is not None:
             if best.id not in self.known:
                 self.known[best.id] = best

@@ -145,7 +145,8 @@ class PhysicsWorld:
         self.wall_rings: dict[str, np.ndarray] = {}
         #: Convex pieces of every wall, world frame (static: computed once).
         self.wall_pieces: list[np.ndarray] = []
-        self.wall_piece_owner: list[str] = []  # the wall id of each piece
+        #: Wall id -> the indices of its pieces in `wall_pieces`.
+        self.wall_piece_index: dict[str, tuple[int, ...]] = {}
         self.box_ids: list[str] = []
         self._boxes: dict[str, tuple[pymunk.Body, np.ndarray]] = {}
         for ob in scenario.obstacles:
@@ -189,8 +190,9 @@ class PhysicsWorld:
             shape.friction = CONTACT_FRICTION
             shape.filter = pymunk.ShapeFilter(categories=CAT_STATIC)
             self.space.add(shape)
+            self.wall_piece_index[ob.id] = (*self.wall_piece_index.get(ob.id, ()),
+                                            len(self.wall_pieces))
             self.wall_pieces.append(piece)
-            self.wall_piece_owner.append(ob.id)
 
     def _add_box(self, ob: ObstacleSpec, mass: float, mu: float) -> None:
         # A box is convex (the hull guards typos); footprints are kept counter-clockwise.

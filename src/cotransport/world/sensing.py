@@ -12,7 +12,6 @@ module returns the visible region and the detections. Occluders are convex polyg
 from __future__ import annotations
 
 import functools
-import itertools
 import math
 from collections.abc import Sequence
 
@@ -23,7 +22,7 @@ from shapely.geometry import Polygon, box
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Detection, Point, Pose, Ring
-from cotransport.geometry import sector
+from cotransport.geometry import line_segments, sector
 
 #: Arc step of a shadow's far boundary. The chord between two arc points stays beyond
 #: the range when the far radius exceeds range / cos(step / 2).
@@ -109,11 +108,18 @@ def visible_region(
     `occluders` are convex vertex arrays (n, 2), world frame: the other robots (`disc`),
     the truck, boxes and wall pieces. Those out of reach are dropped before any geometry.
     """
-    view, cast = sector_shadows(apex_pose, range_, angle_deg, occluders, workspace_bounds)
+    return unshadowed(*sector_shadows(apex_pose, range_, angle_deg, occluders,
+                                      workspace_bounds))
+
+
+def unshadowed(view: BaseGeometry, cast: Sequence[tuple[int, Polygon]] | None
+               ) -> BaseGeometry:
+    """The visible region: `view` minus the shadows `sector_shadows` cast in it (nothing
+    when the apex is inside an occluder)."""
     if cast is None:
         return Polygon()
     if cast:
-        view = view.difference(shapely.union_all([s for _, s in cast]))
+        return view.difference(shapely.union_all([s for _, s in cast]))
     return view
 
 
@@ -176,13 +182,8 @@ def outline_pieces(
         piece = shapely.orient_polygons(max(parts, key=lambda g: g.area))
         piece = piece.simplify(1e-7)
         cut = piece.exterior.difference(foot.exterior.buffer(EDGE_BUFFER, quad_segs=1))
-        segs: list[tuple[Point, Point]] = []
-        for line in shapely.get_parts(cut):
-            xy = np.asarray(getattr(line, "coords", []), dtype=float)
-            segs += [((float(a[0]), float(a[1])), (float(b[0]), float(b[1])))
-                     for a, b in itertools.pairwise(xy)
-                     if math.hypot(*(b - a)) > 1e-6]
-        out.append((np.asarray(piece.exterior.coords[:-1]), tuple(segs)))
+        out.append((np.asarray(piece.exterior.coords[:-1]),
+                    tuple(line_segments(cut, min_length=1e-6))))
     return out
 
 

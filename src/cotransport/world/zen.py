@@ -19,9 +19,6 @@ from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
-import shapely
-from shapely.geometry import Polygon
-from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point, Pose, RobotCommand, RobotReport, SensorShot
 from cotransport.world.physics import PhysicsWorld
@@ -32,6 +29,7 @@ from cotransport.world.sensing import (
     outline_pieces,
     rings_of,
     sector_shadows,
+    unshadowed,
     visible_outline,
 )
 
@@ -319,12 +317,7 @@ class SimZenDriver:
         occluders += [truck, *boxes, *world.wall_pieces]
         view, cast = sector_shadows((px, py, self._heading), self.range, self.angle_deg,
                                     occluders, self.bounds)
-        if cast is None:
-            vis: BaseGeometry = Polygon()
-        elif cast:
-            vis = view.difference(shapely.union_all([sh for _, sh in cast]))
-        else:
-            vis = view
+        vis = unshadowed(view, cast)
         err = (self._err[0], self._err[1])
         # Boxes and walls are detected; working robots and the truck are known to the planner.
         # A robot that broke down is a passive body like any other: seen, it is mapped
@@ -332,11 +325,6 @@ class SimZenDriver:
         broken = [rid for rid in sorted(world.broken) if rid != self.robot_id]
         obstacles = [*boxes, *world.wall_rings.values(),
                      *(disc(world.robots[rid].body.position, self.radius) for rid in broken)]
-        first_piece = first_box + len(boxes)
-        owners = [frozenset({first_box + k}) for k in range(len(boxes))]
-        owners += [frozenset(first_piece + k for k, w in enumerate(world.wall_piece_owner)
-                             if w == wid) for wid in world.wall_rings]
-        owners += [frozenset({others.index(rid)}) for rid in broken]
         lengths, perimeters = visible_outline(vis, [*obstacles, truck])
         need = np.minimum(self.detect_fraction * perimeters[:-1], MIN_VISIBLE_OUTLINE)
         mask = lengths[:-1] >= need - 1e-12
@@ -351,6 +339,12 @@ class SimZenDriver:
         unmarked = mask.copy()
         unmarked[: len(boxes)] = False
         if self.partial_outlines and cast is not None and unmarked.any():
+            # Each obstacle's own occluders (its shadow does not hide its shape).
+            first_piece = first_box + len(boxes)
+            owners = [frozenset({first_box + k}) for k in range(len(boxes))]
+            owners += [frozenset(first_piece + k for k in world.wall_piece_index[wid])
+                       for wid in world.wall_rings]
+            owners += [frozenset({others.index(rid)}) for rid in broken]
             idx = np.flatnonzero(unmarked)
             for k, (piece, cut) in zip(idx, outline_pieces(
                     view, cast, [obstacles[k] for k in idx], [owners[k] for k in idx]),

@@ -346,14 +346,14 @@ class DisplaceMovable(Task):
         direction that needs the least (shoving other boxes ahead of it if need be), so
         that the route can go round it where it then stands. None when there is no room
         for even that."""
+        # Aside means out of the way by much: a third less of it on the path.
+        most = ASIDE_GAIN * ob.polygon.intersection(area).area
         for axis, need in sorted(opts, key=lambda o: o[1]):
             dist = max(need, ASIDE_MIN)
             while dist >= ASIDE_MIN - 1e-9:
                 plan = self._first_push(ob, [(axis, dist)], workspace, taken, solid,
                                         pusher_solid, radius, None, steps=1)
-                # Aside means out of the way by much: a third less of it on the path.
-                if plan is not None and plan.destination.intersection(area).area \
-                        <= ASIDE_GAIN * ob.polygon.intersection(area).area:
+                if plan is not None and plan.destination.intersection(area).area <= most:
                     return PushPlan(plan.n, plan.length, plan.destination, aside=True)
                 dist -= 0.1
         return None
