@@ -7,7 +7,7 @@ from each robot." The planner uses nothing else about the world.
 from __future__ import annotations
 
 import math
-from collections.abc import Collection
+from collections.abc import Collection, Mapping
 from dataclasses import dataclass, field
 from typing import Any
 
@@ -380,6 +380,28 @@ class ObstacleMap:
                 del self.known[oid]
                 c = ob.centre
                 events.append(f"{oid} not seen at ({c[0]:.2f}, {c[1]:.2f}): removed from the map")
+        return events
+
+    def clear_occupied(self, bodies: Mapping[str, BaseGeometry]) -> list[str]:
+        """Drop boxes believed where a robot or the object stands: two bodies cannot
+        overlap, so a box believed at its push's destination (or a noisy ghost) that
+        a robot's reported position, or the object, lies deep inside is not there (the
+        sensors next to it, pointed elsewhere, might never say so). Returns events."""
+        events = []
+        for oid, ob in list(self.known.items()):
+            if not ob.removable or ob.robot is not None:
+                continue
+            core = ob.polygon.buffer(-0.05)
+            if core.is_empty:
+                continue
+            for who, body in bodies.items():
+                if body.intersection(core).area > 0.5 * min(body.area, core.area):
+                    del self.known[oid]
+                    self.settling.discard(oid)
+                    c = ob.centre
+                    events.append(f"{oid} cannot be at ({c[0]:.2f}, {c[1]:.2f}): {who} "
+                                  "stands there; removed from the map")
+                    break
         return events
 
     def add_robot(self, robot_id: str, position: Point, radius: float, t: float) -> str:

@@ -24,6 +24,7 @@ from typing import Any
 import shapely
 import shapely.affinity
 from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point, Pose, RobotCommand, RobotReport
 from cotransport.geometry import body_to_world, ring_of
@@ -185,6 +186,11 @@ class Planner:
                     if event:
                         b.events.append(event)
                 b.events.extend(b.obstacles.clear_unseen(visible, t))
+        radius = p["robot.radius"]
+        bodies: dict[str, BaseGeometry] = {"the object": b.object_footprint()}
+        bodies.update({rid: shapely.Point(b.robots[rid].position).buffer(radius, quad_segs=4)
+                       for rid in reports})
+        b.events.extend(b.obstacles.clear_occupied(bodies))
 
     def _sightings(self, reports: Mapping[str, RobotReport]) -> list[Pose]:
         """The object's pose as each landmark reading of this cycle gives it, moved from

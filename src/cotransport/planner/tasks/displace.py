@@ -17,6 +17,7 @@ adjusted so that the final destinations do not overlap with each other (Fig. 5).
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import math
 from collections.abc import Callable, Sequence
@@ -29,9 +30,9 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point
-from cotransport.geometry import crosses, distance, shortest_path, swept_area
+from cotransport.geometry import crosses, distance, path_swept_area, shortest_path, swept_area
 from cotransport.planner.belief import Belief, KnownObstacle, RobotState, beyond_cut
-from cotransport.planner.clearing import formation_path, route, viewpoint
+from cotransport.planner.clearing import formation_path, make_way, route, viewpoint
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.tasks.base import (
     Assigned,
@@ -40,6 +41,7 @@ from cotransport.planner.tasks.base import (
     Task,
     register_task,
 )
+from cotransport.planner.tasks.handle import ROUTE_MARGIN
 
 BACK_OFF = 0.3  # m the robot steps back from a box it has pushed into place
 PUSH_MARGIN = 0.1  # m a box is pushed beyond the clearance the template asks for
@@ -47,6 +49,14 @@ GIVE_UPS = 2  # pushes given up before a box is taken for unremovable
 ASIDE_MIN = 0.3  # m: the least a box is pushed aside when no push clears the path
 ASIDE_GAIN = 2.0 / 3.0  # ... and what may stay of its overlap with the path, at most
 COS_30 = math.cos(math.radians(30.0))
+#: How far (m) a box may be pushed along the path, ahead of the formation, to where a
+#: push aside clears the path (a box in a corridor between walls).
+FORWARD_MAX = 3.0
+FORWARD_STEP = 0.3
+#: How far (m) a box's sweep may graze what it touches (measured outlines are noisy).
+SLIDE = 0.02
+#: Times the formation backs off to give one box's pusher room behind it.
+RETREATS = 2
 BOXED = "boxed"  # every push of a box is blocked by other boxes, for now
 
 
@@ -60,6 +70,9 @@ class PushPlan:
     #: No push clears the path: the box goes as far aside as there is room, and is then
     #: gone round (reclassed unremovable where it stands).
     aside: bool = False
+    #: Along the path to where a push aside will clear it (`DisplaceMovable._forward`):
+    #: the box stays in the way and is offered again from there.
+    staged: bool = False
 
 
 def _project(poly: BaseGeometry, origin: Point, axis: Point) -> tuple[float, float]:
@@ -94,6 +107,9 @@ class DisplaceMovable(Task):
         # id -> (where a box stood, the push declared done): checked when it is seen again.
         self._verify: dict[str, tuple[Point, PushPlan]] = {}
         self._looking: dict[str, int] = {}  # id -> cycles spent looking at its outline
+        # id -> where the formation backs off to so its box can be pushed (`_make_room`).
+        self._room: dict[str, tuple[Point, int]] = {}  # ... and the cycle it began
+        self._retreats: dict[str, int] = {}  # id -> times the formation has backed off
 
     # --- the handling path and what it sweeps ------------------------------------------
 
@@ -163,6 +179,12 @@ class DisplaceMovable(Task):
 
     def finished(self, belief: Belief, instance: TaskInstance, robot: RobotState) -> bool:
         """Completion: the robot declared it, or the obstacle no longer needs displacing."""
+        done = self._finished(belief, instance, robot)
+        if done:
+            self._room.pop(instance.data["obstacle"], None)
+        return done
+
+    def _finished(self, belief: Belief, instance: TaskInstance, robot: RobotState) -> bool:
         ob = belief.obstacles.known.get(instance.data["obstacle"])
         if ob is None or not (ob.removable or belief.obstacles.maybe_removable(ob)):
             self._looking.pop(instance.data["obstacle"], None)
@@ -237,10 +259,27 @@ class DisplaceMovable(Task):
         ahead = sweep.difference(belief.formation_footprint())
         radius = self.params["robot.radius"]
         clearance = self.params["displace.clearance"]
+        pushing = {a.instance.data["obstacle"] for a in assigned}
+        for oid in [k for k in self._room if k not in pushing]:
+            del self._room[oid]
         for a in assigned:
             oid = a.instance.data["obstacle"]
             ob = belief.obstacles.known.get(oid)
-            if ob is not None and ob.polygon.distance(sweep) < clearance:
+            room = self._room.get(oid)
+            if room is not None and room[0] not in belief.subgoals and distance(
+                    room[0], belief.object_position) > 2.0 * self.params["goal_tolerance"]:
+                del self._room[oid]  # the path was planned anew before it got there
+                room = None
+            if room is not None and room[0] not in belief.subgoals:
+                # Backed off to give the pusher room (`_make_room`): the formation stays
+                # there until the box is out of the way, or it would crowd it again.
+                self.stop_why = (f"the object backed off to let {a.robot.id} push {oid} "
+                                 f"({a.instance.id})")
+                return "stop_displacing"
+            # Backing off from the box it stands against: only the ground the formation
+            # newly covers counts (it is moving away from the box).
+            near = ahead if room is not None else sweep
+            if ob is not None and ob.polygon.distance(near) < clearance:
                 self.stop_why = (f"{oid}, displaced by {a.robot.id} ({a.instance.id}), lies in "
                                  "what the object sweeps next cycle")
                 return "stop_displacing"
@@ -252,13 +291,15 @@ class DisplaceMovable(Task):
 
     # --- Step 5: the motion planner -----------------------------------------------------
 
-    def _push_plan(self, belief: Belief, ob: KnownObstacle) -> PushPlan | str | None:
+    def _push_plan(self, belief: Belief, ob: KnownObstacle, shift: Point = (0.0, 0.0),
+                   forward: bool = True) -> PushPlan | str | None:
         """Push perpendicular to the path leg nearest the box, towards the nearer edge of
         the swept area, far enough to clear it; further if the destination would overlap
         another box's destination or a known obstacle (Fig. 5). The box and its pusher
         must sweep only free space (a box against a wall or another box is pushed the
         other way); BOXED when only other boxes are in the way of every push, None when
-        walls are."""
+        walls are. `shift`: the push as it would be with the formation (object and
+        holders) moved by that much."""
         waypoints = [belief.object_position, *belief.subgoals]
         c = ob.centre
         best_leg, best_d = (waypoints[0], waypoints[-1]), float("inf")
@@ -296,9 +337,12 @@ class DisplaceMovable(Task):
         # A box another robot is pushing is not there to be shoved along: fixed too.
         pushed = [o.polygon for o in belief.obstacles.known.values()
                   if o.id != ob.id and o.id in self._pushes]
-        holders = [shapely.Point(r.position).buffer(radius, quad_segs=4)
+        holders = [shapely.Point(r.position[0] + shift[0], r.position[1] + shift[1])
+                   .buffer(radius, quad_segs=4)
                    for r in belief.robots.values() if r.grasping is not None]
-        walled = shapely.union_all([*walls, *holders, belief.object_footprint()])
+        x, y = belief.object_position
+        walled = shapely.union_all([*walls, *holders,
+                                    belief.object_footprint(at=(x + shift[0], y + shift[1]))])
         fixed = shapely.union_all([walled, *pushed])
         everything = shapely.union_all([fixed, *boxes])
         # The paper's push is perpendicular to the path; where walls or the workspace
@@ -335,8 +379,93 @@ class DisplaceMovable(Task):
                                             pusher_solid, radius, seen)
                     if plan is not None:
                         return plan if verdict is None else BOXED
+        if forward:
+            staged = self._forward(belief, ob, u, shift, workspace, taken, fixed, everything,
+                                   radius)
+            if staged is not None:
+                return staged
         return self._aside(ob, [*options, *oblique], workspace, taken, fixed, everything, radius,
                            area)
+
+    def _forward(self, belief: Belief, ob: KnownObstacle, u: Point, shift: Point,
+                 workspace: Polygon, taken: list[Polygon], solid: BaseGeometry,
+                 pusher_solid: BaseGeometry, radius: float) -> PushPlan | None:
+        """No push aside clears the path where the box stands (walls on both sides, as
+        in a corridor): push it ahead along the path leg, the shortest way (in steps of
+        `FORWARD_STEP`, up to `FORWARD_MAX`) to where a push aside into free space will
+        clear the path. The first push of two: the box is then offered again."""
+        for k in range(1, int(FORWARD_MAX / FORWARD_STEP) + 1):
+            plan = self._first_push(ob, [(u, FORWARD_STEP * k)], workspace, taken, solid,
+                                    pusher_solid, radius, None, steps=1)
+            if plan is None:
+                return None  # the box's sweep only grows: a longer push meets it too
+            moved = dataclasses.replace(ob, polygon=plan.destination, _extent=None)
+            then = self._push_plan(belief, moved, shift, forward=False)
+            if isinstance(then, PushPlan) and not then.aside:
+                return PushPlan(plan.n, plan.length, plan.destination, staged=True)
+        return None
+
+    def _backing_off(self, belief: Belief, oid: str) -> Point | None:
+        """Where the formation is backing off to for `oid`, if it is on its way there.
+        Bounded like a push by the progress monitor: a formation that has not got there
+        in `displace.stall_cycles` cycles stops trying (the point leaves the path)."""
+        room = self._room.get(oid)
+        if room is None or room[0] not in belief.subgoals:
+            return None
+        if belief.cycle - room[1] > int(self.param("stall_cycles")):
+            belief.subgoals.remove(room[0])
+            del self._room[oid]
+            return None
+        return room[0]
+
+    def _make_room(self, belief: Belief, ob: KnownObstacle) -> Point | None:
+        """Where the formation may back off to so that `ob` can be pushed, when only the
+        formation itself leaves its pusher no room (a box found against the truck, its
+        far side a wall or the workspace's edge): away from the box or back along the
+        way it came, by two robot diameters or three, through what is known to be free.
+        None when that would not do either, or the formation has backed off for this box
+        `RETREATS` times already."""
+        if self._retreats.get(ob.id, 0) >= RETREATS:
+            return None
+        here = belief.object_position
+        def unit(v: Point) -> Point | None:
+            n = math.hypot(*v)
+            return (v[0] / n, v[1] / n) if n > 1e-9 else None
+        away = unit((here[0] - ob.centre[0], here[1] - ob.centre[1]))
+        ahead = belief.subgoals[0] if belief.subgoals else belief.goal
+        back = unit((here[0] - ahead[0], here[1] - ahead[1]))
+        both = unit((away[0] + back[0], away[1] + back[1])) if away and back else None
+        dirs = [u for u in (away, both, back) if u is not None]
+        w, h = belief.world_size
+        inner = Polygon([(0, 0), (w, 0), (w, h), (0, h)]).buffer(-1e-3)
+        solid = shapely.union_all([o.polygon if o.removable else o.extent
+                                   for o in belief.obstacles.known.values() if o.id != ob.id])
+        shapely.prepare(solid)
+        formation = belief.formation_footprint()
+        # Nor may the way on from there run into a wall: the handling path would be
+        # planned anew (`HandleObject._path_blocked`) and the point lost.
+        walls = [o.extent for o in belief.obstacles.known.values()
+                 if not o.removable and o.id != ob.id]
+        walls_near = shapely.union_all(walls).buffer(ROUTE_MARGIN) if walls else None
+        radius = float(self.params["robot.radius"])
+        # The object stops within goal_tolerance of a subgoal: aim that much further.
+        tol = float(self.params["goal_tolerance"])
+        for dist in (4.0 * radius, 6.0 * radius):
+            for u in dirs:
+                to = (here[0] + u[0] * (dist + tol), here[1] + u[1] * (dist + tol))
+                sweep = swept_area(formation, here, to)
+                if not inner.contains(sweep) or sweep.intersects(solid):
+                    continue
+                if walls_near is not None:
+                    onward = path_swept_area(belief.formation_footprint(at=to), [to, ahead])
+                    new = shapely.union_all([sweep, onward]).difference(
+                        formation.buffer(-ROUTE_MARGIN))
+                    if new.intersects(walls_near):
+                        continue
+                plan = self._push_plan(belief, ob, shift=(u[0] * dist, u[1] * dist))
+                if isinstance(plan, PushPlan):
+                    return to
+        return None
 
     def _aside(self, ob: KnownObstacle, opts: list[tuple[Point, float]], workspace: Polygon,
                taken: list[Polygon], solid: BaseGeometry, pusher_solid: BaseGeometry,
@@ -416,9 +545,12 @@ class DisplaceMovable(Task):
                     continue
                 # The pusher needs room behind the box; what it then sweeps, the boxes it
                 # shoves ahead of it have left.
+                # A box may slide along what it touches (a box against a wall, pushed
+                # along it): only a sweep into something, past `SLIDE`, is blocked.
+                sweep = swept_area(ob.polygon, c, dest.centroid.coords[0])
                 if shapely.Point(behind).buffer(radius, quad_segs=4).intersects(pusher_solid) \
                         or pusher.intersects(solid) \
-                        or swept_area(ob.polygon, c, dest.centroid.coords[0]).intersects(solid):
+                        or sweep.buffer(-SLIDE, join_style="mitre").intersects(solid):
                     continue
                 return PushPlan(axis, dist, dest)
         return None
@@ -461,7 +593,22 @@ class DisplaceMovable(Task):
                 plan = self._push_plan(belief, ob)
                 if not isinstance(plan, PushPlan):
                     events = []
-                    if plan is None:
+                    room = self._backing_off(belief, ob.id)
+                    if plan is None and room is not None:
+                        # The push comes once the formation has backed off; meanwhile
+                        # the pusher keeps out of the ground it backs into.
+                        way = make_way(belief, robot, radius, swept_area(
+                            belief.formation_footprint(), belief.object_position, room))
+                        parts[robot.id] = CommandPart(path=tuple(way or ()), speed=speed,
+                                                      release=True, sensor_target=ob.centre)
+                        continue
+                    if plan is None and (room := self._make_room(belief, ob)) is not None:
+                        self._room[ob.id] = (room, belief.cycle)
+                        self._retreats[ob.id] = self._retreats.get(ob.id, 0) + 1
+                        belief.subgoals.insert(0, room)
+                        events.append(f"the object backs off to ({room[0]:.2f}, "
+                                      f"{room[1]:.2f}): {robot.id} needs room to push {ob.id}")
+                    elif plan is None:
                         # Walled in: the path goes round it instead (the instance ends
                         # next cycle, as the box is no longer removable).
                         events.append(belief.obstacles.reclass_unremovable(
