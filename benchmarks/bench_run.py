@@ -15,6 +15,7 @@ import statistics
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 from cotransport import Simulation, load_scenario
 from machine import machine
@@ -34,11 +35,16 @@ def bench(path: Path) -> dict[str, float | str]:
         fleet_time += time.perf_counter() - t0
 
     sim.fleet.advance = timed_advance  # type: ignore[method-assign]
+    plan: list[float] = []
+    solve: list[float] = []
+
+    def on_cycle(record: dict[str, Any]) -> None:  # the run keeps no records itself
+        plan.append(record["wall"]["planning_time_s"])
+        solve.append(record["wall"]["solver_time_s"])
+
     t0 = time.perf_counter()
-    result = sim.run()
+    result = sim.run(on_cycle=on_cycle)
     wall = time.perf_counter() - t0
-    plan = [r["wall"]["planning_time_s"] for r in result.trace.records]
-    solve = [r["wall"]["solver_time_s"] for r in result.trace.records]
     return {
         "scenario": path.stem,
         "status": result.status,

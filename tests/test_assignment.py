@@ -656,3 +656,23 @@ def test_core_that_cannot_meet_n_min_is_seeded_with_the_greedy() -> None:
         res = assign(insts, ["r0", "r1", "r2"], w, {"search": 2})
     assert greedy.call_count == 1 and res.status == "optimal"
     assert res.robot_of == {"s0": "r0", "s1": "r1", "o0": "r2"} and res.objective == 15.0
+
+
+@settings(max_examples=80, deadline=None)
+@given(crowded_problems())
+def test_the_pairs_the_trace_keeps_hold_an_optimum(problem: tuple) -> None:
+    """Trace format 4 stores the weights of `Assignment.considered` only: forbidding every
+    other pair (a weight far below any PI) leaves the optimum as it is, and the chosen
+    pairs are among the considered ones."""
+    n_r, abilities, tasks, required, w, n_min, prio = problem
+    insts, ids = build(n_r, abilities, tasks, required, prio)
+    res = assign(insts, ids, w, n_min, priorities=prio)
+    assert res.considered is not None and res.considered.shape == w.shape
+    index = {iid: k for k, iid in enumerate(i.id for i in insts)}
+    for iid, rid in res.robot_of.items():
+        assert res.considered[index[iid], ids.index(rid)]
+    best, _ = literal_program(abilities, tasks, required, w, n_min, prio)
+    only = np.where(res.considered, w, -1e4)
+    best_only, _ = literal_program(abilities, tasks, required, only, n_min, prio)
+    assert math.isclose(best_only, best, rel_tol=1e-9, abs_tol=1e-6)
+    assert math.isclose(res.objective, best, rel_tol=1e-9, abs_tol=1e-6)

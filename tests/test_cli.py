@@ -307,3 +307,65 @@ def test_ctrl_c_says_where_the_partial_outputs_are(tmp_path: Path) -> None:
     assert "interrupted at" in stderr and str(out) in stderr and "partial trace" in stderr
     assert stdout == ""
     assert json.loads((out / "summary.json").read_text())["status"] == "interrupted"
+
+
+def test_a_compressed_run_is_rendered_and_viewed(tmp_path: Path) -> None:
+    """`run --compress` writes trace.jsonl.gz (and no trace.jsonl); render and view read it
+    as they read the plain one; a cut one is a torn trace, a warning, not a traceback."""
+    out = tmp_path / "run"
+    res = cli("run", str(SMALL), "--out", str(out), "--quiet", "--no-plots", "--compress")
+    assert res.returncode in (0, 1), res.stderr
+    assert (out / "trace.jsonl.gz").is_file() and not (out / "trace.jsonl").exists()
+    summary = json.loads((out / "summary.json").read_text())
+    res = cli("render", str(out))
+    assert res.returncode == 0 and res.stderr == "", res.stderr
+    assert (out / "snapshots.png").stat().st_size > 0
+    res = cli("view", str(out))
+    assert res.returncode == 0, res.stderr
+    assert (out / "view.html").stat().st_size > 0
+    cut = tmp_path / "cut.jsonl.gz"
+    data = (out / "trace.jsonl.gz").read_bytes()
+    cut.write_bytes(data[: len(data) * 2 // 3])
+    res = cli("render", str(cut))
+    assert res.returncode == 0, res.stderr
+    assert "compressed stream ends early" in res.stderr and "no end line" in res.stderr
+    assert "Traceback" not in res.stderr
+    cut.write_bytes(data[:20])
+    err = one_line_error(cli("render", str(cut)))
+    assert "no header" in err
+    # Running again over it: a plain run after a compressed one replaces it.
+    res = cli("run", str(SMALL), "--out", str(out), "--quiet", "--no-plots", "--overwrite")
+    assert res.returncode in (0, 1), res.stderr
+    assert (out / "trace.jsonl").is_file() and not (out / "trace.jsonl.gz").exists()
+    assert json.loads((out / "summary.json").read_text())["cycles"] == summary["cycles"]
+
+
+def test_a_compressed_run_killed_outright_leaves_a_readable_torn_trace(tmp_path: Path) -> None:
+    """SIGKILL (no handler, no end line, no gzip trailer): the cycles written before are
+    read, and the trace says that it is torn."""
+    from cotransport.trace import Trace
+
+    long = tmp_path / "long.yaml"
+    long.write_text(SMALL.read_text().replace("duration: 240", "duration: 3000")
+                    .replace("goal: [3.5, 2.0]", "goal: [5.0, 1.0]"))
+    out = tmp_path / "o"
+    proc = subprocess.Popen([sys.executable, "-m", "cotransport", "run", str(long),
+                             "--out", str(out), "--quiet", "--no-plots", "--compress"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    trace = out / "trace.jsonl.gz"
+    try:
+        deadline = time.monotonic() + 300
+        while time.monotonic() < deadline and proc.poll() is None:
+            if trace.exists() and len(Trace.load(trace).records) >= 3:
+                break
+            time.sleep(0.1)
+        assert proc.poll() is None, proc.communicate()
+        proc.kill()
+        proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+    got = Trace.load(trace)
+    assert len(got.records) >= 3 and got.end is None
+    assert [r["cycle"] for r in got.records] == list(range(len(got.records)))
+    assert any("compressed stream ends early" in w for w in got.warnings)

@@ -6,6 +6,10 @@ import json
 import subprocess
 import sys
 from pathlib import Path
+from typing import Any
+
+import numpy as np
+import pytest
 
 from cotransport import Simulation, load_scenario
 from cotransport.trace import without_wall_clock
@@ -62,7 +66,7 @@ def test_same_seed_same_trace_byte_for_byte(tmp_path: Path) -> None:
 
 
 def test_step_returns_the_record_and_run_ends(tmp_path: Path) -> None:
-    sim = Simulation(load_scenario(SMALL))
+    sim = Simulation(load_scenario(SMALL), keep_records=True)
     rec = sim.step()
     assert rec["cycle"] == 0 and rec["t"] == 0.0
     assert {"object", "robots", "instances", "weights", "n_min", "relaxed", "objective",
@@ -70,8 +74,12 @@ def test_step_returns_the_record_and_run_ends(tmp_path: Path) -> None:
     assert set(rec["wall"]) == {"planning_time_s", "solver_time_s"}
     assert rec["object"]["status"] in {"move", "stop_unsearched", "stop_waiting",
                                        "stop_displacing", "reached"}
-    for inst in rec["instances"]:
-        assert set(rec["weights"][inst["id"]]) == {r["id"] for r in rec["robots"] if r["free"]}
+    free = {r["id"] for r in rec["robots"] if r["free"]}
+    assert set(rec["weights"]) <= {i["id"] for i in rec["instances"]}
+    assert all(set(row) <= free for row in rec["weights"].values())  # sparse (format 4)
+    for inst in rec["instances"]:  # the chosen pairs are always there
+        if inst["assigned"] in free:
+            assert inst["assigned"] in rec["weights"][inst["id"]]
     result = sim.run()
     assert result.status in {"reached", "timeout", "deadlock"}
     assert result.trace.records[-1]["cycle"] == len(result.trace.records) - 1
@@ -88,3 +96,55 @@ def test_a_robot_that_does_not_report_is_not_assigned() -> None:
     assert "r2" not in plan.commands
     assert all(set(w) == {"r1"} for w in plan.record["weights"].values())
     assert not any(i["assigned"] == "r2" for i in plan.record["instances"])
+
+
+def test_records_are_streamed_to_the_trace_and_kept_only_when_asked(tmp_path: Path) -> None:
+    """Issue 10: a run holds no records unless asked; what it streams to the trace (plain
+    or compressed) is what a run keeping its records holds, and the summary the same."""
+    scenario = load_scenario(SMALL, seed=5, overrides=NOISY)
+    kept = Simulation(scenario, keep_records=True).run()
+    plain = Simulation(scenario, trace_path=tmp_path / "trace.jsonl")
+    plain.step()
+    with pytest.raises(RuntimeError, match="keep_records=True"):
+        _ = plain.records  # a streaming run has no records to give
+    assert plain.last_record is not None and plain.last_record["cycle"] == 0
+    plain_result = plain.run()
+    assert plain._kept is None and plain._pending is None  # nothing held after the run
+    packed = Simulation(scenario, trace_path=tmp_path / "trace.jsonl.gz").run()
+
+    def strip(trace: Any) -> list[dict]:
+        return [without_wall_clock(r) for r in trace.records]
+
+    want = strip(kept.trace)
+    assert len(want) > 5 and kept.trace.path is None
+    for result in (plain_result, packed):
+        assert result.trace.path is not None  # read back from the file, on first use
+        assert strip(result.trace) == want and result.trace.end == kept.trace.end
+        assert result.trace.warnings == []
+        for key in ("status", "time_s", "cycles", "object_path_m"):
+            assert result.summary[key] == kept.summary[key]
+        metrics = {k: v for k, v in result.summary["metrics"].items() if "time" not in k}
+        assert metrics == {k: v for k, v in kept.summary["metrics"].items() if "time" not in k}
+    assert (tmp_path / "trace.jsonl.gz").stat().st_size < \
+        (tmp_path / "trace.jsonl").stat().st_size / 4
+    nothing = Simulation(scenario)
+    nothing.step()
+    result = nothing.finish()
+    with pytest.raises(RuntimeError, match="keep_records=True or trace_path"):
+        _ = result.trace  # a run that kept nothing and wrote nothing has no trace
+
+
+def test_sparse_weights_keep_the_considered_finite_pairs_in_order() -> None:
+    from cotransport.planner.core import sparse_weights
+    from cotransport.planner.instances import Ability, TaskInstance
+
+    insts = [TaskInstance(f"i{k}", "search", Ability.SENSE, 1, False, (0.0, 0.0))
+             for k in range(3)]
+    w = np.array([[1.23456, -2.0, 3.0], [np.inf, np.nan, -np.inf], [4.0, 5.0, 6.0]])
+    assert sparse_weights(insts, ["a", "b", "c"], w, None) == {
+        "i0": {"a": 1.235, "b": -2.0, "c": 3.0}, "i2": {"a": 4.0, "b": 5.0, "c": 6.0}}
+    mask = np.array([[False, True, True], [True, True, True], [False, False, False]])
+    out = sparse_weights(insts, ["a", "b", "c"], w, mask)
+    assert out == {"i0": {"b": -2.0, "c": 3.0}}
+    assert list(out["i0"]) == ["b", "c"]
+    assert sparse_weights([], [], np.zeros((0, 0)), None) == {}

@@ -270,7 +270,7 @@ def test_a_silent_robot_gives_up_its_box_after_two_cycles() -> None:
 
 
 def _run(faults: list[dict[str, Any]], **top: Any) -> tuple[str, list[dict[str, Any]]]:
-    sim = Simulation(with_faults(SIM1, faults, **top))
+    sim = Simulation(with_faults(SIM1, faults, **top), keep_records=True)
     result = sim.run()
     return result.status, result.trace.records
 

@@ -33,7 +33,7 @@ def run(name: str, seed: int | None = None) -> RunResult:
     scenario = load_scenario(SCENARIOS / f"{name}.yaml", seed=seed)
     key = (name, scenario.seed)
     if key not in _cache:
-        _cache[key] = Simulation(scenario).run()
+        _cache[key] = Simulation(scenario, keep_records=True).run()
     return _cache[key]
 
 

@@ -35,7 +35,7 @@ def _belief(robots: dict[str, RobotState] | None = None, pose=(2.0, 4.0, 0.0)) -
 
 
 def _run(data: dict, cycles: int) -> Simulation:
-    sim = Simulation(scenario_from_dict(data))
+    sim = Simulation(scenario_from_dict(data), keep_records=True)
     for _ in range(cycles):
         if sim.done:
             break
@@ -153,7 +153,7 @@ def test_a_shoved_unheld_truck_is_believed_where_it_is_seen() -> None:
     data = {"name": "shove", "duration": 60, "world": {"size": [10.0, 8.0]},
             "object": {"pose": [3.0, 4.0, 0.0], "goal": [8.0, 4.0]},
             "robots": [{"pose": [2.0, 4.8, 0.0]}, {"pose": [2.0, 3.2, 0.0]}]}
-    sim = Simulation(scenario_from_dict(data))
+    sim = Simulation(scenario_from_dict(data), keep_records=True)
     sim.step()
     truck = sim.fleet.world.truck
     truck.position = (3.5, 4.3)

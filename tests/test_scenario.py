@@ -423,7 +423,7 @@ def test_a_wall_of_10000_vertices_is_accepted_and_runs(tmp_path: Path) -> None:
     path.write_text(__import__("json").dumps(data))  # JSON is YAML
     s = load_scenario(path)
     assert len(s.obstacles[0].polygon) == 10_000
-    sim = Simulation(s)
+    sim = Simulation(s, keep_records=True)
     for _ in range(2):
         sim.step()
     assert sim.finish("timeout", "test").trace.records

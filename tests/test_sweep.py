@@ -21,6 +21,7 @@ from cotransport.planner.assigners import Assigner, register_assigner
 from cotransport.planner.assignment import Assignment
 from cotransport.planner.instances import TaskInstance
 from cotransport.study import SweepError, load_sweep, run_sweep, sweep, sweep_from_dict
+from cotransport.trace import Trace
 
 pytest.importorskip("dask.distributed")
 SMALL = Path(__file__).parent / "data" / "small.yaml"
@@ -126,14 +127,16 @@ def test_the_sweep_command_writes_the_table_and_the_picture(tmp_path: Path, caps
                     "assigner: [paper, random]\n")
     out = tmp_path / "out"
     assert main(["sweep", str(path), "--out", str(out), "--workers", "2",
-                 "--keep-traces"]) == 0
+                 "--keep-traces", "--compress"]) == 0
     io = capsys.readouterr()
     assert "4 runs (4 run now, 0 found done): 4 timeout" in io.out
     # paper on small.yaml is deterministic: two seeds of it draw the warning, once.
     assert io.err.count("has no randomness") == 1
     for name in ("results.parquet", "results.csv", "sweep.png", "sweep.yaml"):
         assert (out / name).is_file(), name
-    assert len(list((out / "traces").glob("*.jsonl"))) == 4
+    traces = sorted((out / "traces").glob("*.jsonl.gz"))
+    assert len(traces) == 4 and not list((out / "traces").glob("*.jsonl"))
+    assert all(Trace.load(t).complete for t in traces)
 
 
 def test_bad_sweep_files_are_one_line_errors(tmp_path: Path, capsys: Any) -> None:

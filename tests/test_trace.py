@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import csv
+import gzip
 import io
 import json
 import os
@@ -13,7 +14,7 @@ from pathlib import Path
 import pytest
 
 from cotransport.progress import Progress, summary_lines
-from cotransport.trace import Trace, TraceError, TraceWriter, task_letter
+from cotransport.trace import TRACE_NAME, TRACE_NAME_GZ, Trace, TraceError, TraceWriter, task_letter
 from tracegen import make_trace, write_trace
 
 
@@ -252,3 +253,95 @@ def test_foreign_lines_are_refused(tmp_path: Path, text: str, fragment: str) -> 
     path.write_text(text)
     with pytest.raises(TraceError, match=fragment):
         Trace.load(path)
+
+
+# --- compressed traces (trace.jsonl.gz) ---------------------------------------------------
+
+
+def _write(path: Path, header: dict, records: list[dict], end: dict | None) -> Path:
+    writer = TraceWriter(path)
+    writer.header(header)
+    for rec in records:
+        writer.record(rec)
+    if end is not None:
+        writer.end(end)
+    writer.close()
+    return path
+
+
+def test_compressed_round_trip(tmp_path: Path, run: tuple[dict, list[dict], dict]) -> None:
+    records = run[1]
+    (tmp_path / "a").mkdir()
+    plain = Trace.load(_write(tmp_path / "a" / TRACE_NAME, *run))
+    gz_dir = tmp_path / "b"
+    gz_dir.mkdir()
+    path = _write(gz_dir / TRACE_NAME_GZ, *run)
+    assert path.read_bytes()[:2] == b"\x1f\x8b"
+    assert gzip.decompress(path.read_bytes()).decode().count("\n") == len(records) + 2
+    for source in (path, gz_dir):  # the file, or the run directory holding it
+        trace = Trace.load(source)
+        assert trace.warnings == [] and trace.complete
+        assert (trace.header, trace.records, trace.end) == \
+            (plain.header, plain.records, plain.end)
+    # Told by content, whatever the name; one seed, one file (no name, no time inside).
+    (tmp_path / "renamed.jsonl").write_bytes(path.read_bytes())
+    assert Trace.load(tmp_path / "renamed.jsonl").records == plain.records
+    assert _write(tmp_path / "again.jsonl.gz", *run).read_bytes() == path.read_bytes()
+    assert len(path.read_bytes()) < len((tmp_path / "a" / "trace.jsonl").read_bytes()) / 4
+
+
+def test_a_compressed_trace_is_readable_while_it_is_written(
+        tmp_path: Path, run: tuple[dict, list[dict], dict]) -> None:
+    header, records, end = run
+    path = tmp_path / "trace.jsonl.gz"
+    writer = TraceWriter(path)
+    writer.header(header)
+    for rec in records[:5]:
+        writer.record(rec)
+    # Every line is flushed: a reader (or a crash now) sees five whole records, and is
+    # told that the stream has no end yet.
+    trace = Trace.load(path)
+    assert len(trace.records) == 5 and trace.end is None
+    assert any("compressed stream ends early" in w for w in trace.warnings)
+    assert any("no end line" in w for w in trace.warnings)
+    writer.end(end)
+    writer.close()
+    assert Trace.load(path).warnings == []
+
+
+def test_a_truncated_compressed_trace_is_torn_not_a_traceback(
+        tmp_path: Path, run: tuple[dict, list[dict], dict]) -> None:
+    _, records, end = run
+    data = _write(tmp_path / "whole.jsonl.gz", *run).read_bytes()
+    cut = tmp_path / "cut.jsonl.gz"
+    seen = set()
+    for size in range(len(data) // 3, len(data) - 1, max(1, len(data) // 40)):
+        cut.write_bytes(data[:size])
+        trace = Trace.load(cut)
+        assert any("compressed stream ends early" in w for w in trace.warnings), size
+        assert trace.end is None or size > len(data) - 9  # only the trailer may be missing
+        assert trace.records == records[:len(trace.records)]
+        seen.add(len(trace.records))
+    assert len(seen) > 5  # the cuts fell in many different records
+    cut.write_bytes(data[:-4])  # the trailer's last bytes: every line, yet torn
+    trace = Trace.load(cut)
+    assert trace.end == end and any("ends early" in w for w in trace.warnings)
+    # Cut inside the header: nothing to read, one line.
+    cut.write_bytes(data[:12])
+    with pytest.raises(TraceError, match="no header"):
+        Trace.load(cut)
+    # Corrupt (not cut) compressed data is refused, one line.
+    bad = bytearray(data)
+    bad[len(bad) // 2: len(bad) // 2 + 64] = bytes(64)
+    cut.write_bytes(bytes(bad))
+    with pytest.raises(TraceError, match="corrupt compressed data"):
+        Trace.load(cut)
+
+
+def test_a_run_directory_with_both_traces_is_ambiguous(
+        tmp_path: Path, run: tuple[dict, list[dict], dict]) -> None:
+    _write(tmp_path / TRACE_NAME, *run)
+    _write(tmp_path / TRACE_NAME_GZ, *run)
+    with pytest.raises(TraceError, match="holds both"):
+        Trace.load(tmp_path)
+    assert Trace.load(tmp_path / TRACE_NAME_GZ).complete

@@ -117,9 +117,15 @@ def _check_cycle(page: Page, rec: dict[str, Any]) -> None:
     cells = page.page.eval_on_selector_all(
         "#matrix td.w", "tds => tds.map(t => [t.dataset.inst, t.dataset.robot, t.textContent,"
         " t.classList.contains('chosen')])")
-    got = {(i, r): float(v) for i, r, v, _ in cells}
+    # Format 4 stores only the pairs the assignment considered: the others are blank cells.
+    assert {(i, r) for i, r, _, _ in cells} == {(i["id"], r) for i in rec["instances"]
+                                                 for r in free}
+    got = {(i, r): float(v) for i, r, v, _ in cells if v != ""}
     want = {(i, r): round(w, 1) for i, row in rec["weights"].items() for r, w in row.items()}
     assert got == pytest.approx(want, abs=0.051)
+    blanks = len(cells) - len(want)
+    note = page.text("#matrix-note")
+    assert (f"({blanks} of {len(cells)};" in note) if blanks else ("Blank" not in note)
     chosen = {(i, r) for i, r, _, c in cells if c}
     assert chosen == {(i["id"], i["assigned"]) for i in rec["instances"]
                       if i["assigned"] in free}
@@ -162,6 +168,9 @@ def test_view_in_chromium(run_dir: Path, browser: Any, tmp_path: Path) -> None:
             key=lambda i: (any(r["task"] == "displace" for r in trace.records[i]["robots"]),
                            len(trace.records[i]["instances"])))
     rec = trace.records[k]
+    free = [r["id"] for r in rec["robots"] if r["free"]]
+    stored = sum(len(row) for row in rec["weights"].values())
+    assert stored < len(rec["instances"]) * len(free)  # sparse: some cells are blank
     f = frames.index((k, 0.0))
     page.page.locator("#slider").fill(str(f + 3))  # 1.5 s into the cycle
     assert frames[f + 3] == (k, 1.5)

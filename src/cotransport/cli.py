@@ -25,7 +25,13 @@ from typing import Any
 
 from cotransport import __version__
 from cotransport.errors import EXIT_BAD_INPUT, InputError, Terminated
-from cotransport.trace import TraceError, atomic_write_text, temp_path_for
+from cotransport.trace import (
+    TRACE_NAME,
+    TRACE_NAME_GZ,
+    TraceError,
+    atomic_write_text,
+    temp_path_for,
+)
 
 EXIT_REACHED, EXIT_NOT_REACHED, EXIT_ERROR, EXIT_INTERRUPTED = 0, 1, 3, 130
 #: 128 + SIGTERM, what a shell reports for a process SIGTERM ended.
@@ -37,7 +43,7 @@ ERROR_LOG = "error.log"
 COMMAND_LINE_FILE = "command line"
 
 #: What `run` writes into --out; --overwrite removes exactly these first.
-OUTPUTS = ("trace.jsonl", "summary.json", "snapshots.png", "instances.png", "roles.png",
+OUTPUTS = (TRACE_NAME, TRACE_NAME_GZ, "summary.json", "snapshots.png", "instances.png", "roles.png",
            "tasks.csv", "tasks.md", "view.html", ERROR_LOG)
 
 
@@ -68,6 +74,9 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--overwrite", action="store_true",
                      help="replace the outputs of an earlier run in --out")
     run.add_argument("--no-plots", action="store_true", help="write no figures")
+    run.add_argument("--compress", action="store_true",
+                     help="write the trace gzip-compressed, as trace.jsonl.gz (render, view "
+                          "and Trace.load read either)")
     _animation_options(run)
     run.add_argument("--crop", action="store_true",
                      help="snapshots show only the region where things happened")
@@ -87,12 +96,14 @@ def _parser() -> argparse.ArgumentParser:
                      help="a running Dask scheduler (tcp://host:8786) instead of a local one")
     swp.add_argument("--keep-traces", action="store_true",
                      help="keep each run's trace in OUT/traces/")
+    swp.add_argument("--compress", action="store_true",
+                     help="with --keep-traces: write them gzip-compressed (.jsonl.gz)")
     swp.add_argument("--no-plots", action="store_true", help="do not draw OUT/sweep.png")
     swp.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
 
     ren = sub.add_parser("render", help="draw the figures of an existing run from its trace")
     ren.add_argument("run_dir", help="a directory written by `cotransport run`, or its "
-                                     "trace.jsonl")
+                                     "trace.jsonl (or trace.jsonl.gz)")
     ren.add_argument("--times", help="snapshot times in s, comma-separated, e.g. 0,48,90")
     _animation_options(ren)
     ren.add_argument("--crop", action="store_true",
@@ -100,7 +111,8 @@ def _parser() -> argparse.ArgumentParser:
 
     vw = sub.add_parser("view", help="write DIR/view.html: the run replayed in any browser, "
                         "cycle by cycle (one file, no server)")
-    vw.add_argument("run_dir", help="a directory written by `cotransport run`")
+    vw.add_argument("run_dir", help="a directory written by `cotransport run`, or its "
+                                    "trace.jsonl (or trace.jsonl.gz)")
     vw.add_argument("-o", "--out", metavar="FILE.html", default=None,
                     help="where to write the page (default: DIR/view.html)")
 
@@ -254,7 +266,8 @@ def _run(args: argparse.Namespace) -> int:
     from cotransport.simulation import Simulation
 
     try:
-        sim = Simulation(scenario, trace_path=out / "trace.jsonl")
+        sim = Simulation(scenario,
+                         trace_path=out / (TRACE_NAME_GZ if args.compress else TRACE_NAME))
     except Exception as exc:  # building the world failed: nothing ran
         write_json_atomic(out / "summary.json", {
             "scenario": scenario.name, "seed": scenario.seed, "status": "error",
@@ -404,15 +417,28 @@ def _time_notes(trace: Any, times: Sequence[float]) -> list[str]:
     return notes
 
 
+def _trace_file(given: Path) -> Path:
+    """The trace a run directory (or a trace file) names: its trace.jsonl or .jsonl.gz."""
+    from cotransport.trace import find_trace
+
+    if given.is_file():
+        return given
+    if not given.is_dir():
+        raise InputError(str(given), None, f"holds no {TRACE_NAME} or {TRACE_NAME_GZ} (not "
+                         "a run directory or a trace file)")
+    try:
+        return find_trace(given)
+    except TraceError as exc:
+        raise InputError(str(given), None, str(exc).removeprefix(f"{given}: ")) from None
+
+
 def _render(args: argparse.Namespace) -> int:
     from cotransport import viz
-    from cotransport.trace import TRACE_NAME, Trace
+    from cotransport.trace import Trace
 
     given = Path(args.run_dir)
     run_dir = given.parent if given.is_file() else given
-    if not (given.is_file() or (given / TRACE_NAME).is_file()):
-        raise InputError(str(given), None, f"holds no {TRACE_NAME} (not a run directory "
-                         "or a trace file)")
+    _trace_file(given)
     times = None
     if args.times:
         try:
@@ -449,9 +475,7 @@ def _view(args: argparse.Namespace) -> int:
     from cotransport.viz.viewer import write_view
 
     run_dir = Path(args.run_dir)
-    trace_file = run_dir / "trace.jsonl" if run_dir.is_dir() else run_dir
-    if not trace_file.is_file():
-        raise InputError(str(run_dir), None, "holds no trace.jsonl (not a run directory)")
+    trace_file = _trace_file(run_dir)
     target = Path(args.out) if args.out else trace_file.parent / "view.html"
     if target.is_dir():
         raise InputError(str(target), "--out", "is a directory; give a file name, e.g. view.html")
@@ -557,7 +581,8 @@ def _sweep(args: argparse.Namespace) -> int:
     spec = load_sweep(args.sweep)
     try:
         df = run_sweep(spec, args.out, workers=args.workers, scheduler=args.scheduler,
-                       keep_traces=args.keep_traces, progress=False if args.quiet else None,
+                       keep_traces=args.keep_traces, compress_traces=args.compress,
+                       progress=False if args.quiet else None,
                        plots=not args.no_plots)
     except (KeyboardInterrupt, Terminated):
         done = len(list((Path(args.out) / "runs").glob("*.json")))

@@ -31,42 +31,65 @@ def _stats(values: list[float], name: str) -> dict[str, float]:
             f"{name}_max_s": round(max(values), 6)}
 
 
+class RunMetrics:
+    """`run_metrics` one record at a time: what a run keeps so that its summary needs none
+    of its records (they are streamed to the trace). It holds the counters and one float
+    or two a cycle (the wall-clock times, for their median)."""
+
+    def __init__(self) -> None:
+        self.cycles = 0
+        self.statuses: Counter[str] = Counter()
+        self.per_robot: dict[str, Counter[str]] = {}
+        self.displacements = 0
+        self.planning_times: list[float] = []
+        self.solver_times: list[float] = []
+
+    def add(self, rec: Mapping[str, Any]) -> None:
+        self.cycles += 1
+        self.statuses[rec["object"]["status"]] += 1
+        task_of = {i["id"]: i["task"] for i in rec.get("instances", [])}
+        for r in rec.get("robots", []):
+            on = {r.get("task"), task_of.get(r.get("sense") or "")} - {None}
+            self.per_robot.setdefault(r["id"], Counter()).update(on or {"idle"})
+        self.displacements += sum(1 for e in rec.get("events", [])
+                                  if " finished displace " in e)
+        wall = rec.get("wall")  # wall-clock (docs/trace.md)
+        if wall is not None:
+            self.planning_times.append(wall["planning_time_s"])
+            if "solver_time_s" in wall:
+                self.solver_times.append(wall["solver_time_s"])
+
+    def result(self, *, status: str | None = None, time_s: float | None = None,
+               object_path_m: float | None = None) -> dict[str, Any]:
+        n = self.cycles
+        out: dict[str, Any] = {
+            "completion_time_s": float(time_s) if status == "reached" and time_s is not None
+            else math.nan,
+            "object_path_m": float(object_path_m) if object_path_m is not None else math.nan,
+            "displacements": self.displacements,
+            "cycles": n,
+        }
+        out.update({f"cycles_{s}": c for s, c in sorted(self.statuses.items())})
+        tasks = sorted({t for c in self.per_robot.values() for t in c})
+        for task in tasks:
+            shares = [c[task] / n for c in self.per_robot.values()] if n else [0.0]
+            out[f"share_{task}"] = round(sum(shares) / len(shares), 4)
+        for rid, counts in sorted(self.per_robot.items()):
+            for task in tasks:
+                out[f"share_{rid}_{task}"] = round(counts[task] / n, 4) if n else 0.0
+        out.update(_stats(self.planning_times, "planning_time"))
+        out.update(_stats(self.solver_times, "solver_time"))
+        return out
+
+
 def run_metrics(records: Iterable[Mapping[str, Any]], *, status: str | None = None,
                 time_s: float | None = None, object_path_m: float | None = None
                 ) -> dict[str, Any]:
     """The flat metrics of a run (see the module docstring) from its cycle records."""
-    records = list(records)
-    statuses: Counter[str] = Counter()
-    per_robot: dict[str, Counter[str]] = {}
-    displacements = 0
+    acc = RunMetrics()
     for rec in records:
-        statuses[rec["object"]["status"]] += 1
-        task_of = {i["id"]: i["task"] for i in rec.get("instances", [])}
-        for r in rec.get("robots", []):
-            on = {r.get("task"), task_of.get(r.get("sense") or "")} - {None}
-            per_robot.setdefault(r["id"], Counter()).update(on or {"idle"})
-        displacements += sum(1 for e in rec.get("events", []) if " finished displace " in e)
-    n = len(records)
-    out: dict[str, Any] = {
-        "completion_time_s": float(time_s) if status == "reached" and time_s is not None
-        else math.nan,
-        "object_path_m": float(object_path_m) if object_path_m is not None else math.nan,
-        "displacements": displacements,
-        "cycles": n,
-    }
-    out.update({f"cycles_{s}": c for s, c in sorted(statuses.items())})
-    tasks = sorted({t for c in per_robot.values() for t in c})
-    for task in tasks:
-        shares = [c[task] / n for c in per_robot.values()] if n else [0.0]
-        out[f"share_{task}"] = round(sum(shares) / len(shares), 4)
-    for rid, counts in sorted(per_robot.items()):
-        for task in tasks:
-            out[f"share_{rid}_{task}"] = round(counts[task] / n, 4) if n else 0.0
-    walls = [r["wall"] for r in records if "wall" in r]  # wall-clock (docs/trace.md)
-    out.update(_stats([w["planning_time_s"] for w in walls], "planning_time"))
-    out.update(_stats([w["solver_time_s"] for w in walls if "solver_time_s" in w],
-                      "solver_time"))
-    return out
+        acc.add(rec)
+    return acc.result(status=status, time_s=time_s, object_path_m=object_path_m)
 
 
 def overridden(params: Mapping[str, Any]) -> dict[str, Any]:

@@ -4,8 +4,11 @@
     record = sim.step()      # one cycle; returns that cycle's trace record
     result = sim.run()       # to the end: reached, timeout or deadlock
 
-The trace is written as the run goes when `trace_path` is given; `result.trace` holds it
-in memory either way.
+Each cycle's record is written to the trace as the run goes when `trace_path` is given
+(`.jsonl`, or `.jsonl.gz` compressed), and is then let go: memory stays bounded however
+long the run and however large the team. `keep_records=True` keeps them too, for a
+notebook or a test that reads `sim.records`; `result.trace` is the kept records, or the
+written trace read back (on first use), so one of the two is needed to look at the run.
 """
 
 from __future__ import annotations
@@ -14,7 +17,7 @@ import datetime as _dt
 import math
 import statistics
 from collections.abc import Callable
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
@@ -23,7 +26,7 @@ from cotransport.driver import Fleet, RobotReport
 from cotransport.errors import Terminated
 from cotransport.faults import FaultLink
 from cotransport.geometry import distance
-from cotransport.metrics import overridden, run_metrics
+from cotransport.metrics import RunMetrics, overridden
 from cotransport.planner.core import Planner, PlannerSetup
 from cotransport.spec import Scenario, streams
 from cotransport.trace import TRACE_FORMAT, Trace, TraceWriter
@@ -34,18 +37,31 @@ class RunResult:
     status: str  # reached | timeout | deadlock | interrupted | terminated | error
     reason: str
     summary: dict[str, Any]
-    trace: Trace
+    #: The run's trace: the kept records (`keep_records=True`), else read from `trace_path`
+    #: on first use of `trace`.
+    kept: Trace | None = field(default=None, repr=False)
+    trace_path: Path | None = None
 
     @property
     def reached(self) -> bool:
         return self.status == "reached"
+
+    @property
+    def trace(self) -> Trace:
+        """The run as recorded (docs/trace.md)."""
+        if self.kept is None:
+            if self.trace_path is None:
+                raise RuntimeError("the run kept no records and wrote no trace: pass "
+                                   "keep_records=True or trace_path to Simulation")
+            self.kept = Trace.load(self.trace_path)
+        return self.kept
 
 
 class Simulation:
     """Miyata et al.'s seven-step cycle on a simulated (or any other) fleet."""
 
     def __init__(self, scenario: Scenario, *, fleet: Fleet | None = None,
-                 trace_path: str | Path | None = None) -> None:
+                 trace_path: str | Path | None = None, keep_records: bool = False) -> None:
         self.scenario = scenario
         self.params = scenario.params
         if fleet is None:
@@ -63,7 +79,10 @@ class Simulation:
         ))
         self.t = 0.0
         self.cycle = 0
-        self.records: list[dict[str, Any]] = []
+        self._kept: list[dict[str, Any]] | None = [] if keep_records else None
+        self.last_record: dict[str, Any] | None = None  # the latest cycle's, kept or not
+        self._pending: dict[str, Any] | None = None  # made, not yet written (see step)
+        self._metrics = RunMetrics()  # summary.json's, one record at a time
         self.status: str | None = None  # set when the run has ended
         self.reason = ""
         self._unchanged = 0
@@ -81,14 +100,28 @@ class Simulation:
             # of the scenario and its seed.
             "wall": {"started": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")},
         }
+        self.trace_path = Path(trace_path) if trace_path is not None else None
         self._writer = TraceWriter(trace_path) if trace_path is not None else None
-        self._written = 0  # records written to the trace so far
         if self._writer:
             self._writer.header(self.header)
 
     @property
     def done(self) -> bool:
         return self.status is not None
+
+    @property
+    def records(self) -> list[dict[str, Any]]:
+        """Every cycle's record so far, when the run keeps them (`keep_records=True`)."""
+        if self._kept is None:
+            raise RuntimeError("this Simulation keeps no records (they are streamed to the "
+                               "trace): pass keep_records=True, read sim.last_record, or "
+                               "Trace.load the trace")
+        return self._kept
+
+    @property
+    def cycles_recorded(self) -> int:
+        """How many cycle records the run has made."""
+        return self._metrics.cycles
 
     def _reports(self) -> dict[str, RobotReport]:
         """What reaches the planner: the drivers' reports through the fault link."""
@@ -125,7 +158,10 @@ class Simulation:
                 self.status = "deadlock"
                 self.reason = (f"nothing changed for {self._unchanged} cycles "
                                f"(object status {plan.status})")
-        self.records.append(record)
+        self.last_record = self._pending = record
+        self._metrics.add(record)
+        if self._kept is not None:
+            self._kept.append(record)
         if not self.done:
             for rid, cmd in self.link.commands(plan.commands, self.t).items():
                 self.fleet.drivers[rid].send(cmd)
@@ -139,26 +175,26 @@ class Simulation:
             self.cycle += 1
             if self.t >= self.scenario.duration - 1e-9:
                 self.status, self.reason = "timeout", f"time limit of {self.scenario.duration:g} s"
-        self._write_records()
+        self._write_pending()
         return record
 
-    def _write_records(self) -> None:
+    def _write_pending(self) -> None:
         # A record is written once its cycle has run, so that it carries its motion; a run
-        # stopped inside a cycle (finish) writes that cycle's record without it.
-        if self._writer:
-            for record in self.records[self._written:]:
-                self._writer.record(record)
-        self._written = len(self.records)
+        # stopped inside a cycle (finish) writes that cycle's record without it. Then the
+        # simulation holds it no longer (unless it keeps records).
+        if self._writer and self._pending is not None:
+            self._writer.record(self._pending)
+        self._pending = None
 
     def summary(self) -> dict[str, Any]:
-        times = [r["wall"]["planning_time_s"] for r in self.records] or [0.0]
+        times = self._metrics.planning_times or [0.0]
         return {
             "scenario": self.scenario.name,
             "seed": self.scenario.seed,
             "status": self.status or "running",
             "reason": self.reason,
             "time_s": round(self.t, 3),
-            "cycles": len(self.records),
+            "cycles": self._metrics.cycles,
             "object_path_m": round(self._object_path, 4),
             "planning_time_s": {"median": round(statistics.median(times), 6),
                                 "max": round(max(times), 6)},
@@ -169,9 +205,9 @@ class Simulation:
             "params_overridden": overridden(self.scenario.params),
             # One run gives its row of a sweep's results table (cotransport.metrics).
             "metrics": {k: None if isinstance(v, float) and math.isnan(v) else v
-                        for k, v in run_metrics(self.records, status=self.status,
-                                                time_s=self.t,
-                                                object_path_m=self._object_path).items()},
+                        for k, v in self._metrics.result(status=self.status, time_s=self.t,
+                                                         object_path_m=self._object_path
+                                                         ).items()},
         }
 
     def finish(self, status: str | None = None, reason: str = "") -> RunResult:
@@ -181,12 +217,14 @@ class Simulation:
         summary = self.summary()
         end = {k: summary[k] for k in ("status", "reason", "time_s", "cycles")}
         if self._writer:
-            self._write_records()
+            self._write_pending()
             self._writer.end(end)
             self._writer.close()
             self._writer = None
-        trace = Trace.from_records(self.header, self.records, end)
-        return RunResult(summary["status"], summary["reason"], summary, trace)
+        self._pending = None
+        kept = Trace.from_records(self.header, self._kept, end) if self._kept is not None \
+            else None
+        return RunResult(summary["status"], summary["reason"], summary, kept, self.trace_path)
 
     def run(self, on_cycle: Callable[[dict[str, Any]], None] | None = None) -> RunResult:
         """Step until the object reaches its goal, the time limit or a deadlock."""

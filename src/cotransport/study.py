@@ -32,7 +32,8 @@ sweep stopped at any point resumes where it was: a run whose file exists is not 
 again. The run id hashes everything the run is made of (the scenario file's text too),
 so editing a scenario or the grid re-runs only what changed. A run that raises (or whose
 worker dies) is a row with status `error` and the error in `reason` and `error`; the
-sweep goes on. Traces are kept in `DIR/traces/<run id>.jsonl` only with `keep_traces`.
+sweep goes on. Traces are kept in `DIR/traces/<run id>.jsonl` only with `keep_traces`
+(`<run id>.jsonl.gz` with `compress_traces` too); a run without keeps no records.
 
 The results, one row per run (inputs first, then `cotransport.metrics.run_metrics`), go to
 `DIR/results.parquet` and `DIR/results.csv`, and `DIR/sweep.png` draws them
@@ -359,8 +360,9 @@ def _generated(run: Run) -> Scenario:
                                duration=run.duration or made.duration)
 
 
-def run_one(run: Run, traces: str | None = None) -> dict[str, Any]:
-    """Run one sweep run to its end and return its row; never raises (an error is a row)."""
+def run_one(run: Run, traces: str | None = None, compress: bool = False) -> dict[str, Any]:
+    """Run one sweep run to its end and return its row; never raises (an error is a row).
+    With `traces` (a folder) its trace is written there, gzip-compressed with `compress`."""
     t0, c0 = time.perf_counter(), time.process_time()
     row = run.inputs()
     try:
@@ -371,7 +373,8 @@ def run_one(run: Run, traces: str | None = None) -> dict[str, Any]:
         row["robots"] = len(scenario.robots)
         row["duration"] = scenario.duration
         row["stochastic"] = bool(random_sources(scenario))
-        path = Path(traces) / f"{run.run_id}.jsonl" if traces else None
+        suffix = ".jsonl.gz" if compress else ".jsonl"
+        path = Path(traces) / f"{run.run_id}{suffix}" if traces else None
         result = Simulation(scenario, trace_path=path).run()
         s = result.summary
         row.update(status=s["status"], reason=s["reason"], error="", time_s=s["time_s"])
@@ -449,14 +452,16 @@ def _client(workers: int | None, scheduler: str | None) -> tuple[Any, Any]:
 
 def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
               scheduler: str | None = None, client: Any = None, keep_traces: bool = False,
-              progress: bool | None = None, plots: bool = True) -> pd.DataFrame:
+              compress_traces: bool = False, progress: bool | None = None,
+              plots: bool = True) -> pd.DataFrame:
     """Run every run of `spec` not yet in `out`, then write and return the results table.
 
     `workers`: processes of the local cluster (default one per core); `scheduler`: the
     address of a running Dask scheduler instead; `client`: a `dask.distributed.Client`
     already made (its cluster is used as it is). `progress`: a progress bar on stderr
     (default: when stderr is a terminal). The DataFrame's `attrs` say how many runs ran
-    now (`ran`) and were found done (`skipped`).
+    now (`ran`) and were found done (`skipped`). `keep_traces` writes each run's trace
+    to `out/traces/`, gzip-compressed with `compress_traces`.
     """
     out = Path(out)
     if out.exists() and not out.is_dir():
@@ -471,7 +476,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
     done = _done(out)
     todo = [r for r in runs if r.run_id not in done]
     if todo:
-        _execute(todo, out, workers, scheduler, client, traces, progress)
+        _execute(todo, out, workers, scheduler, client, traces, progress, compress_traces)
     df = results_table(out, runs)
     df.attrs.update(ran=len(todo), skipped=len(runs) - len(todo))
     _write_table(df, out)
@@ -491,7 +496,8 @@ def _warm() -> None:
 
 
 def _execute(todo: Sequence[Run], out: Path, workers: int | None, scheduler: str | None,
-             client: Any, traces: str | None, progress: bool | None) -> None:
+             client: Any, traces: str | None, progress: bool | None,
+             compress: bool = False) -> None:
     from dask.distributed import as_completed
     from tqdm import tqdm
 
@@ -503,8 +509,8 @@ def _execute(todo: Sequence[Run], out: Path, workers: int | None, scheduler: str
                disable=(not sys.stderr.isatty()) if progress is None else not progress)
     try:
         client.run(_warm)  # imports once per worker, before the clock of any run starts
-        futures = {client.submit(run_one, r, traces, key=f"run-{r.run_id}", pure=False): r
-                   for r in todo}
+        futures = {client.submit(run_one, r, traces, compress, key=f"run-{r.run_id}",
+                                 pure=False): r for r in todo}
         for fut in as_completed(futures):
             run = futures[fut]
             try:

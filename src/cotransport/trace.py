@@ -9,31 +9,54 @@ from __future__ import annotations
 
 import bisect
 import csv
+import gzip
 import io
 import json
 import math
 import os
 import secrets
+import zlib
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any, BinaryIO
 
 
 class TraceWriter:
     """Writes `trace.jsonl` as the run goes: every line is flushed whole, so an interrupted
-    or crashed run leaves a valid partial trace (each line a complete JSON object)."""
+    or crashed run leaves a valid partial trace (each line a complete JSON object).
 
-    def __init__(self, path: str | os.PathLike[str]) -> None:
+    A path ending in `.gz` (`trace.jsonl.gz`) is written compressed, as one gzip member
+    whose deflate stream is sync-flushed after every line: the bytes on disk always decode
+    to whole lines, and only `close` writes the gzip trailer, so a reader tells a run that
+    was killed (no trailer: `Trace.load` warns that the stream ends early) from a whole
+    file. The header carries no name and no time (`mtime=0`): one seed, one file.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], *, compresslevel: int = 6) -> None:
         self.path = Path(path)
-        self._fh: TextIO | None = self.path.open("w", encoding="utf-8")
+        self._fh: BinaryIO | None = self.path.open("wb")
+        self._gz: gzip.GzipFile | None = None
+        if is_compressed(self.path):
+            # Level 6 (zlib's default): level 9 is slower for a few per cent less.
+            self._gz = gzip.GzipFile(filename="", mode="wb", fileobj=self._fh, mtime=0,
+                                     compresslevel=compresslevel)
+
+    @property
+    def compressed(self) -> bool:
+        return self._gz is not None
 
     def _write(self, obj: dict[str, Any]) -> None:
         assert self._fh is not None, "trace already closed"
-        # One write call per line, then flush and fsync: a reader never sees half a line
-        # unless the process dies inside the write itself; readers skip a torn last line.
-        self._fh.write(json.dumps(obj, separators=(",", ":"), allow_nan=False) + "\n")
-        self._fh.flush()
+        # One write call per line, then flush: a reader never sees half a line unless the
+        # process dies inside the write itself; readers skip a torn last line.
+        data = (json.dumps(obj, separators=(",", ":"), allow_nan=False) + "\n").encode()
+        if self._gz is not None:
+            self._gz.write(data)
+            self._gz.flush()  # zlib.Z_SYNC_FLUSH, then the file's own flush
+        else:
+            self._fh.write(data)
+            self._fh.flush()
 
     def header(self, header: dict[str, Any]) -> None:
         self._write({"header": header})
@@ -46,6 +69,9 @@ class TraceWriter:
 
     def close(self) -> None:
         if self._fh is not None:
+            if self._gz is not None:
+                self._gz.close()  # the trailer (CRC, length); leaves self._fh open
+                self._gz = None
             self._fh.flush()
             os.fsync(self._fh.fileno())
             self._fh.close()
@@ -54,14 +80,59 @@ class TraceWriter:
 
 # --- reading -----------------------------------------------------------------------------
 
-#: File name of the trace inside a run directory.
+#: File name of the trace inside a run directory; `TRACE_NAME_GZ` when written compressed.
 TRACE_NAME = "trace.jsonl"
+TRACE_NAME_GZ = "trace.jsonl.gz"
 
-#: The header's `format`: 3 adds the sampled true motion (`truth.motion`), the object's
-#: `why` and the tasks' `priority` levels, all optional to a reader; 2 groups the
-#: wall-clock fields under `wall` (a trace without `format` is 1, with `started`,
+#: The header's `format`: 4 stores `weights` sparsely, only the pairs the assignment
+#: program considered (docs/trace.md); 3 adds the sampled true motion (`truth.motion`),
+#: the object's `why` and the tasks' `priority` levels, all optional to a reader; 2 groups
+#: the wall-clock fields under `wall` (a trace without `format` is 1, with `started`,
 #: `planning_time_s` and `solver.time_s` at top level; `Trace.load` reads it as format 2).
-TRACE_FORMAT = 3
+TRACE_FORMAT = 4
+
+#: The first two bytes of a gzip file: `Trace.load` reads by content, not by name.
+GZIP_MAGIC = b"\x1f\x8b"
+
+
+def is_compressed(path: str | os.PathLike[str]) -> bool:
+    """Whether a trace at `path` is written gzip-compressed: its name ends in `.gz`."""
+    return Path(path).name.endswith(".gz")
+
+
+def find_trace(path: str | os.PathLike[str]) -> Path:
+    """The trace file of `path`: `path` itself when it is a file, else the run directory's
+    `trace.jsonl` or `trace.jsonl.gz` (`TraceError` when it holds neither, or both)."""
+    path = Path(path)
+    if not path.is_dir():
+        return path
+    found = [path / name for name in (TRACE_NAME, TRACE_NAME_GZ) if (path / name).is_file()]
+    if len(found) == 2:
+        raise TraceError(f"{path}: holds both {TRACE_NAME} and {TRACE_NAME_GZ}; give the "
+                         "file to read")
+    if not found:
+        raise TraceError(f"{path}: holds no {TRACE_NAME} or {TRACE_NAME_GZ} (not a run "
+                         "directory or a trace file)")
+    return found[0]
+
+
+def _gunzip(data: bytes, path: Path) -> tuple[bytes, bool]:
+    """The bytes of a gzip file (every member, as `gzip` reads them) and whether it ended
+    properly. A stream cut short (a run killed while writing: the trailer is missing, or
+    part of the last line) gives what it holds so far and False; corrupt data raises."""
+    out: list[bytes] = []
+    rest = data
+    while rest:
+        z = zlib.decompressobj(wbits=31)  # 31: a gzip header and trailer
+        try:
+            out.append(z.decompress(rest))
+        except zlib.error as exc:
+            raise TraceError(f"{path}: corrupt compressed data ({exc})") from None
+        if not z.eof:
+            return b"".join(out), False
+        rest = z.unused_data.lstrip(b"\0")  # gzip tolerates zero padding between members
+    return b"".join(out), True
+
 
 #: The key under which the header and every record keep their wall-clock fields: the only
 #: ones in which two runs of one scenario and seed may differ.
@@ -78,8 +149,9 @@ def without_wall_clock(line: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _upgrade(header: dict[str, Any], records: list[dict[str, Any]]) -> None:
-    """Format 1 -> 2 in place: move the wall-clock fields under `wall`. Format 2 reads as
-    it is: what 3 adds is optional (docs/trace.md, "Formats")."""
+    """Format 1 -> 2 in place: move the wall-clock fields under `wall`. Formats 2 and 3
+    read as they are: what 3 adds is optional, and their dense `weights` have the shape of
+    format 4's sparse ones, every pair present (docs/trace.md, "Formats")."""
     if "format" in header:
         return
     header["format"] = 2
@@ -187,24 +259,31 @@ class Trace:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Trace:
-        """Read a `trace.jsonl` (or a run directory holding one).
+        """Read a `trace.jsonl` or `trace.jsonl.gz` (or a run directory holding one); a
+        compressed file is told by its content, whatever its name.
 
         A torn final line (the process died inside a write) is skipped with a warning; a
         corrupt line anywhere else, or a missing header, raises `TraceError`.
         """
-        path = Path(path)
-        if path.is_dir():
-            path = path / TRACE_NAME
+        path = find_trace(path)
+        warnings: list[str] = []
         try:
-            text = path.read_text(encoding="utf-8")
+            data = path.read_bytes()
         except FileNotFoundError:
             raise TraceError(f"{path}: no such trace file") from None
-        except UnicodeDecodeError as exc:
-            raise TraceError(f"{path}: not a UTF-8 text file ({exc.reason})") from None
         except OSError as exc:
             raise TraceError(f"{path}: cannot read ({exc.strerror or exc})") from None
+        if data.startswith(GZIP_MAGIC):
+            data, whole = _gunzip(data, path)
+            if not whole:
+                warnings.append(f"{path}: the compressed stream ends early (the run was "
+                                "killed while writing, or the file was cut); the whole "
+                                "lines before are read")
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise TraceError(f"{path}: not a UTF-8 text file ({exc.reason})") from None
         lines = [(n, line) for n, line in enumerate(text.splitlines(), 1) if line.strip()]
-        warnings: list[str] = []
         objs: list[dict[str, Any]] = []
         for k, (n, line) in enumerate(lines):
             try:

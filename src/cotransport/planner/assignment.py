@@ -102,7 +102,7 @@ import math
 import time
 import warnings
 from collections.abc import Iterable, Mapping, Sequence
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 import numpy as np
 import scipy.sparse as sp
@@ -138,6 +138,11 @@ class Assignment:
     robot. `objective` is PI of eq. (1) for this assignment. `relaxed` names the tasks
     whose N_min constraint was dropped, lowest priority level first. `status` is
     "optimal", "empty" (no instance or no robot) or "fallback: <reason>".
+
+    `considered` (n_instances x n_robots, bool) marks the pairs the method looked at: for
+    the 0-1 program, those that kept a variable (shortcuts 2 and 4: any other pair is in no
+    optimal solution, or can only lower PI), and the chosen pairs always. None: every pair
+    with a finite weight. The trace stores the weights of these pairs only (docs/trace.md).
     """
 
     sense: dict[str, str]
@@ -147,6 +152,7 @@ class Assignment:
     relaxed: tuple[str, ...]
     status: str
     time_s: float
+    considered: np.ndarray | None = field(default=None, compare=False, repr=False)
 
 
 @dataclass(frozen=True)
@@ -231,7 +237,7 @@ def _pi(prob: _Problem, robot_of: Mapping[int, int]) -> float:
 
 
 def _result(prob: _Problem, robot_of: Mapping[int, int], relaxed: tuple[str, ...],
-            status: str, t0: float) -> Assignment:
+            status: str, t0: float, cand: np.ndarray | None = None) -> Assignment:
     sense: dict[str, str] = {}
     act: dict[str, str] = {}
     out: dict[str, str] = {}
@@ -242,8 +248,13 @@ def _result(prob: _Problem, robot_of: Mapping[int, int], relaxed: tuple[str, ...
             sense[rid] = iid
         if prob.acts[i]:
             act[rid] = iid
+    considered = None
+    if cand is not None:  # the program's pairs, and the chosen ones (a fallback's too)
+        considered = cand.copy()
+        for i, j in robot_of.items():
+            considered[i, j] = True
     return Assignment(sense, act, out, _pi(prob, robot_of), relaxed, status,
-                      time.perf_counter() - t0)
+                      time.perf_counter() - t0, considered)
 
 
 def _greedy(
@@ -570,15 +581,15 @@ def assign(
     while True:
         prog = _program(prob, need)
         if not prog.cand.any():  # nothing is worth assigning and nothing is needed
-            return _result(prob, {}, tuple(relaxed), "optimal", t0)
+            return _result(prob, {}, tuple(relaxed), "optimal", t0, prog.cand)
         search = _Search(None, -math.inf, prog.cand, False)
         if LP_FIRST and time.perf_counter() < deadline:
             search = _lp_search(prob, prog, split, presolve, deadline)
             if search.proven:
-                return _result(prob, search.best or {}, tuple(relaxed), "optimal", t0)
+                return _result(prob, search.best or {}, tuple(relaxed), "optimal", t0, prog.cand)
         inc = search.best  # a feasible solution; the MILP need only look at the open pairs
         if inc is not None and not search.open_pairs.any():
-            return _result(prob, inc, tuple(relaxed), "optimal", t0)
+            return _result(prob, inc, tuple(relaxed), "optimal", t0, prog.cand)
         ii, jj, cost, a_mat, lb, ub = _build(prob, prog, search.open_pairs)
         try:
             res = _solve_milp(cost, a_mat, lb, ub, presolve, deadline)
@@ -586,15 +597,15 @@ def assign(
             reason = f"solver error: {type(exc).__name__}: {exc}"
             robot_of, how = _fallback(prob, split, inc, None)
             status = f"fallback: {reason}" + ("; solver incumbent" if how != "greedy" else "")
-            return _result(prob, robot_of, tuple(relaxed), status, t0)
+            return _result(prob, robot_of, tuple(relaxed), status, t0, prog.cand)
         if res.status == 0 and res.x is not None:
             on = np.flatnonzero(res.x > 0.5)
             robot_of = {int(ii[p]): int(jj[p]) for p in on}
             if inc is not None and _pi(prob, inc) >= _pi(prob, robot_of):
                 robot_of = inc
-            return _result(prob, robot_of, tuple(relaxed), "optimal", t0)
+            return _result(prob, robot_of, tuple(relaxed), "optimal", t0, prog.cand)
         if res.status == 2 and inc is not None:  # no open solution: none beats the incumbent
-            return _result(prob, inc, tuple(relaxed), "optimal", t0)
+            return _result(prob, inc, tuple(relaxed), "optimal", t0, prog.cand)
         if res.status == 2 and kept > 0:  # counting said feasible; trust the solver
             drop_level()
             split = _required_split(need, avail_t)
@@ -608,7 +619,7 @@ def assign(
             if not _feasible(prob, sol, need):
                 sol = None
         robot_of, how = _fallback(prob, split, inc, sol)
-        return _result(prob, robot_of, tuple(relaxed), f"fallback: {reason}; {how}", t0)
+        return _result(prob, robot_of, tuple(relaxed), f"fallback: {reason}; {how}", t0, prog.cand)
 
 
 def _fallback(prob: _Problem, split: Mapping[str, tuple[int, int, int]],

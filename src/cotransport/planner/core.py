@@ -21,6 +21,7 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
+import numpy as np
 import shapely
 import shapely.affinity
 from shapely.geometry import Polygon
@@ -72,6 +73,23 @@ def _r(x: float, nd: int = 4) -> float:
 
 def _pt(p: Sequence[float]) -> list[float]:
     return [_r(v) for v in p]
+
+
+def sparse_weights(instances: Sequence[TaskInstance], robot_ids: Sequence[str], weights: Any,
+                   considered: np.ndarray | None) -> dict[str, dict[str, float]]:
+    """The trace's `weights` (format 4): `{instance: {robot: w}}` for the pairs Step 4
+    considered (`Assignment.considered`; None: every pair), a non-finite weight never (no
+    possible pair). Instances and robots keep their order; an instance without a pair is
+    left out. The other pairs are in no optimal solution, so the trace drops them: at 64
+    robots they are about half of all pairs (docs/trace.md)."""
+    w = np.asarray(weights, dtype=float).reshape(len(instances), len(robot_ids))
+    keep = np.isfinite(w)
+    if considered is not None:
+        keep &= np.asarray(considered, dtype=bool).reshape(w.shape)
+    out: dict[str, dict[str, float]] = {}
+    for k, j in zip(*np.nonzero(keep), strict=True):  # row-major: instance, then robot
+        out.setdefault(instances[k].id, {})[robot_ids[j]] = _r(w[k, j], 3)
+    return out
 
 
 #: A turn of the object (deg) taken from the holders' positions when no reading says it.
@@ -463,8 +481,7 @@ class Planner:
                 "required": i.required, "target": _pt(i.target),
                 "assigned": result.robot_of.get(i.id),
             })
-        w = {i.id: {rid: _r(weights[k, j], 3) for j, rid in enumerate(free_ids)}
-             for k, i in enumerate(instances)}
+        w = sparse_weights(instances, free_ids, weights, result.considered)
         record: dict[str, Any] = {
             "cycle": b.cycle,
             "t": _r(t, 3),

@@ -375,7 +375,9 @@
     for (const e of rec.faults || []) h("li", {}, fl, e);
   }
 
-  // The weight matrix: rows the instances, columns the free robots, a heat map.
+  // The weight matrix: rows the instances, columns the free robots, a heat map. From trace
+  // format 4 the weights are sparse, {instance: {robot: w}} for the pairs the assignment
+  // considered only: a pair not stored is a blank cell (docs/trace.md).
   function heat(u) {  // a perceptual sequential ramp (light yellow to dark blue)
     const stops = [[255, 255, 217], [199, 233, 180], [65, 182, 196], [34, 94, 168], [8, 29, 88]];
     u = Math.max(0, Math.min(1, u)) * (stops.length - 1);
@@ -438,8 +440,11 @@
       }
     }
     const bound = (rec.robots || []).filter((r) => !r.free).map((r) => r.id + (r.act ? " (" + r.act + ")" : ""));
+    const blanks = insts.length * free.length - all.length;
     $("matrix-note").textContent = (insts.length && free.length ? "w from " + fmt(lo, 1) + " to " +
-      fmt(hi, 1) + "; colour: its rank in this cycle (light lowest, dark highest); * required. " :
+      fmt(hi, 1) + "; colour: its rank in this cycle (light lowest, dark highest); * required. " +
+      (blanks > 0 ? "Blank: a pair the assignment did not consider (" + blanks + " of " +
+        insts.length * free.length + "; an optimal assignment needs none of them). " : "") :
       "no instance or no free robot this cycle. ") +
       (bound.length ? "Not free (bound to an indefinite instance, or unheard): " + bound.join(", ") + "." : "");
   }
