@@ -14,8 +14,10 @@ ways, each in a fresh process (so that its peak memory is its own):
 
 Printed per run: cycles, trace bytes per cycle (the file's size over its cycles) and of
 them the weights' share (as JSON, uncompressed), peak memory (`ru_maxrss`, the whole
-process: Python, numpy, shapely, pymunk), the growth of the resident memory from the end
-of the first cycle to the end of the run (what the run holds on to), and the wall time.
+process: Python, numpy, shapely, pymunk; the planning's transients dominate it), and the
+records the simulation still holds at the end of the run, measured with tracemalloc as
+the Python objects of a JSON round trip of them (what they cost in memory, a few times
+their JSON size): all of them before, the last one after (`sim.last_record`).
 Figures are printed, never asserted; record them with the machine in docs/performance.md
 and docs/trace.md.
 """
@@ -31,6 +33,7 @@ import subprocess
 import sys
 import tempfile
 import time
+import tracemalloc
 from pathlib import Path
 from typing import Any
 from unittest import mock
@@ -41,10 +44,15 @@ ROOT = Path(__file__).resolve().parents[1]
 MODES = ("before", "streamed", "streamed+gz")
 
 
-def _rss_kb() -> int:
-    """The resident memory now, in KiB (Linux: /proc/self/statm)."""
-    pages = int(Path("/proc/self/statm").read_text().split()[1])
-    return pages * os.sysconf("SC_PAGE_SIZE") // 1024
+def _held_mb(records: list[dict[str, Any]]) -> float:
+    """The Python memory of `records`: traced while a JSON round trip rebuilds them."""
+    text = json.dumps(records)
+    tracemalloc.start()
+    copy = json.loads(text)
+    size = tracemalloc.get_traced_memory()[0]
+    tracemalloc.stop()
+    del copy
+    return size / 2**20
 
 
 def _scenario(world: str, robots: int, seed: int) -> Any:
@@ -78,13 +86,10 @@ def one(world: str, mode: str, robots: int, seed: int, cycles: int, folder: Path
         lambda insts, ids, w, considered, f=core.sparse_weights: f(insts, ids, w, None),
     )
     weight_bytes = 0
-    rss_first: int | None = None
 
     def on_cycle(record: dict[str, Any]) -> None:
-        nonlocal weight_bytes, rss_first
+        nonlocal weight_bytes
         weight_bytes += len(json.dumps(record["weights"], separators=(",", ":")))
-        if rss_first is None:
-            rss_first = _rss_kb()
 
     with dense if mode == "before" else contextlib.nullcontext():
         sim = Simulation(scenario, trace_path=path, keep_records=mode == "before")
@@ -95,7 +100,8 @@ def one(world: str, mode: str, robots: int, seed: int, cycles: int, folder: Path
             n += 1
         result = sim.finish()
         wall = time.perf_counter() - t0
-    rss_end = _rss_kb()
+    peak = resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024
+    held = _held_mb(sim.records if mode == "before" else [sim.last_record])
     size = path.stat().st_size
     cyc = result.summary["cycles"]
     return {
@@ -105,8 +111,8 @@ def one(world: str, mode: str, robots: int, seed: int, cycles: int, folder: Path
         "cycles": cyc,
         "bytes_per_cycle": size / cyc,
         "weights_per_cycle": weight_bytes / cyc,
-        "peak_mb": resource.getrusage(resource.RUSAGE_SELF).ru_maxrss / 1024,
-        "growth_mb": (rss_end - (rss_first or rss_end)) / 1024,
+        "peak_mb": peak,
+        "held_mb": held,
         "wall_s": wall,
     }
 
@@ -125,7 +131,7 @@ def main(argv: list[str]) -> None:
     print(f"machine: {machine()}; load {os.getloadavg()[0]:.2f}")
     head = (
         f"{'world':<10} {'robots':>6} {'mode':<12} {'cycles':>6} {'trace B/cycle':>13} "
-        f"{'weights B/cycle':>15} {'peak MB':>8} {'held MB':>8} {'wall s':>7}"
+        f"{'weights B/cycle':>15} {'peak MB':>8} {'records held MB':>15} {'wall s':>7}"
     )
     print(head)
     print("-" * len(head))
@@ -153,7 +159,7 @@ def main(argv: list[str]) -> None:
             print(
                 f"{r['world']:<10} {r['robots']:>6} {r['mode']:<12} {r['cycles']:>6} "
                 f"{r['bytes_per_cycle']:>13,.0f} {r['weights_per_cycle']:>15,.0f} "
-                f"{r['peak_mb']:>8.1f} {r['growth_mb']:>8.1f} {r['wall_s']:>7.1f}",
+                f"{r['peak_mb']:>8.1f} {r['held_mb']:>15.2f} {r['wall_s']:>7.1f}",
                 flush=True,
             )
 

@@ -5,7 +5,7 @@ Robots in Unknown Static Environments Associated With Real-Time Task Assignment"
 Trans. Robotics and Automation 18(5), 2002.
 
     from cotransport import load_scenario, Simulation
-    result = Simulation(load_scenario("scenarios/sim1.yaml")).run()
+    result = Simulation(load_scenario("scenarios/sim1.yaml"), keep_records=True).run()
 
 Names are imported lazily, so that `import cotransport.planner` loads no physics.
 """

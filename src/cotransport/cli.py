@@ -307,7 +307,9 @@ def _run(args: argparse.Namespace) -> int:
     _SIGNALS.check()  # a signal that came as the run ended: the summary is written
     if failure is not None:
         _report_internal(out, "during the run", failure)
-    if result is not None and result.trace.records and (not args.no_plots or args.animate):
+    # The figures read the trace back from the file (the run kept no records); not at all
+    # with --no-plots, so that a large run stays within its memory.
+    if result is not None and result.summary["cycles"] and (not args.no_plots or args.animate):
         from cotransport import viz
 
         try:

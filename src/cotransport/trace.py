@@ -326,7 +326,7 @@ class Trace:
     @classmethod
     def from_records(cls, header: dict[str, Any], records: Iterable[dict[str, Any]],
                      end: dict[str, Any] | None = None) -> Trace:
-        """A trace from a run held in memory (the simulation builds `result.trace` so)."""
+        """A trace from a run held in memory (`result.trace` of a run with `keep_records`)."""
         return cls(dict(header), list(records), end)
 
     # --- what the header says ------------------------------------------------------------
