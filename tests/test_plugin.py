@@ -55,9 +55,10 @@ def test_a_plugin_task_runs_through_the_unchanged_cycle(tmp_path: Path) -> None:
     tasks = {i["task"] for r in records for i in r["instances"]}
     assert "landmark" in tasks
     assert all("landmark" in r["n_min"] for r in records)
-    # Its instances get weights and, when a sensor is idle, robots.
+    # Its instances get weights and, when a sensor is idle, robots (the trace's weights are
+    # sparse: an instance the program considered with no robot is absent).
     assert any(i["assigned"] for r in records for i in r["instances"] if i["task"] == "landmark")
-    assert any(r["weights"][i["id"]] for r in records for i in r["instances"]
+    assert any(r["weights"].get(i["id"]) for r in records for i in r["instances"]
                if i["task"] == "landmark")
 
 
