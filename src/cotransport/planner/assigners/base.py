@@ -12,7 +12,8 @@ group `cotransport.assigners`); the cycle knows assigners only through this inte
   task's N_min, and the solver time limit;
 - out: an `assignment.Assignment` (each robot at most one sensing and one acting
   instance, a sense+act instance on one robot for both, each instance at most once), the
-  tasks whose N_min the assignment does not meet in `relaxed`, and a `status`.
+  tasks whose N_min the assignment does not meet in `relaxed`, and a `status`; optionally
+  `considered`, the pairs it looked at (the trace stores only their weights; None: all).
 
 Every assigner is deterministic given its `rng` (the run's `assigner` stream), so that the
 same seed gives the same trace.
