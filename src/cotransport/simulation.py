@@ -118,11 +118,6 @@ class Simulation:
                                "Trace.load the trace")
         return self._kept
 
-    @property
-    def cycles_recorded(self) -> int:
-        """How many cycle records the run has made."""
-        return self._metrics.cycles
-
     def _reports(self) -> dict[str, RobotReport]:
         """What reaches the planner: the drivers' reports through the fault link."""
         return self.link.reports({rid: d.report() for rid, d in self.fleet.drivers.items()},
