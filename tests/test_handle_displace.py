@@ -12,7 +12,7 @@ import yaml
 from cotransport.geometry import rect_polygon, rect_ring, swept_area
 from cotransport.planner.belief import Belief, ObstacleMap, RobotState, TimerGrid
 from cotransport.planner.tasks.base import Assigned
-from cotransport.planner.tasks.displace import DisplaceMovable
+from cotransport.planner.tasks.displace import SLIDE, DisplaceMovable
 from cotransport.planner.tasks.handle import HandleObject
 
 PARAMS = {k: v["value"] for k, v in yaml.safe_load(
@@ -130,44 +130,93 @@ def test_box_whose_every_push_another_box_blocks_waits() -> None:
     assert b.obstacles.known["ob1"].removable
 
 
-def test_box_against_a_wall_is_pushed_away_from_it_or_gone_round() -> None:
+def test_box_under_a_wall_is_pushed_along_it_then_aside() -> None:
     r = RobotState("r1", (2.3, 4.5, 0.0))
     b = belief({"r1": r})
     HandleObject(PARAMS).observe(b)
     d = DisplaceMovable(PARAMS)
-    # A wall right above a box on the path: the pusher cannot stand between them to
-    # push it down, nor the box go up: reclassed unremovable, the path goes round it.
+    # A wall right above a box on the path: the pusher cannot stand between them to push
+    # it down, nor the box go up. Ahead along the path the wall ends: the box is pushed
+    # ahead (sliding along the wall) to where a push aside clears the path.
     b.obstacles.integrate(rect_ring((3.8, 4.3, 0.0), (0.6, 0.4)), 0.0, "r1")
     b.obstacles.integrate(rect_ring((3.8, 5.6, 0.0), (3.0, 1.6)), 0.0, "r1")
     gen = d.generate(b, [r])
     d.plan(b, [Assigned(gen.instances[0], r)], moving=False)
-    # No push clears the path: the box goes as far aside as there is room (a third less
-    # of it on the path at least), then it is gone round.
+    push = d._pushes["ob1"]
+    assert push.staged and not push.aside
+    assert push.n == pytest.approx((1.0, 0.0))  # along the path leg, to the goal
+    wall = b.obstacles.known["ob2"].polygon
+    assert push.destination.buffer(-0.02).disjoint(wall)
+    r.done = True
+    assert d.finished(b, gen.instances[0], r)  # the first push of two
+    r.done = False
+    ob = b.obstacles.known["ob1"]
+    assert ob.removable and d.in_the_way(b, ob, d.path_area(b))  # still in the way
+    d.plan(b, [Assigned(gen.instances[0], r)], moving=False)  # offered again, from there
+    second = d._pushes["ob1"]
+    assert not second.staged and not second.aside
+    assert second.destination.distance(d.path_area(b)) >= PARAMS["displace.clearance"]
+
+
+def test_box_walled_in_is_pushed_aside_or_gone_round() -> None:
+    r = RobotState("r1", (2.3, 4.5, 0.0))
+    b = belief({"r1": r})
+    HandleObject(PARAMS).observe(b)
+    d = DisplaceMovable(PARAMS)
+    # A wall above the box and one across the path just ahead of it: no push clears the
+    # path, nor one ahead. The box goes as far aside as there is room (a third less of it
+    # on the path at least), then it is gone round.
+    b.obstacles.integrate(rect_ring((3.8, 4.3, 0.0), (0.6, 0.4)), 0.0, "r1")
+    b.obstacles.integrate(rect_ring((3.8, 5.6, 0.0), (3.0, 1.6)), 0.0, "r1")
+    b.obstacles.integrate(rect_ring((4.9, 4.0, 0.0), (0.4, 1.6)), 0.0, "r1")
+    gen = d.generate(b, [r])
+    d.plan(b, [Assigned(gen.instances[0], r)], moving=False)
     push = d._pushes["ob1"]
     area = d.path_area(b)
     box = b.obstacles.known["ob1"].polygon
     assert push.aside and push.length >= 0.3 - 1e-9
     assert push.destination.intersection(area).area <= 2 / 3 * box.intersection(area).area
-    assert not push.destination.intersects(b.obstacles.known["ob2"].polygon)
+    # Up against the wall at most (a box may slide along what it touches).
+    assert push.destination.buffer(-SLIDE).disjoint(b.obstacles.known["ob2"].polygon)
     r.done = True
     assert d.finished(b, gen.instances[0], r)
     assert not b.obstacles.known["ob1"].removable
     assert any("pushed as far aside" in e for e in b.events)
     r.done = False
-    # Walled in above and below (a corridor): no push clears the path; it is reclassed
-    # unremovable for good, and a re-detection does not make it removable again.
+    # A corridor with a dead end: walls above, below and ahead. No push clears the path,
+    # ahead or aside; it is reclassed unremovable for good, and a re-detection does not
+    # make it removable again.
     b2 = belief({"r1": r})
     HandleObject(PARAMS).observe(b2)
     d2 = DisplaceMovable(PARAMS)
     b2.obstacles.integrate(rect_ring((3.8, 4.0, 0.0), (0.6, 0.4)), 0.0, "r1")
-    b2.obstacles.integrate(rect_ring((3.8, 5.0, 0.0), (3.0, 1.6)), 0.0, "r1")
-    b2.obstacles.integrate(rect_ring((3.8, 3.0, 0.0), (3.0, 1.6)), 0.0, "r1")
+    b2.obstacles.integrate(rect_ring((3.8, 5.2, 0.0), (3.0, 1.6)), 0.0, "r1")
+    b2.obstacles.integrate(rect_ring((3.8, 2.8, 0.0), (3.0, 1.6)), 0.0, "r1")
+    b2.obstacles.integrate(rect_ring((4.6, 4.0, 0.0), (0.4, 1.0)), 0.0, "r1")
     gen = d2.generate(b2, [r])
     d2.plan(b2, [Assigned(gen.instances[0], r)], moving=False)
     assert not b2.obstacles.known["ob1"].removable
     b2.obstacles.integrate(rect_ring((3.81, 4.0, 0.0), (0.6, 0.4)), 3.0, "r1")
     assert not b2.obstacles.known["ob1"].removable
     assert d2.generate(b2, [r]).n_min == 0
+
+
+def test_corridor_box_is_pushed_ahead_along_it() -> None:
+    r = RobotState("r1", (2.3, 4.5, 0.0))
+    b = belief({"r1": r})
+    HandleObject(PARAMS).observe(b)
+    d = DisplaceMovable(PARAMS)
+    # Walls above and below, 0.8 m apart, open ahead: no push aside where the box stands
+    # clears the formation's path, so ahead first.
+    b.obstacles.integrate(rect_ring((3.8, 4.0, 0.0), (0.6, 0.4)), 0.0, "r1")
+    b.obstacles.integrate(rect_ring((3.8, 5.2, 0.0), (3.0, 1.6)), 0.0, "r1")
+    b.obstacles.integrate(rect_ring((3.8, 2.8, 0.0), (3.0, 1.6)), 0.0, "r1")
+    gen = d.generate(b, [r])
+    d.plan(b, [Assigned(gen.instances[0], r)], moving=False)
+    push = d._pushes["ob1"]
+    assert push.staged and push.n == pytest.approx((1.0, 0.0))
+    assert push.destination.bounds[0] > 5.3 - 0.3  # out past the corridor's end, or nearly
+    assert b.obstacles.known["ob1"].removable
 
 
 def test_displacing_robot_in_the_next_sweep_stops_the_object() -> None:
