@@ -106,6 +106,7 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
+from scipy.sparse.csgraph import connected_components
 from scipy.optimize import Bounds, LinearConstraint, OptimizeResult, linprog, milp
 
 from cotransport.planner.instances import Ability, TaskInstance
@@ -119,6 +120,7 @@ _UNPLACED = math.inf  # priority of a constrained task with no instances: the lo
 HIGHS_OPTIONS: dict[str, object] = {"mip_heuristic_run_feasibility_jump": False}
 EXACT_PRUNING = True  # shortcut 4; off reproduces the earlier program (benchmarks)
 LP_FIRST = True  # shortcut 5; off sends the program straight to branch-and-bound
+SPLIT = True  # shortcut 6; off solves every program whole (benchmarks, tests)
 
 # Shortcut 5's first core: each instance's best robots and each robot's best instances of
 # each kind (measured at 64-128 robots: 8-32 and 1-6 were all within 30 % of this).
@@ -282,6 +284,7 @@ def _greedy(
         ii = np.repeat(np.array(rows), n_r)
         jj = np.tile(np.arange(n_r), len(rows))
         order = np.lexsort((-prob.w[ii, jj], prob.priority[ii]))
+        order = order[np.isfinite(prob.w[ii, jj])[order]]  # impossible pairs never
         for i, j in zip(ii[order].tolist(), jj[order].tolist(), strict=True):
             k = prob.task_of[i]
             if left[k][col] > 0 and take(i, j):
@@ -311,6 +314,7 @@ def _program(prob: _Problem, need: Mapping[str, int]) -> _Program:
                     for k, req in zip(prob.task_of, prob.required, strict=True)], dtype=np.int64)
     n_min = np.array([need[k] for k in tasks], dtype=float)
     cand = (row >= 0)[:, None] | (prob.w > 0)  # shortcut 2 of the module docstring
+    cand &= np.isfinite(prob.w)  # w_ij = -inf: robot j cannot take instance i
     if EXACT_PRUNING:
         cand &= _exchange_keep(prob, row, n_min)
     return _Program(dict(need), row, n_min, cand)
@@ -521,6 +525,8 @@ def assign(
         raise ValueError("instance ids and robot ids must be unique")
     if any(n < 0 for n in n_min.values()):
         raise ValueError(f"negative N_min in {dict(n_min)}")
+    if np.isnan(w).any() or np.isposinf(w).any():
+        raise ValueError("weights must be finite or -inf (an impossible pair)")
     prio = task_priorities(instances, n_min, priorities)
     prob = _Problem(
         ids=[inst.id for inst in instances],
@@ -568,47 +574,219 @@ def assign(
 
     deadline = t0 + time_limit
     while True:
-        prog = _program(prob, need)
-        if not prog.cand.any():  # nothing is worth assigning and nothing is needed
-            return _result(prob, {}, tuple(relaxed), "optimal", t0)
-        search = _Search(None, -math.inf, prog.cand, False)
-        if LP_FIRST and time.perf_counter() < deadline:
-            search = _lp_search(prob, prog, split, presolve, deadline)
-            if search.proven:
-                return _result(prob, search.best or {}, tuple(relaxed), "optimal", t0)
-        inc = search.best  # a feasible solution; the MILP need only look at the open pairs
-        if inc is not None and not search.open_pairs.any():
-            return _result(prob, inc, tuple(relaxed), "optimal", t0)
-        ii, jj, cost, a_mat, lb, ub = _build(prob, prog, search.open_pairs)
-        try:
-            res = _solve_milp(cost, a_mat, lb, ub, presolve, deadline)
-        except Exception as exc:  # the solver must never stop the cycle
-            reason = f"solver error: {type(exc).__name__}: {exc}"
-            robot_of, how = _fallback(prob, split, inc, None)
-            status = f"fallback: {reason}" + ("; solver incumbent" if how != "greedy" else "")
-            return _result(prob, robot_of, tuple(relaxed), status, t0)
-        if res.status == 0 and res.x is not None:
-            on = np.flatnonzero(res.x > 0.5)
-            robot_of = {int(ii[p]): int(jj[p]) for p in on}
-            if inc is not None and _pi(prob, inc) >= _pi(prob, robot_of):
-                robot_of = inc
-            return _result(prob, robot_of, tuple(relaxed), "optimal", t0)
-        if res.status == 2 and inc is not None:  # no open solution: none beats the incumbent
-            return _result(prob, inc, tuple(relaxed), "optimal", t0)
-        if res.status == 2 and kept > 0:  # counting said feasible; trust the solver
+        out = _solve_program(prob, need, split, presolve, deadline)
+        if out.status == "infeasible" and kept > 0:  # counting said feasible; trust the solver
             drop_level()
             split = _required_split(need, avail_t)
             assert split is not None  # dropping rows keeps the split feasible
             continue
-        reason = {1: "time limit reached", 2: "solver reports infeasible",
-                  3: "solver reports unbounded"}.get(res.status, f"solver status {res.status}")
-        sol = None
-        if res.x is not None:  # a time-out may leave a feasible incumbent
-            sol = {int(ii[p]): int(jj[p]) for p in np.flatnonzero(res.x > 0.5)}
-            if not _feasible(prob, sol, need):
-                sol = None
-        robot_of, how = _fallback(prob, split, inc, sol)
-        return _result(prob, robot_of, tuple(relaxed), f"fallback: {reason}; {how}", t0)
+        if out.status == "infeasible":
+            robot_of, how = _fallback(prob, split, None)
+            return _result(prob, robot_of, tuple(relaxed),
+                           f"fallback: solver reports infeasible; {how}", t0)
+        assert out.robot_of is not None
+        return _result(prob, out.robot_of, tuple(relaxed), out.status, t0)
+
+
+@dataclass(frozen=True)
+class _Outcome:
+    """One program solved: "optimal", "infeasible" (no solution: `robot_of` None) or
+    "fallback: <reason>" (a feasible assignment, not proven optimal)."""
+
+    robot_of: dict[int, int] | None
+    status: str
+
+
+def _solve_program(prob: _Problem, need: Mapping[str, int],
+                   split: Mapping[str, tuple[int, int, int]], presolve: bool, deadline: float,
+                   coupled: frozenset[str] = frozenset(), whole: bool = False) -> _Outcome:
+    """The 0-1 program with the N_min rows `need`: its independent parts separately
+    (shortcut 6, `_solve_parts`; the rows `coupled` are kept whole from the start), else
+    shortcuts 2-5 and the branch-and-bound."""
+    prog = _program(prob, need)
+    if not prog.cand.any():  # nothing is worth assigning; needed only with impossible pairs
+        return _Outcome({}, "optimal") if not need else _Outcome(None, "infeasible")
+    if SPLIT and not whole:
+        parts = _parts(prob, prog)
+        if parts is None:
+            return _Outcome(None, "infeasible")
+        if len(parts) > 1:
+            return _solve_parts(prob, prog, parts, split, presolve, deadline, coupled)
+    search = _Search(None, -math.inf, prog.cand, False)
+    if LP_FIRST and time.perf_counter() < deadline:
+        search = _lp_search(prob, prog, split, presolve, deadline)
+        if search.proven:
+            return _Outcome(search.best or {}, "optimal")
+    inc = search.best  # a feasible solution; the MILP need only look at the open pairs
+    if inc is not None and not search.open_pairs.any():
+        return _Outcome(inc, "optimal")
+    ii, jj, cost, a_mat, lb, ub = _build(prob, prog, search.open_pairs)
+    try:
+        res = _solve_milp(cost, a_mat, lb, ub, presolve, deadline)
+    except Exception as exc:  # the solver must never stop the cycle
+        reason = f"solver error: {type(exc).__name__}: {exc}"
+        robot_of, how = _fallback(prob, split, inc, None)
+        status = f"fallback: {reason}" + ("; solver incumbent" if how != "greedy" else "")
+        return _Outcome(robot_of, status)
+    if res.status == 0 and res.x is not None:
+        on = np.flatnonzero(res.x > 0.5)
+        robot_of = {int(ii[p]): int(jj[p]) for p in on}
+        if inc is not None and _pi(prob, inc) >= _pi(prob, robot_of):
+            robot_of = inc
+        return _Outcome(robot_of, "optimal")
+    if res.status == 2 and inc is not None:  # no open solution: none beats the incumbent
+        return _Outcome(inc, "optimal")
+    if res.status == 2:
+        return _Outcome(None, "infeasible")
+    reason = {1: "time limit reached", 3: "solver reports unbounded"}.get(
+        res.status, f"solver status {res.status}")
+    sol = None
+    if res.x is not None:  # a time-out may leave a feasible incumbent
+        sol = {int(ii[p]): int(jj[p]) for p in np.flatnonzero(res.x > 0.5)}
+        if not _feasible(prob, sol, need):
+            sol = None
+    robot_of, how = _fallback(prob, split, inc, sol)
+    return _Outcome(robot_of, f"fallback: {reason}; {how}")
+
+
+def _parts(prob: _Problem, prog: _Program) -> list[np.ndarray] | None:
+    """The connected components of the bipartite graph of candidate pairs (shortcut 6), as
+    arrays of instance indices, ordered by their first; instances and robots without a
+    candidate pair are in none. None when a forced instance has no candidate pair (the
+    program is infeasible)."""
+    n_i, n_r = prob.w.shape
+    ii, jj = np.nonzero(prog.cand)
+    graph = sp.coo_array((np.ones(len(ii)), (ii, n_i + jj)), shape=(n_i + n_r, n_i + n_r))
+    _, label = connected_components(graph, directed=False)
+    paired = prog.cand.any(axis=1)
+    if (_forced(prob, prog) & ~paired).any():
+        return None
+    first: dict[int, list[int]] = {}
+    for i in np.flatnonzero(paired).tolist():
+        first.setdefault(int(label[i]), []).append(i)
+    return [np.array(v, dtype=np.int64) for v in first.values()]
+
+
+def _forced(prob: _Problem, prog: _Program) -> np.ndarray:
+    """(n_i,) bool: counted by a tight kept row (N_min = all its required instances), so
+    held by every feasible solution."""
+    counted = prog.row >= 0
+    cnt = np.bincount(prog.row[counted], minlength=len(prog.n_min))
+    tight = prog.n_min >= cnt
+    return counted & np.append(tight, False)[prog.row]
+
+
+def _subproblem(prob: _Problem, prog: _Program, rows: np.ndarray, cols: np.ndarray
+                ) -> _Problem:
+    """The program restricted to instances `rows` and robots `cols`; pairs that are not
+    candidates of `prog` become impossible (-inf)."""
+    sub = np.ix_(rows, cols)
+    return _Problem(
+        ids=[prob.ids[i] for i in rows], robot_ids=[prob.robot_ids[j] for j in cols],
+        w=np.where(prog.cand[sub], prob.w[sub], -np.inf), senses=prob.senses[rows],
+        acts=prob.acts[rows], both=prob.both[rows], required=prob.required[rows],
+        task_of=[prob.task_of[i] for i in rows], priority=prob.priority[rows],
+        kind=prob.kind[rows])
+
+
+def _solve_parts(prob: _Problem, prog: _Program, parts: list[np.ndarray],
+                 split: Mapping[str, tuple[int, int, int]], presolve: bool, deadline: float,
+                 coupled_rows: frozenset[str]) -> _Outcome:
+    """Shortcut 6 of the module docstring: solve the independent parts separately, with
+    the non-tight N_min rows that span parts dropped until the union violates one, when
+    the parts it spans are merged and solved with it."""
+    tasks = list(prog.need)
+    forced = _forced(prob, prog)
+    tight = {k for r, k in enumerate(tasks) if forced[prog.row == r].any()}
+    part_of = np.full(len(prob.ids), -1, dtype=np.int64)
+    for g, idx in enumerate(parts):
+        part_of[idx] = g
+    # the parts each row's counted (and paired) instances lie in
+    spans = {k: sorted(set(part_of[(prog.row == r) & (part_of >= 0)].tolist()))
+             for r, k in enumerate(tasks)}
+    if any(not spans[k] for k in tasks):  # no counted instance can be held
+        return _Outcome(None, "infeasible")
+    coupled = set(coupled_rows) & set(tasks)
+    solved: dict[tuple[int, ...], _Outcome] = {}
+    while True:
+        # groups: the parts, merged along the rows kept whole across parts
+        parent = list(range(len(parts)))
+
+        def find(g: int) -> int:
+            while parent[g] != g:
+                parent[g] = parent[parent[g]]
+                g = parent[g]
+            return g
+
+        for k in coupled:
+            for g in spans[k][1:]:
+                parent[find(g)] = find(spans[k][0])
+        members: dict[int, list[int]] = {}
+        for g in range(len(parts)):
+            members.setdefault(find(g), []).append(g)
+        if len(members) == 1:  # the rows kept whole join every part: nothing to split
+            return _solve_program(prob, prog.need, split, presolve, deadline, frozenset(),
+                                  whole=True)
+        robot_of: dict[int, int] = {}
+        fallback = ""
+        for gs in members.values():
+            key = tuple(gs)
+            if key not in solved:
+                solved[key] = _solve_group(prob, prog, parts, gs, spans, coupled, tight,
+                                           presolve, deadline)
+            out = solved[key]
+            if out.robot_of is None:  # a relaxation of the program is infeasible: so is it
+                return _Outcome(None, "infeasible")
+            robot_of.update(out.robot_of)
+            if out.status != "optimal" and not fallback:
+                fallback = out.status
+        if fallback:
+            if not _feasible(prob, robot_of, prog.need):
+                robot_of, how = _fallback(prob, split, None)
+                fallback += f"; {how}"
+            return _Outcome(robot_of, fallback)
+        held: dict[str, int] = {}
+        for i in robot_of:
+            if prob.required[i]:
+                held[prob.task_of[i]] = held.get(prob.task_of[i], 0) + 1
+        violated = {k for k, n in prog.need.items() if held.get(k, 0) < n}
+        if not violated:
+            return _Outcome(robot_of, "optimal")
+        assert not violated & coupled  # a kept row is met by its group's solution
+        coupled |= violated
+
+
+def _solve_group(prob: _Problem, prog: _Program, parts: list[np.ndarray], gs: list[int],
+                 spans: Mapping[str, list[int]], coupled: set[str], tight: set[str],
+                 presolve: bool, deadline: float) -> _Outcome:
+    """The program of the parts `gs` (shortcut 6): a tight row asks for all its instances
+    in them; a row whose instances are all in them, or kept whole, for its N_min; a row
+    spanning other parts is dropped. The outcome's indices are those of `prob`."""
+    rows = np.sort(np.concatenate([parts[g] for g in gs]))
+    cols = np.flatnonzero(prog.cand[rows].any(axis=0))
+    sub = _subproblem(prob, prog, rows, cols)
+    inside = set(gs)
+    need: dict[str, int] = {}
+    avail: dict[str, list[int]] = {}
+    for i in range(len(rows)):
+        if sub.required[i] and sub.task_of[i] in prog.need:
+            avail.setdefault(sub.task_of[i], [0, 0, 0])[int(sub.kind[i])] += 1
+    for k, n in prog.need.items():
+        if k in tight:
+            if k in avail:
+                need[k] = sum(avail[k])
+        elif k in coupled or set(spans[k]) <= inside:
+            if set(spans[k]) & inside:
+                need[k] = n
+    avail_t = {k: (c[0], c[1], c[2]) for k, c in avail.items()}
+    sub_split = _required_split(need, avail_t)
+    if sub_split is None or _required_robots(sub_split) > len(cols):
+        return _Outcome(None, "infeasible")  # by counting
+    # rows kept whole here stay so in the parts' own split (they span its parts)
+    out = _solve_program(sub, need, sub_split, presolve, deadline, frozenset(coupled))
+    if out.robot_of is None:
+        return out
+    return _Outcome({int(rows[i]): int(cols[j]) for i, j in out.robot_of.items()}, out.status)
 
 
 def _fallback(prob: _Problem, split: Mapping[str, tuple[int, int, int]],
