@@ -25,6 +25,19 @@ It prints the median and the maximum over the repeats (wall-clock ms) of
 
 Every variant must reach the same optimum; a line starting "!!" says where one does not.
 No asserts.
+
+`--mode split` (default sizes 16, 64, 256, 1000) times instead the whole program against
+split-and-prune (shortcut 6 of `assignment`: the independent parts solved separately) on
+warehouse-like problems (`make_warehouse`): objects = robots / 4 on a floor of 24 m^2 a
+robot (sim1's density), each with six grasp positions (handling, required, one N_min row
+of 2 per object summed over the objects), two required search groups and two look-ahead
+instances around it (N_min = all required groups), and a box to displace per eight robots
+(N_min = the number of boxes); weights by `weight_matrix` (objects and boxes occlude).
+It solves each twice: with the paper's weights as they are (every pair possible) and with
+the floor cut into square zones of about `--zone` robots each, a pair across zones being
+impossible (w = -inf; robots that keep to their own aisles, which the paper does not
+have), to show what the split gives when possible pairs are sparse. It prints the median
+and max solve time of each, the number of parts at the top level and the largest part.
 """
 
 from __future__ import annotations
@@ -205,13 +218,130 @@ def bench(n: int, repeats: int, seed: int) -> dict[str, object]:
             "relaxed": ",".join(res["new"].relaxed) or "-"}
 
 
+WAREHOUSE_GRASPS = ((-0.8, 0.0), (0.8, 0.0), (-0.3, 0.6), (0.3, 0.6), (-0.3, -0.6),
+                    (0.3, -0.6))
+
+
+def make_warehouse(n: int, seed: int) -> tuple[list[TaskInstance], list[RobotState],
+                                                dict[str, int], list[Polygon]]:
+    """A warehouse-like problem for `n` free robots (see `--mode split` in the docstring)."""
+    rng = np.random.default_rng(seed)
+    side = math.sqrt(24.0 * n)
+    n_obj, n_boxes = max(1, n // 4), max(1, n // 8)
+
+    def pt() -> tuple[float, float]:
+        return (float(rng.uniform(0, side)), float(rng.uniform(0, side)))
+
+    robots = [RobotState(f"r{j}", (*pt(), 0.0)) for j in range(n)]
+    insts: list[TaskInstance] = []
+    occ: list[Polygon] = []
+    for o in range(n_obj):
+        cx, cy = pt()
+        occ.append(box(cx - 0.6, cy - 0.4, cx + 0.6, cy + 0.4))
+        for g, (gx, gy) in enumerate(WAREHOUSE_GRASPS):
+            insts.append(TaskInstance(f"h{o}.{g}", "handle", Ability.ACT, 3, True,
+                                      (cx + gx, cy + gy)))
+        for k in range(2):
+            near = (cx + float(rng.uniform(-3, 3)), cy + float(rng.uniform(-3, 3)))
+            ahead = (cx + float(rng.uniform(-5, 5)), cy + float(rng.uniform(-5, 5)))
+            insts.append(TaskInstance(f"s{o}.{k}", "search", Ability.SENSE, 1, True, near,
+                                      float(rng.uniform(5, 10))))
+            insts.append(TaskInstance(f"la{o}.{k}", "search", Ability.SENSE, 1, False, ahead,
+                                      float(rng.uniform(1, 5))))
+    for b in range(n_boxes):
+        c = pt()
+        occ.append(box(c[0] - 0.3, c[1] - 0.2, c[0] + 0.3, c[1] + 0.2))
+        insts.append(TaskInstance(f"d{b}", "displace", Ability.BOTH, 2, True, c, 1.0,
+                                  "indefinite"))
+    n_min = {"search": 2 * n_obj, "displace": n_boxes, "handle": 2 * n_obj}
+    return insts, robots, n_min, occ
+
+
+def top_parts(insts: Sequence[TaskInstance], ids: Sequence[str], w: np.ndarray,
+              n_min: dict[str, int], relaxed: Sequence[str]) -> tuple[int, int]:
+    """How many parts the program of the level `assign` ended at (`relaxed` dropped)
+    splits into at the top level, and the largest one's robots."""
+    prio = assignment.task_priorities(insts, n_min)
+    prob = assignment._Problem(
+        ids=[i.id for i in insts], robot_ids=list(ids), w=w,
+        senses=np.array([i.ability.senses for i in insts], dtype=bool),
+        acts=np.array([i.ability.acts for i in insts], dtype=bool),
+        both=np.array([i.ability is Ability.BOTH for i in insts], dtype=bool),
+        required=np.array([i.required for i in insts], dtype=bool),
+        task_of=[i.task for i in insts],
+        priority=np.array([prio[i.task] for i in insts], dtype=float),
+        kind=np.array([2 if i.ability is Ability.BOTH else 0 if i.ability.senses else 1
+                       for i in insts], dtype=np.int64))
+    need = {k: n for k, n in n_min.items() if n > 0 and k not in relaxed}
+    prog = assignment._program(prob, need)
+    parts = assignment._parts(prob, prog) or []
+    return len(parts), max((int(prog.cand[p].any(axis=0).sum()) for p in parts), default=0)
+
+
+def bench_split(n: int, repeats: int, seed: int, zone: int) -> list[str]:
+    insts, robots, n_min, occ = make_warehouse(n, seed)
+    cn = {k: c_num(C_SURP[k], C_LACK[k], n, n_min[k]) for k in PRIO}
+    ids = [r.id for r in robots]
+    t0 = time.perf_counter()
+    w_all = weight_matrix(insts, robots, cn, occ, **KW)
+    t_w = time.perf_counter() - t0
+    size = math.sqrt(24.0 * zone)  # m: the side of a zone of `zone` robots
+
+    def cell(xy: np.ndarray) -> np.ndarray:
+        return np.floor(xy[:, 0] / size) * 1e6 + np.floor(xy[:, 1] / size)
+
+    across = cell(np.array([i.target for i in insts]))[:, None] != \
+        cell(np.array([r.position[:2] for r in robots]))[None, :]
+    lines = []
+    for label, w in (("all pairs", w_all), (f"zones of {zone}", np.where(across, -np.inf, w_all))):
+        times: dict[str, list[float]] = {"whole": [], "split": []}
+        got: dict[str, Assignment] = {}
+        for _ in range(repeats):
+            for name, on in (("whole", False), ("split", True)):
+                with mock.patch.object(assignment, "SPLIT", on):
+                    got[name] = timed(lambda w=w: assign(insts, ids, w, n_min, time_limit=60.0),
+                                      times[name])
+        a, b = got["whole"], got["split"]
+        if a.relaxed != b.relaxed or not math.isclose(a.objective, b.objective, rel_tol=1e-9,
+                                                      abs_tol=1e-6):
+            lines.append(f"  !! n={n} {label}: split {b.objective} {b.relaxed} differs from "
+                         f"whole {a.objective} {a.relaxed}")
+        n_parts, largest = top_parts(insts, ids, w, n_min, b.relaxed)
+        lines.append(
+            f"{n:>6} {len(insts):>5} {label:>13} | {1e3 * statistics.median(times['whole']):8.1f} "
+            f"{1e3 * max(times['whole']):8.1f} | {1e3 * statistics.median(times['split']):8.1f} "
+            f"{1e3 * max(times['split']):8.1f} | {n_parts:>5} {largest:>7} | "
+            f"{a.status} / {b.status}, {','.join(b.relaxed) or '-'} (weights {t_w:.1f} s)")
+    return lines
+
+
+def main_split(args: argparse.Namespace) -> None:
+    sizes = args.sizes or [16, 64, 256, 1000]
+    print(f"--mode split: repeats {args.repeats}, seed {args.seed}, zones of {args.zone}; "
+          "wall-clock ms, median and max")
+    head = (f"{'robots':>6} {'inst':>5} {'pairs':>13} | {'whole':>17} | {'split+prune':>17} | "
+            f"{'parts':>5} {'largest':>7} | status (whole / split), relaxed")
+    print(head)
+    print("-" * len(head))
+    for n in sizes:
+        for line in bench_split(n, args.repeats, args.seed, args.zone):
+            print(line, flush=True)
+
+
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--repeats", type=int, default=7)
     ap.add_argument("--seed", type=int, default=2002)
-    ap.add_argument("--sizes", type=lambda s: [int(x) for x in s.split(",")],
-                    default=[4, 16, 64, 128])
+    ap.add_argument("--sizes", type=lambda s: [int(x) for x in s.split(",")], default=None)
+    ap.add_argument("--mode", choices=["variants", "split"], default="variants")
+    ap.add_argument("--zone", type=int, default=16,
+                    help="--mode split: robots per zone in the second run (pairs across zones "
+                         "impossible)")
     args = ap.parse_args()
+    if args.mode == "split":
+        main_split(args)
+        return
+    args.sizes = args.sizes or [4, 16, 64, 128]
 
     def ms(xs: list[float]) -> str:
         return f"{1e3 * statistics.median(xs):7.1f} {1e3 * max(xs):7.1f}"

@@ -202,7 +202,7 @@ def test_a_part_that_cannot_meet_a_tight_row_relaxes_its_level() -> None:
 
 
 def test_parts_of_a_sparse_problem_are_solved_separately() -> None:
-    insts, ids, w, n_min = three_rooms()
+    insts, ids, w, _ = three_rooms()
     calls: list[int] = []
     real = assignment_mod._solve_program
 

@@ -16,7 +16,7 @@ constraints from the lower priority level until it becomes solvable": P = 1 is t
 highest level, so the N_min rows of the whole level with the largest P are dropped
 first, then the next, until feasible; with all dropped the program is always feasible.
 
-Five exact shortcuts keep this within a planning cycle (the result is still optimal for
+Six exact shortcuts keep this within a planning cycle (the result is still optimal for
 the final program). With 128 robots and 368 instances HiGHS's branch-and-bound on the
 program took 0.5-0.6 s, nearly all of it its first LP; with 4 and 5 the solve takes about
 0.1 s (`benchmarks/bench_assignment.py`).
@@ -81,13 +81,52 @@ program took 0.5-0.6 s, nearly all of it its first LP; with 4 and 5 the solve ta
    robots: 3 LPs over 2-8 thousand of the 28 thousand pairs left by 4, about 1,500, 900
    and 500 dual simplex iterations.
 
+6. Independent parts (`_solve_parts`, issue 10). A pair may be impossible (w_ij = -inf:
+   robot j cannot take instance i; no variable, not even for a required instance). Call
+   the pairs left by 2 and 4 the candidates, and a part a connected component of the
+   bipartite graph of candidates (instances and robots; `_parts`). Capacity and instance
+   rows only involve the pairs of one robot or one instance, so they fall apart with the
+   parts; an N_min row may not. Three kinds of kept row:
+   a. tight (N_min = all of the task's required instances): it holds iff every one of them
+      is held, i.e. iff, in each part, all of that part's are held: the same row with the
+      part's count, one per part. (A forced instance with no candidate pair: infeasible.)
+   b. inside one part (all its counted instances with a candidate pair are there): kept
+      in that part as it is.
+   c. spanning parts, not tight: dropped at first. The program without them, R, is the
+      product of the parts' programs, each solved alone (recursively: its own 1-6, with
+      its own smaller counts, so 4 prunes harder inside a part and the part may split
+      again). R is a relaxation of the program P, so PI(R*) >= PI(P*); if the union of the
+      parts' optima meets every dropped row it is feasible for P, hence optimal for P.
+      Otherwise each violated row is kept whole: the parts it spans are merged into one
+      group (rows of kind b for it) and solved again with it; untouched groups keep their
+      solutions. Each round keeps at least one more row, so this ends, at worst with P
+      whole (then solved by 1-5, unsplit). A row kept whole stays so in the group's own
+      split (`coupled`), so the group does not undo the merge.
+   Feasibility: every part's program is implied by P restricted to that part's pairs (the
+   part holds all the pairs of its rows), so an infeasible part makes P infeasible at this
+   level: the level is dropped exactly as the whole program's solver would drop it. (With
+   impossible pairs the counting of 1 is necessary only; the solver has the last word, as
+   before.) A program of one part is solved exactly as before (1-5, unsplit); with
+   every pair possible a required instance keeps its pairs but for 4's, so the graph is
+   nearly always connected (the four shipped scenarios give main's traces). The split
+   pays where possible pairs are sparse: zones or rooms no robot leaves (w = -inf across
+   them). A reach alone (w = -inf beyond it) does not: robots spread over a floor form
+   one giant part down to reaches at which required instances go unserved. On the paper's
+   weights at warehouse scale (1,000 robots, 250 objects, `benchmarks/bench_assignment.py
+   --mode split`) every robot is a candidate for some required instance of every object,
+   the graph is connected and the program has one part; each instance's 2-4 best robots
+   alone already form one giant component (percolation), so no split of the pairs that
+   matter exists either: the LP stage of 5 over the whole stays the cost there.
+
 Tried and dropped (measured at 128 robots): the LP over all pairs, then the integrality
 check (0.30-0.35 s, integral, only half the time of branch-and-bound); interior point
 (`highs-ipm`, 3 times slower than dual simplex, also on the small LPs); primal simplex
 (3-4 times slower); HiGHS's dual edge weights (devex as fast as the default, Dantzig
-slower), crash, scaling, pricing and dualisation options (no gain);
-splitting the program into independent parts: every pair is allowed, so the capacity
-rows connect all instances and it never splits.
+slower), crash, scaling, pricing and dualisation options (no gain). At 1,000 robots on
+the warehouse problems (issue 10): a core of 2-8 robots an instance or 0-1 instances a
+robot (5.8-50 s against 7-11 s), growing the core by only each instance's and robot's
+2-6 best positive reduced costs (10-15 s), interior point (66 s), and scipy's
+`linear_sum_assignment` for the act-only part alone (5 s: no use as a dual start).
 
 A solver error, a time-out (`time_limit`, params `solver_time_limit`) or any non-optimal
 status never raises: the documented greedy (`_greedy`) is used instead, with the
@@ -106,8 +145,8 @@ from dataclasses import dataclass
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.sparse.csgraph import connected_components
 from scipy.optimize import Bounds, LinearConstraint, OptimizeResult, linprog, milp
+from scipy.sparse.csgraph import connected_components
 
 from cotransport.planner.instances import Ability, TaskInstance
 
@@ -710,20 +749,15 @@ def _solve_parts(prob: _Problem, prog: _Program, parts: list[np.ndarray],
     solved: dict[tuple[int, ...], _Outcome] = {}
     while True:
         # groups: the parts, merged along the rows kept whole across parts
-        parent = list(range(len(parts)))
-
-        def find(g: int) -> int:
-            while parent[g] != g:
-                parent[g] = parent[parent[g]]
-                g = parent[g]
-            return g
-
-        for k in coupled:
-            for g in spans[k][1:]:
-                parent[find(g)] = find(spans[k][0])
+        links = [(spans[k][0], g) for k in sorted(coupled) for g in spans[k][1:]]
+        a, b = (np.array(x, dtype=np.int64) for x in zip(*links, strict=True)) if links \
+            else (np.zeros(0, dtype=np.int64),) * 2
+        _, group = connected_components(
+            sp.coo_array((np.ones(len(a)), (a, b)), shape=(len(parts), len(parts))),
+            directed=False)
         members: dict[int, list[int]] = {}
         for g in range(len(parts)):
-            members.setdefault(find(g), []).append(g)
+            members.setdefault(int(group[g]), []).append(g)
         if len(members) == 1:  # the rows kept whole join every part: nothing to split
             return _solve_program(prob, prog.need, split, presolve, deadline, frozenset(),
                                   whole=True)
@@ -775,9 +809,8 @@ def _solve_group(prob: _Problem, prog: _Program, parts: list[np.ndarray], gs: li
         if k in tight:
             if k in avail:
                 need[k] = sum(avail[k])
-        elif k in coupled or set(spans[k]) <= inside:
-            if set(spans[k]) & inside:
-                need[k] = n
+        elif (k in coupled or set(spans[k]) <= inside) and set(spans[k]) & inside:
+            need[k] = n
     avail_t = {k: (c[0], c[1], c[2]) for k, c in avail.items()}
     sub_split = _required_split(need, avail_t)
     if sub_split is None or _required_robots(sub_split) > len(cols):
