@@ -236,14 +236,14 @@ def make_warehouse(n: int, seed: int) -> tuple[list[TaskInstance], list[RobotSta
     insts: list[TaskInstance] = []
     occ: list[Polygon] = []
     for o in range(n_obj):
-        cx, cy = pt()
+        cx, cy = (min(max(c, 1.0), side - 1.0) for c in pt())  # grasps on the floor
         occ.append(box(cx - 0.6, cy - 0.4, cx + 0.6, cy + 0.4))
         for g, (gx, gy) in enumerate(WAREHOUSE_GRASPS):
             insts.append(TaskInstance(f"h{o}.{g}", "handle", Ability.ACT, 3, True,
                                       (cx + gx, cy + gy)))
-        for k in range(2):
-            near = (cx + float(rng.uniform(-3, 3)), cy + float(rng.uniform(-3, 3)))
-            ahead = (cx + float(rng.uniform(-5, 5)), cy + float(rng.uniform(-5, 5)))
+        for k in range(2):  # search areas on the floor
+            near = tuple(np.clip(np.array([cx, cy]) + rng.uniform(-3, 3, 2), 0.0, side).tolist())
+            ahead = tuple(np.clip(np.array([cx, cy]) + rng.uniform(-5, 5, 2), 0.0, side).tolist())
             insts.append(TaskInstance(f"s{o}.{k}", "search", Ability.SENSE, 1, True, near,
                                       float(rng.uniform(5, 10))))
             insts.append(TaskInstance(f"la{o}.{k}", "search", Ability.SENSE, 1, False, ahead,
@@ -285,10 +285,12 @@ def bench_split(n: int, repeats: int, seed: int, zone: int) -> list[str]:
     t0 = time.perf_counter()
     w_all = weight_matrix(insts, robots, cn, occ, **KW)
     t_w = time.perf_counter() - t0
-    size = math.sqrt(24.0 * zone)  # m: the side of a zone of `zone` robots
+    per_side = max(1, round(math.sqrt(n / zone)))  # zones along a side of the floor
+    size = math.sqrt(24.0 * n) / per_side
 
     def cell(xy: np.ndarray) -> np.ndarray:
-        return np.floor(xy[:, 0] / size) * 1e6 + np.floor(xy[:, 1] / size)
+        c = np.minimum(np.floor(xy / size), per_side - 1)
+        return c[:, 0] * per_side + c[:, 1]
 
     across = cell(np.array([i.target for i in insts]))[:, None] != \
         cell(np.array([r.position[:2] for r in robots]))[None, :]
