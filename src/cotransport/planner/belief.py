@@ -389,8 +389,8 @@ class ObstacleMap:
         sensors next to it, pointed elsewhere, might never say so). Returns events."""
         events = []
         for oid, ob in list(self.known.items()):
-            if not ob.removable or ob.robot is not None:
-                continue
+            if not ob.removable or ob.robot is not None or oid in self.moving:
+                continue  # (a box being pushed is believed where it was last seen)
             core = ob.polygon.buffer(-0.05)
             if core.is_empty:
                 continue
