@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import math
 from pathlib import Path
 
 import pytest
@@ -309,3 +310,51 @@ def test_an_obstacle_that_may_be_a_box_is_approached_and_looked_at_not_pushed() 
             break
     assert "ob1" in b.obstacles.unpushable
     assert d.generate(b, list(robots.values())).instances == []
+
+
+def test_formation_backs_off_to_give_the_pusher_room() -> None:
+    # A corridor just wider than the formation; a box against the truck's front. No push
+    # aside can clear the path, and the push ahead needs its pusher where the truck is:
+    # the formation backs off first, waits there, and then the box is pushed.
+    r = RobotState("r1", (3.6, 3.6, 0.0))
+    b = belief({"r1": r})
+    h = HandleObject(PARAMS)
+    h.observe(b)
+    d = DisplaceMovable(PARAMS)
+    b.obstacles.integrate(rect_ring((2.95, 4.0, math.pi / 2), (0.6, 0.4)), 0.0, "r1")
+    b.obstacles.integrate(rect_ring((2.5, 5.25, 0.0), (3.0, 0.8)), 0.0, "r1")
+    b.obstacles.integrate(rect_ring((2.5, 2.75, 0.0), (3.0, 0.8)), 0.0, "r1")
+    assert b.obstacles.known["ob1"].removable
+    gen = d.generate(b, [r])
+    inst = gen.instances[0]
+    d.plan(b, [Assigned(inst, r)], moving=False)
+    assert any("backs off" in e for e in b.events)
+    room = b.subgoals[0]
+    assert room[0] < 2.0 - 0.5 and b.subgoals[-1] == (10.0, 4.0)
+    assert b.obstacles.known["ob1"].removable and "ob1" not in d._pushes
+    # Backing away from the box it touches: the box does not stop it.
+    assert d.stop_reason(b, [Assigned(inst, r)]) is None
+    # There: it waits for the push, which now has room.
+    b.object_pose = (room[0], room[1], 0.0)
+    h.observe(b)
+    assert room not in b.subgoals
+    assert d.stop_reason(b, [Assigned(inst, r)]) == "stop_displacing"
+    assert "backed off" in d.stop_why
+    d.plan(b, [Assigned(inst, r)], moving=False)
+    assert "ob1" in d._pushes and b.obstacles.known["ob1"].removable
+
+
+def test_a_box_where_a_robot_or_the_object_stands_is_removed() -> None:
+    om = ObstacleMap((0.6, 0.4), 0.1, PARAMS["merge_radius"])
+    om.integrate(rect_ring((3.0, 3.0, 0.0), (0.6, 0.4)), 0.0, "r1")  # ob1: r2 stands in it
+    om.integrate(rect_ring((5.0, 3.0, 0.0), (0.6, 0.4)), 0.0, "r1")  # ob2: r3 beside it
+    om.integrate(rect_ring((7.0, 3.0, 0.0), (0.6, 0.4)), 0.0, "r1")  # ob3: being pushed
+    om.integrate(rect_ring((9.0, 3.0, 0.0), (0.6, 0.4)), 0.0, "r1")  # ob4: under the truck
+    om.moving = {"ob3"}
+    disc = lambda x, y: shapely.Point(x, y).buffer(0.2)  # noqa: E731
+    events = om.clear_occupied({
+        "the object": rect_polygon((9.1, 3.0, 0.0), (1.2, 0.6)),
+        "r2": disc(3.05, 3.0), "r3": disc(5.0, 3.39), "r4": disc(7.0, 3.0)})
+    assert sorted(om.known) == ["ob2", "ob3"]
+    assert any("ob1 cannot be" in e and "r2 stands there" in e for e in events)
+    assert any("ob4 cannot be" in e and "the object" in e for e in events)

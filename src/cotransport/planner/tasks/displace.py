@@ -419,9 +419,10 @@ class DisplaceMovable(Task):
         return room[0]
 
     def _make_room(self, belief: Belief, ob: KnownObstacle) -> Point | None:
-        """Where the formation may back off to so that `ob` can be pushed, when only the
-        formation itself leaves its pusher no room (a box found against the truck, its
-        far side a wall or the workspace's edge): away from the box or back along the
+        """Where the formation may back off to so that `ob` can be pushed out of the path
+        (or ahead along it), when there is no such push, or only one aside, because the
+        formation itself stands where the pusher would (a box found against the truck,
+        its far side a wall or the workspace's edge): away from the box or back along the
         way it came, by two robot diameters or three, through what is known to be free.
         None when that would not do either, or the formation has backed off for this box
         `RETREATS` times already."""
@@ -463,7 +464,7 @@ class DisplaceMovable(Task):
                     if new.intersects(walls_near):
                         continue
                 plan = self._push_plan(belief, ob, shift=(u[0] * dist, u[1] * dist))
-                if isinstance(plan, PushPlan):
+                if isinstance(plan, PushPlan) and not plan.aside:
                     return to
         return None
 
@@ -591,10 +592,18 @@ class DisplaceMovable(Task):
                 push = None  # a wall has been seen where the box was to go: plan again
             if push is None or robot.done:
                 plan = self._push_plan(belief, ob)
-                if not isinstance(plan, PushPlan):
-                    events = []
+                # Only a push aside, or none: better, if backing off makes room for one
+                # that clears the path (`_make_room`).
+                if plan is None or (isinstance(plan, PushPlan) and plan.aside):
                     room = self._backing_off(belief, ob.id)
-                    if plan is None and room is not None:
+                    if room is None and (room := self._make_room(belief, ob)) is not None:
+                        self._room[ob.id] = (room, belief.cycle)
+                        self._retreats[ob.id] = self._retreats.get(ob.id, 0) + 1
+                        belief.subgoals.insert(0, room)
+                        belief.events.append(
+                            f"the object backs off to ({room[0]:.2f}, {room[1]:.2f}): "
+                            f"{robot.id} needs room to push {ob.id}")
+                    if room is not None:
                         # The push comes once the formation has backed off; meanwhile
                         # the pusher keeps out of the ground it backs into.
                         way = make_way(belief, robot, radius, swept_area(
@@ -602,13 +611,9 @@ class DisplaceMovable(Task):
                         parts[robot.id] = CommandPart(path=tuple(way or ()), speed=speed,
                                                       release=True, sensor_target=ob.centre)
                         continue
-                    if plan is None and (room := self._make_room(belief, ob)) is not None:
-                        self._room[ob.id] = (room, belief.cycle)
-                        self._retreats[ob.id] = self._retreats.get(ob.id, 0) + 1
-                        belief.subgoals.insert(0, room)
-                        events.append(f"the object backs off to ({room[0]:.2f}, "
-                                      f"{room[1]:.2f}): {robot.id} needs room to push {ob.id}")
-                    elif plan is None:
+                if not isinstance(plan, PushPlan):
+                    events = []
+                    if plan is None:
                         # Walled in: the path goes round it instead (the instance ends
                         # next cycle, as the box is no longer removable).
                         events.append(belief.obstacles.reclass_unremovable(
