@@ -43,6 +43,9 @@ class RobotCommand:
     grasp: int | None = None
     release: bool = False
     done_at_end: bool = False
+    #: Which object's grasp position `grasp` names (its index among the scenario's
+    #: objects); 0, the first, when there is one.
+    grasp_object: int = 0
 
 
 @dataclass(frozen=True, slots=True)
@@ -80,6 +83,8 @@ class SensorShot:
     visible: tuple[Ring, ...]
     detections: tuple[Detection, ...] = ()
     landmark: Pose | None = None
+    #: Which object's landmark `landmark` is (its index among the objects).
+    landmark_object: int = 0
 
 
 @dataclass(frozen=True, slots=True)
@@ -89,6 +94,7 @@ class RobotReport:
     robot_id: str
     pose: Pose  # odometry estimate
     grasping: int | None  # index of the grasp position held, if any
+    holding: int = 0  # ... of which object (its index among the objects), when grasping
     shots: tuple[SensorShot, ...] = ()
     done: bool = False  # reached the end of a `done_at_end` path during the last cycle
     events: tuple[str, ...] = field(default=())  # readable driver-level events

@@ -75,7 +75,7 @@ from cotransport.params import (
     parse_quantity,
     suggest,
 )
-from cotransport.spec import FaultSpec, ObstacleSpec, RobotSpec, Scenario
+from cotransport.spec import FaultSpec, ObjectSpec, ObstacleSpec, RobotSpec, Scenario
 
 #: The tasks a scenario may name when the caller gives no list (the paper's three).
 DEFAULT_TASKS = ("search", "displace", "handle")
@@ -106,6 +106,8 @@ MAX_ROBOTS = 10_000
 #: quadratic on spiky outlines (a 10,000-point star: 0.5 s; 20,000: 2 s; 50,000: 12 s;
 #: 100,000: a minute), so the cap is at 20,000, twice the 10,000 issue 7 asks for.
 MAX_OBSTACLES = 10_000
+#: Most handling objects (issue 10: a warehouse of a thousand robots moves some 250).
+MAX_OBJECTS = 2_500
 MAX_VERTICES = 20_000
 #: Longest side of the workspace (m).
 MAX_WORLD_M = 10_000.0
@@ -357,13 +359,41 @@ class _World(_Strict):
         example=[12.0, 8.0])
 
 
-class _Object(_Strict):
-    """The handling object (the truck, object.size) and where it goes."""
+def _grasps(value: Any) -> tuple[tuple[float, float], ...]:
+    if not isinstance(value, list | tuple) or not value:
+        raise _bad(f"must be a list of [x, y] points (m, object frame), got {_short(value)}")
+    if len(value) > 64:
+        raise _bad(f"at most 64 grasp positions (got {len(value)})")
+    out = []
+    for i, p in enumerate(value):
+        try:
+            out.append(_point(p))
+        except PydanticCustomError as exc:
+            raise _bad(f"point {i}: {exc.message()}") from None
+    return tuple(out)
 
+
+GraspsT = Annotated[tuple[tuple[float, float], ...], PlainValidator(_grasps), _schema({
+    "type": "array", "items": _json_vector(("m", "m")), "minItems": 1, "maxItems": 64,
+    "x-unit": "m"})]
+
+
+class _Object(_Strict):
+    """A handling object (a truck) and where it goes."""
+
+    name: Ident | None = _field("its name in the trace and the summary (objects: only)",
+                                example="crate", default=None,
+                                default_text="o1, o2, ... in the listed order")
     pose: Pose = _field("where the object's centre starts and its heading (0: length "
                         "along x)", example=[2.0, 4.0, 0.0])
     goal: PointT = _field("where its centre is to go; reached within goal_tolerance",
                           example=[10.0, 4.0])
+    size: Size | None = _field("its [length, width]", example=[1.2, 0.6], default=None,
+                               default_text="the parameter object.size")
+    grasp_positions: GraspsT | None = _field(
+        "its holes, [x, y] in its own frame (x along its length), diagonal pairs first",
+        example=[[0.3, 0.5], [-0.3, -0.5], [-0.3, 0.5], [0.3, -0.5]], default=None,
+        default_text="the parameter object.grasp_positions")
 
 
 class _RobotCount(_Strict):
@@ -506,7 +536,14 @@ class _ScenarioFile(_Strict):
         "or nested by namespace); see the parameter table", example={"T_old": 60},
         default_factory=dict, default_text="none: every parameter as in configs/paper.yaml")
     world: _World = _field("the workspace")
-    object: _Object = _field("the handling object")
+    object: _Object | None = _field("the handling object (or objects:, a list)",
+                                    default=None, default_text="objects: is given instead")
+    objects: list[_Object] | None = _field(
+        f"several handling objects (at most {MAX_OBJECTS:,}), each with its own goal; "
+        "the run ends when every one has reached its goal (instead of object:)",
+        example=[{"name": "a", "pose": [2.0, 2.0, 0.0], "goal": [10.0, 2.0]},
+                 {"name": "b", "pose": [2.0, 6.0, 0.0], "goal": [10.0, 6.0]}],
+        default=None, default_text="object: is given instead")
     robots: Annotated[Any, _described(_RobotCount | list[_Robot])] = _field(
         "{count: n} robots placed at the grasp positions, or a list of {id, pose}",
         example={"count": 4})
@@ -959,29 +996,50 @@ def scenario_from_dict(
         elif _outside(poly, world):
             _fail(file, w, f"wall {spec.id} lies outside the workspace {size_text}")
 
-    # The object, at its start and at its goal (a box there is fine: it can be moved).
-    obj_size = tuple(float(v) for v in params["object.size"])
-    pose = top.object.pose
-    footprint = rect_polygon(pose, obj_size)
-    what = f"the object ({_fmt(obj_size[0])} x {_fmt(obj_size[1])} m, parameter object.size)"
-    _check_placement(file, "object.pose", what, footprint, world, size_text, placed)
-    goal = top.object.goal
-    at_goal = rect_polygon((goal[0], goal[1], pose[2]), obj_size)
-    _check_placement(
-        file, "object.goal", f"{what} at the goal", at_goal, world, size_text, placed, ("wall",)
-    )
+    # The objects, at their starts and at their goals (a box there is fine: it can be
+    # moved); apart from each other at both.
+    objects = _objects(top, params, file)
+    footprints = []
+    for n, (key, ob) in enumerate(objects):
+        footprint = rect_polygon(ob.pose, ob.size)
+        what = (f"the object{'' if key == 'object' else ' ' + ob.name} ({_fmt(ob.size[0])} x "
+                f"{_fmt(ob.size[1])} m{', parameter object.size' if not ob.own_size else ''})")
+        _check_placement(file, f"{key}.pose", what, footprint, world, size_text, placed)
+        at_goal = rect_polygon((ob.goal[0], ob.goal[1], ob.pose[2]), ob.size)
+        _check_placement(file, f"{key}.goal", f"{what} at the goal", at_goal, world,
+                         size_text, placed, ("wall",))
+        for k, (other_key, other) in enumerate(objects[:n]):
+            if _overlaps(footprint, footprints[k][0]):
+                _fail(file, f"{key}.pose", f"{what} overlaps object {other.name} ({other_key})")
+            if _overlaps(at_goal, footprints[k][1]):
+                _fail(file, f"{key}.goal", f"{what} at the goal overlaps object "
+                      f"{other.name} at its goal ({other_key}.goal)")
+        footprints.append((footprint, at_goal))
+    pose = objects[0][1].pose
+    goal = objects[0][1].goal
+    if len(objects) == 1:
+        # One object: its own size and holes are the parameters (the planner, the world
+        # and the figures read those).
+        ob = objects[0][1]
+        if ob.own_size:
+            params["object.size"] = [ob.size[0], ob.size[1]]
+        if ob.own_grasps:
+            params["object.grasp_positions"] = [list(g) for g in ob.grasp_positions]
 
     # The robots.
-    robots = _robots(top.robots, params, pose, file, world, placed.items)
+    robots = _robots(top.robots, params, [o for _, o in objects], file, world, placed.items)
     radius = float(params["robot.radius"])
     centres = shapely.points([r.pose[:2] for _, _, r in robots])
     near = shapely.STRtree(centres)
+    bodies = shapely.STRtree([f for f, _ in footprints])
     for n, (key, label, r) in enumerate(robots):
         disc = SPoint(r.pose[0], r.pose[1]).buffer(radius, quad_segs=16)
         what = f"robot {r.id} (radius {_fmt(radius)} m){label}"
         _check_placement(file, key, what, disc, world, size_text, placed)
-        if _overlaps(disc, footprint):
-            _fail(file, key, f"{what} overlaps the object")
+        for k in sorted(int(k) for k in bodies.query(disc)):
+            if _overlaps(disc, footprints[k][0]):
+                name = "" if objects[k][0] == "object" else f" {objects[k][1].name}"
+                _fail(file, key, f"{what} overlaps the object{name}")
         for k in sorted(int(k) for k in near.query(centres[n], "dwithin", 2 * radius)):
             other = robots[k][2]
             if k < n and math.dist(r.pose[:2], other.pose[:2]) < 2 * radius - _EPS:
@@ -1011,7 +1069,45 @@ def scenario_from_dict(
         faults=faults,
         assigner=assigner_name,
         assigner_params=MappingProxyType(assigner_params),
+        objects=tuple(o for _, o in objects) if top.objects is not None else (),
     )
+
+
+def _objects(top: _ScenarioFile, params: Mapping[str, Any], file: str
+             ) -> list[tuple[str, ObjectSpec]]:
+    """(key path, spec) per handling object: `object:` is a one-element `objects:`."""
+    if top.object is not None and top.objects is not None:
+        _fail(file, "objects", "give object: (one) or objects: (a list), not both")
+    if top.object is None and top.objects is None:
+        _fail(file, "object", "required key is missing (or objects:, a list)")
+    if top.objects is not None and not top.objects:
+        _fail(file, "objects", "is empty; list at least one object")
+    if top.objects is not None and len(top.objects) > MAX_OBJECTS:
+        _fail(file, "objects", f"at most {MAX_OBJECTS:,} objects (got {len(top.objects):,})")
+    listed = [("object", top.object)] if top.object is not None else \
+        [(f"objects[{i}]", o) for i, o in enumerate(top.objects or [])]
+    if top.object is not None and top.object.name is not None:
+        _fail(file, "object.name", "only objects: (a list) names its objects")
+    first: dict[str, str] = {}
+    for key, o in listed:
+        if o.name is not None:
+            if o.name in first:
+                _fail(file, f"{key}.name", f"duplicate name {o.name!r} (also {first[o.name]})")
+            first[o.name] = key
+    names = _assign_ids([o.name for _, o in listed], ["o"] * len(listed))
+    default_size = (float(params["object.size"][0]), float(params["object.size"][1]))
+    default_grasps = tuple((float(g[0]), float(g[1])) for g in params["object.grasp_positions"])
+    holders = int(params["object.min_holders"])
+    out = []
+    for (key, o), name in zip(listed, names, strict=True):
+        grasps = o.grasp_positions or default_grasps
+        if len(grasps) < holders:
+            _fail(file, f"{key}.grasp_positions", f"{len(grasps)} grasp positions but "
+                  f"{holders} holders are needed (object.min_holders)")
+        out.append((key, ObjectSpec(name, o.pose, o.goal, o.size or default_size, grasps,
+                                    own_size=o.size is not None,
+                                    own_grasps=o.grasp_positions is not None)))
+    return out
 
 
 def _check_budget(top: _ScenarioFile, params: Mapping[str, Any], file: str) -> None:
@@ -1072,34 +1168,44 @@ def _check_json(value: Any, file: str, key: str) -> None:
 def _robots(
     raw: Any,
     params: Mapping[str, Any],
-    object_pose: tuple[float, float, float],
+    objects: Sequence[ObjectSpec],
     file: str,
     world: Polygon,
     placed: Sequence[tuple[str, ObstacleSpec, Polygon]],
 ) -> list[tuple[str, str, RobotSpec]]:
-    """(key path, label for messages, spec) per robot: at grasp positions, or as listed."""
+    """(key path, label for messages, spec) per robot: at grasp positions, or as listed.
+
+    With several objects, `{count: n}` fills their grasp positions in turn (each object's
+    first hole, then each one's second, ...), so that each gets its diagonal pair first."""
     if isinstance(raw, Mapping):
         n = _validate(_RobotCount, raw, file, ("robots",)).count
-        grasps = params["object.grasp_positions"]
+        holes = [(o, h) for h in range(max(len(o.grasp_positions) for o in objects))
+                 for o in objects if h < len(o.grasp_positions)]
         out = []
-        for k, g in enumerate(grasps[:n]):
-            x, y = body_to_world(object_pose, g)
-            label = f" at grasp position {k} ({x:.2f}, {y:.2f})"
-            out.append(("robots.count", label, RobotSpec(f"r{k + 1}", (x, y, object_pose[2]))))
-        if n > len(grasps):
-            spare = spare_positions(n - len(grasps), params, object_pose, world,
-                                    [p for _, _, p in placed])
-            if len(spare) < n - len(grasps):
+        one = len(objects) == 1
+        for k, (o, hole) in enumerate(holes[:n]):
+            x, y = body_to_world(o.pose, o.grasp_positions[hole])
+            label = (f" at grasp position {hole}{'' if one else ' of object ' + o.name} "
+                     f"({x:.2f}, {y:.2f})")
+            out.append(("robots.count", label, RobotSpec(f"r{k + 1}", (x, y, o.pose[2]))))
+        if n > len(holes):
+            first = objects[0]
+            others = [rect_polygon(o.pose, o.size) for o in objects[1:]]
+            spare = spare_positions(n - len(holes), params, first.pose, world,
+                                    [*(p for _, _, p in placed), *others],
+                                    size=first.size, grasps=first.grasp_positions)
+            if len(spare) < n - len(holes):
                 _fail(
                     file,
                     "robots.count",
-                    f"{n} robots but only {len(grasps) + len(spare)} fit: "
-                    f"{len(grasps)} at the grasp positions (object.grasp_positions) and "
+                    f"{n} robots but only {len(holes) + len(spare)} fit: "
+                    f"{len(holes)} at the grasp positions (object.grasp_positions) and "
                     f"{len(spare)} around the object; list the robots with poses instead",
                 )
-            for k, (x, y) in enumerate(spare, start=len(grasps)):
+            for k, (x, y) in enumerate(spare, start=len(holes)):
                 label = f" (spare, placed at ({x:.2f}, {y:.2f}))"
-                out.append(("robots.count", label, RobotSpec(f"r{k + 1}", (x, y, object_pose[2]))))
+                out.append(("robots.count", label,
+                            RobotSpec(f"r{k + 1}", (x, y, first.pose[2]))))
         return out
     if isinstance(raw, list):
         if not raw:
@@ -1130,6 +1236,9 @@ def spare_positions(
     object_pose: tuple[float, float, float],
     world: Polygon,
     obstacles: Sequence[Polygon],
+    *,
+    size: Sequence[float] | None = None,
+    grasps: Sequence[Sequence[float]] | None = None,
 ) -> list[tuple[float, float]]:
     """Up to `n` positions for robots beyond the grasp positions, on rings around the
     formation (the truck plus a robot disc at every grasp position, convex hull), clear
@@ -1142,9 +1251,9 @@ def spare_positions(
     # Each robot needs about pitch^2 of floor: refuse at once what cannot fit at all.
     if n <= 0 or n * pitch * pitch > (x1 - x0) * (y1 - y0):
         return []
-    parts = [rect_polygon(object_pose, params["object.size"])]
+    parts = [rect_polygon(object_pose, size or params["object.size"])]
     parts += [SPoint(body_to_world(object_pose, g)).buffer(radius, quad_segs=8)
-              for g in params["object.grasp_positions"]]
+              for g in (grasps or params["object.grasp_positions"])]
     hull = shapely.union_all(parts).convex_hull
     blocked = shapely.union_all(list(obstacles)) if obstacles else None
     if blocked is not None:
@@ -1234,6 +1343,12 @@ def describe(scenario: Scenario) -> str:
     s = scenario
     x, y, th = s.object_pose
     dist = math.dist((x, y), s.goal)
+    where = (f"object at ({x:.2f}, {y:.2f}, {math.degrees(th):.0f} deg) -> goal "
+             f"({s.goal[0]:.2f}, {s.goal[1]:.2f}), {dist:.2f} m away")
+    if len(s.all_objects) > 1:
+        where = f"{len(s.all_objects)} objects: " + ", ".join(
+            f"{o.name} ({o.pose[0]:.2f}, {o.pose[1]:.2f}) -> ({o.goal[0]:.2f}, "
+            f"{o.goal[1]:.2f})" for o in s.all_objects)
     boxes = [o.id for o in s.obstacles if o.type == "box"]
     walls = [o.id for o in s.obstacles if o.type == "wall"]
     base = defaults()
@@ -1243,9 +1358,7 @@ def describe(scenario: Scenario) -> str:
     lines = [
         f"{s.name}" + (f": {s.description}" if s.description else ""),
         f"  source {s.source or '-'}, seed {s.seed}, time limit {_fmt(s.duration)} s",
-        f"  world {_fmt(s.world_size[0])} x {_fmt(s.world_size[1])} m; object at "
-        f"({x:.2f}, {y:.2f}, {math.degrees(th):.0f} deg) -> goal ({s.goal[0]:.2f}, "
-        f"{s.goal[1]:.2f}), {dist:.2f} m away",
+        f"  world {_fmt(s.world_size[0])} x {_fmt(s.world_size[1])} m; {where}",
         f"  {len(s.robots)} robots: "
         + ", ".join(f"{r.id} ({r.pose[0]:.2f}, {r.pose[1]:.2f})" for r in s.robots),
         f"  obstacles: {_count_of(boxes, 'box', 'boxes')}, {_count_of(walls, 'wall', 'walls')}",

@@ -60,6 +60,7 @@ class Simulation:
             goal=scenario.goal, params=scenario.params, tasks=scenario.tasks,
             assigner=scenario.assigner, assigner_params=scenario.assigner_params,
             assigner_rng=streams(scenario.seed)["assigner"],
+            objects=scenario.objects,
         ))
         self.t = 0.0
         self.cycle = 0
@@ -117,7 +118,10 @@ class Simulation:
             self._last_truth_pose = pose
         # Termination is decided on the plan, before executing it.
         if plan.status == "reached":
-            self.status, self.reason = "reached", "the object's centre is within the goal tolerance"
+            self.status, self.reason = "reached", (
+                "the object's centre is within the goal tolerance"
+                if len(self.planner.beliefs) == 1
+                else f"every object ({len(self.planner.beliefs)}) has reached its goal")
         else:
             self._unchanged = self._unchanged + 1 if plan.change_key == self._last_key else 0
             self._last_key = plan.change_key
@@ -150,6 +154,16 @@ class Simulation:
                 self._writer.record(record)
         self._written = len(self.records)
 
+    def objects(self) -> list[dict[str, Any]]:
+        """Each object's name, status (reached or not) and the time it reached its goal."""
+        out = []
+        for view, at in zip(self.planner.beliefs, self.planner.reached_at, strict=True):
+            if len(self.planner.beliefs) == 1:
+                at = self.t if self.status == "reached" else None
+            out.append({"name": view.name, "status": "reached" if at is not None
+                        else "not reached", "time_s": None if at is None else round(at, 3)})
+        return out
+
     def summary(self) -> dict[str, Any]:
         times = [r["wall"]["planning_time_s"] for r in self.records] or [0.0]
         return {
@@ -160,6 +174,7 @@ class Simulation:
             "time_s": round(self.t, 3),
             "cycles": len(self.records),
             "object_path_m": round(self._object_path, 4),
+            "objects": self.objects(),
             "planning_time_s": {"median": round(statistics.median(times), 6),
                                 "max": round(max(times), 6)},
             "robots": len(self.scenario.robots),
@@ -180,6 +195,8 @@ class Simulation:
             self.status, self.reason = status, reason
         summary = self.summary()
         end = {k: summary[k] for k in ("status", "reason", "time_s", "cycles")}
+        if self.scenario.multi:
+            end["objects"] = summary["objects"]
         if self._writer:
             self._write_records()
             self._writer.end(end)

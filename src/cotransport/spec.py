@@ -45,6 +45,31 @@ class ObstacleSpec:
     size: tuple[float, float] | None = None  # boxes and rectangular walls
 
 
+@dataclass(frozen=True, slots=True)
+class ObjectSpec:
+    """One handling object (a truck): where it starts, where it goes, its footprint and
+    its grasp positions (object frame). A scenario's `object:` is a one-element list."""
+
+    name: str
+    pose: Pose
+    goal: Point
+    size: tuple[float, float]
+    grasp_positions: tuple[Point, ...]
+    #: Whether the file gave its own size / grasp positions (else object.size and
+    #: object.grasp_positions): only those are written back in `Scenario.to_dict`.
+    own_size: bool = False
+    own_grasps: bool = False
+
+    def to_dict(self) -> dict[str, Any]:
+        out: dict[str, Any] = {"name": self.name, "pose": list(self.pose),
+                               "goal": list(self.goal)}
+        if self.own_size:
+            out["size"] = list(self.size)
+        if self.own_grasps:
+            out["grasp_positions"] = [list(g) for g in self.grasp_positions]
+        return out
+
+
 #: The kinds of fault a scenario may inject (see `cotransport.faults`).
 FAULT_KINDS = ("breakdown", "silent", "message_loss", "sensor_miss")
 
@@ -95,6 +120,26 @@ class Scenario:
     faults: tuple[FaultSpec, ...] = ()
     assigner: str = "paper"  # Step 4's method, cotransport.planner.assigners
     assigner_params: Mapping[str, Any] = field(default_factory=dict)
+    #: Every handling object, the first at `object_pose` / `goal`; empty: one object
+    #: there, of the parameters' object.size and object.grasp_positions.
+    objects: tuple[ObjectSpec, ...] = ()
+
+    @property
+    def all_objects(self) -> tuple[ObjectSpec, ...]:
+        """The handling objects (issue 10: a scenario may list several)."""
+        if self.objects:
+            return self.objects
+        p = self.params
+        return (ObjectSpec("o1", self.object_pose, self.goal,
+                           (float(p["object.size"][0]), float(p["object.size"][1])),
+                           tuple((float(g[0]), float(g[1])) for g in p["object.grasp_positions"])),)
+
+    @property
+    def multi(self) -> bool:
+        """Whether the run has more than one object, or one described beyond pose and goal
+        (then the trace carries the per-object fields)."""
+        return len(self.objects) > 1 or any(o.own_size or o.own_grasps or o.name != "o1"
+                                            for o in self.objects)
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-ready form, as written in the trace header."""
@@ -105,6 +150,7 @@ class Scenario:
             "duration": self.duration,
             "world": {"size": list(self.world_size)},
             "object": {"pose": list(self.object_pose), "goal": list(self.goal)},
+            **({"objects": [o.to_dict() for o in self.objects]} if self.multi else {}),
             "robots": [{"id": r.id, "pose": list(r.pose)} for r in self.robots],
             "obstacles": [asdict(o) for o in self.obstacles],
             "tasks": list(self.tasks),

@@ -419,6 +419,7 @@ class RobotState:
     done: bool = False  # declared completion during the last cycle
     landmark_fixes: int = 0  # odometry corrections from a landmark so far
     unheard: int = 0  # consecutive cycles without a report (0: it reported this cycle)
+    holding: int = 0  # which object (index) `grasping` is a hole of, when grasping
 
     @property
     def position(self) -> Point:
@@ -436,9 +437,63 @@ class RobotState:
         return self.bound is None and self.unheard == 0
 
 
+class RobotView:
+    """A robot as the planners of one object see it, when there are several objects
+    (issue 10): a robot holding another object is not holding this one. Everything else
+    is the robot's state itself (read through; only the planner core writes it)."""
+
+    __slots__ = ("_object", "state")
+
+    def __init__(self, state: RobotState, obj: int) -> None:
+        self.state = state
+        self._object = obj
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self.state, name)
+
+    @property
+    def grasping(self) -> int | None:
+        g = self.state.grasping
+        return g if g is not None and self.state.holding == self._object else None
+
+    def __repr__(self) -> str:
+        return f"RobotView({self.state!r}, object {self._object})"
+
+
+class ObstacleView:
+    """The shared obstacle map as the planners of one object see it, when there are
+    several objects: every other object's truck is an unremovable known obstacle
+    named `<name>-object`, so that routes,
+    pushes, paths, lines of sight and the searched area go round it. Reads and writes
+    of everything else go to the shared map."""
+
+    def __init__(self, base: ObstacleMap) -> None:
+        object.__setattr__(self, "_base", base)
+        object.__setattr__(self, "extra", {})
+
+    def __getattr__(self, name: str) -> Any:
+        return getattr(self._base, name)
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name == "extra":
+            object.__setattr__(self, name, value)
+        else:
+            setattr(self._base, name, value)
+
+    @property
+    def known(self) -> dict[str, KnownObstacle]:
+        return {**self._base.known, **self.extra} if self.extra else self._base.known
+
+    def polygons(self, removable: bool | None = None) -> list[Polygon]:
+        return [o.extent for o in self.known.values()
+                if removable is None or o.removable == removable]
+
+
 @dataclass
 class Belief:
-    """All the planner knows at the start of a cycle."""
+    """All the planner knows at the start of a cycle, about one handling object (with
+    several objects, one `Belief` per object shares the robots, the timer grid and the
+    obstacle map with the others: `cotransport.planner.core`)."""
 
     t: float
     cycle: int
@@ -459,6 +514,30 @@ class Belief:
     #: Unheard robot id -> the subgoal list when it went unheard (see `hear`).
     _silence_subgoals: dict[str, list[Point]] = field(default_factory=dict, repr=False,
                                                       compare=False)
+    #: Which object this is (its index and name among the scenario's objects).
+    index: int = 0
+    name: str = "o1"
+    #: Every object's belief (this one included), when there are several; else empty.
+    group: list[Belief] = field(default_factory=list, repr=False, compare=False)
+    #: Still to be delivered (a delivered object generates no task instances).
+    active: bool = True
+
+    def claims(self, x: np.ndarray, y: np.ndarray) -> np.ndarray | None:
+        """Which of the points lie nearer this object's centre than any other object
+        still to be delivered (ties go to the first listed): the part of the search's
+        limited area that is this object's (Sec. IV-A "the limited area around the
+        transport object", one area per object, not searched twice). None with one."""
+        others = [b for b in self.group if b is not self and b.active]
+        if not others:
+            return None
+        ox, oy = self.object_position
+        mine = (x - ox) ** 2 + (y - oy) ** 2
+        keep = np.ones(np.shape(x), dtype=bool)
+        for b in others:
+            bx, by = b.object_position
+            d = (x - bx) ** 2 + (y - by) ** 2
+            keep &= (mine < d) if b.index < self.index else (mine <= d)
+        return keep
 
     @property
     def object_position(self) -> Point:
@@ -513,7 +592,7 @@ class Belief:
         k = min(step, d) / d
         return swept_area(here, (x, y), (x + (tx - x) * k, y + (ty - y) * k))
 
-    def hear(self, reported: Collection[str]) -> None:
+    def hear(self, reported: Collection[str], views: list[Belief] | None = None) -> None:
         """Step 1 for the robots that did not report (Sec. II-A: "If the communication
         from a certain robot fails in Step 1, the robot is regarded as not existing").
 
@@ -525,23 +604,27 @@ class Belief:
         is taken back, and so are the subgoals added since it went unheard (detours
         around it, made with a robot that may have been with the object all along); the
         handling planner detours again around whatever still blocks the way. A robot
-        never heard from is not known at all.
+        never heard from is not known at all. `views`: every object's belief, whose
+        subgoal lists are kept and taken back alike (default: this one's).
         """
+        views = views or [self]
         for rid, r in self.robots.items():
             if rid in reported:
                 if r.unheard:
                     self.obstacles.remove_robot(rid)
-                    before = self._silence_subgoals.pop(rid, None)
-                    if before is not None and any(s not in before for s in self.subgoals):
-                        self.subgoals = [s for s in self.subgoals if s in before] \
-                            or self.subgoals[-1:]
+                    for v in views:
+                        before = v._silence_subgoals.pop(rid, None)
+                        if before is not None and any(s not in before for s in v.subgoals):
+                            v.subgoals = [s for s in v.subgoals if s in before] \
+                                or v.subgoals[-1:]
                     self.events.append(f"{rid} heard again after {r.unheard} "
                                        f"cycle{'s' if r.unheard > 1 else ''}")
                     r.unheard = 0
                 continue
             if r.unheard == 0:
                 self.obstacles.add_robot(rid, r.position, self.robot_radius, self.t)
-                self._silence_subgoals[rid] = list(self.subgoals)
+                for v in views:
+                    v._silence_subgoals[rid] = list(v.subgoals)
                 self.events.append(f"{rid} not heard: regarded as not existing; an obstacle "
                                    f"where last seen ({r.pose[0]:.2f}, {r.pose[1]:.2f})")
             r.unheard += 1

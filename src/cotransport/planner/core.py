@@ -15,8 +15,10 @@ it imports neither physics nor plotting.
 
 from __future__ import annotations
 
+import dataclasses
 import math
 import time
+from collections import ChainMap
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -30,11 +32,20 @@ from cotransport.geometry import body_to_world, ring_of
 from cotransport.planner.assigners import DEFAULT as DEFAULT_ASSIGNER
 from cotransport.planner.assigners import Assigner, make_assigner
 from cotransport.planner.assignment import Assignment
-from cotransport.planner.belief import Belief, ObstacleMap, RobotState, TimerGrid
+from cotransport.planner.belief import (
+    Belief,
+    KnownObstacle,
+    ObstacleMap,
+    ObstacleView,
+    RobotState,
+    RobotView,
+    TimerGrid,
+)
 from cotransport.planner.clearing import formation_path, look_ahead, make_way
 from cotransport.planner.instances import TaskInstance
 from cotransport.planner.tasks.base import Assigned, CommandPart, Task, registered_tasks
 from cotransport.planner.weights import c_num, weight_matrix
+from cotransport.spec import ObjectSpec
 
 #: When several tasks would keep the object still, the status names the first of these.
 STOP_PRECEDENCE = ("reached", "stop_no_route", "stop_waiting", "stop_displacing", "stop_unsearched")
@@ -54,6 +65,9 @@ class PlannerSetup:
     assigner: str = DEFAULT_ASSIGNER
     assigner_params: Mapping[str, Any] = field(default_factory=dict)
     assigner_rng: Any = None  # a numpy Generator; None: seeded 0
+    #: Every handling object (issue 10), the first at `object_pose` / `goal`; empty: one,
+    #: of the parameters' object.size and object.grasp_positions.
+    objects: Sequence[ObjectSpec] = ()
 
 
 @dataclass
@@ -111,30 +125,81 @@ class Planner:
         unknown = [t for t in setup.tasks if t not in available]
         if unknown:
             raise ValueError(f"unknown task(s) {unknown}; known: {sorted(available)}")
-        self.tasks: list[Task] = [available[name](p) for name in setup.tasks]
+        objects = list(setup.objects) or [ObjectSpec(
+            "o1", tuple(setup.object_pose), tuple(setup.goal),  # type: ignore[arg-type]
+            tuple(p["object.size"]), tuple(tuple(g) for g in p["object.grasp_positions"]))]  # type: ignore[arg-type]
+        #: Several objects (issue 10): one belief and one template of every task per
+        #: object, sharing the robots, the timer grid and the obstacle map; one
+        #: assignment program a cycle for all. With one, all is as before.
+        self.multi = len(objects) > 1
+        self.robots: dict[str, RobotState] = {}
+        self.obstacle_map = ObstacleMap(tuple(p["box.size"]), p["removable_tolerance"],  # type: ignore[arg-type]
+                                        p["merge_radius"], p["sensor.position_noise"])
+        timer = TimerGrid(tuple(setup.world_size), p["grid.cell"])  # type: ignore[arg-type]
+        self.beliefs: list[Belief] = []
+        self.task_sets: list[list[Task]] = []
+        for k, o in enumerate(objects):
+            self.beliefs.append(Belief(
+                t=0.0,
+                cycle=0,
+                world_size=tuple(setup.world_size),  # type: ignore[arg-type]
+                object_pose=tuple(o.pose),  # type: ignore[arg-type]
+                object_size=tuple(o.size),  # type: ignore[arg-type]
+                goal=tuple(o.goal),  # type: ignore[arg-type]
+                robots=self.robots if not self.multi else {},
+                timer=timer,
+                obstacles=self.obstacle_map if not self.multi
+                else ObstacleView(self.obstacle_map),  # type: ignore[arg-type]
+                grasp_positions=tuple(tuple(g) for g in o.grasp_positions),  # type: ignore[misc]
+                robot_radius=p["robot.radius"],
+                index=k,
+                name=o.name,
+            ))
+            # Each object's templates read its own size and holes as the parameters.
+            own = p if not self.multi else ChainMap(
+                {"object.size": list(o.size),
+                 "object.grasp_positions": [list(g) for g in o.grasp_positions]}, dict(p))
+            self.task_sets.append([available[name](own) for name in setup.tasks])
+        if self.multi:
+            for b in self.beliefs:
+                b.group = self.beliefs
+        self.belief = self.beliefs[0]
+        self.tasks: list[Task] = self.task_sets[0]
+        #: When each object reached its goal (None: not yet).
+        self.reached_at: list[float | None] = [None] * len(objects)
         self.assigner: Assigner = make_assigner(setup.assigner, setup.assigner_params,
                                                 setup.assigner_rng)
-        self.belief = Belief(
-            t=0.0,
-            cycle=0,
-            world_size=tuple(setup.world_size),  # type: ignore[arg-type]
-            object_pose=tuple(setup.object_pose),  # type: ignore[arg-type]
-            object_size=tuple(p["object.size"]),  # type: ignore[arg-type]
-            goal=tuple(setup.goal),  # type: ignore[arg-type]
-            robots={},
-            timer=TimerGrid(tuple(setup.world_size), p["grid.cell"]),  # type: ignore[arg-type]
-            obstacles=ObstacleMap(tuple(p["box.size"]), p["removable_tolerance"],  # type: ignore[arg-type]
-                                  p["merge_radius"], p["sensor.position_noise"]),
-            grasp_positions=tuple(tuple(g) for g in p["object.grasp_positions"]),  # type: ignore[misc]
-            robot_radius=p["robot.radius"],
-        )
         self.bound: dict[str, TaskInstance] = {}  # robot id -> its indefinite instance
+        #: Instance id (as assigned) -> the instance as its template made it (with
+        #: several objects ids are prefixed by the object's name; tasks see their own).
+        self._local: dict[str, TaskInstance] = {}
         self.correction: dict[str, Point] = {}  # robot id -> odometry offset (landmarks)
         self.last_shot: dict[str, dict[str, Any]] = {}  # for the trace only
         self._reported: set[str] = set()  # robots heard from this cycle
 
-    def task(self, name: str) -> Task:
-        return next(t for t in self.tasks if t.name == name)
+    def task(self, name: str, owner: int = 0) -> Task:
+        """Task `name` of object `owner` (the first by default)."""
+        return next(t for t in self.task_sets[owner] if t.name == name)
+
+    def _view_robot(self, owner: int, rid: str) -> RobotState:
+        """Robot `rid` as object `owner`'s planners see it."""
+        return self.beliefs[owner].robots[rid]
+
+    def _refresh_views(self) -> None:
+        """With several objects, after Step 2: each object's view of the robots (holding
+        another object is not holding this one) and of the other objects (their trucks
+        are unremovable obstacles; their holders are robots, as any other: a robot at a
+        hole touches the truck, so its paths go round it, never through it)."""
+        if not self.multi:
+            return
+        for b in self.beliefs:
+            b.robots = {rid: RobotView(r, b.index) for rid, r in self.robots.items()}
+        shapes = [(b.name, b.object_footprint()) for b in self.beliefs]
+        for b in self.beliefs:
+            b.obstacles.extra = {  # type: ignore[union-attr]
+                f"{name}-object": KnownObstacle(f"{name}-object", poly, False, 1,
+                                                b.t, b.t)
+                for name, poly in shapes if name != b.name}
 
     # --- Step 1 and 2 --------------------------------------------------------------------
 
@@ -148,17 +213,29 @@ class Planner:
         p = self.params
         if not first:
             b.timer.tick(p["cycle_s"])
+        if self.multi:
+            b.robots = self.robots  # the robots' own states, written here
         for rid, rep in reports.items():
             b.events.extend(rep.events)
             state = b.robots.get(rid) or RobotState(rid, rep.pose)
             state.grasping = rep.grasping
+            state.holding = rep.holding if rep.grasping is not None else 0
             state.done = rep.done
             state.pose = self._pose(rid, rep.pose)
             b.robots[rid] = state
-        b.hear(reports)  # those not heard from: not holders, not free, obstacles
-        held = self._estimate_object(reports)
-        if p["odometry.landmark_correction"] and held:
-            self._correct_odometry(reports)
+        # Those not heard from: not holders, not free, obstacles.
+        b.hear(reports, self.beliefs if self.multi else None)
+        if not self.multi:
+            held = self._estimate_object(reports)
+            if p["odometry.landmark_correction"] and held:
+                self._correct_odometry(reports)
+        else:
+            self._refresh_views()
+            for view in self.beliefs:
+                held = self._estimate_object(reports, view)
+                if p["odometry.landmark_correction"] and held:
+                    self._correct_odometry(reports, view)
+            self._refresh_views()
         # Obstacles being displaced may have moved up to one cycle's push since last seen.
         b.obstacles.moving = {str(inst.data["obstacle"]) for inst in self.bound.values()
                               if "obstacle" in inst.data}
@@ -186,27 +263,30 @@ class Planner:
                         b.events.append(event)
                 b.events.extend(b.obstacles.clear_unseen(visible, t))
 
-    def _sightings(self, reports: Mapping[str, RobotReport]) -> list[Pose]:
+    def _sightings(self, reports: Mapping[str, RobotReport], index: int = 0) -> list[Pose]:
         """The object's pose as each landmark reading of this cycle gives it, moved from
         the reader's odometry frame into the group's by that robot's correction."""
         out = []
         for rid, rep in reports.items():
             dx, dy = self.correction.get(rid, (0.0, 0.0))
             out += [(s.landmark[0] + dx, s.landmark[1] + dy, s.landmark[2])
-                    for s in rep.shots if s.landmark is not None]
+                    for s in rep.shots
+                    if s.landmark is not None and s.landmark_object == index]
         return out
 
-    def _estimate_object(self, reports: Mapping[str, RobotReport]) -> bool:
+    def _estimate_object(self, reports: Mapping[str, RobotReport],
+                         view: Belief | None = None) -> bool:
         """Step 2, the object's pose: heading from the landmark readings when there are
         any, else from a fit to the holders' positions when it says the object turned by
         more than the compliance explains (and 3 degrees); position from the holders
         (each pose minus its grasp offset, averaged), else from the landmark readings.
         With neither, nothing has moved it that the group knows of: the last estimate
-        stands. Returns whether some robot holds it."""
-        b = self.belief
-        grasps = self.params["object.grasp_positions"]
+        stands. Returns whether some robot holds it. `view`: which object (the first)."""
+        b = self.belief if view is None else view
+        grasps = self.params["object.grasp_positions"] if view is None else b.grasp_positions
         holders = [r for r in b.robots.values() if r.grasping is not None and r.id in reports]
-        seen = self._sightings(reports)
+        seen = self._sightings(reports, b.index)
+        what = "object" if not self.multi else f"object {b.name}"
         x, y, th = b.object_pose
         # Readings are taken only when they say more than their noise: a sub-degree or
         # centimetre jitter would only shake the grasp positions from cycle to cycle.
@@ -235,27 +315,28 @@ class Planner:
             if math.dist((sx, sy), (x, y)) > 0.05:
                 x, y = sx, sy
         if math.dist((x, y), b.object_pose[:2]) > 0.05 and not holders:
-            b.events.append(f"object seen at ({x:.2f}, {y:.2f}), "
+            b.events.append(f"{what} seen at ({x:.2f}, {y:.2f}), "
                             f"{math.dist((x, y), b.object_pose[:2]):.2f} m from where it was "
                             "believed")
         if abs(_wrap(th - b.object_pose[2])) > math.radians(2.0):
-            b.events.append(f"object heading now {math.degrees(th):.1f} deg")
+            b.events.append(f"{what} heading now {math.degrees(th):.1f} deg")
         b.object_pose = (x, y, th)
         return bool(holders)
 
-    def _correct_odometry(self, reports: Mapping[str, RobotReport]) -> None:
+    def _correct_odometry(self, reports: Mapping[str, RobotReport],
+                          view: Belief | None = None) -> None:
         """The landmark gives the object's pose in a robot's odometry frame; the object's
         pose is known from its holders, so the difference is that robot's dead-reckoning
         error, kept as a per-robot offset (Sec. VI-B, Fig. 12(e))."""
-        b = self.belief
+        b = self.belief if view is None else view
         p = self.params
         ox, oy = b.object_pose[0], b.object_pose[1]
         for rid, rep in reports.items():
-            state = b.robots[rid]
+            state = self.robots[rid]
             if rep.grasping is not None:
                 continue
             for shot in rep.shots:
-                if shot.landmark is None:
+                if shot.landmark is None or shot.landmark_object != b.index:
                     continue
                 old = self.correction.get(rid, (0.0, 0.0))
                 new = (ox - shot.landmark[0], oy - shot.landmark[1])
@@ -274,8 +355,9 @@ class Planner:
         """Step 1: robots whose indefinite instance is complete become free again."""
         b = self.belief
         for rid, inst in list(self.bound.items()):
-            robot = b.robots[rid]
-            task = self.task(inst.task)
+            robot = self.robots[rid]
+            task = self.task(inst.task, inst.owner)
+            view = self.beliefs[inst.owner]
             if robot.unheard >= self.params["unheard_release_cycles"]:
                 # Not lost for ever with its silent robot: the template may offer the
                 # instance (e.g. the box) to someone else. One lost report is not enough.
@@ -283,12 +365,13 @@ class Planner:
                 robot.bound = None
                 b.events.append(f"{rid} released from {inst.task} {inst.id}: not heard "
                                 f"for {robot.unheard} cycles")
-            elif task.finished(b, inst, robot):
+            elif task.finished(view, self._local.get(inst.id, inst),
+                               self._view_robot(inst.owner, rid)):
                 del self.bound[rid]
                 robot.bound = None
                 b.events.append(f"{rid} finished {inst.task} {inst.id}")
             else:
-                robot.bound = inst.id
+                robot.bound = self._local.get(inst.id, inst).id
 
     # --- the cycle -----------------------------------------------------------------------
 
@@ -297,31 +380,55 @@ class Planner:
         t0 = time.perf_counter()
         p = self.params
         b = self.belief
-        first = not b.robots
-        b.t = t
-        b.events = []
+        first = not self.robots
+        events: list[str] = []
+        for view in self.beliefs:
+            view.t = t
+            view.events = events
+            view.cycle = b.cycle
         self._reported = set(reports)
         self._integrate(reports, t, first)
-        for task in self.tasks:
-            task.observe(b)
+        active = [view for view in self.beliefs if view.active]
+        for view in active:
+            for task in self.task_sets[view.index]:
+                task.observe(view)
         self._release_finished()
         # Sec. II-A: "If the communication from a certain robot fails in Step 1, the robot
         # is regarded as not existing" for this cycle.
-        free = [r for r in b.free_robots() if r.id in reports]
+        free = [r for r in self.robots.values() if r.free and r.id in reports]
         free_ids = [r.id for r in free]
 
-        # Step 3: the templates.
+        # Step 3: the templates, of every object still to be delivered; one program for
+        # all, with each task's N_min summed over the objects (docs/decisions.md).
         instances: list[TaskInstance] = []
         n_min: dict[str, int] = {}
-        c_nums: dict[str, float] = {}
+        local = {iid: inst for iid, inst in self._local.items()
+                 if any(bound.id == iid for bound in self.bound.values())}
+        for view in active:
+            mine = free if not self.multi else [view.robots[r.id] for r in free]
+            for task in self.task_sets[view.index]:
+                gen = task.generate(view, mine)
+                need = gen.n_min
+                for inst in gen.instances:
+                    if self.multi:
+                        iid = inst.id if task.shared else f"{view.name}:{inst.id}"
+                        if iid in local:  # the same box or robot, from another object
+                            need -= inst.required
+                            continue
+                        local[iid] = inst
+                        inst = dataclasses.replace(inst, id=iid, owner=view.index)
+                    instances.append(inst)
+                n_min[task.name] = n_min.get(task.name, 0) + max(need, 0)
         for task in self.tasks:
-            gen = task.generate(b, free)
-            instances.extend(gen.instances)
-            n_min[task.name] = gen.n_min
-            c_nums[task.name] = c_num(task.C_surp, task.C_lack, len(free), gen.n_min)
+            n_min.setdefault(task.name, 0)
+        self._local = local
+        c_nums = {task.name: c_num(task.C_surp, task.C_lack, len(free), n_min[task.name])
+                  for task in self.tasks}
 
         # Step 4: weights and the 0-1 program with priority relaxation.
-        occluders = [b.object_footprint(), *b.obstacles.polygons()]
+        occluders = [view.object_footprint() for view in self.beliefs] if self.multi \
+            else [b.object_footprint()]
+        occluders += self.obstacle_map.polygons()
         weights = weight_matrix(
             instances, free, c_nums, occluders,
             C0=p["C0"], C1=p["C1"], alpha_occluded=p["alpha_occluded"],
@@ -330,95 +437,147 @@ class Planner:
         result = self.assigner.assign(instances, free_ids, weights, n_min,
                                       time_limit=p["solver_time_limit"])
 
-        # Step 5: suppression, then each task's motion planner.
+        # Step 5: suppression, object by object, then each task's motion planner.
         by_id = {i.id: i for i in instances}
-        per_task: dict[str, list[Assigned]] = {task.name: [] for task in self.tasks}
+        per_task: list[dict[str, list[Assigned]]] = [
+            {task.name: [] for task in tasks} for tasks in self.task_sets]
         for iid, rid in result.robot_of.items():
             inst = by_id[iid]
-            per_task[inst.task].append(Assigned(inst, b.robots[rid]))
+            per_task[inst.owner][inst.task].append(
+                Assigned(local.get(iid, inst), self._view_robot(inst.owner, rid)))
             if inst.term == "indefinite":
                 self.bound[rid] = inst
-                b.robots[rid].bound = inst.id
+                self.robots[rid].bound = local.get(iid, inst).id
                 b.events.append(f"{rid} assigned {inst.task} {inst.id}")
         for rid, inst in self.bound.items():
             if inst.id not in result.robot_of:  # still bound from an earlier cycle
-                per_task[inst.task].append(Assigned(inst, b.robots[rid]))
-        stops = {task.name: task.stop_reason(b, per_task[task.name]) for task in self.tasks}
-        reasons = set(stops.values()) - {None}
-        status = next((s for s in STOP_PRECEDENCE if s in reasons),
-                      min(reasons) if reasons else "move")  # type: ignore[type-var]
-        why = "; ".join(task.stop_why for task in self.tasks
-                        if stops[task.name] == status and task.stop_why)
-        moving = status == "move"
-        parts: dict[str, dict[str, CommandPart]] = {}
-        for task in self.tasks:
-            parts[task.name] = task.plan(b, per_task[task.name], moving)
-        commands = self._commands(result, by_id, parts, moving)
+                per_task[inst.owner][inst.task].append(
+                    Assigned(local.get(inst.id, inst), self._view_robot(inst.owner, rid)))
+        statuses: list[str] = []
+        whys: list[str] = []
+        for view in self.beliefs:
+            if not view.active:
+                statuses.append("reached")
+                whys.append("delivered")
+                continue
+            tasks = self.task_sets[view.index]
+            mine = per_task[view.index]
+            stops = {task.name: task.stop_reason(view, mine[task.name]) for task in tasks}
+            reasons = set(stops.values()) - {None}
+            status = next((s for s in STOP_PRECEDENCE if s in reasons),
+                          min(reasons) if reasons else "move")  # type: ignore[type-var]
+            statuses.append(status)
+            whys.append("; ".join(task.stop_why for task in tasks
+                                  if stops[task.name] == status and task.stop_why))
+        parts: list[dict[str, dict[str, CommandPart]]] = []
+        for view, status in zip(self.beliefs, statuses, strict=True):
+            parts.append({task.name: task.plan(view, per_task[view.index][task.name],
+                                               status == "move")
+                          for task in self.task_sets[view.index]} if view.active else {})
+        commands = self._commands(result, by_id, parts, [s == "move" for s in statuses])
         # Step 6: unassigned instances are simply not kept; only bound ones persist.
         planning_time = time.perf_counter() - t0
 
-        record = self._record(t, status, instances, result, weights, free_ids, n_min,
+        if self.multi:
+            for view, status in zip(self.beliefs, statuses, strict=True):
+                if status == "reached" and view.active:
+                    view.active = False
+                    self.reached_at[view.index] = t
+                    b.events.append(f"object {view.name} reached its goal")
+            left = [s for s in statuses if s != "reached"]
+            overall = left[0] if left else "reached"
+        else:
+            overall = statuses[0]
+        record = self._record(t, statuses[0], instances, result, weights, free_ids, n_min,
                               planning_time)
-        record["object"]["why"] = why
+        record["object"]["why"] = whys[0]
+        if self.multi:
+            record["objects"] = [
+                {"name": view.name, "pose": _pt(view.object_pose), "status": status,
+                 "subgoals": [_pt(sg) for sg in view.subgoals],
+                 "holders": [r.id for r in view.robots.values() if r.grasping is not None],
+                 "why": why,
+                 **({"reached_t": _r(self.reached_at[view.index], 3)}  # type: ignore[arg-type]
+                    if self.reached_at[view.index] is not None else {})}
+                for view, status, why in zip(self.beliefs, statuses, whys, strict=True)]
         # Progress, for deadlock detection: where things are (to 5 cm), who holds, what is
         # known, who is bound to what; not the one-cycle assignments, which may flicker.
         change_key = (
-            tuple(round(v * 20) for v in b.object_pose[:2]),
-            tuple((r.id, round(r.pose[0] * 20), round(r.pose[1] * 20), r.grasping)
-                  for r in b.robots.values()),
+            tuple(round(v * 20) for view in self.beliefs for v in view.object_pose[:2]),
+            tuple((r.id, round(r.pose[0] * 20), round(r.pose[1] * 20), r.grasping, r.holding)
+                  for r in self.robots.values()),
             tuple(sorted((o.id, o.removable, tuple(round(v * 20) for v in o.centre))
-                         for o in b.obstacles.known.values())),
+                         for o in self.obstacle_map.known.values())),
             tuple(sorted((rid, inst.id) for rid, inst in self.bound.items())),
         )
-        b.cycle += 1
-        return CyclePlan(commands, record, status, change_key)
+        for view in self.beliefs:
+            view.cycle += 1
+        return CyclePlan(commands, record, overall, change_key)
 
     def _commands(self, result: Assignment, by_id: Mapping[str, TaskInstance],
-                  parts: Mapping[str, Mapping[str, CommandPart]], moving: bool
-                  ) -> dict[str, RobotCommand]:
-        """Merge each robot's acting half and sensing half into one command."""
-        b = self.belief
-        velocity = (0.0, 0.0)
-        handle_parts = parts.get("handle", {})
-        for part in handle_parts.values():
-            if part.velocity is not None:
-                velocity = part.velocity
-                break
+                  parts: Sequence[Mapping[str, Mapping[str, CommandPart]]],
+                  moving: Sequence[bool]) -> dict[str, RobotCommand]:
+        """Merge each robot's acting half and sensing half into one command. `parts` and
+        `moving` are per object (the owner of each instance planned its part)."""
+        velocity = []
+        for mine in parts:
+            v = (0.0, 0.0)
+            for part in mine.get("handle", {}).values():
+                if part.velocity is not None:
+                    v = part.velocity
+                    break
+            velocity.append(v)
         commands = {}
-        way = None  # the formation's path, computed once when a robot must leave it
-        for rid, robot in b.robots.items():
+        ways: dict[int, Any] = {}  # formation paths, computed once when a robot must leave one
+        for rid, robot in self.robots.items():
             if rid not in self._reported:
                 continue
             bound = self.bound.get(rid)
             act_inst = bound or by_id.get(result.act.get(rid, ""))
             sense_inst = bound or by_id.get(result.sense.get(rid, ""))
-            act = parts[act_inst.task].get(rid) if act_inst else None
-            sense = parts[sense_inst.task].get(rid) if sense_inst else None
+            act = parts[act_inst.owner][act_inst.task].get(rid) if act_inst else None
+            sense = parts[sense_inst.owner][sense_inst.task].get(rid) if sense_inst else None
+            grasp_object = act_inst.owner if act_inst else robot.holding
             if act is None:
                 # No acting instance: a holder keeps holding (moving along with the
-                # others when the object moves); a robot whose sensing instance needs a
-                # viewpoint goes there; anyone else keeps out of the formation's way.
-                if robot.grasping is not None:
-                    act = CommandPart(velocity=velocity if moving else (0.0, 0.0),
+                # others when the object moves) and lets go of an object delivered; a
+                # robot whose sensing instance needs a viewpoint goes there; anyone else
+                # keeps out of the formation's way.
+                if robot.grasping is not None and not self.beliefs[robot.holding].active:
+                    act = CommandPart(release=True)
+                elif robot.grasping is not None:
+                    h = robot.holding
+                    act = CommandPart(velocity=velocity[h] if moving[h] else (0.0, 0.0),
                                       grasp=robot.grasping)
+                    grasp_object = h
                 elif sense is not None and sense.path:
                     act = CommandPart(path=sense.path, speed=sense.speed)
                 else:
-                    if way is None:
-                        way = formation_path(b)
-                    out = make_way(b, robot, float(self.params["robot.radius"]), way)
                     act = CommandPart()
-                    if out:
-                        act = CommandPart(path=tuple(out),
-                                          speed=float(self.params["robot.speed_alone"]),
-                                          sensor_target=look_ahead(robot.position, out,
-                                                                   out[-1], 0.0))
-                        b.events.append(f"{rid} makes way for the object")
+                    for view in self.beliefs:
+                        if not view.active:
+                            continue
+                        if view.index not in ways:
+                            ways[view.index] = formation_path(view)
+                        out = make_way(view, self._view_robot(view.index, rid),
+                                       float(self.params["robot.radius"]), ways[view.index])
+                        if out:
+                            act = CommandPart(path=tuple(out),
+                                              speed=float(self.params["robot.speed_alone"]),
+                                              sensor_target=look_ahead(robot.position, out,
+                                                                       out[-1], 0.0))
+                            self.belief.events.append(f"{rid} makes way for the object"
+                                                      + (f" {view.name}" if self.multi
+                                                         else ""))
+                            break
             sensor_target = (sense.sensor_target if sense is not None else None) \
                 or act.sensor_target
             for part in (act, sense) if sense is not act else (act,):
                 if part is not None:
-                    b.events.extend(part.events)
+                    self.belief.events.extend(part.events)
+            # A holder sent to another object's hole lets go of the one it holds first.
+            switch = (self.multi and robot.grasping is not None and act.grasp is not None
+                      and grasp_object != robot.holding)
             # Plans are in the group's frame; the robot steers by its own odometry, which
             # its landmark correction says is off by (dx, dy): send targets in its frame.
             dx, dy = self.correction.get(rid, (0.0, 0.0))
@@ -431,8 +590,10 @@ class Planner:
                 sensor_target=None if sensor_target is None
                 else (sensor_target[0] - dx, sensor_target[1] - dy),
                 grasp=act.grasp,
-                release=act.release and robot.grasping is not None and act.grasp is None,
+                release=(act.release and robot.grasping is not None and act.grasp is None)
+                or switch,
                 done_at_end=act.done_at_end,
+                grasp_object=grasp_object if act.grasp is not None else 0,
             )
         return commands
 
@@ -443,7 +604,8 @@ class Planner:
                 n_min: Mapping[str, int], planning_time: float) -> dict[str, Any]:
         b = self.belief
         robots = []
-        for rid, r in b.robots.items():
+        names = [view.name for view in self.beliefs]
+        for rid, r in self.robots.items():
             bound = self.bound.get(rid)
             act = bound.id if bound else result.act.get(rid)
             sense = bound.id if bound else result.sense.get(rid)
@@ -455,6 +617,8 @@ class Planner:
                 "grasping": r.grasping,
                 "heard": r.heard,
                 "sensor": self.last_shot.get(rid),
+                **({"holding": names[r.holding]}
+                   if self.multi and r.grasping is not None else {}),
             })
         rows = []
         for i in instances:
@@ -462,6 +626,7 @@ class Planner:
                 "id": i.id, "task": i.task, "ability": str(i.ability), "priority": i.priority,
                 "required": i.required, "target": _pt(i.target),
                 "assigned": result.robot_of.get(i.id),
+                **({"object": names[i.owner]} if self.multi else {}),
             })
         w = {i.id: {rid: _r(weights[k, j], 3) for j, rid in enumerate(free_ids)}
              for k, i in enumerate(instances)}
@@ -489,10 +654,20 @@ class Planner:
                 {"id": o.id, "polygon": [_pt(c) for c in ring_of(o.polygon)],
                  "removable": o.removable, **({"robot": o.robot} if o.robot else {}),
                  **({"partial": True} if not o.complete else {})}
-                for o in b.obstacles.known.values()
+                for o in self.obstacle_map.known.values()
             ],
             "events": list(b.events),
         }
-        for task in self.tasks:
+        for task in self.tasks if b.active else ():
             record.update(task.trace_fields(b))
+        for view in self.beliefs[1:]:
+            if not view.active:
+                continue
+            # The other objects' fields: lists (the gray cells) joined, else kept apart.
+            for task in self.task_sets[view.index]:
+                for key, value in task.trace_fields(view).items():
+                    if isinstance(value, list) and isinstance(record.get(key), list):
+                        record[key] = record[key] + value
+                    else:
+                        record.setdefault(f"{key}_by_object", {})[view.name] = value
         return record

@@ -37,7 +37,8 @@ class TaskInstance:
     measured to (Table I(f): the area's centre, the obstacle's centre, the grasp
     position). `config_task` is C_config-task. `term` is "cycle" for one-cycle instances
     and "indefinite" for those that bind their robot until it declares completion.
-    `data` carries the template's payload for its own motion planner.
+    `data` carries the template's payload for its own motion planner. `owner` is the
+    object whose template made it, when there are several.
     """
 
     id: str
@@ -49,3 +50,5 @@ class TaskInstance:
     config_task: float = 1.0
     term: Literal["cycle", "indefinite"] = "cycle"
     data: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
+    #: Which object's template made it (index among the objects; issue 10).
+    owner: int = 0

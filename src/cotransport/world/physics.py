@@ -102,7 +102,7 @@ def _floor_friction(space: pymunk.Space, body: pymunk.Body, force: float, lever:
 class _Robot:
     """One robot base: the body, its kinematic control body and the force-limited drive."""
 
-    __slots__ = ("body", "control", "drive", "grasp", "id", "shape")
+    __slots__ = ("body", "control", "drive", "grasp", "holding", "id", "shape")
 
     def __init__(self, rid: str, body: pymunk.Body, shape: pymunk.Circle,
                  control: pymunk.Body, drive: pymunk.PivotJoint) -> None:
@@ -112,6 +112,23 @@ class _Robot:
         self.control = control
         self.drive = drive
         self.grasp: tuple[int, pymunk.SlideJoint] | None = None
+        self.holding = 0  # the truck (index) of the grasp, when grasping
+
+
+class _Truck:
+    """One handling object on its truck: body, shape, corners and holes (body frame)."""
+
+    __slots__ = ("body", "grasp_local", "local", "name", "shape", "size")
+
+    def __init__(self, name: str, body: pymunk.Body, shape: pymunk.Poly,
+                 size: tuple[float, float], grasp_local: list[Point]) -> None:
+        self.name = name
+        self.body = body
+        self.shape = shape
+        self.size = size
+        hl, hw = size[0] / 2.0, size[1] / 2.0
+        self.local = np.array([(-hl, -hw), (hl, -hw), (hl, hw), (-hl, hw)])
+        self.grasp_local = grasp_local
 
 
 class PhysicsWorld:
@@ -155,13 +172,26 @@ class PhysicsWorld:
             else:
                 self._add_box(ob, float(p["box.mass"]), float(p["box.friction"]))
 
-        self.truck = self._add_truck(scenario.object_pose, float(p["object.mass"]),
-                                     float(p["object.rolling_friction"]))
+        # One truck body per object (issue 10); the first is `truck`, as with one.
+        self.trucks: list[_Truck] = []
+        for spec in scenario.all_objects:
+            body, shape = self._add_truck(spec.pose, spec.size, float(p["object.mass"]),
+                                          float(p["object.rolling_friction"]))
+            self.trucks.append(_Truck(spec.name, body, shape, spec.size,
+                                      [(float(g[0]), float(g[1])) for g in spec.grasp_positions]))
+        self.truck = self.trucks[0].body
+        self.truck_shape = self.trucks[0].shape
+        self.truck_local = self.trucks[0].local
+        self._truck_of_shape = {t.shape: k for k, t in enumerate(self.trucks)}
+        self.object_size = self.trucks[0].size
+        self.grasp_local = self.trucks[0].grasp_local
         self.robots: dict[str, _Robot] = {}
-        self._separating: dict[str, float] = {}  # released robot -> time of release
+        #: Released robot -> (time of release, the truck it let go of).
+        self._separating: dict[str, tuple[float, int]] = {}
         self._seating: set[str] = set()  # grasps still looser than the compliance
-        #: Robot shapes that pass through the truck: holders and robots just released.
-        self._through: set[pymunk.Shape] = set()
+        #: (robot shape, truck index) pairs that pass through each other: holders and
+        #: robots just released, each through its own truck only.
+        self._through: set[tuple[pymunk.Shape, int]] = set()
         #: Robots that broke down (a fault): passive bodies, seen by the others' sensors.
         self.broken: set[str] = set()
         for spec in scenario.robots:
@@ -213,8 +243,9 @@ class PhysicsWorld:
         self.box_ids.append(ob.id)
         self._boxes[ob.id] = (body, local)
 
-    def _add_truck(self, pose: Pose, mass: float, resistance: float) -> pymunk.Body:
-        size = self.object_size
+    def _add_truck(self, pose: Pose, size: tuple[float, float], mass: float,
+                   resistance: float) -> tuple[pymunk.Body, pymunk.Poly]:
+        size = (float(size[0]), float(size[1]))
         body = pymunk.Body(mass, pymunk.moment_for_box(mass, size))
         body.position = (float(pose[0]), float(pose[1]))
         body.angle = float(pose[2])
@@ -223,14 +254,12 @@ class PhysicsWorld:
         shape.filter = pymunk.ShapeFilter(categories=CAT_TRUCK)
         shape.collision_type = COLL_TRUCK
         self.space.add(body, shape)
-        self.truck_shape = shape
         hl, hw = size[0] / 2.0, size[1] / 2.0
-        self.truck_local = np.array([(-hl, -hw), (hl, -hw), (hl, hw), (-hl, hw)])
         # Rolling resistance acts at the casters, one under each corner: turning the truck
         # about its centre drags each caster along its own circle, so the lever of the
         # resisting torque is the half-diagonal (not the mean radius of sliding friction).
         _floor_friction(self.space, body, resistance, math.hypot(hl, hw))
-        return body
+        return body, shape
 
     def _add_robot(self, rid: str, pose: Pose, mass: float, max_force: float) -> _Robot:
         body = pymunk.Body(mass, math.inf)  # infinite moment: the omni base never turns
@@ -269,15 +298,16 @@ class PhysicsWorld:
                 self._seating.discard(rid)
                 continue
             joint = robot.grasp[1]
-            d = (robot.body.position - self.truck.local_to_world(joint.anchor_b)).length
+            truck = self.trucks[robot.holding].body
+            d = (robot.body.position - truck.local_to_world(joint.anchor_b)).length
             joint.max = max(self.compliance, min(joint.max, d))
             if joint.max <= self.compliance:
                 self._seating.discard(rid)
 
     def _check_separated(self) -> None:
         done = []
-        for rid, t0 in self._separating.items():
-            q = self.truck_shape.point_query(self.robots[rid].body.position)
+        for rid, (t0, k) in self._separating.items():
+            q = self.trucks[k].shape.point_query(self.robots[rid].body.position)
             if q.distance >= self.robot_radius - COLLISION_SLOP or self.time - t0 > RELEASE_GRACE:
                 done.append(rid)
         if done:
@@ -289,7 +319,7 @@ class PhysicsWorld:
         """Command a robot base's velocity (world frame); the drive force does the rest."""
         self.robots[robot_id].control.velocity = (vx, vy)
 
-    def grasp(self, robot_id: str, g: int) -> bool:
+    def grasp(self, robot_id: str, g: int, obj: int = 0) -> bool:
         """Insert robot's stick slider into hole g: a slide joint of the hand's compliance.
 
         Sec. VI-A: "a compliance unit for the robot's hand ... A stroke of the compliance
@@ -297,21 +327,24 @@ class PhysicsWorld:
         grasp position before the joint pulls. A grasp made from farther away (within the
         driver's reach) starts as loose as the distance and tightens as the base closes
         in, so that finding the hole does not jerk the truck. Returns False when the hole
-        is taken.
+        is taken. `obj` is the truck (index among the scenario's objects).
         """
         robot = self.robots[robot_id]
         if robot.grasp is not None:
-            if robot.grasp[0] == g:
+            if robot.grasp[0] == g and robot.holding == obj:
                 return True
             self.release(robot_id)
-        if any(r.grasp is not None and r.grasp[0] == g for r in self.robots.values()):
+        if any(r.grasp is not None and r.grasp[0] == g and r.holding == obj
+               for r in self.robots.values()):
             return False
-        gx, gy = self.grasp_world(g)
+        truck = self.trucks[obj]
+        gx, gy = self.grasp_world(g, obj)
         d = math.hypot(robot.body.position.x - gx, robot.body.position.y - gy)
-        joint = pymunk.SlideJoint(robot.body, self.truck, (0.0, 0.0), self.grasp_local[g],
+        joint = pymunk.SlideJoint(robot.body, truck.body, (0.0, 0.0), truck.grasp_local[g],
                                   0.0, max(self.compliance, d))
         self.space.add(joint)
         robot.grasp = (g, joint)
+        robot.holding = obj
         if d > self.compliance:
             self._seating.add(robot_id)
         self._update_truck_mask()
@@ -324,16 +357,19 @@ class PhysicsWorld:
             return False
         self.space.remove(robot.grasp[1])
         robot.grasp = None
-        self._separating[robot_id] = self.time
+        self._separating[robot_id] = (self.time, robot.holding)
         self._update_truck_mask()
         return True
 
     def _update_truck_mask(self) -> None:
-        self._through = {r.shape for r in self.robots.values()
-                         if r.grasp is not None or r.id in self._separating}
+        through = {(r.shape, r.holding) for r in self.robots.values() if r.grasp is not None}
+        through |= {(self.robots[rid].shape, k) for rid, (_, k) in self._separating.items()}
+        self._through = through
 
     def _robot_truck(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
-        if arbiter.shapes[0] in self._through or arbiter.shapes[1] in self._through:
+        a, b = arbiter.shapes
+        robot, truck = (a, b) if b in self._truck_of_shape else (b, a)
+        if (robot, self._truck_of_shape.get(truck, -1)) in self._through:
             arbiter.process_collision = False
 
     # --- true state -------------------------------------------------------------------
@@ -341,6 +377,11 @@ class PhysicsWorld:
     def grasping(self, robot_id: str) -> int | None:
         g = self.robots[robot_id].grasp
         return None if g is None else g[0]
+
+    def holding(self, robot_id: str) -> int:
+        """The truck (index) the robot grasps; 0 when it grasps none."""
+        r = self.robots[robot_id]
+        return r.holding if r.grasp is not None else 0
 
     def robot_position(self, robot_id: str) -> Point:
         x, y = self.robots[robot_id].body.position
@@ -351,17 +392,20 @@ class PhysicsWorld:
         x, y = b.position
         return (x, y, b.angle)
 
-    def truck_pose(self) -> Pose:
-        x, y = self.truck.position
-        return (x, y, self.truck.angle)
+    def truck_pose(self, k: int = 0) -> Pose:
+        body = self.trucks[k].body
+        x, y = body.position
+        return (x, y, body.angle)
 
-    def truck_ring(self) -> np.ndarray:
-        """The truck's footprint corners, world frame, counter-clockwise."""
-        return _to_world(self.truck, self.truck_local)
+    def truck_ring(self, k: int = 0) -> np.ndarray:
+        """Truck k's footprint corners, world frame, counter-clockwise."""
+        t = self.trucks[k]
+        return _to_world(t.body, t.local)
 
-    def grasp_world(self, g: int) -> Point:
-        """Grasp position g (body frame in `object.grasp_positions`) in the world frame."""
-        x, y = self.truck.local_to_world(self.grasp_local[g])
+    def grasp_world(self, g: int, k: int = 0) -> Point:
+        """Grasp position g of truck k (body frame) in the world frame."""
+        t = self.trucks[k]
+        x, y = t.body.local_to_world(t.grasp_local[g])
         return (x, y)
 
     def box_pose(self, box_id: str) -> Pose:

@@ -141,6 +141,7 @@ class SimZenDriver:
             robot_id=self.robot_id,
             pose=(ox, oy, self._angle),
             grasping=self.world.grasping(self.robot_id),
+            holding=self.world.holding(self.robot_id),
             shots=tuple(self._shots),
             done=self._done,
             events=tuple(self._events),
@@ -159,7 +160,8 @@ class SimZenDriver:
             # No new orders (a lost command): a velocity is an order for one cycle, so the
             # robot stops there, keeping its grasp; a path is followed to its end.
             self._cmd = RobotCommand(self.robot_id, task=cmd.task, grasp=cmd.grasp,
-                                     sensor_target=cmd.sensor_target)
+                                     sensor_target=cmd.sensor_target,
+                                     grasp_object=cmd.grasp_object)
         self._fresh = False
         k = max(self.shots_per_cycle, 0)
         self._step = 0
@@ -178,17 +180,17 @@ class SimZenDriver:
             if world.release(rid):
                 self._events.append(f"{rid} released the object")
         grasp = self._base.grasp
-        held = None if grasp is None else grasp[0]
+        held = None if grasp is None else (grasp[0], self._base.holding)
         g = cmd.grasp
-        if g is not None and held != g:
-            gx, gy = world.grasp_world(g)
+        if g is not None and held != (g, cmd.grasp_object):
+            gx, gy = world.grasp_world(g, cmd.grasp_object)
             px, py = self._true_xy()
             # The stick slider finds the hole by contact: true positions, not odometry.
             if math.hypot(gx - px, gy - py) <= self.grasp_reach:
                 if held is not None and world.release(rid):
                     self._events.append(f"{rid} released the object")
-                if world.grasp(rid, g):
-                    held = g
+                if world.grasp(rid, g, cmd.grasp_object):
+                    held = (g, cmd.grasp_object)
                     self._on_grasp(cmd, (gx, gy))
                     self._events.append(f"{rid} grasped the object at position {g}")
 
@@ -309,12 +311,12 @@ class SimZenDriver:
         ox, oy = self._odom_position()
         self._aim()
         px, py = self._true_xy()
-        truck = world.truck_ring()
+        trucks = [world.truck_ring(k) for k in range(len(world.trucks))]
         boxes = list(world.box_rings().values())
         others = [rid for rid in world.robots if rid != self.robot_id]
         occluders = [disc(world.robots[rid].body.position, self.radius) for rid in others]
         first_box = len(occluders) + 1
-        occluders += [truck, *boxes, *world.wall_pieces]
+        occluders += [trucks[0], *boxes, *world.wall_pieces, *trucks[1:]]
         view, cast = sector_shadows((px, py, self._heading), self.range, self.angle_deg,
                                     occluders, self.bounds)
         vis = unshadowed(view, cast)
@@ -325,9 +327,10 @@ class SimZenDriver:
         broken = [rid for rid in sorted(world.broken) if rid != self.robot_id]
         obstacles = [*boxes, *world.wall_rings.values(),
                      *(disc(world.robots[rid].body.position, self.radius) for rid in broken)]
-        lengths, perimeters = visible_outline(vis, [*obstacles, truck])
-        need = np.minimum(self.detect_fraction * perimeters[:-1], MIN_VISIBLE_OUTLINE)
-        mask = lengths[:-1] >= need - 1e-12
+        n_trucks = len(trucks)
+        lengths, perimeters = visible_outline(vis, [*obstacles, *trucks])
+        need = np.minimum(self.detect_fraction * perimeters[:-n_trucks], MIN_VISIBLE_OUTLINE)
+        mask = lengths[:-n_trucks] >= need - 1e-12
         # What is measured of each seen obstacle (with sensor.partial_outlines; else
         # every footprint whole, as Sec. IV assumes). A box carries a mark that gives its
         # model (Sec. VI-A: "we put a mark on the side of a movable object and give
@@ -353,11 +356,14 @@ class SimZenDriver:
         dets = detections(pieces, mask, self._sense_rng, self.position_noise, offset=err,
                           cuts=cuts)
         landmark: Pose | None = None
-        if lengths[-1] >= LANDMARK_OUTLINE:
+        # The first object whose mark is in view (the head reads one mark a shot).
+        seen = [k for k in range(n_trucks) if lengths[len(obstacles) + k] >= LANDMARK_OUTLINE]
+        which = seen[0] if seen else 0
+        if seen:
             # Sec. VI-B: the landmark on the object gives its pose relative to the robot,
             # heading included; whether the planner corrects odometry with it is its
             # choice (odometry.landmark_correction), the measurement is always made.
-            bx, by, bth = world.truck_pose()
+            bx, by, bth = world.truck_pose(which)
             # The mark is measured at close range, far better than an obstacle's shape.
             if self.landmark_noise > 0.0:
                 nx, ny, nth = self._sense_rng.normal(0.0, self.landmark_noise, 3)
@@ -365,9 +371,9 @@ class SimZenDriver:
                 nx = ny = nth = 0.0
             # Heading error: the position error across the object's length.
             landmark = (bx + err[0] + float(nx), by + err[1] + float(ny),
-                        bth + float(nth) / float(world.object_size[0]))
+                        bth + float(nth) / float(world.trucks[which].size[0]))
         return SensorShot(apex=(ox, oy, self._heading), visible=rings_of(vis, err),
-                          detections=dets, landmark=landmark)
+                          detections=dets, landmark=landmark, landmark_object=which)
 
     # --- for the simulation (not the planner) ----------------------------------------
 

@@ -66,6 +66,12 @@ class Task(ABC):
     #: A plugin's own parameters (without the `<name>.` prefix), used where the run's
     #: parameter table has none: `{"priority": 2, "C_surp": 1.0, "C_lack": 8.0}`.
     defaults: ClassVar[dict[str, Any]] = {}
+    #: With several objects each object has its own template of every task (issue 10).
+    #: A task whose instances name a thing of the world rather than of the object (a
+    #: box to displace, a robot to localise) is `shared`: the same instance id from two
+    #: objects' templates is one instance (the first object's), counted once in N_min.
+    #: The instance ids of other tasks are prefixed with the object's name.
+    shared: ClassVar[bool] = False
 
     def __init__(self, params: Params) -> None:
         #: Why this task stopped the object this cycle (set by `stop_reason`); "" if not.

@@ -83,6 +83,7 @@ def _clearing_distance(box: Polygon, axis: Point, area: BaseGeometry, clearance:
 class DisplaceMovable(Task):
     name = "displace"
     ability = Ability.BOTH
+    shared = True  # one instance per box, whichever objects' paths it is in
 
     def __init__(self, params) -> None:  # type: ignore[no-untyped-def]
         super().__init__(params)

@@ -62,6 +62,7 @@ class Localize(Task):
 
     name = "localize"
     ability = Ability.SENSE
+    shared = True  # one instance per robot, whichever object it is near
     defaults: ClassVar[dict[str, Any]] = {
         # Above search's P = 1: see the module docstring.
         "priority": 0,

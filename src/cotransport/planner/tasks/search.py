@@ -414,6 +414,9 @@ class SearchAround(Task):
         # The believed pose may be off by the hands' compliance: cells that close to the
         # truck's edge may lie under it, and no shot would ever see them.
         keep &= ~_under_object(belief, cx, cy, self._object_tol)
+        mine = belief.claims(cx, cy)  # several objects: the cells nearest this one
+        if mine is not None:
+            keep &= mine
         obstacles = belief.obstacles.polygons()
         if obstacles and keep.any():
             # The known-obstacle mask, once per cycle, for the whole area at once.

@@ -1,0 +1,13 @@
+# yaml-language-server: $schema=scenario.schema.json
+name: two-objects
+description: Two trucks, each to its own goal, six robots and a box in each lane (issue 10)
+seed: 1
+duration: 900
+world: {size: [14.0, 9.0]}
+objects:
+  - {name: north, pose: [2.0, 6.5, 0.0], goal: [11.5, 6.5]}
+  - {name: south, pose: [2.0, 2.5, 0.0], goal: [11.5, 2.5]}
+robots: {count: 6}
+obstacles:
+  - {type: box, pose: [6.0, 6.6, 0.0]}
+  - {type: box, pose: [8.0, 2.3, 0.0]}
