@@ -435,8 +435,14 @@ same before it runs anything.
   every robot, box and wall (a wall may reach the edge, not past it).
 - **Nothing overlaps** (touching is fine): a box with a wall or an earlier box; the
   object at its start with a wall or a box; the object at its goal with a wall (a box
-  there can be moved away); a robot (a disc of robot.radius) with a wall, a box, the
+  there can be moved away); a robot (a disc of robot.radius) with a wall, a box, an
   object or another robot. The message names both and where the other is.
+- **Objects.** `object:` is one object, `objects:` a list of them (not both): each with
+  its pose and goal, and optionally its own `size` and `grasp_positions` (at least
+  `object.min_holders` of them). Names are unique (default o1, o2, ...); no two objects
+  overlap at their starts, nor at their goals. `robots: {{count: n}}` fills the objects'
+  grasp positions in turn (each one's first hole, then each one's second, ...). The run
+  ends when every object has reached its goal.
 - **A wall** is a rectangle (`pose` and `size`) or a `polygon`, not both; a polygon is
   simple (no self-intersection), has area and at most {sc.MAX_VERTICES:,} vertices.
 - **Robots.** `count` places them at the grasp positions; robots beyond them go on rings

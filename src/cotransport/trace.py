@@ -96,6 +96,15 @@ def _upgrade(header: dict[str, Any], records: list[dict[str, Any]]) -> None:
             rec[WALL] = wall
 
 
+def record_objects(record: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """Every object's entry of a cycle record (name, pose, status, subgoals, holders,
+    why): the record's `objects` (several objects, issue 10), else its one `object`."""
+    many = record.get("objects")
+    if many:
+        return [dict(o) for o in many]
+    return [{"name": "o1", **record.get("object", {})}]
+
+
 def _check_record(obj: dict[str, Any], where: str) -> None:
     """Enough of a cycle record's shape that the readers here can use it."""
     if not isinstance(obj.get("cycle"), int) or isinstance(obj.get("cycle"), bool):
@@ -285,6 +294,19 @@ class Trace:
         goal = self.scenario.get("object", {}).get("goal")
         return (float(goal[0]), float(goal[1])) if goal else None
 
+    def objects(self) -> list[dict[str, Any]]:
+        """Every object of the scenario: name, pose (at the start), goal, size and grasp
+        positions (from the header; one object when it lists none)."""
+        p = self.params
+        size = [float(v) for v in p.get("object.size", (1.2, 0.6))]
+        grasps = [list(g) for g in p.get("object.grasp_positions", [])]
+        listed = self.scenario.get("objects") or [
+            {"name": "o1", **self.scenario.get("object", {})}]
+        return [{"name": str(o.get("name", f"o{k + 1}")), "pose": o.get("pose"),
+                 "goal": o.get("goal"), "size": [float(v) for v in o.get("size", size)],
+                 "grasp_positions": o.get("grasp_positions", grasps)}
+                for k, o in enumerate(listed)]
+
     def robot_ids(self) -> list[str]:
         """Robot ids in the scenario's order (then any that only the records name)."""
         ids = [str(r["id"]) for r in self.scenario.get("robots", [])]
@@ -363,7 +385,8 @@ class Trace:
 
         Keys: `cycle`, `time`; per task `<task>` (instances generated this cycle) and
         `<task>_required` (those of them that "should be done at least", Fig. 13's "O");
-        `role_<robot>` (see `roles`); `status` (the object's); `events` ("; "-joined).
+        `role_<robot>` (see `roles`); `status` (the object's, the first's with several,
+        and then `status_<name>` for each); `events` ("; "-joined).
         """
         tasks = self.task_names()
         robots = self.robot_ids()
@@ -379,6 +402,9 @@ class Trace:
             for rid in robots:
                 row[f"role_{rid}"] = roles.get(rid, "")
             row["status"] = rec.get("object", {}).get("status", "")
+            if rec.get("objects"):  # several objects: each one's status too
+                for o in rec["objects"]:
+                    row[f"status_{o['name']}"] = o.get("status", "")
             row["events"] = "; ".join(rec.get("events", []))
             rows.append(row)
         return rows
@@ -401,19 +427,21 @@ class Trace:
         heads = ["t [s]"]
         for task in tasks:
             heads += [task_letter(task), f"{task_letter(task)} (O)"]
-        heads += [*robots, "object", "events"]
+        names = self._object_names()
+        heads += [*robots, *(names or ["object"]), "events"]
         name = self.scenario.get("name", "run")
         lines = [f"# Generated task instances and assigned roles: {name}", "",
                  "| " + " | ".join(heads) + " |",
                  "|" + "|".join(["---:"] * (1 + 2 * len(tasks)) + [":---:"] * len(robots)
-                                + [":---", ":---"]) + "|"]
+                                + [":---"] * max(1, len(names)) + [":---"]) + "|"]
         rows = self.table()
         for row in rows[:limit]:
             cells = [f"{row['time']:g}"]
             for task in tasks:
                 cells += [str(row[task]), str(row[f"{task}_required"])]
             cells += [row[f"role_{rid}"] for rid in robots]
-            cells += [row["status"], row["events"].replace("|", "\\|")]
+            cells += [row.get(f"status_{n}", "") for n in names] if names else [row["status"]]
+            cells += [row["events"].replace("|", "\\|")]
             lines.append("| " + " | ".join(cells) + " |")
         if limit is not None and len(rows) > limit:
             lines += ["", f"*... {len(rows) - limit} more cycles.*"]
@@ -435,7 +463,12 @@ class Trace:
         for task in self.task_names():
             cols += [task, f"{task}_required"]
         cols += [f"role_{rid}" for rid in self.robot_ids()]
-        return [*cols, "status", "events"]
+        return [*cols, "status", *(f"status_{n}" for n in self._object_names()), "events"]
+
+    def _object_names(self) -> list[str]:
+        """The objects' names when the records list several objects, else []."""
+        first = next((r for r in self.records if r.get("objects")), None)
+        return [str(o["name"]) for o in first["objects"]] if first else []
 
     def write_table(self, out_dir: str | os.PathLike[str]) -> list[Path]:
         """Write `tasks.csv` and `tasks.md` into `out_dir` (atomically); return their paths."""
@@ -445,10 +478,17 @@ class Trace:
 
     # --- small derived series --------------------------------------------------------------
 
-    def object_path(self, upto: int | None = None) -> list[tuple[float, float]]:
-        """The object's estimated positions, cycle by cycle, up to record `upto` included."""
+    def object_path(self, upto: int | None = None, k: int = 0) -> list[tuple[float, float]]:
+        """Object `k`'s estimated positions, cycle by cycle, up to record `upto` included."""
         recs = self.records if upto is None else self.records[: upto + 1]
-        return [(float(r["object"]["pose"][0]), float(r["object"]["pose"][1])) for r in recs]
+        if k == 0:
+            return [(float(r["object"]["pose"][0]), float(r["object"]["pose"][1]))
+                    for r in recs]
+        out = []
+        for r in recs:
+            o = record_objects(r)[k]
+            out.append((float(o["pose"][0]), float(o["pose"][1])))
+        return out
 
     def goal_distance(self, index: int) -> float | None:
         """Distance from the object's estimated position to the goal in record `index`."""

@@ -104,16 +104,27 @@ def _figure_title(trace: Trace, what: str) -> str:
 
 
 def _status_band(ax: Any, trace: Trace, cycle: float) -> list[Patch]:
-    """The object's motion status as a coloured band; returns legend handles."""
+    """The object's motion status as a coloured band (one row per object when there are
+    several, the first on top); returns legend handles."""
     seen: list[str] = []
-    for start, stop, status in _runs([r["object"].get("status", "?") for r in trace.records],
-                                     trace.times(), cycle):
-        ax.broken_barh([(start, stop - start)], (0, 1), facecolors=style.status_colour(status),
-                       edgecolors="none")
-        if status not in seen:
-            seen.append(status)
+    many = [o["name"] for o in (trace.records[0].get("objects") or [])] if trace.records \
+        else []
+    rows = len(many) or 1
+    for k in range(rows):
+        values = [r["object"].get("status", "?") if not many
+                  else (r.get("objects") or [{}] * rows)[k].get("status", "?")
+                  for r in trace.records]
+        y = (rows - 1 - k) / rows
+        for start, stop, status in _runs(values, trace.times(), cycle):
+            ax.broken_barh([(start, stop - start)], (y, 1 / rows),
+                           facecolors=style.status_colour(status), edgecolors="none")
+            if status not in seen:
+                seen.append(status)
     ax.set_ylim(0, 1)
-    ax.set_yticks([0.5], ["object"], fontsize=8)
+    if many:
+        ax.set_yticks([(rows - 1 - k + 0.5) / rows for k in range(rows)], many, fontsize=8)
+    else:
+        ax.set_yticks([0.5], ["object"], fontsize=8)
     ax.tick_params(axis="y", length=0)
     order = [s for s in style.STATUS_COLOURS if s in seen] + \
         [s for s in seen if s not in style.STATUS_COLOURS]

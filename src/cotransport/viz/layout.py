@@ -66,6 +66,9 @@ class CyclePoses:
     true_robots: dict[str, Pose]
     #: Boxes the true motion moved: id -> (dx, dy, dtheta about the start centre, centre).
     boxes: dict[str, tuple[float, float, float, tuple[float, float]]]
+    #: Every object (the first is `object`), the planner's and the true (issue 10).
+    objects: tuple[Pose, ...] = ()
+    true_objects: tuple[Pose | None, ...] = ()
 
 
 def poses_at(record: Mapping[str, Any], tau: float = 0.0) -> CyclePoses:
@@ -84,6 +87,11 @@ def poses_at(record: Mapping[str, Any], tau: float = 0.0) -> CyclePoses:
     true_obj = tuple(float(v) for v in truth["object_pose"][:3]) \
         if truth.get("object_pose") else None
     boxes: dict[str, tuple[float, float, float, tuple[float, float]]] = {}
+    many = record.get("objects") or []
+    objs = [tuple(float(v) for v in o["pose"][:3]) for o in many[1:]]
+    true_many = truth.get("object_poses") or []
+    trues: list[Pose | None] = [tuple(float(v) for v in q[:3]) for q in true_many[1:]]  # type: ignore[misc]
+    trues += [None] * (len(objs) - len(trues))
     if motion:
         dt = float(motion["dt"])
         track = motion.get("object") or []
@@ -91,6 +99,11 @@ def poses_at(record: Mapping[str, Any], tau: float = 0.0) -> CyclePoses:
             now = _lerp_pose(track, dt, tau)
             obj = _carried(obj, track[0], now)
             true_obj = now
+        for k, otrack in enumerate((motion.get("objects") or [])[1:len(objs) + 1]):
+            if otrack:
+                now = _lerp_pose(otrack, dt, tau)
+                objs[k] = _carried(objs[k], otrack[0], now)  # type: ignore[arg-type]
+                trues[k] = now
         ids = [str(r["id"]) for r in truth.get("robots", [])]
         for rid, rtrack in zip(ids, motion.get("robots") or [], strict=False):
             if not rtrack:
@@ -103,7 +116,8 @@ def poses_at(record: Mapping[str, Any], tau: float = 0.0) -> CyclePoses:
             now = _lerp_pose(btrack, dt, tau)
             x0, y0, th0 = btrack[0][:3]
             boxes[str(bid)] = (now[0] - x0, now[1] - y0, now[2] - th0, (x0, y0))
-    return CyclePoses(obj, true_obj, robots, true_robots, boxes)  # type: ignore[arg-type]
+    return CyclePoses(obj, true_obj, robots, true_robots, boxes,  # type: ignore[arg-type]
+                      (obj, *objs), (true_obj, *trues))  # type: ignore[arg-type]
 
 
 def moved_ring(ring: Sequence[Sequence[float]],
@@ -324,10 +338,11 @@ def activity_bounds(trace: Trace, *, margin: float = 0.6, robot_radius: float = 
         ys.extend((y - r, y + r))
 
     for rec in trace.records:
-        ox, oy = rec["object"]["pose"][:2]
-        add(ox, oy, 0.8)
-        for s in rec["object"].get("subgoals") or []:
-            add(s[0], s[1])
+        for obj in rec.get("objects") or [rec["object"]]:
+            ox, oy = obj["pose"][:2]
+            add(ox, oy, 0.8)
+            for s in obj.get("subgoals") or []:
+                add(s[0], s[1])
         for rob in rec.get("robots", []):
             add(rob["pose"][0], rob["pose"][1], robot_radius)
             sensor = rob.get("sensor")
@@ -339,9 +354,9 @@ def activity_bounds(trace: Trace, *, margin: float = 0.6, robot_radius: float = 
                 add(p[0], p[1])
         for c in rec.get("gray_cells", []):
             add(c[0], c[1])
-    goal = trace.goal
-    if goal is not None:
-        add(goal[0], goal[1], 0.3)
+    for o in trace.objects():
+        if o.get("goal"):
+            add(float(o["goal"][0]), float(o["goal"][1]), 0.3)
     size = trace.scenario.get("world", {}).get("size")
     if not xs:
         return (0.0, 0.0, float(size[0]) if size else 1.0, float(size[1]) if size else 1.0)

@@ -16,7 +16,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Polygon, Rectangle
 
 from cotransport.geometry import rect_ring
-from cotransport.trace import Trace
+from cotransport.trace import Trace, record_objects
 from cotransport.viz import layout, style
 
 # Drawing order, bottom to top.
@@ -40,6 +40,10 @@ class SceneStyle:
         self.colours = style.task_colours(trace.task_names())
         self.instance_tasks = trace.instance_tasks()
         self.path = trace.object_path()
+        #: Every object (issue 10): name, goal, size; and each one's path after the first.
+        self.objects = trace.objects()
+        self.paths = [self.path, *(trace.object_path(k=k) for k in range(1, len(self.objects)))] \
+            if any(r.get("objects") for r in trace.records[:1]) else [self.path]
         self.names = layout.obstacle_names(trace)
         self.label_spots: dict[tuple[int, float, float], dict[str, tuple[float, float]]] = {}
         W, H = self.world
@@ -125,29 +129,42 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
         ax.add_patch(Polygon(ob["polygon"], closed=True, fc=colour, ec="black", lw=0.8,
                              alpha=0.85, hatch="///" if removable else None, zorder=Z_KNOWN))
 
-    # The object's path so far, its planned subgoals and the goal.
-    pose = poses.object
-    path = [*st.path[:index + 1], (pose[0], pose[1])] if tau > 0 else st.path[: index + 1]
-    if len(path) > 1:
-        ax.plot(*zip(*path, strict=True), color="black", lw=1.0, zorder=Z_PATH)
+    # Each object's path so far, its planned subgoals and its goal; the truck where the
+    # planner believes it, the true one faint when they differ.
+    entries = record_objects(rec) if rec.get("objects") else [rec["object"]]
+    for k, obj in enumerate(entries):
+        here = poses.objects[k] if k < len(poses.objects) else tuple(obj["pose"][:3])
+        true_here = poses.true_objects[k] if k < len(poses.true_objects) else None
+        spec = st.objects[k] if k < len(st.objects) else {}
+        size = tuple(spec.get("size", st.object_size)) if len(entries) > 1 else st.object_size
+        goal = (tuple(spec["goal"]) if spec.get("goal") else None) if len(entries) > 1 \
+            else st.goal
+        track = st.paths[k] if k < len(st.paths) else []
+        path = [*track[:index + 1], (here[0], here[1])] if tau > 0 else track[: index + 1]
+        if len(path) > 1:
+            ax.plot(*zip(*path, strict=True), color="black", lw=1.0, zorder=Z_PATH)
+        subgoals = obj.get("subgoals") or []
+        if subgoals:
+            line = [(here[0], here[1])] + [(sg[0], sg[1]) for sg in subgoals]
+            # Crosses on the intermediate subgoals only: the last is the goal, drawn below.
+            ax.plot(*zip(*line, strict=True), color="black", lw=0.9, ls=(0, (3, 2)),
+                    marker="x", markersize=4, markevery=list(range(1, len(line) - 1)),
+                    zorder=Z_PATH)
+        if goal is not None:
+            ax.add_patch(Circle(goal, st.goal_tolerance, fill=False, ec="black", lw=1.2,
+                                zorder=Z_PATH))
+            ax.plot(*goal, marker=".", color="black", markersize=3, zorder=Z_PATH)
+        if layout.apart(true_here, here):
+            ax.add_patch(Polygon(rect_ring(true_here, size), closed=True,  # type: ignore[arg-type]
+                                 fill=False, ec="#6B6B6B", lw=0.9, ls=":", zorder=Z_OBJECT))
+        body = rect_ring((here[0], here[1], here[2]), size)  # type: ignore[arg-type]
+        ax.add_patch(Polygon(body, closed=True, fc=style.OBJECT_COLOUR, ec="black", lw=1.0,
+                             zorder=Z_OBJECT))
+        if len(entries) > 1:  # which is which, and whether it is delivered
+            done = obj.get("status") == "reached"
+            ax.text(here[0], here[1], str(obj.get("name", k + 1)) + (" \u2713" if done else ""),
+                    ha="center", va="center", fontsize=fontsize - 2, zorder=Z_TEXT)
     obj = rec["object"]
-    subgoals = obj.get("subgoals") or []
-    if subgoals:
-        line = [(pose[0], pose[1])] + [(s[0], s[1]) for s in subgoals]
-        # Crosses on the intermediate subgoals only: the last one is the goal, drawn below.
-        ax.plot(*zip(*line, strict=True), color="black", lw=0.9, ls=(0, (3, 2)), marker="x",
-                markersize=4, markevery=list(range(1, len(line) - 1)), zorder=Z_PATH)
-    if st.goal is not None:
-        ax.add_patch(Circle(st.goal, st.goal_tolerance, fill=False, ec="black", lw=1.2,
-                            zorder=Z_PATH))
-        ax.plot(*st.goal, marker=".", color="black", markersize=3, zorder=Z_PATH)
-    # The truck where the planner believes it; the true one faint when they differ.
-    if layout.apart(poses.true_object, pose):
-        ax.add_patch(Polygon(rect_ring(poses.true_object, st.object_size), closed=True,
-                             fill=False, ec="#6B6B6B", lw=0.9, ls=":", zorder=Z_OBJECT))
-    body = rect_ring((pose[0], pose[1], pose[2]), st.object_size)
-    ax.add_patch(Polygon(body, closed=True, fc=style.OBJECT_COLOUR, ec="black", lw=1.0,
-                         zorder=Z_OBJECT))
 
     # Robots: the body coloured by the acting task, a thick rim while grasping; the last
     # shot's sector by the sensing task that aimed it (its visible part filled), and a
@@ -223,6 +240,10 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
 def scene_title(trace: Trace, index: int, tau: float = 0.0) -> str:
     rec = trace.records[index]
     status = style.status_name(rec["object"].get("status", "?"))
+    if rec.get("objects"):
+        # Several objects: each one's status, short (the legend of the band says more).
+        status = ", ".join(f"{o['name']} {style.status_name(o.get('status', '?')).split(':')[0]}"
+                           for o in rec["objects"])
     t = float(rec["t"]) + tau
     text = f"t = {t:.1f} s (cycle {rec['cycle']}): {status}" if tau > 0 \
         else f"t = {t:g} s (cycle {rec['cycle']}): {status}"
