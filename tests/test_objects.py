@@ -38,35 +38,62 @@ def write(tmp_path: Path, text: str) -> Path:
 # --- validation --------------------------------------------------------------------------
 
 BAD = [
-    (f"objects: [{A}, {{name: b, pose: [2.5, 2.7, 0], goal: [11, 6.5]}}]\n",
-     "objects[1].pose", "the object b (1.2 x 0.6 m, parameter object.size) overlaps object a "
-     "(objects[0])"),
-    (f"objects: [{A}, {{name: b, pose: [2, 6.5, 0], goal: [11.3, 2.7]}}]\n",
-     "objects[1].goal", "at the goal overlaps object a at its goal (objects[0].goal)"),
-    (f"objects: [{A}, {{name: a, pose: [2, 6.5, 0], goal: [11, 6.5]}}]\n",
-     "objects[1].name", "duplicate name 'a' (also objects[0])"),
-    (f"objects: [{A}, {B}]\nobstacles:\n  - {{type: wall, pose: [11, 6.5, 0], size: [1, 1]}}\n",
-     "objects[1].goal", "the object b (1.2 x 0.6 m, parameter object.size) at the goal "
-     "overlaps wall wall1 (obstacles[0])"),
-    (f"object: {{pose: [2, 4, 0], goal: [10, 4]}}\nobjects: [{A}]\n", "objects",
-     "give object: (one) or objects: (a list), not both"),
+    (
+        f"objects: [{A}, {{name: b, pose: [2.5, 2.7, 0], goal: [11, 6.5]}}]\n",
+        "objects[1].pose",
+        "the object b (1.2 x 0.6 m, parameter object.size) overlaps object a (objects[0])",
+    ),
+    (
+        f"objects: [{A}, {{name: b, pose: [2, 6.5, 0], goal: [11.3, 2.7]}}]\n",
+        "objects[1].goal",
+        "at the goal overlaps object a at its goal (objects[0].goal)",
+    ),
+    (
+        f"objects: [{A}, {{name: a, pose: [2, 6.5, 0], goal: [11, 6.5]}}]\n",
+        "objects[1].name",
+        "duplicate name 'a' (also objects[0])",
+    ),
+    (
+        f"objects: [{A}, {B}]\nobstacles:\n  - {{type: wall, pose: [11, 6.5, 0], size: [1, 1]}}\n",
+        "objects[1].goal",
+        "the object b (1.2 x 0.6 m, parameter object.size) at the goal "
+        "overlaps wall wall1 (obstacles[0])",
+    ),
+    (
+        f"object: {{pose: [2, 4, 0], goal: [10, 4]}}\nobjects: [{A}]\n",
+        "objects",
+        "give object: (one) or objects: (a list), not both",
+    ),
     ("objects: []\n", "objects", "is empty"),
     ("", "object", "required key is missing (or objects:, a list)"),
-    ("object: {name: a, pose: [2, 4, 0], goal: [10, 4]}\n", "object.name",
-     "only objects: (a list) names its objects"),
-    (f"objects: [{A}, {{name: b, pose: [2, 6.5, 0], goal: [11, 6.5], "
-     "grasp_positions: [[0.3, 0.5]]}]\n", "objects[1].grasp_positions",
-     "1 grasp positions but 2 holders are needed"),
-    (f"objects: [{A}, {{name: b, pose: [2, 6.5, 0], goal: [11, 6.5], size: [1, 0]}}]\n",
-     "objects[1].size", "must be two positive numbers"),
-    (f"objects: [{A}, {{name: b, pose: [2, 6.5, 0], goal: [11, 6.5], colour: red}}]\n",
-     "objects[1].colour", "unknown key"),
+    (
+        "object: {name: a, pose: [2, 4, 0], goal: [10, 4]}\n",
+        "object.name",
+        "only objects: (a list) names its objects",
+    ),
+    (
+        f"objects: [{A}, {{name: b, pose: [2, 6.5, 0], goal: [11, 6.5], "
+        "grasp_positions: [[0.3, 0.5]]}]\n",
+        "objects[1].grasp_positions",
+        "1 grasp positions but 2 holders are needed",
+    ),
+    (
+        f"objects: [{A}, {{name: b, pose: [2, 6.5, 0], goal: [11, 6.5], size: [1, 0]}}]\n",
+        "objects[1].size",
+        "must be two positive numbers",
+    ),
+    (
+        f"objects: [{A}, {{name: b, pose: [2, 6.5, 0], goal: [11, 6.5], colour: red}}]\n",
+        "objects[1].colour",
+        "unknown key",
+    ),
 ]
 
 
 @pytest.mark.parametrize(("text", "key", "fragment"), BAD, ids=[str(i) for i in range(len(BAD))])
-def test_bad_objects_are_one_line_naming_file_and_key(tmp_path: Path, text: str, key: str,
-                                                      fragment: str) -> None:
+def test_bad_objects_are_one_line_naming_file_and_key(
+    tmp_path: Path, text: str, key: str, fragment: str
+) -> None:
     top = WORLD + text + ROBOTS if "robots:" not in text else WORLD + text
     path = write(tmp_path, top)
     with pytest.raises(InputError) as info:
@@ -79,43 +106,62 @@ def test_bad_objects_are_one_line_naming_file_and_key(tmp_path: Path, text: str,
 
 
 def test_a_robot_on_the_second_object_is_refused(tmp_path: Path) -> None:
-    path = write(tmp_path, WORLD + f"objects: [{A}, {B}]\n"
-                 "robots: [{id: r1, pose: [2.3, 3.0, 0]}, {id: r2, pose: [1.7, 2.0, 0]}, "
-                 "{id: r3, pose: [2.1, 6.6, 0]}]\n")
+    path = write(
+        tmp_path,
+        WORLD + f"objects: [{A}, {B}]\n"
+        "robots: [{id: r1, pose: [2.3, 3.0, 0]}, {id: r2, pose: [1.7, 2.0, 0]}, "
+        "{id: r3, pose: [2.1, 6.6, 0]}]\n",
+    )
     with pytest.raises(InputError, match=r"robots\[2\]: robot r3 .* overlaps the object b"):
         load_scenario(path)
 
 
 def test_the_cli_exits_2_on_overlapping_objects(tmp_path: Path) -> None:
     path = write(tmp_path, WORLD + BAD[0][0] + ROBOTS)
-    res = subprocess.run([sys.executable, "-m", "cotransport", "validate", str(path)],
-                         capture_output=True, text=True, timeout=300)
+    res = subprocess.run(
+        [sys.executable, "-m", "cotransport", "validate", str(path)],
+        capture_output=True,
+        text=True,
+        timeout=300,
+    )
     assert res.returncode == 2
     assert res.stderr.count("\n") == 1 and "objects[1].pose" in res.stderr
     assert str(path) in res.stderr and "Traceback" not in res.stderr
 
 
 def test_count_fills_each_objects_holes_in_turn() -> None:
-    s = scenario_from_dict({"world": {"size": [14, 9]},
-                            "objects": [{"name": "a", "pose": [2, 2.5, 0], "goal": [11, 2.5]},
-                                        {"name": "b", "pose": [2, 6.5, 0], "goal": [11, 6.5],
-                                         "size": [1.0, 0.5]}],
-                            "robots": {"count": 5}})
+    s = scenario_from_dict(
+        {
+            "world": {"size": [14, 9]},
+            "objects": [
+                {"name": "a", "pose": [2, 2.5, 0], "goal": [11, 2.5]},
+                {"name": "b", "pose": [2, 6.5, 0], "goal": [11, 6.5], "size": [1.0, 0.5]},
+            ],
+            "robots": {"count": 5},
+        }
+    )
     assert [o.name for o in s.all_objects] == ["a", "b"]
     assert s.all_objects[1].size == (1.0, 0.5) and s.all_objects[0].size == (1.2, 0.6)
     a, b = s.all_objects
-    want = [body_to_world(o.pose, o.grasp_positions[k])
-            for k, o in ((0, a), (0, b), (1, a), (1, b), (2, a))]
-    assert [v for r in s.robots for v in r.pose[:2]] == pytest.approx(
-        [v for p in want for v in p])
-    assert s.to_dict()["objects"][1] == {"name": "b", "pose": [2, 6.5, 0], "goal": [11, 6.5],
-                                         "size": [1.0, 0.5]}
+    want = [
+        body_to_world(o.pose, o.grasp_positions[k])
+        for k, o in ((0, a), (0, b), (1, a), (1, b), (2, a))
+    ]
+    assert [v for r in s.robots for v in r.pose[:2]] == pytest.approx([v for p in want for v in p])
+    assert s.to_dict()["objects"][1] == {
+        "name": "b",
+        "pose": [2, 6.5, 0],
+        "goal": [11, 6.5],
+        "size": [1.0, 0.5],
+    }
 
 
 def test_one_element_objects_list_is_the_object(tmp_path: Path) -> None:
     """`object:` is a one-element `objects:`: the same run, cycle by cycle."""
-    base = "world: {size: [12, 8]}\nrobots: {count: 4}\nduration: 30\nseed: 2\n" \
+    base = (
+        "world: {size: [12, 8]}\nrobots: {count: 4}\nduration: 30\nseed: 2\n"
         "obstacles:\n  - {type: box, pose: [4.5, 4.1, 0]}\n"
+    )
     one = load_scenario(write(tmp_path, base + "object: {pose: [2, 4, 0], goal: [10, 4]}\n"))
     listed = tmp_path / "listed.yaml"
     listed.write_text(base + "objects: [{pose: [2, 4, 0], goal: [10, 4]}]\n")
@@ -133,16 +179,31 @@ def test_one_element_objects_list_is_the_object(tmp_path: Path) -> None:
 def _planner(tasks: tuple[str, ...]) -> tuple[Planner, dict[str, RobotReport]]:
     """Two objects, a (r1, r3 holding it) and b (r2 holding it alone): `count` fills
     a's first hole, b's first, a's second."""
-    s = scenario_from_dict({"world": {"size": [14, 9]},
-                            "objects": [{"name": "a", "pose": [2, 2.5, 0], "goal": [11, 2.5]},
-                                        {"name": "b", "pose": [2, 6.5, 0], "goal": [11, 6.5]}],
-                            "robots": {"count": 3}, "tasks": list(tasks)})
-    planner = Planner(PlannerSetup(world_size=s.world_size, object_pose=s.object_pose,
-                                   goal=s.goal, params=s.params, tasks=s.tasks,
-                                   objects=s.objects))
+    s = scenario_from_dict(
+        {
+            "world": {"size": [14, 9]},
+            "objects": [
+                {"name": "a", "pose": [2, 2.5, 0], "goal": [11, 2.5]},
+                {"name": "b", "pose": [2, 6.5, 0], "goal": [11, 6.5]},
+            ],
+            "robots": {"count": 3},
+            "tasks": list(tasks),
+        }
+    )
+    planner = Planner(
+        PlannerSetup(
+            world_size=s.world_size,
+            object_pose=s.object_pose,
+            goal=s.goal,
+            params=s.params,
+            tasks=s.tasks,
+            objects=s.objects,
+        )
+    )
     holds = {"r1": (0, 0), "r2": (0, 1), "r3": (1, 0)}  # robot -> (hole, object)
-    reports = {r.id: RobotReport(r.id, r.pose, holds[r.id][0], holding=holds[r.id][1])
-               for r in s.robots}
+    reports = {
+        r.id: RobotReport(r.id, r.pose, holds[r.id][0], holding=holds[r.id][1]) for r in s.robots
+    }
     return planner, reports
 
 
@@ -172,8 +233,9 @@ def test_an_object_short_of_holders_waits_while_the_other_moves() -> None:
 def test_a_box_in_one_objects_way_stops_only_that_object() -> None:
     planner, reports = _planner(("displace", "handle"))
     # Two robots hold b now too: only the box can stop anything.
-    reports["r4"] = RobotReport("r4", (*body_to_world((2, 6.5, 0), (-0.3, -0.5)), 0.0), 1,
-                                holding=1)  # b's second hole
+    reports["r4"] = RobotReport(
+        "r4", (*body_to_world((2, 6.5, 0), (-0.3, -0.5)), 0.0), 1, holding=1
+    )  # b's second hole
     reports["r5"] = RobotReport("r5", (5.0, 4.5, 0.0), None)
     box = shapely.box(2.72, 2.3, 3.12, 2.7)  # just ahead of a's front, in its path
     planner.obstacle_map.known["ob1"] = KnownObstacle("ob1", box, True)
@@ -199,8 +261,9 @@ def test_two_objects_are_both_delivered(tmp_path: Path) -> None:
     assert result.status == "reached", result.reason
     objects = result.summary["objects"]
     assert [o["name"] for o in objects] == ["north", "south"]
-    assert all(o["status"] == "reached" and 0 < o["time_s"] <= result.summary["time_s"]
-               for o in objects), objects
+    assert all(
+        o["status"] == "reached" and 0 < o["time_s"] <= result.summary["time_s"] for o in objects
+    ), objects
     trace = Trace.load(out)
     assert trace.end is not None and trace.end["objects"] == objects
     last = record_objects(trace.records[-1])
@@ -217,5 +280,7 @@ def test_two_objects_are_both_delivered(tmp_path: Path) -> None:
     # The table gives each object's status per cycle.
     row = trace.table()[-1]
     assert row["status_north"] == "reached" and row["status_south"] == "reached"
-    assert json.loads(out.read_text().splitlines()[0])["header"]["scenario"]["objects"][0][
-        "name"] == "north"
+    assert (
+        json.loads(out.read_text().splitlines()[0])["header"]["scenario"]["objects"][0]["name"]
+        == "north"
+    )

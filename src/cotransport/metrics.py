@@ -8,6 +8,9 @@ row. Keys are flat (column names):
 - `object_path_m`: length of the object's true path (0 when the fleet has no ground truth);
 - `displacements`: displace instances completed (events "... finished displace ...");
 - `cycles_<status>`: cycles in each object status (move, stop_waiting, reached, ...);
+  with several objects, object-cycles (each object's status counts, every cycle);
+- with several objects, `objects_delivered` (how many reached their goal) and
+  `completion_time_<name>_s` per object (NaN when it did not);
 - `share_<task>`: the robots' mean share of cycles on each task, and `share_idle`; a robot
   is on the task of its acting instance (or the one it is bound to) and on that of its
   sensing instance (both at once: a holder searching), idle with neither, so the shares
@@ -39,8 +42,17 @@ def run_metrics(records: Iterable[Mapping[str, Any]], *, status: str | None = No
     statuses: Counter[str] = Counter()
     per_robot: dict[str, Counter[str]] = {}
     displacements = 0
+    delivered: dict[str, float] = {}
+    names: list[str] = []
     for rec in records:
-        statuses[rec["object"]["status"]] += 1
+        if rec.get("objects"):
+            names = names or [str(o["name"]) for o in rec["objects"]]
+            for o in rec["objects"]:
+                statuses[o["status"]] += 1
+                if o.get("reached_t") is not None:
+                    delivered.setdefault(str(o["name"]), float(o["reached_t"]))
+        else:
+            statuses[rec["object"]["status"]] += 1
         task_of = {i["id"]: i["task"] for i in rec.get("instances", [])}
         for r in rec.get("robots", []):
             on = {r.get("task"), task_of.get(r.get("sense") or "")} - {None}
@@ -55,6 +67,10 @@ def run_metrics(records: Iterable[Mapping[str, Any]], *, status: str | None = No
         "cycles": n,
     }
     out.update({f"cycles_{s}": c for s, c in sorted(statuses.items())})
+    if names:
+        out["objects_delivered"] = len(delivered)
+        for name in names:
+            out[f"completion_time_{name}_s"] = delivered.get(name, math.nan)
     tasks = sorted({t for c in per_robot.values() for t in c})
     for task in tasks:
         shares = [c[task] / n for c in per_robot.values()] if n else [0.0]
