@@ -118,7 +118,11 @@ class _Film:
         for artist in [*ax.patches, *ax.lines, *ax.texts, *ax.collections]:
             artist.remove()
         draw_scene(ax, self.trace, index, self.st, fontsize=FONT, tau=tau)
-        why = str(self.trace.records[index]["object"].get("why") or "")
+        rec = self.trace.records[index]
+        why = str(rec["object"].get("why") or "")
+        if rec.get("objects"):  # several objects: each one's that has a why
+            why = "; ".join(f"{o['name']}: {o['why']}" for o in rec["objects"]
+                            if o.get("why") and o.get("status") != "reached")
         self.why.set_text(textwrap.shorten(f"why: {why}", 150) if why else "")
         return []
 

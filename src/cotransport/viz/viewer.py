@@ -101,6 +101,7 @@ def view_data(trace: Trace) -> dict[str, Any]:
         "goal": list(trace.goal) if trace.goal else None,
         "goal_tolerance": float(p.get("goal_tolerance", 0.15)),
         "object_size": obj_size,
+        "objects": trace.objects(),
         "robot_radius": radius,
         "sensor_range": s_range,
         "sensor_angle": s_angle,

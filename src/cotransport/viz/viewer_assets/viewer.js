@@ -229,6 +229,23 @@
     }
     el("polygon", { points: pts(rectRing(ps.obj, M.object_size)), fill: M.colour.object, stroke: "#000",
       "stroke-width": 1, class: "nss", id: "truck" }, layers.truck);
+    // The other objects (a scenario with several): each truck where the planner believes
+    // it at the record, its subgoals and its goal.
+    (rec.objects || []).slice(1).forEach((o, i) => {
+      const spec = (M.objects || [])[i + 1] || {};
+      const size = spec.size || M.object_size;
+      const sg = o.subgoals || [];
+      if (sg.length) {
+        el("polyline", { points: pts([o.pose].concat(sg)), fill: "none", stroke: "#000",
+          "stroke-width": 0.9, "stroke-dasharray": "5 3", class: "nss" }, layers.path);
+      }
+      if (spec.goal) {
+        el("circle", { cx: X(spec.goal[0]), cy: Y(spec.goal[1]), r: M.goal_tolerance, fill: "none",
+          stroke: "#000", "stroke-width": 1.3, class: "nss" }, layers.path);
+      }
+      el("polygon", { points: pts(rectRing(o.pose, size)), fill: M.colour.object, stroke: "#000",
+        "stroke-width": 1, class: "nss", "data-object": o.name }, layers.truck);
+    });
     // Robots: body coloured by the acting task; lines to the instances they were given.
     const targets = {};
     for (const inst of rec.instances || []) targets[inst.id] = inst;
