@@ -57,7 +57,11 @@ class Progress:
         obj = record.get("object", {})
         parts = [f"cycle {record.get('cycle', '?')}", str(obj.get("status", "?"))]
         pose = obj.get("pose")
-        if self.goal is not None and pose is not None:
+        many = record.get("objects")
+        if many:  # several objects: how many are delivered, not one's distance
+            done = sum(1 for o in many if o.get("status") == "reached")
+            parts[1] = f"{done} of {len(many)} objects delivered"
+        elif self.goal is not None and pose is not None:
             dist = math.hypot(self.goal[0] - pose[0], self.goal[1] - pose[1])
             parts.append(f"goal {dist:.2f} m")
         # The bar shows how far simulated time has got: to the end of this cycle's start.
