@@ -430,6 +430,12 @@ class RobotState:
         return self.unheard == 0
 
     @property
+    def base_free(self) -> bool:
+        """Not holding any object: its base may walk (with several objects, a robot that
+        holds another object is not a holder of this one, yet cannot walk)."""
+        return self.grasping is None
+
+    @property
     def free(self) -> bool:
         """Sec. III-B: free robots "have finished the instances already assigned to them";
         a robot not heard from this cycle is not free (Sec. II-A: "regarded as not

@@ -112,7 +112,7 @@ class Localize(Task):
         failed = self._failed.get(robot.id)
         hidden = (failed is not None and failed[1] >= MAX_TRIES
                   and distance(failed[0], robot.position) <= MOVED)
-        return (robot.grasping is None and not hidden
+        return (robot.base_free and not hidden
                 and distance(robot.position, belief.object_position)
                 <= float(self.params["sensor.range"])
                 and self.travelled(robot.id) > float(self.param("min_travel")))

@@ -694,7 +694,7 @@ class SearchAround(Task):
             # and that cannot see its part from where it stands goes to a viewpoint
             # within range, out of the formation's way.
             far = math.dist(robot.position, target) > 0.9 * reach
-            if robot.grasping is None and (far or x.instance.data.get("viewer") != robot.id):
+            if robot.base_free and (far or x.instance.data.get("viewer") != robot.id):
                 if keep_out is None:
                     keep_out = formation_path(belief)
                 spot = viewpoint(belief, robot, target, 0.8 * reach, radius, keep_out)
