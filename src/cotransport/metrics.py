@@ -8,6 +8,9 @@ row. Keys are flat (column names):
 - `object_path_m`: length of the object's true path (0 when the fleet has no ground truth);
 - `displacements`: displace instances completed (events "... finished displace ...");
 - `cycles_<status>`: cycles in each object status (move, stop_waiting, reached, ...);
+  with several objects, object-cycles (each object's status counts, every cycle);
+- with several objects, `objects_delivered` (how many reached their goal) and
+  `completion_time_<name>_s` per object (NaN when it did not);
 - `share_<task>`: the robots' mean share of cycles on each task, and `share_idle`; a robot
   is on the task of its acting instance (or the one it is bound to) and on that of its
   sensing instance (both at once: a holder searching), idle with neither, so the shares
@@ -43,10 +46,19 @@ class RunMetrics:
         self.displacements = 0
         self.planning_times: list[float] = []
         self.solver_times: list[float] = []
+        self.delivered: dict[str, float] = {}  # object name -> when it reached its goal
+        self.names: list[str] = []  # the objects, when there are several
 
     def add(self, rec: Mapping[str, Any]) -> None:
         self.cycles += 1
-        self.statuses[rec["object"]["status"]] += 1
+        if rec.get("objects"):
+            self.names = self.names or [str(o["name"]) for o in rec["objects"]]
+            for o in rec["objects"]:
+                self.statuses[o["status"]] += 1
+                if o.get("reached_t") is not None:
+                    self.delivered.setdefault(str(o["name"]), float(o["reached_t"]))
+        else:
+            self.statuses[rec["object"]["status"]] += 1
         task_of = {i["id"]: i["task"] for i in rec.get("instances", [])}
         for r in rec.get("robots", []):
             on = {r.get("task"), task_of.get(r.get("sense") or "")} - {None}
@@ -70,6 +82,10 @@ class RunMetrics:
             "cycles": n,
         }
         out.update({f"cycles_{s}": c for s, c in sorted(self.statuses.items())})
+        if self.names:
+            out["objects_delivered"] = len(self.delivered)
+            for name in self.names:
+                out[f"completion_time_{name}_s"] = self.delivered.get(name, math.nan)
         tasks = sorted({t for c in self.per_robot.values() for t in c})
         for task in tasks:
             shares = [c[task] / n for c in self.per_robot.values()] if n else [0.0]
