@@ -93,49 +93,197 @@ def shortest_path(
 ) -> list[Point]:
     """Shortest collision-free polyline for a disc of radius `clearance` (visibility graph).
 
+    Sec. II-A: "it is necessary to assign tasks and plan each robot's motion in real time";
+    this is the motion planners' route for a robot going somewhere on its own.
+
     Obstacles are inflated by `clearance`; nodes are the inflated hulls' vertices (pushed
     out a hair so that edges along them do not graze). An obstacle closer to the start or
     the goal than `clearance` is inflated only that far, so that a robot touching it can
     leave it and approach it, but never cuts through it. Returns [start, ..., goal];
     [start, goal] when the straight line is free or no path exists (the physics then stops
     the robot at contact: callers must not send it so across the truck, which it would
-    shove, see `crosses`).
+    shove, see `crosses`). Of several equally short paths, the one with the fewest legs
+    (then the lowest node indices) is returned.
+
+    Only the obstacles near the route are looked at (issue 10: every robot in a warehouse
+    is an obstacle): a window W, a rectangle along start-goal, is searched first and
+    widened only when it cannot prove its answer; the answer is always the one the search
+    over every obstacle gives (`_windowed_route` has the argument).
     """
-    inflated: list[BaseGeometry] = []
-    covering: list[tuple[int, BaseGeometry, float]] = []  # mitred over the start or goal
-    for ob in obstacles:
-        # A robot touching an obstacle (a holder beside the object, a pusher at its box)
-        # must still go round it: inflate that one only as far as the robot stands off.
-        # Only an obstacle the start or goal lies inside is ignored.
-        margin = min(clearance, ob.distance(SPoint(start)), ob.distance(SPoint(goal))) - 1e-3
-        if margin <= 0.0:
-            continue
-        # Mitred corners: as safe as round ones, and a rectangle keeps four vertices, so
-        # the visibility graph stays small.
-        grown = ob.buffer(margin, join_style="mitre", mitre_limit=2.0)
-        if grown.intersects(SPoint(start)) or grown.intersects(SPoint(goal)):
-            covering.append((len(inflated), ob, margin))
-        inflated.append(grown)
-    if not inflated:
+    obs = np.asarray([ob for ob in obstacles if not ob.is_empty], dtype=object)
+    if len(obs) == 0:
         return [start, goal]
-    path = _visibility_route(start, goal, inflated, clearance, bounds)
-    if path is None and covering:
+    search = _RouteSearch(start, goal, obs, clearance, bounds)
+    path = search.route(rounded=False)
+    if path is None and search.covering:
         # A mitred corner reaches about 1.4 times the margin along its diagonal, over a
         # start or goal beside it: nothing was visible from there. Those obstacles with
         # round (inscribed) corners instead, which stay within the margin.
-        for k, ob, margin in covering:
-            inflated[k] = ob.buffer(margin, quad_segs=2)
-        path = _visibility_route(start, goal, inflated, clearance, bounds)
+        path = search.route(rounded=True)
     return [start, goal] if path is None else path
+
+
+#: First window: this far (m) beyond start and goal, plus a fifth of their distance.
+_WINDOW_MARGIN = 1.0
+#: Relative slack of the window test (float sums of path lengths are exact to ~1e-15).
+_WINDOW_TOL = 1e-9
+
+
+class _RouteSearch:
+    """`shortest_path` for one start and goal: obstacles indexed once (shapely STRtree),
+    inflated lazily (only those a window reaches), the same inflation for every window."""
+
+    def __init__(self, start: Point, goal: Point, obstacles: np.ndarray, clearance: float,
+                 bounds: tuple[float, float, float, float] | None) -> None:
+        self.start, self.goal = start, goal
+        self.obstacles = obstacles
+        self.clearance = clearance
+        self.bounds = bounds
+        self.tree = shapely.STRtree(obstacles)
+        # Every point of an inflated obstacle, and every node of its hull, lies within
+        # 2 x margin + 2e-3 of it (mitre limit 2, twice: the margin, then the 1e-3 push).
+        self.reach = 2.0 * clearance + 0.01
+        self._grown: dict[int, BaseGeometry | None] = {}
+        self._margin: dict[int, float] = {}
+        # Obstacles whose inflation covers the start or goal (all within `reach` of them,
+        # so every window finds all of them: the covering set is the global one).
+        near = self.tree.query(shapely.multipoints([start, goal]), predicate="dwithin",
+                               distance=self.reach)
+        self.covering = [int(k) for k in np.sort(near) if self._covers(int(k))]
+
+    def _inflate(self, k: int) -> BaseGeometry | None:
+        if k not in self._grown:
+            ob = self.obstacles[k]
+            # A robot touching an obstacle (a holder beside the object, a pusher at its
+            # box) must still go round it: inflate that one only as far as the robot
+            # stands off. Only an obstacle the start or goal lies inside is ignored.
+            margin = min(self.clearance, ob.distance(SPoint(self.start)),
+                         ob.distance(SPoint(self.goal))) - 1e-3
+            self._margin[k] = margin
+            # Mitred corners: as safe as round ones, and a rectangle keeps four vertices,
+            # so the visibility graph stays small.
+            self._grown[k] = (None if margin <= 0.0 else
+                              ob.buffer(margin, join_style="mitre", mitre_limit=2.0))
+        return self._grown[k]
+
+    def _covers(self, k: int) -> bool:
+        g = self._inflate(k)
+        return g is not None and (g.intersects(SPoint(self.start))
+                                  or g.intersects(SPoint(self.goal)))
+
+    def _grown_for(self, k: int, rounded: bool) -> BaseGeometry | None:
+        g = self._inflate(k)
+        if rounded and g is not None and k in self.covering:
+            return self.obstacles[k].buffer(self._margin[k], quad_segs=2)
+        return g
+
+    def route(self, rounded: bool, windows: bool = True) -> list[Point] | None:
+        """The global search's answer (None: no route), found in windows (or, with
+        `windows` False, over every obstacle at once: the reference the tests hold the
+        windows to)."""
+        if windows:
+            return _windowed_route(self, rounded)
+        grown = [gr for k in range(len(self.obstacles))
+                 if (gr := self._grown_for(k, rounded)) is not None]
+        return _visibility_route(self.start, self.goal, grown, self.clearance, self.bounds)[0]
+
+
+def _windowed_route(search: _RouteSearch, rounded: bool) -> list[Point] | None:
+    """The shortest route among all obstacles, found among the few near start and goal.
+
+    Write G for the visibility graph over every obstacle and, for a convex window W
+    holding start s and goal g, L for the graph over S, the obstacles within `reach` of
+    W (an STRtree query). Every node of G inside W belongs to an obstacle of S (nodes lie
+    within `reach` of their obstacle), so it is a node of L; an edge between two nodes in
+    W lies in W (convex), and whatever blocks it meets W, so it is in S: inside W, G and
+    L are the same graph. Let d be the length of L's shortest path. A path leaving W
+    passes a point p of W's border, so it is at least |s p| + |p g| long; if the ellipse
+    {p : |s p| + |p g| <= d} lies inside W (strictly, by a relative 1e-9 against float
+    sums), every path of either graph that leaves W is longer than d. So L's path (in the
+    ellipse) is a path of G, and nothing in G is shorter: d is G's length too. More: a
+    node q on any shortest path has dist(q) + |q g| <= d, so every path that decides
+    dist(q), or ties with it, stays in the ellipse; Dijkstra's distances (a unique fixed
+    point of dist(q) = min over neighbours r of dist(r) + |r q|, in floats too) agree on
+    those nodes, and so do the tied predecessors `_tie_path` chooses among (nodes taken
+    in the same order: S in the order of `obstacles`). The two graphs return the same
+    path, vertex for vertex.
+
+    W is a rectangle along s-g (the ellipse's own axes). When L's path does not prove
+    itself, W grows to the ellipse of that path, which then proves the next one (if the
+    path lay in W it is a path of G, so the next d is no longer); a path leaving W, or
+    none, doubles W. No route is proved when the free space around s or g in W (W minus
+    S's inflated obstacles, these eroded by 1e-7 so that float noise cannot close a gap)
+    does not reach W's border: no edge of G leaves it, and G's component is L's. When W
+    takes in every obstacle, L is G.
+    """
+    s, g = search.start, search.goal
+    dx, dy = g[0] - s[0], g[1] - s[1]
+    length = math.hypot(dx, dy)
+    ux, uy = (dx / length, dy / length) if length > 1e-12 else (1.0, 0.0)
+    cx, cy = 0.5 * (s[0] + g[0]), 0.5 * (s[1] + g[1])
+    f = 0.5 * length  # the ellipse's focal distance
+    grow = _WINDOW_MARGIN + 0.2 * length
+    half_a, half_b = f + grow, grow
+    n = len(search.obstacles)
+    while True:
+        window = Polygon([(cx + ux * a - uy * b, cy + uy * a + ux * b)
+                          for a, b in ((-half_a, -half_b), (half_a, -half_b),
+                                       (half_a, half_b), (-half_a, half_b))])
+        near = np.sort(search.tree.query(window, predicate="dwithin", distance=search.reach))
+        everything = len(near) == n
+        grown = [gr for k in near if (gr := search._grown_for(int(k), rounded)) is not None]
+        path, dist = _visibility_route(s, g, grown, search.clearance, search.bounds)
+        if everything:
+            return path
+        if path is not None:
+            a = 0.5 * dist
+            b = math.sqrt(max(a * a - f * f, 0.0))
+            slack = _WINDOW_TOL * (1.0 + a)
+            if a + slack < half_a and b + slack < half_b:
+                return path
+            inside = bool(shapely.covers(window, shapely.points(path)).all())
+            if inside:  # a path of G: its ellipse holds G's shortest path
+                half_a = max(half_a, a + 0.05 + 1e-6 * a)
+                half_b = max(half_b, b + 0.05 + 1e-6 * a)
+                continue
+        elif _enclosed(window, grown, s) or _enclosed(window, grown, g):
+            return None
+        half_a, half_b = 2.0 * half_a, 2.0 * half_b
+
+
+def _enclosed(window: Polygon, grown: list[BaseGeometry], p: Point) -> bool:
+    """Whether the free part of `window` around `p` stays off the window's border (or p
+    lies in an obstacle: nothing is visible from there)."""
+    blocked = shapely.union_all(grown).buffer(-1e-7) if grown else Polygon()
+    if blocked.intersects(SPoint(p)):
+        return True
+    free = window.difference(blocked)
+    for part in shapely.get_parts(free):
+        if part.intersects(SPoint(p)):
+            return part.distance(window.exterior) > 1e-9
+    return False
 
 
 def _visibility_route(start: Point, goal: Point, inflated: list[BaseGeometry],
                       clearance: float, bounds: tuple[float, float, float, float] | None
-                      ) -> list[Point] | None:
-    """`shortest_path`'s search among obstacles already grown; None when there is none."""
-    blocked = shapely.union_all(inflated)
-    if not LineString([start, goal]).intersects(blocked):
-        return [start, goal]
+                      ) -> tuple[list[Point] | None, float]:
+    """`shortest_path`'s search among obstacles already grown: the path (None when there
+    is none) and its length."""
+    if not inflated:
+        return [start, goal], math.dist(start, goal)
+    # Segments are tested against the obstacles themselves, not their union (whose
+    # vertices where obstacles overlap are rounded differently with other obstacles in
+    # the list): a segment meets an obstacle iff it meets an edge of it or starts inside
+    # it. Each test is then exact on the obstacle's own vertices, whatever else is in
+    # the list (the window's argument needs exactly that).
+    edges = shapely.MultiLineString([np.asarray(r.coords) for g in inflated
+                                     for p in shapely.get_parts(g)
+                                     for r in (p.exterior, *p.interiors)])
+    shapely.prepare(edges)
+    tree = shapely.STRtree(inflated)
+    direct = LineString([start, goal])
+    if not edges.intersects(direct) and not tree.query(SPoint(start), predicate="intersects").size:
+        return [start, goal], math.dist(start, goal)
     nodes: list[Point] = [start, goal]
     for g in inflated:
         hull = g.buffer(1e-3, join_style="mitre", mitre_limit=2.0).convex_hull
@@ -150,9 +298,59 @@ def _visibility_route(start: Point, goal: Point, inflated: list[BaseGeometry],
     xy = np.asarray(nodes)
     ii, jj = np.triu_indices(len(nodes), k=1)
     segments = shapely.linestrings(np.stack([xy[ii], xy[jj]], axis=1))
-    shapely.prepare(blocked)
-    order = graph_path(xy, ~shapely.intersects(blocked, segments), ii, jj)
-    return None if order is None else [nodes[k] for k in order]
+    inside = np.zeros(len(xy), dtype=bool)
+    inside[tree.query(shapely.points(xy), predicate="intersects")[0]] = True
+    free = ~inside[ii] & ~inside[jj]
+    free[free] = ~shapely.intersects(edges, segments[free])
+    found = _tie_path(xy, free, ii, jj)
+    if found is None:
+        return None, math.inf
+    order, dist = found
+    return [nodes[k] for k in order], dist
+
+
+def _tie_path(xy: np.ndarray, free: np.ndarray, ii: np.ndarray, jj: np.ndarray
+              ) -> tuple[list[int], float] | None:
+    """Like `graph_path` (scipy's Dijkstra), but among equally short paths the one with
+    the fewest legs, then the lowest node indices: a choice made from the distances of
+    the nodes on shortest paths alone, where scipy's predecessor depends on its heap's
+    order over every node (the window's argument needs the former). Returns the node
+    indices and the length, None when node 1 is not reachable."""
+    from scipy.sparse import csr_matrix
+    from scipy.sparse.csgraph import dijkstra
+
+    n = len(xy)
+    length = np.hypot(*(xy[ii] - xy[jj]).T)
+    a, b, w = ii[free], jj[free], length[free]
+    graph = csr_matrix((np.concatenate([w, w]), (np.concatenate([a, b]),
+                                                 np.concatenate([b, a]))), shape=(n, n))
+    dist, pred = dijkstra(graph, directed=True, indices=0, return_predecessors=True)
+    if not np.isfinite(dist[1]):
+        return None
+    # Breadth first from the goal over the tight edges (dist[r] + |r q| == dist[q]).
+    indptr, indices, data = graph.indptr, graph.indices, graph.data
+    parent = {1: -1}
+    frontier = [1]
+    while 0 not in parent:
+        nxt: list[int] = []
+        for q in frontier:
+            row = slice(indptr[q], indptr[q + 1])
+            nbr = indices[row]
+            tight = nbr[(dist[nbr] + data[row] == dist[q]) & (nbr != q)]
+            for r in np.sort(tight).tolist():
+                if r not in parent:
+                    parent[r] = q
+                    nxt.append(r)
+        if not nxt:  # cannot happen (each reached node has a tight predecessor): scipy's
+            out = [1]
+            while out[-1] != 0:
+                out.append(int(pred[out[-1]]))
+            return out[::-1], float(dist[1])
+        frontier = nxt
+    out = [0]
+    while out[-1] != 1:
+        out.append(parent[out[-1]])
+    return out, float(dist[1])
 
 
 def line_segments(lines: BaseGeometry, min_length: float = 0.0) -> list[tuple[Point, Point]]:

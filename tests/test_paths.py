@@ -1,0 +1,171 @@
+"""geometry.shortest_path searches a window near start and goal (issue 10, item 3): its
+path must be the one the search over every obstacle finds, vertex for vertex."""
+
+from __future__ import annotations
+
+import math
+
+import numpy as np
+import pytest
+import shapely
+from hypothesis import HealthCheck, given, settings
+from hypothesis import strategies as st
+from shapely.geometry import LineString, Polygon
+from shapely.geometry import Point as SPoint
+
+from cotransport import geometry
+from cotransport.geometry import graph_path, rect_polygon, shortest_path
+
+SIZE = 30.0
+CLEARANCE = 0.22
+BOUNDS = (0.0, 0.0, SIZE, SIZE)
+
+
+def global_path(start, goal, obstacles, clearance=CLEARANCE, bounds=BOUNDS):
+    """The same search over every obstacle at once (no window)."""
+    obs = np.asarray(list(obstacles), dtype=object)
+    search = geometry._RouteSearch(start, goal, obs, clearance, bounds)
+    path = search.route(rounded=False, windows=False)
+    if path is None and search.covering:
+        path = search.route(rounded=True, windows=False)
+    return [start, goal] if path is None else path
+
+
+def union_reference(start, goal, obstacles, clearance=CLEARANCE, bounds=BOUNDS):
+    """The search as it was before windows: every obstacle, their union, plain Dijkstra
+    (mitred inflation only). Its length is what the new search must match."""
+    inflated = []
+    for ob in obstacles:
+        margin = min(clearance, ob.distance(SPoint(start)), ob.distance(SPoint(goal))) - 1e-3
+        if margin > 0.0:
+            inflated.append(ob.buffer(margin, join_style="mitre", mitre_limit=2.0))
+    if not inflated:
+        return [start, goal]
+    blocked = shapely.union_all(inflated)
+    if not LineString([start, goal]).intersects(blocked):
+        return [start, goal]
+    nodes = [start, goal]
+    for g in inflated:
+        hull = g.buffer(1e-3, join_style="mitre", mitre_limit=2.0).convex_hull
+        for x, y in list(hull.exterior.coords)[:-1]:
+            x0, y0, x1, y1 = bounds
+            if x0 + clearance <= x <= x1 - clearance and y0 + clearance <= y <= y1 - clearance:
+                nodes.append((float(x), float(y)))
+    xy = np.asarray(nodes)
+    ii, jj = np.triu_indices(len(nodes), k=1)
+    segments = shapely.linestrings(np.stack([xy[ii], xy[jj]], axis=1))
+    order = graph_path(xy, ~shapely.intersects(blocked, segments), ii, jj)
+    return None if order is None else [nodes[k] for k in order]
+
+
+def length(path):
+    return sum(math.dist(a, b) for a, b in zip(path, path[1:], strict=False))
+
+
+coord = st.floats(1.0, SIZE - 1.0, allow_nan=False)
+grid = st.integers(1, int(SIZE) - 1).map(float)
+
+
+@st.composite
+def worlds(draw, on_grid: bool = False):
+    """A crowd of robots (discs), boxes and a few walls, start and goal among them."""
+    c = grid if on_grid else coord
+    obstacles: list[Polygon] = []
+    for _ in range(draw(st.integers(0, 40))):  # robots
+        obstacles.append(SPoint(draw(c), draw(c)).buffer(0.2, quad_segs=2))
+    for _ in range(draw(st.integers(0, 25))):  # boxes
+        th = 0.0 if on_grid else draw(st.floats(0.0, math.pi))
+        size = (draw(st.sampled_from([0.6, 1.0, 2.0])), draw(st.sampled_from([0.4, 1.0])))
+        obstacles.append(rect_polygon((draw(c), draw(c), th), size))
+    for _ in range(draw(st.integers(0, 4))):  # walls, some L-shaped (not convex)
+        x, y = draw(c), draw(c)
+        a, b = draw(st.sampled_from([2.0, 4.0, 6.0])), draw(st.sampled_from([2.0, 3.0]))
+        wall = shapely.union(shapely.box(x, y, x + a, y + 0.3), shapely.box(x, y, x + 0.3, y + b))
+        obstacles.append(wall if draw(st.booleans()) else shapely.box(x, y, x + a, y + 0.3))
+    start = (draw(c) + (0.5 if on_grid else 0.0), draw(c))
+    # Goals mostly near the start (the planners' case), sometimes across the world.
+    if draw(st.booleans()):
+        goal = (draw(c), draw(c))
+    else:
+        d, a = draw(st.floats(0.3, 8.0)), draw(st.floats(0.0, 2 * math.pi))
+        goal = (min(max(start[0] + d * math.cos(a), 0.5), SIZE - 0.5),
+                min(max(start[1] + d * math.sin(a), 0.5), SIZE - 0.5))
+        if on_grid:
+            goal = (round(goal[0] * 2) / 2, round(goal[1] * 2) / 2)
+    if draw(st.booleans()):  # an obstacle touching the start (a holder, a pusher at a box)
+        obstacles.append(SPoint(start[0] + 0.41, start[1]).buffer(0.2, quad_segs=2))
+    order = draw(st.permutations(range(len(obstacles))))
+    return start, goal, [obstacles[k] for k in order]
+
+
+SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+
+
+@SETTINGS
+@given(worlds())
+def test_window_path_is_the_global_path(world):
+    start, goal, obstacles = world
+    path = shortest_path(start, goal, obstacles, CLEARANCE, BOUNDS)
+    assert path == global_path(start, goal, obstacles)
+    old = union_reference(start, goal, obstacles)
+    if old is not None and path != [start, goal]:
+        assert length(path) == pytest.approx(length(old), rel=1e-9, abs=1e-9)
+
+
+@SETTINGS
+@given(worlds(on_grid=True))
+def test_window_path_is_the_global_path_among_ties(world):
+    # On a grid, equally long paths (round a box either way) are common: the tie rule
+    # must not depend on the obstacles outside the window.
+    start, goal, obstacles = world
+    assert shortest_path(start, goal, obstacles, CLEARANCE, BOUNDS) == \
+        global_path(start, goal, obstacles)
+
+
+def _counting_searches(monkeypatch):
+    seen: list[int] = []
+    real = geometry._visibility_route
+
+    def counting(start, goal, inflated, clearance, bounds):
+        seen.append(len(inflated))
+        return real(start, goal, inflated, clearance, bounds)
+
+    monkeypatch.setattr(geometry, "_visibility_route", counting)
+    return seen
+
+
+def test_window_keeps_far_obstacles_out(monkeypatch):
+    # A box between start and goal in a crowd of 400 robots: the one search made sees the
+    # box and the robots near it, not the crowd.
+    rng = np.random.default_rng(3)
+    crowd = [SPoint(x, y).buffer(0.2, quad_segs=2)
+             for x, y in rng.uniform(15.0, 29.0, size=(400, 2))]
+    box = rect_polygon((5.0, 5.0, 0.0), (1.0, 2.0))
+    seen = _counting_searches(monkeypatch)
+    path = shortest_path((3.0, 5.0), (7.0, 5.0), [*crowd, box], CLEARANCE, BOUNDS)
+    assert len(path) == 4 and seen == [1]
+    assert path == global_path((3.0, 5.0), (7.0, 5.0), [*crowd, box])
+
+
+def test_window_widens_round_a_long_wall(monkeypatch):
+    # A wall far longer than the first window: the route goes round its end, out of the
+    # first window; the search widens until the route proves itself.
+    wall = shapely.box(10.0, 2.0, 10.3, 30.0)
+    far = [SPoint(28.0, y).buffer(0.2, quad_segs=2) for y in range(2, 28)]
+    seen = _counting_searches(monkeypatch)
+    path = shortest_path((8.0, 10.0), (12.0, 10.0), [wall, *far], CLEARANCE, BOUNDS)
+    assert len(seen) >= 2 and max(seen) < len(far)  # widened, never to everything
+    assert path == global_path((8.0, 10.0), (12.0, 10.0), [wall, *far])
+    assert min(y for _, y in path) < 2.0  # round the lower end, the shorter way
+
+
+def test_no_route_is_proved_in_the_window(monkeypatch):
+    # The goal is walled in by four boxes: no route, proved without the far crowd.
+    ring = [shapely.box(4.0, 4.0, 6.0, 4.3), shapely.box(4.0, 5.7, 6.0, 6.0),
+            shapely.box(4.0, 4.0, 4.3, 6.0), shapely.box(5.7, 4.0, 6.0, 6.0)]
+    crowd = [SPoint(20.0 + 0.5 * (k % 10), 20.0 + 0.5 * (k // 10)).buffer(0.2, quad_segs=2)
+             for k in range(100)]
+    seen = _counting_searches(monkeypatch)
+    path = shortest_path((2.0, 5.0), (5.0, 5.0), [*ring, *crowd], CLEARANCE, BOUNDS)
+    assert path == [(2.0, 5.0), (5.0, 5.0)]
+    assert seen and max(seen) == 4
