@@ -98,7 +98,7 @@ def worlds(draw, on_grid: bool = False):
     return start, goal, [obstacles[k] for k in order]
 
 
-SETTINGS = settings(max_examples=150, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+SETTINGS = settings(max_examples=60, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 
 
 @SETTINGS

@@ -50,6 +50,8 @@ BORDER_THICKNESS = 0.05
 #: most this long (s): the stick slider comes out of the hole without the base, which the
 #: compliance let overlap the truck by up to its stroke, kicking the truck away.
 RELEASE_GRACE = 1.0
+#: What `bodies_near` asks pymunk's index for: the moving bodies (walls are indexed apart).
+_MOVING = pymunk.ShapeFilter(mask=CAT_BOX | CAT_TRUCK | CAT_ROBOT)
 
 
 def _mean_radius(local: np.ndarray, n: int = 24) -> float:
@@ -149,6 +151,9 @@ class PhysicsWorld:
         self.wall_piece_index: dict[str, tuple[int, ...]] = {}
         self.box_ids: list[str] = []
         self._boxes: dict[str, tuple[pymunk.Body, np.ndarray]] = {}
+        self._box_order: dict[pymunk.Shape, int] = {}  # box shape -> index in box_ids
+        #: Footprints by body, with the pose they were computed at (reused while it holds).
+        self._rings: dict[str | None, tuple[tuple[float, float, float], np.ndarray]] = {}
         for ob in scenario.obstacles:
             if ob.type == "wall":
                 self._add_wall(ob)
@@ -169,6 +174,15 @@ class PhysicsWorld:
                 spec.id, spec.pose, float(p["robot.mass"]), float(p["robot.max_force"]),
             )
         space.on_collision(COLL_ROBOT, COLL_TRUCK, pre_solve=self._robot_truck)
+        self._robot_ids = list(self.robots)
+        self._robot_order = {r.shape: k for k, r in enumerate(self.robots.values())}
+        #: The largest bounding radius of a moving body (about its vertices' mean, as the
+        #: sensor's reach test takes it; robots as the sensor's circumscribed 12-gon).
+        self.moving_radius = max([self.robot_radius / math.cos(math.pi / 12.0),
+                                  _bounding_radius(self.truck_local),
+                                  *(_bounding_radius(local) for _, local in self._boxes.values())]
+                                 ) + 1e-6
+        self._index_walls()
 
     # --- construction --------------------------------------------------------------------
 
@@ -210,8 +224,21 @@ class PhysicsWorld:
         shape.filter = pymunk.ShapeFilter(categories=CAT_BOX)
         self.space.add(body, shape)
         _floor_friction(self.space, body, mu * mass * G, _mean_radius(local))
+        self._box_order[shape] = len(self.box_ids)
         self.box_ids.append(ob.id)
         self._boxes[ob.id] = (body, local)
+
+    def _index_walls(self) -> None:
+        """STRtrees of the static walls for the sensor: the bounding circle of each convex
+        piece (as the sensor's reach test takes it) and the bounds of each whole wall."""
+        circles = []
+        for piece in self.wall_pieces:
+            c = piece.mean(axis=0)
+            r = float(np.hypot(*(piece - c).T).max()) + 1e-6
+            circles.append(shapely.box(c[0] - r, c[1] - r, c[0] + r, c[1] + r))
+        self._piece_tree = shapely.STRtree(circles)
+        self._wall_tree = shapely.STRtree(
+            [shapely.box(*ring.min(axis=0), *ring.max(axis=0)) for ring in self.wall_rings.values()])
 
     def _add_truck(self, pose: Pose, mass: float, resistance: float) -> pymunk.Body:
         size = self.object_size
@@ -356,8 +383,26 @@ class PhysicsWorld:
         return (x, y, self.truck.angle)
 
     def truck_ring(self) -> np.ndarray:
-        """The truck's footprint corners, world frame, counter-clockwise."""
-        return _to_world(self.truck, self.truck_local)
+        """The truck's footprint corners, world frame, counter-clockwise (read-only)."""
+        return self._ring(None, self.truck, self.truck_local)
+
+    def _ring(self, key: str | None, body: pymunk.Body, local: np.ndarray) -> np.ndarray:
+        # Cached per body while its pose holds: boxes at rest (most of them) and the
+        # truck between pushes cost one pose read per shot, not a transform.
+        x, y = body.position
+        pose = (x, y, body.angle)
+        hit = self._rings.get(key)
+        if hit is not None and hit[0] == pose:
+            return hit[1]
+        ring = _to_world(body, local)
+        ring.flags.writeable = False
+        self._rings[key] = (pose, ring)
+        return ring
+
+    def box_ring(self, box_id: str) -> np.ndarray:
+        """One box's footprint corners, world frame, counter-clockwise (read-only)."""
+        body, local = self._boxes[box_id]
+        return self._ring(box_id, body, local)
 
     def grasp_world(self, g: int) -> Point:
         """Grasp position g (body frame in `object.grasp_positions`) in the world frame."""
@@ -371,7 +416,32 @@ class PhysicsWorld:
 
     def box_rings(self) -> dict[str, np.ndarray]:
         """Every box's footprint corners, world frame, counter-clockwise."""
-        return {bid: _to_world(b, local) for bid, (b, local) in self._boxes.items()}
+        return {bid: self._ring(bid, b, local) for bid, (b, local) in self._boxes.items()}
+
+    # --- spatial queries (for the sensor) -------------------------------------------------
+
+    def bodies_near(self, x: float, y: float, half: float) -> tuple[list[str], list[str]]:
+        """The robots and the boxes whose shapes' bounding boxes meet the square of
+        half-side `half` about (x, y), each in the world's order (robots as in `robots`,
+        boxes as in `box_ids`). Pymunk's own index answers, with the bounding boxes of
+        the last step (pymunk updates them as it moves the bodies; a body placed by hand
+        is found after the next step)."""
+        shapes = self.space.bb_query(pymunk.BB(x - half, y - half, x + half, y + half), _MOVING)
+        robots = sorted(k for sh in shapes if (k := self._robot_order.get(sh)) is not None)
+        boxes = sorted(k for sh in shapes if (k := self._box_order.get(sh)) is not None)
+        return [self._robot_ids[k] for k in robots], [self.box_ids[k] for k in boxes]
+
+    def wall_pieces_near(self, x: float, y: float, reach: float) -> list[int]:
+        """Indices (ascending) of the wall pieces in `wall_pieces` whose bounding circle may
+        come within `reach` of (x, y): a superset of those the sensor's reach test keeps."""
+        hits = self._piece_tree.query(shapely.box(x - reach, y - reach, x + reach, y + reach))
+        return sorted(int(k) for k in hits)
+
+    def walls_near(self, x: float, y: float, reach: float) -> list[str]:
+        """Ids (in `wall_ids`'s order) of the walls whose bounds come within `reach` of
+        (x, y) (a superset of those any point of which does)."""
+        hits = self._wall_tree.query(shapely.box(x - reach, y - reach, x + reach, y + reach))
+        return [self.wall_ids[k] for k in sorted(int(k) for k in hits)]
 
     def obstacle_rings(self) -> dict[str, tuple[str, np.ndarray]]:
         """Every obstacle's (type, footprint), in the scenario's order."""
@@ -383,6 +453,10 @@ class PhysicsWorld:
             else:
                 out[ob.id] = ("box", boxes[ob.id])
         return out
+
+
+def _bounding_radius(local: np.ndarray) -> float:
+    return float(np.hypot(*(local - local.mean(axis=0)).T).max())
 
 
 def _to_world(body: pymunk.Body, local: np.ndarray) -> np.ndarray:

@@ -309,21 +309,31 @@ class SimZenDriver:
         ox, oy = self._odom_position()
         self._aim()
         px, py = self._true_xy()
+        # Only the bodies near the sensor (issue 10: a shot looked at every body in the
+        # world): those the reach test of `sector_shadows` can keep, a superset of them
+        # from pymunk's index (moving bodies) and an STRtree (walls), each kind in the
+        # world's order. The shot is the one the whole world gives: far bodies cast no
+        # shadow (the reach test drops them), show no outline (the visible region lies
+        # within the range) and draw no noise; the lists keep the whole lists' order.
+        reach = self.range
+        near_robots, near_boxes = world.bodies_near(px, py, reach + 2.0 * world.moving_radius)
+        others = [rid for rid in near_robots if rid != self.robot_id]
         truck = world.truck_ring()
-        boxes = list(world.box_rings().values())
-        others = [rid for rid in world.robots if rid != self.robot_id]
+        boxes = [world.box_ring(bid) for bid in near_boxes]
+        pieces_near = world.wall_pieces_near(px, py, reach)
         occluders = [disc(world.robots[rid].body.position, self.radius) for rid in others]
         first_box = len(occluders) + 1
-        occluders += [truck, *boxes, *world.wall_pieces]
-        view, cast = sector_shadows((px, py, self._heading), self.range, self.angle_deg,
+        occluders += [truck, *boxes, *(world.wall_pieces[k] for k in pieces_near)]
+        view, cast = sector_shadows((px, py, self._heading), reach, self.angle_deg,
                                     occluders, self.bounds)
         vis = unshadowed(view, cast)
         err = (self._err[0], self._err[1])
         # Boxes and walls are detected; working robots and the truck are known to the planner.
         # A robot that broke down is a passive body like any other: seen, it is mapped
         # (the planner does not know it is a robot; by its size it may be pushed aside).
-        broken = [rid for rid in sorted(world.broken) if rid != self.robot_id]
-        obstacles = [*boxes, *world.wall_rings.values(),
+        broken = sorted(rid for rid in others if rid in world.broken)
+        walls = world.walls_near(px, py, reach + 0.01)
+        obstacles = [*boxes, *(world.wall_rings[wid] for wid in walls),
                      *(disc(world.robots[rid].body.position, self.radius) for rid in broken)]
         lengths, perimeters = visible_outline(vis, [*obstacles, truck])
         need = np.minimum(self.detect_fraction * perimeters[:-1], MIN_VISIBLE_OUTLINE)
@@ -339,11 +349,13 @@ class SimZenDriver:
         unmarked = mask.copy()
         unmarked[: len(boxes)] = False
         if self.partial_outlines and cast is not None and unmarked.any():
-            # Each obstacle's own occluders (its shadow does not hide its shape).
+            # Each obstacle's own occluders (its shadow does not hide its shape), as
+            # indices into this shot's `occluders`.
             first_piece = first_box + len(boxes)
+            slot = {k: first_piece + i for i, k in enumerate(pieces_near)}
             owners = [frozenset({first_box + k}) for k in range(len(boxes))]
-            owners += [frozenset(first_piece + k for k in world.wall_piece_index[wid])
-                       for wid in world.wall_rings]
+            owners += [frozenset(slot[k] for k in world.wall_piece_index[wid] if k in slot)
+                       for wid in walls]
             owners += [frozenset({others.index(rid)}) for rid in broken]
             idx = np.flatnonzero(unmarked)
             for k, (piece, cut) in zip(idx, outline_pieces(
