@@ -3,6 +3,7 @@ path must be the one the search over every obstacle finds, vertex for vertex."""
 
 from __future__ import annotations
 
+import itertools
 import math
 
 import numpy as np
@@ -59,7 +60,7 @@ def union_reference(start, goal, obstacles, clearance=CLEARANCE, bounds=BOUNDS):
 
 
 def length(path):
-    return sum(math.dist(a, b) for a, b in zip(path, path[1:], strict=False))
+    return sum(math.dist(a, b) for a, b in itertools.pairwise(path))
 
 
 coord = st.floats(1.0, SIZE - 1.0, allow_nan=False)
@@ -88,8 +89,10 @@ def worlds(draw, on_grid: bool = False):
         goal = (draw(c), draw(c))
     else:
         d, a = draw(st.floats(0.3, 8.0)), draw(st.floats(0.0, 2 * math.pi))
-        goal = (min(max(start[0] + d * math.cos(a), 0.5), SIZE - 0.5),
-                min(max(start[1] + d * math.sin(a), 0.5), SIZE - 0.5))
+        goal = (
+            min(max(start[0] + d * math.cos(a), 0.5), SIZE - 0.5),
+            min(max(start[1] + d * math.sin(a), 0.5), SIZE - 0.5),
+        )
         if on_grid:
             goal = (round(goal[0] * 2) / 2, round(goal[1] * 2) / 2)
     if draw(st.booleans()):  # an obstacle touching the start (a holder, a pusher at a box)
@@ -118,32 +121,34 @@ def test_window_path_is_the_global_path_among_ties(world):
     # On a grid, equally long paths (round a box either way) are common: the tie rule
     # must not depend on the obstacles outside the window.
     start, goal, obstacles = world
-    assert shortest_path(start, goal, obstacles, CLEARANCE, BOUNDS) == \
-        global_path(start, goal, obstacles)
+    assert shortest_path(start, goal, obstacles, CLEARANCE, BOUNDS) == global_path(
+        start, goal, obstacles
+    )
 
 
 def _counting_searches(monkeypatch):
     seen: list[int] = []
     real = geometry._visibility_route
 
-    def counting(start, goal, inflated, clearance, bounds):
+    def counting(start, goal, inflated, clearance, bounds, bound=math.inf):
         seen.append(len(inflated))
-        return real(start, goal, inflated, clearance, bounds)
+        return real(start, goal, inflated, clearance, bounds, bound)
 
     monkeypatch.setattr(geometry, "_visibility_route", counting)
     return seen
 
 
 def test_window_keeps_far_obstacles_out(monkeypatch):
-    # A box between start and goal in a crowd of 400 robots: the one search made sees the
+    # A box between start and goal in a crowd of 400 robots: the one searches made see the
     # box and the robots near it, not the crowd.
     rng = np.random.default_rng(3)
-    crowd = [SPoint(x, y).buffer(0.2, quad_segs=2)
-             for x, y in rng.uniform(15.0, 29.0, size=(400, 2))]
+    crowd = [
+        SPoint(x, y).buffer(0.2, quad_segs=2) for x, y in rng.uniform(15.0, 29.0, size=(400, 2))
+    ]
     box = rect_polygon((5.0, 5.0, 0.0), (1.0, 2.0))
     seen = _counting_searches(monkeypatch)
     path = shortest_path((3.0, 5.0), (7.0, 5.0), [*crowd, box], CLEARANCE, BOUNDS)
-    assert len(path) == 4 and seen == [1]
+    assert len(path) == 4 and set(seen) == {1} and len(seen) <= 2
     assert path == global_path((3.0, 5.0), (7.0, 5.0), [*crowd, box])
 
 
@@ -161,10 +166,16 @@ def test_window_widens_round_a_long_wall(monkeypatch):
 
 def test_no_route_is_proved_in_the_window(monkeypatch):
     # The goal is walled in by four boxes: no route, proved without the far crowd.
-    ring = [shapely.box(4.0, 4.0, 6.0, 4.3), shapely.box(4.0, 5.7, 6.0, 6.0),
-            shapely.box(4.0, 4.0, 4.3, 6.0), shapely.box(5.7, 4.0, 6.0, 6.0)]
-    crowd = [SPoint(20.0 + 0.5 * (k % 10), 20.0 + 0.5 * (k // 10)).buffer(0.2, quad_segs=2)
-             for k in range(100)]
+    ring = [
+        shapely.box(4.0, 4.0, 6.0, 4.3),
+        shapely.box(4.0, 5.7, 6.0, 6.0),
+        shapely.box(4.0, 4.0, 4.3, 6.0),
+        shapely.box(5.7, 4.0, 6.0, 6.0),
+    ]
+    crowd = [
+        SPoint(20.0 + 0.5 * (k % 10), 20.0 + 0.5 * (k // 10)).buffer(0.2, quad_segs=2)
+        for k in range(100)
+    ]
     seen = _counting_searches(monkeypatch)
     path = shortest_path((2.0, 5.0), (5.0, 5.0), [*ring, *crowd], CLEARANCE, BOUNDS)
     assert path == [(2.0, 5.0), (5.0, 5.0)]

@@ -12,7 +12,7 @@ import numpy as np
 import pytest
 import yaml
 
-from cotransport.driver import Pose, SensorShot
+from cotransport.driver import Point, Pose, SensorShot
 from cotransport.geometry import rect_ring
 from cotransport.spec import ObstacleSpec, RobotSpec, Scenario
 from cotransport.world.fleet import SimFleet
@@ -47,16 +47,20 @@ def whole_world_shot(self: SimZenDriver) -> SensorShot:
     occluders = [disc(world.robots[rid].body.position, self.radius) for rid in others]
     first_box = len(occluders) + 1
     occluders += [truck, *boxes, *world.wall_pieces]
-    view, cast = sector_shadows((px, py, self._heading), self.range, self.angle_deg,
-                                occluders, self.bounds)
+    view, cast = sector_shadows(
+        (px, py, self._heading), self.range, self.angle_deg, occluders, self.bounds
+    )
     vis = unshadowed(view, cast)
     err = (self._err[0], self._err[1])
     # Boxes and walls are detected; working robots and the truck are known to the planner.
     # A robot that broke down is a passive body like any other: seen, it is mapped
     # (the planner does not know it is a robot; by its size it may be pushed aside).
     broken = [rid for rid in sorted(world.broken) if rid != self.robot_id]
-    obstacles = [*boxes, *world.wall_rings.values(),
-                 *(disc(world.robots[rid].body.position, self.radius) for rid in broken)]
+    obstacles = [
+        *boxes,
+        *world.wall_rings.values(),
+        *(disc(world.robots[rid].body.position, self.radius) for rid in broken),
+    ]
     lengths, perimeters = visible_outline(vis, [*obstacles, truck])
     need = np.minimum(self.detect_fraction * perimeters[:-1], MIN_VISIBLE_OUTLINE)
     mask = lengths[:-1] >= need - 1e-12
@@ -74,16 +78,19 @@ def whole_world_shot(self: SimZenDriver) -> SensorShot:
         # Each obstacle's own occluders (its shadow does not hide its shape).
         first_piece = first_box + len(boxes)
         owners = [frozenset({first_box + k}) for k in range(len(boxes))]
-        owners += [frozenset(first_piece + k for k in world.wall_piece_index[wid])
-                   for wid in world.wall_rings]
+        owners += [
+            frozenset(first_piece + k for k in world.wall_piece_index[wid])
+            for wid in world.wall_rings
+        ]
         owners += [frozenset({others.index(rid)}) for rid in broken]
         idx = np.flatnonzero(unmarked)
-        for k, (piece, cut) in zip(idx, outline_pieces(
-                view, cast, [obstacles[k] for k in idx], [owners[k] for k in idx]),
-                strict=True):
+        for k, (piece, cut) in zip(
+            idx,
+            outline_pieces(view, cast, [obstacles[k] for k in idx], [owners[k] for k in idx]),
+            strict=True,
+        ):
             pieces[k], cuts[k] = piece, cut
-    dets = detections(pieces, mask, self._sense_rng, self.position_noise, offset=err,
-                      cuts=cuts)
+    dets = detections(pieces, mask, self._sense_rng, self.position_noise, offset=err, cuts=cuts)
     landmark: Pose | None = None
     if lengths[-1] >= LANDMARK_OUTLINE:
         # Sec. VI-B: the landmark on the object gives its pose relative to the robot,
@@ -96,10 +103,14 @@ def whole_world_shot(self: SimZenDriver) -> SensorShot:
         else:
             nx = ny = nth = 0.0
         # Heading error: the position error across the object's length.
-        landmark = (bx + err[0] + float(nx), by + err[1] + float(ny),
-                    bth + float(nth) / float(world.object_size[0]))
-    return SensorShot(apex=(ox, oy, self._heading), visible=rings_of(vis, err),
-                      detections=dets, landmark=landmark)
+        landmark = (
+            bx + err[0] + float(nx),
+            by + err[1] + float(ny),
+            bth + float(nth) / float(world.object_size[0]),
+        )
+    return SensorShot(
+        apex=(ox, oy, self._heading), visible=rings_of(vis, err), detections=dets, landmark=landmark
+    )
 
 
 def crowd(seed: int, n_robots: int, n_boxes: int, size: float = 16.0, **over) -> Scenario:
@@ -108,35 +119,62 @@ def crowd(seed: int, n_robots: int, n_boxes: int, size: float = 16.0, **over) ->
     raw = yaml.safe_load(PAPER.read_text())
     params = {k: v["value"] for k, v in raw.items()}
     params.update(over)
-    cells = rng.permutation([(x, y) for x in range(1, int(size) - 1) for y in range(1, int(size) - 1)
-                             if not (6 <= x <= 9 and 6 <= y <= 9)])
-    robots = tuple(RobotSpec(f"r{i + 1}", (float(x) + rng.uniform(-0.2, 0.2),
-                                            float(y) + rng.uniform(-0.2, 0.2), 0.0))
-                   for i, (x, y) in enumerate(cells[:n_robots]))
+    cells = rng.permutation(
+        [
+            (x, y)
+            for x in range(1, int(size) - 1)
+            for y in range(1, int(size) - 1)
+            if not (6 <= x <= 9 and 6 <= y <= 9)
+        ]
+    )
+    robots = tuple(
+        RobotSpec(
+            f"r{i + 1}", (float(x) + rng.uniform(-0.2, 0.2), float(y) + rng.uniform(-0.2, 0.2), 0.0)
+        )
+        for i, (x, y) in enumerate(cells[:n_robots])
+    )
     obstacles = []
-    for i, (x, y) in enumerate(cells[n_robots:n_robots + n_boxes]):
+    for i, (x, y) in enumerate(cells[n_robots : n_robots + n_boxes]):
         pose: Pose = (float(x) + 0.5, float(y) + 0.5, float(rng.uniform(0.0, math.pi)))
-        obstacles.append(ObstacleSpec(f"b{i + 1}", "box", rect_ring(pose, (0.6, 0.4)), pose,
-                                      (0.6, 0.4)))
+        obstacles.append(
+            ObstacleSpec(f"b{i + 1}", "box", rect_ring(pose, (0.6, 0.4)), pose, (0.6, 0.4))
+        )
     el = ((3.0, 12.0), (7.0, 12.0), (7.0, 12.3), (3.3, 12.3), (3.3, 15.0), (3.0, 15.0))
     obstacles.append(ObstacleSpec("w1", "wall", el))
-    obstacles.append(ObstacleSpec("w2", "wall", rect_ring((12.0, 4.0, 0.3), (5.0, 0.3)),
-                                  (12.0, 4.0, 0.3), (5.0, 0.3)))
-    return Scenario(name="crowd", world_size=(size, size), object_pose=(8.0, 8.0, 0.0),
-                    goal=(12.0, 12.0), robots=robots, obstacles=tuple(obstacles),
-                    params=params, seed=seed)
+    obstacles.append(
+        ObstacleSpec(
+            "w2", "wall", rect_ring((12.0, 4.0, 0.3), (5.0, 0.3)), (12.0, 4.0, 0.3), (5.0, 0.3)
+        )
+    )
+    return Scenario(
+        name="crowd",
+        world_size=(size, size),
+        object_pose=(8.0, 8.0, 0.0),
+        goal=(12.0, 12.0),
+        robots=robots,
+        obstacles=tuple(obstacles),
+        params=params,
+        seed=seed,
+    )
 
 
 @pytest.mark.parametrize(("seed", "partial"), [(1, False), (2, True), (3, True)])
 def test_shots_are_those_of_the_whole_world(seed: int, partial: bool) -> None:
-    scenario = crowd(seed, 60, 40, **{"sensor.partial_outlines": partial,
-                                      "sensor.position_noise": 0.01,
-                                      "sensor.landmark_noise": 0.01})
+    scenario = crowd(
+        seed,
+        60,
+        40,
+        **{
+            "sensor.partial_outlines": partial,
+            "sensor.position_noise": 0.01,
+            "sensor.landmark_noise": 0.01,
+        },
+    )
     fleet = SimFleet(scenario)
     world = fleet.world
     rng = np.random.default_rng(seed)
     ids = list(fleet.drivers)
-    for rid in ids[:: 7]:  # broken robots: passive bodies, seen and mapped
+    for rid in ids[::7]:  # broken robots: passive bodies, seen and mapped
         fleet.drivers[rid].break_down()
     compared = seen = 0
     for _ in range(12):

@@ -123,9 +123,10 @@ def shortest_path(
     return [start, goal] if path is None else path
 
 
-#: First window: this far (m) beyond start and goal, plus a fifth of their distance.
+#: First window: this far (m) beyond start and goal, plus this share of their distance.
 _WINDOW_MARGIN = 1.0
-#: Relative slack of the window test (float sums of path lengths are exact to ~1e-15).
+_WINDOW_SHARE = 0.05
+#: Relative slack of the window and bound tests (float sums of lengths: ~1e-15).
 _WINDOW_TOL = 1e-9
 
 
@@ -171,11 +172,28 @@ class _RouteSearch:
         return g is not None and (g.intersects(SPoint(self.start))
                                   or g.intersects(SPoint(self.goal)))
 
-    def _grown_for(self, k: int, rounded: bool) -> BaseGeometry | None:
-        g = self._inflate(k)
-        if rounded and g is not None and k in self.covering:
-            return self.obstacles[k].buffer(self._margin[k], quad_segs=2)
-        return g
+    def grown(self, ks: Iterable[int], rounded: bool) -> list[BaseGeometry]:
+        """The inflated obstacles `ks` (those not ignored), in the order given; with
+        `rounded`, the covering ones with round corners."""
+        out = []
+        for k in ks:
+            g = self._inflate(k)
+            if g is not None and rounded and k in self.covering:
+                g = self.obstacles[k].buffer(self._margin[k], quad_segs=2)
+            if g is not None:
+                out.append(g)
+        return out
+
+    def free(self, path: Sequence[Point], rounded: bool) -> bool:
+        """Whether every leg of `path` is an edge of the global graph: free of every
+        inflated obstacle near it (the same test as the graph's)."""
+        legs = shapely.linestrings([[a, b] for a, b in itertools.pairwise(path)])
+        near = np.unique(self.tree.query(legs, predicate="dwithin", distance=self.reach)[1])
+        grown = self.grown(near.tolist(), rounded)
+        if not grown:
+            return True
+        k = np.arange(len(path) - 1)
+        return bool(_Blockers(grown).free(np.asarray(path, dtype=float), k, k + 1).all())
 
     def route(self, rounded: bool, windows: bool = True) -> list[Point] | None:
         """The global search's answer (None: no route), found in windows (or, with
@@ -183,8 +201,7 @@ class _RouteSearch:
         windows to)."""
         if windows:
             return _windowed_route(self, rounded)
-        grown = [gr for k in range(len(self.obstacles))
-                 if (gr := self._grown_for(k, rounded)) is not None]
+        grown = self.grown(range(len(self.obstacles)), rounded)
         return _visibility_route(self.start, self.goal, grown, self.clearance, self.bounds)[0]
 
 
@@ -202,19 +219,27 @@ def _windowed_route(search: _RouteSearch, rounded: bool) -> list[Point] | None:
     sums), every path of either graph that leaves W is longer than d. So L's path (in the
     ellipse) is a path of G, and nothing in G is shorter: d is G's length too. More: a
     node q on any shortest path has dist(q) + |q g| <= d, so every path that decides
-    dist(q), or ties with it, stays in the ellipse; Dijkstra's distances (a unique fixed
-    point of dist(q) = min over neighbours r of dist(r) + |r q|, in floats too) agree on
-    those nodes, and so do the tied predecessors `_tie_path` chooses among (nodes taken
-    in the same order: S in the order of `obstacles`). The two graphs return the same
-    path, vertex for vertex.
+    dist(q), or ties with it, stays in the ellipse; Dijkstra's distances (the unique
+    fixed point of dist(q) = min over neighbours r of dist(r) + |r q|, in floats too)
+    agree on those nodes, and so do the tied predecessors `_tie_path` chooses among
+    (nodes are numbered in the same order: S in the order of `obstacles`). The two
+    graphs return the same path, vertex for vertex.
 
-    W is a rectangle along s-g (the ellipse's own axes). When L's path does not prove
-    itself, W grows to the ellipse of that path, which then proves the next one (if the
-    path lay in W it is a path of G, so the next d is no longer); a path leaving W, or
-    none, doubles W. No route is proved when the free space around s or g in W (W minus
-    S's inflated obstacles, these eroded by 1e-7 so that float noise cannot close a gap)
-    does not reach W's border: no edge of G leaves it, and G's component is L's. When W
-    takes in every obstacle, L is G.
+    A bound D prunes both graphs alike: an edge u v with |s u| + |u v| + |v g| > D
+    (either way round) lies on no path of length <= D. If D >= the shortest length, such
+    an edge is on no shortest path and in no tie, and dropping it changes neither
+    graph's answer; the argument above holds for the pruned graphs. D is the length of a
+    path of G found earlier, and, in W, the longest path whose ellipse fits W (a longer
+    one could not prove itself: if L's shortest path is longer, the pruned L's path is
+    longer still, or there is none, and W grows).
+
+    W is a rectangle along s-g (the ellipse's own axes), narrow at first. When L's path
+    does not prove itself but is a path of G (every leg free of the obstacles near it),
+    its length is D and W grows to D's ellipse, where the next path proves itself (it
+    is no longer than D). Otherwise W doubles. No route is proved when the free space
+    around s or g in W (W minus S's inflated obstacles, these eroded by 1e-7 so that
+    float noise cannot close a gap) does not reach W's border: no edge of G leaves it,
+    and G's component is L's. When W takes in every obstacle, L is G.
     """
     s, g = search.start, search.goal
     dx, dy = g[0] - s[0], g[1] - s[1]
@@ -222,30 +247,37 @@ def _windowed_route(search: _RouteSearch, rounded: bool) -> list[Point] | None:
     ux, uy = (dx / length, dy / length) if length > 1e-12 else (1.0, 0.0)
     cx, cy = 0.5 * (s[0] + g[0]), 0.5 * (s[1] + g[1])
     f = 0.5 * length  # the ellipse's focal distance
-    grow = _WINDOW_MARGIN + 0.2 * length
-    half_a, half_b = f + grow, grow
+    half_b = _WINDOW_MARGIN + _WINDOW_SHARE * length
+    half_a = f + half_b
+    bound = math.inf
     n = len(search.obstacles)
     while True:
         window = Polygon([(cx + ux * a - uy * b, cy + uy * a + ux * b)
                           for a, b in ((-half_a, -half_b), (half_a, -half_b),
                                        (half_a, half_b), (-half_a, half_b))])
         near = np.sort(search.tree.query(window, predicate="dwithin", distance=search.reach))
-        everything = len(near) == n
-        grown = [gr for k in near if (gr := search._grown_for(int(k), rounded)) is not None]
-        path, dist = _visibility_route(s, g, grown, search.clearance, search.bounds)
-        if everything:
-            return path
+        grown = search.grown(near.tolist(), rounded)
+        if len(near) == n:  # L is G
+            return _visibility_route(s, g, grown, search.clearance, search.bounds, bound)[0]
+        # Only a path whose ellipse fits W can prove itself: no longer than `fits`.
+        fits = 2.0 * min(half_a, math.hypot(half_b, f))
+        path, dist = _visibility_route(s, g, grown, search.clearance, search.bounds,
+                                       min(bound, fits))
         if path is not None:
             a = 0.5 * dist
             b = math.sqrt(max(a * a - f * f, 0.0))
             slack = _WINDOW_TOL * (1.0 + a)
             if a + slack < half_a and b + slack < half_b:
                 return path
-            inside = bool(shapely.covers(window, shapely.points(path)).all())
-            if inside:  # a path of G: its ellipse holds G's shortest path
-                half_a = max(half_a, a + 0.05 + 1e-6 * a)
-                half_b = max(half_b, b + 0.05 + 1e-6 * a)
-                continue
+            if dist < bound and search.free(path, rounded):
+                bound = dist  # a path of G: its ellipse holds G's shortest path
+            if math.isfinite(bound):
+                a = 0.5 * bound
+                b = math.sqrt(max(a * a - f * f, 0.0))
+                grow_a, grow_b = a + 0.05 + 1e-6 * a, b + 0.05 + 1e-6 * a
+                if grow_a > half_a or grow_b > half_b:
+                    half_a, half_b = max(half_a, grow_a), max(half_b, grow_b)
+                    continue
         elif _enclosed(window, grown, s) or _enclosed(window, grown, g):
             return None
         half_a, half_b = 2.0 * half_a, 2.0 * half_b
@@ -264,25 +296,44 @@ def _enclosed(window: Polygon, grown: list[BaseGeometry], p: Point) -> bool:
     return False
 
 
+class _Blockers:
+    """Inflated obstacles, ready to tell which segments meet none of them.
+
+    Tested against the obstacles themselves, not their union (whose vertices where
+    obstacles overlap are rounded differently with other obstacles in the list): a
+    segment meets an obstacle iff it meets an edge of it or starts inside it. Each test
+    is then exact on the obstacle's own vertices, whatever else is in the list (the
+    window's argument needs exactly that).
+    """
+
+    def __init__(self, inflated: list[BaseGeometry]) -> None:
+        self.edges = shapely.MultiLineString([np.asarray(r.coords) for g in inflated
+                                              for p in shapely.get_parts(g)
+                                              for r in (p.exterior, *p.interiors)])
+        shapely.prepare(self.edges)
+        self.tree = shapely.STRtree(inflated)
+
+    def free(self, xy: np.ndarray, ii: np.ndarray, jj: np.ndarray) -> np.ndarray:
+        """Which of the segments xy[ii] - xy[jj] are free."""
+        inside = np.zeros(len(xy), dtype=bool)
+        inside[self.tree.query(shapely.points(xy), predicate="intersects")[0]] = True
+        free = ~inside[ii] & ~inside[jj]
+        k = np.flatnonzero(free)
+        segments = shapely.linestrings(np.stack([xy[ii[k]], xy[jj[k]]], axis=1))
+        free[k] = ~shapely.intersects(self.edges, segments)
+        return free
+
+
 def _visibility_route(start: Point, goal: Point, inflated: list[BaseGeometry],
-                      clearance: float, bounds: tuple[float, float, float, float] | None
-                      ) -> tuple[list[Point] | None, float]:
+                      clearance: float, bounds: tuple[float, float, float, float] | None,
+                      bound: float = math.inf) -> tuple[list[Point] | None, float]:
     """`shortest_path`'s search among obstacles already grown: the path (None when there
-    is none) and its length."""
+    is none) and its length. Edges that cannot lie on a path of length `bound` or less
+    are not considered (see `_windowed_route`)."""
     if not inflated:
         return [start, goal], math.dist(start, goal)
-    # Segments are tested against the obstacles themselves, not their union (whose
-    # vertices where obstacles overlap are rounded differently with other obstacles in
-    # the list): a segment meets an obstacle iff it meets an edge of it or starts inside
-    # it. Each test is then exact on the obstacle's own vertices, whatever else is in
-    # the list (the window's argument needs exactly that).
-    edges = shapely.MultiLineString([np.asarray(r.coords) for g in inflated
-                                     for p in shapely.get_parts(g)
-                                     for r in (p.exterior, *p.interiors)])
-    shapely.prepare(edges)
-    tree = shapely.STRtree(inflated)
-    direct = LineString([start, goal])
-    if not edges.intersects(direct) and not tree.query(SPoint(start), predicate="intersects").size:
+    blockers = _Blockers(inflated)
+    if blockers.free(np.asarray([start, goal], dtype=float), np.array([0]), np.array([1]))[0]:
         return [start, goal], math.dist(start, goal)
     nodes: list[Point] = [start, goal]
     for g in inflated:
@@ -294,14 +345,23 @@ def _visibility_route(start: Point, goal: Point, inflated: list[BaseGeometry],
                 if not (inside_x and y0 + clearance <= y <= y1 - clearance):
                     continue
             nodes.append((float(x), float(y)))
-    # The visibility graph in one vectorised test: every node pair's segment at once.
     xy = np.asarray(nodes)
+    limit = bound * (1.0 + _WINDOW_TOL) + _WINDOW_TOL
+    to_s = np.hypot(*(xy - xy[0]).T)
+    to_g = np.hypot(*(xy - xy[1]).T)
+    if math.isfinite(bound):  # nodes out of the bound's ellipse are on no such path
+        keep = np.flatnonzero(to_s + to_g <= limit)
+        keep[:2] = (0, 1)
+        xy, to_s, to_g = xy[keep], to_s[keep], to_g[keep]
+        nodes = [nodes[k] for k in keep]
     ii, jj = np.triu_indices(len(nodes), k=1)
-    segments = shapely.linestrings(np.stack([xy[ii], xy[jj]], axis=1))
-    inside = np.zeros(len(xy), dtype=bool)
-    inside[tree.query(shapely.points(xy), predicate="intersects")[0]] = True
-    free = ~inside[ii] & ~inside[jj]
-    free[free] = ~shapely.intersects(edges, segments[free])
+    if math.isfinite(bound):
+        span = np.hypot(*(xy[ii] - xy[jj]).T)
+        ends = np.minimum(to_s[ii] + to_g[jj], to_s[jj] + to_g[ii])
+        short = span + ends <= limit
+        ii, jj = ii[short], jj[short]
+    # The visibility graph in one vectorised test: every node pair's segment at once.
+    free = blockers.free(xy, ii, jj)
     found = _tie_path(xy, free, ii, jj)
     if found is None:
         return None, math.inf

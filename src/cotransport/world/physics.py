@@ -237,8 +237,8 @@ class PhysicsWorld:
             r = float(np.hypot(*(piece - c).T).max()) + 1e-6
             circles.append(shapely.box(c[0] - r, c[1] - r, c[0] + r, c[1] + r))
         self._piece_tree = shapely.STRtree(circles)
-        self._wall_tree = shapely.STRtree(
-            [shapely.box(*ring.min(axis=0), *ring.max(axis=0)) for ring in self.wall_rings.values()])
+        self._wall_tree = shapely.STRtree([shapely.box(*ring.min(axis=0), *ring.max(axis=0))
+                                           for ring in self.wall_rings.values()])
 
     def _add_truck(self, pose: Pose, mass: float, resistance: float) -> pymunk.Body:
         size = self.object_size
