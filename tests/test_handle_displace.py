@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import itertools
+import math
 from pathlib import Path
 
 import pytest
@@ -12,7 +13,7 @@ import yaml
 from cotransport.geometry import rect_polygon, rect_ring, swept_area
 from cotransport.planner.belief import Belief, ObstacleMap, RobotState, TimerGrid
 from cotransport.planner.tasks.base import Assigned
-from cotransport.planner.tasks.displace import DisplaceMovable
+from cotransport.planner.tasks.displace import SLIDE, DisplaceMovable
 from cotransport.planner.tasks.handle import HandleObject
 
 PARAMS = {k: v["value"] for k, v in yaml.safe_load(
@@ -130,44 +131,93 @@ def test_box_whose_every_push_another_box_blocks_waits() -> None:
     assert b.obstacles.known["ob1"].removable
 
 
-def test_box_against_a_wall_is_pushed_away_from_it_or_gone_round() -> None:
+def test_box_under_a_wall_is_pushed_along_it_then_aside() -> None:
     r = RobotState("r1", (2.3, 4.5, 0.0))
     b = belief({"r1": r})
     HandleObject(PARAMS).observe(b)
     d = DisplaceMovable(PARAMS)
-    # A wall right above a box on the path: the pusher cannot stand between them to
-    # push it down, nor the box go up: reclassed unremovable, the path goes round it.
+    # A wall right above a box on the path: the pusher cannot stand between them to push
+    # it down, nor the box go up. Ahead along the path the wall ends: the box is pushed
+    # ahead (sliding along the wall) to where a push aside clears the path.
     b.obstacles.integrate(rect_ring((3.8, 4.3, 0.0), (0.6, 0.4)), 0.0, "r1")
     b.obstacles.integrate(rect_ring((3.8, 5.6, 0.0), (3.0, 1.6)), 0.0, "r1")
     gen = d.generate(b, [r])
     d.plan(b, [Assigned(gen.instances[0], r)], moving=False)
-    # No push clears the path: the box goes as far aside as there is room (a third less
-    # of it on the path at least), then it is gone round.
+    push = d._pushes["ob1"]
+    assert push.staged and not push.aside
+    assert push.n == pytest.approx((1.0, 0.0))  # along the path leg, to the goal
+    wall = b.obstacles.known["ob2"].polygon
+    assert push.destination.buffer(-0.02).disjoint(wall)
+    r.done = True
+    assert d.finished(b, gen.instances[0], r)  # the first push of two
+    r.done = False
+    ob = b.obstacles.known["ob1"]
+    assert ob.removable and d.in_the_way(b, ob, d.path_area(b))  # still in the way
+    d.plan(b, [Assigned(gen.instances[0], r)], moving=False)  # offered again, from there
+    second = d._pushes["ob1"]
+    assert not second.staged and not second.aside
+    assert second.destination.distance(d.path_area(b)) >= PARAMS["displace.clearance"]
+
+
+def test_box_walled_in_is_pushed_aside_or_gone_round() -> None:
+    r = RobotState("r1", (2.3, 4.5, 0.0))
+    b = belief({"r1": r})
+    HandleObject(PARAMS).observe(b)
+    d = DisplaceMovable(PARAMS)
+    # A wall above the box and one across the path just ahead of it: no push clears the
+    # path, nor one ahead. The box goes as far aside as there is room (a third less of it
+    # on the path at least), then it is gone round.
+    b.obstacles.integrate(rect_ring((3.8, 4.3, 0.0), (0.6, 0.4)), 0.0, "r1")
+    b.obstacles.integrate(rect_ring((3.8, 5.6, 0.0), (3.0, 1.6)), 0.0, "r1")
+    b.obstacles.integrate(rect_ring((4.9, 4.0, 0.0), (0.4, 1.6)), 0.0, "r1")
+    gen = d.generate(b, [r])
+    d.plan(b, [Assigned(gen.instances[0], r)], moving=False)
     push = d._pushes["ob1"]
     area = d.path_area(b)
     box = b.obstacles.known["ob1"].polygon
     assert push.aside and push.length >= 0.3 - 1e-9
     assert push.destination.intersection(area).area <= 2 / 3 * box.intersection(area).area
-    assert not push.destination.intersects(b.obstacles.known["ob2"].polygon)
+    # Up against the wall at most (a box may slide along what it touches).
+    assert push.destination.buffer(-SLIDE).disjoint(b.obstacles.known["ob2"].polygon)
     r.done = True
     assert d.finished(b, gen.instances[0], r)
     assert not b.obstacles.known["ob1"].removable
     assert any("pushed as far aside" in e for e in b.events)
     r.done = False
-    # Walled in above and below (a corridor): no push clears the path; it is reclassed
-    # unremovable for good, and a re-detection does not make it removable again.
+    # A corridor with a dead end: walls above, below and ahead. No push clears the path,
+    # ahead or aside; it is reclassed unremovable for good, and a re-detection does not
+    # make it removable again.
     b2 = belief({"r1": r})
     HandleObject(PARAMS).observe(b2)
     d2 = DisplaceMovable(PARAMS)
     b2.obstacles.integrate(rect_ring((3.8, 4.0, 0.0), (0.6, 0.4)), 0.0, "r1")
-    b2.obstacles.integrate(rect_ring((3.8, 5.0, 0.0), (3.0, 1.6)), 0.0, "r1")
-    b2.obstacles.integrate(rect_ring((3.8, 3.0, 0.0), (3.0, 1.6)), 0.0, "r1")
+    b2.obstacles.integrate(rect_ring((3.8, 5.2, 0.0), (3.0, 1.6)), 0.0, "r1")
+    b2.obstacles.integrate(rect_ring((3.8, 2.8, 0.0), (3.0, 1.6)), 0.0, "r1")
+    b2.obstacles.integrate(rect_ring((4.6, 4.0, 0.0), (0.4, 1.0)), 0.0, "r1")
     gen = d2.generate(b2, [r])
     d2.plan(b2, [Assigned(gen.instances[0], r)], moving=False)
     assert not b2.obstacles.known["ob1"].removable
     b2.obstacles.integrate(rect_ring((3.81, 4.0, 0.0), (0.6, 0.4)), 3.0, "r1")
     assert not b2.obstacles.known["ob1"].removable
     assert d2.generate(b2, [r]).n_min == 0
+
+
+def test_corridor_box_is_pushed_ahead_along_it() -> None:
+    r = RobotState("r1", (2.3, 4.5, 0.0))
+    b = belief({"r1": r})
+    HandleObject(PARAMS).observe(b)
+    d = DisplaceMovable(PARAMS)
+    # Walls above and below, 0.8 m apart, open ahead: no push aside where the box stands
+    # clears the formation's path, so ahead first.
+    b.obstacles.integrate(rect_ring((3.8, 4.0, 0.0), (0.6, 0.4)), 0.0, "r1")
+    b.obstacles.integrate(rect_ring((3.8, 5.2, 0.0), (3.0, 1.6)), 0.0, "r1")
+    b.obstacles.integrate(rect_ring((3.8, 2.8, 0.0), (3.0, 1.6)), 0.0, "r1")
+    gen = d.generate(b, [r])
+    d.plan(b, [Assigned(gen.instances[0], r)], moving=False)
+    push = d._pushes["ob1"]
+    assert push.staged and push.n == pytest.approx((1.0, 0.0))
+    assert push.destination.bounds[0] > 5.3 - 0.3  # out past the corridor's end, or nearly
+    assert b.obstacles.known["ob1"].removable
 
 
 def test_displacing_robot_in_the_next_sweep_stops_the_object() -> None:
@@ -260,3 +310,51 @@ def test_an_obstacle_that_may_be_a_box_is_approached_and_looked_at_not_pushed() 
             break
     assert "ob1" in b.obstacles.unpushable
     assert d.generate(b, list(robots.values())).instances == []
+
+
+def test_formation_backs_off_to_give_the_pusher_room() -> None:
+    # A corridor just wider than the formation; a box against the truck's front. No push
+    # aside can clear the path, and the push ahead needs its pusher where the truck is:
+    # the formation backs off first, waits there, and then the box is pushed.
+    r = RobotState("r1", (3.6, 3.6, 0.0))
+    b = belief({"r1": r})
+    h = HandleObject(PARAMS)
+    h.observe(b)
+    d = DisplaceMovable(PARAMS)
+    b.obstacles.integrate(rect_ring((2.95, 4.0, math.pi / 2), (0.6, 0.4)), 0.0, "r1")
+    b.obstacles.integrate(rect_ring((2.5, 5.25, 0.0), (3.0, 0.8)), 0.0, "r1")
+    b.obstacles.integrate(rect_ring((2.5, 2.75, 0.0), (3.0, 0.8)), 0.0, "r1")
+    assert b.obstacles.known["ob1"].removable
+    gen = d.generate(b, [r])
+    inst = gen.instances[0]
+    d.plan(b, [Assigned(inst, r)], moving=False)
+    assert any("backs off" in e for e in b.events)
+    room = b.subgoals[0]
+    assert room[0] < 2.0 - 0.5 and b.subgoals[-1] == (10.0, 4.0)
+    assert b.obstacles.known["ob1"].removable and "ob1" not in d._pushes
+    # Backing away from the box it touches: the box does not stop it.
+    assert d.stop_reason(b, [Assigned(inst, r)]) is None
+    # There: it waits for the push, which now has room.
+    b.object_pose = (room[0], room[1], 0.0)
+    h.observe(b)
+    assert room not in b.subgoals
+    assert d.stop_reason(b, [Assigned(inst, r)]) == "stop_displacing"
+    assert "backed off" in d.stop_why
+    d.plan(b, [Assigned(inst, r)], moving=False)
+    assert "ob1" in d._pushes and b.obstacles.known["ob1"].removable
+
+
+def test_a_box_where_a_robot_or_the_object_stands_is_removed() -> None:
+    om = ObstacleMap((0.6, 0.4), 0.1, PARAMS["merge_radius"])
+    om.integrate(rect_ring((3.0, 3.0, 0.0), (0.6, 0.4)), 0.0, "r1")  # ob1: r2 stands in it
+    om.integrate(rect_ring((5.0, 3.0, 0.0), (0.6, 0.4)), 0.0, "r1")  # ob2: r3 beside it
+    om.integrate(rect_ring((7.0, 3.0, 0.0), (0.6, 0.4)), 0.0, "r1")  # ob3: being pushed
+    om.integrate(rect_ring((9.0, 3.0, 0.0), (0.6, 0.4)), 0.0, "r1")  # ob4: under the truck
+    om.moving = {"ob3"}
+    disc = lambda x, y: shapely.Point(x, y).buffer(0.2)  # noqa: E731
+    events = om.clear_occupied({
+        "the object": rect_polygon((9.1, 3.0, 0.0), (1.2, 0.6)),
+        "r2": disc(3.05, 3.0), "r3": disc(5.0, 3.39), "r4": disc(7.0, 3.0)})
+    assert sorted(om.known) == ["ob2", "ob3"]
+    assert any("ob1 cannot be" in e and "r2 stands there" in e for e in events)
+    assert any("ob4 cannot be" in e and "the object" in e for e in events)

@@ -14,7 +14,7 @@ import yaml
 
 from cotransport.driver import Point, Pose, SensorShot
 from cotransport.geometry import rect_ring
-from cotransport.spec import ObstacleSpec, RobotSpec, Scenario
+from cotransport.spec import ObjectSpec, ObstacleSpec, RobotSpec, Scenario
 from cotransport.world.fleet import SimFleet
 from cotransport.world.sensing import (
     MIN_VISIBLE_OUTLINE,
@@ -41,12 +41,12 @@ def whole_world_shot(self: SimZenDriver) -> SensorShot:
     ox, oy = self._odom_position()
     self._aim()
     px, py = self._true_xy()
-    truck = world.truck_ring()
+    trucks = [world.truck_ring(k) for k in range(len(world.trucks))]
     boxes = list(world.box_rings().values())
     others = [rid for rid in world.robots if rid != self.robot_id]
     occluders = [disc(world.robots[rid].body.position, self.radius) for rid in others]
     first_box = len(occluders) + 1
-    occluders += [truck, *boxes, *world.wall_pieces]
+    occluders += [trucks[0], *boxes, *world.wall_pieces, *trucks[1:]]
     view, cast = sector_shadows(
         (px, py, self._heading), self.range, self.angle_deg, occluders, self.bounds
     )
@@ -61,9 +61,10 @@ def whole_world_shot(self: SimZenDriver) -> SensorShot:
         *world.wall_rings.values(),
         *(disc(world.robots[rid].body.position, self.radius) for rid in broken),
     ]
-    lengths, perimeters = visible_outline(vis, [*obstacles, truck])
-    need = np.minimum(self.detect_fraction * perimeters[:-1], MIN_VISIBLE_OUTLINE)
-    mask = lengths[:-1] >= need - 1e-12
+    n_trucks = len(trucks)
+    lengths, perimeters = visible_outline(vis, [*obstacles, *trucks])
+    need = np.minimum(self.detect_fraction * perimeters[:-n_trucks], MIN_VISIBLE_OUTLINE)
+    mask = lengths[:-n_trucks] >= need - 1e-12
     # What is measured of each seen obstacle (with sensor.partial_outlines; else
     # every footprint whole, as Sec. IV assumes). A box carries a mark that gives its
     # model (Sec. VI-A: "we put a mark on the side of a movable object and give
@@ -92,11 +93,14 @@ def whole_world_shot(self: SimZenDriver) -> SensorShot:
             pieces[k], cuts[k] = piece, cut
     dets = detections(pieces, mask, self._sense_rng, self.position_noise, offset=err, cuts=cuts)
     landmark: Pose | None = None
-    if lengths[-1] >= LANDMARK_OUTLINE:
+    # The first object whose mark is in view (the head reads one mark a shot).
+    seen = [k for k in range(n_trucks) if lengths[len(obstacles) + k] >= LANDMARK_OUTLINE]
+    which = seen[0] if seen else 0
+    if seen:
         # Sec. VI-B: the landmark on the object gives its pose relative to the robot,
         # heading included; whether the planner corrects odometry with it is its
         # choice (odometry.landmark_correction), the measurement is always made.
-        bx, by, bth = world.truck_pose()
+        bx, by, bth = world.truck_pose(which)
         # The mark is measured at close range, far better than an obstacle's shape.
         if self.landmark_noise > 0.0:
             nx, ny, nth = self._sense_rng.normal(0.0, self.landmark_noise, 3)
@@ -106,15 +110,28 @@ def whole_world_shot(self: SimZenDriver) -> SensorShot:
         landmark = (
             bx + err[0] + float(nx),
             by + err[1] + float(ny),
-            bth + float(nth) / float(world.object_size[0]),
+            bth + float(nth) / float(world.trucks[which].size[0]),
         )
     return SensorShot(
-        apex=(ox, oy, self._heading), visible=rings_of(vis, err), detections=dets, landmark=landmark
+        apex=(ox, oy, self._heading),
+        visible=rings_of(vis, err),
+        detections=dets,
+        landmark=landmark,
+        landmark_object=which,
     )
 
 
+GRASPS = ((0.3, 0.5), (-0.3, -0.5), (-0.3, 0.5), (0.3, -0.5))
+OBJECTS = (
+    ObjectSpec("o1", (8.0, 8.0, 0.0), (12.0, 12.0), (1.2, 0.6), GRASPS),
+    ObjectSpec("o2", (3.0, 3.0, 0.4), (12.0, 3.0), (1.2, 0.6), GRASPS),
+    ObjectSpec("o3", (12.5, 9.0, 1.2), (3.0, 12.0), (1.6, 0.8), GRASPS, own_size=True),
+)
+
+
 def crowd(seed: int, n_robots: int, n_boxes: int, size: float = 16.0, **over) -> Scenario:
-    """Robots, boxes and walls (an L-shaped one among them: pieces) strewn over a floor."""
+    """Robots, boxes and walls (an L-shaped one among them: pieces) strewn over a floor
+    round three objects on their trucks."""
     rng = np.random.default_rng(seed)
     raw = yaml.safe_load(PAPER.read_text())
     params = {k: v["value"] for k, v in raw.items()}
@@ -124,7 +141,7 @@ def crowd(seed: int, n_robots: int, n_boxes: int, size: float = 16.0, **over) ->
             (x, y)
             for x in range(1, int(size) - 1)
             for y in range(1, int(size) - 1)
-            if not (6 <= x <= 9 and 6 <= y <= 9)
+            if all(math.dist((x, y), o.pose[:2]) > 1.5 for o in OBJECTS)
         ]
     )
     robots = tuple(
@@ -149,8 +166,9 @@ def crowd(seed: int, n_robots: int, n_boxes: int, size: float = 16.0, **over) ->
     return Scenario(
         name="crowd",
         world_size=(size, size),
-        object_pose=(8.0, 8.0, 0.0),
-        goal=(12.0, 12.0),
+        object_pose=OBJECTS[0].pose,
+        goal=OBJECTS[0].goal,
+        objects=OBJECTS,
         robots=robots,
         obstacles=tuple(obstacles),
         params=params,

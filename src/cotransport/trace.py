@@ -9,31 +9,55 @@ from __future__ import annotations
 
 import bisect
 import csv
+import gzip
 import io
 import json
 import math
 import os
 import secrets
+import zlib
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any, TextIO
+from typing import Any, BinaryIO
 
 
 class TraceWriter:
     """Writes `trace.jsonl` as the run goes: every line is flushed whole, so an interrupted
-    or crashed run leaves a valid partial trace (each line a complete JSON object)."""
+    or crashed run leaves a valid partial trace (each line a complete JSON object).
 
-    def __init__(self, path: str | os.PathLike[str]) -> None:
+    A path ending in `.gz` (`trace.jsonl.gz`) is written compressed, as one gzip member
+    whose deflate stream is sync-flushed after every line: the bytes on disk always decode
+    to whole lines, and only `close` writes the gzip trailer, so a reader tells a run that
+    was killed (no trailer: `Trace.load` warns that the stream ends early) from a whole
+    file. The header carries no name and no time (`mtime=0`): one seed, one file.
+    """
+
+    def __init__(self, path: str | os.PathLike[str], *, compresslevel: int = 6) -> None:
         self.path = Path(path)
-        self._fh: TextIO | None = self.path.open("w", encoding="utf-8")
+        self._fh: BinaryIO | None = self.path.open("wb")
+        self._gz: gzip.GzipFile | None = None
+        if is_compressed(self.path):
+            # Level 6, zlib's default: on sim1, 9 is a third slower for 2 % less, 1 is 42 %
+            # larger (1.4 ms a line at 6).
+            self._gz = gzip.GzipFile(filename="", mode="wb", fileobj=self._fh, mtime=0,
+                                     compresslevel=compresslevel)
+
+    @property
+    def compressed(self) -> bool:
+        return self._gz is not None
 
     def _write(self, obj: dict[str, Any]) -> None:
         assert self._fh is not None, "trace already closed"
-        # One write call per line, then flush and fsync: a reader never sees half a line
-        # unless the process dies inside the write itself; readers skip a torn last line.
-        self._fh.write(json.dumps(obj, separators=(",", ":"), allow_nan=False) + "\n")
-        self._fh.flush()
+        # One write call per line, then flush: a reader never sees half a line unless the
+        # process dies inside the write itself; readers skip a torn last line.
+        data = (json.dumps(obj, separators=(",", ":"), allow_nan=False) + "\n").encode()
+        if self._gz is not None:
+            self._gz.write(data)
+            self._gz.flush()  # zlib.Z_SYNC_FLUSH, then the file's own flush
+        else:
+            self._fh.write(data)
+            self._fh.flush()
 
     def header(self, header: dict[str, Any]) -> None:
         self._write({"header": header})
@@ -46,6 +70,9 @@ class TraceWriter:
 
     def close(self) -> None:
         if self._fh is not None:
+            if self._gz is not None:
+                self._gz.close()  # the trailer (CRC, length); leaves self._fh open
+                self._gz = None
             self._fh.flush()
             os.fsync(self._fh.fileno())
             self._fh.close()
@@ -54,14 +81,59 @@ class TraceWriter:
 
 # --- reading -----------------------------------------------------------------------------
 
-#: File name of the trace inside a run directory.
+#: File name of the trace inside a run directory; `TRACE_NAME_GZ` when written compressed.
 TRACE_NAME = "trace.jsonl"
+TRACE_NAME_GZ = "trace.jsonl.gz"
 
-#: The header's `format`: 3 adds the sampled true motion (`truth.motion`), the object's
-#: `why` and the tasks' `priority` levels, all optional to a reader; 2 groups the
-#: wall-clock fields under `wall` (a trace without `format` is 1, with `started`,
+#: The header's `format`: 4 stores `weights` sparsely, only the pairs the assignment
+#: program considered (docs/trace.md); 3 adds the sampled true motion (`truth.motion`),
+#: the object's `why` and the tasks' `priority` levels, all optional to a reader; 2 groups
+#: the wall-clock fields under `wall` (a trace without `format` is 1, with `started`,
 #: `planning_time_s` and `solver.time_s` at top level; `Trace.load` reads it as format 2).
-TRACE_FORMAT = 3
+TRACE_FORMAT = 4
+
+#: The first two bytes of a gzip file: `Trace.load` reads by content, not by name.
+GZIP_MAGIC = b"\x1f\x8b"
+
+
+def is_compressed(path: str | os.PathLike[str]) -> bool:
+    """Whether a trace at `path` is written gzip-compressed: its name ends in `.gz`."""
+    return Path(path).name.endswith(".gz")
+
+
+def find_trace(path: str | os.PathLike[str]) -> Path:
+    """The trace file of `path`: `path` itself when it is a file, else the run directory's
+    `trace.jsonl` or `trace.jsonl.gz` (`TraceError` when it holds neither, or both)."""
+    path = Path(path)
+    if not path.is_dir():
+        return path
+    found = [path / name for name in (TRACE_NAME, TRACE_NAME_GZ) if (path / name).is_file()]
+    if len(found) == 2:
+        raise TraceError(f"{path}: holds both {TRACE_NAME} and {TRACE_NAME_GZ}; give the "
+                         "file to read")
+    if not found:
+        raise TraceError(f"{path}: holds no {TRACE_NAME} or {TRACE_NAME_GZ} (not a run "
+                         "directory or a trace file)")
+    return found[0]
+
+
+def _gunzip(data: bytes, path: Path) -> tuple[bytes, bool]:
+    """The bytes of a gzip file (every member, as `gzip` reads them) and whether it ended
+    properly. A stream cut short (a run killed while writing: the trailer is missing, or
+    part of the last line) gives what it holds so far and False; corrupt data raises."""
+    out: list[bytes] = []
+    rest = data
+    while rest:
+        z = zlib.decompressobj(wbits=31)  # 31: a gzip header and trailer
+        try:
+            out.append(z.decompress(rest))
+        except zlib.error as exc:
+            raise TraceError(f"{path}: corrupt compressed data ({exc})") from None
+        if not z.eof:
+            return b"".join(out), False
+        rest = z.unused_data.lstrip(b"\0")  # gzip tolerates zero padding between members
+    return b"".join(out), True
+
 
 #: The key under which the header and every record keep their wall-clock fields: the only
 #: ones in which two runs of one scenario and seed may differ.
@@ -78,8 +150,9 @@ def without_wall_clock(line: Mapping[str, Any]) -> dict[str, Any]:
 
 
 def _upgrade(header: dict[str, Any], records: list[dict[str, Any]]) -> None:
-    """Format 1 -> 2 in place: move the wall-clock fields under `wall`. Format 2 reads as
-    it is: what 3 adds is optional (docs/trace.md, "Formats")."""
+    """Format 1 -> 2 in place: move the wall-clock fields under `wall`. Formats 2 and 3
+    read as they are: what 3 adds is optional, and their dense `weights` have the shape of
+    format 4's sparse ones, every pair present (docs/trace.md, "Formats")."""
     if "format" in header:
         return
     header["format"] = 2
@@ -94,6 +167,15 @@ def _upgrade(header: dict[str, Any], records: list[dict[str, Any]]) -> None:
             wall["solver_time_s"] = solver.pop("time_s")
         if wall:
             rec[WALL] = wall
+
+
+def record_objects(record: Mapping[str, Any]) -> list[dict[str, Any]]:
+    """Every object's entry of a cycle record (name, pose, status, subgoals, holders,
+    why): the record's `objects` (several objects, issue 10), else its one `object`."""
+    many = record.get("objects")
+    if many:
+        return [dict(o) for o in many]
+    return [{"name": "o1", **record.get("object", {})}]
 
 
 def _check_record(obj: dict[str, Any], where: str) -> None:
@@ -187,24 +269,31 @@ class Trace:
 
     @classmethod
     def load(cls, path: str | os.PathLike[str]) -> Trace:
-        """Read a `trace.jsonl` (or a run directory holding one).
+        """Read a `trace.jsonl` or `trace.jsonl.gz` (or a run directory holding one); a
+        compressed file is told by its content, whatever its name.
 
         A torn final line (the process died inside a write) is skipped with a warning; a
         corrupt line anywhere else, or a missing header, raises `TraceError`.
         """
-        path = Path(path)
-        if path.is_dir():
-            path = path / TRACE_NAME
+        path = find_trace(path)
+        warnings: list[str] = []
         try:
-            text = path.read_text(encoding="utf-8")
+            data = path.read_bytes()
         except FileNotFoundError:
             raise TraceError(f"{path}: no such trace file") from None
-        except UnicodeDecodeError as exc:
-            raise TraceError(f"{path}: not a UTF-8 text file ({exc.reason})") from None
         except OSError as exc:
             raise TraceError(f"{path}: cannot read ({exc.strerror or exc})") from None
+        if data.startswith(GZIP_MAGIC):
+            data, whole = _gunzip(data, path)
+            if not whole:
+                warnings.append(f"{path}: the compressed stream ends early (the run was "
+                                "killed while writing, or the file was cut); the whole "
+                                "lines before are read")
+        try:
+            text = data.decode("utf-8")
+        except UnicodeDecodeError as exc:
+            raise TraceError(f"{path}: not a UTF-8 text file ({exc.reason})") from None
         lines = [(n, line) for n, line in enumerate(text.splitlines(), 1) if line.strip()]
-        warnings: list[str] = []
         objs: list[dict[str, Any]] = []
         for k, (n, line) in enumerate(lines):
             try:
@@ -247,7 +336,7 @@ class Trace:
     @classmethod
     def from_records(cls, header: dict[str, Any], records: Iterable[dict[str, Any]],
                      end: dict[str, Any] | None = None) -> Trace:
-        """A trace from a run held in memory (the simulation builds `result.trace` so)."""
+        """A trace from a run held in memory (`result.trace` of a run with `keep_records`)."""
         return cls(dict(header), list(records), end)
 
     # --- what the header says ------------------------------------------------------------
@@ -284,6 +373,19 @@ class Trace:
     def goal(self) -> tuple[float, float] | None:
         goal = self.scenario.get("object", {}).get("goal")
         return (float(goal[0]), float(goal[1])) if goal else None
+
+    def objects(self) -> list[dict[str, Any]]:
+        """Every object of the scenario: name, pose (at the start), goal, size and grasp
+        positions (from the header; one object when it lists none)."""
+        p = self.params
+        size = [float(v) for v in p.get("object.size", (1.2, 0.6))]
+        grasps = [list(g) for g in p.get("object.grasp_positions", [])]
+        listed = self.scenario.get("objects") or [
+            {"name": "o1", **self.scenario.get("object", {})}]
+        return [{"name": str(o.get("name", f"o{k + 1}")), "pose": o.get("pose"),
+                 "goal": o.get("goal"), "size": [float(v) for v in o.get("size", size)],
+                 "grasp_positions": o.get("grasp_positions", grasps)}
+                for k, o in enumerate(listed)]
 
     def robot_ids(self) -> list[str]:
         """Robot ids in the scenario's order (then any that only the records name)."""
@@ -363,7 +465,8 @@ class Trace:
 
         Keys: `cycle`, `time`; per task `<task>` (instances generated this cycle) and
         `<task>_required` (those of them that "should be done at least", Fig. 13's "O");
-        `role_<robot>` (see `roles`); `status` (the object's); `events` ("; "-joined).
+        `role_<robot>` (see `roles`); `status` (the object's, the first's with several,
+        and then `status_<name>` for each); `events` ("; "-joined).
         """
         tasks = self.task_names()
         robots = self.robot_ids()
@@ -379,6 +482,9 @@ class Trace:
             for rid in robots:
                 row[f"role_{rid}"] = roles.get(rid, "")
             row["status"] = rec.get("object", {}).get("status", "")
+            if rec.get("objects"):  # several objects: each one's status too
+                for o in rec["objects"]:
+                    row[f"status_{o['name']}"] = o.get("status", "")
             row["events"] = "; ".join(rec.get("events", []))
             rows.append(row)
         return rows
@@ -401,19 +507,21 @@ class Trace:
         heads = ["t [s]"]
         for task in tasks:
             heads += [task_letter(task), f"{task_letter(task)} (O)"]
-        heads += [*robots, "object", "events"]
+        names = self._object_names()
+        heads += [*robots, *(names or ["object"]), "events"]
         name = self.scenario.get("name", "run")
         lines = [f"# Generated task instances and assigned roles: {name}", "",
                  "| " + " | ".join(heads) + " |",
                  "|" + "|".join(["---:"] * (1 + 2 * len(tasks)) + [":---:"] * len(robots)
-                                + [":---", ":---"]) + "|"]
+                                + [":---"] * max(1, len(names)) + [":---"]) + "|"]
         rows = self.table()
         for row in rows[:limit]:
             cells = [f"{row['time']:g}"]
             for task in tasks:
                 cells += [str(row[task]), str(row[f"{task}_required"])]
             cells += [row[f"role_{rid}"] for rid in robots]
-            cells += [row["status"], row["events"].replace("|", "\\|")]
+            cells += [row.get(f"status_{n}", "") for n in names] if names else [row["status"]]
+            cells += [row["events"].replace("|", "\\|")]
             lines.append("| " + " | ".join(cells) + " |")
         if limit is not None and len(rows) > limit:
             lines += ["", f"*... {len(rows) - limit} more cycles.*"]
@@ -435,7 +543,12 @@ class Trace:
         for task in self.task_names():
             cols += [task, f"{task}_required"]
         cols += [f"role_{rid}" for rid in self.robot_ids()]
-        return [*cols, "status", "events"]
+        return [*cols, "status", *(f"status_{n}" for n in self._object_names()), "events"]
+
+    def _object_names(self) -> list[str]:
+        """The objects' names when the records list several objects, else []."""
+        first = next((r for r in self.records if r.get("objects")), None)
+        return [str(o["name"]) for o in first["objects"]] if first else []
 
     def write_table(self, out_dir: str | os.PathLike[str]) -> list[Path]:
         """Write `tasks.csv` and `tasks.md` into `out_dir` (atomically); return their paths."""
@@ -445,10 +558,17 @@ class Trace:
 
     # --- small derived series --------------------------------------------------------------
 
-    def object_path(self, upto: int | None = None) -> list[tuple[float, float]]:
-        """The object's estimated positions, cycle by cycle, up to record `upto` included."""
+    def object_path(self, upto: int | None = None, k: int = 0) -> list[tuple[float, float]]:
+        """Object `k`'s estimated positions, cycle by cycle, up to record `upto` included."""
         recs = self.records if upto is None else self.records[: upto + 1]
-        return [(float(r["object"]["pose"][0]), float(r["object"]["pose"][1])) for r in recs]
+        if k == 0:
+            return [(float(r["object"]["pose"][0]), float(r["object"]["pose"][1]))
+                    for r in recs]
+        out = []
+        for r in recs:
+            o = record_objects(r)[k]
+            out.append((float(o["pose"][0]), float(o["pose"][1])))
+        return out
 
     def goal_distance(self, index: int) -> float | None:
         """Distance from the object's estimated position to the goal in record `index`."""

@@ -104,7 +104,7 @@ def _floor_friction(space: pymunk.Space, body: pymunk.Body, force: float, lever:
 class _Robot:
     """One robot base: the body, its kinematic control body and the force-limited drive."""
 
-    __slots__ = ("body", "control", "drive", "grasp", "id", "shape")
+    __slots__ = ("body", "control", "drive", "grasp", "holding", "id", "shape")
 
     def __init__(self, rid: str, body: pymunk.Body, shape: pymunk.Circle,
                  control: pymunk.Body, drive: pymunk.PivotJoint) -> None:
@@ -114,6 +114,23 @@ class _Robot:
         self.control = control
         self.drive = drive
         self.grasp: tuple[int, pymunk.SlideJoint] | None = None
+        self.holding = 0  # the truck (index) of the grasp, when grasping
+
+
+class _Truck:
+    """One handling object on its truck: body, shape, corners and holes (body frame)."""
+
+    __slots__ = ("body", "grasp_local", "local", "name", "shape", "size")
+
+    def __init__(self, name: str, body: pymunk.Body, shape: pymunk.Poly,
+                 size: tuple[float, float], grasp_local: list[Point]) -> None:
+        self.name = name
+        self.body = body
+        self.shape = shape
+        self.size = size
+        hl, hw = size[0] / 2.0, size[1] / 2.0
+        self.local = np.array([(-hl, -hw), (hl, -hw), (hl, hw), (-hl, hw)])
+        self.grasp_local = grasp_local
 
 
 class PhysicsWorld:
@@ -152,21 +169,35 @@ class PhysicsWorld:
         self.box_ids: list[str] = []
         self._boxes: dict[str, tuple[pymunk.Body, np.ndarray]] = {}
         self._box_order: dict[pymunk.Shape, int] = {}  # box shape -> index in box_ids
-        #: Footprints by body, with the pose they were computed at (reused while it holds).
-        self._rings: dict[str | None, tuple[tuple[float, float, float], np.ndarray]] = {}
+        #: Footprints by body (box id, truck index), with the pose they were computed at
+        #: (reused while it holds).
+        self._rings: dict[str | int, tuple[tuple[float, float, float], np.ndarray]] = {}
         for ob in scenario.obstacles:
             if ob.type == "wall":
                 self._add_wall(ob)
             else:
                 self._add_box(ob, float(p["box.mass"]), float(p["box.friction"]))
 
-        self.truck = self._add_truck(scenario.object_pose, float(p["object.mass"]),
-                                     float(p["object.rolling_friction"]))
+        # One truck body per object (issue 10); the first is `truck`, as with one.
+        self.trucks: list[_Truck] = []
+        for spec in scenario.all_objects:
+            body, shape = self._add_truck(spec.pose, spec.size, float(p["object.mass"]),
+                                          float(p["object.rolling_friction"]))
+            self.trucks.append(_Truck(spec.name, body, shape, spec.size,
+                                      [(float(g[0]), float(g[1])) for g in spec.grasp_positions]))
+        self.truck = self.trucks[0].body
+        self.truck_shape = self.trucks[0].shape
+        self.truck_local = self.trucks[0].local
+        self._truck_of_shape = {t.shape: k for k, t in enumerate(self.trucks)}
+        self.object_size = self.trucks[0].size
+        self.grasp_local = self.trucks[0].grasp_local
         self.robots: dict[str, _Robot] = {}
-        self._separating: dict[str, float] = {}  # released robot -> time of release
+        #: Released robot -> (time of release, the truck it let go of).
+        self._separating: dict[str, tuple[float, int]] = {}
         self._seating: set[str] = set()  # grasps still looser than the compliance
-        #: Robot shapes that pass through the truck: holders and robots just released.
-        self._through: set[pymunk.Shape] = set()
+        #: (robot shape, truck index) pairs that pass through each other: holders and
+        #: robots just released, each through its own truck only.
+        self._through: set[tuple[pymunk.Shape, int]] = set()
         #: Robots that broke down (a fault): passive bodies, seen by the others' sensors.
         self.broken: set[str] = set()
         for spec in scenario.robots:
@@ -179,7 +210,7 @@ class PhysicsWorld:
         #: The largest bounding radius of a moving body (about its vertices' mean, as the
         #: sensor's reach test takes it; robots as the sensor's circumscribed 12-gon).
         self.moving_radius = max([self.robot_radius / math.cos(math.pi / 12.0),
-                                  _bounding_radius(self.truck_local),
+                                  *(_bounding_radius(t.local) for t in self.trucks),
                                   *(_bounding_radius(local) for _, local in self._boxes.values())]
                                  ) + 1e-6
         self._index_walls()
@@ -240,8 +271,9 @@ class PhysicsWorld:
         self._wall_tree = shapely.STRtree([shapely.box(*ring.min(axis=0), *ring.max(axis=0))
                                            for ring in self.wall_rings.values()])
 
-    def _add_truck(self, pose: Pose, mass: float, resistance: float) -> pymunk.Body:
-        size = self.object_size
+    def _add_truck(self, pose: Pose, size: tuple[float, float], mass: float,
+                   resistance: float) -> tuple[pymunk.Body, pymunk.Poly]:
+        size = (float(size[0]), float(size[1]))
         body = pymunk.Body(mass, pymunk.moment_for_box(mass, size))
         body.position = (float(pose[0]), float(pose[1]))
         body.angle = float(pose[2])
@@ -250,14 +282,12 @@ class PhysicsWorld:
         shape.filter = pymunk.ShapeFilter(categories=CAT_TRUCK)
         shape.collision_type = COLL_TRUCK
         self.space.add(body, shape)
-        self.truck_shape = shape
         hl, hw = size[0] / 2.0, size[1] / 2.0
-        self.truck_local = np.array([(-hl, -hw), (hl, -hw), (hl, hw), (-hl, hw)])
         # Rolling resistance acts at the casters, one under each corner: turning the truck
         # about its centre drags each caster along its own circle, so the lever of the
         # resisting torque is the half-diagonal (not the mean radius of sliding friction).
         _floor_friction(self.space, body, resistance, math.hypot(hl, hw))
-        return body
+        return body, shape
 
     def _add_robot(self, rid: str, pose: Pose, mass: float, max_force: float) -> _Robot:
         body = pymunk.Body(mass, math.inf)  # infinite moment: the omni base never turns
@@ -296,15 +326,16 @@ class PhysicsWorld:
                 self._seating.discard(rid)
                 continue
             joint = robot.grasp[1]
-            d = (robot.body.position - self.truck.local_to_world(joint.anchor_b)).length
+            truck = self.trucks[robot.holding].body
+            d = (robot.body.position - truck.local_to_world(joint.anchor_b)).length
             joint.max = max(self.compliance, min(joint.max, d))
             if joint.max <= self.compliance:
                 self._seating.discard(rid)
 
     def _check_separated(self) -> None:
         done = []
-        for rid, t0 in self._separating.items():
-            q = self.truck_shape.point_query(self.robots[rid].body.position)
+        for rid, (t0, k) in self._separating.items():
+            q = self.trucks[k].shape.point_query(self.robots[rid].body.position)
             if q.distance >= self.robot_radius - COLLISION_SLOP or self.time - t0 > RELEASE_GRACE:
                 done.append(rid)
         if done:
@@ -316,7 +347,7 @@ class PhysicsWorld:
         """Command a robot base's velocity (world frame); the drive force does the rest."""
         self.robots[robot_id].control.velocity = (vx, vy)
 
-    def grasp(self, robot_id: str, g: int) -> bool:
+    def grasp(self, robot_id: str, g: int, obj: int = 0) -> bool:
         """Insert robot's stick slider into hole g: a slide joint of the hand's compliance.
 
         Sec. VI-A: "a compliance unit for the robot's hand ... A stroke of the compliance
@@ -324,21 +355,24 @@ class PhysicsWorld:
         grasp position before the joint pulls. A grasp made from farther away (within the
         driver's reach) starts as loose as the distance and tightens as the base closes
         in, so that finding the hole does not jerk the truck. Returns False when the hole
-        is taken.
+        is taken. `obj` is the truck (index among the scenario's objects).
         """
         robot = self.robots[robot_id]
         if robot.grasp is not None:
-            if robot.grasp[0] == g:
+            if robot.grasp[0] == g and robot.holding == obj:
                 return True
             self.release(robot_id)
-        if any(r.grasp is not None and r.grasp[0] == g for r in self.robots.values()):
+        if any(r.grasp is not None and r.grasp[0] == g and r.holding == obj
+               for r in self.robots.values()):
             return False
-        gx, gy = self.grasp_world(g)
+        truck = self.trucks[obj]
+        gx, gy = self.grasp_world(g, obj)
         d = math.hypot(robot.body.position.x - gx, robot.body.position.y - gy)
-        joint = pymunk.SlideJoint(robot.body, self.truck, (0.0, 0.0), self.grasp_local[g],
+        joint = pymunk.SlideJoint(robot.body, truck.body, (0.0, 0.0), truck.grasp_local[g],
                                   0.0, max(self.compliance, d))
         self.space.add(joint)
         robot.grasp = (g, joint)
+        robot.holding = obj
         if d > self.compliance:
             self._seating.add(robot_id)
         self._update_truck_mask()
@@ -351,16 +385,19 @@ class PhysicsWorld:
             return False
         self.space.remove(robot.grasp[1])
         robot.grasp = None
-        self._separating[robot_id] = self.time
+        self._separating[robot_id] = (self.time, robot.holding)
         self._update_truck_mask()
         return True
 
     def _update_truck_mask(self) -> None:
-        self._through = {r.shape for r in self.robots.values()
-                         if r.grasp is not None or r.id in self._separating}
+        through = {(r.shape, r.holding) for r in self.robots.values() if r.grasp is not None}
+        through |= {(self.robots[rid].shape, k) for rid, (_, k) in self._separating.items()}
+        self._through = through
 
     def _robot_truck(self, arbiter: pymunk.Arbiter, space: pymunk.Space, data: Any) -> None:
-        if arbiter.shapes[0] in self._through or arbiter.shapes[1] in self._through:
+        a, b = arbiter.shapes
+        robot, truck = (a, b) if b in self._truck_of_shape else (b, a)
+        if (robot, self._truck_of_shape.get(truck, -1)) in self._through:
             arbiter.process_collision = False
 
     # --- true state -------------------------------------------------------------------
@@ -368,6 +405,11 @@ class PhysicsWorld:
     def grasping(self, robot_id: str) -> int | None:
         g = self.robots[robot_id].grasp
         return None if g is None else g[0]
+
+    def holding(self, robot_id: str) -> int:
+        """The truck (index) the robot grasps; 0 when it grasps none."""
+        r = self.robots[robot_id]
+        return r.holding if r.grasp is not None else 0
 
     def robot_position(self, robot_id: str) -> Point:
         x, y = self.robots[robot_id].body.position
@@ -378,15 +420,17 @@ class PhysicsWorld:
         x, y = b.position
         return (x, y, b.angle)
 
-    def truck_pose(self) -> Pose:
-        x, y = self.truck.position
-        return (x, y, self.truck.angle)
+    def truck_pose(self, k: int = 0) -> Pose:
+        body = self.trucks[k].body
+        x, y = body.position
+        return (x, y, body.angle)
 
-    def truck_ring(self) -> np.ndarray:
-        """The truck's footprint corners, world frame, counter-clockwise (read-only)."""
-        return self._ring(None, self.truck, self.truck_local)
+    def truck_ring(self, k: int = 0) -> np.ndarray:
+        """Truck k's footprint corners, world frame, counter-clockwise (read-only)."""
+        t = self.trucks[k]
+        return self._ring(k, t.body, t.local)
 
-    def _ring(self, key: str | None, body: pymunk.Body, local: np.ndarray) -> np.ndarray:
+    def _ring(self, key: str | int, body: pymunk.Body, local: np.ndarray) -> np.ndarray:
         # Cached per body while its pose holds: boxes at rest (most of them) and the
         # truck between pushes cost one pose read per shot, not a transform.
         x, y = body.position
@@ -404,9 +448,10 @@ class PhysicsWorld:
         body, local = self._boxes[box_id]
         return self._ring(box_id, body, local)
 
-    def grasp_world(self, g: int) -> Point:
-        """Grasp position g (body frame in `object.grasp_positions`) in the world frame."""
-        x, y = self.truck.local_to_world(self.grasp_local[g])
+    def grasp_world(self, g: int, k: int = 0) -> Point:
+        """Grasp position g of truck k (body frame) in the world frame."""
+        t = self.trucks[k]
+        x, y = t.body.local_to_world(t.grasp_local[g])
         return (x, y)
 
     def box_pose(self, box_id: str) -> Pose:
@@ -420,16 +465,18 @@ class PhysicsWorld:
 
     # --- spatial queries (for the sensor) -------------------------------------------------
 
-    def bodies_near(self, x: float, y: float, half: float) -> tuple[list[str], list[str]]:
-        """The robots and the boxes whose shapes' bounding boxes meet the square of
+    def bodies_near(self, x: float, y: float, half: float
+                    ) -> tuple[list[str], list[str], list[int]]:
+        """The robots, boxes and trucks whose shapes' bounding boxes meet the square of
         half-side `half` about (x, y), each in the world's order (robots as in `robots`,
-        boxes as in `box_ids`). Pymunk's own index answers, with the bounding boxes of
-        the last step (pymunk updates them as it moves the bodies; a body placed by hand
-        is found after the next step)."""
+        boxes as in `box_ids`, trucks by index). Pymunk's own index answers, with the
+        bounding boxes of the last step (pymunk updates them as it moves the bodies; a
+        body placed by hand is found after the next step)."""
         shapes = self.space.bb_query(pymunk.BB(x - half, y - half, x + half, y + half), _MOVING)
         robots = sorted(k for sh in shapes if (k := self._robot_order.get(sh)) is not None)
         boxes = sorted(k for sh in shapes if (k := self._box_order.get(sh)) is not None)
-        return [self._robot_ids[k] for k in robots], [self.box_ids[k] for k in boxes]
+        trucks = sorted(k for sh in shapes if (k := self._truck_of_shape.get(sh)) is not None)
+        return [self._robot_ids[k] for k in robots], [self.box_ids[k] for k in boxes], trucks
 
     def wall_pieces_near(self, x: float, y: float, reach: float) -> list[int]:
         """Indices (ascending) of the wall pieces in `wall_pieces` whose bounding circle may

@@ -414,6 +414,9 @@ class SearchAround(Task):
         # The believed pose may be off by the hands' compliance: cells that close to the
         # truck's edge may lie under it, and no shot would ever see them.
         keep &= ~_under_object(belief, cx, cy, self._object_tol)
+        mine = belief.claims(cx, cy)  # several objects: the cells nearest this one
+        if mine is not None:
+            keep &= mine
         obstacles = belief.obstacles.polygons()
         if obstacles and keep.any():
             # The known-obstacle mask, once per cycle, for the whole area at once.
@@ -691,7 +694,7 @@ class SearchAround(Task):
             # and that cannot see its part from where it stands goes to a viewpoint
             # within range, out of the formation's way.
             far = math.dist(robot.position, target) > 0.9 * reach
-            if robot.grasping is None and (far or x.instance.data.get("viewer") != robot.id):
+            if robot.base_free and (far or x.instance.data.get("viewer") != robot.id):
                 if keep_out is None:
                     keep_out = formation_path(belief)
                 spot = viewpoint(belief, robot, target, 0.8 * reach, radius, keep_out)

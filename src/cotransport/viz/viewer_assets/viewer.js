@@ -229,6 +229,23 @@
     }
     el("polygon", { points: pts(rectRing(ps.obj, M.object_size)), fill: M.colour.object, stroke: "#000",
       "stroke-width": 1, class: "nss", id: "truck" }, layers.truck);
+    // The other objects (a scenario with several): each truck where the planner believes
+    // it at the record, its subgoals and its goal.
+    (rec.objects || []).slice(1).forEach((o, i) => {
+      const spec = (M.objects || [])[i + 1] || {};
+      const size = spec.size || M.object_size;
+      const sg = o.subgoals || [];
+      if (sg.length) {
+        el("polyline", { points: pts([o.pose].concat(sg)), fill: "none", stroke: "#000",
+          "stroke-width": 0.9, "stroke-dasharray": "5 3", class: "nss" }, layers.path);
+      }
+      if (spec.goal) {
+        el("circle", { cx: X(spec.goal[0]), cy: Y(spec.goal[1]), r: M.goal_tolerance, fill: "none",
+          stroke: "#000", "stroke-width": 1.3, class: "nss" }, layers.path);
+      }
+      el("polygon", { points: pts(rectRing(o.pose, size)), fill: M.colour.object, stroke: "#000",
+        "stroke-width": 1, class: "nss", "data-object": o.name }, layers.truck);
+    });
     // Robots: body coloured by the acting task; lines to the instances they were given.
     const targets = {};
     for (const inst of rec.instances || []) targets[inst.id] = inst;
@@ -375,7 +392,9 @@
     for (const e of rec.faults || []) h("li", {}, fl, e);
   }
 
-  // The weight matrix: rows the instances, columns the free robots, a heat map.
+  // The weight matrix: rows the instances, columns the free robots, a heat map. From trace
+  // format 4 the weights are sparse, {instance: {robot: w}} for the pairs the assignment
+  // considered only: a pair not stored is a blank cell (docs/trace.md).
   function heat(u) {  // a perceptual sequential ramp (light yellow to dark blue)
     const stops = [[255, 255, 217], [199, 233, 180], [65, 182, 196], [34, 94, 168], [8, 29, 88]];
     u = Math.max(0, Math.min(1, u)) * (stops.length - 1);
@@ -438,8 +457,11 @@
       }
     }
     const bound = (rec.robots || []).filter((r) => !r.free).map((r) => r.id + (r.act ? " (" + r.act + ")" : ""));
+    const blanks = insts.length * free.length - all.length;
     $("matrix-note").textContent = (insts.length && free.length ? "w from " + fmt(lo, 1) + " to " +
-      fmt(hi, 1) + "; colour: its rank in this cycle (light lowest, dark highest); * required. " :
+      fmt(hi, 1) + "; colour: its rank in this cycle (light lowest, dark highest); * required. " +
+      (blanks > 0 ? "Blank: a pair the assignment did not consider (" + blanks + " of " +
+        insts.length * free.length + "; an optimal assignment needs none of them). " : "") :
       "no instance or no free robot this cycle. ") +
       (bound.length ? "Not free (bound to an indefinite instance, or unheard): " + bound.join(", ") + "." : "");
   }
