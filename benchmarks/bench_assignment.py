@@ -261,17 +261,7 @@ def top_parts(insts: Sequence[TaskInstance], ids: Sequence[str], w: np.ndarray,
               n_min: dict[str, int], relaxed: Sequence[str]) -> tuple[int, int]:
     """How many parts the program of the level `assign` ended at (`relaxed` dropped)
     splits into at the top level, and the largest one's robots."""
-    prio = assignment.task_priorities(insts, n_min)
-    prob = assignment._Problem(
-        ids=[i.id for i in insts], robot_ids=list(ids), w=w,
-        senses=np.array([i.ability.senses for i in insts], dtype=bool),
-        acts=np.array([i.ability.acts for i in insts], dtype=bool),
-        both=np.array([i.ability is Ability.BOTH for i in insts], dtype=bool),
-        required=np.array([i.required for i in insts], dtype=bool),
-        task_of=[i.task for i in insts],
-        priority=np.array([prio[i.task] for i in insts], dtype=float),
-        kind=np.array([2 if i.ability is Ability.BOTH else 0 if i.ability.senses else 1
-                       for i in insts], dtype=np.int64))
+    prob = assignment._problem(insts, ids, w, assignment.task_priorities(insts, n_min))
     need = {k: n for k, n in n_min.items() if n > 0 and k not in relaxed}
     prog = assignment._program(prob, need)
     parts = assignment._parts(prob, prog) or []

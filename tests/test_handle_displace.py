@@ -28,6 +28,24 @@ def belief(robots: dict[str, RobotState] | None = None, pose=(2.0, 4.0, 0.0)) ->
     )
 
 
+def displace_world(*rects: tuple[tuple[float, float, float], tuple[float, float]],
+                   robot: tuple[float, float, float] = (2.3, 4.5, 0.0)
+                   ) -> tuple[RobotState, Belief, HandleObject, DisplaceMovable]:
+    """A robot r1, the belief with the subgoal list started, and the obstacles
+    `rects` ((x, y, heading), (length, width)) mapped as ob1, ob2, ... in order."""
+    r = RobotState("r1", robot)
+    b = belief({"r1": r})
+    h = HandleObject(PARAMS)
+    h.observe(b)
+    for pose, size in rects:
+        b.obstacles.integrate(rect_ring(pose, size), 0.0, "r1")
+    return r, b, h, DisplaceMovable(PARAMS)
+
+
+#: Walls above and below y = 4, 0.8 m apart, from x = 2.3 to 5.3: a corridor on the path.
+CORRIDOR = (((3.8, 5.2, 0.0), (3.0, 1.6)), ((3.8, 2.8, 0.0), (3.0, 1.6)))
+
+
 def test_goal_is_first_subgoal_and_wall_in_the_beeline_adds_a_detour() -> None:
     b = belief()
     h = HandleObject(PARAMS)
@@ -132,15 +150,10 @@ def test_box_whose_every_push_another_box_blocks_waits() -> None:
 
 
 def test_box_under_a_wall_is_pushed_along_it_then_aside() -> None:
-    r = RobotState("r1", (2.3, 4.5, 0.0))
-    b = belief({"r1": r})
-    HandleObject(PARAMS).observe(b)
-    d = DisplaceMovable(PARAMS)
     # A wall right above a box on the path: the pusher cannot stand between them to push
     # it down, nor the box go up. Ahead along the path the wall ends: the box is pushed
     # ahead (sliding along the wall) to where a push aside clears the path.
-    b.obstacles.integrate(rect_ring((3.8, 4.3, 0.0), (0.6, 0.4)), 0.0, "r1")
-    b.obstacles.integrate(rect_ring((3.8, 5.6, 0.0), (3.0, 1.6)), 0.0, "r1")
+    r, b, _, d = displace_world(((3.8, 4.3, 0.0), (0.6, 0.4)), ((3.8, 5.6, 0.0), (3.0, 1.6)))
     gen = d.generate(b, [r])
     d.plan(b, [Assigned(gen.instances[0], r)], moving=False)
     push = d._pushes["ob1"]
@@ -160,16 +173,11 @@ def test_box_under_a_wall_is_pushed_along_it_then_aside() -> None:
 
 
 def test_box_walled_in_is_pushed_aside_or_gone_round() -> None:
-    r = RobotState("r1", (2.3, 4.5, 0.0))
-    b = belief({"r1": r})
-    HandleObject(PARAMS).observe(b)
-    d = DisplaceMovable(PARAMS)
     # A wall above the box and one across the path just ahead of it: no push clears the
     # path, nor one ahead. The box goes as far aside as there is room (a third less of it
     # on the path at least), then it is gone round.
-    b.obstacles.integrate(rect_ring((3.8, 4.3, 0.0), (0.6, 0.4)), 0.0, "r1")
-    b.obstacles.integrate(rect_ring((3.8, 5.6, 0.0), (3.0, 1.6)), 0.0, "r1")
-    b.obstacles.integrate(rect_ring((4.9, 4.0, 0.0), (0.4, 1.6)), 0.0, "r1")
+    r, b, _, d = displace_world(((3.8, 4.3, 0.0), (0.6, 0.4)), ((3.8, 5.6, 0.0), (3.0, 1.6)),
+                                ((4.9, 4.0, 0.0), (0.4, 1.6)))
     gen = d.generate(b, [r])
     d.plan(b, [Assigned(gen.instances[0], r)], moving=False)
     push = d._pushes["ob1"]
@@ -187,13 +195,8 @@ def test_box_walled_in_is_pushed_aside_or_gone_round() -> None:
     # A corridor with a dead end: walls above, below and ahead. No push clears the path,
     # ahead or aside; it is reclassed unremovable for good, and a re-detection does not
     # make it removable again.
-    b2 = belief({"r1": r})
-    HandleObject(PARAMS).observe(b2)
-    d2 = DisplaceMovable(PARAMS)
-    b2.obstacles.integrate(rect_ring((3.8, 4.0, 0.0), (0.6, 0.4)), 0.0, "r1")
-    b2.obstacles.integrate(rect_ring((3.8, 5.2, 0.0), (3.0, 1.6)), 0.0, "r1")
-    b2.obstacles.integrate(rect_ring((3.8, 2.8, 0.0), (3.0, 1.6)), 0.0, "r1")
-    b2.obstacles.integrate(rect_ring((4.6, 4.0, 0.0), (0.4, 1.0)), 0.0, "r1")
+    r, b2, _, d2 = displace_world(((3.8, 4.0, 0.0), (0.6, 0.4)), *CORRIDOR,
+                                  ((4.6, 4.0, 0.0), (0.4, 1.0)))
     gen = d2.generate(b2, [r])
     d2.plan(b2, [Assigned(gen.instances[0], r)], moving=False)
     assert not b2.obstacles.known["ob1"].removable
@@ -203,15 +206,9 @@ def test_box_walled_in_is_pushed_aside_or_gone_round() -> None:
 
 
 def test_corridor_box_is_pushed_ahead_along_it() -> None:
-    r = RobotState("r1", (2.3, 4.5, 0.0))
-    b = belief({"r1": r})
-    HandleObject(PARAMS).observe(b)
-    d = DisplaceMovable(PARAMS)
     # Walls above and below, 0.8 m apart, open ahead: no push aside where the box stands
     # clears the formation's path, so ahead first.
-    b.obstacles.integrate(rect_ring((3.8, 4.0, 0.0), (0.6, 0.4)), 0.0, "r1")
-    b.obstacles.integrate(rect_ring((3.8, 5.2, 0.0), (3.0, 1.6)), 0.0, "r1")
-    b.obstacles.integrate(rect_ring((3.8, 2.8, 0.0), (3.0, 1.6)), 0.0, "r1")
+    r, b, _, d = displace_world(((3.8, 4.0, 0.0), (0.6, 0.4)), *CORRIDOR)
     gen = d.generate(b, [r])
     d.plan(b, [Assigned(gen.instances[0], r)], moving=False)
     push = d._pushes["ob1"]
@@ -316,14 +313,9 @@ def test_formation_backs_off_to_give_the_pusher_room() -> None:
     # A corridor just wider than the formation; a box against the truck's front. No push
     # aside can clear the path, and the push ahead needs its pusher where the truck is:
     # the formation backs off first, waits there, and then the box is pushed.
-    r = RobotState("r1", (3.6, 3.6, 0.0))
-    b = belief({"r1": r})
-    h = HandleObject(PARAMS)
-    h.observe(b)
-    d = DisplaceMovable(PARAMS)
-    b.obstacles.integrate(rect_ring((2.95, 4.0, math.pi / 2), (0.6, 0.4)), 0.0, "r1")
-    b.obstacles.integrate(rect_ring((2.5, 5.25, 0.0), (3.0, 0.8)), 0.0, "r1")
-    b.obstacles.integrate(rect_ring((2.5, 2.75, 0.0), (3.0, 0.8)), 0.0, "r1")
+    r, b, h, d = displace_world(((2.95, 4.0, math.pi / 2), (0.6, 0.4)),
+                                ((2.5, 5.25, 0.0), (3.0, 0.8)), ((2.5, 2.75, 0.0), (3.0, 0.8)),
+                                robot=(3.6, 3.6, 0.0))
     assert b.obstacles.known["ob1"].removable
     gen = d.generate(b, [r])
     inst = gen.instances[0]

@@ -190,17 +190,23 @@ def _pose(value: Any) -> tuple[float, float, float]:
     return _numbers(value, ("m", "m", "rad"), "[x, y, heading] (m, m, rad)")
 
 
+def _points(value: list[Any] | tuple[Any, ...]) -> list[tuple[float, float]]:
+    """Each item as an [x, y] point; a bad one is named by its index."""
+    out = []
+    for i, p in enumerate(value):
+        try:
+            out.append(_point(p))
+        except PydanticCustomError as exc:
+            raise _bad(f"point {i}: {exc.message()}") from None
+    return out
+
+
 def _polygon(value: Any) -> tuple[tuple[float, float], ...]:
     if not isinstance(value, list | tuple) or len(value) < 3:
         raise _bad(f"must be a list of at least three [x, y] points (m), got {_short(value)}")
     if len(value) > MAX_VERTICES:
         raise _bad(f"at most {MAX_VERTICES:,} vertices (got {len(value):,})")
-    points = []
-    for i, p in enumerate(value):
-        try:
-            points.append(_point(p))
-        except PydanticCustomError as exc:
-            raise _bad(f"point {i}: {exc.message()}") from None
+    points = _points(value)
     poly = Polygon(points)
     if poly.convex_hull.area <= _EPS:
         raise _bad("invalid polygon: it has no area (its points are collinear)")
@@ -364,13 +370,7 @@ def _grasps(value: Any) -> tuple[tuple[float, float], ...]:
         raise _bad(f"must be a list of [x, y] points (m, object frame), got {_short(value)}")
     if len(value) > 64:
         raise _bad(f"at most 64 grasp positions (got {len(value)})")
-    out = []
-    for i, p in enumerate(value):
-        try:
-            out.append(_point(p))
-        except PydanticCustomError as exc:
-            raise _bad(f"point {i}: {exc.message()}") from None
-    return tuple(out)
+    return tuple(_points(value))
 
 
 GraspsT = Annotated[tuple[tuple[float, float], ...], PlainValidator(_grasps), _schema({

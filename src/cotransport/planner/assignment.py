@@ -277,6 +277,24 @@ def _pi(prob: _Problem, robot_of: Mapping[int, int]) -> float:
     return float(sum(prob.w[i, j] for i, j in robot_of.items()))
 
 
+def _problem(instances: Sequence[TaskInstance], robot_ids: Sequence[str], w: np.ndarray,
+             prio: Mapping[str, float]) -> _Problem:
+    """The program's arrays for `instances` x `robot_ids` (`prio`: `task_priorities`)."""
+    return _Problem(
+        ids=[inst.id for inst in instances],
+        robot_ids=list(robot_ids),
+        w=w,
+        senses=np.array([inst.ability.senses for inst in instances], dtype=bool),
+        acts=np.array([inst.ability.acts for inst in instances], dtype=bool),
+        both=np.array([inst.ability is Ability.BOTH for inst in instances], dtype=bool),
+        required=np.array([inst.required for inst in instances], dtype=bool),
+        task_of=[inst.task for inst in instances],
+        priority=np.array([prio[inst.task] for inst in instances], dtype=float),
+        kind=np.array([2 if inst.ability is Ability.BOTH else 0 if inst.ability.senses else 1
+                       for inst in instances], dtype=np.int64),
+    )
+
+
 def _result(prob: _Problem, robot_of: Mapping[int, int], relaxed: tuple[str, ...],
             status: str, t0: float, cand: np.ndarray | None = None) -> Assignment:
     sense: dict[str, str] = {}
@@ -578,19 +596,7 @@ def assign(
     if np.isnan(w).any() or np.isposinf(w).any():
         raise ValueError("weights must be finite or -inf (an impossible pair)")
     prio = task_priorities(instances, n_min, priorities)
-    prob = _Problem(
-        ids=[inst.id for inst in instances],
-        robot_ids=list(robot_ids),
-        w=w,
-        senses=np.array([inst.ability.senses for inst in instances], dtype=bool),
-        acts=np.array([inst.ability.acts for inst in instances], dtype=bool),
-        both=np.array([inst.ability is Ability.BOTH for inst in instances], dtype=bool),
-        required=np.array([inst.required for inst in instances], dtype=bool),
-        task_of=[inst.task for inst in instances],
-        priority=np.array([prio[inst.task] for inst in instances], dtype=float),
-        kind=np.array([2 if inst.ability is Ability.BOTH else 0 if inst.ability.senses else 1
-                       for inst in instances], dtype=np.int64),
-    )
+    prob = _problem(instances, robot_ids, w, prio)
     avail: dict[str, list[int]] = {}
     for inst in instances:
         if inst.required:

@@ -387,14 +387,19 @@ class ObstacleMap:
         overlap, so a box believed at its push's destination (or a noisy ghost) that
         a robot's reported position, or the object, lies deep inside is not there (the
         sensors next to it, pointed elsewhere, might never say so). Returns events."""
-        events = []
+        events: list[str] = []
+        if not bodies:
+            return events
+        names, shapes = list(bodies), list(bodies.values())
+        tree = shapely.STRtree(shapes)  # every cycle, every robot: near ones only
         for oid, ob in list(self.known.items()):
             if not ob.removable or ob.robot is not None or oid in self.moving:
                 continue  # (a box being pushed is believed where it was last seen)
             core = ob.polygon.buffer(-0.05)
             if core.is_empty:
                 continue
-            for who, body in bodies.items():
+            for k in sorted(tree.query(core).tolist()):
+                who, body = names[k], shapes[k]
                 if body.intersection(core).area > 0.5 * min(body.area, core.area):
                     del self.known[oid]
                     self.settling.discard(oid)
