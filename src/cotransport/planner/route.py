@@ -105,17 +105,32 @@ class FormationPlanner:
         if path is not None:
             return path
         # The formation's hull may already overlap an obstacle's corner or the border
-        # where it stands (the real bodies need not): leave by the shortest way out,
-        # then route.
+        # where it stands (the real bodies need not): leave by the shortest way out into
+        # a free part of the plane that leads to the goal, then route. The nearest way
+        # out may be a pocket with no way on (between the obstacle it overlaps and
+        # another), so each free part within reach is tried, nearest first.
         free = region.difference(blocked)
         here = shapely.Point(start)
         if free.is_empty or free.buffer(1e-6).contains(here):
             return None  # it stands free: there is just no way
-        exit_ = shapely.ops.nearest_points(free.buffer(-1e-3), here)[0]
-        if exit_.distance(here) > MAX_ESCAPE:
-            return None
-        rest = visibility_path((exit_.x, exit_.y), goal, blocked, region)
-        return None if rest is None else [start, *rest]
+        parts = sorted((p for p in shapely.get_parts(free) if p.distance(here) <= MAX_ESCAPE),
+                       key=lambda p: p.distance(here))
+        for part in parts:
+            inner = part.buffer(-1e-3)
+            if inner.is_empty:
+                continue
+            exit_ = shapely.ops.nearest_points(inner, here)[0]
+            if exit_.distance(here) > MAX_ESCAPE:
+                continue
+            # Only out: the way to it leaves the forbidden region once, never crossing
+            # another piece of it (an obstacle's C-region is wider than MAX_ESCAPE).
+            way_out = shapely.LineString([start, (exit_.x, exit_.y)]).intersection(blocked)
+            if len(shapely.get_parts(way_out)) > 1:
+                continue
+            rest = visibility_path((exit_.x, exit_.y), goal, blocked, region)
+            if rest is not None:
+                return [start, *rest]
+        return None
 
 
 def footprint_vertices(footprint: Polygon, reference: Point, clearance: float) -> np.ndarray:

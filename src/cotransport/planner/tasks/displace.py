@@ -55,6 +55,11 @@ FORWARD_MAX = 3.0
 FORWARD_STEP = 0.3
 #: How far (m) a box's sweep may graze what it touches (measured outlines are noisy).
 SLIDE = 0.02
+#: The longest oblique push (m) tried first; pushes up to `FAR_PUSH` only when no shorter
+#: push clears the path, not even once other boxes have moved (a box in a pocket whose
+#: only way out is a long one, past the goal).
+NEAR_PUSH = 2.0
+FAR_PUSH = 4.0
 #: Times the formation backs off to give one box's pusher room behind it.
 RETREATS = 2
 BOXED = "boxed"  # every push of a box is blocked by other boxes, for now
@@ -82,14 +87,34 @@ def _project(poly: BaseGeometry, origin: Point, axis: Point) -> tuple[float, flo
 
 
 def _clearing_distance(box: Polygon, axis: Point, area: BaseGeometry, clearance: float,
-                       longest: float = 2.0) -> float | None:
+                       longest: float = NEAR_PUSH, shortest: float = 0.0) -> float | None:
     """How far `box` must be pushed along `axis` to stand `clearance` clear of `area`
-    (to 5 cm), or None if no push up to `longest` metres does it."""
-    for k in range(1, int(longest / 0.05) + 1):
+    (to 5 cm), or None if no push longer than `shortest` and up to `longest` metres
+    does it."""
+    for k in range(round(shortest / 0.05) + 1, round(longest / 0.05) + 1):
         d = 0.05 * k
         if shapely.affinity.translate(box, axis[0] * d, axis[1] * d).distance(area) >= clearance:
             return d
     return None
+
+
+def _oblique(box: Polygon, n: Point, area: BaseGeometry, clearance: float, longest: float,
+             shortest: float = 0.0) -> list[tuple[Point, float]]:
+    """Pushes at 30, 60 and 90 degrees either way from the normals `n` and -n, each as
+    far as it must go to clear `area` (longer than `shortest`, at most `longest`),
+    shortest first."""
+    out = []
+    for sign in (1.0, -1.0):
+        for deg in (30.0, 60.0, 90.0):
+            t = math.radians(deg) * sign
+            for base in (n, (-n[0], -n[1])):
+                axis = (base[0] * math.cos(t) - base[1] * math.sin(t),
+                        base[0] * math.sin(t) + base[1] * math.cos(t))
+                d = _clearing_distance(box, axis, area, clearance, longest, shortest)
+                if d is not None:
+                    out.append((axis, d))
+    out.sort(key=lambda o: o[1])
+    return out
 
 
 @register_task
@@ -299,8 +324,9 @@ class DisplaceMovable(Task):
         another box's destination or a known obstacle (Fig. 5). The box and its pusher
         must sweep only free space (a box against a wall or another box is pushed the
         other way); BOXED when only other boxes are in the way of every push, None when
-        walls are. `shift`: the push as it would be with the formation (object and
-        holders) moved by that much."""
+        walls are. Pushes longer than `NEAR_PUSH` (up to `FAR_PUSH`) come only after
+        the staged push ahead (`_forward`), before a push aside. `shift`: the push as it
+        would be with the formation (object and holders) moved by that much."""
         waypoints = [belief.object_position, *belief.subgoals]
         c = ob.centre
         best_leg, best_d = (waypoints[0], waypoints[-1]), float("inf")
@@ -350,17 +376,7 @@ class DisplaceMovable(Task):
         # leave no room for it (a box against a wall), oblique pushes, up to along the
         # path, each as far as it must go to clear the path's swept area.
         area = self.path_area(belief)
-        oblique = []
-        for sign in (1.0, -1.0):
-            for deg in (30.0, 60.0, 90.0):
-                t = math.radians(deg) * sign
-                for base in (n, (-n[0], -n[1])):
-                    axis = (base[0] * math.cos(t) - base[1] * math.sin(t),
-                            base[0] * math.sin(t) + base[1] * math.cos(t))
-                    d = _clearing_distance(ob.polygon, axis, area, clearance)
-                    if d is not None:
-                        oblique.append((axis, d))
-        oblique.sort(key=lambda o: o[1])
+        oblique = _oblique(ob.polygon, n, area, clearance, NEAR_PUSH)
         # Not again the way a push already stalled (within 30 degrees).
         failed = self._failed_axes.get(ob.id, [])
         def fresh(opts: list[tuple[Point, float]]) -> list[tuple[Point, float]]:
@@ -385,6 +401,15 @@ class DisplaceMovable(Task):
                                    radius)
             if staged is not None:
                 return staged
+            # Walls leave no push up to NEAR_PUSH, nor one ahead: a longer one into free
+            # space, if any, before a push aside. (Not for the second push of a staged
+            # one: a push ahead is worth it only if a short one then clears the path.)
+            far = fresh(_oblique(ob.polygon, n, area, clearance, FAR_PUSH, shortest=NEAR_PUSH))
+            for seen in (self._seen_by(belief), None) if failed else (None,):
+                plan = self._first_push(ob, far, workspace, taken, everything, everything,
+                                        radius, seen)
+                if plan is not None:
+                    return plan
         return self._aside(ob, [*options, *oblique], workspace, taken, fixed, everything, radius,
                            area)
 
@@ -423,8 +448,9 @@ class DisplaceMovable(Task):
         """Where the formation may back off to so that `ob` can be pushed out of the path
         (or ahead along it), when there is no such push, or only one aside, because the
         formation itself stands where the pusher would (a box found against the truck,
-        its far side a wall or the workspace's edge): away from the box or back along the
-        way it came, by two robot diameters or three, through what is known to be free.
+        its far side a wall or the workspace's edge): away from the box, back along the
+        way it came, or to either side of the box, by two robot diameters or three,
+        through what is known to be free.
         None when that would not do either, or the formation has backed off for this box
         `RETREATS` times already."""
         if self._retreats.get(ob.id, 0) >= RETREATS:
@@ -437,7 +463,13 @@ class DisplaceMovable(Task):
         ahead = belief.subgoals[0] if belief.subgoals else belief.goal
         back = unit((here[0] - ahead[0], here[1] - ahead[1]))
         both = unit((away[0] + back[0], away[1] + back[1])) if away and back else None
-        dirs = [u for u in (away, both, back) if u is not None]
+        # Failing those (a wall or the workspace's edge behind the formation too), to
+        # either side of the box: the pusher then finds room beside the truck.
+        sides = [(-away[1], away[0]), (away[1], -away[0])] if away else []
+        radius = float(self.params["robot.radius"])
+        dists = (4.0 * radius, 6.0 * radius)
+        tries = [(dist, u) for group in ((away, both, back), sides) for dist in dists
+                 for u in group if u is not None]
         w, h = belief.world_size
         inner = Polygon([(0, 0), (w, 0), (w, h), (0, h)]).buffer(-1e-3)
         solid = shapely.union_all([o.polygon if o.removable else o.extent
@@ -449,24 +481,22 @@ class DisplaceMovable(Task):
         walls = [o.extent for o in belief.obstacles.known.values()
                  if not o.removable and o.id != ob.id]
         walls_near = shapely.union_all(walls).buffer(ROUTE_MARGIN) if walls else None
-        radius = float(self.params["robot.radius"])
         # The object stops within goal_tolerance of a subgoal: aim that much further.
         tol = float(self.params["goal_tolerance"])
-        for dist in (4.0 * radius, 6.0 * radius):
-            for u in dirs:
-                to = (here[0] + u[0] * (dist + tol), here[1] + u[1] * (dist + tol))
-                sweep = swept_area(formation, here, to)
-                if not inner.contains(sweep) or sweep.intersects(solid):
+        for dist, u in tries:
+            to = (here[0] + u[0] * (dist + tol), here[1] + u[1] * (dist + tol))
+            sweep = swept_area(formation, here, to)
+            if not inner.contains(sweep) or sweep.intersects(solid):
+                continue
+            if walls_near is not None:
+                onward = path_swept_area(belief.formation_footprint(at=to), [to, ahead])
+                new = shapely.union_all([sweep, onward]).difference(
+                    formation.buffer(-ROUTE_MARGIN))
+                if new.intersects(walls_near):
                     continue
-                if walls_near is not None:
-                    onward = path_swept_area(belief.formation_footprint(at=to), [to, ahead])
-                    new = shapely.union_all([sweep, onward]).difference(
-                        formation.buffer(-ROUTE_MARGIN))
-                    if new.intersects(walls_near):
-                        continue
-                plan = self._push_plan(belief, ob, shift=(u[0] * dist, u[1] * dist))
-                if isinstance(plan, PushPlan) and not plan.aside:
-                    return to
+            plan = self._push_plan(belief, ob, shift=(u[0] * dist, u[1] * dist))
+            if isinstance(plan, PushPlan) and not plan.aside:
+                return to
         return None
 
     def _aside(self, ob: KnownObstacle, opts: list[tuple[Point, float]], workspace: Polygon,

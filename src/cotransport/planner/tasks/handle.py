@@ -33,7 +33,7 @@ from cotransport.geometry import (
     shortest_path,
 )
 from cotransport.planner.belief import Belief, RobotState
-from cotransport.planner.clearing import look_ahead
+from cotransport.planner.clearing import look_ahead, make_way
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.route import FormationPlanner, footprint_vertices
 from cotransport.planner.tasks.base import (
@@ -75,6 +75,8 @@ class HandleObject(Task):
         self._closing: dict[str, tuple[int, float, int]] = {}
         #: robot -> {hole: the last cycle the robot leaves that hole for another}
         self._shut: dict[str, dict[int, int]] = {}
+        #: obstacle -> the layout (`_layout`) when it was last given a second chance
+        self._restored_at: dict[str, tuple[object, ...]] = {}
 
     # --- geometry helpers ---------------------------------------------------------------
 
@@ -192,10 +194,32 @@ class HandleObject(Task):
         if route is None:
             return False
         sweep = path_swept_area(footprint, route)
-        events = [obs.restore(oid) for oid in list(obs.unpushable)
-                  if oid in obs.known and obs.known[oid].polygon.intersects(sweep)]
-        belief.events.extend(e for e in events if e)
-        return any(events)
+        # A chance given again where nothing has changed since the last one would fail
+        # as it did: the chances (bounded) are kept for when the object, its holders or
+        # the obstacles have moved.
+        layout = self._layout(belief)
+        events = []
+        for oid in list(obs.unpushable):
+            if oid not in obs.known or not obs.known[oid].polygon.intersects(sweep) \
+                    or self._restored_at.get(oid) == layout:
+                continue
+            event = obs.restore(oid)
+            if event:
+                self._restored_at[oid] = layout
+                events.append(event)
+        belief.events.extend(events)
+        return bool(events)
+
+    @staticmethod
+    def _layout(belief: Belief) -> tuple[object, ...]:
+        """What a push depends on, to 5 cm and 2 degrees: the object's pose, who holds it
+        where, and every known obstacle's place and class."""
+        x, y, th = belief.object_pose
+        return (round(x / 0.05), round(y / 0.05), round(math.degrees(th) / 2.0),
+                tuple(sorted((r.id, r.grasping) for r in belief.robots.values()
+                             if r.grasping is not None)),
+                tuple(sorted((ob.id, round(ob.centre[0] / 0.05), round(ob.centre[1] / 0.05),
+                              ob.removable) for ob in belief.obstacles.known.values())))
 
     def _router(self, belief: Belief) -> FormationPlanner:
         if self._planner is None or self._planner.world_size != belief.world_size:
@@ -322,7 +346,20 @@ class HandleObject(Task):
                     if until >= belief.cycle}
             if g in taken or g in shut:
                 free_holes = [k for k in range(len(holes)) if k not in taken]
-                open_holes = [k for k in free_holes if k not in shut] or free_holes
+                open_holes = [k for k in free_holes if k not in shut]
+                if free_holes and not open_holes:
+                    # Stuck short of every free hole: trying again from where it stands
+                    # in the formation's way, it only keeps the object waiting for it
+                    # (issue 7: the object never waits for a robot that nothing will
+                    # move). It steps out of the way; the holes open again later.
+                    way = make_way(belief, a.robot, radius)
+                    if way:
+                        parts[a.robot.id] = CommandPart(
+                            path=tuple(way), speed=self.params["robot.speed_alone"],
+                            events=[f"{a.robot.id} makes way: stuck short of every free "
+                                    "hole"])
+                        continue
+                open_holes = open_holes or free_holes
                 if not open_holes:
                     continue
                 g = min(open_holes, key=lambda k: distance(a.robot.position, holes[k]))
