@@ -492,3 +492,43 @@ def test_the_shot_cover_is_the_plain_greedy_cover() -> None:
         assert [(k, c.tolist()) for k, c in got] == [(k, c.tolist()) for k, c in want]
         cells = np.concatenate([c for _, c in got]) if got else np.array([], dtype=int)
         assert len(set(cells.tolist())) == cells.size  # parts are disjoint
+
+
+def _best_window_n_by_n(angle_deg, dist, width_deg, aim_tol):
+    """`best_window` as it was first written: every window against every cell."""
+    n = angle_deg.size
+    if n == 0:
+        return np.zeros(0, dtype=bool), 0.0
+    tol = np.degrees(np.arctan2(aim_tol, np.maximum(dist, 1e-9)))
+    order = np.argsort(angle_deg, kind="stable")
+    gaps = np.diff(np.append(angle_deg[order], angle_deg[order[0]] + 360.0))
+    base = float(angle_deg[order[(int(np.argmax(gaps)) + 1) % n]])
+    a = np.mod(angle_deg - base, 360.0)
+    lo = a - tol
+    fits = (lo[None, :] >= lo[:, None] - 1e-9) \
+        & (a[None, :] + tol[None, :] <= lo[:, None] + width_deg + 1e-9)
+    counts = fits.sum(axis=1)
+    if counts.max() == 0:
+        return np.zeros(n, dtype=bool), 0.0
+    top = np.flatnonzero(counts == counts.max())
+    means = np.array([float(dist[fits[i]].mean()) for i in top])
+    inner = fits[int(top[int(np.argmin(means))])]
+    mid = (float((a[inner] - tol[inner]).min()) + float((a[inner] + tol[inner]).max())) / 2
+    return inner, (base + mid + 180.0) % 360.0 - 180.0
+
+
+def test_best_window_is_the_n_by_n_test() -> None:
+    """The sorted sweep picks the very window (and aim) of the n x n test, ties included:
+    rounded angles and ranges tie, windows hold up to 40 cells (means over 8 or more)."""
+    rng = np.random.default_rng(11)
+    for _ in range(3000):
+        n = int(rng.integers(0, 60))
+        spread = float(rng.choice([10.0, 40.0, 360.0]))
+        angle = np.round(rng.uniform(-spread / 2, spread / 2, n) + rng.uniform(-180, 180),
+                         int(rng.integers(0, 3)))
+        angle = (angle + 180.0) % 360.0 - 180.0
+        dist = np.round(rng.uniform(0.02, 1.5, n), int(rng.integers(1, 4)))
+        width, tol = float(rng.choice([20.0, 5.0, 90.0])), float(rng.choice([0.025, 0.0, 0.2]))
+        got = best_window(angle, dist, width, tol)
+        want = _best_window_n_by_n(angle, dist, width, tol)
+        assert got[0].tolist() == want[0].tolist() and got[1] == want[1]

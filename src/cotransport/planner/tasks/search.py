@@ -107,6 +107,7 @@ configs/paper.yaml (R_s 1.6 m, T_old 90 s, 0.2 m cells, a 1.2 x 0.6 m object mov
 from __future__ import annotations
 
 import math
+from bisect import bisect_left, bisect_right
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -236,6 +237,69 @@ def bearing_groups(bearing_deg: np.ndarray, bin_deg: float, closing_bins: int) -
     return _members(group_labels(bearing_deg, bin_deg, closing_bins))
 
 
+def _mean(values: Sequence[float], idx: Sequence[int]) -> float:
+    """`np.mean` of values[idx] (idx ascending), bit for bit, without numpy's overhead for
+    the few values a window holds: numpy adds fewer than 8 values one after the other (its
+    pairwise summation starts at blocks of 8), and then divides by the count, as here."""
+    if len(idx) < 8:
+        s = 0.0
+        for j in idx:
+            s += values[j]
+        return s / len(idx)
+    return float(np.mean(np.array([values[j] for j in idx])))
+
+
+def _window(angle_deg: np.ndarray, dist: np.ndarray, width_deg: float,
+            aim_tol: float) -> tuple[list[int], float, list[float]]:
+    """`best_window` as (the indices of the cells the shot holds, ascending; the aim,
+    degrees; `dist` as a list). Empty indices when no cell fits a window."""
+    n = angle_deg.size
+    d = dist.tolist()
+    if n == 0:
+        return [], 0.0, d
+    ang = angle_deg.tolist()
+    tol = np.degrees(np.arctan2(aim_tol, np.maximum(dist, 1e-9))).tolist()
+    # The view is opened at its widest empty gap, so that no window wraps past it (the
+    # first widest gap in the stable sort by angle; one cell: its own angle).
+    if n == 1:
+        base = ang[0]
+    else:
+        order = sorted(range(n), key=ang.__getitem__)
+        s = [ang[k] for k in order]
+        gaps = [s[k + 1] - s[k] for k in range(n - 1)]
+        gaps.append((s[0] + 360.0) - s[-1])
+        base = ang[order[(max(range(n), key=gaps.__getitem__) + 1) % n]]
+    a = [(x - base) % 360.0 for x in ang]  # Python's % on floats is np.mod's
+    lo = [x - t for x, t in zip(a, tol, strict=True)]
+    hi = [x + t for x, t in zip(a, tol, strict=True)]
+    # Candidate windows start at each cell's lower bound; window i, [lo_i, lo_i + w],
+    # holds cell j iff lo_j >= lo_i - 1e-9 and hi_j <= lo_i + w + 1e-9 (the same float
+    # expressions as the n x n test this replaces). As lo_j <= hi_j, those cells are
+    # among the lo_j in [lo_i - 1e-9, lo_i + w + 1e-9]: a slice of the cells sorted by lo.
+    by_lo = sorted(range(n), key=lo.__getitem__)
+    los = [lo[j] for j in by_lo]
+    most, top = 0, []
+    for i in range(n):
+        l0 = lo[i] - 1e-9
+        l1 = lo[i] + width_deg + 1e-9
+        held = [j for j in by_lo[bisect_left(los, l0):bisect_right(los, l1)] if hi[j] <= l1]
+        if len(held) > most:
+            most, top = len(held), [held]
+        elif held and len(held) == most:
+            top.append(held)
+    if most == 0:  # no cell fits a window at all (all too near)
+        return [], 0.0, d
+    # Ties: the nearer cells on average, then the first window in cell order.
+    top = [sorted(held) for held in top]
+    if len(top) == 1:
+        inner = top[0]
+    else:
+        means = [_mean(d, held) for held in top]
+        inner = top[means.index(min(means))]
+    mid = (min(lo[j] for j in inner) + max(hi[j] for j in inner)) / 2
+    return inner, (base + mid + 180.0) % 360.0 - 180.0, d
+
+
 def best_window(angle_deg: np.ndarray, dist: np.ndarray, width_deg: float,
                 aim_tol: float) -> tuple[np.ndarray, float]:
     """The shot of one robot that holds the most of the given cells, seen from it at
@@ -247,28 +311,10 @@ def best_window(angle_deg: np.ndarray, dist: np.ndarray, width_deg: float,
     turn it by 6 degrees). Ties: the nearer cells on average. The aim is the middle of
     what the window must hold.
     """
-    n = angle_deg.size
-    if n == 0:
-        return np.zeros(0, dtype=bool), 0.0
-    tol = np.degrees(np.arctan2(aim_tol, np.maximum(dist, 1e-9)))
-    # The view is opened at its widest empty gap, so that no window wraps past it.
-    order = np.argsort(angle_deg, kind="stable")
-    gaps = np.diff(np.append(angle_deg[order], angle_deg[order[0]] + 360.0))
-    base = float(angle_deg[order[(int(np.argmax(gaps)) + 1) % n]])
-    a = np.mod(angle_deg - base, 360.0)
-    # Candidate windows start at each cell's lower bound; a window [lo, lo + w] holds the
-    # cells whose whole aiming interval fits in it.
-    lo = a - tol
-    fits = (lo[None, :] >= lo[:, None] - 1e-9) \
-        & (a[None, :] + tol[None, :] <= lo[:, None] + width_deg + 1e-9)
-    counts = fits.sum(axis=1)
-    if counts.max() == 0:  # no cell fits a window at all (all too near)
-        return np.zeros(n, dtype=bool), 0.0
-    top = np.flatnonzero(counts == counts.max())
-    means = np.array([float(dist[fits[i]].mean()) for i in top])
-    inner = fits[int(top[int(np.argmin(means))])]
-    mid = (float((a[inner] - tol[inner]).min()) + float((a[inner] + tol[inner]).max())) / 2
-    return inner, (base + mid + 180.0) % 360.0 - 180.0
+    inner, mid, _ = _window(angle_deg, dist, width_deg, aim_tol)
+    mask = np.zeros(angle_deg.size, dtype=bool)
+    mask[inner] = True
+    return mask, mid
 
 
 def shot_cover(sight: np.ndarray, angle_deg: np.ndarray, dist: np.ndarray,
@@ -294,11 +340,11 @@ def shot_cover(sight: np.ndarray, angle_deg: np.ndarray, dist: np.ndarray,
             if idx.size == 0:
                 cache.pop(k, None)
                 continue
-            inner, _ = best_window(angle_deg[k, idx], dist[k, idx], width_deg, aim_tol)
-            if not inner.any():
+            inner, _, d = _window(angle_deg[k, idx], dist[k, idx], width_deg, aim_tol)
+            if not inner:
                 cache.pop(k, None)
                 continue
-            cache[k] = ((int(inner.sum()), -float(dist[k, idx[inner]].mean()), -k), idx[inner])
+            cache[k] = ((len(inner), -_mean(d, inner), -k), idx[inner])
         if not cache:  # what is left is too near every robot that sees it
             break
         k = max(cache, key=lambda j: cache[j][0])
