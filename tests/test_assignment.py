@@ -390,7 +390,8 @@ def test_greedy_fallback_is_feasible_for_the_same_relaxation(problem: tuple) -> 
     insts, ids = build(n_r, abilities, tasks, required, prio)
     best = assign(insts, ids, w, n_min, priorities=prio)
     with mock.patch.object(assignment_mod, "milp", side_effect=MemoryError("boom")), \
-            mock.patch.object(assignment_mod, "linprog", side_effect=MemoryError("boom")):
+            mock.patch.object(assignment_mod, "linprog", side_effect=MemoryError("boom")), \
+            mock.patch.object(assignment_mod, "EACH_BEST", False):  # the solver must run
         res = assign(insts, ids, w, n_min, priorities=prio)
     # (with no pair worth a variable the solver is not called: status "optimal")
     assert res.status == "fallback: solver error: MemoryError: boom" or not res.robot_of

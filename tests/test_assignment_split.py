@@ -213,3 +213,51 @@ def test_parts_of_a_sparse_problem_are_solved_separately() -> None:
     with mock.patch.object(assignment_mod, "_solve_program", spy):
         assign(insts, ids, w, {"handle": 2})  # one per room meets it: no merge
     assert calls == [7, 3, 3, 1]
+
+
+@settings(max_examples=250, deadline=None)
+@given(multi_object_problems())
+def test_each_robot_its_best_gives_the_lp_stages_assignment(problem: tuple) -> None:
+    """Shortcut 7 returns the very assignment the LP stage (or the branch-and-bound) does:
+    the same pairs in the same order, hence the same objective to the last bit."""
+    insts, ids, w, n_min, prio = problem
+    calls = []
+    each_best = assignment_mod._each_best
+
+    def spy(*args: object) -> object:
+        out = each_best(*args)
+        calls.append(out is not None)
+        return out
+
+    with mock.patch.object(assignment_mod, "_each_best", spy):
+        res = assign(insts, ids, w, n_min, priorities=prio, time_limit=30.0)
+    with mock.patch.object(assignment_mod, "EACH_BEST", False):
+        ref = assign(insts, ids, w, n_min, priorities=prio, time_limit=30.0)
+    assert list(res.robot_of.items()) == list(ref.robot_of.items())
+    assert (res.objective, res.relaxed, res.status) == (ref.objective, ref.relaxed, ref.status)
+    assert (res.considered is None) == (ref.considered is None)
+    if res.considered is not None:
+        assert np.array_equal(res.considered, ref.considered)
+
+
+def test_each_robot_its_best_decides_when_the_bests_are_apart() -> None:
+    """Four robots, two required searches only the first can aim at (-inf for the rest),
+    look-ahead and handling: each robot's best is clear and they do not collide."""
+    insts = [TaskInstance(f"s{k}", "search", S, 1, True, (0.0, 0.0)) for k in range(2)]
+    insts += [TaskInstance(f"la{k}", "search", S, 1, False, (0.0, 0.0)) for k in range(2)]
+    insts += [TaskInstance(f"h{k}", "handle", A, 3, True, (0.0, 0.0)) for k in range(4)]
+    inf = -np.inf
+    w = np.array([[4715.6, inf, inf, inf], [4619.6, inf, inf, inf],
+                  [98.6, inf, inf, inf], [inf, inf, inf, 98.7],
+                  [400.0, 388.3, 399.4, 390.0], [388.4, 400.0, 389.9, 399.4],
+                  [399.4, 390.0, 400.0, 388.3], [390.1, 399.4, 388.2, 400.0]])
+    ids = ["r1", "r2", "r3", "r4"]
+    with mock.patch.object(assignment_mod, "linprog", side_effect=AssertionError("no LP")), \
+            mock.patch.object(assignment_mod, "milp", side_effect=AssertionError("no MILP")):
+        res = assign(insts, ids, w, {"search": 1, "handle": 2})
+    assert res.status == "optimal"
+    assert res.robot_of == {"s0": "r1", "la1": "r4", "h0": "r1", "h1": "r2", "h2": "r3",
+                            "h3": "r4"}
+    with mock.patch.object(assignment_mod, "EACH_BEST", False):
+        ref = assign(insts, ids, w, {"search": 1, "handle": 2})
+    assert list(ref.robot_of.items()) == list(res.robot_of.items())

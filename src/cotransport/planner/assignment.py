@@ -16,7 +16,7 @@ constraints from the lower priority level until it becomes solvable": P = 1 is t
 highest level, so the N_min rows of the whole level with the largest P are dropped
 first, then the next, until feasible; with all dropped the program is always feasible.
 
-Six exact shortcuts keep this within a planning cycle (the result is still optimal for
+Seven exact shortcuts keep this within a planning cycle (the result is still optimal for
 the final program). With 128 robots and 368 instances HiGHS's branch-and-bound on the
 program took 0.5-0.6 s, nearly all of it its first LP; with 4 and 5 the solve takes about
 0.1 s (`benchmarks/bench_assignment.py`).
@@ -118,6 +118,26 @@ program took 0.5-0.6 s, nearly all of it its first LP; with 4 and 5 the solve ta
    alone already form one giant component (percolation), so no split of the pairs that
    matter exists either: the LP stage of 5 over the whole stays the cost there.
 
+7. Each robot its best (`_each_best`), tried before the LP stage of every program (a
+   part's too). Robot j's options over its candidate pairs: nothing, one sensing-only
+   instance, one acting-only, one of each, or one sense+act instance; its value v is the
+   sum of their weights (impossible pairs are no option). A feasible X gives each robot
+   one option (its capacity rows), so PI(X) <= sum_j max v_j. When the robots' best
+   options take distinct instances and meet every kept N_min row, that choice X* is
+   feasible and reaches the bound: it is optimal. When moreover each robot's best option
+   beats its second best by more than delta = `_MARGIN` (1e-3) + 1e-7 a candidate pair,
+   any other feasible solution changes some robot's option, so its PI is more than delta
+   below: X* is the only solution within delta of the optimum, and the LP stage and the
+   branch-and-bound, which return a solution within 1e-6 (`_TOL`, HiGHS's gap) plus
+   HiGHS's dual feasibility tolerance (1e-7 a pair) of it, both return X*. So the
+   shortcut gives the very assignment (as `_lp_search`'s, a dict in instance order)
+   without calling HiGHS; otherwise (two robots' bests collide, an N_min row needs a
+   robot's second best, a near tie) the program goes on to 5 as before. In the paper's
+   scenarios (sim1-3, the experiment) it decides about 60 % of the programs: the takers'
+   impossible pairs and the search's N_min capped at what can be done at once leave each
+   robot few options, and an LP call costs ~4 ms of overhead (scipy's linprog and its
+   option checks) for a 0.3 ms solve.
+
 Tried and dropped (measured at 128 robots): the LP over all pairs, then the integrality
 check (0.30-0.35 s, integral, only half the time of branch-and-bound); interior point
 (`highs-ipm`, 3 times slower than dual simplex, also on the small LPs); primal simplex
@@ -160,6 +180,7 @@ HIGHS_OPTIONS: dict[str, object] = {"mip_heuristic_run_feasibility_jump": False}
 EXACT_PRUNING = True  # shortcut 4; off reproduces the earlier program (benchmarks)
 LP_FIRST = True  # shortcut 5; off sends the program straight to branch-and-bound
 SPLIT = True  # shortcut 6; off solves every program whole (benchmarks, tests)
+EACH_BEST = True  # shortcut 7; off sends every program to the LP stage (tests compare)
 
 # Shortcut 5's first core: each instance's best robots and each robot's best instances of
 # each kind (measured at 64-128 robots: 8-32 and 1-6 were all within 30 % of this).
@@ -168,6 +189,7 @@ CORE_PER_ROBOT = 3
 MAX_LP_ROUNDS = 10
 _TOL = 1e-6  # absolute optimality tolerance, as HiGHS's mip_abs_gap
 _INTEGRAL = 1e-9  # an LP solution this close to 0/1 is a 0-1 solution
+_MARGIN = 1e-3  # shortcut 7: a robot's best option beats its second by more than this
 
 
 @dataclass(frozen=True)
@@ -672,6 +694,10 @@ def _solve_program(prob: _Problem, need: Mapping[str, int],
         if len(parts) > 1:
             out = _solve_parts(prob, prog, parts, split, presolve, deadline, coupled)
             return replace(out, considered=prog.cand)
+    if EACH_BEST:
+        best = _each_best(prob, prog)
+        if best is not None:
+            return _Outcome(best, "optimal", considered=prog.cand)
     search = _Search(None, -math.inf, prog.cand, False)
     if LP_FIRST and time.perf_counter() < deadline:
         search = _lp_search(prob, prog, split, presolve, deadline)
@@ -707,6 +733,57 @@ def _solve_program(prob: _Problem, need: Mapping[str, int],
             sol = None
     robot_of, how = _fallback(prob, split, inc, sol)
     return _Outcome(robot_of, f"fallback: {reason}; {how}", considered=prog.cand)
+
+
+def _each_best(prob: _Problem, prog: _Program) -> dict[int, int] | None:
+    """Shortcut 7 of the module docstring: every robot's best option, when they take
+    distinct instances, meet the kept N_min rows and each beats the robot's second best
+    by more than `_MARGIN` (then it is the program's only near-optimal solution); else
+    None. The solution is instance -> robot in instance order, as `_lp_search`'s."""
+    n_r = prob.w.shape[1]
+    w = np.where(prog.cand, prob.w, -np.inf)
+    cols = np.arange(n_r)
+
+    def top2(x: int, nothing: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per robot: the best and second value of kind x (with "nothing" = 0 when
+        `nothing`; -inf when there is none) and the best's instance (-1: nothing)."""
+        idx = np.flatnonzero(prob.kind == x)
+        vals = w[idx]
+        if nothing:
+            vals = np.vstack([vals, np.zeros((1, n_r))])
+            idx = np.append(idx, -1)
+        if len(idx) == 0:
+            return np.full(n_r, -np.inf), np.full(n_r, -np.inf), np.full(n_r, -1)
+        if len(idx) == 1:
+            return vals[0], np.full(n_r, -np.inf), np.full(n_r, int(idx[0]))
+        order = np.argsort(-vals, axis=0, kind="stable")
+        return vals[order[0], cols], vals[order[1], cols], idx[order[0]]
+
+    s1, s2, si = top2(0, True)
+    a1, a2, ai = top2(1, True)
+    b1, b2, bi = top2(2, False)
+    sa = s1 + a1  # finite: "nothing" is always an option
+    second_sa = np.maximum(s1 + a2, s2 + a1)  # the next best pair of one or two instances
+    take_b = b1 > sa
+    best = np.where(take_b, b1, sa)
+    second = np.where(take_b, np.maximum(sa, b2), np.maximum(second_sa, b1))
+    # the margin also covers HiGHS's dual feasibility tolerance, 1e-7 a pair
+    if not (best - second > _MARGIN + 1e-7 * np.count_nonzero(prog.cand)).all():
+        return None
+    robot_of: dict[int, int] = {}
+    for j in range(n_r):
+        for i in ((int(bi[j]),) if take_b[j] else (int(si[j]), int(ai[j]))):
+            if i < 0:
+                continue
+            if i in robot_of:
+                return None  # two robots' bests collide
+            robot_of[i] = j
+    held = np.zeros(len(prog.n_min) + 1, dtype=np.int64)
+    for i in robot_of:
+        held[prog.row[i]] += 1  # row -1 counts into the extra last slot
+    if (held[:-1] < prog.n_min).any():
+        return None
+    return dict(sorted(robot_of.items()))
 
 
 def _parts(prob: _Problem, prog: _Program) -> list[np.ndarray] | None:
