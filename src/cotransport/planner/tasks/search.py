@@ -238,9 +238,9 @@ def bearing_groups(bearing_deg: np.ndarray, bin_deg: float, closing_bins: int) -
 
 
 def _mean(values: Sequence[float], idx: Sequence[int]) -> float:
-    """`np.mean` of values[idx] (idx ascending), bit for bit, without numpy's overhead for
-    the few values a window holds: numpy adds fewer than 8 values one after the other (its
-    pairwise summation starts at blocks of 8), and then divides by the count, as here."""
+    """`np.mean` of the array values[idx], bit for bit, without numpy's overhead for the
+    few values a window or a part holds: numpy adds fewer than 8 values one after the
+    other (its pairwise summation starts at blocks of 8), then divides by the count."""
     if len(idx) < 8:
         s = 0.0
         for j in idx:
@@ -726,6 +726,9 @@ class SearchAround(Task):
         cap = max(belief.t, self.t_old + self.cycle_s)  # never seen: as old as the run
         ox, oy = belief.object_position
         walkers = [r.id for r in free if r.base_free] if walk else []
+        # the parts' centres and mean ages as np.mean gives them (`_mean`), from lists
+        xs, ys = a.x[sel].tolist(), a.y[sel].tolist()
+        ages = np.minimum(a.age[sel], cap).tolist()
         out: list[_Piece] = []
         for members in _members(group):
             for k, part in shot_cover(sight[:, members], seen_at[:, members],
@@ -745,8 +748,8 @@ class SearchAround(Task):
                     inner, _ = best_window(seen_at[j, mine], dist[j, mine], width, self._aim_tol)
                     if 2 * int(inner.sum()) > cells.size:
                         takers.add(free[j].id)
-                cx, cy = float(a.x[sel[cells]].mean()), float(a.y[sel[cells]].mean())
-                age = float(np.minimum(a.age[sel[cells]], cap).mean())
+                order = cells.tolist()
+                cx, cy, age = _mean(xs, order), _mean(ys, order), _mean(ages, order)
                 where = math.degrees(math.atan2(cy - oy, cx - ox)) % 360.0
                 out.append(_Piece(sel[cells], (cx, cy), age, where, free[k].id,
                                   tuple(sorted(takers))))
