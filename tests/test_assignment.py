@@ -267,6 +267,7 @@ def test_time_out_keeps_a_better_solver_incumbent(monkeypatch: pytest.MonkeyPatc
     n_min = {"handle": 2}
     best = assign(insts, ids, w, n_min)
     real = assignment_mod.milp
+    monkeypatch.setattr(assignment_mod, "EACH_BEST", False)  # shortcut 7 would decide it
 
     def broken(*args: object, **kwargs: object) -> OptimizeResult:
         raise RuntimeError("no solver")
@@ -652,8 +653,9 @@ def test_core_that_cannot_meet_n_min_is_seeded_with_the_greedy() -> None:
     w = np.array([[10.0, 1, 0.5], [9, 2, 0.5], [5, 4, 3], [5, 4, 3], [5, 4, 3]])
     with mock.patch.object(assignment_mod, "CORE_PER_INSTANCE", 1), \
             mock.patch.object(assignment_mod, "CORE_PER_ROBOT", 0), \
+            mock.patch.object(assignment_mod, "EACH_BEST", False), \
             mock.patch.object(assignment_mod, "_greedy", side_effect=assignment_mod._greedy) \
-            as greedy:
+            as greedy:  # (shortcut 7 would decide it without the LP stage)
         res = assign(insts, ["r0", "r1", "r2"], w, {"search": 2})
     assert greedy.call_count == 1 and res.status == "optimal"
     assert res.robot_of == {"s0": "r0", "s1": "r1", "o0": "r2"} and res.objective == 15.0

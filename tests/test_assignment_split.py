@@ -261,3 +261,20 @@ def test_each_robot_its_best_decides_when_the_bests_are_apart() -> None:
     with mock.patch.object(assignment_mod, "EACH_BEST", False):
         ref = assign(insts, ids, w, {"search": 1, "handle": 2})
     assert list(ref.robot_of.items()) == list(res.robot_of.items())
+
+
+def test_colliding_bests_are_settled_by_the_two_matchings() -> None:
+    """Both robots' best search and best grasp are the same: shortcut 7b (a matching per
+    ability) gives the LP stage's assignment without calling HiGHS."""
+    insts = [TaskInstance(f"s{k}", "search", S, 1, k == 0, (0.0, 0.0)) for k in range(2)]
+    insts += [TaskInstance(f"h{k}", "handle", A, 3, True, (0.0, 0.0)) for k in range(2)]
+    w = np.array([[50.0, 40.0], [20.0, 5.0], [400.0, 399.0], [390.0, 380.0]])
+    ids = ["r1", "r2"]
+    with mock.patch.object(assignment_mod, "linprog", side_effect=AssertionError("no LP")), \
+            mock.patch.object(assignment_mod, "milp", side_effect=AssertionError("no MILP")):
+        res = assign(insts, ids, w, {"search": 1, "handle": 2})
+    assert res.robot_of == {"s0": "r2", "s1": "r1", "h0": "r2", "h1": "r1"}
+    with mock.patch.object(assignment_mod, "EACH_BEST", False):
+        ref = assign(insts, ids, w, {"search": 1, "handle": 2})
+    assert list(ref.robot_of.items()) == list(res.robot_of.items())
+    assert ref.objective == res.objective

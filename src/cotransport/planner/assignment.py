@@ -132,11 +132,25 @@ program took 0.5-0.6 s, nearly all of it its first LP; with 4 and 5 the solve ta
    HiGHS's dual feasibility tolerance (1e-7 a pair) of it, both return X*. So the
    shortcut gives the very assignment (as `_lp_search`'s, a dict in instance order)
    without calling HiGHS; otherwise (two robots' bests collide, an N_min row needs a
-   robot's second best, a near tie) the program goes on to 5 as before. In the paper's
-   scenarios (sim1-3, the experiment) it decides about 60 % of the programs: the takers'
-   impossible pairs and the search's N_min capped at what can be done at once leave each
-   robot few options, and an LP call costs ~4 ms of overhead (scipy's linprog and its
-   option checks) for a 0.3 ms solve.
+   robot's second best, a near tie) 7b is tried, then 5 as before. In the paper's
+   scenarios (sim1-3, the experiment) 7 alone decides about 60 % of the programs (the
+   takers' impossible pairs and the search's N_min capped at what can be done at once
+   leave each robot few options), with 7b about 97 % (9 LP stages in 562 recorded
+   programs of sim1-3, the experiment and three generated worlds; sim1: 3 in 75). An LP
+   call cost ~4 ms of overhead (scipy's linprog and its option checks) for a 0.3 ms
+   solve; 7 and 7b cost 0.1-0.5 ms.
+   b. When the bests collide (`_two_matchings`) and no sense+act instance has a candidate
+   pair, the program without its N_min rows is two independent assignment problems,
+   sensing-only instances to sensing slots and acting-only ones to acting slots (a
+   robot's two slots share no row), each a maximum-weight matching M (scipy's
+   `linear_sum_assignment`, every instance and robot free to stay unmatched). Their union
+   X* is optimal for the relaxation, so for the program when it meets the kept N_min rows.
+   Uniqueness, for each matching: another matching M' either misses an edge e of M, so
+   PI(M') <= the best matching without e, or holds all of M and more edges, each between
+   an instance and a robot M leaves free, and of weight <= 0 (else M was not optimal), so
+   PI(M') <= PI(M) + the largest such weight. When both bounds are more than delta below
+   PI(M), for both matchings, X* is again the only solution within delta of the optimum,
+   and the LP stage's assignment.
 
 Tried and dropped (measured at 128 robots): the LP over all pairs, then the integrality
 check (0.30-0.35 s, integral, only half the time of branch-and-bound); interior point
@@ -165,7 +179,14 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.optimize import Bounds, LinearConstraint, OptimizeResult, linprog, milp
+from scipy.optimize import (
+    Bounds,
+    LinearConstraint,
+    OptimizeResult,
+    linear_sum_assignment,
+    linprog,
+    milp,
+)
 from scipy.sparse.csgraph import connected_components
 
 from cotransport.planner.instances import Ability, TaskInstance
@@ -696,6 +717,8 @@ def _solve_program(prob: _Problem, need: Mapping[str, int],
             return replace(out, considered=prog.cand)
     if EACH_BEST:
         best = _each_best(prob, prog)
+        if best is None:
+            best = _two_matchings(prob, prog)
         if best is not None:
             return _Outcome(best, "optimal", considered=prog.cand)
     search = _Search(None, -math.inf, prog.cand, False)
@@ -781,6 +804,57 @@ def _each_best(prob: _Problem, prog: _Program) -> dict[int, int] | None:
     held = np.zeros(len(prog.n_min) + 1, dtype=np.int64)
     for i in robot_of:
         held[prog.row[i]] += 1  # row -1 counts into the extra last slot
+    if (held[:-1] < prog.n_min).any():
+        return None
+    return dict(sorted(robot_of.items()))
+
+
+def _best_matching(w: np.ndarray) -> tuple[float, list[tuple[int, int]]]:
+    """A maximum-weight matching of rows to columns (w = -inf: no edge; any row or
+    column may stay unmatched): its weight and its edges. Each row and column gets a
+    dummy partner at cost 0, so that the square assignment problem is always feasible."""
+    n, m = w.shape
+    cost = np.full((n + m, m + n), np.inf)
+    cost[:n, :m] = -w
+    cost[np.arange(n), m + np.arange(n)] = 0.0  # row i unmatched
+    cost[n + np.arange(m), np.arange(m)] = 0.0  # column j unmatched
+    cost[n:, m:] = 0.0
+    rows, cols = linear_sum_assignment(cost)
+    edges = [(int(i), int(j)) for i, j in zip(rows, cols, strict=True) if i < n and j < m]
+    return float(sum(w[i, j] for i, j in edges)), edges
+
+
+def _two_matchings(prob: _Problem, prog: _Program) -> dict[int, int] | None:
+    """Shortcut 7b of the module docstring: the sensing and the acting matchings, when
+    no sense+act instance has a candidate pair, their union meets the kept N_min rows and
+    each matching beats every other by more than delta; else None. Instance -> robot in
+    instance order, as `_lp_search`'s."""
+    paired = prog.cand.any(axis=1)
+    if (paired & (prob.kind == 2)).any():
+        return None
+    delta = _MARGIN + 1e-7 * np.count_nonzero(prog.cand)
+    robot_of: dict[int, int] = {}
+    for x in (0, 1):
+        idx = np.flatnonzero(paired & (prob.kind == x))
+        if len(idx) == 0:
+            continue
+        w = np.where(prog.cand[idx], prob.w[idx], -np.inf)
+        best, edges = _best_matching(w)
+        second = -np.inf
+        for e in edges:  # a matching without edge e
+            w_e = w.copy()
+            w_e[e] = -np.inf
+            second = max(second, _best_matching(w_e)[0])
+        free_rows = np.setdiff1d(np.arange(len(idx)), [i for i, _ in edges])
+        free_cols = np.setdiff1d(np.arange(w.shape[1]), [j for _, j in edges])
+        if len(free_rows) and len(free_cols):  # M and more edges, each of weight <= 0
+            second = max(second, best + float(w[np.ix_(free_rows, free_cols)].max()))
+        if not best - second > delta:
+            return None
+        robot_of.update({int(idx[i]): j for i, j in edges})
+    held = np.zeros(len(prog.n_min) + 1, dtype=np.int64)
+    for i in robot_of:
+        held[prog.row[i]] += 1
     if (held[:-1] < prog.n_min).any():
         return None
     return dict(sorted(robot_of.items()))
