@@ -278,3 +278,19 @@ def test_colliding_bests_are_settled_by_the_two_matchings() -> None:
         ref = assign(insts, ids, w, {"search": 1, "handle": 2})
     assert list(ref.robot_of.items()) == list(res.robot_of.items())
     assert ref.objective == res.objective
+
+
+def test_union_find_parts_are_scipys_components() -> None:
+    """`_components` (small graphs) partitions the nodes as scipy's connected_components."""
+    from scipy.sparse.csgraph import connected_components
+
+    rng = np.random.default_rng(3)
+    for _ in range(300):
+        n, m = int(rng.integers(1, 30)), int(rng.integers(0, 40))
+        a, b = rng.integers(0, n, m), rng.integers(0, n, m)
+        mine = assignment_mod._components(n, a.tolist(), b.tolist())
+        _, ref = connected_components(sp.coo_array((np.ones(m), (a, b)), shape=(n, n)),
+                                      directed=False)
+        for x in range(n):
+            for y in range(n):
+                assert (mine[x] == mine[y]) == (ref[x] == ref[y])

@@ -210,6 +210,7 @@ CORE_PER_ROBOT = 3
 MAX_LP_ROUNDS = 10
 _TOL = 1e-6  # absolute optimality tolerance, as HiGHS's mip_abs_gap
 _INTEGRAL = 1e-9  # an LP solution this close to 0/1 is a 0-1 solution
+_SMALL_GRAPH = 2000  # `_parts`: up to this many candidate pairs, components by union-find
 _MARGIN = 1e-3  # shortcut 7: a robot's best option beats its second by more than this
 
 
@@ -867,8 +868,11 @@ def _parts(prob: _Problem, prog: _Program) -> list[np.ndarray] | None:
     program is infeasible)."""
     n_i, n_r = prob.w.shape
     ii, jj = np.nonzero(prog.cand)
-    graph = sp.coo_array((np.ones(len(ii)), (ii, n_i + jj)), shape=(n_i + n_r, n_i + n_r))
-    _, label = connected_components(graph, directed=False)
+    if len(ii) <= _SMALL_GRAPH:  # scipy's sparse graph costs ~1 ms to build: union-find
+        label = _components(n_i + n_r, ii.tolist(), (n_i + jj).tolist())
+    else:
+        graph = sp.coo_array((np.ones(len(ii)), (ii, n_i + jj)), shape=(n_i + n_r, n_i + n_r))
+        _, label = connected_components(graph, directed=False)
     paired = prog.cand.any(axis=1)
     if (_forced(prob, prog) & ~paired).any():
         return None
@@ -876,6 +880,24 @@ def _parts(prob: _Problem, prog: _Program) -> list[np.ndarray] | None:
     for i in np.flatnonzero(paired).tolist():
         first.setdefault(int(label[i]), []).append(i)
     return [np.array(v, dtype=np.int64) for v in first.values()]
+
+
+def _components(n: int, a: list[int], b: list[int]) -> list[int]:
+    """A label per node of the undirected graph with edges a[k]-b[k], equal within a
+    connected component (union-find; only which nodes share a label matters to `_parts`)."""
+    root = list(range(n))
+
+    def find(x: int) -> int:
+        while root[x] != x:
+            root[x] = root[root[x]]
+            x = root[x]
+        return x
+
+    for x, y in zip(a, b, strict=True):
+        rx, ry = find(x), find(y)
+        if rx != ry:
+            root[ry] = rx
+    return [find(x) for x in range(n)]
 
 
 def _forced(prob: _Problem, prog: _Program) -> np.ndarray:
