@@ -16,7 +16,7 @@ constraints from the lower priority level until it becomes solvable": P = 1 is t
 highest level, so the N_min rows of the whole level with the largest P are dropped
 first, then the next, until feasible; with all dropped the program is always feasible.
 
-Six exact shortcuts keep this within a planning cycle (the result is still optimal for
+Seven exact shortcuts keep this within a planning cycle (the result is still optimal for
 the final program). With 128 robots and 368 instances HiGHS's branch-and-bound on the
 program took 0.5-0.6 s, nearly all of it its first LP; with 4 and 5 the solve takes about
 0.1 s (`benchmarks/bench_assignment.py`).
@@ -118,6 +118,40 @@ program took 0.5-0.6 s, nearly all of it its first LP; with 4 and 5 the solve ta
    alone already form one giant component (percolation), so no split of the pairs that
    matter exists either: the LP stage of 5 over the whole stays the cost there.
 
+7. Each robot its best (`_each_best`), tried before the LP stage of every program (a
+   part's too). Robot j's options over its candidate pairs: nothing, one sensing-only
+   instance, one acting-only, one of each, or one sense+act instance; its value v is the
+   sum of their weights (impossible pairs are no option). A feasible X gives each robot
+   one option (its capacity rows), so PI(X) <= sum_j max v_j. When the robots' best
+   options take distinct instances and meet every kept N_min row, that choice X* is
+   feasible and reaches the bound: it is optimal. When moreover each robot's best option
+   beats its second best by more than delta = `_MARGIN` (1e-3) + 1e-7 a candidate pair,
+   any other feasible solution changes some robot's option, so its PI is more than delta
+   below: X* is the only solution within delta of the optimum, and the LP stage and the
+   branch-and-bound, which return a solution within 1e-6 (`_TOL`, HiGHS's gap) plus
+   HiGHS's dual feasibility tolerance (1e-7 a pair) of it, both return X*. So the
+   shortcut gives the very assignment (as `_lp_search`'s, a dict in instance order)
+   without calling HiGHS; otherwise (two robots' bests collide, an N_min row needs a
+   robot's second best, a near tie) 7b is tried, then 5 as before. In the paper's
+   scenarios (sim1-3, the experiment) 7 alone decides about 60 % of the programs (the
+   takers' impossible pairs and the search's N_min capped at what can be done at once
+   leave each robot few options), with 7b about 97 % (9 LP stages in 562 recorded
+   programs of sim1-3, the experiment and three generated worlds; sim1: 3 in 75). An LP
+   call cost ~4 ms of overhead (scipy's linprog and its option checks) for a 0.3 ms
+   solve; 7 and 7b cost 0.1-0.5 ms.
+   b. When the bests collide (`_two_matchings`) and no sense+act instance has a candidate
+   pair, the program without its N_min rows is two independent assignment problems,
+   sensing-only instances to sensing slots and acting-only ones to acting slots (a
+   robot's two slots share no row), each a maximum-weight matching M (scipy's
+   `linear_sum_assignment`, every instance and robot free to stay unmatched). Their union
+   X* is optimal for the relaxation, so for the program when it meets the kept N_min rows.
+   Uniqueness, for each matching: another matching M' either misses an edge e of M, so
+   PI(M') <= the best matching without e, or holds all of M and more edges, each between
+   an instance and a robot M leaves free, and of weight <= 0 (else M was not optimal), so
+   PI(M') <= PI(M) + the largest such weight. When both bounds are more than delta below
+   PI(M), for both matchings, X* is again the only solution within delta of the optimum,
+   and the LP stage's assignment.
+
 Tried and dropped (measured at 128 robots): the LP over all pairs, then the integrality
 check (0.30-0.35 s, integral, only half the time of branch-and-bound); interior point
 (`highs-ipm`, 3 times slower than dual simplex, also on the small LPs); primal simplex
@@ -145,7 +179,14 @@ from dataclasses import dataclass, field, replace
 
 import numpy as np
 import scipy.sparse as sp
-from scipy.optimize import Bounds, LinearConstraint, OptimizeResult, linprog, milp
+from scipy.optimize import (
+    Bounds,
+    LinearConstraint,
+    OptimizeResult,
+    linear_sum_assignment,
+    linprog,
+    milp,
+)
 from scipy.sparse.csgraph import connected_components
 
 from cotransport.planner.instances import Ability, TaskInstance
@@ -160,6 +201,7 @@ HIGHS_OPTIONS: dict[str, object] = {"mip_heuristic_run_feasibility_jump": False}
 EXACT_PRUNING = True  # shortcut 4; off reproduces the earlier program (benchmarks)
 LP_FIRST = True  # shortcut 5; off sends the program straight to branch-and-bound
 SPLIT = True  # shortcut 6; off solves every program whole (benchmarks, tests)
+EACH_BEST = True  # shortcut 7; off sends every program to the LP stage (tests compare)
 
 # Shortcut 5's first core: each instance's best robots and each robot's best instances of
 # each kind (measured at 64-128 robots: 8-32 and 1-6 were all within 30 % of this).
@@ -168,6 +210,8 @@ CORE_PER_ROBOT = 3
 MAX_LP_ROUNDS = 10
 _TOL = 1e-6  # absolute optimality tolerance, as HiGHS's mip_abs_gap
 _INTEGRAL = 1e-9  # an LP solution this close to 0/1 is a 0-1 solution
+_SMALL_GRAPH = 2000  # `_parts`: up to this many candidate pairs, components by union-find
+_MARGIN = 1e-3  # shortcut 7: a robot's best option beats its second by more than this
 
 
 @dataclass(frozen=True)
@@ -672,6 +716,12 @@ def _solve_program(prob: _Problem, need: Mapping[str, int],
         if len(parts) > 1:
             out = _solve_parts(prob, prog, parts, split, presolve, deadline, coupled)
             return replace(out, considered=prog.cand)
+    if EACH_BEST:
+        best = _each_best(prob, prog)
+        if best is None:
+            best = _two_matchings(prob, prog)
+        if best is not None:
+            return _Outcome(best, "optimal", considered=prog.cand)
     search = _Search(None, -math.inf, prog.cand, False)
     if LP_FIRST and time.perf_counter() < deadline:
         search = _lp_search(prob, prog, split, presolve, deadline)
@@ -709,6 +759,108 @@ def _solve_program(prob: _Problem, need: Mapping[str, int],
     return _Outcome(robot_of, f"fallback: {reason}; {how}", considered=prog.cand)
 
 
+def _each_best(prob: _Problem, prog: _Program) -> dict[int, int] | None:
+    """Shortcut 7 of the module docstring: every robot's best option, when they take
+    distinct instances, meet the kept N_min rows and each beats the robot's second best
+    by more than `_MARGIN` (then it is the program's only near-optimal solution); else
+    None. The solution is instance -> robot in instance order, as `_lp_search`'s."""
+    n_r = prob.w.shape[1]
+    w = np.where(prog.cand, prob.w, -np.inf)
+    cols = np.arange(n_r)
+
+    def top2(x: int, nothing: bool) -> tuple[np.ndarray, np.ndarray, np.ndarray]:
+        """Per robot: the best and second value of kind x (with "nothing" = 0 when
+        `nothing`; -inf when there is none) and the best's instance (-1: nothing)."""
+        idx = np.flatnonzero(prob.kind == x)
+        vals = w[idx]
+        if nothing:
+            vals = np.vstack([vals, np.zeros((1, n_r))])
+            idx = np.append(idx, -1)
+        if len(idx) == 0:
+            return np.full(n_r, -np.inf), np.full(n_r, -np.inf), np.full(n_r, -1)
+        if len(idx) == 1:
+            return vals[0], np.full(n_r, -np.inf), np.full(n_r, int(idx[0]))
+        order = np.argsort(-vals, axis=0, kind="stable")
+        return vals[order[0], cols], vals[order[1], cols], idx[order[0]]
+
+    s1, s2, si = top2(0, True)
+    a1, a2, ai = top2(1, True)
+    b1, b2, bi = top2(2, False)
+    sa = s1 + a1  # finite: "nothing" is always an option
+    second_sa = np.maximum(s1 + a2, s2 + a1)  # the next best pair of one or two instances
+    take_b = b1 > sa
+    best = np.where(take_b, b1, sa)
+    second = np.where(take_b, np.maximum(sa, b2), np.maximum(second_sa, b1))
+    # the margin also covers HiGHS's dual feasibility tolerance, 1e-7 a pair
+    if not (best - second > _MARGIN + 1e-7 * np.count_nonzero(prog.cand)).all():
+        return None
+    robot_of: dict[int, int] = {}
+    for j in range(n_r):
+        for i in ((int(bi[j]),) if take_b[j] else (int(si[j]), int(ai[j]))):
+            if i < 0:
+                continue
+            if i in robot_of:
+                return None  # two robots' bests collide
+            robot_of[i] = j
+    held = np.zeros(len(prog.n_min) + 1, dtype=np.int64)
+    for i in robot_of:
+        held[prog.row[i]] += 1  # row -1 counts into the extra last slot
+    if (held[:-1] < prog.n_min).any():
+        return None
+    return dict(sorted(robot_of.items()))
+
+
+def _best_matching(w: np.ndarray) -> tuple[float, list[tuple[int, int]]]:
+    """A maximum-weight matching of rows to columns (w = -inf: no edge; any row or
+    column may stay unmatched): its weight and its edges. Each row and column gets a
+    dummy partner at cost 0, so that the square assignment problem is always feasible."""
+    n, m = w.shape
+    cost = np.full((n + m, m + n), np.inf)
+    cost[:n, :m] = -w
+    cost[np.arange(n), m + np.arange(n)] = 0.0  # row i unmatched
+    cost[n + np.arange(m), np.arange(m)] = 0.0  # column j unmatched
+    cost[n:, m:] = 0.0
+    rows, cols = linear_sum_assignment(cost)
+    edges = [(int(i), int(j)) for i, j in zip(rows, cols, strict=True) if i < n and j < m]
+    return float(sum(w[i, j] for i, j in edges)), edges
+
+
+def _two_matchings(prob: _Problem, prog: _Program) -> dict[int, int] | None:
+    """Shortcut 7b of the module docstring: the sensing and the acting matchings, when
+    no sense+act instance has a candidate pair, their union meets the kept N_min rows and
+    each matching beats every other by more than delta; else None. Instance -> robot in
+    instance order, as `_lp_search`'s."""
+    paired = prog.cand.any(axis=1)
+    if (paired & (prob.kind == 2)).any():
+        return None
+    delta = _MARGIN + 1e-7 * np.count_nonzero(prog.cand)
+    robot_of: dict[int, int] = {}
+    for x in (0, 1):
+        idx = np.flatnonzero(paired & (prob.kind == x))
+        if len(idx) == 0:
+            continue
+        w = np.where(prog.cand[idx], prob.w[idx], -np.inf)
+        best, edges = _best_matching(w)
+        second = -np.inf
+        for e in edges:  # a matching without edge e
+            w_e = w.copy()
+            w_e[e] = -np.inf
+            second = max(second, _best_matching(w_e)[0])
+        free_rows = np.setdiff1d(np.arange(len(idx)), [i for i, _ in edges])
+        free_cols = np.setdiff1d(np.arange(w.shape[1]), [j for _, j in edges])
+        if len(free_rows) and len(free_cols):  # M and more edges, each of weight <= 0
+            second = max(second, best + float(w[np.ix_(free_rows, free_cols)].max()))
+        if not best - second > delta:
+            return None
+        robot_of.update({int(idx[i]): j for i, j in edges})
+    held = np.zeros(len(prog.n_min) + 1, dtype=np.int64)
+    for i in robot_of:
+        held[prog.row[i]] += 1
+    if (held[:-1] < prog.n_min).any():
+        return None
+    return dict(sorted(robot_of.items()))
+
+
 def _parts(prob: _Problem, prog: _Program) -> list[np.ndarray] | None:
     """The connected components of the bipartite graph of candidate pairs (shortcut 6), as
     arrays of instance indices, ordered by their first; instances and robots without a
@@ -716,8 +868,11 @@ def _parts(prob: _Problem, prog: _Program) -> list[np.ndarray] | None:
     program is infeasible)."""
     n_i, n_r = prob.w.shape
     ii, jj = np.nonzero(prog.cand)
-    graph = sp.coo_array((np.ones(len(ii)), (ii, n_i + jj)), shape=(n_i + n_r, n_i + n_r))
-    _, label = connected_components(graph, directed=False)
+    if len(ii) <= _SMALL_GRAPH:  # scipy's sparse graph costs ~1 ms to build: union-find
+        label = _components(n_i + n_r, ii.tolist(), (n_i + jj).tolist())
+    else:
+        graph = sp.coo_array((np.ones(len(ii)), (ii, n_i + jj)), shape=(n_i + n_r, n_i + n_r))
+        _, label = connected_components(graph, directed=False)
     paired = prog.cand.any(axis=1)
     if (_forced(prob, prog) & ~paired).any():
         return None
@@ -725,6 +880,24 @@ def _parts(prob: _Problem, prog: _Program) -> list[np.ndarray] | None:
     for i in np.flatnonzero(paired).tolist():
         first.setdefault(int(label[i]), []).append(i)
     return [np.array(v, dtype=np.int64) for v in first.values()]
+
+
+def _components(n: int, a: list[int], b: list[int]) -> list[int]:
+    """A label per node of the undirected graph with edges a[k]-b[k], equal within a
+    connected component (union-find; only which nodes share a label matters to `_parts`)."""
+    root = list(range(n))
+
+    def find(x: int) -> int:
+        while root[x] != x:
+            root[x] = root[root[x]]
+            x = root[x]
+        return x
+
+    for x, y in zip(a, b, strict=True):
+        rx, ry = find(x), find(y)
+        if rx != ry:
+            root[ry] = rx
+    return [find(x) for x in range(n)]
 
 
 def _forced(prob: _Problem, prog: _Program) -> np.ndarray:
