@@ -18,12 +18,14 @@ the object reaches the next subgoal configuration", without changing its orienta
 
 from __future__ import annotations
 
+import itertools
 import math
 from collections.abc import Sequence
 
 import shapely
 import shapely.affinity
 from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point
 from cotransport.geometry import (
@@ -75,6 +77,8 @@ class HandleObject(Task):
         self._closing: dict[str, tuple[int, float, int]] = {}
         #: robot -> {hole: the last cycle the robot leaves that hole for another}
         self._shut: dict[str, dict[int, int]] = {}
+        #: robot -> (hole, the point outside it, the way there, cycle) sent last
+        self._routes: dict[str, tuple[int, Point, list[Point], int]] = {}
         #: obstacle -> the layout (`_layout`) when it was last given a second chance
         self._restored_at: dict[str, tuple[object, ...]] = {}
 
@@ -209,6 +213,34 @@ class HandleObject(Task):
                 events.append(event)
         belief.events.extend(events)
         return bool(events)
+
+    def _keep_route(self, belief: Belief, robot: RobotState, g: int, out: Point,
+                    new: list[Point], static: list[BaseGeometry], radius: float
+                    ) -> list[Point]:
+        """The way to a hole: last cycle's, from where the robot is along it, while it is
+        still clear of the object, the known obstacles and the holders and not much longer
+        than the new one. Sec. II-A asks for the group's motion to stay consistent: two
+        robots coming back side by side, each taking the other's disc for an obstacle,
+        swapped routes every cycle and went back and forth for 400 s (cluttered 26)."""
+        old = self._routes.get(robot.id)
+        keep = new
+        if old is not None and old[0] == g and old[3] == belief.cycle - 1 \
+                and distance(old[1], out) < 0.05 and len(old[2]) >= 2:
+            way = old[2]
+            here = shapely.Point(robot.position)
+            legs = [shapely.LineString(leg) for leg in itertools.pairwise(way)]
+            k = min(range(len(legs)), key=lambda i: legs[i].distance(here))
+            rest = [robot.position, *way[k + 1:]]
+            holders = [shapely.Point(r.position).buffer(radius, quad_segs=4)
+                       for r in belief.robots.values()
+                       if r.grasping is not None and r.id != robot.id]
+            solid = shapely.union_all([*static, *holders]).buffer(radius - 0.02)
+            line = shapely.LineString(rest)
+            if legs[k].distance(here) < 0.3 and not line.intersects(solid) \
+                    and line.length <= 1.5 * shapely.LineString(new).length + 0.5:
+                keep = rest
+        self._routes[robot.id] = (g, out, list(keep), belief.cycle)
+        return keep
 
     @staticmethod
     def _layout(belief: Belief) -> tuple[object, ...]:
@@ -404,6 +436,7 @@ class HandleObject(Task):
                 continue
             path = shortest_path(robot.position, out, [footprint, *others, *robots],
                                  clearance=radius + 0.02, bounds=(0.0, 0.0, w, h))
+            path = self._keep_route(belief, robot, g, out, path, [footprint, *others], radius)
             # With no sensing instance of its own, a robot coming back looks at the
             # object: the landmark on it corrects its dead reckoning before it grasps
             # (Sec. VI-B, Fig. 12(e)).
