@@ -22,6 +22,7 @@ import itertools
 import math
 from collections.abc import Sequence
 
+import numpy as np
 import shapely
 import shapely.affinity
 from shapely.geometry import Polygon
@@ -60,6 +61,17 @@ SHUT_CYCLES = 20
 HEADING_GAIN = 0.1
 HEADING_RATE_MAX = 0.02
 HEADING_DEAD_BAND_DEG = 2.0
+
+
+def _heading(path: Sequence[Point]) -> np.ndarray:
+    """Unit direction of a path's first leg of any length (zero if it has none)."""
+    a = np.asarray(path[0], dtype=float)
+    for p in path[1:]:
+        d = np.asarray(p, dtype=float) - a
+        n = float(np.hypot(*d))
+        if n > 1e-6:
+            return d / n
+    return np.zeros(2)
 
 
 @register_task
@@ -221,7 +233,8 @@ class HandleObject(Task):
         still clear of the object, the known obstacles and the holders and not much longer
         than the new one. Sec. II-A asks for the group's motion to stay consistent: two
         robots coming back side by side, each taking the other's disc for an obstacle,
-        swapped routes every cycle and went back and forth for 400 s (cluttered 26)."""
+        swapped routes every cycle and went back and forth for 400 s (cluttered 26). Kept only
+        when the new way turns back on it."""
         old = self._routes.get(robot.id)
         keep = new
         if old is not None and old[0] == g and old[3] == belief.cycle - 1 \
@@ -236,7 +249,10 @@ class HandleObject(Task):
                        if r.grasping is not None and r.id != robot.id]
             solid = shapely.union_all([*static, *holders]).buffer(radius - 0.02)
             line = shapely.LineString(rest)
-            if legs[k].distance(here) < 0.3 and not line.intersects(solid) \
+            # Only a way that turns back on the one it was on: any other change of way
+            # (something seen, the truck moved) is the new way's to make.
+            back = _heading(new) @ _heading(rest) < 0.0
+            if back and legs[k].distance(here) < 0.3 and not line.intersects(solid) \
                     and line.length <= 1.5 * shapely.LineString(new).length + 0.5:
                 keep = rest
         self._routes[robot.id] = (g, out, list(keep), belief.cycle)
