@@ -2,12 +2,15 @@
 
 from __future__ import annotations
 
+import dataclasses
 import math
 
 import numpy as np
 import pytest
 import shapely
 import shapely.affinity
+from hypothesis import given, settings
+from hypothesis import strategies as st
 from shapely.geometry import LineString, box
 from shapely.geometry import Point as SPoint
 
@@ -155,3 +158,86 @@ def test_vectorised_rule_matches_pairwise_reference() -> None:
         want, margin = _reference(robots, targets, obs, graze=0.05)
         # exact distances on both sides: only a tie at exactly R - graze could differ
         assert (got == want).all(), margin[got != want]
+
+
+def _world(seed: int, n_r: int, n_occ: int, n_i: int, side: float) -> tuple:
+    """A random world: robots, instances of every ability (some at grasp positions, some
+    inside boxes, some with named takers) and occluders of every kind the module takes."""
+    rng = np.random.default_rng(seed)
+    robots = [robot(f"r{j}", *rng.uniform(0, side, 2)) for j in range(n_r)]
+    occ: list = []
+    for k in range(n_occ):
+        c = rng.uniform(0, side, 2)
+        kind = k % 7
+        if kind < 3:
+            w, h = rng.uniform(0.1, 2.0, 2)
+            occ.append(box(c[0] - w, c[1] - h, c[0] + w, c[1] + h))
+        elif kind == 3:
+            occ.append(shapely.affinity.rotate(box(c[0], c[1], c[0] + 1.5, c[1] + 0.4),
+                                               float(rng.uniform(0, 180))))
+        elif kind == 4:
+            occ.append(shapely.MultiPolygon([box(c[0], c[1], c[0] + 0.3, c[1] + 0.5),
+                                             box(c[0] + 0.5, c[1], c[0] + 0.8, c[1] + 0.5)]))
+        elif kind == 5:
+            occ.append(LineString([tuple(c), tuple(c + rng.uniform(-2, 2, 2))]))
+        else:
+            occ.append(SPoint(*c) if k % 2 else
+                       shapely.Polygon([(c[0] - 2, c[1] - 2), (c[0] + 2, c[1] - 2),
+                                        (c[0] + 2, c[1] + 2), (c[0] - 2, c[1] + 2)],
+                                       [[(c[0] - 1, c[1] - 1), (c[0] + 1, c[1] - 1),
+                                         (c[0] + 1, c[1] + 1), (c[0] - 1, c[1] + 1)]]))
+    insts = []
+    abilities = (Ability.ACT, Ability.SENSE, Ability.BOTH)
+    for i in range(n_i):
+        kind = i % 5
+        if kind == 0 and occ:  # on an occluder's side, a robot radius out, or inside it
+            x0, y0, x1, y1 = occ[i % len(occ)].bounds
+            target = (float(rng.uniform(x0, x1)), float(y1 + R * rng.integers(0, 2)))
+        elif kind == 1 and robots:  # at a robot, or within two radii of one
+            p = robots[i % n_r].position
+            target = (p[0] + float(rng.uniform(-2 * R, 2 * R)), p[1])
+        else:
+            target = tuple(float(x) for x in rng.uniform(-1, side + 1, 2))
+        takers = None
+        if i % 11 == 0:
+            takers = frozenset(f"r{j}" for j in rng.choice(n_r + 3, size=3, replace=False))
+        insts.append(TaskInstance(f"i{i}", ("handle", "search", "displace")[i % 3],
+                                  abilities[i % 3], 1 + i % 3, bool(i % 2), target,
+                                  float(rng.uniform(0.5, 5)), takers=takers))
+    if occ and robots:  # a robot inside an occluder, one on a corner, one on an edge
+        x0, y0, x1, y1 = occ[0].bounds
+        robots[0] = robot("r0", 0.5 * (x0 + x1), 0.5 * (y0 + y1))
+        if n_r > 2:
+            robots[1] = robot("r1", x1 + R - 0.05, y1)
+            robots[2] = robot("r2", x0 - R, 0.5 * (y0 + y1))
+    return insts, robots, occ
+
+
+@settings(max_examples=30, deadline=None)
+@given(seed=st.integers(0, 2**32 - 1), n_r=st.integers(1, 90), n_occ=st.integers(0, 60),
+       n_i=st.integers(1, 200), side=st.sampled_from([3.0, 12.0, 40.0]),
+       snap=st.booleans())
+def test_weight_matrix_equals_the_reference_bit_for_bit(seed: int, n_r: int, n_occ: int,
+                                                         n_i: int, side: float,
+                                                         snap: bool) -> None:
+    """Issue 10: the indexed occlusion test gives every w_ij (and every -inf) of the
+    implementation it replaced, on worlds denser and sparser than the scenarios; `snap`
+    puts every point on a quarter-metre grid (ties: targets on edges, aligned pairs)."""
+    import weights_reference as ref
+
+    insts, robots, occ = _world(seed, n_r, n_occ, n_i, side)
+    if snap:
+        robots = [robot(r.id, *(round(4 * c) / 4 for c in r.position[:2])) for r in robots]
+        insts = [dataclasses.replace(i, target=tuple(round(4 * c) / 4 for c in i.target))
+                 for i in insts]
+    cn = {"handle": 4.0, "search": 1.0, "displace": 8.0}
+    for graze in (0.05, 0.0, R):
+        kw = {**KW, "graze": graze}
+        got = weight_matrix(insts, robots, cn, occ, **kw)
+        want = ref.weight_matrix(insts, robots, cn, occ, **kw)
+        assert got.shape == want.shape
+        assert np.array_equal(got.view(np.int64), want.view(np.int64))  # -inf, -0.0 too
+        xy = np.array([r.position[:2] for r in robots])
+        tg = np.array([i.target for i in insts])
+        assert np.array_equal(occlusion_matrix(xy, tg, occ, robot_radius=R, graze=graze),
+                              ref.occlusion_matrix(xy, tg, occ, robot_radius=R, graze=graze))

@@ -135,6 +135,81 @@ def _near(ax: np.ndarray, ay: np.ndarray, ux: np.ndarray, uy: np.ndarray, length
     return out
 
 
+def _inside(g: BaseGeometry, bounds: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """`shapely.contains_xy(g, xy)`, tested only on the points within g's bounding box
+    (no other point can be inside)."""
+    x0, y0, x1, y1 = bounds
+    out = np.zeros(len(xy), dtype=bool)
+    idx = np.flatnonzero((xy[:, 0] >= x0) & (xy[:, 0] <= x1) & (xy[:, 1] >= y0)
+                         & (xy[:, 1] <= y1))
+    if len(idx):
+        out[idx] = shapely.contains_xy(g, xy[idx, 0], xy[idx, 1])
+    return out
+
+
+class _Fan:
+    """The segments of `occlusion_matrix` sorted by robot and, per robot, by the angle of
+    their direction, so that the segments which can meet a box are found without looking
+    at the others: a segment leaves its robot's centre along its direction, so it meets a
+    box only if the direction lies within the angle the box subtends from that centre
+    (all directions when the centre is in the box). The angles are widened by margins far
+    above their rounding (`EPS` m on the box, `EPS_ANGLE` rad on the angle), so the fan
+    returns every segment that can meet the box, and some more; `occlusion_matrix` then
+    applies its exact tests to these alone. This replaced a bounding-box test of every
+    segment against every occluder (quadratic in the team times the occluders)."""
+
+    EPS = 1e-6
+    EPS_ANGLE = 1e-9
+    BLOCK = 8.0  # > 2 pi: robot j's keys lie in [j * BLOCK, j * BLOCK + 2 pi]
+
+    def __init__(self, robot_xy: np.ndarray, rj: np.ndarray, dx: np.ndarray,
+                 dy: np.ndarray) -> None:
+        self.robot_xy = robot_xy
+        key = rj * self.BLOCK + (np.arctan2(dy, dx) + np.pi)
+        self.order = np.argsort(key, kind="stable")
+        self.key = key[self.order]
+        self.base = np.arange(len(robot_xy)) * self.BLOCK
+
+    def towards(self, x0: float, y0: float, x1: float, y1: float) -> np.ndarray:
+        """Indices of the segments (into the arrays `rj`, `dx`, `dy` were given in) whose
+        direction from their robot points into the box [x0, x1] x [y0, y1], and more."""
+        eps = self.EPS
+        x0, y0, x1, y1 = x0 - eps, y0 - eps, x1 + eps, y1 + eps
+        px, py = self.robot_xy[:, 0], self.robot_xy[:, 1]
+        inside = (px >= x0 - eps) & (px <= x1 + eps) & (py >= y0 - eps) & (py <= y1 + eps)
+        mid = np.arctan2(0.5 * (y0 + y1) - py, 0.5 * (x0 + x1) - px)
+        lo = np.full(len(px), np.inf)
+        hi = np.full(len(px), -np.inf)
+        for cx, cy in ((x0, y0), (x1, y0), (x1, y1), (x0, y1)):
+            # outside the box, every corner lies within pi / 2 of the middle's direction
+            off = np.mod(np.arctan2(cy - py, cx - px) - mid + np.pi, 2 * np.pi) - np.pi
+            np.minimum(lo, off, out=lo)
+            np.maximum(hi, off, out=hi)
+        a = mid + lo + (np.pi - self.EPS_ANGLE)  # in the keys' frame: angle + pi
+        b = mid + hi + (np.pi + self.EPS_ANGLE)
+        full = self.BLOCK - 1.0
+        a = np.where(inside, -0.5, a)
+        b = np.where(inside, full, b)
+        # one range, and a second where the fan wraps past 0 or 2 pi
+        under, over = (a < 0) & ~inside, (b > 2 * np.pi) & ~inside
+        starts = [np.maximum(a, -0.5), np.where(under, a + 2 * np.pi, np.inf),
+                  np.where(over, -0.5, np.inf)]
+        ends = [np.minimum(b, full), np.where(under, full, -np.inf),
+                np.where(over, b - 2 * np.pi, -np.inf)]
+        first = np.concatenate([np.searchsorted(self.key, self.base + s, side="left")
+                                for s in starts])
+        last = np.concatenate([np.searchsorted(self.key, self.base + e, side="right")
+                               for e in ends])
+        n = np.maximum(last - first, 0)
+        total = int(n.sum())
+        if total == 0:
+            return np.zeros(0, dtype=np.int64)
+        keep = n > 0
+        first, n = first[keep], n[keep]
+        pos = np.repeat(first - np.cumsum(n) + n, n) + np.arange(total)
+        return self.order[pos]
+
+
 def occlusion_matrix(
     robot_xy: np.ndarray,
     target_xy: np.ndarray,
@@ -181,24 +256,23 @@ def occlusion_matrix(
     hi_x, hi_y = np.maximum(ax, bx) + reach, np.maximum(ay, by) + reach
 
     hit = np.zeros(len(pair), dtype=bool)
-    box = np.empty(len(pair), dtype=bool)
-    tmp = np.empty(len(pair), dtype=bool)
     bounds = shapely.bounds(np.asarray(occ, dtype=object))
     area = (bounds[:, 2] - bounds[:, 0]) * (bounds[:, 3] - bounds[:, 1])
+    fan = _Fan(robot_xy, rj, dx.ravel()[pair], dy.ravel()[pair])
     for k in np.argsort(-area, kind="stable"):  # big first: fewer segments left for the rest
         g = occ[k]
         x0, y0, x1, y1 = bounds[k]
-        np.less_equal(lo_x, x1, out=box)  # in place: this runs over every segment
-        box &= np.greater_equal(hi_x, x0, out=tmp)
-        box &= np.less_equal(lo_y, y1, out=tmp)
-        box &= np.greater_equal(hi_y, y0, out=tmp)
-        box &= ~hit
-        cand = np.flatnonzero(box)
+        cand = fan.towards(x0 - reach, y0 - reach, x1 + reach, y1 + reach)
+        cand = cand[~hit[cand]]
+        # The bounding-box test on the segments the fan found: the same comparisons as
+        # when it ran over every segment, so the same pairs pass it.
+        cand = cand[(lo_x[cand] <= x1) & (hi_x[cand] >= x0) & (lo_y[cand] <= y1)
+                    & (hi_y[cand] >= y0)]
         if len(cand) == 0:
             continue
         shapely.prepare(g)
-        t_in = shapely.contains_xy(g, target_xy[:, 0], target_xy[:, 1])
-        r_in = shapely.contains_xy(g, robot_xy[:, 0], robot_xy[:, 1])
+        t_in = _inside(g, bounds[k], target_xy)
+        r_in = _inside(g, bounds[k], robot_xy)
         cand = cand[~(t_in[ti[cand]] | r_in[rj[cand]])]  # the exclusions of rule 3
         if len(cand) == 0:
             continue
