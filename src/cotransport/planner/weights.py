@@ -148,31 +148,39 @@ def _inside(g: BaseGeometry, bounds: np.ndarray, xy: np.ndarray) -> np.ndarray:
 
 
 class _Fan:
-    """The segments of `occlusion_matrix` sorted by robot and, per robot, by the angle of
+    """The segments of `occlusion_matrix` grouped by robot and, per robot, by the angle of
     their direction, so that the segments which can meet a box are found without looking
     at the others: a segment leaves its robot's centre along its direction, so it meets a
     box only if the direction lies within the angle the box subtends from that centre
-    (all directions when the centre is in the box). The angles are widened by margins far
-    above their rounding (`EPS` m on the box, `EPS_ANGLE` rad on the angle), so the fan
-    returns every segment that can meet the box, and some more; `occlusion_matrix` then
-    applies its exact tests to these alone. This replaced a bounding-box test of every
-    segment against every occluder (quadratic in the team times the occluders)."""
+    (all directions when the centre is in the box). The box is widened by `EPS` m and the
+    angle by `EPS_ANGLE` rad, far above their rounding, and whole bins of angle are taken,
+    so the fan returns every segment that can meet the box and some more;
+    `occlusion_matrix` applies its exact tests to these alone. This replaced a
+    bounding-box test of every segment against every occluder (quadratic in the team
+    times the occluders)."""
 
     EPS = 1e-6
     EPS_ANGLE = 1e-9
-    BLOCK = 8.0  # > 2 pi: robot j's keys lie in [j * BLOCK, j * BLOCK + 2 pi]
 
     def __init__(self, robot_xy: np.ndarray, rj: np.ndarray, dx: np.ndarray,
-                 dy: np.ndarray) -> None:
+                 dy: np.ndarray, n_bins: int) -> None:
         self.robot_xy = robot_xy
-        key = rj * self.BLOCK + (np.arctan2(dy, dx) + np.pi)
-        self.order = np.argsort(key, kind="stable")
-        self.key = key[self.order]
-        self.base = np.arange(len(robot_xy)) * self.BLOCK
+        self.n_bins = n_bins
+        self.per_rad = n_bins / (2 * np.pi)
+        code = rj * n_bins + self._bin(np.arctan2(dy, dx) + np.pi)
+        self.order = np.argsort(code, kind="stable")
+        # where each (robot, bin) starts in that order; one past the end last
+        self.start = np.concatenate(
+            [[0], np.cumsum(np.bincount(code, minlength=len(robot_xy) * n_bins))])
+
+    def _bin(self, angle: np.ndarray) -> np.ndarray:
+        """The bin of an angle in [0, 2 pi] (monotone: a larger angle, a bin no lower)."""
+        return np.clip(np.floor(angle * self.per_rad), 0, self.n_bins - 1).astype(np.int64)
 
     def towards(self, x0: float, y0: float, x1: float, y1: float) -> np.ndarray:
-        """Indices of the segments (into the arrays `rj`, `dx`, `dy` were given in) whose
-        direction from their robot points into the box [x0, x1] x [y0, y1], and more."""
+        """Positions in the fan's order (the arrays `rj`, `dx`, `dy` were given in, taken
+        by `order`) of the segments whose direction from their robot points into the box
+        [x0, x1] x [y0, y1], and of some more."""
         eps = self.EPS
         x0, y0, x1, y1 = x0 - eps, y0 - eps, x1 + eps, y1 + eps
         px, py = self.robot_xy[:, 0], self.robot_xy[:, 1]
@@ -181,33 +189,33 @@ class _Fan:
         lo = np.full(len(px), np.inf)
         hi = np.full(len(px), -np.inf)
         for cx, cy in ((x0, y0), (x1, y0), (x1, y1), (x0, y1)):
-            # outside the box, every corner lies within pi / 2 of the middle's direction
+            # seen from outside a box, the box subtends less than pi around its middle
             off = np.mod(np.arctan2(cy - py, cx - px) - mid + np.pi, 2 * np.pi) - np.pi
             np.minimum(lo, off, out=lo)
             np.maximum(hi, off, out=hi)
-        a = mid + lo + (np.pi - self.EPS_ANGLE)  # in the keys' frame: angle + pi
+        a = mid + lo + (np.pi - self.EPS_ANGLE)  # in the bins' frame: angle + pi
         b = mid + hi + (np.pi + self.EPS_ANGLE)
-        full = self.BLOCK - 1.0
-        a = np.where(inside, -0.5, a)
-        b = np.where(inside, full, b)
-        # one range, and a second where the fan wraps past 0 or 2 pi
-        under, over = (a < 0) & ~inside, (b > 2 * np.pi) & ~inside
-        starts = [np.maximum(a, -0.5), np.where(under, a + 2 * np.pi, np.inf),
-                  np.where(over, -0.5, np.inf)]
-        ends = [np.minimum(b, full), np.where(under, full, -np.inf),
-                np.where(over, b - 2 * np.pi, -np.inf)]
-        first = np.concatenate([np.searchsorted(self.key, self.base + s, side="left")
-                                for s in starts])
-        last = np.concatenate([np.searchsorted(self.key, self.base + e, side="right")
-                               for e in ends])
-        n = np.maximum(last - first, 0)
+        a = np.where(inside, 0.0, a)
+        b = np.where(inside, 2 * np.pi, b)
+        row = np.arange(len(px)) * self.n_bins
+        firsts = [row + self._bin(np.maximum(a, 0.0))]
+        lasts = [row + self._bin(np.minimum(b, 2 * np.pi))]
+        # a second range where the fan wraps past 0 or 2 pi
+        for w, lo_, hi_ in ((np.flatnonzero((a < 0) & ~inside), a + 2 * np.pi, None),
+                            (np.flatnonzero((b > 2 * np.pi) & ~inside), None,
+                             b - 2 * np.pi)):
+            if len(w):
+                firsts.append(row[w] + (self._bin(lo_[w]) if lo_ is not None else 0))
+                lasts.append(row[w] + (self._bin(hi_[w]) if hi_ is not None
+                                       else self.n_bins - 1))
+        start = self.start[np.concatenate(firsts)]
+        n = self.start[np.concatenate(lasts) + 1] - start
         total = int(n.sum())
         if total == 0:
             return np.zeros(0, dtype=np.int64)
         keep = n > 0
-        first, n = first[keep], n[keep]
-        pos = np.repeat(first - np.cumsum(n) + n, n) + np.arange(total)
-        return self.order[pos]
+        start, n = start[keep], n[keep]
+        return np.repeat(start - np.cumsum(n) + n, n) + np.arange(total)
 
 
 def occlusion_matrix(
@@ -245,6 +253,11 @@ def occlusion_matrix(
     pair = np.flatnonzero(d > 2.0 * robot_radius)  # index into the (n_t, n_r) matrix
     if len(pair) == 0:
         return occluded
+    # in the fan's order (by robot, then direction): the segments it finds for an occluder
+    # are a few runs of consecutive ones, so the gathers below read memory in order
+    fan = _Fan(robot_xy, pair % n_r, dx.ravel()[pair], dy.ravel()[pair],
+               n_bins=max(16, n_t))
+    pair = pair[fan.order]
     ti, rj = pair // n_r, pair % n_r
     dist = d.ravel()[pair]
     ux, uy = dx.ravel()[pair] / dist, dy.ravel()[pair] / dist
@@ -258,7 +271,6 @@ def occlusion_matrix(
     hit = np.zeros(len(pair), dtype=bool)
     bounds = shapely.bounds(np.asarray(occ, dtype=object))
     area = (bounds[:, 2] - bounds[:, 0]) * (bounds[:, 3] - bounds[:, 1])
-    fan = _Fan(robot_xy, rj, dx.ravel()[pair], dy.ravel()[pair])
     for k in np.argsort(-area, kind="stable"):  # big first: fewer segments left for the rest
         g = occ[k]
         x0, y0, x1, y1 = bounds[k]
