@@ -48,6 +48,12 @@ from cotransport.planner.belief import RobotState
 from cotransport.planner.instances import Ability, TaskInstance
 
 LINE_OF_SIGHT = 1e-3  # m: the "radius" of a ray, rule 4
+# Occluders are tested several at once while their segments are few (fewer numpy calls,
+# which then cost more than the tests), one by one when many (a segment may otherwise be
+# tested against several before the first that occludes it is known): up to CHUNK
+# occluders and CHUNK_SEGMENTS of the fan's segments at once. Costs only; no weight changes.
+CHUNK = 16
+CHUNK_SEGMENTS = 4000
 
 
 def c_num(C_surp: float, C_lack: float, n_free: int, n_min: int) -> float:
@@ -58,6 +64,10 @@ def c_num(C_surp: float, C_lack: float, n_free: int, n_min: int) -> float:
 def _outline(geom: BaseGeometry) -> tuple[np.ndarray, np.ndarray]:
     """The vertices (k, 2) of a geometry's boundary and its edges as index pairs (e, 2):
     polygon rings (closed), line strings (open, unless a ring), points (a vertex alone)."""
+    if isinstance(geom, Polygon) and not geom.is_empty and not geom.interiors:
+        xy = np.asarray(geom.exterior.coords)[:-1, :2].astype(float)  # the common case
+        idx = np.arange(len(xy))
+        return xy, np.stack([idx, np.roll(idx, -1)], axis=1)
     verts: list[np.ndarray] = []
     edges: list[np.ndarray] = []
     n = 0
@@ -92,7 +102,8 @@ def _outline(geom: BaseGeometry) -> tuple[np.ndarray, np.ndarray]:
 def _near(ax: np.ndarray, ay: np.ndarray, ux: np.ndarray, uy: np.ndarray, length: np.ndarray,
           v: np.ndarray, e: np.ndarray, reach: float) -> np.ndarray:
     """Whether each segment a + s u (0 <= s <= length, |u| = 1) comes within `reach` of the
-    outline (v, e) (`_outline`), exactly.
+    outline (v, e) (`_outline`), exactly. `v` may also be one outline per segment
+    (segments, k, 2), all with the edges `e`: each segment's answer is the same.
 
     In the frame of the segment (s along it, t across), two segments that do not cross are
     closest at an endpoint of one of them, so the distance is within `reach` iff an edge
@@ -101,8 +112,9 @@ def _near(ax: np.ndarray, ay: np.ndarray, ux: np.ndarray, uy: np.ndarray, length
     segment out first (most candidates of the bounding-box test).
     """
     ux, uy = ux[:, None], uy[:, None]
-    dx = v[None, :, 0] - ax[:, None]
-    dy = v[None, :, 1] - ay[:, None]
+    vx, vy = (v[:, :, 0], v[:, :, 1]) if v.ndim == 3 else (v[None, :, 0], v[None, :, 1])
+    dx = vx - ax[:, None]
+    dy = vy - ay[:, None]
     t = dy * ux - dx * uy
     out = np.zeros(len(ax), dtype=bool)
     live = np.flatnonzero((t.min(axis=1) <= reach) & (t.max(axis=1) >= -reach))
@@ -135,15 +147,16 @@ def _near(ax: np.ndarray, ay: np.ndarray, ux: np.ndarray, uy: np.ndarray, length
     return out
 
 
-def _inside(g: BaseGeometry, bounds: np.ndarray, xy: np.ndarray) -> np.ndarray:
-    """`shapely.contains_xy(g, xy)`, tested only on the points within g's bounding box
-    (no other point can be inside)."""
-    x0, y0, x1, y1 = bounds
-    out = np.zeros(len(xy), dtype=bool)
-    idx = np.flatnonzero((xy[:, 0] >= x0) & (xy[:, 0] <= x1) & (xy[:, 1] >= y0)
-                         & (xy[:, 1] <= y1))
-    if len(idx):
-        out[idx] = shapely.contains_xy(g, xy[idx, 0], xy[idx, 1])
+def _inside(g: np.ndarray, bounds: np.ndarray, xy: np.ndarray) -> np.ndarray:
+    """(geometries, points): `shapely.contains_xy` of every geometry of `g` and point,
+    tested only on the points within the geometry's bounding box (`bounds`, one row a
+    geometry): no other point can be inside."""
+    out = np.zeros((len(g), len(xy)), dtype=bool)
+    x, y = xy[None, :, 0], xy[None, :, 1]
+    k, i = np.nonzero((x >= bounds[:, 0, None]) & (x <= bounds[:, 2, None])
+                      & (y >= bounds[:, 1, None]) & (y <= bounds[:, 3, None]))
+    if len(k):
+        out[k, i] = shapely.contains_xy(g[k], xy[i, 0], xy[i, 1])
     return out
 
 
@@ -177,17 +190,18 @@ class _Fan:
         """The bin of an angle in [0, 2 pi] (monotone: a larger angle, a bin no lower)."""
         return np.clip(np.floor(angle * self.per_rad), 0, self.n_bins - 1).astype(np.int64)
 
-    def towards(self, x0: float, y0: float, x1: float, y1: float) -> np.ndarray:
-        """Positions in the fan's order (the arrays `rj`, `dx`, `dy` were given in, taken
-        by `order`) of the segments whose direction from their robot points into the box
-        [x0, x1] x [y0, y1], and of some more."""
+    def towards(self, boxes: np.ndarray) -> list[np.ndarray]:
+        """Per box [x0, y0, x1, y1] (rows of `boxes`), the positions in the fan's order
+        (the arrays `rj`, `dx`, `dy` were given in, taken by `order`) of the segments whose
+        direction from their robot points into the box, and of some more."""
         eps = self.EPS
-        x0, y0, x1, y1 = x0 - eps, y0 - eps, x1 + eps, y1 + eps
-        px, py = self.robot_xy[:, 0], self.robot_xy[:, 1]
+        x0, y0 = boxes[:, 0, None] - eps, boxes[:, 1, None] - eps  # (boxes, 1)
+        x1, y1 = boxes[:, 2, None] + eps, boxes[:, 3, None] + eps
+        px, py = self.robot_xy[None, :, 0], self.robot_xy[None, :, 1]  # (1, robots)
         inside = (px >= x0 - eps) & (px <= x1 + eps) & (py >= y0 - eps) & (py <= y1 + eps)
         mid = np.arctan2(0.5 * (y0 + y1) - py, 0.5 * (x0 + x1) - px)
-        lo = np.full(len(px), np.inf)
-        hi = np.full(len(px), -np.inf)
+        lo = np.full(mid.shape, np.inf)
+        hi = np.full(mid.shape, -np.inf)
         for cx, cy in ((x0, y0), (x1, y0), (x1, y1), (x0, y1)):
             # seen from outside a box, the box subtends less than pi around its middle
             off = np.mod(np.arctan2(cy - py, cx - px) - mid + np.pi, 2 * np.pi) - np.pi
@@ -197,25 +211,24 @@ class _Fan:
         b = mid + hi + (np.pi + self.EPS_ANGLE)
         a = np.where(inside, 0.0, a)
         b = np.where(inside, 2 * np.pi, b)
-        row = np.arange(len(px)) * self.n_bins
-        firsts = [row + self._bin(np.maximum(a, 0.0))]
-        lasts = [row + self._bin(np.minimum(b, 2 * np.pi))]
-        # a second range where the fan wraps past 0 or 2 pi
-        for w, lo_, hi_ in ((np.flatnonzero((a < 0) & ~inside), a + 2 * np.pi, None),
-                            (np.flatnonzero((b > 2 * np.pi) & ~inside), None,
-                             b - 2 * np.pi)):
-            if len(w):
-                firsts.append(row[w] + (self._bin(lo_[w]) if lo_ is not None else 0))
-                lasts.append(row[w] + (self._bin(hi_[w]) if hi_ is not None
-                                       else self.n_bins - 1))
-        start = self.start[np.concatenate(firsts)]
-        n = self.start[np.concatenate(lasts) + 1] - start
-        total = int(n.sum())
-        if total == 0:
-            return np.zeros(0, dtype=np.int64)
-        keep = n > 0
-        start, n = start[keep], n[keep]
-        return np.repeat(start - np.cumsum(n) + n, n) + np.arange(total)
+        row = np.arange(len(self.robot_xy))[None, :] * self.n_bins
+        # one range per box and robot, and a second where the fan wraps past 0 or 2 pi
+        first = self.start[row + self._bin(np.maximum(a, 0.0))]
+        n = self.start[row + self._bin(np.minimum(b, 2 * np.pi)) + 1] - first
+        under = (a < 0) & ~inside
+        first2 = np.where(under, self.start[row + self._bin(a + 2 * np.pi)], self.start[row])
+        last2 = np.where(under, self.start[row + self.n_bins],
+                         self.start[row + self._bin(b - 2 * np.pi) + 1])
+        n2 = np.where(under | ((b > 2 * np.pi) & ~inside), last2 - first2, 0)
+        out = []
+        for k in range(len(boxes)):
+            start = np.concatenate([first[k], first2[k]])
+            m = np.concatenate([n[k], n2[k]])
+            keep = m > 0
+            start, m = start[keep], m[keep]
+            total = int(m.sum())
+            out.append(np.repeat(start - np.cumsum(m) + m, m) + np.arange(total))
+        return out
 
 
 def occlusion_matrix(
@@ -271,29 +284,45 @@ def occlusion_matrix(
     hit = np.zeros(len(pair), dtype=bool)
     bounds = shapely.bounds(np.asarray(occ, dtype=object))
     area = (bounds[:, 2] - bounds[:, 0]) * (bounds[:, 3] - bounds[:, 1])
-    for k in np.argsort(-area, kind="stable"):  # big first: fewer segments left for the rest
-        g = occ[k]
-        x0, y0, x1, y1 = bounds[k]
-        cand = fan.towards(x0 - reach, y0 - reach, x1 + reach, y1 + reach)
-        cand = cand[~hit[cand]]
+    fans = fan.towards(bounds + np.array([-reach, -reach, reach, reach]))
+    geoms = np.asarray(occ, dtype=object)
+    outlines = [_outline(g) for g in occ]
+    order = list(np.argsort(-area, kind="stable"))  # big first: fewer segments left after
+    while order:
+        # a run of occluders with outlines of the same edges, tested at once (CHUNK)
+        ks = [order.pop(0)]
+        v0, e0 = outlines[ks[0]]
+        n_seg = len(fans[ks[0]])
+        while order and len(ks) < CHUNK and n_seg + len(fans[order[0]]) <= CHUNK_SEGMENTS \
+                and outlines[order[0]][0].shape == v0.shape \
+                and np.array_equal(outlines[order[0]][1], e0):
+            n_seg += len(fans[order[0]])
+            ks.append(order.pop(0))
+        cand = np.concatenate([fans[k] for k in ks])
+        which = np.repeat(np.arange(len(ks)), [len(fans[k]) for k in ks])
+        keep = ~hit[cand]
+        cand, which = cand[keep], which[keep]
         # The bounding-box test on the segments the fan found: the same comparisons as
         # when it ran over every segment, so the same pairs pass it.
-        cand = cand[(lo_x[cand] <= x1) & (hi_x[cand] >= x0) & (lo_y[cand] <= y1)
-                    & (hi_y[cand] >= y0)]
+        x0, y0, x1, y1 = bounds[ks][which].T
+        keep = (lo_x[cand] <= x1) & (hi_x[cand] >= x0) & (lo_y[cand] <= y1) & (hi_y[cand] >= y0)
+        cand, which = cand[keep], which[keep]
         if len(cand) == 0:
             continue
+        g = geoms[ks]
         shapely.prepare(g)
-        t_in = _inside(g, bounds[k], target_xy)
-        r_in = _inside(g, bounds[k], robot_xy)
-        cand = cand[~(t_in[ti[cand]] | r_in[rj[cand]])]  # the exclusions of rule 3
+        t_in = _inside(g, bounds[ks], target_xy)
+        r_in = _inside(g, bounds[ks], robot_xy)
+        keep = ~(t_in[which, ti[cand]] | r_in[which, rj[cand]])  # the exclusions of rule 3
+        cand, which = cand[keep], which[keep]
         if len(cand) == 0:
             continue
-        v, e = _outline(g)
-        near = _near(ax[cand], ay[cand], ux[cand], uy[cand], length[cand], v, e, reach)
+        v = v0 if len(ks) == 1 else np.stack([outlines[k][0] for k in ks])[which]
+        near = _near(ax[cand], ay[cand], ux[cand], uy[cand], length[cand], v, e0, reach)
         hit[cand[near]] = True
-        rest = cand[~near]
-        if len(rest) and len(e):  # no boundary within reach: occluded iff wholly inside
-            hit[rest[shapely.contains_xy(g, ax[rest], ay[rest])]] = True
+        rest, which = cand[~near], which[~near]
+        if len(rest) and len(e0):  # no boundary within reach: occluded iff wholly inside
+            hit[rest[shapely.contains_xy(g[which], ax[rest], ay[rest])]] = True
     occluded.ravel()[pair[hit]] = True
     return occluded
 
