@@ -56,6 +56,10 @@ def snapshot_indices(trace: Trace, times: Sequence[float] | None = None) -> list
     return [trace.index_at(t) for t in times]
 
 
+#: Room (in) above and below each row of snapshot panels, beyond what the layout counts.
+ROW_PAD = 0.08
+
+
 def snapshots(trace: Trace, times: Sequence[float] | None = None, *,
               crop: bool = False) -> Figure:
     """Panels of the workspace at several times, like Figs. 6-8, with one shared legend.
@@ -74,8 +78,11 @@ def snapshots(trace: Trace, times: Sequence[float] | None = None, *,
     # One panel alone as wide as three: the legend's three columns need it.
     panel_w = 4.4 if ncols >= 3 else 5.5 if ncols == 2 else 11.0
     # Height from the workspace's aspect, plus room for titles and the legend.
-    height = nrows * (panel_w * H / W + 0.4) + 1.3
+    height = nrows * (panel_w * H / W + 0.4 + 2 * ROW_PAD) + 1.3
     fig = Figure(figsize=(panel_w * ncols, height), dpi=DPI, layout="constrained")
+    # The shared x axis hides the upper rows' tick labels but not their ticks, which the
+    # layout does not count: without more room a lower row's titles touch them.
+    fig.get_layout_engine().set(h_pad=ROW_PAD)  # type: ignore[union-attr]
     axes = fig.subplots(nrows, ncols, squeeze=False, sharex=True, sharey=True)
     letters = "abcdefghijklmnopqrstuvwxyz"
     for k, ax in enumerate(axes.flat):
