@@ -1,26 +1,17 @@
-"""The weights module as it was before issue 10 (every segment tested against every
-occluder's bounding box), kept as the reference the faster `weights` must equal bit for
-bit (tests/test_weights.py). Do not change.
+"""The weights module's occlusion test as it was before issue 10 (every segment tested
+against every occluder's bounding box), kept as the reference the faster
+`weights.occlusion_matrix` must equal bit for bit (tests/test_weights.py, which also puts
+it into the unchanged `weights.weight_matrix`). Do not change.
 """
 
 from __future__ import annotations
 
-from collections.abc import Mapping, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 import shapely
 from shapely.geometry import LineString, Point, Polygon
 from shapely.geometry.base import BaseGeometry
-
-from cotransport.planner.belief import RobotState
-from cotransport.planner.instances import Ability, TaskInstance
-
-LINE_OF_SIGHT = 1e-3  # m: the "radius" of a ray, rule 4
-
-
-def c_num(C_surp: float, C_lack: float, n_free: int, n_min: int) -> float:
-    """C_num of Sec. III-C: C_surp "when n_freerob > N_min", C_lack otherwise."""
-    return C_surp if n_free > n_min else C_lack
 
 
 def _outline(geom: BaseGeometry) -> tuple[np.ndarray, np.ndarray]:
@@ -178,54 +169,3 @@ def occlusion_matrix(
             hit[rest[shapely.contains_xy(g, ax[rest], ay[rest])]] = True
     occluded.ravel()[pair[hit]] = True
     return occluded
-
-
-def weight_matrix(
-    instances: Sequence[TaskInstance],
-    robots: Sequence[RobotState],
-    c_num: Mapping[str, float],
-    occluders: Sequence[BaseGeometry],
-    *,
-    C0: float,  # the paper's symbols
-    C1: float,
-    alpha_occluded: float,
-    robot_radius: float,
-    graze: float = 0.05,
-) -> np.ndarray:
-    """w_ij of Sec. III-C for every instance i (rows) and robot j (columns).
-
-    w_ij = C0 * C_num,i * C_config-task,i - C1 * alpha_ij * d_ij, where C_num,i is
-    `c_num[instance.task]` (see `c_num()`), C_config-task,i is `instance.config_task`,
-    d_ij the Euclidean distance from robot j to `instance.target` and alpha_ij is
-    `alpha_occluded` when occluded (`occlusion_matrix`), else 1 (Table I(f)).
-    """
-    n_i, n_r = len(instances), len(robots)
-    if n_i == 0 or n_r == 0:
-        return np.zeros((n_i, n_r))
-    target_xy = np.array([inst.target for inst in instances], dtype=float).reshape(n_i, 2)
-    robot_xy = np.array([r.position for r in robots], dtype=float).reshape(n_r, 2)
-    task_term = C0 * np.array([c_num[inst.task] * inst.config_task for inst in instances])
-    diff = target_xy[:, None, :] - robot_xy[None, :, :]
-    d = np.hypot(diff[..., 0], diff[..., 1])
-    looked_at = np.array([inst.ability is Ability.SENSE for inst in instances])
-    occluded = np.zeros((n_i, n_r), dtype=bool)
-    if (~looked_at).any():
-        occluded[~looked_at] = occlusion_matrix(robot_xy, target_xy[~looked_at], occluders,
-                                                robot_radius=robot_radius, graze=graze)
-    if looked_at.any():
-        occluded[looked_at] = occlusion_matrix(robot_xy, target_xy[looked_at], occluders,
-                                               robot_radius=LINE_OF_SIGHT, graze=0.0)
-    alpha = np.where(occluded, alpha_occluded, 1.0)
-    w = task_term[:, None] - C1 * alpha * d
-    # An instance only some robots can do this cycle (a search part no other robot can
-    # aim at from where it stands): the others cannot take it.
-    column: dict[str, int] | None = None
-    for i, inst in enumerate(instances):
-        if inst.takers is not None:
-            if column is None:
-                column = {r.id: j for j, r in enumerate(robots)}
-            keep = [column[t] for t in inst.takers if t in column]
-            row = np.full(n_r, -np.inf)
-            row[keep] = w[i, keep]
-            w[i] = row
-    return w

@@ -791,8 +791,7 @@ def _each_best(prob: _Problem, prog: _Program) -> dict[int, int] | None:
     take_b = b1 > sa
     best = np.where(take_b, b1, sa)
     second = np.where(take_b, np.maximum(sa, b2), np.maximum(second_sa, b1))
-    # the margin also covers HiGHS's dual feasibility tolerance, 1e-7 a pair
-    if not (best - second > _MARGIN + 1e-7 * np.count_nonzero(prog.cand)).all():
+    if not (best - second > _delta(prog)).all():
         return None
     robot_of: dict[int, int] = {}
     for j in range(n_r):
@@ -802,12 +801,21 @@ def _each_best(prob: _Problem, prog: _Program) -> dict[int, int] | None:
             if i in robot_of:
                 return None  # two robots' bests collide
             robot_of[i] = j
+    return dict(sorted(robot_of.items())) if _meets_n_min(prog, robot_of) else None
+
+
+def _delta(prog: _Program) -> float:
+    """Shortcut 7's margin: `_MARGIN`, plus HiGHS's dual feasibility tolerance (1e-7) a
+    candidate pair."""
+    return _MARGIN + 1e-7 * np.count_nonzero(prog.cand)
+
+
+def _meets_n_min(prog: _Program, robot_of: dict[int, int]) -> bool:
+    """Whether the instances of `robot_of` meet every kept N_min row (row -1: none)."""
     held = np.zeros(len(prog.n_min) + 1, dtype=np.int64)
     for i in robot_of:
         held[prog.row[i]] += 1  # row -1 counts into the extra last slot
-    if (held[:-1] < prog.n_min).any():
-        return None
-    return dict(sorted(robot_of.items()))
+    return not (held[:-1] < prog.n_min).any()
 
 
 def _best_matching(w: np.ndarray) -> tuple[float, list[tuple[int, int]]]:
@@ -833,7 +841,7 @@ def _two_matchings(prob: _Problem, prog: _Program) -> dict[int, int] | None:
     paired = prog.cand.any(axis=1)
     if (paired & (prob.kind == 2)).any():
         return None
-    delta = _MARGIN + 1e-7 * np.count_nonzero(prog.cand)
+    delta = _delta(prog)
     robot_of: dict[int, int] = {}
     for x in (0, 1):
         idx = np.flatnonzero(paired & (prob.kind == x))
@@ -853,12 +861,7 @@ def _two_matchings(prob: _Problem, prog: _Program) -> dict[int, int] | None:
         if not best - second > delta:
             return None
         robot_of.update({int(idx[i]): j for i, j in edges})
-    held = np.zeros(len(prog.n_min) + 1, dtype=np.int64)
-    for i in robot_of:
-        held[prog.row[i]] += 1
-    if (held[:-1] < prog.n_min).any():
-        return None
-    return dict(sorted(robot_of.items()))
+    return dict(sorted(robot_of.items())) if _meets_n_min(prog, robot_of) else None
 
 
 def _parts(prob: _Problem, prog: _Program) -> list[np.ndarray] | None:

@@ -383,13 +383,13 @@ class DisplaceMovable(Task):
             return [o for o in opts if all(o[0][0] * f[0] + o[0][1] * f[1] < COS_30
                                            for f in failed)]
         options, oblique = fresh(options), fresh(oblique)
+        # Once a push of this box has stalled (something unseen stopped it), into space
+        # the group has seen first, then into any space not known to be taken.
+        checks = (self._seen_by(belief), None) if failed else (None,)
         for sweep_solid, pusher_solid, verdict in ((everything, everything, None),
                                                    (fixed, everything, None),
                                                    (walled, walled, BOXED)):
-            # The paper's perpendicular pushes first, then oblique ones. Once a push of
-            # this box has stalled (something unseen stopped it), into space the group
-            # has seen first, then into any space not known to be taken.
-            checks = (self._seen_by(belief), None) if failed else (None,)
+            # The paper's perpendicular pushes first, then oblique ones.
             for opts in (options, oblique):
                 for seen in checks:
                     plan = self._first_push(ob, opts, workspace, taken, sweep_solid,
@@ -405,7 +405,7 @@ class DisplaceMovable(Task):
             # space, if any, before a push aside. (Not for the second push of a staged
             # one: a push ahead is worth it only if a short one then clears the path.)
             far = fresh(_oblique(ob.polygon, n, area, clearance, FAR_PUSH, shortest=NEAR_PUSH))
-            for seen in (self._seen_by(belief), None) if failed else (None,):
+            for seen in checks:
                 plan = self._first_push(ob, far, workspace, taken, everything, everything,
                                         radius, seen)
                 if plan is not None:

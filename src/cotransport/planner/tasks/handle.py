@@ -229,12 +229,13 @@ class HandleObject(Task):
     def _keep_route(self, belief: Belief, robot: RobotState, g: int, out: Point,
                     new: list[Point], static: list[BaseGeometry], radius: float
                     ) -> list[Point]:
-        """The way to a hole: last cycle's, from where the robot is along it, while it is
-        still clear of the object, the known obstacles and the holders and not much longer
-        than the new one. Sec. II-A asks for the group's motion to stay consistent: two
-        robots coming back side by side, each taking the other's disc for an obstacle,
-        swapped routes every cycle and went back and forth for 400 s (cluttered 26). Kept only
-        when the new way turns back on it."""
+        """The way to a hole: the new one, unless it turns back on last cycle's; then last
+        cycle's, from where the robot is along it, while that is still clear of the
+        object, the known obstacles and the holders and not much longer than the new one.
+        Sec. II-A asks for the group's motion to stay consistent: two robots coming back
+        side by side, each taking the other's disc for an obstacle, swapped routes every
+        cycle and went back and forth for 400 s (cluttered 26). Any other change of way
+        (something seen, the truck moved) is the new way's to make."""
         old = self._routes.get(robot.id)
         keep = new
         if old is not None and old[0] == g and old[3] == belief.cycle - 1 \
@@ -244,17 +245,16 @@ class HandleObject(Task):
             legs = [shapely.LineString(leg) for leg in itertools.pairwise(way)]
             k = min(range(len(legs)), key=lambda i: legs[i].distance(here))
             rest = [robot.position, *way[k + 1:]]
-            holders = [shapely.Point(r.position).buffer(radius, quad_segs=4)
-                       for r in belief.robots.values()
-                       if r.grasping is not None and r.id != robot.id]
-            solid = shapely.union_all([*static, *holders]).buffer(radius - 0.02)
             line = shapely.LineString(rest)
-            # Only a way that turns back on the one it was on: any other change of way
-            # (something seen, the truck moved) is the new way's to make.
-            back = _heading(new) @ _heading(rest) < 0.0
-            if back and legs[k].distance(here) < 0.3 and not line.intersects(solid) \
+            # The cheap tests first: the clearance test unites every known obstacle.
+            if _heading(new) @ _heading(rest) < 0.0 and legs[k].distance(here) < 0.3 \
                     and line.length <= 1.5 * shapely.LineString(new).length + 0.5:
-                keep = rest
+                holders = [shapely.Point(r.position).buffer(radius, quad_segs=4)
+                           for r in belief.robots.values()
+                           if r.grasping is not None and r.id != robot.id]
+                solid = shapely.union_all([*static, *holders]).buffer(radius - 0.02)
+                if not line.intersects(solid):
+                    keep = rest
         self._routes[robot.id] = (g, out, list(keep), belief.cycle)
         return keep
 
