@@ -133,12 +133,18 @@ class FormationPlanner:
         return None
 
 
-def footprint_vertices(footprint: Polygon, reference: Point, clearance: float) -> np.ndarray:
+def footprint_vertices(footprint: Polygon, reference: Point, clearance: float,
+                       exact: bool = False) -> np.ndarray:
     """The convex footprint grown by `clearance`, as vertices relative to `reference`.
 
     Mitred and simplified (outwards: the hull of the grown shape), so that a route round a
-    rectangle bends at two corners, not at every facet of the holders' discs."""
+    rectangle bends at two corners, not at every facet of the holders' discs. The outward
+    simplification grows the hull by up to 2 cm; `exact` (with `clearance` 0) keeps the
+    hull itself, for a gap that leaves the formation less room than that."""
     grown = footprint.convex_hull
+    if exact and clearance <= 0:
+        xy = np.asarray(grown.exterior.coords[:-1], dtype=float)  # type: ignore[attr-defined]
+        return xy - np.asarray(reference, dtype=float)
     if clearance > 0:
         grown = grown.buffer(clearance, join_style="mitre", mitre_limit=10.0)
     grown = grown.simplify(0.02).buffer(0.02, join_style="mitre", mitre_limit=10.0)

@@ -62,7 +62,6 @@ NEAR_PUSH = 2.0
 FAR_PUSH = 4.0
 #: Times the formation backs off to give one box's pusher room behind it.
 RETREATS = 2
-BOXED = "boxed"  # every push of a box is blocked by other boxes, for now
 
 
 @dataclass(frozen=True, slots=True)
@@ -78,6 +77,25 @@ class PushPlan:
     #: Along the path to where a push aside will clear it (`DisplaceMovable._forward`):
     #: the box stays in the way and is offered again from there.
     staged: bool = False
+
+
+@dataclass(frozen=True, slots=True)
+class Boxed:
+    """Every push of a box is blocked by other boxes, for now: `push` would do with them
+    gone, and `sweep` is what it needs clear (the box's sweep and its pusher's)."""
+
+    push: PushPlan
+    sweep: BaseGeometry
+
+
+@dataclass(frozen=True, slots=True)
+class Lane:
+    """What a push must clear: the handling path (the formation along the subgoals) or,
+    for a box in the way of another box's push, that push (the box and its pusher)."""
+
+    waypoints: tuple[Point, ...]
+    footprint: Callable[[Point], BaseGeometry]  # what moves along it, standing at a point
+    area: BaseGeometry  # what it sweeps
 
 
 def _project(poly: BaseGeometry, origin: Point, axis: Point) -> tuple[float, float]:
@@ -129,6 +147,9 @@ class DisplaceMovable(Task):
         self._progress: dict[str, tuple[float, int]] = {}  # id -> (closest yet, stalled)
         self._given_up: dict[str, int] = {}  # id -> pushes given up by the monitor
         self._boxed: set[str] = set()  # ids whose every push other boxes block, for now
+        # id of a boxed box -> what its push needs clear: the boxes there are displaced
+        # first (instances "for" it, `generate`).
+        self._wanted: dict[str, Boxed] = {}
         self._failed_axes: dict[str, list[Point]] = {}  # id -> directions pushes stalled
         # id -> (where a box stood, the push declared done): checked when it is seen again.
         self._verify: dict[str, tuple[Point, PushPlan]] = {}
@@ -170,7 +191,38 @@ class DisplaceMovable(Task):
                 required=True, target=ob.centre, config_task=1.0, term="indefinite",
                 data={"obstacle": ob.id},
             ))
+        instances += self._clearing(belief, busy | {i.id for i in instances})
         return Generated(instances, len(instances))
+
+    def _clearing(self, belief: Belief, taken: set[str]) -> list[TaskInstance]:
+        """Fig. 5 adjusts the removing paths of several boxes so that they do not meet; a
+        box whose every push other boxes block (`Boxed`) needs them moved first. Each box
+        in what its push needs clear is displaced out of that push's way: an instance
+        "for" the boxed one, with its own push planned to clear that push, not the path.
+        Boxes reclassed unremovable only because no push of theirs cleared the path
+        (`ObstacleMap.unpushable`) are still boxes: they may move out of a push's way."""
+        obs = belief.obstacles
+        out = []
+        for aid, boxed in list(self._wanted.items()):
+            if aid not in obs.known or aid not in self._boxed:
+                del self._wanted[aid]
+                continue
+            for ob in obs.known.values():
+                iid = f"d-{ob.id}"
+                if ob.id == aid or iid in taken or ob.id in self._pushes:
+                    continue
+                if not ob.complete or ob.robot is not None or not (
+                        ob.removable or ob.id in obs.unpushable):
+                    continue
+                if not self.in_the_way(belief, ob, boxed.sweep):
+                    continue
+                taken.add(iid)
+                out.append(TaskInstance(
+                    id=iid, task=self.name, ability=self.ability, priority=self.priority,
+                    required=True, target=ob.centre, config_task=1.0, term="indefinite",
+                    data={"obstacle": ob.id, "clears": aid},
+                ))
+        return out
 
     def observe(self, belief: Belief) -> None:
         """After Step 2: a box seen again after a push declared done, nearer where it stood
@@ -212,11 +264,25 @@ class DisplaceMovable(Task):
 
     def _finished(self, belief: Belief, instance: TaskInstance, robot: RobotState) -> bool:
         ob = belief.obstacles.known.get(instance.data["obstacle"])
-        if ob is None or not (ob.removable or belief.obstacles.maybe_removable(ob)):
+        clears = instance.data.get("clears")
+        if clears is not None:
+            # Out of the way of another box's push: done once that box no longer waits.
+            wanted = self._wanted.get(clears)
+            if ob is None or wanted is None or clears not in self._boxed:
+                if ob is not None:
+                    self._pushes.pop(ob.id, None)
+                    self._progress.pop(ob.id, None)
+                return True
+            area = wanted.sweep
+        elif ob is None or not (ob.removable or belief.obstacles.maybe_removable(ob)):
             self._looking.pop(instance.data["obstacle"], None)
             return True
-        out = not self.in_the_way(belief, ob, self.path_area(belief))
-        if not ob.complete:
+        else:
+            area = self.path_area(belief)
+        out = not self.in_the_way(belief, ob, area)
+        if clears is not None and out:
+            self._progress.pop(clears, None)  # the boxed box's wait made progress
+        if not ob.complete and clears is None:
             # Inspecting (see `_look`): bounded like a push by the progress monitor.
             looked = self._looking.get(ob.id, 0) + 1
             self._looking[ob.id] = looked
@@ -248,6 +314,8 @@ class DisplaceMovable(Task):
             self._pushes.pop(ob.id, None)
             self._progress.pop(ob.id, None)
             self._boxed.discard(ob.id)
+            if clears is not None:
+                self._progress.pop(clears, None)
             return True
         # The upper-level monitor Sec. VI-B asks for ("to add the upper-level process that
         # monitors the progress of the task execution"): a robot that has come no nearer
@@ -317,17 +385,56 @@ class DisplaceMovable(Task):
 
     # --- Step 5: the motion planner -----------------------------------------------------
 
+    def _path_lane(self, belief: Belief) -> Lane:
+        """The handling path: the formation along the subgoal list."""
+        return Lane((belief.object_position, *belief.subgoals),
+                    lambda at: belief.formation_footprint(at=at), self.path_area(belief))
+
+    def _pusher_start(self, ob: KnownObstacle, n: Point) -> Point:
+        """Where the pusher stands to push `ob` along `n`: behind it, touching."""
+        c = ob.centre
+        radius = float(self.params["robot.radius"])
+        lo, _ = _project(ob.polygon, c, n)
+        return (c[0] + n[0] * (lo - radius - 0.03), c[1] + n[1] * (lo - radius - 0.03))
+
+    def _push_lane(self, ob: KnownObstacle, push: PushPlan) -> Lane:
+        """A planned push of `ob` as a lane: the box and its pusher along it."""
+        c = ob.centre
+        radius = float(self.params["robot.radius"])
+        body = shapely.union_all([ob.polygon, shapely.Point(self._pusher_start(ob, push.n))
+                                  .buffer(radius, quad_segs=4)])
+        def at(p: Point) -> BaseGeometry:
+            return shapely.affinity.translate(body, p[0] - c[0], p[1] - c[1])
+        return Lane((c, push.destination.centroid.coords[0]), at, self._push_sweep(ob, push))
+
+    def _push_sweep(self, ob: KnownObstacle, push: PushPlan) -> BaseGeometry:
+        """What a push of `ob` sweeps: the box to its destination, and its pusher from
+        behind the box to where the push ends (what `_first_push` checks)."""
+        n = push.n
+        radius = float(self.params["robot.radius"])
+        behind = self._pusher_start(ob, n)
+        end = (behind[0] + n[0] * push.length, behind[1] + n[1] * push.length)
+        pusher = shapely.LineString([behind, end]).buffer(radius, quad_segs=4)
+        return shapely.union_all([
+            swept_area(ob.polygon, ob.centre, push.destination.centroid.coords[0]), pusher])
+
     def _push_plan(self, belief: Belief, ob: KnownObstacle, shift: Point = (0.0, 0.0),
-                   forward: bool = True) -> PushPlan | str | None:
+                   forward: bool = True, lane: Lane | None = None) -> PushPlan | Boxed | None:
         """Push perpendicular to the path leg nearest the box, towards the nearer edge of
         the swept area, far enough to clear it; further if the destination would overlap
         another box's destination or a known obstacle (Fig. 5). The box and its pusher
         must sweep only free space (a box against a wall or another box is pushed the
-        other way); BOXED when only other boxes are in the way of every push, None when
-        walls are. Pushes longer than `NEAR_PUSH` (up to `FAR_PUSH`) come only after
-        the staged push ahead (`_forward`), before a push aside. `shift`: the push as it
-        would be with the formation (object and holders) moved by that much."""
-        waypoints = [belief.object_position, *belief.subgoals]
+        other way); `Boxed` when only other boxes are in the way of every push (boxes
+        reclassed unremovable for want of a push that clears the path count as boxes
+        here), None when walls are. Pushes longer than `NEAR_PUSH` (up to `FAR_PUSH`)
+        come only after the staged push ahead (`_forward`), before a push aside. `shift`:
+        the push as it would be with the formation (object and holders) moved by that
+        much. `lane`: what the push must clear, the handling path by default; for any
+        other (the push of a box this one is in the way of) only the passes, no push
+        ahead, longer or aside."""
+        along_path = lane is None
+        lane = lane or self._path_lane(belief)
+        waypoints = list(lane.waypoints)
         c = ob.centre
         best_leg, best_d = (waypoints[0], waypoints[-1]), float("inf")
         for a, b in itertools.pairwise(waypoints):
@@ -338,7 +445,7 @@ class DisplaceMovable(Task):
         length = distance(a, b)
         u = ((b[0] - a[0]) / length, (b[1] - a[1]) / length) if length > 1e-9 else (1.0, 0.0)
         n = (-u[1], u[0])
-        footprint = belief.formation_footprint(at=a)
+        footprint = lane.footprint(a)
         f_lo, f_hi = _project(footprint, a, n)
         b_lo, b_hi = _project(ob.polygon, a, n)
         # Aim past the clearance by a margin, so the box is out of the way for certain:
@@ -359,23 +466,32 @@ class DisplaceMovable(Task):
                  if o.id != ob.id and o.removable]
         # First among everything known. Failing that, a chain push: the box may shove
         # other boxes ahead of it, but its pusher must find room behind it. Failing that,
-        # if a push would do with the other boxes gone, wait for them (BOXED); if even
+        # if a push would do with the other boxes gone, wait for them (`Boxed`); if even
         # that fails, only walls and the workspace are in the way: no push will do (None).
         # A box another robot is pushing is not there to be shoved along: fixed too.
         pushed = [o.polygon for o in belief.obstacles.known.values()
                   if o.id != ob.id and o.id in self._pushes]
+        # The holders stay with the formation; a holder bound to another instance (a box
+        # of its own to push) lets go this cycle and is no part of it.
         holders = [shapely.Point(r.position[0] + shift[0], r.position[1] + shift[1])
                    .buffer(radius, quad_segs=4)
-                   for r in belief.robots.values() if r.grasping is not None]
+                   for r in belief.robots.values() if r.grasping is not None and r.bound is None]
         x, y = belief.object_position
         walled = shapely.union_all([*walls, *holders,
                                     belief.object_footprint(at=(x + shift[0], y + shift[1]))])
         fixed = shapely.union_all([walled, *pushed])
         everything = shapely.union_all([fixed, *boxes])
+        # Boxes that are unremovable only for want of a push that cleared the path may
+        # yet move out of this one's way (`_clearing`): they are no walls to wait on.
+        unpushable = belief.obstacles.unpushable
+        walls_only = shapely.union_all([
+            *[o.extent for o in belief.obstacles.known.values()
+              if o.id != ob.id and not o.removable and o.id not in unpushable],
+            *holders, belief.object_footprint(at=(x + shift[0], y + shift[1]))])
         # The paper's push is perpendicular to the path; where walls or the workspace
         # leave no room for it (a box against a wall), oblique pushes, up to along the
         # path, each as far as it must go to clear the path's swept area.
-        area = self.path_area(belief)
+        area = lane.area
         oblique = _oblique(ob.polygon, n, area, clearance, NEAR_PUSH)
         # Not again the way a push already stalled (within 30 degrees).
         failed = self._failed_axes.get(ob.id, [])
@@ -386,16 +502,18 @@ class DisplaceMovable(Task):
         # Once a push of this box has stalled (something unseen stopped it), into space
         # the group has seen first, then into any space not known to be taken.
         checks = (self._seen_by(belief), None) if failed else (None,)
-        for sweep_solid, pusher_solid, verdict in ((everything, everything, None),
-                                                   (fixed, everything, None),
-                                                   (walled, walled, BOXED)):
+        for sweep_solid, pusher_solid, boxed in ((everything, everything, False),
+                                                 (fixed, everything, False),
+                                                 (walls_only, walls_only, True)):
             # The paper's perpendicular pushes first, then oblique ones.
             for opts in (options, oblique):
                 for seen in checks:
                     plan = self._first_push(ob, opts, workspace, taken, sweep_solid,
                                             pusher_solid, radius, seen)
                     if plan is not None:
-                        return plan if verdict is None else BOXED
+                        return Boxed(plan, self._push_sweep(ob, plan)) if boxed else plan
+        if not along_path:
+            return None
         if forward:
             staged = self._forward(belief, ob, u, shift, workspace, taken, fixed, everything,
                                    radius)
@@ -412,6 +530,26 @@ class DisplaceMovable(Task):
                     return plan
         return self._aside(ob, [*options, *oblique], workspace, taken, fixed, everything, radius,
                            area)
+
+    def _clear_way(self, belief: Belief, ob: KnownObstacle, boxed_id: str) -> PushPlan | None:
+        """A push of `ob` out of the way of the push the boxed box `boxed_id` waits for."""
+        wanted = self._wanted.get(boxed_id)
+        other = belief.obstacles.known.get(boxed_id)
+        if wanted is None or other is None:
+            return None
+        plan = self._push_plan(belief, ob, lane=self._push_lane(other, wanted.push))
+        return plan if isinstance(plan, PushPlan) else None
+
+    def _walled_in(self, belief: Belief, ob: KnownObstacle, boxed_id: str) -> list[str]:
+        """No push of `ob` clears the way for `boxed_id`'s: that box is walled in after
+        all, and the path goes round it. The events to report."""
+        self._wanted.pop(boxed_id, None)
+        events = [f"no push of {ob.id} clears the way for a push of {boxed_id}"]
+        other = belief.obstacles.known.get(boxed_id)
+        if other is not None and other.removable:
+            events.append(belief.obstacles.reclass_unremovable(
+                boxed_id, "no push clears the path, nor one the way for its push"))
+        return events
 
     def _forward(self, belief: Belief, ob: KnownObstacle, u: Point, shift: Point,
                  workspace: Polygon, taken: list[Polygon], solid: BaseGeometry,
@@ -621,7 +759,17 @@ class DisplaceMovable(Task):
             push = self._pushes.get(ob.id)
             if push is not None and self._blocked_now(belief, ob, push):
                 push = None  # a wall has been seen where the box was to go: plan again
-            if push is None or robot.done:
+            clears = a.instance.data.get("clears")
+            if clears is not None and (push is None or robot.done):
+                # Out of the way of a boxed box's push (`_clearing`).
+                plan = self._clear_way(belief, ob, clears)
+                if plan is None:
+                    parts[robot.id] = CommandPart(sensor_target=ob.centre,
+                                                  events=self._walled_in(belief, ob, clears))
+                    continue
+                push = plan
+                self._pushes[ob.id] = push
+            elif push is None or robot.done:
                 plan = self._push_plan(belief, ob)
                 # Only a push aside, or none: better, if backing off makes room for one
                 # that clears the path (`_make_room`).
@@ -652,6 +800,7 @@ class DisplaceMovable(Task):
                     else:  # other boxes first; the progress monitor bounds the wait
                         self._pushes.pop(ob.id, None)
                         self._boxed.add(ob.id)
+                        self._wanted[ob.id] = plan
                         events.append(f"{robot.id} waits: other boxes block every push "
                                       f"of {ob.id}")
                     parts[robot.id] = CommandPart(sensor_target=ob.centre, events=events)

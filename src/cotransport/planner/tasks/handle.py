@@ -57,10 +57,36 @@ STUCK_PROGRESS = 0.03
 STUCK_CYCLES = 3
 #: ... and tries another free hole for this many cycles (it may come back to this one).
 SHUT_CYCLES = 20
+#: A robot that has missed the same hole this many times running (backing off and reading
+#: the landmark did not put it in) is shut out of it too, as if stuck short of it.
+MISSES = 3
 #: Turning the object back to its start heading: gain (1/s) and largest rate (rad/s).
 HEADING_GAIN = 0.1
 HEADING_RATE_MAX = 0.02
 HEADING_DEAD_BAND_DEG = 2.0
+
+
+def _back_off_point(hole: Point, centre: Point, solid: Sequence[BaseGeometry], radius: float,
+                    world: tuple[float, float]) -> Point:
+    """Where a robot that missed `hole` backs off to, to read the landmark: `RETRY_BACK_OFF`
+    straight out from the truck's centre through the hole; where that is off the floor or
+    in something known (a hole beside a wall), the nearest of the points as far from the
+    hole turned towards the truck's sides, 30 degrees at a time, that is clear. From
+    where it cannot go it would read nothing and miss again."""
+    d = distance(hole, centre)
+    ux, uy = ((hole[0] - centre[0]) / d, (hole[1] - centre[1]) / d) if d > 1e-9 else (1.0, 0.0)
+    w, h = world
+    room = shapely.box(radius, radius, w - radius, h - radius)
+    near = [s for s in solid if s.distance(shapely.Point(hole)) < RETRY_BACK_OFF + radius]
+    first = (hole[0] + ux * RETRY_BACK_OFF, hole[1] + uy * RETRY_BACK_OFF)
+    for deg in (0, 30, -30, 60, -60, 90, -90):
+        t = math.radians(deg)
+        vx, vy = ux * math.cos(t) - uy * math.sin(t), ux * math.sin(t) + uy * math.cos(t)
+        p = (hole[0] + vx * RETRY_BACK_OFF, hole[1] + vy * RETRY_BACK_OFF)
+        disc = shapely.Point(p).buffer(radius, quad_segs=4)
+        if room.contains(shapely.Point(p)) and not any(disc.intersects(s) for s in near):
+            return p
+    return first
 
 
 def _heading(path: Sequence[Point]) -> np.ndarray:
@@ -89,6 +115,7 @@ class HandleObject(Task):
         self._closing: dict[str, tuple[int, float, int]] = {}
         #: robot -> {hole: the last cycle the robot leaves that hole for another}
         self._shut: dict[str, dict[int, int]] = {}
+        self._misses: dict[str, tuple[int, int]] = {}  # robot id -> (hole, misses running)
         #: robot -> (hole, the point outside it, the way there, cycle) sent last
         self._routes: dict[str, tuple[int, Point, list[Point], int]] = {}
         #: obstacle -> the layout (`_layout`) when it was last given a second chance
@@ -174,9 +201,12 @@ class HandleObject(Task):
         footprint = belief.formation_footprint()
         clearance = float(self.params["handle.subgoal_clearance"])
         route = None
-        for c in (clearance, clearance / 2, ROUTE_MARGIN, 0.0):
+        # Last, the formation's hull itself: a gap may leave it less room than the
+        # simplified hull's 2 cm (the generator's solvability test has none).
+        for c, exact in ((clearance, False), (clearance / 2, False), (ROUTE_MARGIN, False),
+                         (0.0, False), (0.0, True)):
             route = self._router(belief).route(
-                start, goal, walls, footprint_vertices(footprint, start, c),
+                start, goal, walls, footprint_vertices(footprint, start, c, exact),
                 goal_slack=0.5 * float(self.params["goal_tolerance"]))
             if route is not None:
                 break
@@ -371,6 +401,7 @@ class HandleObject(Task):
         for a in assigned:
             g = a.robot.grasping
             if g is not None:
+                self._misses.pop(a.robot.id, None)
                 vx, vy = velocity
                 if omega:
                     hx, hy = holes[g]
@@ -438,13 +469,17 @@ class HandleObject(Task):
                 # a few centimetres wide beside the truck), it backs off to where it
                 # can, and comes in again next cycle with its odometry corrected.
                 self._closing.pop(robot.id, None)
-                back = (hole[0] + (hole[0] - cx) / d * RETRY_BACK_OFF,
-                        hole[1] + (hole[1] - cy) / d * RETRY_BACK_OFF)
-                path = shortest_path(robot.position, back, [footprint, *others, *robots],
+                solid = [footprint, *others, *robots]
+                back = _back_off_point(hole, (cx, cy), solid, radius, (w, h))
+                path = shortest_path(robot.position, back, solid,
                                      clearance=radius + 0.02, bounds=(0.0, 0.0, w, h))
                 why = "missed" if gap < reach else "gets no closer to"
-                if gap >= reach:
+                hole_was, missed = self._misses.get(robot.id, (g, 0))
+                missed = missed + 1 if hole_was == g and gap < reach else int(gap < reach)
+                self._misses[robot.id] = (g, missed)
+                if gap >= reach or missed >= MISSES:
                     self._shut.setdefault(robot.id, {})[g] = belief.cycle + SHUT_CYCLES
+                    self._misses.pop(robot.id, None)
                 parts[robot.id] = CommandPart(
                     path=tuple(path[1:]), speed=self.params["robot.speed_alone"],
                     sensor_target=belief.object_position, needs_sensor=True,
