@@ -447,6 +447,10 @@ class RobotState:
     landmark_fixes: int = 0  # odometry corrections from a landmark so far
     unheard: int = 0  # consecutive cycles without a report (0: it reported this cycle)
     holding: int = 0  # which object (index) `grasping` is a hole of, when grasping
+    #: This cycle, a required sensing instance of a higher priority level that only this
+    #: robot can take needs its sensor (the landmark fix of `localize`): templates that
+    #: count what free robots can sense at once leave it out (core, Step 3).
+    sensor_claimed: bool = False
 
     @property
     def position(self) -> Point:

@@ -45,11 +45,20 @@ from cotransport.planner.belief import (
 )
 from cotransport.planner.clearing import formation_path, look_ahead, make_way
 from cotransport.planner.instances import TaskInstance
-from cotransport.planner.tasks.base import Assigned, CommandPart, Task, registered_tasks
+from cotransport.planner.tasks.base import (
+    Assigned,
+    CommandPart,
+    Generated,
+    Task,
+    registered_tasks,
+)
 from cotransport.planner.weights import c_num, weight_matrix
 from cotransport.spec import ObjectSpec
 
 #: When several tasks would keep the object still, the status names the first of these.
+#: Two landmark fixes past `odometry.max_correction` that agree within this (m) are taken:
+#: the robot's dead reckoning has drifted that far (a misreading would not repeat).
+CONFIRM_FIX = 0.1
 STOP_PRECEDENCE = ("reached", "stop_no_route", "stop_waiting", "stop_displacing", "stop_unsearched")
 
 
@@ -197,8 +206,39 @@ class Planner:
         #: several objects ids are prefixed by the object's name; tasks see their own).
         self._local: dict[str, TaskInstance] = {}
         self.correction: dict[str, Point] = {}  # robot id -> odometry offset (landmarks)
+        self._far_fix: dict[str, Point] = {}  # robot id -> a fix past max_correction, unconfirmed
         self.last_shot: dict[str, dict[str, Any]] = {}  # for the trace only
         self._reported: set[str] = set()  # robots heard from this cycle
+
+    def _generate(self, view: Belief, tasks: Sequence[Task], free: Sequence[RobotState]
+                  ) -> list[Generated]:
+        """Step 3: each template's instances and N_min, in the order of `tasks`.
+
+        Generated a priority level at a time, the highest first: a robot that is the only
+        possible taker of a required sensing instance of a higher level (its landmark
+        fix) has its sensor claimed (`RobotState.sensor_claimed`) for the levels below,
+        which then do not count it among the robots that can sense at once. (Each robot
+        has one sensing instance a cycle; counted twice, the lower level's N_min row
+        could not be met, and the relaxation of Sec. III-C would drop it and every level
+        below it for nothing.)"""
+        states = [r.state if isinstance(r, RobotView) else r for r in free]
+        for r in states:
+            r.sensor_claimed = False
+        out: dict[int, Generated] = {}
+        levels = sorted({task.priority for task in tasks})
+        for level in levels:
+            claims: set[str] = set()
+            for k, task in enumerate(tasks):
+                if task.priority != level:
+                    continue
+                out[k] = task.generate(view, free)
+                claims |= {rid for inst in out[k].instances
+                           if inst.required and inst.ability.senses
+                           and inst.takers is not None and len(inst.takers) == 1
+                           for rid in inst.takers}
+            for r in states:
+                r.sensor_claimed = r.sensor_claimed or r.id in claims
+        return [out[k] for k in range(len(tasks))]
 
     def task(self, name: str, owner: int = 0) -> Task:
         """Task `name` of object `owner` (the first by default)."""
@@ -372,8 +412,19 @@ class Planner:
                 new = (ox - shot.landmark[0], oy - shot.landmark[1])
                 jump = math.hypot(new[0] - old[0], new[1] - old[1])
                 if jump > p["odometry.max_correction"]:
-                    b.events.append(f"{rid} ignored a landmark fix {jump:.2f} m off")
-                    continue
+                    # A misreading is a one-off; dead reckoning that has drifted that far
+                    # gives the same offset again. A fix confirmed by the next one (within
+                    # CONFIRM_FIX) is taken: else a robot that once drifted past the
+                    # bound could never be corrected again.
+                    seen = self._far_fix.get(rid)
+                    self._far_fix[rid] = new
+                    if seen is None or math.hypot(new[0] - seen[0], new[1] - seen[1]) \
+                            > CONFIRM_FIX:
+                        b.events.append(f"{rid} ignored a landmark fix {jump:.2f} m off")
+                        continue
+                    b.events.append(f"{rid} took a landmark fix {jump:.2f} m off: the "
+                                    "reading before said the same")
+                self._far_fix.pop(rid, None)
                 if jump > 0.01:
                     b.events.append(f"{rid} corrected its odometry by {jump:.3f} m "
                                     "from the landmark on the object")
@@ -438,8 +489,8 @@ class Planner:
                  if any(bound.id == iid for bound in self.bound.values())}
         for view in active:
             mine = free if not self.multi else [view.robots[r.id] for r in free]
-            for task in self.task_sets[view.index]:
-                gen = task.generate(view, mine)
+            tasks = self.task_sets[view.index]
+            for task, gen in zip(tasks, self._generate(view, tasks, mine), strict=True):
                 need = gen.n_min
                 for inst in gen.instances:
                     if self.multi:

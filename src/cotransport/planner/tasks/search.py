@@ -444,9 +444,11 @@ def _most_at_once(pieces: Sequence[_Piece], free: Sequence[RobotState]) -> int:
     group no longer fits every robot. Capped at what can be done, the row holds, the
     robots search first and displace after (Sec. VI-B: "after finishing the search of the
     urgent area, robot 2 left the object"); a part left over still stops the object
-    (`observe`: it was not assigned)."""
+    (`observe`: it was not assigned). A robot whose sensor a higher level claims this
+    cycle (`RobotState.sensor_claimed`) can search nothing at once."""
     if not pieces:
         return 0
+    free = [r for r in free if not r.sensor_claimed]
     index = {r.id: k for k, r in enumerate(free)}
     rows, cols = [], []
     for i, piece in enumerate(pieces):
