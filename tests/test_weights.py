@@ -236,11 +236,21 @@ def test_weight_matrix_equals_the_reference_bit_for_bit(seed: int, n_r: int, n_o
     for graze in (0.05, 0.0, R):
         kw = {**KW, "graze": graze}
         got = weight_matrix(insts, robots, cn, occ, **kw)
-        with mock.patch.object(weights, "occlusion_matrix", ref.occlusion_matrix):
+
+        def every_pair(*args: object, pairs: np.ndarray | None = None, **kws: object
+                       ) -> np.ndarray:  # the reference tests all pairs, impossible ones too
+            return ref.occlusion_matrix(*args, **kws)
+
+        with mock.patch.object(weights, "occlusion_matrix", every_pair):
             want = weight_matrix(insts, robots, cn, occ, **kw)
         assert got.shape == want.shape
         assert np.array_equal(got.view(np.int64), want.view(np.int64))  # -inf, -0.0 too
         xy = np.array([r.position[:2] for r in robots])
         tg = np.array([i.target for i in insts])
-        assert np.array_equal(occlusion_matrix(xy, tg, occ, robot_radius=R, graze=graze),
-                              ref.occlusion_matrix(xy, tg, occ, robot_radius=R, graze=graze))
+        full = occlusion_matrix(xy, tg, occ, robot_radius=R, graze=graze)
+        assert np.array_equal(full, ref.occlusion_matrix(xy, tg, occ, robot_radius=R,
+                                                         graze=graze))
+        # Some pairs only (the possible ones): the same answer on them, none elsewhere.
+        mask = np.random.default_rng(seed).random(full.shape) < 0.5
+        some = occlusion_matrix(xy, tg, occ, robot_radius=R, graze=graze, pairs=mask)
+        assert np.array_equal(some, full & mask)

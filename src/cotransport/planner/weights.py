@@ -33,6 +33,7 @@ radius, crosses an occluder (the handling object's footprint or a known obstacle
    through it, and so is not sent to search what the object hides from it.
 5. An instance that names its takers (`TaskInstance.takers`: a search part only some
    robots can aim at from where they stand) is impossible for the others: w_ij = -inf.
+   Its occlusion is not tested.
 """
 
 from __future__ import annotations
@@ -238,9 +239,13 @@ def occlusion_matrix(
     *,
     robot_radius: float,
     graze: float = 0.05,
+    pairs: np.ndarray | None = None,
 ) -> np.ndarray:
     """Boolean (n_targets x n_robots): whether the robot's straight way to the target is
     occluded, by the rule in the module docstring (Table I(f): alpha "with occlusion").
+    With `pairs` (bool, n_targets x n_robots) only those pairs are tested, the others
+    reported not occluded; a tested pair's answer is the same as without `pairs` (each
+    pair meets its own tests, whichever others are there).
 
     "Within `robot_radius - graze`" is the exact distance (at most that much) between the
     shortened segment and the occluder's outline or inside, computed in numpy (`_near`).
@@ -268,7 +273,10 @@ def occlusion_matrix(
     dx = target_xy[:, 0, None] - robot_xy[None, :, 0]
     dy = target_xy[:, 1, None] - robot_xy[None, :, 1]
     d = np.hypot(dx, dy)
-    pair = np.flatnonzero(d > 2.0 * robot_radius)  # index into the (n_t, n_r) matrix
+    far = d > 2.0 * robot_radius
+    if pairs is not None:
+        far &= np.asarray(pairs, dtype=bool).reshape(n_t, n_r)
+    pair = np.flatnonzero(far)  # index into the (n_t, n_r) matrix
     if len(pair) == 0:
         return occluded
     # in the fan's order (by robot, then direction): the segments it finds for an occluder
@@ -360,24 +368,22 @@ def weight_matrix(
     diff = target_xy[:, None, :] - robot_xy[None, :, :]
     d = np.hypot(diff[..., 0], diff[..., 1])
     looked_at = np.array([inst.ability is Ability.SENSE for inst in instances])
-    occluded = np.zeros((n_i, n_r), dtype=bool)
-    if (~looked_at).any():
-        occluded[~looked_at] = occlusion_matrix(robot_xy, target_xy[~looked_at], occluders,
-                                                robot_radius=robot_radius, graze=graze)
-    if looked_at.any():
-        occluded[looked_at] = occlusion_matrix(robot_xy, target_xy[looked_at], occluders,
-                                               robot_radius=LINE_OF_SIGHT, graze=0.0)
-    alpha = np.where(occluded, alpha_occluded, 1.0)
-    w = task_term[:, None] - C1 * alpha * d
     # An instance only some robots can do this cycle (a search part no other robot can
-    # aim at from where it stands): the others cannot take it.
+    # aim at from where it stands): the others cannot take it, and are not tested.
+    possible = np.ones((n_i, n_r), dtype=bool)
     column: dict[str, int] | None = None
     for i, inst in enumerate(instances):
         if inst.takers is not None:
             if column is None:
                 column = {r.id: j for j, r in enumerate(robots)}
-            keep = [column[t] for t in inst.takers if t in column]
-            row = np.full(n_r, -np.inf)
-            row[keep] = w[i, keep]
-            w[i] = row
-    return w
+            possible[i] = False
+            possible[i, [column[t] for t in inst.takers if t in column]] = True
+    occluded = np.zeros((n_i, n_r), dtype=bool)
+    for sense, radius, graze_ in ((False, robot_radius, graze), (True, LINE_OF_SIGHT, 0.0)):
+        rows = looked_at == sense
+        if rows.any() and possible[rows].any():
+            some = {} if possible[rows].all() else {"pairs": possible[rows]}
+            occluded[rows] = occlusion_matrix(robot_xy, target_xy[rows], occluders,
+                                              robot_radius=radius, graze=graze_, **some)
+    alpha = np.where(occluded, alpha_occluded, 1.0)
+    return np.where(possible, task_term[:, None] - C1 * alpha * d, -np.inf)

@@ -150,6 +150,7 @@ class DisplaceMovable(Task):
         # id of a boxed box -> what its push needs clear: the boxes there are displaced
         # first (instances "for" it, `generate`).
         self._wanted: dict[str, Boxed] = {}
+        self._no_clear: dict[str, set[str]] = {}  # boxed id -> blockers with no push for it
         self._failed_axes: dict[str, list[Point]] = {}  # id -> directions pushes stalled
         # id -> (where a box stood, the push declared done): checked when it is seen again.
         self._verify: dict[str, tuple[Point, PushPlan]] = {}
@@ -206,10 +207,12 @@ class DisplaceMovable(Task):
         for aid, boxed in list(self._wanted.items()):
             if aid not in obs.known or aid not in self._boxed:
                 del self._wanted[aid]
+                self._no_clear.pop(aid, None)
                 continue
+            hopeless = self._no_clear.get(aid, set())
             for ob in obs.known.values():
                 iid = f"d-{ob.id}"
-                if ob.id == aid or iid in taken or ob.id in self._pushes:
+                if ob.id == aid or iid in taken or ob.id in self._pushes or ob.id in hopeless:
                     continue
                 if not ob.complete or ob.robot is not None or not (
                         ob.removable or ob.id in obs.unpushable):
@@ -541,15 +544,11 @@ class DisplaceMovable(Task):
         return plan if isinstance(plan, PushPlan) else None
 
     def _walled_in(self, belief: Belief, ob: KnownObstacle, boxed_id: str) -> list[str]:
-        """No push of `ob` clears the way for `boxed_id`'s: that box is walled in after
-        all, and the path goes round it. The events to report."""
-        self._wanted.pop(boxed_id, None)
-        events = [f"no push of {ob.id} clears the way for a push of {boxed_id}"]
-        other = belief.obstacles.known.get(boxed_id)
-        if other is not None and other.removable:
-            events.append(belief.obstacles.reclass_unremovable(
-                boxed_id, "no push clears the path, nor one the way for its push"))
-        return events
+        """No push of `ob` clears the way for `boxed_id`'s: `ob` is not offered for it
+        again while it waits (other boxes moving may still clear the way; the boxed box's
+        own progress monitor bounds the wait). The events to report."""
+        self._no_clear.setdefault(boxed_id, set()).add(ob.id)
+        return [f"no push of {ob.id} clears the way for a push of {boxed_id}"]
 
     def _forward(self, belief: Belief, ob: KnownObstacle, u: Point, shift: Point,
                  workspace: Polygon, taken: list[Polygon], solid: BaseGeometry,

@@ -201,17 +201,21 @@ class HandleObject(Task):
         footprint = belief.formation_footprint()
         clearance = float(self.params["handle.subgoal_clearance"])
         route = None
-        # Last, the formation's hull itself: a gap may leave it less room than the
-        # simplified hull's 2 cm (the generator's solvability test has none).
-        for c, exact in ((clearance, False), (clearance / 2, False), (ROUTE_MARGIN, False),
-                         (0.0, False), (0.0, True)):
+        slack = 0.5 * float(self.params["goal_tolerance"])
+        for c in (clearance, clearance / 2, ROUTE_MARGIN, 0.0):
             route = self._router(belief).route(
-                start, goal, walls, footprint_vertices(footprint, start, c, exact),
-                goal_slack=0.5 * float(self.params["goal_tolerance"]))
+                start, goal, walls, footprint_vertices(footprint, start, c), goal_slack=slack)
             if route is not None:
                 break
         if route is None and self._second_chance(belief, start, goal, footprint):
             return self._replan(belief)
+        if route is None:
+            # Last, the formation's hull itself: a gap between walls may leave it less room
+            # than the simplified hull's 2 cm (the generator's solvability test has none).
+            # After the boxes' second chance: a box pushed away beats a squeeze.
+            route = self._router(belief).route(
+                start, goal, walls, footprint_vertices(footprint, start, 0.0, exact=True),
+                goal_slack=slack)
         if route is None:
             if not self.no_route:
                 belief.events.append("no known route for the object to the goal: it waits")
