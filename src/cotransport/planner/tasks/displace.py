@@ -271,14 +271,21 @@ class DisplaceMovable(Task):
         if clears is not None:
             # Out of the way of another box's push: done once that box no longer waits.
             wanted = self._wanted.get(clears)
-            if ob is None or wanted is None or clears not in self._boxed:
+            if ob is None or wanted is None or clears not in self._boxed \
+                    or ob.id in self._no_clear.get(clears, ()):
                 if ob is not None:
                     self._pushes.pop(ob.id, None)
                     self._progress.pop(ob.id, None)
                 return True
             area = wanted.sweep
         elif ob is None or not (ob.removable or belief.obstacles.maybe_removable(ob)):
-            self._looking.pop(instance.data["obstacle"], None)
+            # Gone, or gone round: its planned push is no more (left, it would keep other
+            # boxes' destinations off its own and count it as being pushed).
+            oid = instance.data["obstacle"]
+            self._looking.pop(oid, None)
+            self._pushes.pop(oid, None)
+            self._progress.pop(oid, None)
+            self._boxed.discard(oid)
             return True
         else:
             area = self.path_area(belief)
