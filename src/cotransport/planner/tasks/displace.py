@@ -151,6 +151,8 @@ class DisplaceMovable(Task):
         # first (instances "for" it, `generate`).
         self._wanted: dict[str, Boxed] = {}
         self._no_clear: dict[str, set[str]] = {}  # boxed id -> blockers with no push for it
+        # boxed id -> (the blocker its own robot pushes first, that push) (`_detour`)
+        self._detours: dict[str, tuple[str, PushPlan]] = {}
         self._failed_axes: dict[str, list[Point]] = {}  # id -> directions pushes stalled
         # id -> (where a box stood, the push declared done): checked when it is seen again.
         self._verify: dict[str, tuple[Point, PushPlan]] = {}
@@ -292,6 +294,24 @@ class DisplaceMovable(Task):
         out = not self.in_the_way(belief, ob, area)
         if clears is not None and out:
             self._progress.pop(clears, None)  # the boxed box's wait made progress
+        detour = self._detours.get(ob.id)
+        if detour is not None:
+            # Its robot pushing a box out of its push's way first (`_detour`).
+            bid, first = detour
+            other = belief.obstacles.known.get(bid)
+            if other is None or out or robot.done:
+                del self._detours[ob.id]
+                self._pushes.pop(bid, None)
+                self._progress.pop(ob.id, None)  # the wait made progress
+                if other is not None and robot.done:
+                    self._verify[bid] = (other.centre, first)
+                    other.polygon = first.destination
+                    belief.obstacles.settling.add(bid)
+                    c = other.centre
+                    belief.events.append(f"{robot.id} displaced {bid} to ({c[0]:.2f}, "
+                                         f"{c[1]:.2f}), out of the way of {ob.id}'s push")
+                if not out:
+                    return False  # now its own push
         if not ob.complete and clears is None:
             # Inspecting (see `_look`): bounded like a push by the progress monitor.
             looked = self._looking.get(ob.id, 0) + 1
@@ -332,9 +352,11 @@ class DisplaceMovable(Task):
         # the end of its push for `displace.stall_cycles` cycles gives the instance up;
         # the template offers the box again if it is still in the way.
         push = self._pushes.get(ob.id)
+        first = self._detours.get(ob.id)
         if push is not None or ob.id in self._boxed:
-            left = (distance(robot.position, push.destination.centroid.coords[0])
-                    if push is not None else float("inf"))
+            aim = push if push is not None else first[1] if first is not None else None
+            left = (distance(robot.position, aim.destination.centroid.coords[0])
+                    if aim is not None else float("inf"))
             best, stalled = self._progress.get(ob.id, (float("inf"), 0))
             stalled = 0 if left < best - 0.05 else stalled + 1
             self._progress[ob.id] = (min(best, left), stalled)
@@ -344,6 +366,9 @@ class DisplaceMovable(Task):
                 self._pushes.pop(ob.id, None)
                 self._progress.pop(ob.id, None)
                 self._boxed.discard(ob.id)
+                if first is not None:
+                    del self._detours[ob.id]
+                    self._pushes.pop(first[0], None)
                 self._give_up(belief, ob.id, push.n if push is not None else None)
                 return True
         return False
@@ -520,8 +545,13 @@ class DisplaceMovable(Task):
                 for seen in checks:
                     plan = self._first_push(ob, opts, workspace, taken, sweep_solid,
                                             pusher_solid, radius, seen)
-                    if plan is not None:
-                        return Boxed(plan, self._push_sweep(ob, plan)) if boxed else plan
+                    if plan is None:
+                        continue
+                    if not boxed:
+                        return plan
+                    wait = Boxed(plan, self._push_sweep(ob, plan))
+                    if not self._hopeless(belief, ob, wait):
+                        return wait
         if not along_path:
             return None
         if forward:
@@ -549,6 +579,23 @@ class DisplaceMovable(Task):
             return None
         plan = self._push_plan(belief, ob, lane=self._push_lane(other, wanted.push))
         return plan if isinstance(plan, PushPlan) else None
+
+    def _hopeless(self, belief: Belief, ob: KnownObstacle, wait: Boxed) -> bool:
+        """Whether every box in the way of `wait`'s push has been found to have no push
+        that clears it (`_walled_in`), and none is being pushed: waiting for them is
+        waiting for nothing, and the pushes ahead, further and aside are tried instead."""
+        no_clear = self._no_clear.get(ob.id)
+        if not no_clear:
+            return False
+        obs = belief.obstacles
+        clearance = self.params["displace.clearance"]
+        for o in obs.known.values():
+            if o.id == ob.id or not (o.removable or o.id in obs.unpushable):
+                continue
+            if o.polygon.distance(wait.sweep) < clearance and (
+                    o.id not in no_clear or o.id in self._pushes):
+                return False
+        return True
 
     def _walled_in(self, belief: Belief, ob: KnownObstacle, boxed_id: str) -> list[str]:
         """No push of `ob` clears the way for `boxed_id`'s: `ob` is not offered for it
@@ -754,7 +801,6 @@ class DisplaceMovable(Task):
              ) -> dict[str, CommandPart]:
         radius = self.params["robot.radius"]
         speed = self.params["robot.speed_alone"]
-        w, h = belief.world_size
         parts: dict[str, CommandPart] = {}
         for a in assigned:
             ob = belief.obstacles.known[a.instance.data["obstacle"]]
@@ -766,6 +812,12 @@ class DisplaceMovable(Task):
             if push is not None and self._blocked_now(belief, ob, push):
                 push = None  # a wall has been seen where the box was to go: plan again
             clears = a.instance.data.get("clears")
+            detour = self._detours.get(ob.id)
+            if detour is not None and detour[0] in belief.obstacles.known:
+                # On its way to push a box out of its own push's way (`_detour`).
+                parts[robot.id] = self._push_part(belief, robot,
+                                                  belief.obstacles.known[detour[0]], detour[1])
+                continue
             if clears is not None and (push is None or robot.done):
                 # Out of the way of a boxed box's push (`_clearing`).
                 plan = self._clear_way(belief, ob, clears)
@@ -807,6 +859,10 @@ class DisplaceMovable(Task):
                         self._pushes.pop(ob.id, None)
                         self._boxed.add(ob.id)
                         self._wanted[ob.id] = plan
+                        part = self._detour(belief, robot, ob, plan)
+                        if part is not None:
+                            parts[robot.id] = part
+                            continue
                         events.append(f"{robot.id} waits: other boxes block every push "
                                       f"of {ob.id}")
                     parts[robot.id] = CommandPart(sensor_target=ob.centre, events=events)
@@ -814,39 +870,76 @@ class DisplaceMovable(Task):
                 push = plan
                 self._pushes[ob.id] = push
                 self._boxed.discard(ob.id)
-            n = push.n
-            c = ob.centre
-            b_lo, _ = _project(ob.polygon, c, n)
-            # Contact point behind the box, on the line through its centre along n.
-            behind = (c[0] + n[0] * (b_lo - radius - 0.03), c[1] + n[1] * (b_lo - radius - 0.03))
-            d_cd = distance(push.destination.centroid.coords[0], c)
-            remaining = max(0.0, d_cd)
-            end = (behind[0] + n[0] * remaining, behind[1] + n[1] * remaining)
-            # Step back after the push, so the last shot of the cycle sees the whole face
-            # of the box where it now stands (the sector is narrow next to the sensor).
-            back = (end[0] - n[0] * BACK_OFF, end[1] - n[1] * BACK_OFF)
-            rel = (robot.position[0] - c[0], robot.position[1] - c[1])
-            along_n = rel[0] * n[0] + rel[1] * n[1]
-            lateral = abs(rel[0] * -n[1] + rel[1] * n[0])
-            # On the push line at or past the contact point: keep pushing. (Past it is
-            # normal: the box ahead has moved since it was last seen.)
-            in_contact = (lateral < 0.12
-                          and along_n >= b_lo - radius - 0.03 - 0.1
-                          and along_n < b_lo - radius - 0.03 + remaining)
-            if in_contact:
-                path: list[Point] = [end, back]
-            else:
-                robots = belief.robot_discs(radius, 2, but=robot.id)
-                obstacles = [belief.object_footprint(), *belief.obstacles.polygons(), *robots]
-                route = shortest_path(robot.position, behind, obstacles,
-                                      clearance=radius + 0.03, bounds=(0.0, 0.0, w, h))
-                path = [*route[1:], end, back]
-                # No way to the box but through the truck: wait where it stands (the
-                # progress monitor bounds the wait); it would shove the truck along.
-                if crosses([robot.position, *path], belief.object_footprint()):
-                    path = []
-            parts[robot.id] = CommandPart(
-                path=tuple(path), speed=speed, release=True, done_at_end=bool(path),
-                sensor_target=c,
-            )
+            parts[robot.id] = self._push_part(belief, robot, ob, push)
         return parts
+
+    def _push_part(self, belief: Belief, robot: RobotState, ob: KnownObstacle,
+                   push: PushPlan, events: Sequence[str] = ()) -> CommandPart:
+        """The pusher's command: to the contact point behind the box, along the push to
+        its end, and a step back."""
+        radius = self.params["robot.radius"]
+        w, h = belief.world_size
+        n = push.n
+        c = ob.centre
+        b_lo, _ = _project(ob.polygon, c, n)
+        # Contact point behind the box, on the line through its centre along n.
+        behind = (c[0] + n[0] * (b_lo - radius - 0.03), c[1] + n[1] * (b_lo - radius - 0.03))
+        d_cd = distance(push.destination.centroid.coords[0], c)
+        remaining = max(0.0, d_cd)
+        end = (behind[0] + n[0] * remaining, behind[1] + n[1] * remaining)
+        # Step back after the push, so the last shot of the cycle sees the whole face
+        # of the box where it now stands (the sector is narrow next to the sensor).
+        back = (end[0] - n[0] * BACK_OFF, end[1] - n[1] * BACK_OFF)
+        rel = (robot.position[0] - c[0], robot.position[1] - c[1])
+        along_n = rel[0] * n[0] + rel[1] * n[1]
+        lateral = abs(rel[0] * -n[1] + rel[1] * n[0])
+        # On the push line at or past the contact point: keep pushing. (Past it is
+        # normal: the box ahead has moved since it was last seen.)
+        in_contact = (lateral < 0.12
+                      and along_n >= b_lo - radius - 0.03 - 0.1
+                      and along_n < b_lo - radius - 0.03 + remaining)
+        if in_contact:
+            path: list[Point] = [end, back]
+        else:
+            robots = belief.robot_discs(radius, 2, but=robot.id)
+            obstacles = [belief.object_footprint(), *belief.obstacles.polygons(), *robots]
+            route = shortest_path(robot.position, behind, obstacles,
+                                  clearance=radius + 0.03, bounds=(0.0, 0.0, w, h))
+            path = [*route[1:], end, back]
+            # No way to the box but through the truck: wait where it stands (the
+            # progress monitor bounds the wait); it would shove the truck along.
+            if crosses([robot.position, *path], belief.object_footprint()):
+                path = []
+        return CommandPart(path=tuple(path), speed=self.params["robot.speed_alone"],
+                           release=True, done_at_end=bool(path), sensor_target=c,
+                           events=list(events))
+
+    def _detour(self, belief: Belief, robot: RobotState, ob: KnownObstacle, wait: Boxed
+                ) -> CommandPart | None:
+        """The boxed box's own robot clears the way for its push itself, when a box in
+        that way has no robot of its own (with as many robots as the truck needs holders,
+        none is free to take the instance `_clearing` offers, and the pusher waited for
+        nothing): it pushes the nearest such box out of the push's way first, then
+        its own. None when no such push is found."""
+        obs = belief.obstacles
+        bound = {r.bound for r in belief.robots.values() if r.bound}
+        hopeless = self._no_clear.get(ob.id, set())
+        lane = None
+        near = sorted(obs.known.values(), key=lambda o: distance(o.centre, robot.position))
+        for other in near:
+            if other.id == ob.id or other.id in self._pushes or other.id in hopeless \
+                    or f"d-{other.id}" in bound or not other.complete \
+                    or other.robot is not None \
+                    or not (other.removable or other.id in obs.unpushable):
+                continue
+            if not self.in_the_way(belief, other, wait.sweep):
+                continue
+            lane = lane or self._push_lane(ob, wait.push)
+            plan = self._push_plan(belief, other, lane=lane)
+            if isinstance(plan, PushPlan):
+                self._detours[ob.id] = (other.id, plan)
+                self._pushes[other.id] = plan
+                return self._push_part(belief, robot, other, plan, [
+                    f"{robot.id} first pushes {other.id} out of the way of {ob.id}'s push"])
+        return None
+
