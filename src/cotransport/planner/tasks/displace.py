@@ -151,8 +151,6 @@ class DisplaceMovable(Task):
         # first (instances "for" it, `generate`).
         self._wanted: dict[str, Boxed] = {}
         self._no_clear: dict[str, set[str]] = {}  # boxed id -> blockers with no push for it
-        # boxed id -> (the blocker its own robot pushes first, that push) (`_detour`)
-        self._detours: dict[str, tuple[str, PushPlan]] = {}
         self._failed_axes: dict[str, list[Point]] = {}  # id -> directions pushes stalled
         # id -> (where a box stood, the push declared done): checked when it is seen again.
         self._verify: dict[str, tuple[Point, PushPlan]] = {}
@@ -294,24 +292,6 @@ class DisplaceMovable(Task):
         out = not self.in_the_way(belief, ob, area)
         if clears is not None and out:
             self._progress.pop(clears, None)  # the boxed box's wait made progress
-        detour = self._detours.get(ob.id)
-        if detour is not None:
-            # Its robot pushing a box out of its push's way first (`_detour`).
-            bid, first = detour
-            other = belief.obstacles.known.get(bid)
-            if other is None or out or robot.done:
-                del self._detours[ob.id]
-                self._pushes.pop(bid, None)
-                self._progress.pop(ob.id, None)  # the wait made progress
-                if other is not None and robot.done:
-                    self._verify[bid] = (other.centre, first)
-                    other.polygon = first.destination
-                    belief.obstacles.settling.add(bid)
-                    c = other.centre
-                    belief.events.append(f"{robot.id} displaced {bid} to ({c[0]:.2f}, "
-                                         f"{c[1]:.2f}), out of the way of {ob.id}'s push")
-                if not out:
-                    return False  # now its own push
         if not ob.complete and clears is None:
             # Inspecting (see `_look`): bounded like a push by the progress monitor.
             looked = self._looking.get(ob.id, 0) + 1
@@ -352,11 +332,9 @@ class DisplaceMovable(Task):
         # the end of its push for `displace.stall_cycles` cycles gives the instance up;
         # the template offers the box again if it is still in the way.
         push = self._pushes.get(ob.id)
-        first = self._detours.get(ob.id)
         if push is not None or ob.id in self._boxed:
-            aim = push if push is not None else first[1] if first is not None else None
-            left = (distance(robot.position, aim.destination.centroid.coords[0])
-                    if aim is not None else float("inf"))
+            left = (distance(robot.position, push.destination.centroid.coords[0])
+                    if push is not None else float("inf"))
             best, stalled = self._progress.get(ob.id, (float("inf"), 0))
             stalled = 0 if left < best - 0.05 else stalled + 1
             self._progress[ob.id] = (min(best, left), stalled)
@@ -366,9 +344,6 @@ class DisplaceMovable(Task):
                 self._pushes.pop(ob.id, None)
                 self._progress.pop(ob.id, None)
                 self._boxed.discard(ob.id)
-                if first is not None:
-                    del self._detours[ob.id]
-                    self._pushes.pop(first[0], None)
                 self._give_up(belief, ob.id, push.n if push is not None else None)
                 return True
         return False
@@ -812,12 +787,6 @@ class DisplaceMovable(Task):
             if push is not None and self._blocked_now(belief, ob, push):
                 push = None  # a wall has been seen where the box was to go: plan again
             clears = a.instance.data.get("clears")
-            detour = self._detours.get(ob.id)
-            if detour is not None and detour[0] in belief.obstacles.known:
-                # On its way to push a box out of its own push's way (`_detour`).
-                parts[robot.id] = self._push_part(belief, robot,
-                                                  belief.obstacles.known[detour[0]], detour[1])
-                continue
             if clears is not None and (push is None or robot.done):
                 # Out of the way of a boxed box's push (`_clearing`).
                 plan = self._clear_way(belief, ob, clears)
@@ -859,10 +828,6 @@ class DisplaceMovable(Task):
                         self._pushes.pop(ob.id, None)
                         self._boxed.add(ob.id)
                         self._wanted[ob.id] = plan
-                        part = self._detour(belief, robot, ob, plan)
-                        if part is not None:
-                            parts[robot.id] = part
-                            continue
                         events.append(f"{robot.id} waits: other boxes block every push "
                                       f"of {ob.id}")
                     parts[robot.id] = CommandPart(sensor_target=ob.centre, events=events)
@@ -913,33 +878,4 @@ class DisplaceMovable(Task):
         return CommandPart(path=tuple(path), speed=self.params["robot.speed_alone"],
                            release=True, done_at_end=bool(path), sensor_target=c,
                            events=list(events))
-
-    def _detour(self, belief: Belief, robot: RobotState, ob: KnownObstacle, wait: Boxed
-                ) -> CommandPart | None:
-        """The boxed box's own robot clears the way for its push itself, when a box in
-        that way has no robot of its own (with as many robots as the truck needs holders,
-        none is free to take the instance `_clearing` offers, and the pusher waited for
-        nothing): it pushes the nearest such box out of the push's way first, then
-        its own. None when no such push is found."""
-        obs = belief.obstacles
-        bound = {r.bound for r in belief.robots.values() if r.bound}
-        hopeless = self._no_clear.get(ob.id, set())
-        lane = None
-        near = sorted(obs.known.values(), key=lambda o: distance(o.centre, robot.position))
-        for other in near:
-            if other.id == ob.id or other.id in self._pushes or other.id in hopeless \
-                    or f"d-{other.id}" in bound or not other.complete \
-                    or other.robot is not None \
-                    or not (other.removable or other.id in obs.unpushable):
-                continue
-            if not self.in_the_way(belief, other, wait.sweep):
-                continue
-            lane = lane or self._push_lane(ob, wait.push)
-            plan = self._push_plan(belief, other, lane=lane)
-            if isinstance(plan, PushPlan):
-                self._detours[ob.id] = (other.id, plan)
-                self._pushes[other.id] = plan
-                return self._push_part(belief, robot, other, plan, [
-                    f"{robot.id} first pushes {other.id} out of the way of {ob.id}'s push"])
-        return None
 
