@@ -350,3 +350,54 @@ def test_a_box_where_a_robot_or_the_object_stands_is_removed() -> None:
     assert sorted(om.known) == ["ob2", "ob3"]
     assert any("ob1 cannot be" in e and "r2 stands there" in e for e in events)
     assert any("ob4 cannot be" in e and "the object" in e for e in events)
+
+
+def test_the_back_off_point_to_read_the_landmark_is_on_the_floor_and_clear() -> None:
+    """A robot that missed its hole backs off `RETRY_BACK_OFF` straight out from the truck
+    to read the landmark; beside the workspace's edge that point is off the floor, and the
+    robot backed off a few centimetres and missed again. The point is then turned towards
+    the truck's sides until it is on the floor and clear of what is known."""
+    from cotransport.planner.tasks.handle import RETRY_BACK_OFF, _back_off_point
+
+    radius = PARAMS["robot.radius"]
+    centre, hole = (1.2, 4.0), (0.35, 4.0)  # a hole 0.35 m from the left edge
+    truck = rect_polygon((*centre, 0.0), (1.2, 0.6))
+    p = _back_off_point(hole, centre, [truck], radius, (12.0, 8.0))
+    assert radius <= p[0] and math.dist(p, hole) == pytest.approx(RETRY_BACK_OFF)
+    assert shapely.Point(p).buffer(radius).disjoint(truck)
+    # In the open, straight out from the centre through the hole.
+    hole = (5.0, 4.0)
+    p = _back_off_point(hole, (5.85, 4.0), [], radius, (12.0, 8.0))
+    assert p == pytest.approx((5.0 - RETRY_BACK_OFF, 4.0))
+
+
+def test_a_box_in_the_way_of_another_box_s_push_is_displaced_out_of_that_push_s_way() -> None:
+    """Fig. 5, extended (docs/decisions.md, session 7): a box whose every push other boxes
+    block waits for them (`Boxed`: the push that would do, and what it sweeps). Each box
+    in that sweep gets an instance "for" it, whose push clears the boxed box's push, not
+    the path; a box reclassed unremovable for want of a push that clears the path counts
+    too; one found to have no such push is not offered again."""
+    import shapely.affinity
+
+    from cotransport.planner.tasks.displace import Boxed, PushPlan
+
+    # ob1 on the path (y = 4), ob2 above it, out of the path; ob3 far away.
+    _, b, _, d = displace_world(((5.0, 4.0, 0.0), (0.6, 0.4)), ((5.0, 5.6, 0.0), (0.6, 0.4)),
+                                ((9.0, 1.0, 0.0), (0.6, 0.4)))
+    a, blocker = b.obstacles.known["ob1"], b.obstacles.known["ob2"]
+    up = PushPlan((0.0, 1.0), 1.3, shapely.affinity.translate(a.polygon, 0.0, 1.3))
+    wait = Boxed(up, d._push_sweep(a, up))
+    assert wait.sweep.intersects(blocker.polygon)
+    d._boxed.add("ob1")
+    d._wanted["ob1"] = wait
+    made = d._clearing(b, set())
+    assert [(i.id, i.data) for i in made] == [("d-ob2", {"obstacle": "ob2", "clears": "ob1"})]
+    push = d._clear_way(b, blocker, "ob1")
+    assert push is not None
+    assert push.destination.distance(wait.sweep) >= PARAMS["displace.clearance"]
+    # Reclassed unremovable for the path's sake, it is still a box to move for a push.
+    b.obstacles.reclass_unremovable("ob2", "test")
+    assert [i.id for i in d._clearing(b, set())] == ["d-ob2"]
+    # No push of it clears the way: not offered again while ob1 waits.
+    d._walled_in(b, blocker, "ob1")
+    assert d._clearing(b, set()) == []

@@ -87,3 +87,33 @@ def test_the_fix_wins_the_sensor_over_search_when_search_is_relaxed() -> None:
     assert "search" in result.relaxed and "localize" not in result.relaxed
     assert result.sense["r2"] == gen.instances[0].id
     assert result.sense["r1"].startswith("s")
+
+
+def test_a_far_fix_is_taken_once_the_next_reading_confirms_it() -> None:
+    """A landmark fix past `odometry.max_correction` is a misreading once, drift when it
+    repeats (core, `CONFIRM_FIX`): the first is ignored, the second that agrees is taken,
+    and one that disagrees starts over."""
+    from cotransport.driver import RobotReport, SensorShot
+    from cotransport.planner.core import CONFIRM_FIX, Planner, PlannerSetup
+    from cotransport.scenario import load_scenario
+
+    s = load_scenario("sim1")
+    planner = Planner(PlannerSetup(world_size=s.world_size, object_pose=s.object_pose,
+                                   goal=s.goal, params=s.params, tasks=s.tasks))
+    planner.cycle({r.id: RobotReport(r.id, r.pose, None) for r in s.robots}, 0.0)
+    rid = s.robots[0].id
+    ox, oy, oh = planner.belief.object_pose
+    far = 2.0 * float(s.params["odometry.max_correction"])
+
+    def read(dx: float) -> list[str]:
+        shot = SensorShot(apex=(0.0, 0.0, 0.0), visible=(), landmark=(ox - dx, oy, oh))
+        planner.belief.events.clear()
+        planner._correct_odometry({rid: RobotReport(rid, s.robots[0].pose, None,
+                                                    shots=(shot,))})
+        return list(planner.belief.events)
+
+    assert any("ignored" in e for e in read(far))
+    assert planner.correction.get(rid, (0.0, 0.0)) == (0.0, 0.0)
+    assert any("ignored" in e for e in read(far + 3.0 * CONFIRM_FIX))  # disagrees
+    assert any("took a landmark fix" in e for e in read(far + 3.5 * CONFIRM_FIX))
+    assert planner.correction[rid] == (far + 3.5 * CONFIRM_FIX, 0.0)

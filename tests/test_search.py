@@ -532,3 +532,22 @@ def test_best_window_is_the_n_by_n_test() -> None:
         got = best_window(angle, dist, width, tol)
         want = _best_window_n_by_n(angle, dist, width, tol)
         assert got[0].tolist() == want[0].tolist() and got[1] == want[1]
+
+
+def test_a_robot_whose_sensor_a_higher_level_claims_is_not_counted_as_a_searcher() -> None:
+    """N_min of the search is what the free robots can search at once (`_most_at_once`);
+    a robot whose sensor a higher level's required instance needs, and only it can take
+    (its landmark fix: `RobotState.sensor_claimed`, set by the core), can search nothing
+    this cycle. Counted, the search row could not be met and the relaxation of Sec. III-C
+    dropped every level below it."""
+    import numpy as np
+
+    from cotransport.planner.belief import RobotState
+    from cotransport.planner.tasks.search import _most_at_once, _Piece
+
+    r1, r2 = RobotState("r1", (1.0, 1.0, 0.0)), RobotState("r2", (2.0, 1.0, 0.0))
+    pieces = [_Piece(np.array([0]), (1.5, 2.0), 10.0, 90.0, "r1", ("r1",)),
+              _Piece(np.array([1]), (2.5, 2.0), 10.0, 90.0, "r1", ("r1", "r2"))]
+    assert _most_at_once(pieces, [r1, r2]) == 2
+    r1.sensor_claimed = True
+    assert _most_at_once(pieces, [r1, r2]) == 1
