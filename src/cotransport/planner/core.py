@@ -55,10 +55,10 @@ from cotransport.planner.tasks.base import (
 from cotransport.planner.weights import c_num, weight_matrix
 from cotransport.spec import ObjectSpec
 
-#: When several tasks would keep the object still, the status names the first of these.
 #: Two landmark fixes past `odometry.max_correction` that agree within this (m) are taken:
 #: the robot's dead reckoning has drifted that far (a misreading would not repeat).
 CONFIRM_FIX = 0.1
+#: When several tasks would keep the object still, the status names the first of these.
 STOP_PRECEDENCE = ("reached", "stop_no_route", "stop_waiting", "stop_displacing", "stop_unsearched")
 
 

@@ -290,8 +290,6 @@ class DisplaceMovable(Task):
         else:
             area = self.path_area(belief)
         out = not self.in_the_way(belief, ob, area)
-        if clears is not None and out:
-            self._progress.pop(clears, None)  # the boxed box's wait made progress
         if not ob.complete and clears is None:
             # Inspecting (see `_look`): bounded like a push by the progress monitor.
             looked = self._looking.get(ob.id, 0) + 1
@@ -325,7 +323,7 @@ class DisplaceMovable(Task):
             self._progress.pop(ob.id, None)
             self._boxed.discard(ob.id)
             if clears is not None:
-                self._progress.pop(clears, None)
+                self._progress.pop(clears, None)  # the boxed box's wait made progress
             return True
         # The upper-level monitor Sec. VI-B asks for ("to add the upper-level process that
         # monitors the progress of the task execution"): a robot that has come no nearer
@@ -407,15 +405,16 @@ class DisplaceMovable(Task):
         lo, _ = _project(ob.polygon, c, n)
         return (c[0] + n[0] * (lo - radius - 0.03), c[1] + n[1] * (lo - radius - 0.03))
 
-    def _push_lane(self, ob: KnownObstacle, push: PushPlan) -> Lane:
-        """A planned push of `ob` as a lane: the box and its pusher along it."""
+    def _push_lane(self, ob: KnownObstacle, wait: Boxed) -> Lane:
+        """The push `ob` waits for as a lane: the box and its pusher along it."""
         c = ob.centre
+        push = wait.push
         radius = float(self.params["robot.radius"])
         body = shapely.union_all([ob.polygon, shapely.Point(self._pusher_start(ob, push.n))
                                   .buffer(radius, quad_segs=4)])
         def at(p: Point) -> BaseGeometry:
             return shapely.affinity.translate(body, p[0] - c[0], p[1] - c[1])
-        return Lane((c, push.destination.centroid.coords[0]), at, self._push_sweep(ob, push))
+        return Lane((c, push.destination.centroid.coords[0]), at, wait.sweep)
 
     def _push_sweep(self, ob: KnownObstacle, push: PushPlan) -> BaseGeometry:
         """What a push of `ob` sweeps: the box to its destination, and its pusher from
@@ -552,7 +551,7 @@ class DisplaceMovable(Task):
         other = belief.obstacles.known.get(boxed_id)
         if wanted is None or other is None:
             return None
-        plan = self._push_plan(belief, ob, lane=self._push_lane(other, wanted.push))
+        plan = self._push_plan(belief, ob, lane=self._push_lane(other, wanted))
         return plan if isinstance(plan, PushPlan) else None
 
     def _hopeless(self, belief: Belief, ob: KnownObstacle, wait: Boxed) -> bool:
@@ -563,11 +562,10 @@ class DisplaceMovable(Task):
         if not no_clear:
             return False
         obs = belief.obstacles
-        clearance = self.params["displace.clearance"]
         for o in obs.known.values():
             if o.id == ob.id or not (o.removable or o.id in obs.unpushable):
                 continue
-            if o.polygon.distance(wait.sweep) < clearance and (
+            if self.in_the_way(belief, o, wait.sweep) and (
                     o.id not in no_clear or o.id in self._pushes):
                 return False
         return True
@@ -839,7 +837,7 @@ class DisplaceMovable(Task):
         return parts
 
     def _push_part(self, belief: Belief, robot: RobotState, ob: KnownObstacle,
-                   push: PushPlan, events: Sequence[str] = ()) -> CommandPart:
+                   push: PushPlan) -> CommandPart:
         """The pusher's command: to the contact point behind the box, along the push to
         its end, and a step back."""
         radius = self.params["robot.radius"]
@@ -876,6 +874,5 @@ class DisplaceMovable(Task):
             if crosses([robot.position, *path], belief.object_footprint()):
                 path = []
         return CommandPart(path=tuple(path), speed=self.params["robot.speed_alone"],
-                           release=True, done_at_end=bool(path), sensor_target=c,
-                           events=list(events))
+                           release=True, done_at_end=bool(path), sensor_target=c)
 
