@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from collections.abc import Collection, Mapping
 from dataclasses import dataclass, field
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 import shapely
@@ -25,6 +25,9 @@ from cotransport.geometry import (
     rect_polygon,
     swept_area,
 )
+
+if TYPE_CHECKING:
+    from cotransport.planner.rearrange import Blocked
 
 
 class TimerGrid:
@@ -189,6 +192,9 @@ class ObstacleMap:
         #: not move it. Reclassed unremovable for good, so it is gone round, never
         #: offered again.
         self.unpushable: dict[str, str] = {}
+        #: Of those, the ones pushes did not move (pinned, or walls of box size): no
+        #: sequence of pushes counts on moving them (`cotransport.planner.rearrange`).
+        self.pinned: set[str] = set()
         self.restored: dict[str, int] = {}  # id -> chances given again (<= RESTORES)
         self._next = 1
 
@@ -358,6 +364,7 @@ class ObstacleMap:
         if oid not in self.unpushable or self.restored.get(oid, 0) >= RESTORES:
             return None
         del self.unpushable[oid]
+        self.pinned.discard(oid)
         self.restored[oid] = self.restored.get(oid, 0) + 1
         ob = self.known.get(oid)
         if ob is not None:
@@ -558,6 +565,9 @@ class Belief:
     group: list[Belief] = field(default_factory=list, repr=False, compare=False)
     #: Still to be delivered (a delivered object generates no task instances).
     active: bool = True
+    #: What is known leaves the formation no route, but the walls alone would: set by the
+    #: handle task each cycle (`HandleObject._replan`), read by the displace task.
+    blocked: Blocked | None = field(default=None, repr=False, compare=False)
     #: (radius, quad_segs) -> (robot ids, their poses, discs, id -> index): `robot_discs`.
     _discs: dict[tuple[float, int], tuple[Any, ...]] = field(default_factory=dict,
                                                              repr=False, compare=False)

@@ -34,6 +34,7 @@ from cotransport.geometry import crosses, distance, path_swept_area, shortest_pa
 from cotransport.planner.belief import Belief, KnownObstacle, RobotState, beyond_cut
 from cotransport.planner.clearing import formation_path, make_way, route, viewpoint
 from cotransport.planner.instances import Ability, TaskInstance
+from cotransport.planner.rearrange import Blocked, plan_pushes
 from cotransport.planner.tasks.base import (
     Assigned,
     CommandPart,
@@ -158,6 +159,10 @@ class DisplaceMovable(Task):
         # id -> where the formation backs off to so its box can be pushed (`_make_room`).
         self._room: dict[str, tuple[Point, int]] = {}  # ... and the cycle it began
         self._retreats: dict[str, int] = {}  # id -> times the formation has backed off
+        # No route (`Belief.blocked`): the push sequence planned for the layout it was
+        # planned in (`_sequence`), and the step being offered or made (box id -> push).
+        self._sequence: tuple[tuple[object, ...], list[PushPlan], list[str]] | None = None
+        self._steps: dict[str, PushPlan] = {}
 
     # --- the handling path and what it sweeps ------------------------------------------
 
@@ -175,8 +180,12 @@ class DisplaceMovable(Task):
     # --- Step 3: the template ----------------------------------------------------------
 
     def generate(self, belief: Belief, free: Sequence[RobotState]) -> Generated:
-        area = self.path_area(belief)
         busy = {r.bound for r in belief.robots.values() if r.bound}
+        if belief.blocked is not None:
+            step = self._next_step(belief, belief.blocked, busy)
+            if step is not None:
+                return Generated(step, len(step))
+        area = self.path_area(belief)
         R_c = self.params["displace.R_c"]
         instances = []
         for ob in belief.obstacles.known.values():
@@ -194,6 +203,45 @@ class DisplaceMovable(Task):
             ))
         instances += self._clearing(belief, busy | {i.id for i in instances})
         return Generated(instances, len(instances))
+
+    def _next_step(self, belief: Belief, blocked: Blocked, busy: set[str]
+                   ) -> list[TaskInstance] | None:
+        """No known route, but one among the walls alone (`Belief.blocked`): the first
+        push of a sequence that leaves the formation a route (`plan_pushes`), as the
+        only displace instance, while it is being made none. None when no sequence is
+        found: the boxes are then displaced one by one, as they are otherwise."""
+        if any(f"d-{oid}" in busy for oid in self._steps):
+            return []  # a step under way: the next is planned from where it leaves the box
+        self._steps.clear()
+        obs = belief.obstacles
+        boxes = {oid: obs.known[oid].polygon for oid in blocked.boxes}
+        key = tuple((oid, round(p.centroid.x / 0.1), round(p.centroid.y / 0.1))
+                    for oid, p in boxes.items())
+        key += tuple(round(v / 0.1) for v in belief.object_position)
+        if self._sequence is None or self._sequence[0] != key:
+            w, h = belief.world_size
+            margin = max(PUSH_MARGIN, 2.0 * float(self.params["sensor.position_noise"]))
+            steps = plan_pushes(boxes, blocked.fixed, Polygon([(0, 0), (w, 0), (w, h), (0, h)]),
+                                blocked.area, self.params["displace.clearance"] + margin,
+                                float(self.params["robot.radius"]), blocked.routable,
+                                longest=FAR_PUSH)
+            plans = [PushPlan(p.axis, p.length, p.destination) for p in steps or []]
+            order = [p.box for p in steps or []]
+            self._sequence = (key, plans, order)
+            if plans:
+                belief.events.append(
+                    f"pushes planned together leave a route: {' then '.join(order)}")
+        _, plans, order = self._sequence
+        if not plans:
+            return None
+        oid = order[0]
+        self._steps[oid] = plans[0]
+        ob = obs.known[oid]
+        return [TaskInstance(
+            id=f"d-{oid}", task=self.name, ability=self.ability, priority=self.priority,
+            required=True, target=ob.centre, config_task=1.0, term="indefinite",
+            data={"obstacle": oid, "step": len(order)},
+        )]
 
     def _clearing(self, belief: Belief, taken: set[str]) -> list[TaskInstance]:
         """Fig. 5 adjusts the removing paths of several boxes so that they do not meet; a
@@ -257,6 +305,7 @@ class DisplaceMovable(Task):
         if self._given_up[oid] >= GIVE_UPS:
             belief.events.append(belief.obstacles.reclass_unremovable(
                 oid, f"{GIVE_UPS} pushes made no progress"))
+            belief.obstacles.pinned.add(oid)
 
     def finished(self, belief: Belief, instance: TaskInstance, robot: RobotState) -> bool:
         """Completion: the robot declared it, or the obstacle no longer needs displacing."""
@@ -268,7 +317,14 @@ class DisplaceMovable(Task):
     def _finished(self, belief: Belief, instance: TaskInstance, robot: RobotState) -> bool:
         ob = belief.obstacles.known.get(instance.data["obstacle"])
         clears = instance.data.get("clears")
-        if clears is not None:
+        area: BaseGeometry | None = None
+        if instance.data.get("step"):
+            # A step of a push sequence (`_next_step`): done once pushed, or given up.
+            if ob is None or instance.data["obstacle"] not in self._steps:
+                self._pushes.pop(instance.data["obstacle"], None)
+                self._progress.pop(instance.data["obstacle"], None)
+                return True
+        elif clears is not None:
             # Out of the way of another box's push: done once that box no longer waits.
             wanted = self._wanted.get(clears)
             if ob is None or wanted is None or clears not in self._boxed \
@@ -289,8 +345,8 @@ class DisplaceMovable(Task):
             return True
         else:
             area = self.path_area(belief)
-        out = not self.in_the_way(belief, ob, area)
-        if not ob.complete and clears is None:
+        out = area is not None and not self.in_the_way(belief, ob, area)
+        if not ob.complete and clears is None and area is not None:
             # Inspecting (see `_look`): bounded like a push by the progress monitor.
             looked = self._looking.get(ob.id, 0) + 1
             self._looking[ob.id] = looked
@@ -322,6 +378,7 @@ class DisplaceMovable(Task):
             self._pushes.pop(ob.id, None)
             self._progress.pop(ob.id, None)
             self._boxed.discard(ob.id)
+            self._steps.pop(ob.id, None)
             if clears is not None:
                 self._progress.pop(clears, None)  # the boxed box's wait made progress
             return True
@@ -342,6 +399,7 @@ class DisplaceMovable(Task):
                 self._pushes.pop(ob.id, None)
                 self._progress.pop(ob.id, None)
                 self._boxed.discard(ob.id)
+                self._steps.pop(ob.id, None)
                 self._give_up(belief, ob.id, push.n if push is not None else None)
                 return True
         return False
@@ -785,7 +843,14 @@ class DisplaceMovable(Task):
             if push is not None and self._blocked_now(belief, ob, push):
                 push = None  # a wall has been seen where the box was to go: plan again
             clears = a.instance.data.get("clears")
-            if clears is not None and (push is None or robot.done):
+            if a.instance.data.get("step"):
+                # A step of a push sequence: the push it was planned with (`_next_step`).
+                push = push or self._steps.get(ob.id)
+                if push is None:
+                    parts[robot.id] = CommandPart(sensor_target=ob.centre)
+                    continue
+                self._pushes[ob.id] = push
+            elif clears is not None and (push is None or robot.done):
                 # Out of the way of a boxed box's push (`_clearing`).
                 plan = self._clear_way(belief, ob, clears)
                 if plan is None:

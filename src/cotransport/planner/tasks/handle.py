@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Sequence
+from collections.abc import Mapping, Sequence
 
 import numpy as np
 import shapely
@@ -38,6 +38,7 @@ from cotransport.geometry import (
 from cotransport.planner.belief import Belief, RobotState
 from cotransport.planner.clearing import look_ahead, make_way
 from cotransport.planner.instances import Ability, TaskInstance
+from cotransport.planner.rearrange import Blocked
 from cotransport.planner.route import FormationPlanner, footprint_vertices
 from cotransport.planner.tasks.base import (
     Assigned,
@@ -158,6 +159,7 @@ class HandleObject(Task):
             belief.events.append(f"object reached subgoal ({reached[0]:.2f}, {reached[1]:.2f})")
         # Step 3: when an unremovable obstacle lies in what the formation sweeps along
         # the subgoal list, plan the route again around everything known.
+        belief.blocked = None  # (set again there while no route is known)
         if self._path_blocked(belief):
             self._replan(belief)
 
@@ -220,8 +222,10 @@ class HandleObject(Task):
             if not self.no_route:
                 belief.events.append("no known route for the object to the goal: it waits")
             self.no_route = True
+            belief.blocked = self._blocked(belief, start, goal, footprint)
             return
         self.no_route = False
+        belief.blocked = None
         old = list(belief.subgoals)
         belief.subgoals[:] = [(float(x), float(y)) for x, y in route[1:]]
         if belief.subgoals != old:
@@ -231,6 +235,34 @@ class HandleObject(Task):
                         if not ob.removable and ob.extent in walls]
             belief.events.append(f"subgoal added at {where}: route around unremovable "
                                  f"{', '.join(blocking)}")
+
+    def _blocked(self, belief: Belief, start: Point, goal: Point, footprint: Polygon
+                 ) -> Blocked | None:
+        """No route among what is known: the boxes that a sequence of pushes may move
+        (`cotransport.planner.rearrange`), if the walls alone leave a route. Boxes that
+        pushes did not move are walls here."""
+        obs = belief.obstacles
+        boxes = {ob.id: ob.polygon for ob in obs.known.values()
+                 if ob.complete and ob.robot is None and ob.id not in obs.pinned
+                 and (ob.removable or ob.id in obs.unpushable)}
+        walls = [ob.extent for ob in obs.known.values() if ob.id not in boxes]
+        slack = 0.5 * float(self.params["goal_tolerance"])
+        router = self._router(belief)
+        verts = footprint_vertices(footprint, start, 0.0)
+        route = router.route(start, goal, walls, verts, goal_slack=slack)
+        if route is None:
+            return None
+        radius = float(self.params["robot.radius"])
+        holders = [shapely.Point(r.position).buffer(radius, quad_segs=4)
+                   for r in belief.robots.values() if r.grasping is not None]
+        fixed = shapely.union_all([*walls, *holders, belief.object_footprint()])
+
+        def routable(layout: Mapping[str, Polygon]) -> bool:
+            return router.route(start, goal, [*walls, *layout.values()], verts,
+                                goal_slack=slack) is not None
+
+        return Blocked(path_swept_area(footprint, route), tuple(sorted(boxes)), fixed,
+                       routable)
 
     def _second_chance(self, belief: Belief, start: Point, goal: Point,
                        footprint: Polygon) -> bool:

@@ -1,0 +1,200 @@
+"""A sequence of pushes that clears the way: boxes that block one another's pushes.
+
+Sec. IV-B pushes each box "vertically to the path of the handling object" and adjusts
+the removing paths of several boxes "so that the final destinations do not overlap with
+each other (Fig. 5)": one push per box, planned box by box. Where boxes stand close
+(against each other near the goal, or in a corridor), no push of any one of them is
+free: each is in the way of the others' pushes, the planner classes them all
+unremovable, and what is known leaves the formation no route (issue 7, "boxes against
+boxes or walls"). Planned together they may still clear it: one box pushed out of the
+way of another's push (even a push that clears nothing by itself), then the other
+pushed out of the path, then the first.
+
+`plan_pushes` searches those sequences: best-first over the boxes' places, each step
+one push of one box into free space (its sweep and its pusher's, from behind the box
+to where the push ends, meet nothing: no chain pushes), until every box stands
+`clearance` clear of the area the formation must sweep. Pure geometry: no physics, no
+belief; the displace task (`cotransport.planner.tasks.displace`) turns the first push
+into a task instance and plans the rest again once it is done.
+"""
+
+from __future__ import annotations
+
+import heapq
+import math
+from collections.abc import Callable, Mapping
+from dataclasses import dataclass
+
+import shapely
+import shapely.affinity
+from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
+
+from cotransport.driver import Point
+from cotransport.geometry import swept_area
+
+#: Push directions tried for each box (evenly spaced, the first along +x).
+DIRECTIONS = 16
+#: Short pushes (m) that only make room for another box's push.
+MAKE_ROOM = (0.3, 0.6)
+#: How far a box's sweep may graze what it touches (m): measured outlines are noisy.
+SLIDE = 0.02
+#: Gap (m) between the pusher and the box it stands behind.
+GAP = 0.03
+
+
+@dataclass(frozen=True, slots=True)
+class Blocked:
+    """No route among what is known, but one among the walls alone: `area` is what the
+    formation sweeps along that one, `boxes` the boxes a sequence may move (box-sized,
+    wholly seen, not pinned), `fixed` what it may not (walls, pinned boxes, the object
+    and its holders), and `routable` whether a layout of those boxes leaves the
+    formation a route."""
+
+    area: BaseGeometry
+    boxes: tuple[str, ...]
+    fixed: BaseGeometry
+    routable: Callable[[Mapping[str, Polygon]], bool]
+
+
+@dataclass(frozen=True, slots=True)
+class Push:
+    """One step: box `box` pushed along the unit vector `axis` by `length` metres."""
+
+    box: str
+    axis: Point
+    length: float
+    destination: Polygon
+
+
+def _project(poly: BaseGeometry, origin: Point, axis: Point) -> tuple[float, float]:
+    coords = shapely.get_coordinates(poly)
+    vals = (coords[:, 0] - origin[0]) * axis[0] + (coords[:, 1] - origin[1]) * axis[1]
+    return float(vals.min()), float(vals.max())
+
+
+def pusher_start(box: Polygon, axis: Point, radius: float) -> Point:
+    """Where the pusher stands to push `box` along `axis`: behind it, touching."""
+    c = box.centroid.coords[0]
+    lo, _ = _project(box, c, axis)
+    return (c[0] + axis[0] * (lo - radius - GAP), c[1] + axis[1] * (lo - radius - GAP))
+
+
+def push_sweep(box: Polygon, axis: Point, length: float, radius: float) -> BaseGeometry:
+    """What a push sweeps: the box to its destination, and the pusher from behind the
+    box to where the push ends."""
+    c = box.centroid.coords[0]
+    behind = pusher_start(box, axis, radius)
+    end = (behind[0] + axis[0] * length, behind[1] + axis[1] * length)
+    pusher = shapely.LineString([behind, end]).buffer(radius, quad_segs=4)
+    dest = (c[0] + axis[0] * length, c[1] + axis[1] * length)
+    return shapely.union_all([swept_area(box, c, dest), pusher])
+
+
+def _clear_length(box: Polygon, axis: Point, area: BaseGeometry, clearance: float,
+                  longest: float) -> float | None:
+    """The shortest push along `axis` (to 5 cm, at most `longest`) after which `box`
+    stands `clearance` clear of `area`; None if there is none."""
+    for k in range(1, round(longest / 0.05) + 1):
+        d = 0.05 * k
+        if shapely.affinity.translate(box, axis[0] * d, axis[1] * d).distance(area) >= clearance:
+            return d
+    return None
+
+
+def _free_push(box: Polygon, axis: Point, length: float, solid: BaseGeometry,
+               inner: Polygon, radius: float) -> Polygon | None:
+    """The destination of a push of `box` into free space, or None if the push (the
+    box's sweep, the pusher's start and its sweep) meets `solid` or leaves `inner`."""
+    c = box.centroid.coords[0]
+    dest = shapely.affinity.translate(box, axis[0] * length, axis[1] * length)
+    if not inner.contains(dest):
+        return None
+    behind = pusher_start(box, axis, radius)
+    end = (behind[0] + axis[0] * length, behind[1] + axis[1] * length)
+    pusher = shapely.LineString([behind, end]).buffer(radius, quad_segs=4)
+    if not inner.contains(pusher.buffer(-SLIDE)) or pusher.intersects(solid):
+        return None
+    sweep = swept_area(box, c, dest.centroid.coords[0]).buffer(-SLIDE, join_style="mitre")
+    if sweep.intersects(solid):
+        return None
+    return dest
+
+
+def plan_pushes(boxes: Mapping[str, Polygon], fixed: BaseGeometry, workspace: Polygon,
+                area: BaseGeometry, clearance: float, radius: float,
+                routable: Callable[[Mapping[str, Polygon]], bool] | None = None,
+                longest: float = 4.0, reach: float = 1.5, max_pushes: int = 4,
+                max_states: int = 30) -> list[Push] | None:
+    """The fewest pushes (then the shortest) found that leave every box of `boxes`
+    `clearance` clear of `area`, or a layout that `routable` accepts (a route round the
+    boxes that stay); None if none is found within `max_pushes` pushes and `max_states`
+    expanded states (a bound on work, not on time: the same search everywhere). An
+    empty list: nothing is in the way.
+
+    `fixed`: what no push may meet (walls, the object and its holders). Boxes more than
+    `reach` from `area` are not moved (they are solid all the same). Each box may be
+    pushed along `DIRECTIONS` directions: by `MAKE_ROOM` lengths, or as far as clears
+    `area` (at most `longest`). Best-first on pushes made plus the boxes still in the
+    way; ties broken by the order of `boxes` and of the directions (deterministic)."""
+    inner = workspace.buffer(-1e-3)
+    ids = sorted(boxes)
+    axes = [(math.cos(2 * math.pi * k / DIRECTIONS), math.sin(2 * math.pi * k / DIRECTIONS))
+            for k in range(DIRECTIONS)]
+    shapely.prepare(fixed)
+
+    def in_way(poly: Polygon) -> bool:
+        return bool(poly.distance(area) < clearance)
+
+    def h(state: dict[str, Polygon]) -> int:
+        return sum(in_way(p) for p in state.values())
+
+    def key(state: dict[str, Polygon]) -> tuple[tuple[int, int], ...]:
+        return tuple((round(state[i].centroid.x / 0.05), round(state[i].centroid.y / 0.05))
+                     for i in ids)
+
+    start = dict(boxes)
+    if h(start) == 0:
+        return []
+    counter = 0
+    frontier: list[tuple[float, int, dict[str, Polygon], list[Push]]] = [
+        (float(h(start)), counter, start, [])]
+    seen = {key(start)}
+    expanded = 0
+    while frontier and expanded < max_states:
+        _, _, state, steps = heapq.heappop(frontier)
+        expanded += 1
+        if steps and routable is not None and routable(state):
+            return steps
+        if len(steps) >= max_pushes:
+            continue
+        for bid in ids:
+            poly = state[bid]
+            if poly.distance(area) > reach:
+                continue  # far off the path: no help, and a push too many to try
+            others = [state[o] for o in ids if o != bid]
+            solid = shapely.union_all([fixed, *others])
+            shapely.prepare(solid)
+            for axis in axes:
+                lengths = list(MAKE_ROOM)
+                if in_way(poly):
+                    need = _clear_length(poly, axis, area, clearance, longest)
+                    if need is not None:
+                        lengths.append(need + 0.05)
+                for length in sorted(set(lengths)):
+                    dest = _free_push(poly, axis, length, solid, inner, radius)
+                    if dest is None:
+                        continue
+                    nxt = {**state, bid: dest}
+                    k = key(nxt)
+                    if k in seen:
+                        continue
+                    seen.add(k)
+                    plan = [*steps, Push(bid, axis, length, dest)]
+                    left = h(nxt)
+                    if left == 0:
+                        return plan
+                    cost = len(plan) + left + 0.01 * sum(p.length for p in plan)
+                    counter += 1
+                    heapq.heappush(frontier, (cost, counter, nxt, plan))
+    return None
