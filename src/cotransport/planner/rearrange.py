@@ -91,32 +91,35 @@ def push_sweep(box: Polygon, axis: Point, length: float, radius: float) -> BaseG
     return shapely.union_all([swept_area(box, c, dest), pusher])
 
 
-def _clear_length(box: Polygon, axis: Point, area: BaseGeometry, clearance: float,
-                  longest: float) -> float | None:
+def _clear_length(box: Polygon, axis: Point, grown: BaseGeometry, longest: float
+                  ) -> float | None:
     """The shortest push along `axis` (to 5 cm, at most `longest`) after which `box`
-    stands `clearance` clear of `area`; None if there is none."""
+    no longer meets `grown` (the area grown by the clearance); None if there is none."""
     for k in range(1, round(longest / 0.05) + 1):
         d = 0.05 * k
-        if shapely.affinity.translate(box, axis[0] * d, axis[1] * d).distance(area) >= clearance:
+        if not grown.intersects(shapely.affinity.translate(box, axis[0] * d, axis[1] * d)):
             return d
     return None
 
 
 def _free_push(box: Polygon, axis: Point, length: float, solid: BaseGeometry,
-               inner: Polygon, radius: float) -> Polygon | None:
+               inner: Polygon, radius: float, core: Polygon | None = None) -> Polygon | None:
     """The destination of a push of `box` into free space, or None if the push (the
-    box's sweep, the pusher's start and its sweep) meets `solid` or leaves `inner`."""
-    c = box.centroid.coords[0]
+    box's sweep, the pusher's start and its sweep) meets `solid` or leaves `inner`.
+    The box may slide along what it touches: its sweep is that of `core`, the box
+    shrunk by `SLIDE` (computed here if not given)."""
     dest = shapely.affinity.translate(box, axis[0] * length, axis[1] * length)
     if not inner.contains(dest):
+        return None
+    if core is None:
+        core = box.buffer(-SLIDE, join_style="mitre")
+    moved = shapely.affinity.translate(core, axis[0] * length, axis[1] * length)
+    if solid.intersects(shapely.union(core, moved).convex_hull):
         return None
     behind = pusher_start(box, axis, radius)
     end = (behind[0] + axis[0] * length, behind[1] + axis[1] * length)
     pusher = shapely.LineString([behind, end]).buffer(radius, quad_segs=4)
-    if not inner.contains(pusher.buffer(-SLIDE)) or pusher.intersects(solid):
-        return None
-    sweep = swept_area(box, c, dest.centroid.coords[0]).buffer(-SLIDE, join_style="mitre")
-    if sweep.intersects(solid):
+    if not inner.buffer(SLIDE).contains(pusher) or solid.intersects(pusher):
         return None
     return dest
 
@@ -138,18 +141,53 @@ def plan_pushes(boxes: Mapping[str, Polygon], fixed: BaseGeometry, workspace: Po
     `area` (at most `longest`). Best-first on pushes made plus the boxes still in the
     way; ties broken by the order of `boxes` and of the directions (deterministic)."""
     inner = workspace.buffer(-1e-3)
+    shapely.prepare(inner)
     ids = sorted(boxes)
     axes = [(math.cos(2 * math.pi * k / DIRECTIONS), math.sin(2 * math.pi * k / DIRECTIONS))
             for k in range(DIRECTIONS)]
-    shapely.prepare(fixed)
+    grown = area.buffer(clearance, quad_segs=4)
+    near = area.buffer(reach, quad_segs=2)
+    for g in (fixed, grown, near):
+        shapely.prepare(g)
+    # Per box place (a box that has not moved has the same pushes).
+    lengths: dict[bytes, list[tuple[Point, list[float], float | None]]] = {}
+    cores: dict[bytes, Polygon] = {}
 
-    def in_way(poly: Polygon) -> bool:
-        return bool(poly.distance(area) < clearance)
+    def options(poly: Polygon) -> list[tuple[Point, list[float], float | None]]:
+        """Per direction: the lengths to try, and the one that clears the area (if any)."""
+        k = shapely.to_wkb(poly)
+        if k not in lengths:
+            out = []
+            for axis in axes:
+                need = (_clear_length(poly, axis, grown, longest)
+                        if grown.intersects(poly) else None)
+                clear = None if need is None else round(need + 0.05, 2)
+                ls = sorted({*MAKE_ROOM, *([clear] if clear is not None else [])})
+                out.append((axis, ls, clear))
+            lengths[k] = out
+        return lengths[k]
 
-    def h(state: dict[str, Polygon]) -> int:
-        return sum(in_way(p) for p in state.values())
+    # What each box's clearing pushes sweep, were the other boxes gone (against the
+    # walls alone: the same wherever the others stand).
+    wanted_at: dict[bytes, list[BaseGeometry]] = {}
 
-    def key(state: dict[str, Polygon]) -> tuple[tuple[int, int], ...]:
+    def wanted(poly: Polygon) -> list[BaseGeometry]:
+        k = shapely.to_wkb(poly)
+        if k not in wanted_at:
+            out = []
+            for axis, _, clear in options(poly):
+                if clear is not None and _free_push(poly, axis, clear, fixed, inner,
+                                                    radius) is not None:
+                    sweep = push_sweep(poly, axis, clear, radius)
+                    shapely.prepare(sweep)
+                    out.append(sweep)
+            wanted_at[k] = out
+        return wanted_at[k]
+
+    def h(state: Mapping[str, Polygon]) -> int:
+        return sum(bool(grown.intersects(p)) for p in state.values())
+
+    def key(state: Mapping[str, Polygon]) -> tuple[tuple[int, int], ...]:
         return tuple((round(state[i].centroid.x / 0.05), round(state[i].centroid.y / 0.05))
                      for i in ids)
 
@@ -168,31 +206,40 @@ def plan_pushes(boxes: Mapping[str, Polygon], fixed: BaseGeometry, workspace: Po
             return steps
         if len(steps) >= max_pushes:
             continue
+        now = h(state)
+        # Pushes that clear nothing are tried only to make room: a box standing where
+        # another's clearing push would sweep, pushed to where it is in the way of fewer.
+        sweeps = [(o, w) for o in ids if grown.intersects(state[o])
+                  for w in wanted(state[o])]
         for bid in ids:
             poly = state[bid]
-            if poly.distance(area) > reach:
+            if not near.intersects(poly):
                 continue  # far off the path: no help, and a push too many to try
-            others = [state[o] for o in ids if o != bid]
-            solid = shapely.union_all([fixed, *others])
+            theirs = [w for o, w in sweeps if o != bid]
+            blocking = sum(bool(w.intersects(poly)) for w in theirs)
+            solid = shapely.union_all([fixed, *[state[o] for o in ids if o != bid]])
             shapely.prepare(solid)
-            for axis in axes:
-                lengths = list(MAKE_ROOM)
-                if in_way(poly):
-                    need = _clear_length(poly, axis, area, clearance, longest)
-                    if need is not None:
-                        lengths.append(need + 0.05)
-                for length in sorted(set(lengths)):
-                    dest = _free_push(poly, axis, length, solid, inner, radius)
+            wkb = shapely.to_wkb(poly)
+            if wkb not in cores:
+                cores[wkb] = poly.buffer(-SLIDE, join_style="mitre")
+            for axis, ls, _ in options(poly):
+                for length in ls:
+                    dest = _free_push(poly, axis, length, solid, inner, radius, cores[wkb])
                     if dest is None:
                         continue
                     nxt = {**state, bid: dest}
+                    left = h(nxt)
+                    if left >= now and (not blocking or sum(
+                            bool(w.intersects(dest)) for w in theirs) >= blocking):
+                        continue
                     k = key(nxt)
                     if k in seen:
                         continue
                     seen.add(k)
                     plan = [*steps, Push(bid, axis, length, dest)]
-                    left = h(nxt)
-                    if left == 0:
+                    # Done: nothing left in the way; or fewer in the way, and a route
+                    # round the rest (tried only then: a route costs more than a push).
+                    if left == 0 or (left < now and routable is not None and routable(nxt)):
                         return plan
                     cost = len(plan) + left + 0.01 * sum(p.length for p in plan)
                     counter += 1

@@ -1,0 +1,96 @@
+"""Push sequences planned together (`cotransport.planner.rearrange`), and the displace
+task offering them one push at a time when no route is known."""
+
+from __future__ import annotations
+
+import shapely
+from shapely.geometry import Polygon, box
+
+from cotransport.planner import rearrange as R
+from cotransport.planner.belief import RobotState
+from cotransport.planner.rearrange import Blocked, plan_pushes
+from test_handle_displace import displace_world
+
+RADIUS = 0.2
+CLEAR = 0.25
+WORKSPACE = box(0.0, 0.0, 10.0, 7.0)
+#: The path: a strip y in [2, 3], wall to wall. Below it a wall; above it a wall with a pocket 0.8 m
+#: wide at x = 5, 2.2 m deep: the only way out of the strip for a box at x = 5.
+AREA = box(0.0, 2.0, 10.0, 3.0)
+WALLS = shapely.union_all([box(0.0, 1.2, 10.0, 1.75), box(0.0, 3.3, 4.6, 5.5),
+                           box(5.4, 3.3, 10.0, 5.5), box(4.6, 5.5, 5.4, 5.7)])
+
+
+def _box_at(x: float, y: float) -> Polygon:
+    return box(x - 0.3, y - 0.2, x + 0.3, y + 0.2)
+
+
+def _replay(boxes: dict[str, Polygon], steps: list[R.Push]) -> dict[str, Polygon]:
+    """Apply the steps in turn, each checked free against the walls and the boxes where
+    they then stand; the layout at the end."""
+    inner = WORKSPACE.buffer(-1e-3)
+    layout = dict(boxes)
+    for step in steps:
+        solid = shapely.union_all([WALLS, *[p for k, p in layout.items() if k != step.box]])
+        dest = R._free_push(layout[step.box], step.axis, step.length, solid, inner, RADIUS)
+        assert dest is not None, f"{step} meets something"
+        assert dest.equals_exact(step.destination, 1e-9)
+        layout[step.box] = dest
+    return layout
+
+
+def test_the_box_in_the_way_of_the_only_push_moves_first() -> None:
+    """A box on the path whose only way out (the pocket) holds another box: no push of
+    either alone clears the path; the one in the pocket goes deeper first."""
+    boxes = {"a": _box_at(5.0, 2.5), "b": _box_at(5.0, 3.6)}
+    steps = plan_pushes(boxes, WALLS, WORKSPACE, AREA, CLEAR, RADIUS)
+    assert steps is not None
+    assert [s.box for s in steps] == ["b", "a"]
+    layout = _replay(boxes, steps)
+    assert all(p.distance(AREA) >= CLEAR for p in layout.values())
+
+
+def test_nothing_in_the_way_needs_no_push_and_a_sealed_box_has_none() -> None:
+    assert plan_pushes({"a": _box_at(5.0, 6.5)}, WALLS, WORKSPACE, AREA, CLEAR, RADIUS) == []
+    sealed = shapely.union_all([WALLS, box(4.6, 3.3, 5.4, 5.5)])  # the pocket filled
+    assert plan_pushes({"a": _box_at(5.0, 2.5)}, sealed, WORKSPACE, AREA, CLEAR,
+                       RADIUS) is None
+
+
+def test_a_layout_that_leaves_a_route_ends_the_search() -> None:
+    """`routable` says when the boxes left leave the formation a route: then those still
+    on the planned area stay where they are (c, which has no way out)."""
+    boxes = {"a": _box_at(5.0, 2.5), "b": _box_at(5.0, 3.6), "c": _box_at(2.0, 2.5)}
+    steps = plan_pushes(boxes, WALLS, WORKSPACE, AREA, CLEAR, RADIUS,
+                        routable=lambda layout: layout["a"].distance(AREA) >= CLEAR)
+    assert steps is not None and [s.box for s in steps] == ["b", "a"]
+    assert plan_pushes(boxes, WALLS, WORKSPACE, AREA, CLEAR, RADIUS) is None
+
+
+def test_the_displace_task_offers_the_first_push_alone_and_then_none(monkeypatch) -> None:
+    """No route known (`Belief.blocked`): the displace template offers one instance, the
+    sequence's first push; while a robot is bound to it, nothing more. The sequence is
+    planned once for a layout, again only when the boxes or the object have moved."""
+    import cotransport.planner.tasks.displace as displace
+
+    calls = []
+
+    def counted(*args, **kwargs):  # type: ignore[no-untyped-def]
+        calls.append(1)
+        return plan_pushes(*args, **kwargs)
+
+    monkeypatch.setattr(displace, "plan_pushes", counted)
+    _, b, _, d = displace_world(((5.0, 2.5, 0.0), (0.6, 0.4)), ((5.0, 3.6, 0.0), (0.6, 0.4)))
+    b.blocked = Blocked(AREA, ("ob1", "ob2"), WALLS, lambda layout: False)
+    gen = d.generate(b, [b.robots["r1"]])
+    assert [(i.id, i.data["obstacle"], i.required) for i in gen.instances] == [
+        ("d-ob2", "ob2", True)]
+    assert gen.n_min == 1
+    assert [i.id for i in d.generate(b, [b.robots["r1"]]).instances] == ["d-ob2"]
+    assert len(calls) == 1
+    b.robots["r2"] = RobotState("r2", (8.0, 6.0, 0.0), bound="d-ob2")
+    assert d.generate(b, [b.robots["r1"]]).instances == []
+    # Without a known route's blockage, the template is the paper's again.
+    b.blocked = None
+    del b.robots["r2"]
+    assert all("step" not in i.data for i in d.generate(b, [b.robots["r1"]]).instances)
