@@ -163,6 +163,10 @@ class DisplaceMovable(Task):
         # planned in (`_sequence`), and the step being offered or made (box id -> push).
         self._sequence: tuple[tuple[object, ...], list[PushPlan], list[str]] | None = None
         self._steps: dict[str, PushPlan] = {}
+        # ids of boxes a pusher has stood against, on its push line, since the last push
+        # given up: a push that stalls then failed to move the box, not to reach it.
+        self._touched: set[str] = set()
+        self._stuck: dict[str, int] = {}  # id -> pushes given up with the box touched
 
     # --- the handling path and what it sweeps ------------------------------------------
 
@@ -293,6 +297,7 @@ class DisplaceMovable(Task):
             # way): nothing to tell apart.
             if distance(before, to) > 0.1 and distance(ob.centre, before) < distance(ob.centre, to):
                 belief.events.append(f"{oid} did not move with its push")
+                self._touched.add(oid)
                 self._give_up(belief, oid, push.n)
 
     def _give_up(self, belief: Belief, oid: str, axis: Point | None) -> None:
@@ -302,10 +307,16 @@ class DisplaceMovable(Task):
         if axis is not None:
             self._failed_axes.setdefault(oid, []).append(axis)
         self._given_up[oid] = self._given_up.get(oid, 0) + 1
+        if oid in self._touched:
+            self._stuck[oid] = self._stuck.get(oid, 0) + 1
+        self._touched.discard(oid)
         if self._given_up[oid] >= GIVE_UPS:
             belief.events.append(belief.obstacles.reclass_unremovable(
                 oid, f"{GIVE_UPS} pushes made no progress"))
-            belief.obstacles.pinned.add(oid)
+            # Pinned (no push sequence counts on moving it) only if a pusher stood
+            # against it and it did not move: one that never got there says nothing.
+            if self._stuck.get(oid, 0) > 0:
+                belief.obstacles.pinned.add(oid)
 
     def finished(self, belief: Belief, instance: TaskInstance, robot: RobotState) -> bool:
         """Completion: the robot declared it, or the obstacle no longer needs displacing."""
@@ -927,6 +938,7 @@ class DisplaceMovable(Task):
                       and along_n >= b_lo - radius - 0.03 - 0.1
                       and along_n < b_lo - radius - 0.03 + remaining)
         if in_contact:
+            self._touched.add(ob.id)
             path: list[Point] = [end, back]
         else:
             robots = belief.robot_discs(radius, 2, but=robot.id)
