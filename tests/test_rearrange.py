@@ -67,10 +67,11 @@ def test_a_layout_that_leaves_a_route_ends_the_search() -> None:
     assert plan_pushes(boxes, WALLS, WORKSPACE, AREA, CLEAR, RADIUS) is None
 
 
-def test_the_displace_task_offers_the_first_push_alone_and_then_none(monkeypatch) -> None:
-    """No route known (`Belief.blocked`): the displace template offers one instance, the
-    sequence's first push; while a robot is bound to it, nothing more. The sequence is
-    planned once for a layout, again only when the boxes or the object have moved."""
+def test_the_displace_task_offers_the_first_push_beside_its_own_instances(monkeypatch) -> None:
+    """No route known (`Belief.blocked`): beside the template's own instances, the
+    displace task offers the sequence's first push; while a robot is bound to it, no
+    other step. The sequence is planned once for a layout, again only when the boxes or
+    the object have moved."""
     import cotransport.planner.tasks.displace as displace
 
     calls = []
@@ -81,16 +82,16 @@ def test_the_displace_task_offers_the_first_push_alone_and_then_none(monkeypatch
 
     monkeypatch.setattr(displace, "plan_pushes", counted)
     _, b, _, d = displace_world(((5.0, 2.5, 0.0), (0.6, 0.4)), ((5.0, 3.6, 0.0), (0.6, 0.4)))
+    plain = [i.id for i in d.generate(b, [b.robots["r1"]]).instances]
+    assert "d-ob2" not in plain  # out of the (straight) path: the template leaves it
     b.blocked = Blocked(AREA, ("ob1", "ob2"), WALLS, lambda layout: False)
     gen = d.generate(b, [b.robots["r1"]])
-    assert [(i.id, i.data["obstacle"], i.required) for i in gen.instances] == [
-        ("d-ob2", "ob2", True)]
-    assert gen.n_min == 1
-    assert [i.id for i in d.generate(b, [b.robots["r1"]]).instances] == ["d-ob2"]
+    steps = [(i.id, i.data["obstacle"], i.required) for i in gen.instances if "step" in i.data]
+    assert steps == [("d-ob2", "ob2", True)]
+    assert [i.id for i in gen.instances if "step" not in i.data] == plain
+    assert gen.n_min == len(gen.instances)
+    again = d.generate(b, [b.robots["r1"]]).instances
+    assert [i.id for i in again if "step" in i.data] == ["d-ob2"]
     assert len(calls) == 1
     b.robots["r2"] = RobotState("r2", (8.0, 6.0, 0.0), bound="d-ob2")
-    assert d.generate(b, [b.robots["r1"]]).instances == []
-    # Without a known route's blockage, the template is the paper's again.
-    b.blocked = None
-    del b.robots["r2"]
     assert all("step" not in i.data for i in d.generate(b, [b.robots["r1"]]).instances)

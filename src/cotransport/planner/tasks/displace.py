@@ -185,10 +185,10 @@ class DisplaceMovable(Task):
 
     def generate(self, belief: Belief, free: Sequence[RobotState]) -> Generated:
         busy = {r.bound for r in belief.robots.values() if r.bound}
-        if belief.blocked is not None:
-            step = self._next_step(belief, belief.blocked, busy)
-            if step is not None:
-                return Generated(step, len(step))
+        # No route known: the next push of a sequence planned together, beside the
+        # template's own instances (a box's step replaces its own instance).
+        step = [] if belief.blocked is None else self._next_step(belief, belief.blocked, busy)
+        busy |= {i.id for i in step}
         area = self.path_area(belief)
         R_c = self.params["displace.R_c"]
         instances = []
@@ -206,16 +206,17 @@ class DisplaceMovable(Task):
                 data={"obstacle": ob.id},
             ))
         instances += self._clearing(belief, busy | {i.id for i in instances})
+        instances = step + instances
         return Generated(instances, len(instances))
 
     def _next_step(self, belief: Belief, blocked: Blocked, busy: set[str]
-                   ) -> list[TaskInstance] | None:
+                   ) -> list[TaskInstance]:
         """No known route, but one among the walls alone (`Belief.blocked`): the first
-        push of a sequence that leaves the formation a route (`plan_pushes`), as the
-        only displace instance, while it is being made none. None when no sequence is
-        found: the boxes are then displaced one by one, as they are otherwise."""
+        push of a sequence that leaves the formation a route (`plan_pushes`); while it
+        is being made, none (the next is planned from where it leaves the box). Empty
+        too when no sequence is found: the boxes are then displaced one by one."""
         if any(f"d-{oid}" in busy for oid in self._steps):
-            return []  # a step under way: the next is planned from where it leaves the box
+            return []
         self._steps.clear()
         obs = belief.obstacles
         boxes = {oid: obs.known[oid].polygon for oid in blocked.boxes}
@@ -236,8 +237,8 @@ class DisplaceMovable(Task):
                 belief.events.append(
                     f"pushes planned together leave a route: {' then '.join(order)}")
         _, plans, order = self._sequence
-        if not plans:
-            return None
+        if not plans or f"d-{order[0]}" in busy:
+            return []
         oid = order[0]
         self._steps[oid] = plans[0]
         ob = obs.known[oid]
@@ -856,7 +857,7 @@ class DisplaceMovable(Task):
             clears = a.instance.data.get("clears")
             if a.instance.data.get("step"):
                 # A step of a push sequence: the push it was planned with (`_next_step`).
-                push = push or self._steps.get(ob.id)
+                push = self._steps.get(ob.id, push)
                 if push is None:
                     parts[robot.id] = CommandPart(sensor_target=ob.centre)
                     continue
