@@ -166,9 +166,6 @@ def beyond_cut(ob: KnownObstacle, turn: int = 0) -> Point:
 #: Chances an obstacle reclassed unremovable gets again when the object's only route runs
 #: through it: bounded, so that nothing is offered for ever.
 RESTORES = 3
-#: How deep (m) a robot's disc may seem to overlap a box (beyond twice the sensor's
-#: noise) before the box is taken to have been shoved out of its way.
-SHOVE_TOL = 0.03
 
 
 class ObstacleMap:
@@ -417,36 +414,6 @@ class ObstacleMap:
                     events.append(f"{oid} cannot be at ({c[0]:.2f}, {c[1]:.2f}): {who} "
                                   "stands there; removed from the map")
                     break
-        return events
-
-    def shove_out(self, robots: Mapping[str, Point], radius: float) -> list[str]:
-        """Move boxes believed overlapping a robot's body out of it, the shortest way:
-        two bodies cannot overlap, so the robot has shoved the box that far (a holder
-        beside a box the truck brushed, a robot driving past one), and no sensor need
-        look there soon (cluttered 19: a holder stood 0.19 m deep in a box believed
-        where it had been, and every push of it was planned through the holder). Boxes
-        being pushed, pinned ones (maybe walls of box size) and ones a robot stands
-        inside (`clear_occupied`'s) are left. Returns events."""
-        events: list[str] = []
-        tol = max(SHOVE_TOL, 2.0 * self.noise)
-        for oid, ob in self.known.items():
-            if ob.robot is not None or not ob.complete or oid in self.moving \
-                    or oid in self.pinned or not self._fits(ob.polygon):
-                continue
-            for rid, c in robots.items():
-                here = shapely.Point(c)
-                if ob.polygon.distance(here) >= radius - tol or ob.polygon.contains(here):
-                    continue
-                edge = ob.polygon.exterior
-                d = float(edge.distance(here))
-                q = edge.interpolate(edge.project(here))
-                depth = radius - d
-                if d < 1e-9:
-                    continue
-                ux, uy = (q.x - c[0]) / d, (q.y - c[1]) / d
-                ob.polygon = shapely.affinity.translate(ob.polygon, ux * depth, uy * depth)
-                events.append(f"{oid} shoved {depth:.2f} m out of {rid}'s way: two bodies "
-                              "cannot overlap")
         return events
 
     def add_robot(self, robot_id: str, position: Point, radius: float, t: float) -> str:

@@ -332,8 +332,6 @@ class Planner:
         bodies.update({rid: shapely.Point(b.robots[rid].position).buffer(radius, quad_segs=4)
                        for rid in reports})
         b.events.extend(b.obstacles.clear_occupied(bodies))
-        b.events.extend(b.obstacles.shove_out(
-            {rid: b.robots[rid].position for rid in reports}, radius))
 
     def _sightings(self, reports: Mapping[str, RobotReport], index: int = 0) -> list[Pose]:
         """The object's pose as each landmark reading of this cycle gives it, moved from

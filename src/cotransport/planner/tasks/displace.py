@@ -232,8 +232,9 @@ class DisplaceMovable(Task):
                                 longest=FAR_PUSH)
             plans = [PushPlan(p.axis, p.length, p.destination) for p in steps or []]
             order = [p.box for p in steps or []]
+            before = self._sequence[2] if self._sequence is not None else []
             self._sequence = (key, plans, order)
-            if plans:
+            if plans and order != before:
                 belief.events.append(
                     f"pushes planned together leave a route: {' then '.join(order)}")
         _, plans, order = self._sequence
