@@ -235,17 +235,34 @@ def test_displacing_robot_in_the_next_sweep_stops_the_object() -> None:
 
 
 def test_a_displacing_robot_that_makes_no_progress_gives_up() -> None:
-    """The progress monitor of Sec. VI-B: stuck for displace.stall_cycles, it lets go."""
-    r = RobotState("r1", (2.3, 4.5, 0.0))
-    b = belief({"r1": r})
-    HandleObject(PARAMS).observe(b)
-    d = DisplaceMovable(PARAMS)
-    b.obstacles.integrate(rect_ring((3.5, 4.1, 0.0), (0.6, 0.4)), 0.0, "r1")
-    inst = d.generate(b, [r]).instances[0]
-    d.plan(b, [Assigned(inst, r)], moving=False)
-    results = [d.finished(b, inst, r) for _ in range(PARAMS["displace.stall_cycles"] + 1)]
-    assert results[:-1] == [False] * PARAMS["displace.stall_cycles"] and results[-1]
-    assert any("gave up displacing ob1" in e for e in b.events)
+    """The progress monitor of Sec. VI-B: a robot that comes no nearer the end of its
+    push for displace.stall_cycles lets go; one that stands still (against a box that
+    does not move, or with no way to it) lets go after STILL_CYCLES."""
+    from cotransport.planner.tasks.displace import STILL_CYCLES
+
+    def run(wobble: bool) -> tuple[list[bool], list[str]]:
+        r = RobotState("r1", (2.3, 4.5, 0.0))
+        b = belief({"r1": r})
+        HandleObject(PARAMS).observe(b)
+        d = DisplaceMovable(PARAMS)
+        b.obstacles.integrate(rect_ring((3.5, 4.1, 0.0), (0.6, 0.4)), 0.0, "r1")
+        inst = d.generate(b, [r]).instances[0]
+        d.plan(b, [Assigned(inst, r)], moving=False)
+        out = []
+        for k in range(PARAMS["displace.stall_cycles"] + 1):
+            if wobble:  # back and forth across the push line, no nearer its end
+                r.pose = (2.3, 4.5 + (0.1 if k % 2 else 0.0), 0.0)
+            out.append(d.finished(b, inst, r))
+        return out, b.events
+
+    still, events = run(wobble=False)
+    # The first cycle is where it stands; it has then stood still for STILL_CYCLES more.
+    assert still[:STILL_CYCLES] == [False] * STILL_CYCLES and still[STILL_CYCLES]
+    assert any("gave up displacing ob1: stood still" in e for e in events)
+    moving, events = run(wobble=True)
+    n = PARAMS["displace.stall_cycles"]
+    assert moving[:-1] == [False] * n and moving[-1]
+    assert any("gave up displacing ob1: no progress" in e for e in events)
 
 
 # --- obstacles seen only in part (issue 7) ------------------------------------------------

@@ -95,3 +95,33 @@ def test_the_displace_task_offers_the_first_push_beside_its_own_instances(monkey
     assert len(calls) == 1
     b.robots["r2"] = RobotState("r2", (8.0, 6.0, 0.0), bound="d-ob2")
     assert all("step" not in i.data for i in d.generate(b, [b.robots["r1"]]).instances)
+
+
+def test_a_box_is_pinned_only_if_a_pusher_stood_against_it() -> None:
+    """Two pushes given up reclass a box unremovable either way; only one a pusher
+    touched and could not move is pinned (no push sequence counts on moving it)."""
+    for touched in (False, True):
+        _, b, _, d = displace_world(((5.0, 4.0, 0.0), (0.6, 0.4)))
+        for _ in range(2):
+            if touched:
+                d._touched.add("ob1")
+            d._give_up(b, "ob1", (0.0, 1.0))
+        assert "ob1" in b.obstacles.unpushable
+        assert ("ob1" in b.obstacles.pinned) is touched
+
+
+def test_a_push_keeps_where_its_box_stood_when_it_began() -> None:
+    """`_keep`: the origin is set when a push is planned and kept while the same push
+    goes on, so that a box seen on the way (believed near its destination) is not
+    taken for one that did not move."""
+    import shapely.affinity
+
+    from cotransport.planner.tasks.displace import PushPlan
+
+    _, b, _, d = displace_world(((5.0, 4.0, 0.0), (0.6, 0.4)))
+    ob = b.obstacles.known["ob1"]
+    up = PushPlan((0.0, 1.0), 1.0, shapely.affinity.translate(ob.polygon, 0.0, 1.0))
+    kept = d._keep(ob, up)
+    assert kept.origin == ob.centre
+    ob.polygon = shapely.affinity.translate(ob.polygon, 0.0, 0.8)  # seen on the way
+    assert d._keep(ob, up).origin == kept.origin

@@ -25,8 +25,8 @@ import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
 
+import numpy as np
 import shapely
-import shapely.affinity
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
@@ -91,37 +91,72 @@ def push_sweep(box: Polygon, axis: Point, length: float, radius: float) -> BaseG
     return shapely.union_all([swept_area(box, c, dest), pusher])
 
 
+def _shifted(poly: Polygon, dx: float, dy: float) -> Polygon:
+    """`poly` (no holes) moved by (dx, dy): a box's outline, cheaper than
+    `shapely.affinity.translate` in the search's inner loop."""
+    return shapely.polygons(shapely.get_coordinates(poly) + np.array([dx, dy]))
+
+
 def _clear_length(box: Polygon, axis: Point, grown: BaseGeometry, longest: float
                   ) -> float | None:
     """The shortest push along `axis` (to 5 cm, at most `longest`) after which `box`
-    no longer meets `grown` (the area grown by the clearance); None if there is none."""
-    for k in range(1, round(longest / 0.05) + 1):
-        d = 0.05 * k
-        if not grown.intersects(shapely.affinity.translate(box, axis[0] * d, axis[1] * d)):
-            return d
-    return None
+    no longer meets `grown` (the area grown by the clearance, prepared); None if there
+    is none."""
+    steps = 0.05 * np.arange(1, round(longest / 0.05) + 1)
+    xy = shapely.get_coordinates(box)
+    moved = xy[None, :, :] + steps[:, None, None] * np.asarray(axis)[None, None, :]
+    free = ~shapely.intersects(grown, shapely.polygons(moved))
+    return float(steps[int(np.argmax(free))]) if free.any() else None
+
+
+def _free_pushes(box: Polygon, pushes: list[tuple[Point, float]],
+                 solids: BaseGeometry | list[BaseGeometry], inner: Polygon, radius: float,
+                 core: Polygon | None = None) -> list[Polygon | None]:
+    """For each push (axis, length) of `box`, its destination if the push goes into
+    free space, else None: the box's sweep, the pusher's start and its sweep meet none
+    of `solids` (prepare the big ones, for speed) and stay inside the rectangle
+    `inner`. The box may slide along what it touches: its sweep is that of `core`, the
+    box shrunk by `SLIDE` (computed here if not given). Vectorized over the pushes: the
+    search tries thousands."""
+    if not pushes:
+        return []
+    if core is None:
+        core = box.buffer(-SLIDE, join_style="mitre")
+    axes = np.array([a for a, _ in pushes])  # (k, 2)
+    shift = axes * np.array([d for _, d in pushes])[:, None]
+    xy = shapely.get_coordinates(box)
+    x0, y0, x1, y1 = inner.bounds
+    lo, hi = xy.min(axis=0), xy.max(axis=0)
+    inside = ((lo + shift >= (x0, y0)) & (hi + shift <= (x1, y1))).all(axis=1)
+    # Behind the box along each axis, touching (`pusher_start`, for all at once).
+    c = np.asarray(box.centroid.coords[0])
+    back = ((xy - c) @ axes.T).min(axis=0) - radius - GAP  # (k,)
+    behind = c + axes * back[:, None]
+    end = behind + shift
+    r = radius - SLIDE  # the pusher's disc may graze the workspace's edge
+    for p in (behind, end):
+        inside &= ((p - r >= (x0, y0)) & (p + r <= (x1, y1))).all(axis=1)
+    out: list[Polygon | None] = [None] * len(pushes)
+    idx = np.flatnonzero(inside)
+    if idx.size == 0:
+        return out
+    cxy = shapely.get_coordinates(core)
+    both = np.concatenate([np.broadcast_to(cxy, (idx.size, *cxy.shape)),
+                           cxy[None, :, :] + shift[idx, None, :]], axis=1)
+    sweeps = shapely.convex_hull(shapely.multipoints(both))
+    lines = shapely.linestrings(np.stack([behind[idx], end[idx]], axis=1))
+    free = np.ones(idx.size, dtype=bool)
+    for solid in (solids if isinstance(solids, list) else [solids]):
+        free &= ~shapely.intersects(solid, sweeps) & ~shapely.dwithin(solid, lines, radius)
+    for k in idx[free]:
+        out[int(k)] = shapely.polygons(xy + shift[k])
+    return out
 
 
 def _free_push(box: Polygon, axis: Point, length: float, solid: BaseGeometry,
                inner: Polygon, radius: float, core: Polygon | None = None) -> Polygon | None:
-    """The destination of a push of `box` into free space, or None if the push (the
-    box's sweep, the pusher's start and its sweep) meets `solid` or leaves `inner`.
-    The box may slide along what it touches: its sweep is that of `core`, the box
-    shrunk by `SLIDE` (computed here if not given)."""
-    dest = shapely.affinity.translate(box, axis[0] * length, axis[1] * length)
-    if not inner.contains(dest):
-        return None
-    if core is None:
-        core = box.buffer(-SLIDE, join_style="mitre")
-    moved = shapely.affinity.translate(core, axis[0] * length, axis[1] * length)
-    if solid.intersects(shapely.union(core, moved).convex_hull):
-        return None
-    behind = pusher_start(box, axis, radius)
-    end = (behind[0] + axis[0] * length, behind[1] + axis[1] * length)
-    pusher = shapely.LineString([behind, end]).buffer(radius, quad_segs=4)
-    if not inner.buffer(SLIDE).contains(pusher) or solid.intersects(pusher):
-        return None
-    return dest
+    """`_free_pushes` for one push."""
+    return _free_pushes(box, [(axis, length)], solid, inner, radius, core)[0]
 
 
 def plan_pushes(boxes: Mapping[str, Polygon], fixed: BaseGeometry, workspace: Polygon,
@@ -135,7 +170,8 @@ def plan_pushes(boxes: Mapping[str, Polygon], fixed: BaseGeometry, workspace: Po
     expanded states (a bound on work, not on time: the same search everywhere). An
     empty list: nothing is in the way.
 
-    `fixed`: what no push may meet (walls, the object and its holders). Boxes more than
+    `workspace`: the world's rectangle. `fixed`: what no push may meet (walls, the
+    object and its holders). Boxes more than
     `reach` from `area` are not moved (they are solid all the same). Each box may be
     pushed along `DIRECTIONS` directions: by `MAKE_ROOM` lengths, or as far as clears
     `area` (at most `longest`). Best-first on pushes made plus the boxes still in the
@@ -175,9 +211,10 @@ def plan_pushes(boxes: Mapping[str, Polygon], fixed: BaseGeometry, workspace: Po
         k = shapely.to_wkb(poly)
         if k not in wanted_at:
             out = []
-            for axis, _, clear in options(poly):
-                if clear is not None and _free_push(poly, axis, clear, fixed, inner,
-                                                    radius) is not None:
+            clearing = [(axis, clear) for axis, _, clear in options(poly) if clear is not None]
+            for (axis, clear), dest in zip(
+                    clearing, _free_pushes(poly, clearing, fixed, inner, radius), strict=True):
+                if dest is not None:
                     sweep = push_sweep(poly, axis, clear, radius)
                     shapely.prepare(sweep)
                     out.append(sweep)
@@ -215,33 +252,34 @@ def plan_pushes(boxes: Mapping[str, Polygon], fixed: BaseGeometry, workspace: Po
             poly = state[bid]
             if not near.intersects(poly):
                 continue  # far off the path: no help, and a push too many to try
+            was = bool(grown.intersects(poly))
             theirs = [w for o, w in sweeps if o != bid]
             blocking = sum(bool(w.intersects(poly)) for w in theirs)
-            solid = shapely.union_all([fixed, *[state[o] for o in ids if o != bid]])
-            shapely.prepare(solid)
+            solids = [fixed, *[state[o] for o in ids if o != bid]]
             wkb = shapely.to_wkb(poly)
             if wkb not in cores:
                 cores[wkb] = poly.buffer(-SLIDE, join_style="mitre")
-            for axis, ls, _ in options(poly):
-                for length in ls:
-                    dest = _free_push(poly, axis, length, solid, inner, radius, cores[wkb])
-                    if dest is None:
-                        continue
-                    nxt = {**state, bid: dest}
-                    left = h(nxt)
-                    if left >= now and (not blocking or sum(
-                            bool(w.intersects(dest)) for w in theirs) >= blocking):
-                        continue
-                    k = key(nxt)
-                    if k in seen:
-                        continue
-                    seen.add(k)
-                    plan = [*steps, Push(bid, axis, length, dest)]
-                    # Done: nothing left in the way; or fewer in the way, and a route
-                    # round the rest (tried only then: a route costs more than a push).
-                    if left == 0 or (left < now and routable is not None and routable(nxt)):
-                        return plan
-                    cost = len(plan) + left + 0.01 * sum(p.length for p in plan)
-                    counter += 1
-                    heapq.heappush(frontier, (cost, counter, nxt, plan))
+            tries = [(axis, length) for axis, ls, _ in options(poly) for length in ls]
+            for (axis, length), dest in zip(
+                    tries, _free_pushes(poly, tries, solids, inner, radius, cores[wkb]),
+                    strict=True):
+                if dest is None:
+                    continue
+                left = now - was + bool(grown.intersects(dest))
+                if left >= now and (not blocking or sum(
+                        bool(w.intersects(dest)) for w in theirs) >= blocking):
+                    continue
+                nxt = {**state, bid: dest}
+                k = key(nxt)
+                if k in seen:
+                    continue
+                seen.add(k)
+                plan = [*steps, Push(bid, axis, length, dest)]
+                # Done: nothing left in the way; or fewer in the way, and a route
+                # round the rest (tried only then: a route costs more than a push).
+                if left == 0 or (left < now and routable is not None and routable(nxt)):
+                    return plan
+                cost = len(plan) + left + 0.01 * sum(p.length for p in plan)
+                counter += 1
+                heapq.heappush(frontier, (cost, counter, nxt, plan))
     return None

@@ -63,6 +63,11 @@ NEAR_PUSH = 2.0
 FAR_PUSH = 4.0
 #: Times the formation backs off to give one box's pusher room behind it.
 RETREATS = 2
+#: Cycles a pusher may stand still (within `STILL_MOVE` m) before its push is given up,
+#: sooner than `displace.stall_cycles`: against a box that does not move, or where no
+#: way to the box is known, it will not move on its own.
+STILL_CYCLES = 3
+STILL_MOVE = 0.03
 
 
 @dataclass(frozen=True, slots=True)
@@ -78,6 +83,8 @@ class PushPlan:
     #: Along the path to where a push aside will clear it (`DisplaceMovable._forward`):
     #: the box stays in the way and is offered again from there.
     staged: bool = False
+    #: Where the box stood when its pusher set out (`DisplaceMovable._keep`).
+    origin: Point | None = None
 
 
 @dataclass(frozen=True, slots=True)
@@ -167,6 +174,7 @@ class DisplaceMovable(Task):
         # given up: a push that stalls then failed to move the box, not to reach it.
         self._touched: set[str] = set()
         self._stuck: dict[str, int] = {}  # id -> pushes given up with the box touched
+        self._still: dict[str, tuple[Point, int]] = {}  # id -> (pusher's place, cycles there)
 
     # --- the handling path and what it sweeps ------------------------------------------
 
@@ -379,7 +387,9 @@ class DisplaceMovable(Task):
             # sector next to a pushing robot is too narrow to have seen it go).
             push = self._pushes.get(ob.id)
             if push is not None:
-                self._verify[ob.id] = (ob.centre, push)
+                # Where it stood when the push began: seen on the way, it may be
+                # believed near its destination already.
+                self._verify[ob.id] = (push.origin or ob.centre, push)
                 ob.polygon = push.destination
                 belief.obstacles.settling.add(ob.id)
                 c = ob.centre
@@ -390,6 +400,7 @@ class DisplaceMovable(Task):
         if robot.done or out:
             self._pushes.pop(ob.id, None)
             self._progress.pop(ob.id, None)
+            self._still.pop(ob.id, None)
             self._boxed.discard(ob.id)
             self._steps.pop(ob.id, None)
             if clears is not None:
@@ -398,7 +409,10 @@ class DisplaceMovable(Task):
         # The upper-level monitor Sec. VI-B asks for ("to add the upper-level process that
         # monitors the progress of the task execution"): a robot that has come no nearer
         # the end of its push for `displace.stall_cycles` cycles gives the instance up;
-        # the template offers the box again if it is still in the way.
+        # the template offers the box again if it is still in the way. One that has
+        # stood still for `STILL_CYCLES` with a push to make gives it up sooner (not
+        # while the formation backs off to give it room, or while its box waits for
+        # others: then standing is the plan).
         push = self._pushes.get(ob.id)
         if push is not None or ob.id in self._boxed:
             left = (distance(robot.position, push.destination.centroid.coords[0])
@@ -406,9 +420,18 @@ class DisplaceMovable(Task):
             best, stalled = self._progress.get(ob.id, (float("inf"), 0))
             stalled = 0 if left < best - 0.05 else stalled + 1
             self._progress[ob.id] = (min(best, left), stalled)
-            if stalled >= int(self.param("stall_cycles")):
-                belief.events.append(f"{robot.id} gave up displacing {ob.id}: no progress "
-                                     f"for {stalled} cycles")
+            at, still = self._still.get(ob.id, (robot.position, -1))
+            if distance(at, robot.position) > STILL_MOVE:
+                at, still = robot.position, -1
+            self._still[ob.id] = (at, still + 1)
+            standing = (push is not None and ob.id not in self._room
+                        and ob.id not in self._boxed and still + 1 >= STILL_CYCLES)
+            if stalled >= int(self.param("stall_cycles")) or standing:
+                how = (f"stood still for {still + 1} cycles" if standing and
+                       stalled < int(self.param("stall_cycles"))
+                       else f"no progress for {stalled} cycles")
+                belief.events.append(f"{robot.id} gave up displacing {ob.id}: {how}")
+                self._still.pop(ob.id, None)
                 self._pushes.pop(ob.id, None)
                 self._progress.pop(ob.id, None)
                 self._boxed.discard(ob.id)
@@ -862,7 +885,7 @@ class DisplaceMovable(Task):
                 if push is None:
                     parts[robot.id] = CommandPart(sensor_target=ob.centre)
                     continue
-                self._pushes[ob.id] = push
+                push = self._keep(ob, push)
             elif clears is not None and (push is None or robot.done):
                 # Out of the way of a boxed box's push (`_clearing`).
                 plan = self._clear_way(belief, ob, clears)
@@ -870,8 +893,7 @@ class DisplaceMovable(Task):
                     parts[robot.id] = CommandPart(sensor_target=ob.centre,
                                                   events=self._walled_in(belief, ob, clears))
                     continue
-                push = plan
-                self._pushes[ob.id] = push
+                push = self._keep(ob, plan)
             elif push is None or robot.done:
                 plan = self._push_plan(belief, ob)
                 # Only a push aside, or none: better, if backing off makes room for one
@@ -908,11 +930,19 @@ class DisplaceMovable(Task):
                                       f"of {ob.id}")
                     parts[robot.id] = CommandPart(sensor_target=ob.centre, events=events)
                     continue
-                push = plan
-                self._pushes[ob.id] = push
+                push = self._keep(ob, plan)
                 self._boxed.discard(ob.id)
             parts[robot.id] = self._push_part(belief, robot, ob, push)
         return parts
+
+    def _keep(self, ob: KnownObstacle, push: PushPlan) -> PushPlan:
+        """Plan `ob`'s push: kept with where the box stands now, to tell afterwards
+        whether it moved (`observe`), unless it is the push already planned."""
+        kept = self._pushes.get(ob.id)
+        if kept is None or not kept.destination.equals(push.destination):
+            kept = dataclasses.replace(push, origin=ob.centre)
+            self._pushes[ob.id] = kept
+        return kept
 
     def _push_part(self, belief: Belief, robot: RobotState, ob: KnownObstacle,
                    push: PushPlan) -> CommandPart:
