@@ -336,6 +336,16 @@ def test_formation_backs_off_to_give_the_pusher_room() -> None:
     assert b.obstacles.known["ob1"].removable
     gen = d.generate(b, [r])
     inst = gen.instances[0]
+    # With fewer holders than handle.n_min the formation cannot back off: it would wait
+    # for the pusher, and the pusher for it.
+    b.robots["r2"] = RobotState("r2", (1.2, 3.75, 0.0), grasping=0)
+    d.plan(b, [Assigned(inst, r)], moving=False)
+    assert not any("backs off" in e for e in b.events)
+    d = DisplaceMovable(PARAMS)
+    b.events.clear()
+    b.obstacles.unpushable.clear()
+    b.obstacles.known["ob1"].removable = True
+    b.robots["r3"] = RobotState("r3", (1.2, 4.25, 0.0), grasping=1)
     d.plan(b, [Assigned(inst, r)], moving=False)
     assert any("backs off" in e for e in b.events)
     room = b.subgoals[0]

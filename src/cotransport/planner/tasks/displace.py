@@ -64,8 +64,8 @@ FAR_PUSH = 4.0
 #: Times the formation backs off to give one box's pusher room behind it.
 RETREATS = 2
 #: Cycles a pusher may stand still (within `STILL_MOVE` m) before its push is given up,
-#: sooner than `displace.stall_cycles`: against a box that does not move, or where no
-#: way to the box is known, it will not move on its own.
+#: sooner than `displace.stall_cycles`, where standing is futile: against a box that
+#: does not move, or when the formation cannot move without it (a team of two).
 STILL_CYCLES = 3
 STILL_MOVE = 0.03
 
@@ -410,9 +410,10 @@ class DisplaceMovable(Task):
         # monitors the progress of the task execution"): a robot that has come no nearer
         # the end of its push for `displace.stall_cycles` cycles gives the instance up;
         # the template offers the box again if it is still in the way. One that has
-        # stood still for `STILL_CYCLES` with a push to make gives it up sooner (not
-        # while the formation backs off to give it room, or while its box waits for
-        # others: then standing is the plan).
+        # stood still for `STILL_CYCLES` gives it up sooner where standing is futile:
+        # against its box, or in a team too small to move the object without it;
+        # with a push to make, or with its box waiting for others (`Boxed`) that
+        # nobody is pushing. Not while the formation backs off to give it room.
         push = self._pushes.get(ob.id)
         if push is not None or ob.id in self._boxed:
             left = (distance(robot.position, push.destination.centroid.coords[0])
@@ -424,8 +425,11 @@ class DisplaceMovable(Task):
             if distance(at, robot.position) > STILL_MOVE:
                 at, still = robot.position, -1
             self._still[ob.id] = (at, still + 1)
-            standing = (push is not None and ob.id not in self._room
-                        and ob.id not in self._boxed and still + 1 >= STILL_CYCLES)
+            # Standing is futile against a box it touches that does not move, or when
+            # the formation cannot move without it (nothing it waits for will change).
+            futile = ob.id in self._touched or not self._can_move_without(belief, robot)
+            standing = (still + 1 >= STILL_CYCLES and ob.id not in self._room and futile
+                        and (push is not None or not self._served(belief, ob)))
             if stalled >= int(self.param("stall_cycles")) or standing:
                 how = (f"stood still for {still + 1} cycles" if standing and
                        stalled < int(self.param("stall_cycles"))
@@ -702,6 +706,26 @@ class DisplaceMovable(Task):
             return None
         return room[0]
 
+    def _served(self, belief: Belief, ob: KnownObstacle) -> bool:
+        """Whether a box that waits for others (`Boxed`) is being served: one of the
+        boxes in the way of its push is being pushed. With two robots, each waiting for
+        the other's box, nobody ever was (cluttered 27: 8 cycles at a time)."""
+        wanted = self._wanted.get(ob.id)
+        if wanted is None:
+            return False
+        return any(o.id in self._pushes and self.in_the_way(belief, o, wanted.sweep)
+                   for o in belief.obstacles.known.values() if o.id != ob.id)
+
+    def _can_move_without(self, belief: Belief, robot: RobotState) -> bool:
+        """Whether the formation can move once `robot` has let go: enough holders
+        (`handle.n_min`) stay, not counting any with a box of their own. Backing off
+        for a pusher that was one of too few holders waits for it for ever: it waits
+        for the formation, the formation for it (cluttered 22, a team of two: 18 cycles
+        at a time, twice per box)."""
+        holders = [r for r in belief.robots.values()
+                   if r.grasping is not None and r.bound is None and r.id != robot.id]
+        return len(holders) >= int(self.params["handle.n_min"])
+
     def _make_room(self, belief: Belief, ob: KnownObstacle) -> Point | None:
         """Where the formation may back off to so that `ob` can be pushed out of the path
         (or ahead along it), when there is no such push, or only one aside, because the
@@ -900,7 +924,8 @@ class DisplaceMovable(Task):
                 # that clears the path (`_make_room`).
                 if plan is None or (isinstance(plan, PushPlan) and plan.aside):
                     room = self._backing_off(belief, ob.id)
-                    if room is None and (room := self._make_room(belief, ob)) is not None:
+                    if room is None and self._can_move_without(belief, robot) \
+                            and (room := self._make_room(belief, ob)) is not None:
                         self._room[ob.id] = (room, belief.cycle)
                         self._retreats[ob.id] = self._retreats.get(ob.id, 0) + 1
                         belief.subgoals.insert(0, room)
