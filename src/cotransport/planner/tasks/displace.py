@@ -64,8 +64,9 @@ FAR_PUSH = 4.0
 #: Times the formation backs off to give one box's pusher room behind it.
 RETREATS = 2
 #: Cycles a pusher may stand still (within `STILL_MOVE` m) before its push is given up,
-#: sooner than `displace.stall_cycles`, where standing is futile: against a box that
-#: does not move, or when the formation cannot move without it (a team of two).
+#: sooner than `displace.stall_cycles`, where standing is futile: when the object
+#: cannot move without it (a team of two), or it knows no way to the box but through
+#: the truck.
 STILL_CYCLES = 3
 STILL_MOVE = 0.03
 
@@ -175,6 +176,7 @@ class DisplaceMovable(Task):
         self._touched: set[str] = set()
         self._stuck: dict[str, int] = {}  # id -> pushes given up with the box touched
         self._still: dict[str, tuple[Point, int]] = {}  # id -> (pusher's place, cycles there)
+        self._no_way: set[str] = set()  # ids whose pusher knows no way but through the truck
 
     # --- the handling path and what it sweeps ------------------------------------------
 
@@ -410,10 +412,10 @@ class DisplaceMovable(Task):
         # monitors the progress of the task execution"): a robot that has come no nearer
         # the end of its push for `displace.stall_cycles` cycles gives the instance up;
         # the template offers the box again if it is still in the way. One that has
-        # stood still for `STILL_CYCLES` gives it up sooner where standing is futile:
-        # against its box, or in a team too small to move the object without it;
-        # with a push to make, or with its box waiting for others (`Boxed`) that
-        # nobody is pushing. Not while the formation backs off to give it room.
+        # stood still for `STILL_CYCLES` gives it up sooner where standing is futile
+        # (in a team too small to move the object without it, or with no way to its
+        # box but through the truck): with a push to make, or with its box waiting for
+        # others (`Boxed`) that nobody is pushing.
         push = self._pushes.get(ob.id)
         if push is not None or ob.id in self._boxed:
             left = (distance(robot.position, push.destination.centroid.coords[0])
@@ -425,9 +427,10 @@ class DisplaceMovable(Task):
             if distance(at, robot.position) > STILL_MOVE:
                 at, still = robot.position, -1
             self._still[ob.id] = (at, still + 1)
-            # Standing is futile against a box it touches that does not move, or when
-            # the formation cannot move without it (nothing it waits for will change).
-            futile = ob.id in self._touched or not self._can_move_without(belief, robot)
+            # Standing is futile when the object cannot move without it (nothing it
+            # waits for will change), or when it knows no way to the box but through
+            # the truck, which is not moving while the box it waits on is in the way.
+            futile = ob.id in self._no_way or not self._can_move_without(belief, robot)
             standing = (still + 1 >= STILL_CYCLES and ob.id not in self._room and futile
                         and (push is not None or not self._served(belief, ob)))
             if stalled >= int(self.param("stall_cycles")) or standing:
@@ -717,14 +720,13 @@ class DisplaceMovable(Task):
                    for o in belief.obstacles.known.values() if o.id != ob.id)
 
     def _can_move_without(self, belief: Belief, robot: RobotState) -> bool:
-        """Whether the formation can move once `robot` has let go: enough holders
-        (`handle.n_min`) stay, not counting any with a box of their own. Backing off
-        for a pusher that was one of too few holders waits for it for ever: it waits
-        for the formation, the formation for it (cluttered 22, a team of two: 18 cycles
-        at a time, twice per box)."""
-        holders = [r for r in belief.robots.values()
-                   if r.grasping is not None and r.bound is None and r.id != robot.id]
-        return len(holders) >= int(self.params["handle.n_min"])
+        """Whether the team can move the object while `robot` is away: enough robots
+        besides it (`handle.n_min`), not counting any with a box of their own, to hold.
+        In a team too small for that, the formation waits for `robot`: backing off for
+        its push, it would wait for ever, and `robot` for it (cluttered 22, a team of
+        two: 9 cycles at a time, twice per box)."""
+        others = [r for r in belief.robots.values() if r.id != robot.id and r.bound is None]
+        return len(others) >= int(self.params["handle.n_min"])
 
     def _make_room(self, belief: Belief, ob: KnownObstacle) -> Point | None:
         """Where the formation may back off to so that `ob` can be pushed out of the path
@@ -1007,6 +1009,9 @@ class DisplaceMovable(Task):
             # progress monitor bounds the wait); it would shove the truck along.
             if crosses([robot.position, *path], belief.object_footprint()):
                 path = []
+                self._no_way.add(ob.id)
+            else:
+                self._no_way.discard(ob.id)
         return CommandPart(path=tuple(path), speed=self.params["robot.speed_alone"],
                            release=True, done_at_end=bool(path), sensor_target=c)
 
