@@ -1,6 +1,6 @@
 """How long a push sequence takes to plan (`cotransport.planner.rearrange.plan_pushes`).
 
-    python benchmarks/rearrange.py [--layouts 20] [--boxes 2,4,6,8] [--seed 0]
+    python benchmarks/bench_rearrange.py [--layouts 20] [--boxes 2,4,6,8] [--seed 0]
 
 The planner runs the search only when no route is known and the layout has changed, so
 what matters is the cost of one search at its budget (4 pushes, 30 expanded states). Each
@@ -14,7 +14,7 @@ recorded in docs/performance.md with the machine.
 from __future__ import annotations
 
 import argparse
-import platform
+import os
 import statistics
 import time
 
@@ -23,6 +23,7 @@ import shapely
 from shapely.geometry import Polygon, box
 
 from cotransport.planner.rearrange import plan_pushes
+from machine import machine
 
 RADIUS = 0.2
 CLEARANCE = 0.25
@@ -59,8 +60,8 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     counts = [int(k) for k in args.boxes.split(",")]
-    print(f"machine: {platform.processor() or platform.machine()}, Python "
-          f"{platform.python_version()}; {args.layouts} layouts per count, seed {args.seed}")
+    print(f"machine: {machine()}; load {os.getloadavg()[0]:.1f}; {args.layouts} layouts "
+          f"per count, seed {args.seed}")
     print("| boxes | median s | max s | found | budget out | nothing to do |")
     print("|---:|---:|---:|---:|---:|---:|")
     for n in counts:
