@@ -67,7 +67,8 @@ class Push:
     destination: Polygon
 
 
-def _project(poly: BaseGeometry, origin: Point, axis: Point) -> tuple[float, float]:
+def project(poly: BaseGeometry, origin: Point, axis: Point) -> tuple[float, float]:
+    """The extent of `poly` along `axis`, measured from `origin`."""
     coords = shapely.get_coordinates(poly)
     vals = (coords[:, 0] - origin[0]) * axis[0] + (coords[:, 1] - origin[1]) * axis[1]
     return float(vals.min()), float(vals.max())
@@ -76,7 +77,7 @@ def _project(poly: BaseGeometry, origin: Point, axis: Point) -> tuple[float, flo
 def pusher_start(box: Polygon, axis: Point, radius: float) -> Point:
     """Where the pusher stands to push `box` along `axis`: behind it, touching."""
     c = box.centroid.coords[0]
-    lo, _ = _project(box, c, axis)
+    lo, _ = project(box, c, axis)
     return (c[0] + axis[0] * (lo - radius - GAP), c[1] + axis[1] * (lo - radius - GAP))
 
 

@@ -34,7 +34,7 @@ from cotransport.geometry import crosses, distance, path_swept_area, shortest_pa
 from cotransport.planner.belief import Belief, KnownObstacle, RobotState, beyond_cut
 from cotransport.planner.clearing import formation_path, make_way, route, viewpoint
 from cotransport.planner.instances import Ability, TaskInstance
-from cotransport.planner.rearrange import Blocked, plan_pushes
+from cotransport.planner.rearrange import SLIDE, Blocked, plan_pushes, project, pusher_start
 from cotransport.planner.tasks.base import (
     Assigned,
     CommandPart,
@@ -54,8 +54,6 @@ COS_30 = math.cos(math.radians(30.0))
 #: push aside clears the path (a box in a corridor between walls).
 FORWARD_MAX = 3.0
 FORWARD_STEP = 0.3
-#: How far (m) a box's sweep may graze what it touches (measured outlines are noisy).
-SLIDE = 0.02
 #: The longest oblique push (m) tried first; pushes up to `FAR_PUSH` only when no shorter
 #: push clears the path, not even once other boxes have moved (a box in a pocket whose
 #: only way out is a long one, past the goal).
@@ -105,12 +103,6 @@ class Lane:
     waypoints: tuple[Point, ...]
     footprint: Callable[[Point], BaseGeometry]  # what moves along it, standing at a point
     area: BaseGeometry  # what it sweeps
-
-
-def _project(poly: BaseGeometry, origin: Point, axis: Point) -> tuple[float, float]:
-    coords = shapely.get_coordinates(poly)
-    vals = (coords[:, 0] - origin[0]) * axis[0] + (coords[:, 1] - origin[1]) * axis[1]
-    return float(vals.min()), float(vals.max())
 
 
 def _clearing_distance(box: Polygon, axis: Point, area: BaseGeometry, clearance: float,
@@ -501,10 +493,7 @@ class DisplaceMovable(Task):
 
     def _pusher_start(self, ob: KnownObstacle, n: Point) -> Point:
         """Where the pusher stands to push `ob` along `n`: behind it, touching."""
-        c = ob.centre
-        radius = float(self.params["robot.radius"])
-        lo, _ = _project(ob.polygon, c, n)
-        return (c[0] + n[0] * (lo - radius - 0.03), c[1] + n[1] * (lo - radius - 0.03))
+        return pusher_start(ob.polygon, n, float(self.params["robot.radius"]))
 
     def _push_lane(self, ob: KnownObstacle, wait: Boxed) -> Lane:
         """The push `ob` waits for as a lane: the box and its pusher along it."""
@@ -556,8 +545,8 @@ class DisplaceMovable(Task):
         u = ((b[0] - a[0]) / length, (b[1] - a[1]) / length) if length > 1e-9 else (1.0, 0.0)
         n = (-u[1], u[0])
         footprint = lane.footprint(a)
-        f_lo, f_hi = _project(footprint, a, n)
-        b_lo, b_hi = _project(ob.polygon, a, n)
+        f_lo, f_hi = project(footprint, a, n)
+        b_lo, b_hi = project(ob.polygon, a, n)
         # Aim past the clearance by a margin, so the box is out of the way for certain:
         # at least two standard deviations of the sensor's position noise, so that a
         # noisy sighting of the displaced box does not put it back in the way.
@@ -852,7 +841,7 @@ class DisplaceMovable(Task):
                     continue
                 # Into free space: the box's sweep, and the pusher's from behind the box
                 # to where the push ends, must meet nothing known.
-                lo, _ = _project(ob.polygon, c, axis)
+                lo, _ = project(ob.polygon, c, axis)
                 behind = (c[0] + axis[0] * (lo - radius - 0.03),
                           c[1] + axis[1] * (lo - radius - 0.03))
                 end = (behind[0] + axis[0] * dist, behind[1] + axis[1] * dist)
@@ -979,7 +968,7 @@ class DisplaceMovable(Task):
         w, h = belief.world_size
         n = push.n
         c = ob.centre
-        b_lo, _ = _project(ob.polygon, c, n)
+        b_lo, _ = project(ob.polygon, c, n)
         # Contact point behind the box, on the line through its centre along n.
         behind = (c[0] + n[0] * (b_lo - radius - 0.03), c[1] + n[1] * (b_lo - radius - 0.03))
         d_cd = distance(push.destination.centroid.coords[0], c)
