@@ -32,7 +32,8 @@ def _replay(boxes: dict[str, Polygon], steps: list[R.Push]) -> dict[str, Polygon
     layout = dict(boxes)
     for step in steps:
         solid = shapely.union_all([WALLS, *[p for k, p in layout.items() if k != step.box]])
-        dest = R._free_push(layout[step.box], step.axis, step.length, solid, inner, RADIUS)
+        dest = R._free_pushes(layout[step.box], [(step.axis, step.length)], solid, inner,
+                              RADIUS)[0]
         assert dest is not None, f"{step} meets something"
         assert dest.equals_exact(step.destination, 1e-9)
         layout[step.box] = dest

@@ -81,21 +81,16 @@ def pusher_start(box: Polygon, axis: Point, radius: float) -> Point:
     return (c[0] + axis[0] * (lo - radius - GAP), c[1] + axis[1] * (lo - radius - GAP))
 
 
-def push_sweep(box: Polygon, axis: Point, length: float, radius: float) -> BaseGeometry:
-    """What a push sweeps: the box to its destination, and the pusher from behind the
-    box to where the push ends."""
+def push_sweep(box: Polygon, axis: Point, length: float, radius: float,
+               to: Point | None = None) -> BaseGeometry:
+    """What a push sweeps: the box to its destination (`to`, its centre; by default
+    `length` along `axis`), and the pusher from behind the box to where the push ends."""
     c = box.centroid.coords[0]
     behind = pusher_start(box, axis, radius)
     end = (behind[0] + axis[0] * length, behind[1] + axis[1] * length)
     pusher = shapely.LineString([behind, end]).buffer(radius, quad_segs=4)
-    dest = (c[0] + axis[0] * length, c[1] + axis[1] * length)
+    dest = to if to is not None else (c[0] + axis[0] * length, c[1] + axis[1] * length)
     return shapely.union_all([swept_area(box, c, dest), pusher])
-
-
-def _shifted(poly: Polygon, dx: float, dy: float) -> Polygon:
-    """`poly` (no holes) moved by (dx, dy): a box's outline, cheaper than
-    `shapely.affinity.translate` in the search's inner loop."""
-    return shapely.polygons(shapely.get_coordinates(poly) + np.array([dx, dy]))
 
 
 def _clear_length(box: Polygon, axis: Point, grown: BaseGeometry, longest: float
@@ -152,12 +147,6 @@ def _free_pushes(box: Polygon, pushes: list[tuple[Point, float]],
     for k in idx[free]:
         out[int(k)] = shapely.polygons(xy + shift[k])
     return out
-
-
-def _free_push(box: Polygon, axis: Point, length: float, solid: BaseGeometry,
-               inner: Polygon, radius: float, core: Polygon | None = None) -> Polygon | None:
-    """`_free_pushes` for one push."""
-    return _free_pushes(box, [(axis, length)], solid, inner, radius, core)[0]
 
 
 def plan_pushes(boxes: Mapping[str, Polygon], fixed: BaseGeometry, workspace: Polygon,

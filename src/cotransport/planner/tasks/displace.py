@@ -34,7 +34,14 @@ from cotransport.geometry import crosses, distance, path_swept_area, shortest_pa
 from cotransport.planner.belief import Belief, KnownObstacle, RobotState, beyond_cut
 from cotransport.planner.clearing import formation_path, make_way, route, viewpoint
 from cotransport.planner.instances import Ability, TaskInstance
-from cotransport.planner.rearrange import SLIDE, Blocked, plan_pushes, project, pusher_start
+from cotransport.planner.rearrange import (
+    SLIDE,
+    Blocked,
+    plan_pushes,
+    project,
+    push_sweep,
+    pusher_start,
+)
 from cotransport.planner.tasks.base import (
     Assigned,
     CommandPart,
@@ -166,7 +173,7 @@ class DisplaceMovable(Task):
         # ids of boxes a pusher has stood against, on its push line, since the last push
         # given up: a push that stalls then failed to move the box, not to reach it.
         self._touched: set[str] = set()
-        self._stuck: dict[str, int] = {}  # id -> pushes given up with the box touched
+        self._stuck: set[str] = set()  # ids with a push given up while the box was touched
         self._still: dict[str, tuple[Point, int]] = {}  # id -> (pusher's place, cycles there)
         self._no_way: set[str] = set()  # ids whose pusher knows no way but through the truck
 
@@ -312,14 +319,14 @@ class DisplaceMovable(Task):
             self._failed_axes.setdefault(oid, []).append(axis)
         self._given_up[oid] = self._given_up.get(oid, 0) + 1
         if oid in self._touched:
-            self._stuck[oid] = self._stuck.get(oid, 0) + 1
+            self._stuck.add(oid)
         self._touched.discard(oid)
         if self._given_up[oid] >= GIVE_UPS:
             belief.events.append(belief.obstacles.reclass_unremovable(
                 oid, f"{GIVE_UPS} pushes made no progress"))
             # Pinned (no push sequence counts on moving it) only if a pusher stood
             # against it and it did not move: one that never got there says nothing.
-            if self._stuck.get(oid, 0) > 0:
+            if oid in self._stuck:
                 belief.obstacles.pinned.add(oid)
 
     def finished(self, belief: Belief, instance: TaskInstance, robot: RobotState) -> bool:
@@ -509,13 +516,8 @@ class DisplaceMovable(Task):
     def _push_sweep(self, ob: KnownObstacle, push: PushPlan) -> BaseGeometry:
         """What a push of `ob` sweeps: the box to its destination, and its pusher from
         behind the box to where the push ends (what `_first_push` checks)."""
-        n = push.n
-        radius = float(self.params["robot.radius"])
-        behind = self._pusher_start(ob, n)
-        end = (behind[0] + n[0] * push.length, behind[1] + n[1] * push.length)
-        pusher = shapely.LineString([behind, end]).buffer(radius, quad_segs=4)
-        return shapely.union_all([
-            swept_area(ob.polygon, ob.centre, push.destination.centroid.coords[0]), pusher])
+        return push_sweep(ob.polygon, push.n, push.length, float(self.params["robot.radius"]),
+                          to=push.destination.centroid.coords[0])
 
     def _push_plan(self, belief: Belief, ob: KnownObstacle, shift: Point = (0.0, 0.0),
                    forward: bool = True, lane: Lane | None = None) -> PushPlan | Boxed | None:
@@ -841,9 +843,7 @@ class DisplaceMovable(Task):
                     continue
                 # Into free space: the box's sweep, and the pusher's from behind the box
                 # to where the push ends, must meet nothing known.
-                lo, _ = project(ob.polygon, c, axis)
-                behind = (c[0] + axis[0] * (lo - radius - 0.03),
-                          c[1] + axis[1] * (lo - radius - 0.03))
+                behind = pusher_start(ob.polygon, axis, radius)
                 end = (behind[0] + axis[0] * dist, behind[1] + axis[1] * dist)
                 pusher = shapely.LineString([behind, end]).buffer(radius, quad_segs=4)
                 if not inner.contains(pusher.buffer(-0.02)):
@@ -970,7 +970,7 @@ class DisplaceMovable(Task):
         c = ob.centre
         b_lo, _ = project(ob.polygon, c, n)
         # Contact point behind the box, on the line through its centre along n.
-        behind = (c[0] + n[0] * (b_lo - radius - 0.03), c[1] + n[1] * (b_lo - radius - 0.03))
+        behind = pusher_start(ob.polygon, n, radius)
         d_cd = distance(push.destination.centroid.coords[0], c)
         remaining = max(0.0, d_cd)
         end = (behind[0] + n[0] * remaining, behind[1] + n[1] * remaining)

@@ -225,7 +225,6 @@ class HandleObject(Task):
             belief.blocked = self._blocked(belief, start, goal, footprint)
             return
         self.no_route = False
-        belief.blocked = None
         old = list(belief.subgoals)
         belief.subgoals[:] = [(float(x), float(y)) for x, y in route[1:]]
         if belief.subgoals != old:
