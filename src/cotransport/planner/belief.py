@@ -111,9 +111,14 @@ class KnownObstacle:
         return (float(c.x), float(c.y))
 
 
-def classify_removable(poly: Polygon, box_size: tuple[float, float], tol: float) -> bool:
-    """Sec. V-A: "Robots estimate whether the observed obstacle is removable or not by its
-    size": removable when its minimum rotated rectangle fits the box size plus `tol`."""
+#: A whole outline is a box's only if it fills this much of its minimum rotated rectangle:
+#: boxes are rectangles (a scenario's `box` has a pose and a size), and measured outlines
+#: of them fill theirs (1.0 in every run of the robustness benchmark, noise included).
+RECTANGULAR = 0.9
+
+
+def fits_box(poly: Polygon, box_size: tuple[float, float], tol: float) -> bool:
+    """Whether `poly`'s minimum rotated rectangle fits the box size plus `tol`."""
     rect = poly.minimum_rotated_rectangle
     xs, ys = rect.exterior.coords.xy
     e1 = math.hypot(xs[1] - xs[0], ys[1] - ys[0])
@@ -121,6 +126,21 @@ def classify_removable(poly: Polygon, box_size: tuple[float, float], tol: float)
     lo, hi = sorted((e1, e2))
     blo, bhi = sorted(box_size)
     return hi <= bhi + tol and lo <= blo + tol
+
+
+def classify_removable(poly: Polygon, box_size: tuple[float, float], tol: float) -> bool:
+    """Sec. V-A: "Robots estimate whether the observed obstacle is removable or not by its
+    size"; Sec. IV, "robots can detect the attributes of a nearby obstacle (distance to
+    obstacles, obstacles' shape) [...] judge whether the detected object is removable or
+    not based on the attributes". A whole outline is removable when it fits the box size
+    plus `tol` (`fits_box`) and is a rectangle (`RECTANGULAR`): a star, a blob or an L of
+    box size is a wall, and pushing it only wastes the pusher's cycles (walled 24: 27
+    cycles on a 23-vertex blob). A rectangular wall of box size still passes: nothing
+    seen tells it from a box, and the pushes that do not move it reclass it."""
+    rect = poly.minimum_rotated_rectangle
+    if rect.area <= 0.0 or poly.area < RECTANGULAR * rect.area:
+        return False
+    return fits_box(poly, box_size, tol)
 
 
 #: How far (m) an obstacle seen only in part may go on past where its outline was cut
@@ -428,7 +448,7 @@ class ObstacleMap:
 
     def _fits(self, poly: Polygon) -> bool:
         """Whether measured pieces fit the box size (their errors were independent)."""
-        return classify_removable(poly, self.box_size, self.tol + 2.0 * self.noise)
+        return fits_box(poly, self.box_size, self.tol + 2.0 * self.noise)
 
     def maybe_removable(self, ob: KnownObstacle) -> bool:
         """Seen only in part, and what was seen fits the box size: it may be a box, and

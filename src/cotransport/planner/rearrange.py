@@ -245,7 +245,11 @@ def plan_pushes(boxes: Mapping[str, Polygon], fixed: BaseGeometry, workspace: Po
             was = bool(grown.intersects(poly))
             theirs = [w for o, w in sweeps if o != bid]
             blocking = sum(bool(w.intersects(poly)) for w in theirs)
-            solids = [fixed, *[state[o] for o in ids if o != bid]]
+            # Believed outlines of boxes that stand against each other may overlap (the
+            # outlines are measured): what another box overlaps where this one stands
+            # is not in the way of moving this one off it.
+            solids = [fixed, *[state[o].difference(poly) if state[o].intersects(poly)
+                               else state[o] for o in ids if o != bid]]
             wkb = shapely.to_wkb(poly)
             if wkb not in cores:
                 cores[wkb] = poly.buffer(-SLIDE, join_style="mitre")

@@ -252,9 +252,13 @@ class HandleObject(Task):
         if route is None:
             return None
         radius = float(self.params["robot.radius"])
-        holders = [shapely.Point(r.position).buffer(radius, quad_segs=4)
-                   for r in belief.robots.values() if r.grasping is not None]
-        fixed = shapely.union_all([*walls, *holders, belief.object_footprint()])
+        # The object and its holders where the formation stands at `start` (where it
+        # is, or where it may back off to: `Blocked.at`).
+        here = belief.object_position
+        dx, dy = start[0] - here[0], start[1] - here[1]
+        holders = [shapely.Point(r.position[0] + dx, r.position[1] + dy).buffer(
+            radius, quad_segs=4) for r in belief.robots.values() if r.grasping is not None]
+        fixed = shapely.union_all([*walls, *holders, belief.object_footprint(at=start)])
 
         def routable(layout: Mapping[str, Polygon]) -> bool:
             return router.route(start, goal, [*walls, *layout.values()], verts,
