@@ -305,6 +305,26 @@ def test_a_partly_seen_wall_is_never_taken_for_a_box() -> None:
     assert obs.integrate(c[0], 6.0, "r1", c[1]) == "ob1 outline seen whole: unremovable"
 
 
+def test_a_wall_of_box_size_that_is_no_rectangle_is_not_taken_for_a_box() -> None:
+    # Sec. IV: the obstacles' shape is an attribute the robots judge by. A box-sized L,
+    # triangle or star is a wall; a rectangle of box size (or smaller) may be a box.
+    obs = ObstacleMap((0.6, 0.4), 0.1, PARAMS["merge_radius"])
+    shapes = {
+        "box": (rect_polygon((2.0, 2.0, 0.3), (0.6, 0.4)), "removable"),
+        "small box": (rect_polygon((4.0, 2.0, 0.0), (0.3, 0.2)), "removable"),
+        "L": (shapely.Polygon([(6, 2), (6.6, 2), (6.6, 2.1), (6.1, 2.1), (6.1, 2.4), (6, 2.4)]),
+              "unremovable"),
+        "triangle": (shapely.Polygon([(2, 5), (2.6, 5), (2, 5.4)]), "unremovable"),
+        "star": (shapely.Polygon([(4.3 + (0.3 if k % 2 == 0 else 0.1) * math.cos(k * math.pi / 5),
+                                   5.2 + (0.2 if k % 2 == 0 else 0.07) * math.sin(k * math.pi / 5))
+                                  for k in range(10)]), "unremovable"),
+        "big rectangle": (rect_polygon((7.0, 5.0, 0.0), (1.0, 0.4)), "unremovable"),
+    }
+    for name, (poly, kind) in shapes.items():
+        ev = obs.integrate(tuple(poly.exterior.coords[:-1]), 0.0, "r1")
+        assert f"detected {kind} obstacle" in ev, name
+
+
 def test_an_obstacle_that_may_be_a_box_is_approached_and_looked_at_not_pushed() -> None:
     robots = {"r1": RobotState("r1", (3.0, 6.0, 0.0))}
     b = belief(robots)

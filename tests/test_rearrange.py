@@ -126,3 +126,18 @@ def test_a_push_keeps_where_its_box_stood_when_it_began() -> None:
     assert kept.origin == ob.centre
     ob.polygon = shapely.affinity.translate(ob.polygon, 0.0, 0.8)  # seen on the way
     assert d._keep(ob, up).origin == kept.origin
+
+
+def test_a_box_whose_outline_overlaps_another_may_be_pushed_off_it() -> None:
+    """Measured outlines of boxes that stand against each other may overlap by a few
+    centimetres: that overlap is not in the way of pushing one of them off the other
+    (cluttered 0: a box against the holders and one overlapping it, neither pushable)."""
+    a, b = _box_at(5.0, 2.5), _box_at(4.43, 2.5)  # b overlaps a by 3 cm
+    assert a.intersects(b) and a.buffer(-R.SLIDE, join_style="mitre").intersects(b)
+
+    def routable(layout: dict[str, Polygon]) -> bool:  # a route round b, once a is out
+        return layout["a"].distance(AREA) >= CLEAR
+
+    steps = plan_pushes({"a": a, "b": b}, WALLS, WORKSPACE, AREA, CLEAR, RADIUS, routable)
+    assert steps is not None and [s.box for s in steps] == ["a"]
+    assert steps[0].axis[1] > 0.99  # up into the pocket, off b
