@@ -588,6 +588,10 @@ class Belief:
     #: What is known leaves the formation no route, but the walls alone would: set by the
     #: handle task each cycle (`HandleObject._replan`), read by the displace task.
     blocked: Blocked | None = field(default=None, repr=False, compare=False)
+    #: Where the formation backs off to, with no route known, so that a push sequence
+    #: can be made from there (set by the displace task, `DisplaceMovable._next_step`),
+    #: and the cycle it was set; the handle task moves it there (`HandleObject.observe`).
+    retreat: tuple[Point, int] | None = field(default=None, compare=False)
     #: (radius, quad_segs) -> (robot ids, their poses, discs, id -> index): `robot_discs`.
     _discs: dict[tuple[float, int], tuple[Any, ...]] = field(default_factory=dict,
                                                              repr=False, compare=False)

@@ -49,12 +49,14 @@ class Blocked:
     formation sweeps along that one, `boxes` the boxes a sequence may move (box-sized,
     wholly seen, not pinned), `fixed` what it may not (walls, pinned boxes, the object
     and its holders), and `routable` whether a layout of those boxes leaves the
-    formation a route."""
+    formation a route. `moved(to)`: the same, were the formation to stand at `to`
+    instead (None if the walls alone leave it no route from there)."""
 
     area: BaseGeometry
     boxes: tuple[str, ...]
     fixed: BaseGeometry
     routable: Callable[[Mapping[str, Polygon]], bool]
+    moved: Callable[[Point], Blocked | None] | None = None
 
 
 @dataclass(frozen=True, slots=True)

@@ -37,6 +37,7 @@ from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.rearrange import (
     SLIDE,
     Blocked,
+    Push,
     plan_pushes,
     project,
     push_sweep,
@@ -166,6 +167,8 @@ class DisplaceMovable(Task):
         # id -> where the formation backs off to so its box can be pushed (`_make_room`).
         self._room: dict[str, tuple[Point, int]] = {}  # ... and the cycle it began
         self._retreats: dict[str, int] = {}  # id -> times the formation has backed off
+        # boxes in the way -> times the formation has backed off for a sequence (`_retreat`)
+        self._seq_retreats: dict[tuple[str, ...], int] = {}
         # No route (`Belief.blocked`): the push sequence planned for the layout it was
         # planned in (`_sequence`), and the step being offered or made (box id -> push).
         self._sequence: tuple[tuple[object, ...], list[PushPlan], list[str]] | None = None
@@ -223,26 +226,48 @@ class DisplaceMovable(Task):
         """No known route, but one among the walls alone (`Belief.blocked`): the first
         push of a sequence that leaves the formation a route (`plan_pushes`); while it
         is being made, none (the next is planned from where it leaves the box). Empty
-        too when no sequence is found: the boxes are then displaced one by one."""
+        too when no sequence is found: the boxes are then displaced one by one.
+
+        Where the object and its holders stand is fixed for the search, so a box next to
+        them may have no push at all (its pusher would stand inside the formation). When
+        no sequence is found from where the formation stands, it is searched again from
+        where the formation may back off to (`_retreat`); if one is found from there,
+        the formation backs off first (`Belief.retreat`, moved by the handle task) and
+        the sequence is planned again once it is there."""
         if any(f"d-{oid}" in busy for oid in self._steps):
             return []
         self._steps.clear()
+        if belief.retreat is not None:
+            if belief.cycle - belief.retreat[1] <= int(self.param("stall_cycles")):
+                return []  # backing off: the sequence is planned from where it ends
+            to = belief.retreat[0]
+            belief.events.append(f"the object did not back off to ({to[0]:.2f}, "
+                                 f"{to[1]:.2f}) in time: it stays")
+            belief.retreat = None
+            if to in belief.subgoals[:-1]:
+                belief.subgoals.remove(to)
         obs = belief.obstacles
         boxes = {oid: obs.known[oid].polygon for oid in blocked.boxes}
         key = tuple((oid, round(p.centroid.x / 0.1), round(p.centroid.y / 0.1))
                     for oid, p in boxes.items())
         key += tuple(round(v / 0.1) for v in belief.object_position)
         if self._sequence is None or self._sequence[0] != key:
-            w, h = belief.world_size
-            margin = max(PUSH_MARGIN, 2.0 * float(self.params["sensor.position_noise"]))
-            steps = plan_pushes(boxes, blocked.fixed, Polygon([(0, 0), (w, 0), (w, h), (0, h)]),
-                                blocked.area, self.params["displace.clearance"] + margin,
-                                float(self.params["robot.radius"]), blocked.routable,
-                                longest=FAR_PUSH)
+            steps = self._plan_sequence(belief, blocked, boxes)
+            retreat = None
+            if steps is None:
+                retreat, steps = self._retreat(belief, blocked, boxes)
             plans = [PushPlan(p.axis, p.length, p.destination) for p in steps or []]
             order = [p.box for p in steps or []]
             before = self._sequence[2] if self._sequence is not None else []
             self._sequence = (key, plans, order)
+            if retreat is not None:
+                belief.retreat = (retreat, belief.cycle)
+                belief.subgoals.insert(0, retreat)
+                belief.events.append(
+                    f"no push sequence from where the object stands: it backs off to "
+                    f"({retreat[0]:.2f}, {retreat[1]:.2f}), from where pushes of "
+                    f"{' then '.join(order)} leave a route")
+                return []
             if plans and order != before:
                 belief.events.append(
                     f"pushes planned together leave a route: {' then '.join(order)}")
@@ -257,6 +282,70 @@ class DisplaceMovable(Task):
             required=True, target=ob.centre, config_task=1.0, term="indefinite",
             data={"obstacle": oid, "step": len(order)},
         )]
+
+    def _plan_sequence(self, belief: Belief, blocked: Blocked,
+                       boxes: dict[str, Polygon]) -> list[Push] | None:
+        w, h = belief.world_size
+        margin = max(PUSH_MARGIN, 2.0 * float(self.params["sensor.position_noise"]))
+        return plan_pushes(boxes, blocked.fixed, Polygon([(0, 0), (w, 0), (w, h), (0, h)]),
+                           blocked.area, self.params["displace.clearance"] + margin,
+                           float(self.params["robot.radius"]), blocked.routable,
+                           longest=FAR_PUSH)
+
+    def _retreat(self, belief: Belief, blocked: Blocked, boxes: dict[str, Polygon]
+                 ) -> tuple[Point | None, list[Push] | None]:
+        """Where the formation may back off to, through what is known to be free, so that
+        a push sequence leaves it a route from there, and that sequence: away from the
+        boxes in the way, back from the goal, between the two, or to either side, by
+        two robot diameters or three (as `_make_room` backs off for one box). At most
+        `RETREATS` times for the same boxes in the way: (None, None) when there is no
+        such place, or no more backing off."""
+        if blocked.moved is None:
+            return None, None
+        clear = self.params["displace.clearance"]
+        in_way = tuple(sorted(o for o, p in boxes.items() if p.distance(blocked.area) < clear))
+        if not in_way or self._seq_retreats.get(in_way, 0) >= RETREATS:
+            return None, None
+        here = belief.object_position
+
+        def unit(v: Point) -> Point | None:
+            n = math.hypot(*v)
+            return (v[0] / n, v[1] / n) if n > 1e-9 else None
+
+        c = shapely.MultiPoint([boxes[o].centroid for o in in_way]).centroid
+        away = unit((here[0] - c.x, here[1] - c.y))
+        back = unit((here[0] - belief.goal[0], here[1] - belief.goal[1]))
+        both = unit((away[0] + back[0], away[1] + back[1])) if away and back else None
+        sides = [(-away[1], away[0]), (away[1], -away[0])] if away else []
+        radius = float(self.params["robot.radius"])
+        tries = [(dist, u) for group in ((away, both, back), sides)
+                 for dist in (4.0 * radius, 6.0 * radius) for u in group if u is not None]
+        w, h = belief.world_size
+        inner = Polygon([(0, 0), (w, 0), (w, h), (0, h)]).buffer(-1e-3)
+        formation = belief.formation_footprint()
+        # What the formation already overlaps where it stands does not stop it backing
+        # off (a box found against a holder).
+        solid = shapely.union_all([o.polygon if o.removable else o.extent
+                                   for o in belief.obstacles.known.values()
+                                   if o.robot is None]).difference(formation)
+        shapely.prepare(solid)
+        tol = float(self.params["goal_tolerance"])
+        for dist, u in tries:
+            # The object stops within goal_tolerance of its subgoal: aim that much
+            # further, and plan from where it will stand.
+            stand = (here[0] + u[0] * dist, here[1] + u[1] * dist)
+            to = (here[0] + u[0] * (dist + tol), here[1] + u[1] * (dist + tol))
+            sweep = swept_area(formation, here, to)
+            if not inner.contains(sweep) or sweep.intersects(solid):
+                continue
+            there = blocked.moved(stand)
+            if there is None:
+                continue
+            steps = self._plan_sequence(belief, there, boxes)
+            if steps:
+                self._seq_retreats[in_way] = self._seq_retreats.get(in_way, 0) + 1
+                return to, steps
+        return None, None
 
     def _clearing(self, belief: Belief, taken: set[str]) -> list[TaskInstance]:
         """Fig. 5 adjusts the removing paths of several boxes so that they do not meet; a

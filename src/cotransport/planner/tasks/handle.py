@@ -162,6 +162,11 @@ class HandleObject(Task):
         belief.blocked = None  # (set again there while no route is known)
         if self._path_blocked(belief):
             self._replan(belief)
+        # Backing off for a push sequence (`Belief.retreat`, set by the displace task):
+        # over once there (step 1 dropped the subgoal), or once a route is known again.
+        if belief.retreat is not None and (
+                not self.no_route or belief.retreat[0] not in belief.subgoals):
+            belief.retreat = None
 
     def unremovable(self, belief: Belief) -> list[Polygon]:
         """What the handling path must go round: obstacles that will not be displaced,
@@ -264,8 +269,11 @@ class HandleObject(Task):
             return router.route(start, goal, [*walls, *layout.values()], verts,
                                 goal_slack=slack) is not None
 
+        def moved(to: Point) -> Blocked | None:
+            return self._blocked(belief, to, goal, belief.formation_footprint(at=to))
+
         return Blocked(path_swept_area(footprint, route), tuple(sorted(boxes)), fixed,
-                       routable)
+                       routable, moved)
 
     def _second_chance(self, belief: Belief, start: Point, goal: Point,
                        footprint: Polygon) -> bool:
@@ -379,7 +387,8 @@ class HandleObject(Task):
         if self.reached(belief):
             self.stop_why = "the object's centre is within the goal tolerance"
             return "reached"
-        if self.no_route:
+        if self.no_route and (belief.retreat is None or not belief.subgoals
+                              or belief.subgoals[0] != belief.retreat[0]):
             self.stop_why = "what is known leaves the formation no route to the goal"
             return "stop_no_route"
         holding = [a for a in assigned if a.robot.grasping is not None]
