@@ -3,6 +3,8 @@ task offering them one push at a time when no route is known."""
 
 from __future__ import annotations
 
+import math
+
 import shapely
 from shapely.geometry import Polygon, box
 
@@ -141,3 +143,41 @@ def test_a_box_whose_outline_overlaps_another_may_be_pushed_off_it() -> None:
     steps = plan_pushes({"a": a, "b": b}, WALLS, WORKSPACE, AREA, CLEAR, RADIUS, routable)
     assert steps is not None and [s.box for s in steps] == ["a"]
     assert steps[0].axis[1] > 0.99  # up into the pocket, off b
+
+
+def test_with_no_sequence_from_where_it_stands_the_formation_backs_off_first() -> None:
+    """A box against the side of the formation, with a wall on either side of it: its
+    only way out of the path is straight up, and its pusher would stand inside the
+    formation. From where the formation may back off to, the push is free: the displace
+    task asks for the retreat (`Belief.retreat`, the first subgoal), offers no step
+    until the formation is there, and then the push."""
+    _, b, h, d = displace_world(((2.0, 4.75, 0.0), (0.6, 0.4)), ((1.2, 5.2, 0.0), (0.4, 1.0)),
+                                ((2.8, 5.2, 0.0), (0.4, 1.0)))
+    strip = box(0.0, 3.4, 12.0, 4.6)
+    walls = shapely.union_all([b.obstacles.known[o].polygon for o in ("ob2", "ob3")])
+
+    def blocked_at(at: tuple[float, float]) -> Blocked:
+        formation = b.formation_footprint(at=at)
+        return Blocked(strip, ("ob1",), shapely.union_all([walls, formation]),
+                       lambda layout: False, blocked_at)
+
+    here = b.object_position
+    b.blocked = blocked_at(here)
+    assert d._plan_sequence(b, b.blocked, {"ob1": b.obstacles.known["ob1"].polygon}) is None
+    gen = d.generate(b, [b.robots["r1"]])
+    assert not [i for i in gen.instances if "step" in i.data]
+    assert b.retreat is not None and b.subgoals[0] == b.retreat[0]
+    assert any("it backs off to" in e for e in b.events)
+    to = b.retreat[0]
+    assert math.dist(to, here) > 0.7
+    # The handle task moves the object there although no route is known.
+    h.no_route = True
+    assert h.stop_reason(b, []) != "stop_no_route"
+    b.retreat = None
+    assert h.stop_reason(b, []) == "stop_no_route"
+    # There: the push is offered.
+    b.object_pose = (*to, b.object_pose[2])
+    b.blocked = blocked_at(to)
+    steps = [i.data["obstacle"] for i in d.generate(b, [b.robots["r1"]]).instances
+             if "step" in i.data]
+    assert steps == ["ob1"]
