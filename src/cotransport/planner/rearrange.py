@@ -151,6 +151,17 @@ def _free_pushes(box: Polygon, pushes: list[tuple[Point, float]],
     return out
 
 
+def _solids(boxes: Mapping[str, Polygon], fixed: BaseGeometry, bid: str
+            ) -> list[BaseGeometry]:
+    """What a push of box `bid` must not meet: `fixed` and the other boxes. Believed
+    outlines of boxes that stand against each other may overlap (the outlines are
+    measured): what another box overlaps where this one stands is not in the way of
+    moving this one off it."""
+    poly = boxes[bid]
+    return [fixed, *[p.difference(poly) if p.intersects(poly) else p
+                     for o, p in boxes.items() if o != bid]]
+
+
 def plan_pushes(boxes: Mapping[str, Polygon], fixed: BaseGeometry, workspace: Polygon,
                 area: BaseGeometry, clearance: float, radius: float,
                 routable: Callable[[Mapping[str, Polygon]], bool] | None = None,
@@ -247,11 +258,7 @@ def plan_pushes(boxes: Mapping[str, Polygon], fixed: BaseGeometry, workspace: Po
             was = bool(grown.intersects(poly))
             theirs = [w for o, w in sweeps if o != bid]
             blocking = sum(bool(w.intersects(poly)) for w in theirs)
-            # Believed outlines of boxes that stand against each other may overlap (the
-            # outlines are measured): what another box overlaps where this one stands
-            # is not in the way of moving this one off it.
-            solids = [fixed, *[state[o].difference(poly) if state[o].intersects(poly)
-                               else state[o] for o in ids if o != bid]]
+            solids = _solids(state, fixed, bid)
             wkb = shapely.to_wkb(poly)
             if wkb not in cores:
                 cores[wkb] = poly.buffer(-SLIDE, join_style="mitre")
