@@ -2,7 +2,10 @@
 
 from __future__ import annotations
 
+import math
 from typing import Any
+
+import pytest
 
 from cotransport.params import defaults
 from cotransport.planner.assignment import assign
@@ -117,3 +120,41 @@ def test_a_far_fix_is_taken_once_the_next_reading_confirms_it() -> None:
     assert any("ignored" in e for e in read(far + 3.0 * CONFIRM_FIX))  # disagrees
     assert any("took a landmark fix" in e for e in read(far + 3.5 * CONFIRM_FIX))
     assert planner.correction[rid] == (far + 3.5 * CONFIRM_FIX, 0.0)
+
+
+def test_the_holders_heading_fit_is_taken_less_its_bias_at_the_last_reading() -> None:
+    """Holders whose dead reckoning puts them 5 degrees off the truck's true heading: a
+    landmark reading sets the heading, and the cycles after it, with no reading, keep
+    it (the fit less the bias the reading measured) instead of turning the believed
+    truck to the holders' 5 degrees and back at every reading (noisy 16). A real turn
+    still shows."""
+    from cotransport.driver import RobotReport, SensorShot
+    from cotransport.geometry import body_to_world
+    from cotransport.planner.core import Planner, PlannerSetup
+    from cotransport.scenario import load_scenario
+
+    s = load_scenario("sim1")
+    planner = Planner(PlannerSetup(world_size=s.world_size, object_pose=s.object_pose,
+                                   goal=s.goal, params=s.params, tasks=s.tasks))
+    grasps = s.params["object.grasp_positions"]
+    ox, oy, _ = planner.belief.object_pose
+    holders = [r.id for r in s.robots[:2]]
+
+    def report(skew_deg: float, reading: float | None) -> dict[str, RobotReport]:
+        """The holders where a truck turned by `skew_deg` would put them."""
+        out = {}
+        for k, rid in enumerate(holders):
+            x, y = body_to_world((ox, oy, math.radians(skew_deg)), grasps[k])
+            shots = () if reading is None or k else (SensorShot(
+                apex=(x, y, 0.0), visible=(), landmark=(ox, oy, math.radians(reading))),)
+            out[rid] = RobotReport(rid, (x, y, 0.0), k, shots=shots)
+            planner.robots[rid] = RobotState(rid, (x, y, 0.0), grasping=k)
+        return out
+
+    planner._estimate_object(report(5.0, 0.0))
+    assert planner.belief.object_pose[2] == pytest.approx(0.0)
+    for _ in range(3):
+        planner._estimate_object(report(5.0, None))
+        assert abs(math.degrees(planner.belief.object_pose[2])) < 0.5
+    planner._estimate_object(report(15.0, None))  # the truck turned by 10 degrees
+    assert math.degrees(planner.belief.object_pose[2]) == pytest.approx(10.0, abs=0.5)

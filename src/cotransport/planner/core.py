@@ -207,6 +207,9 @@ class Planner:
         self._local: dict[str, TaskInstance] = {}
         self.correction: dict[str, Point] = {}  # robot id -> odometry offset (landmarks)
         self._far_fix: dict[str, Point] = {}  # robot id -> a fix past max_correction, unconfirmed
+        #: object index -> (its holders and holes, how far their heading fit was off the
+        #: last landmark reading with those holders): `_estimate_object`.
+        self._fit_bias: dict[int, tuple[tuple[tuple[str, int | None], ...], float]] = {}
         self.last_shot: dict[str, dict[str, Any]] = {}  # for the trace only
         self._reported: set[str] = set()  # robots heard from this cycle
 
@@ -360,15 +363,27 @@ class Planner:
         x, y, th = b.object_pose
         # Readings are taken only when they say more than their noise: a sub-degree or
         # centimetre jitter would only shake the grasp positions from cycle to cycle.
+        # The holders' fit is biased by their dead-reckoning errors: the last landmark
+        # reading with the same holders in the same holes measures that bias, and the
+        # fit is taken less it. Uncorrected, a fit 4-5 degrees off the reading turned
+        # the believed truck back and forth between the two every other cycle (noisy
+        # 16), and cells at its ends went in and out of the searched area for ever.
+        who = tuple(sorted((r.id, r.grasping) for r in holders))
         if seen:
             mean = math.atan2(sum(math.sin(s[2]) for s in seen),
                               sum(math.cos(s[2]) for s in seen))
             if abs(_wrap(mean - th)) > math.radians(1.5):
                 th = mean
+            if len(holders) >= 2:
+                fit, _ = _holder_heading(holders, grasps, th)
+                self._fit_bias[b.index] = (who, _wrap(fit - mean))
         elif len(holders) >= 2:
             # Beside the truck the holders cannot read the mark; their positions tell a
             # turn once it is well beyond what the compliance (and some drift) explains.
             fit, baseline = _holder_heading(holders, grasps, th)
+            held, bias = self._fit_bias.get(b.index, ((), 0.0))
+            if held == who:
+                fit = _wrap(fit - bias)
             slack = max(2.0 * float(self.params["robot.compliance"]) / max(baseline, 1e-6),
                         math.radians(HOLDER_SLACK_DEG))
             if abs(_wrap(fit - th)) > slack:
