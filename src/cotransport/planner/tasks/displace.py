@@ -323,12 +323,9 @@ class DisplaceMovable(Task):
         w, h = belief.world_size
         inner = Polygon([(0, 0), (w, 0), (w, h), (0, h)]).buffer(-1e-3)
         formation = belief.formation_footprint()
-        # What the formation already overlaps where it stands does not stop it backing
-        # off (a box found against a holder).
         solid = shapely.union_all([o.polygon if o.removable else o.extent
                                    for o in belief.obstacles.known.values()
-                                   if o.robot is None]).difference(formation)
-        shapely.prepare(solid)
+                                   if o.robot is None])
         tol = float(self.params["goal_tolerance"])
         for dist, u in tries:
             # The object stops within goal_tolerance of its subgoal: aim that much
@@ -336,7 +333,11 @@ class DisplaceMovable(Task):
             stand = (here[0] + u[0] * dist, here[1] + u[1] * dist)
             to = (here[0] + u[0] * (dist + tol), here[1] + u[1] * (dist + tol))
             sweep = swept_area(formation, here, to)
-            if not inner.contains(sweep) or sweep.intersects(solid):
+            if not inner.contains(sweep):
+                continue
+            # Only the ground it newly covers: what the formation overlaps where it
+            # stands (a box found against a holder) does not stop it backing off.
+            if sweep.difference(formation).intersection(solid).area > 1e-4:
                 continue
             there = blocked.moved(stand)
             if there is None:

@@ -214,7 +214,10 @@ class HandleObject(Task):
                 start, goal, walls, footprint_vertices(footprint, start, c), goal_slack=slack)
             if route is not None:
                 break
-        if route is None and self._second_chance(belief, start, goal, footprint):
+        # No second chances while the formation backs off for a push sequence: the
+        # sequence moves those boxes, from where it backs off to (`Belief.retreat`).
+        if route is None and belief.retreat is None \
+                and self._second_chance(belief, start, goal, footprint):
             return self._replan(belief)
         if route is None:
             # Last, the formation's hull itself: a gap between walls may leave it less room
