@@ -50,7 +50,7 @@ box.friction: {value: 0.5, unit: "", source: open, reason: "floor friction coeff
 # --- the group's knowledge --------------------------------------------------------------
 grid.cell: {value: 0.2, unit: m, source: "Table II", reason: "division of work space for sensing, 0.2 x 0.2 m"}
 merge_radius: {value: 0.35, unit: m, source: "Sec. VI-B", reason: "a detection whose centre lies within this of a known obstacle's centre is that obstacle (the area set around a detected object); under the 0.4 m box depth, so two boxes side by side stay two"}
-removable_tolerance: {value: 0.1, unit: m, source: "Sec. V-A", reason: "an obstacle is removable when its footprint fits in the box size plus this (classed by size)"}
+removable_tolerance: {value: 0.1, unit: m, source: "Sec. V-A", reason: "an obstacle is removable when its whole outline fits in the box size plus this and is a rectangle (classed by size and shape)"}
 
 # --- the assignment (Sec. III-C) -------------------------------------------------------
 C0: {value: 100.0, unit: "", source: "Sec. III-C", reason: "weight of the task's dynamic priority"}
