@@ -160,11 +160,13 @@ def test_render_refuses_what_is_not_a_trace(tmp_path: Path) -> None:
 
 def _signal_a_long_run(tmp_path: Path, sig: int) -> tuple[subprocess.Popen[str], str, str,
                                                           Path]:
-    """Start a run that will not end by itself, send `sig` once it has written two
-    cycles; (the process, its stdout, its stderr, its --out)."""
+    """Start a long run (a 26 m trip, many seconds of wall time: the small world's 3.5 m
+    one could end before the signal came), send `sig` once it has written two cycles;
+    (the process, its stdout, its stderr, its --out)."""
     long = tmp_path / "long.yaml"
     long.write_text(SMALL.read_text().replace("duration: 240", "duration: 3000")
-                    .replace("goal: [3.5, 2.0]", "goal: [5.0, 1.0]"))
+                    .replace("size: [6.0, 4.0]", "size: [30.0, 4.0]")
+                    .replace("goal: [3.5, 2.0]", "goal: [28.0, 2.0]"))
     out = tmp_path / "o"
     proc = subprocess.Popen([sys.executable, "-m", "cotransport", "run", str(long),
                              "--out", str(out), "--quiet"],
