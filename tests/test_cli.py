@@ -160,17 +160,20 @@ def test_render_refuses_what_is_not_a_trace(tmp_path: Path) -> None:
 
 def _signal_a_long_run(tmp_path: Path, sig: int) -> tuple[subprocess.Popen[str], str, str,
                                                           Path]:
-    """Start a long run (a 26 m trip, many seconds of wall time: the small world's 3.5 m
-    one could end before the signal came), send `sig` once it has written two cycles;
-    (the process, its stdout, its stderr, its --out)."""
+    """Start a long run (a 26 m trip, several seconds of wall time: the small world's
+    runs end in under 2 s), send `sig` once it has written two cycles; (the process,
+    its stdout, its stderr, its --out)."""
     long = tmp_path / "long.yaml"
     long.write_text(SMALL.read_text().replace("duration: 240", "duration: 3000")
                     .replace("size: [6.0, 4.0]", "size: [30.0, 4.0]")
                     .replace("goal: [3.5, 2.0]", "goal: [28.0, 2.0]"))
     out = tmp_path / "o"
+    # A shell's background job starts with SIGINT ignored, and Python keeps it so: the
+    # run would never see the Ctrl-C. The child gets the default, as at a terminal.
     proc = subprocess.Popen([sys.executable, "-m", "cotransport", "run", str(long),
                              "--out", str(out), "--quiet"],
-                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True,
+                            preexec_fn=lambda: signal.signal(signal.SIGINT, signal.SIG_DFL))
     try:
         trace = out / "trace.jsonl"
         deadline = time.monotonic() + 300
