@@ -285,6 +285,8 @@ class DisplaceMovable(Task):
 
     def _plan_sequence(self, belief: Belief, blocked: Blocked,
                        boxes: dict[str, Polygon]) -> list[Push] | None:
+        """`plan_pushes` on `blocked` (the formation where it stands, or where it may back
+        off to), with the template's clearance and margin."""
         w, h = belief.world_size
         margin = max(PUSH_MARGIN, 2.0 * float(self.params["sensor.position_noise"]))
         return plan_pushes(boxes, blocked.fixed, Polygon([(0, 0), (w, 0), (w, h), (0, h)]),
