@@ -576,6 +576,40 @@ def test_shortcuts_agree_with_the_plain_milp_on_structured_problems(seed: int) -
     check_feasible(res, insts, ids, n_min)
 
 
+@pytest.mark.parametrize("seed", range(4))
+def test_the_matching_shortcut_bounded_by_work_gives_the_same_assignment(seed: int) -> None:
+    """Shortcut 7b (`_two_matchings`) skipped for matchings larger than
+    `MATCHING_EDGES_MAX`: the LP stage then finds the very assignment it would have given
+    (its uniqueness test is what lets it decide). The problems are built for 7b to
+    decide: each robot has one clear best instance, and some collide."""
+    rng = np.random.default_rng(seed)
+    n_r = 24
+    insts = [inst(f"s{k}", "search", S, required=False) for k in range(n_r)] + \
+        [inst(f"h{k}", "handle", A, required=False) for k in range(n_r)]
+    w = rng.uniform(0, 50, (len(insts), n_r))
+    for j in range(n_r):  # near ties between two instances for a robot: no shortcut 7
+        w[j % (n_r // 2), j] += 500.0
+        w[n_r + (j + 1) % n_r, j] += 500.0
+    ids = [f"r{j}" for j in range(n_r)]
+    calls = []
+    real = assignment_mod._two_matchings
+
+    def counted(prob, prog):  # type: ignore[no-untyped-def]
+        out = real(prob, prog)
+        calls.append(out is not None)
+        return out
+
+    with mock.patch.object(assignment_mod, "_two_matchings", counted), \
+            mock.patch.object(assignment_mod, "MATCHING_EDGES_MAX", 10**9):
+        whole = assign(insts, ids, w, {})
+    assert any(calls), "7b decided none of the programs: the test shows nothing"
+    with mock.patch.object(assignment_mod, "MATCHING_EDGES_MAX", 0):
+        bounded = assign(insts, ids, w, {})
+    assert whole.status == bounded.status == "optimal"
+    assert whole.robot_of == bounded.robot_of and whole.sense == bounded.sense
+    assert math.isclose(whole.objective, bounded.objective, rel_tol=1e-12)
+
+
 @st.composite
 def crowded_problems(draw: st.DrawFn) -> tuple:
     """More instances than robots and N_min often all of a task's required instances:

@@ -202,6 +202,13 @@ EXACT_PRUNING = True  # shortcut 4; off reproduces the earlier program (benchmar
 LP_FIRST = True  # shortcut 5; off sends the program straight to branch-and-bound
 SPLIT = True  # shortcut 6; off solves every program whole (benchmarks, tests)
 EACH_BEST = True  # shortcut 7; off sends every program to the LP stage (tests compare)
+#: Shortcut 7b's uniqueness test solves one assignment problem per edge of a matching:
+#: when a matching could have more edges than this (as many as its instances, or its
+#: robots with a pair), the program goes on to the LP stage instead (a bound on work,
+#: not time). The paper's scenarios and the generated worlds (at most 16 robots)
+#: stay within it. At 256 robots the test alone took 9-10 s of a 1 s limit, and the
+#: branch-and-bound was left no time (see docs/performance.md).
+MATCHING_EDGES_MAX = 16
 
 # Shortcut 5's first core: each instance's best robots and each robot's best instances of
 # each kind (measured at 64-128 robots: 8-32 and 1-6 were all within 30 % of this).
@@ -847,6 +854,9 @@ def _two_matchings(prob: _Problem, prog: _Program) -> dict[int, int] | None:
         idx = np.flatnonzero(paired & (prob.kind == x))
         if len(idx) == 0:
             continue
+        # A matching has at most as many edges as instances, and as robots with a pair.
+        if min(len(idx), int(prog.cand[idx].any(axis=0).sum())) > MATCHING_EDGES_MAX:
+            return None
         w = np.where(prog.cand[idx], prob.w[idx], -np.inf)
         best, edges = _best_matching(w)
         second = -np.inf
