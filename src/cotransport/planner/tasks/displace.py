@@ -77,6 +77,24 @@ STILL_CYCLES = 3
 STILL_MOVE = 0.03
 
 
+def _back_off_tries(here: Point, away_from: Point, ahead: Point, radius: float
+                    ) -> list[tuple[float, Point]]:
+    """Where the formation may back off to, as (distance, unit direction) in the order
+    to try: away from `away_from` (the box, or the boxes' centre), back from `ahead`,
+    between the two, then to either side of the box (the pusher then finds room beside
+    the truck, when a wall or the workspace's edge is behind the formation too); by two
+    robot diameters, then three."""
+    def unit(v: Point) -> Point | None:
+        n = math.hypot(*v)
+        return (v[0] / n, v[1] / n) if n > 1e-9 else None
+    away = unit((here[0] - away_from[0], here[1] - away_from[1]))
+    back = unit((here[0] - ahead[0], here[1] - ahead[1]))
+    both = unit((away[0] + back[0], away[1] + back[1])) if away and back else None
+    sides = [(-away[1], away[0]), (away[1], -away[0])] if away else []
+    return [(dist, u) for group in ((away, both, back), sides)
+            for dist in (4.0 * radius, 6.0 * radius) for u in group if u is not None]
+
+
 @dataclass(frozen=True, slots=True)
 class PushPlan:
     """Where one box goes: along the unit normal `n` to the path, by `length` metres."""
@@ -297,9 +315,9 @@ class DisplaceMovable(Task):
     def _retreat(self, belief: Belief, blocked: Blocked, boxes: dict[str, Polygon]
                  ) -> tuple[Point | None, list[Push] | None]:
         """Where the formation may back off to, through what is known to be free, so that
-        a push sequence leaves it a route from there, and that sequence: away from the
-        boxes in the way, back from the goal, between the two, or to either side, by
-        two robot diameters or three (as `_make_room` backs off for one box). At most
+        a push sequence leaves it a route from there, and that sequence: the places
+        `_make_room` tries for one box (`_back_off_tries`), away from the boxes in the
+        way and back from the goal. At most
         `RETREATS` times for the same boxes in the way: (None, None) when there is no
         such place, or no more backing off."""
         if blocked.moved is None:
@@ -309,19 +327,9 @@ class DisplaceMovable(Task):
         if not in_way or self._seq_retreats.get(in_way, 0) >= RETREATS:
             return None, None
         here = belief.object_position
-
-        def unit(v: Point) -> Point | None:
-            n = math.hypot(*v)
-            return (v[0] / n, v[1] / n) if n > 1e-9 else None
-
         c = shapely.MultiPoint([boxes[o].centroid for o in in_way]).centroid
-        away = unit((here[0] - c.x, here[1] - c.y))
-        back = unit((here[0] - belief.goal[0], here[1] - belief.goal[1]))
-        both = unit((away[0] + back[0], away[1] + back[1])) if away and back else None
-        sides = [(-away[1], away[0]), (away[1], -away[0])] if away else []
-        radius = float(self.params["robot.radius"])
-        tries = [(dist, u) for group in ((away, both, back), sides)
-                 for dist in (4.0 * radius, 6.0 * radius) for u in group if u is not None]
+        tries = _back_off_tries(here, (c.x, c.y), belief.goal,
+                                float(self.params["robot.radius"]))
         w, h = belief.world_size
         inner = Polygon([(0, 0), (w, 0), (w, h), (0, h)]).buffer(-1e-3)
         formation = belief.formation_footprint()
@@ -823,20 +831,8 @@ class DisplaceMovable(Task):
         if self._retreats.get(ob.id, 0) >= RETREATS:
             return None
         here = belief.object_position
-        def unit(v: Point) -> Point | None:
-            n = math.hypot(*v)
-            return (v[0] / n, v[1] / n) if n > 1e-9 else None
-        away = unit((here[0] - ob.centre[0], here[1] - ob.centre[1]))
         ahead = belief.subgoals[0] if belief.subgoals else belief.goal
-        back = unit((here[0] - ahead[0], here[1] - ahead[1]))
-        both = unit((away[0] + back[0], away[1] + back[1])) if away and back else None
-        # Failing those (a wall or the workspace's edge behind the formation too), to
-        # either side of the box: the pusher then finds room beside the truck.
-        sides = [(-away[1], away[0]), (away[1], -away[0])] if away else []
-        radius = float(self.params["robot.radius"])
-        dists = (4.0 * radius, 6.0 * radius)
-        tries = [(dist, u) for group in ((away, both, back), sides) for dist in dists
-                 for u in group if u is not None]
+        tries = _back_off_tries(here, ob.centre, ahead, float(self.params["robot.radius"]))
         w, h = belief.world_size
         inner = Polygon([(0, 0), (w, 0), (w, h), (0, h)]).buffer(-1e-3)
         solid = shapely.union_all([o.polygon if o.removable else o.extent

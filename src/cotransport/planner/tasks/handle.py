@@ -261,7 +261,7 @@ class HandleObject(Task):
             return None
         radius = float(self.params["robot.radius"])
         # The object and its holders where the formation stands at `start` (where it
-        # is, or where it may back off to: `Blocked.at`).
+        # is, or where it may back off to: `Blocked.moved`).
         here = belief.object_position
         dx, dy = start[0] - here[0], start[1] - here[1]
         holders = [shapely.Point(r.position[0] + dx, r.position[1] + dy).buffer(
