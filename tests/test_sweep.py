@@ -197,3 +197,28 @@ def test_a_generated_family_is_a_scenario_of_the_sweep() -> None:
     assert scenario.object_pose == world.object_pose
     assert len(scenario.robots) == 2 and scenario.assigner == "greedy"
     assert scenario.params["search.T_old"] == 45.0 and scenario.duration == 120.0
+
+
+def test_a_generated_entry_passes_its_ranges_to_the_generator() -> None:
+    """`{generate: warehouse, robots: 8, objects: 2}` draws the world the generator draws
+    for those ranges (a warehouse sized for the team), and the ranges are part of the
+    run's id; a bad option is one line naming the key."""
+    from cotransport.study import build_scenario
+    from cotransport.worldgen import generate_world
+
+    spec = sweep_from_dict({"scenarios": [{"generate": "warehouse", "robots": 8, "objects": 2},
+                                          {"generate": "warehouse", "robots": 4}],
+                            "seeds": [3]}, file="s.yaml")
+    eight, four = spec.runs
+    assert eight.run_id != four.run_id
+    assert eight.inputs()["scenario"] == "generate:warehouse(objects=2;robots=8)"
+    scenario = build_scenario(eight)
+    world = generate_world(3, family="warehouse", robots=8, objects=2).scenario()
+    assert scenario.world_size == world.world_size
+    assert len(scenario.robots) == 8 and len(scenario.objects) == 2
+    assert len(build_scenario(four).robots) == 4
+    with pytest.raises(InputError, match=r"scenarios\[0\]\.robot\b"):
+        sweep_from_dict({"scenarios": [{"generate": "warehouse", "robot": 8}]}, file="s.yaml")
+    with pytest.raises(InputError, match=r"scenarios\[0\]\.robots"):
+        sweep_from_dict({"scenarios": [{"generate": "warehouse", "robots": "many"}]},
+                        file="s.yaml")

@@ -20,7 +20,10 @@ combine: product                   # or zip: the list-valued axes element by ele
 
 Scenarios and seeds are always crossed with the rest. `{generate: FAMILY}` asks
 `cotransport.worldgen.generate_world(seed, family=FAMILY)` (the robustness issue's generator)
-for one world per seed; without that module the entries are skipped with a warning.
+for one world per seed; without that module the entries are skipped with a warning. The
+entry may also give the generator's ranges, as `cotransport generate` takes them:
+`{generate: warehouse, robots: 64, objects: 16}` draws a warehouse sized for 64 robots
+(the sweep's own `robots:` axis only keeps the first n robots of a world drawn for more).
 
 Execution: one task per run on a Dask distributed cluster, by default a `LocalCluster`
 of one single-threaded worker process per core (the runs are CPU-bound Python: threads
@@ -170,15 +173,57 @@ def _scenarios(raw: Any, file: str, base: Path) -> list[str]:
                 _fail(file, key, f"no such scenario file {item!r} (relative to the sweep "
                       "file), nor a shipped scenario of that name")
             out.append(str(path))
-        elif isinstance(item, Mapping) and set(item) == {"generate"} \
+        elif isinstance(item, Mapping) and "generate" in item \
                 and isinstance(item["generate"], str):
-            out.append(f"generate:{item['generate']}")
+            out.append(_generate_entry(item, file, key))
         else:
             _fail(file, key, f"must be a file name, {{file: ...}} or {{generate: family}}, "
                              f"got {item!r}")
     if not out:
         _fail(file, "scenarios", "lists no scenario")
     return out
+
+
+#: What a `{generate: FAMILY, ...}` entry may give the generator besides the family
+#: (`cotransport generate`'s options of the same names; a number or [low, high]).
+GENERATE_OPTIONS = ("robots", "objects", "boxes", "walls", "size", "noise")
+
+
+def _generate_entry(item: Mapping[str, Any], file: str, key: str) -> str:
+    """`{generate: warehouse, robots: 16, objects: 4}` -> "generate:warehouse(objects=4,
+    robots=16)": the options are part of the run's id and its scenario column."""
+    extra = sorted(set(item) - {"generate", *GENERATE_OPTIONS})
+    if extra:
+        _fail(file, f"{key}.{extra[0]}", "unknown generator option; expected "
+                                         f"{', '.join(GENERATE_OPTIONS)}")
+    opts = []
+    for name in sorted(set(item) - {"generate"}):
+        v = item[name]
+        ok = isinstance(v, bool) if name == "noise" else (
+            (isinstance(v, int) and not isinstance(v, bool))
+            or (isinstance(v, list) and len(v) == 2
+                and all(isinstance(x, int | float) and not isinstance(x, bool) for x in v)))
+        if not ok:
+            _fail(file, f"{key}.{name}", "must be " + ("true or false" if name == "noise"
+                                                        else "an integer or [low, high]")
+                  + f", got {v!r}")
+        opts.append(f"{name}={json.dumps(v, separators=(',', ':'))}")
+    family = item["generate"]
+    return f"generate:{family}({';'.join(opts)})" if opts else f"generate:{family}"
+
+
+def _generate_parts(scenario: str) -> tuple[str, dict[str, Any]]:
+    """"generate:warehouse(objects=4;robots=16)" -> ("warehouse", {objects: 4, robots: 16})."""
+    body = scenario.split(":", 1)[1]
+    if not body.endswith(")") or "(" not in body:
+        return body, {}
+    family, _, opts = body[:-1].partition("(")
+    out: dict[str, Any] = {}
+    for part in opts.split(";"):
+        name, _, value = part.partition("=")
+        v = json.loads(value)
+        out[name] = tuple(v) if isinstance(v, list) else v
+    return family, out
 
 
 def sweep_from_dict(data: Any, *, file: str = "<sweep>", base: str | Path = ".") -> SweepSpec:
@@ -327,7 +372,8 @@ def generator() -> Any | None:
         from cotransport.worldgen import generate_world
     except ImportError:
         return None
-    return lambda seed, family: generate_world(seed, family=family).data
+    return lambda seed, family, **options: generate_world(seed, family=family,
+                                                          **options).data
 
 
 def _generated(run: Run) -> Scenario:
@@ -335,11 +381,11 @@ def _generated(run: Run) -> Scenario:
     from cotransport.scenario import _assigner, scenario_from_dict
     from cotransport.spec import Scenario
 
-    family = run.scenario.split(":", 1)[1]
+    family, options = _generate_parts(run.scenario)
     gen = generator()
     if gen is None:
         raise InputError(run.scenario, None, "cotransport.generate is not available")
-    made = gen(run.seed, family=family)
+    made = gen(run.seed, family=family, **options)
     if isinstance(made, Mapping):
         return scenario_from_dict(_patched(made, run, run.scenario), file=run.scenario,
                                   seed=run.seed, overrides=run.params or None,

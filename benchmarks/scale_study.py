@@ -1,0 +1,236 @@
+"""Throughput against team size on the warehouse family (issue 10, item 5): docs/scale.md.
+
+    python benchmarks/scale_study.py [--sizes 4,8,16,32,64,128] [--seeds 3]
+                                     [--large 128:1] [--duration 900] [--workers 2]
+                                     [--out benchmarks/results/scale] [--doc docs/scale.md]
+
+For each team size N it runs the warehouse world of N robots and max(1, N/4) objects
+(`cotransport generate --family warehouse --robots N --objects N/4 --seed S`) for seeds
+1..`--seeds` (`--large N:K` gives sizes from N up K seeds instead: their runs take tens of
+minutes), each to its end: every object delivered, or the `--duration` horizon (the same
+for every size, so that throughputs compare). The runs are one sweep
+(`cotransport.study`, on a Dask local cluster of `--workers` processes), resumable: its
+folder keeps each finished run, and a second call runs only what is missing.
+
+Throughput is objects delivered per simulated hour: delivered / the run's end time, where a
+run ends at its last delivery or at the horizon. Per size the document gives its mean and
+spread over the seeds, the same per robot, the share of objects delivered, when the first
+and the last were delivered, and what a cycle cost (the planning median, the wall time of
+a run); the figure docs/scale.png draws throughput and throughput per robot against N.
+Everything is read from the sweep's table (`results.parquet`), which the runs' summaries
+fill (`cotransport.metrics.run_metrics`).
+"""
+
+from __future__ import annotations
+
+import argparse
+import math
+import sys
+import time
+from pathlib import Path
+from typing import Any
+
+import numpy as np
+
+from machine import machine
+
+ROOT = Path(__file__).resolve().parent.parent
+SIZES = (4, 8, 16, 32, 64, 128)
+
+
+def objects_for(n: int) -> int:
+    return max(1, n // 4)
+
+
+def sweep_spec(sizes: list[int], seeds: int, large: tuple[int, int] | None,
+               duration: float) -> list[dict[str, Any]]:
+    """One sweep mapping per seed count (the sweep crosses scenarios with all its seeds);
+    the largest sizes first, so that the longest runs start first on the cluster."""
+    groups: dict[int, list[int]] = {}
+    for n in sorted(sizes, reverse=True):
+        k = large[1] if large is not None and n >= large[0] else seeds
+        groups.setdefault(k, []).append(n)
+    return [{"name": "scale", "duration": duration, "seeds": {"from": 1, "count": k},
+             "scenarios": [{"generate": "warehouse", "robots": n, "objects": objects_for(n)}
+                           for n in ns]}
+            for k, ns in sorted(groups.items())]
+
+
+def run(sizes: list[int], seeds: int, large: tuple[int, int] | None, duration: float,
+        out: Path, workers: int | None) -> Any:
+    import pandas as pd
+
+    from cotransport.study import run_sweep, sweep_from_dict
+
+    frames = []
+    for spec in sweep_spec(sizes, seeds, large, duration):
+        parsed = sweep_from_dict(spec, file="scale_study")
+        frames.append(run_sweep(parsed, out, workers=workers, progress=True, plots=False))
+    return pd.concat(frames, ignore_index=True)
+
+
+def per_size(df: Any) -> Any:
+    """The table's rows grouped by team size: one row per N."""
+    import pandas as pd
+
+    from cotransport.study import _generate_parts
+
+    d = df.copy()
+    opts = d["source"].map(lambda s: _generate_parts(s)[1])
+    d["n"] = opts.map(lambda o: int(o["robots"]))
+    d["k"] = opts.map(lambda o: int(o["objects"]))
+    if "objects_delivered" in d:
+        delivered = d["objects_delivered"].astype(float)
+    else:
+        delivered = pd.Series(np.nan, index=d.index)
+    # One object: the run's own status says whether it was delivered.
+    single = d["k"] == 1
+    delivered[single] = (d.loc[single, "status"] == "reached").astype(float)
+    d["delivered"] = delivered
+    d["throughput"] = d["delivered"] / d["time_s"] * 3600.0
+    d["per_robot"] = d["throughput"] / d["n"]
+    times = [c for c in d.columns if c.startswith("completion_time_o") and c.endswith("_s")]
+    if "completion_time_s" in d:
+        times.append("completion_time_s")
+    done = d[times].apply(pd.to_numeric, errors="coerce") if times else None
+    d["first_s"] = done.min(axis=1) if done is not None else np.nan
+    d["last_s"] = done.max(axis=1) if done is not None else np.nan
+    d["rtf"] = d["time_s"] / d["wall_s"]
+    g = d.groupby("n")
+    return pd.DataFrame({
+        "objects": g["k"].first(), "runs": g.size(),
+        "errors": g["status"].apply(lambda s: int((s == "error").sum())),
+        "delivered_share": g.apply(lambda x: x["delivered"].sum() / x["k"].sum(),
+                                   include_groups=False),
+        "throughput": g["throughput"].mean(), "throughput_sd": g["throughput"].std(),
+        "per_robot": g["per_robot"].mean(), "per_robot_sd": g["per_robot"].std(),
+        "first_s": g["first_s"].median(), "last_s": g["last_s"].median(),
+        "planning_median_s": g["planning_time_median_s"].median(),
+        "wall_s": g["wall_s"].median(), "rtf": g["rtf"].median(),
+    }).reset_index()
+
+
+def growth(ns: Any, ys: Any) -> float:
+    ok = [(n, y) for n, y in zip(ns, ys, strict=True) if y > 0 and math.isfinite(y)]
+    if len(ok) < 2:
+        return math.nan
+    x, y = np.log([n for n, _ in ok]), np.log([y for _, y in ok])
+    return float(np.polyfit(x, y, 1)[0])
+
+
+def _f(v: float, digits: int = 1) -> str:
+    return "-" if v is None or not math.isfinite(float(v)) else f"{float(v):.{digits}f}"
+
+
+def document(table: Any, duration: float, command: str, stamp: str) -> str:
+    rows = []
+    for r in table.itertuples():
+        rows.append(
+            f"| {r.n} | {r.objects} | {r.runs}{f' ({r.errors} errors)' if r.errors else ''} "
+            f"| {_f(100 * r.delivered_share, 0)} % "
+            f"| {_f(r.throughput)} ± {_f(r.throughput_sd)} "
+            f"| {_f(r.per_robot, 2)} ± {_f(r.per_robot_sd, 2)} "
+            f"| {_f(r.first_s, 0)} | {_f(r.last_s, 0)} "
+            f"| {_f(1000 * r.planning_median_s, 0)} | {_f(r.wall_s, 0)} | {_f(r.rtf)} |")
+    k = growth(table["n"], table["throughput"])
+    return "\n".join([
+        "# Throughput against team size: the warehouse family",
+        "",
+        "Issue 10, item 5. How many objects a team delivers per hour as the team grows, on",
+        "the warehouse family of worlds (`cotransport generate --family warehouse --robots N",
+        "--objects N/4`): racks in rows with aisles, docks where the objects wait, goals",
+        "where they go, robots spread over the floor, boxes dropped in the aisles; the floor",
+        "grows with the team (about 20 m^2 a robot), so each size has the same density.",
+        "",
+        f"Regenerated by `{command}` (runs on a Dask local cluster and resumes from",
+        "`benchmarks/results/scale/`; the table of every run is",
+        "`benchmarks/results/scale/results.parquet`).",
+        "",
+        f"Machine: {machine()}. Run {stamp}.",
+        "",
+        f"Every run ends when all its objects are delivered or at the {duration:.0f} s",
+        "horizon, the same for every size. Throughput is objects delivered over the run's",
+        "end time, per simulated hour, mean ± standard deviation over the seeds; 'first' and",
+        "'last' are the median times of the first and last delivery (a run that delivered",
+        "nothing has none). Planning is the median of each run's Step 1-6 time a cycle;",
+        "wall the median run's wall time; RTF simulated over wall seconds.",
+        "",
+        "![Throughput and throughput per robot against the team](scale.png)",
+        "",
+        "| robots | objects | runs | delivered | objects / h | per robot / h | first [s] "
+        "| last [s] | planning [ms] | wall [s] | RTF |",
+        "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+        *rows,
+        "",
+        f"Throughput grows as N^{_f(k, 2)} over these sizes (least squares on log-log).",
+        "",
+    ])
+
+
+def plot(table: Any, path: Path) -> None:
+    import matplotlib
+
+    matplotlib.use("Agg")
+    import matplotlib.pyplot as plt
+
+    from cotransport.trace import atomic_write_bytes
+
+    fig, (a, b) = plt.subplots(1, 2, figsize=(10, 4))
+    n = table["n"].to_numpy()
+    a.errorbar(n, table["throughput"], yerr=table["throughput_sd"].fillna(0), marker="o",
+               capsize=3)
+    ideal = table["throughput"].iloc[0] * n / n[0]
+    a.plot(n, ideal, ":", color="gray", label=f"linear from {n[0]} robots")
+    a.set(xscale="log", yscale="log", xlabel="robots", ylabel="objects delivered / h",
+          title="Throughput")
+    a.legend()
+    b.errorbar(n, table["per_robot"], yerr=table["per_robot_sd"].fillna(0), marker="o",
+               capsize=3)
+    b.set(xscale="log", xlabel="robots", ylabel="objects / h / robot",
+          title="Throughput per robot")
+    b.set_ylim(bottom=0)
+    for ax in (a, b):
+        ax.set_xticks(n, [str(v) for v in n])
+        ax.grid(alpha=0.3)
+    fig.tight_layout()
+    import io
+
+    buf = io.BytesIO()
+    fig.savefig(buf, format="png", dpi=110)
+    plt.close(fig)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def main(argv: list[str] | None = None) -> int:
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("--sizes", default=",".join(map(str, SIZES)))
+    ap.add_argument("--seeds", type=int, default=3)
+    ap.add_argument("--large", default="128:1", help="N:K: sizes from N up run K seeds")
+    ap.add_argument("--duration", type=float, default=900.0)
+    ap.add_argument("--workers", type=int, default=None)
+    ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "scale")
+    ap.add_argument("--doc", type=Path, default=ROOT / "docs" / "scale.md")
+    a = ap.parse_args(argv)
+    sizes = [int(s) for s in a.sizes.split(",") if s]
+    large = None
+    if a.large:
+        lo, _, k = a.large.partition(":")
+        large = (int(lo), int(k))
+    df = run(sizes, a.seeds, large, a.duration, a.out, a.workers)
+    table = per_size(df[df["source"].str.startswith("generate:warehouse")])
+    table = table[table["n"].isin(sizes)]
+    print(table.to_string(index=False))
+    from cotransport.trace import atomic_write_text
+
+    command = "python benchmarks/scale_study.py" + (" " + " ".join(argv) if argv else "")
+    if argv is None and len(sys.argv) > 1:
+        command = "python benchmarks/scale_study.py " + " ".join(sys.argv[1:])
+    stamp = time.strftime("%Y-%m-%d")
+    atomic_write_text(a.doc, document(table, a.duration, command, stamp))
+    plot(table, a.doc.with_name("scale.png"))
+    print(f"wrote {a.doc} and {a.doc.with_name('scale.png')}")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())
