@@ -211,10 +211,12 @@ def rows_experiment(trace: Trace, tl: dict[str, Any], results: dict[str, Any]) -
             _t(tl["first_move"]), _near(tl["first_move"], 12.0),
             why="Our first search of the disc around the object is long "
                 f"({n_search} required search instances at {first_search['t']:g} s; the "
-                "paper's Fig. 13 shows 5): R_s and T_old of "
-                "configs/paper.yaml make the limited area larger than the experiment's. The "
-                "box is within R_c from the start, so the object does not move before it is "
-                "displaced."),
+                "paper's Fig. 13 shows 5): each is one shot of a 20-degree sector, and the "
+                "holders stand inside the limited area, so a shot holds a few of its cells "
+                "(median 5 at 3 s); a smaller R_s, a minimum sensing radius or a map known "
+                "at the start do not shorten it (docs/decisions.md, 'Why our first search "
+                "is longer than Fig. 13's'). The box is within R_c from the start, so the "
+                "object does not move before it is displaced."),
         Row("The box is regarded as obstructing (a displace instance)", "15 s (Fig. 13)",
             _t(tl["displace_instance"]),
             # The paper's point: found at 3 s, regarded as obstructing only after a move.
