@@ -60,13 +60,22 @@ def run(sizes: list[int], seeds: int, large: tuple[int, int] | None, duration: f
         out: Path, workers: int | None) -> Any:
     import pandas as pd
 
-    from cotransport.study import run_sweep, sweep_from_dict
+    from cotransport.study import SweepSpec, run_sweep, sweep_from_dict
 
-    frames = []
-    for spec in sweep_spec(sizes, seeds, large, duration):
-        parsed = sweep_from_dict(spec, file="scale_study")
-        frames.append(run_sweep(parsed, out, workers=workers, progress=True, plots=False))
-    return pd.concat(frames, ignore_index=True)
+    # One sweep of every run, so that the cluster's workers are all busy to the end.
+    parts = [sweep_from_dict(spec, file="scale_study")
+             for spec in sweep_spec(sizes, seeds, large, duration)]
+    runs = tuple(sorted((r for p in parts for r in p.runs), key=lambda r: r.scenario))
+    runs = tuple(sorted(runs, key=lambda r: -_generate_size(r.scenario)))
+    merged = SweepSpec("scale", runs, "scale_study", "\n".join(p.text for p in parts))
+    df = run_sweep(merged, out, workers=workers, progress=True, plots=False)
+    return pd.DataFrame(df)
+
+
+def _generate_size(scenario: str) -> int:
+    from cotransport.study import _generate_parts
+
+    return int(_generate_parts(scenario)[1]["robots"])
 
 
 def per_size(df: Any) -> Any:
@@ -96,6 +105,14 @@ def per_size(df: Any) -> Any:
     d["first_s"] = done.min(axis=1) if done is not None else np.nan
     d["last_s"] = done.max(axis=1) if done is not None else np.nan
     d["rtf"] = d["time_s"] / d["wall_s"]
+    # Where the objects' time went: each object's status a cycle (metrics' cycles_<status>),
+    # over the object-cycles before delivery.
+    status = [c for c in d.columns if c.startswith("cycles_") and c != "cycles_reached"]
+    counts = d[status].apply(pd.to_numeric, errors="coerce").fillna(0.0)
+    total = counts.sum(axis=1).replace(0.0, np.nan)
+    d["moving"] = counts.get("cycles_move", 0.0) / total
+    d["searching"] = counts.get("cycles_stop_unsearched", 0.0) / total
+    d["waiting"] = counts.get("cycles_stop_waiting", 0.0) / total
     g = d.groupby("n")
     return pd.DataFrame({
         "objects": g["k"].first(), "runs": g.size(),
@@ -105,6 +122,8 @@ def per_size(df: Any) -> Any:
         "throughput": g["throughput"].mean(), "throughput_sd": g["throughput"].std(),
         "per_robot": g["per_robot"].mean(), "per_robot_sd": g["per_robot"].std(),
         "first_s": g["first_s"].median(), "last_s": g["last_s"].median(),
+        "moving": g["moving"].mean(), "searching": g["searching"].mean(),
+        "waiting": g["waiting"].mean(),
         "planning_median_s": g["planning_time_median_s"].median(),
         "wall_s": g["wall_s"].median(), "rtf": g["rtf"].median(),
     }).reset_index()
@@ -131,6 +150,7 @@ def document(table: Any, duration: float, command: str, stamp: str) -> str:
             f"| {_f(r.throughput)} ± {_f(r.throughput_sd)} "
             f"| {_f(r.per_robot, 2)} ± {_f(r.per_robot_sd, 2)} "
             f"| {_f(r.first_s, 0)} | {_f(r.last_s, 0)} "
+            f"| {_f(100 * r.moving, 0)} / {_f(100 * r.searching, 0)} / {_f(100 * r.waiting, 0)} "
             f"| {_f(1000 * r.planning_median_s, 0)} | {_f(r.wall_s, 0)} | {_f(r.rtf)} |")
     k = growth(table["n"], table["throughput"])
     return "\n".join([
@@ -152,14 +172,17 @@ def document(table: Any, duration: float, command: str, stamp: str) -> str:
         "horizon, the same for every size. Throughput is objects delivered over the run's",
         "end time, per simulated hour, mean ± standard deviation over the seeds; 'first' and",
         "'last' are the median times of the first and last delivery (a run that delivered",
-        "nothing has none). Planning is the median of each run's Step 1-6 time a cycle;",
-        "wall the median run's wall time; RTF simulated over wall seconds.",
+        "nothing has none). 'moving / stop1 / stop2' is where the objects' cycles went",
+        "before delivery: moving, stopped for an unsearched area, waiting for holders (the",
+        "rest: stopped for displacing, or no route), each object's status a cycle from the",
+        "trace, over the runs of a size. Planning is the median of each run's Step 1-6 time",
+        "a cycle; wall the median run's wall time; RTF simulated over wall seconds.",
         "",
         "![Throughput and throughput per robot against the team](scale.png)",
         "",
         "| robots | objects | runs | delivered | objects / h | per robot / h | first [s] "
-        "| last [s] | planning [ms] | wall [s] | RTF |",
-        "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
+        "| last [s] | moving / stop1 / stop2 [%] | planning [ms] | wall [s] | RTF |",
+        "| ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: | ---: |",
         *rows,
         "",
         f"Throughput grows as N^{_f(k, 2)} over these sizes (least squares on log-log).",
@@ -181,8 +204,9 @@ def plot(table: Any, path: Path) -> None:
                capsize=3)
     ideal = table["throughput"].iloc[0] * n / n[0]
     a.plot(n, ideal, ":", color="gray", label=f"linear from {n[0]} robots")
-    a.set(xscale="log", yscale="log", xlabel="robots", ylabel="objects delivered / h",
-          title="Throughput")
+    positive = bool((table["throughput"] > 0).any())
+    a.set(xscale="log", yscale="log" if positive else "linear", xlabel="robots",
+          ylabel="objects delivered / h", title="Throughput")
     a.legend()
     b.errorbar(n, table["per_robot"], yerr=table["per_robot_sd"].fillna(0), marker="o",
                capsize=3)
