@@ -30,7 +30,14 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point
-from cotransport.geometry import crosses, distance, path_swept_area, shortest_path, swept_area
+from cotransport.geometry import (
+    crosses,
+    distance,
+    path_swept_area,
+    shortest_path,
+    swept_area,
+    translate,
+)
 from cotransport.planner.belief import Belief, KnownObstacle, RobotState, beyond_cut
 from cotransport.planner.clearing import formation_path, make_way, route, viewpoint
 from cotransport.planner.instances import Ability, TaskInstance
@@ -138,7 +145,7 @@ def _clearing_distance(box: Polygon, axis: Point, area: BaseGeometry, clearance:
     does it."""
     for k in range(round(shortest / 0.05) + 1, round(longest / 0.05) + 1):
         d = 0.05 * k
-        if shapely.affinity.translate(box, axis[0] * d, axis[1] * d).distance(area) >= clearance:
+        if translate(box, axis[0] * d, axis[1] * d).distance(area) >= clearance:
             return d
     return None
 
@@ -610,7 +617,7 @@ class DisplaceMovable(Task):
         body = shapely.union_all([ob.polygon, shapely.Point(self._pusher_start(ob, push.n))
                                   .buffer(radius, quad_segs=4)])
         def at(p: Point) -> BaseGeometry:
-            return shapely.affinity.translate(body, p[0] - c[0], p[1] - c[1])
+            return translate(body, p[0] - c[0], p[1] - c[1])
         return Lane((c, push.destination.centroid.coords[0]), at, wait.sweep)
 
     def _push_sweep(self, ob: KnownObstacle, push: PushPlan) -> BaseGeometry:
@@ -919,10 +926,15 @@ class DisplaceMovable(Task):
         inner = workspace.buffer(-1e-3)
         shapely.prepare(solid)
         shapely.prepare(pusher_solid)
+        # What depends on the axis alone, once per axis (the same tests, in the same order,
+        # as when each candidate made them anew): where the pusher stands, and whether it
+        # has room there.
+        behind_of: dict[Point, Point] = {}
+        crowded: dict[Point, bool] = {}
         for extra_steps in range(0, steps):
             for axis, dist in options:
                 dist = max(dist, 0.0) + 0.1 * extra_steps
-                dest = shapely.affinity.translate(ob.polygon, axis[0] * dist, axis[1] * dist)
+                dest = translate(ob.polygon, axis[0] * dist, axis[1] * dist)
                 if not workspace.contains(dest):
                     continue
                 if any(dest.intersects(t) for t in taken):
@@ -931,7 +943,9 @@ class DisplaceMovable(Task):
                     continue
                 # Into free space: the box's sweep, and the pusher's from behind the box
                 # to where the push ends, must meet nothing known.
-                behind = pusher_start(ob.polygon, axis, radius)
+                behind = behind_of.get(axis)
+                if behind is None:
+                    behind = behind_of[axis] = pusher_start(ob.polygon, axis, radius)
                 end = (behind[0] + axis[0] * dist, behind[1] + axis[1] * dist)
                 pusher = shapely.LineString([behind, end]).buffer(radius, quad_segs=4)
                 if not inner.contains(pusher.buffer(-0.02)):
@@ -940,10 +954,13 @@ class DisplaceMovable(Task):
                 # shoves ahead of it have left.
                 # A box may slide along what it touches (a box against a wall, pushed
                 # along it): only a sweep into something, past `SLIDE`, is blocked.
+                if axis not in crowded:
+                    crowded[axis] = shapely.Point(behind).buffer(
+                        radius, quad_segs=4).intersects(pusher_solid)
+                if crowded[axis] or pusher.intersects(solid):
+                    continue
                 sweep = swept_area(ob.polygon, c, dest.centroid.coords[0])
-                if shapely.Point(behind).buffer(radius, quad_segs=4).intersects(pusher_solid) \
-                        or pusher.intersects(solid) \
-                        or sweep.buffer(-SLIDE, join_style="mitre").intersects(solid):
+                if sweep.buffer(-SLIDE, join_style="mitre").intersects(solid):
                     continue
                 return PushPlan(axis, dist, dest)
         return None
