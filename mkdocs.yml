@@ -69,6 +69,7 @@ nav:
   - Measurements:
       - Robustness: robustness.md
       - Performance: performance.md
+      - Throughput and team size: scale.md
   - API reference:
       - api/index.md
       - Scenarios and parameters: api/scenarios.md

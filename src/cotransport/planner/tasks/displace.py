@@ -924,6 +924,7 @@ class DisplaceMovable(Task):
                     steps: int = 12) -> PushPlan | None:
         c = ob.centre
         inner = workspace.buffer(-1e-3)
+        shapely.prepare(inner)
         shapely.prepare(solid)
         shapely.prepare(pusher_solid)
         # What depends on the axis alone, once per axis (the same tests, in the same order,
@@ -948,7 +949,8 @@ class DisplaceMovable(Task):
                     behind = behind_of[axis] = pusher_start(ob.polygon, axis, radius)
                 end = (behind[0] + axis[0] * dist, behind[1] + axis[1] * dist)
                 pusher = shapely.LineString([behind, end]).buffer(radius, quad_segs=4)
-                if not inner.contains(pusher.buffer(-0.02)):
+                # What holds the pusher holds its inward buffer: that buffer only when not.
+                if not inner.contains(pusher) and not inner.contains(pusher.buffer(-0.02)):
                     continue
                 # The pusher needs room behind the box; what it then sweeps, the boxes it
                 # shoves ahead of it have left.
