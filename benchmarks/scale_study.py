@@ -105,6 +105,8 @@ def per_size(df: Any) -> Any:
     d["first_s"] = done.min(axis=1) if done is not None else np.nan
     d["last_s"] = done.max(axis=1) if done is not None else np.nan
     d["rtf"] = d["time_s"] / d["wall_s"]
+    d["route_m"] = [_route_m(n, k, seed) for n, k, seed in zip(d["n"], d["k"], d["seed"],
+                                                               strict=True)]
     # Where the objects' time went: each object's status a cycle (metrics' cycles_<status>),
     # over the object-cycles before delivery.
     status = [c for c in d.columns if c.startswith("cycles_") and c != "cycles_reached"]
@@ -122,11 +124,20 @@ def per_size(df: Any) -> Any:
         "throughput": g["throughput"].mean(), "throughput_sd": g["throughput"].std(),
         "per_robot": g["per_robot"].mean(), "per_robot_sd": g["per_robot"].std(),
         "first_s": g["first_s"].median(), "last_s": g["last_s"].median(),
+        "route_m": g["route_m"].median(),
         "moving": g["moving"].mean(), "searching": g["searching"].mean(),
         "waiting": g["waiting"].mean(),
         "planning_median_s": g["planning_time_median_s"].median(),
         "wall_s": g["wall_s"].median(), "rtf": g["rtf"].median(),
     }).reset_index()
+
+
+def _route_m(n: int, k: int, seed: int) -> float:
+    """The longest of a world's objects' routes (walls only), as the generator reports it."""
+    from cotransport.worldgen import generate_world
+
+    return float(generate_world(int(seed), family="warehouse", robots=int(n),
+                                objects=int(k)).route.length)
 
 
 def growth(ns: Any, ys: Any) -> float:
@@ -176,7 +187,8 @@ def document(table: Any, duration: float, command: str, stamp: str) -> str:
         "before delivery: moving, stopped for an unsearched area, waiting for holders (the",
         "rest: stopped for displacing, or no route), each object's status a cycle from the",
         "trace, over the runs of a size. Planning is the median of each run's Step 1-6 time",
-        "a cycle; wall the median run's wall time; RTF simulated over wall seconds.",
+        "a cycle; wall the median run's wall time; RTF simulated over wall seconds (the",
+        "figures of when each run was made: a resumed study keeps earlier runs' rows).",
         "",
         "![Throughput and throughput per robot against the team](scale.png)",
         "",
@@ -186,8 +198,43 @@ def document(table: Any, duration: float, command: str, stamp: str) -> str:
         *rows,
         "",
         f"Throughput grows as N^{_f(k, 2)} over these sizes (least squares on log-log).",
+        *_reading(table, duration),
         "",
     ])
+
+
+def _reading(table: Any, duration: float) -> list[str]:
+    """What the table shows, in numbers read off it (so a rerun keeps it true)."""
+    if len(table) < 2:
+        return []
+    lo, hi = table.iloc[0], table.iloc[-1]
+    best = table.loc[table["per_robot"].idxmax()]
+    n_lo, n_hi, n_best = int(lo.n), int(hi.n), int(best.n)
+    return [
+        "",
+        "What the table shows:",
+        "",
+        f"- **Per robot, the team gets less done as it grows**: {_f(best.per_robot, 2)} "
+        f"objects an hour a robot at {n_best} robots, {_f(hi.per_robot, 2)} at {n_hi}. "
+        "The floor, the objects and the boxes grow with the team in proportion, and the "
+        "longest route from a dock to its goal stays "
+        f"{_f(table['route_m'].min(), 0)}-{_f(table['route_m'].max(), 0)} m at every size "
+        "(the generator's figure, median over the seeds), so the drop is not a longer way.",
+        f"- **The objects wait more**: an object waits for holders (stop2) in "
+        f"{_f(100 * lo.waiting, 0)} % of its cycles at {n_lo} robots and "
+        f"{_f(100 * hi.waiting, 0)} % at {n_hi}; it moves in {_f(100 * lo.moving, 0)} "
+        f"and {_f(100 * hi.moving, 0)} %, and stops for an unsearched area (stop1) in "
+        f"{_f(100 * lo.searching, 0)} and {_f(100 * hi.searching, 0)} %.",
+        f"- **The horizon cuts the large teams short**: {_f(100 * lo.delivered_share, 0)} % "
+        f"of the objects are delivered within {duration:.0f} s at {n_lo} robots, "
+        f"{_f(100 * hi.delivered_share, 0)} % at {n_hi}, whose last delivery comes at "
+        f"{_f(hi.last_s, 0)} s (median). Throughput here is the rate over the run, "
+        "horizon included.",
+        f"- **Larger teams were not run**: a {n_hi}-robot run took "
+        f"{_f(hi.wall_s / 60, 0)} minutes of wall time on this machine (planning is the "
+        "cost: docs/performance.md, 'Warehouse scale'); 256 robots and more would take "
+        "hours a run until a cycle's planning fits its 3 s.",
+    ]
 
 
 def plot(table: Any, path: Path) -> None:
@@ -213,7 +260,10 @@ def plot(table: Any, path: Path) -> None:
     b.set(xscale="log", xlabel="robots", ylabel="objects / h / robot",
           title="Throughput per robot")
     b.set_ylim(bottom=0)
+    from matplotlib.ticker import NullLocator
+
     for ax in (a, b):
+        ax.xaxis.set_minor_locator(NullLocator())  # the sizes alone, no log-scale minors
         ax.set_xticks(n, [str(v) for v in n])
         ax.grid(alpha=0.3)
     fig.tight_layout()
