@@ -1,7 +1,7 @@
 """Throughput against team size on the warehouse family (issue 10, item 5): docs/scale.md.
 
     python benchmarks/scale_study.py [--sizes 4,8,16,32,64,128] [--seeds 3]
-                                     [--large 128:1] [--duration 900] [--workers 2]
+                                     [--large 128:2] [--duration 900] [--workers 2]
                                      [--out benchmarks/results/scale] [--doc docs/scale.md]
 
 For each team size N it runs the warehouse world of N robots and max(1, N/4) objects
@@ -57,10 +57,10 @@ def sweep_spec(sizes: list[int], seeds: int, large: tuple[int, int] | None,
 
 
 def run(sizes: list[int], seeds: int, large: tuple[int, int] | None, duration: float,
-        out: Path, workers: int | None) -> Any:
+        out: Path, workers: int | None, report_only: bool = False) -> Any:
     import pandas as pd
 
-    from cotransport.study import SweepSpec, run_sweep, sweep_from_dict
+    from cotransport.study import SweepSpec, results_table, run_sweep, sweep_from_dict
 
     # One sweep of every run, so that the cluster's workers are all busy to the end.
     parts = [sweep_from_dict(spec, file="scale_study")
@@ -68,6 +68,13 @@ def run(sizes: list[int], seeds: int, large: tuple[int, int] | None, duration: f
     runs = tuple(sorted((r for p in parts for r in p.runs), key=lambda r: r.scenario))
     runs = tuple(sorted(runs, key=lambda r: -_generate_size(r.scenario)))
     merged = SweepSpec("scale", runs, "scale_study", "\n".join(p.text for p in parts))
+    if report_only:  # the runs already in `out`, none run now
+        from cotransport.study import _write_table
+
+        df = results_table(out, runs)
+        if len(df):
+            _write_table(df, out)
+        return df
     df = run_sweep(merged, out, workers=workers, progress=True, plots=False)
     return pd.DataFrame(df)
 
@@ -152,11 +159,14 @@ def _f(v: float, digits: int = 1) -> str:
     return "-" if v is None or not math.isfinite(float(v)) else f"{float(v):.{digits}f}"
 
 
-def document(table: Any, duration: float, command: str, stamp: str) -> str:
+def document(table: Any, duration: float, command: str, stamp: str,
+             expected: dict[int, int] | None = None) -> str:
     rows = []
     for r in table.itertuples():
+        want = (expected or {}).get(int(r.n), r.runs)
+        runs = f"{r.runs} of {want}" if r.runs < want else f"{r.runs}"
         rows.append(
-            f"| {r.n} | {r.objects} | {r.runs}{f' ({r.errors} errors)' if r.errors else ''} "
+            f"| {r.n} | {r.objects} | {runs}{f' ({r.errors} errors)' if r.errors else ''} "
             f"| {_f(100 * r.delivered_share, 0)} % "
             f"| {_f(r.throughput)} ± {_f(r.throughput_sd)} "
             f"| {_f(r.per_robot, 2)} ± {_f(r.per_robot_sd, 2)} "
@@ -188,7 +198,11 @@ def document(table: Any, duration: float, command: str, stamp: str) -> str:
         "rest: stopped for displacing, or no route), each object's status a cycle from the",
         "trace, over the runs of a size. Planning is the median of each run's Step 1-6 time",
         "a cycle; wall the median run's wall time; RTF simulated over wall seconds (the",
-        "figures of when each run was made: a resumed study keeps earlier runs' rows).",
+        "figures of when each run was made, under that load: a resumed study keeps earlier",
+        "runs' rows).",
+        "",
+        "A size with fewer runs than asked ('1 of 2') is one whose other runs had not",
+        "finished when the document was written (`--report-only`).",
         "",
         "![Throughput and throughput per robot against the team](scale.png)",
         "",
@@ -220,7 +234,7 @@ def _reading(table: Any, duration: float) -> list[str]:
         "longest route from a dock to its goal stays "
         f"{_f(table['route_m'].min(), 0)}-{_f(table['route_m'].max(), 0)} m at every size "
         "(the generator's figure, median over the seeds), so the drop is not a longer way.",
-        f"- **The objects wait more**: an object waits for holders (stop2) in "
+        f"- **Where the objects' time goes**: an object waits for holders (stop2) in "
         f"{_f(100 * lo.waiting, 0)} % of its cycles at {n_lo} robots and "
         f"{_f(100 * hi.waiting, 0)} % at {n_hi}; it moves in {_f(100 * lo.moving, 0)} "
         f"and {_f(100 * hi.moving, 0)} %, and stops for an unsearched area (stop1) in "
@@ -279,28 +293,34 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default=",".join(map(str, SIZES)))
     ap.add_argument("--seeds", type=int, default=3)
-    ap.add_argument("--large", default="128:1", help="N:K: sizes from N up run K seeds")
+    ap.add_argument("--large", default="128:2", help="N:K: sizes from N up run K seeds")
     ap.add_argument("--duration", type=float, default=900.0)
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "scale")
     ap.add_argument("--doc", type=Path, default=ROOT / "docs" / "scale.md")
+    ap.add_argument("--report-only", action="store_true",
+                    help="write the document from the runs already in --out; run none")
     a = ap.parse_args(argv)
     sizes = [int(s) for s in a.sizes.split(",") if s]
     large = None
     if a.large:
         lo, _, k = a.large.partition(":")
         large = (int(lo), int(k))
-    df = run(sizes, a.seeds, large, a.duration, a.out, a.workers)
+    df = run(sizes, a.seeds, large, a.duration, a.out, a.workers, a.report_only)
+    if df.empty:
+        print(f"scale_study: no runs in {a.out}", file=sys.stderr)
+        return 1
     table = per_size(df[df["source"].str.startswith("generate:warehouse")])
     table = table[table["n"].isin(sizes)]
     print(table.to_string(index=False))
     from cotransport.trace import atomic_write_text
 
-    command = "python benchmarks/scale_study.py" + (" " + " ".join(argv) if argv else "")
-    if argv is None and len(sys.argv) > 1:
-        command = "python benchmarks/scale_study.py " + " ".join(sys.argv[1:])
+    shown = [v for v in (argv if argv is not None else sys.argv[1:]) if v != "--report-only"]
+    command = " ".join(["python benchmarks/scale_study.py", *shown])
     stamp = time.strftime("%Y-%m-%d")
-    atomic_write_text(a.doc, document(table, a.duration, command, stamp))
+    expected = {n: (large[1] if large is not None and n >= large[0] else a.seeds)
+                for n in sizes}
+    atomic_write_text(a.doc, document(table, a.duration, command, stamp, expected))
     plot(table, a.doc.with_name("scale.png"))
     print(f"wrote {a.doc} and {a.doc.with_name('scale.png')}")
     return 0
