@@ -58,15 +58,13 @@ def sweep_spec(sizes: list[int], seeds: int, large: tuple[int, int] | None,
 
 def run(sizes: list[int], seeds: int, large: tuple[int, int] | None, duration: float,
         out: Path, workers: int | None, report_only: bool = False) -> Any:
-    import pandas as pd
-
     from cotransport.study import SweepSpec, results_table, run_sweep, sweep_from_dict
 
     # One sweep of every run, so that the cluster's workers are all busy to the end.
     parts = [sweep_from_dict(spec, file="scale_study")
              for spec in sweep_spec(sizes, seeds, large, duration)]
-    runs = tuple(sorted((r for p in parts for r in p.runs), key=lambda r: r.scenario))
-    runs = tuple(sorted(runs, key=lambda r: -_generate_size(r.scenario)))
+    runs = tuple(sorted((r for p in parts for r in p.runs),
+                        key=lambda r: (-_generate_size(r.scenario), r.scenario, r.seed)))
     merged = SweepSpec("scale", runs, "scale_study", "\n".join(p.text for p in parts))
     if report_only:  # the runs already in `out`, none run now
         from cotransport.study import _write_table
@@ -75,8 +73,7 @@ def run(sizes: list[int], seeds: int, large: tuple[int, int] | None, duration: f
         if len(df):
             _write_table(df, out)
         return df
-    df = run_sweep(merged, out, workers=workers, progress=True, plots=False)
-    return pd.DataFrame(df)
+    return run_sweep(merged, out, workers=workers, progress=True, plots=False)
 
 
 def _generate_size(scenario: str) -> int:

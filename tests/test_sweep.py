@@ -222,3 +222,11 @@ def test_a_generated_entry_passes_its_ranges_to_the_generator() -> None:
     with pytest.raises(InputError, match=r"scenarios\[0\]\.robots"):
         sweep_from_dict({"scenarios": [{"generate": "warehouse", "robots": "many"}]},
                         file="s.yaml")
+    with pytest.raises(InputError, match=r"scenarios\[0\]\.robots: must lie within"):
+        sweep_from_dict({"scenarios": [{"generate": "warehouse", "robots": 0}]},
+                        file="s.yaml")
+    with pytest.raises(InputError, match=r"scenarios\[0\]\.walls: does not apply"):
+        sweep_from_dict({"scenarios": [{"generate": "warehouse", "walls": 2}]},
+                        file="s.yaml")
+    assert sweep_from_dict({"scenarios": [{"generate": "small", "size": [6.5, 8]}]},
+                           file="s.yaml").runs[0].scenario == "generate:small(size=[6.5,8])"

@@ -190,8 +190,15 @@ GENERATE_OPTIONS = ("robots", "objects", "boxes", "walls", "size", "noise")
 
 
 def _generate_entry(item: Mapping[str, Any], file: str, key: str) -> str:
-    """`{generate: warehouse, robots: 16, objects: 4}` -> "generate:warehouse(objects=4,
-    robots=16)": the options are part of the run's id and its scenario column."""
+    """`{generate: warehouse, robots: 16, objects: 4}` -> "generate:warehouse(objects=4;
+    robots=16)": the options are part of the run's id and its scenario column. Each range
+    is checked as `cotransport generate` checks it (`worldgen.check_range`, the family's
+    limits), so a bad one stops the sweep before it starts."""
+    from cotransport.worldgen import GenerateError, check_range
+    from cotransport.worldgen.world import LIMITS, WAREHOUSE_LIMITS
+
+    family = item["generate"]
+    limits = WAREHOUSE_LIMITS if family == "warehouse" else LIMITS
     extra = sorted(set(item) - {"generate", *GENERATE_OPTIONS})
     if extra:
         _fail(file, f"{key}.{extra[0]}", "unknown generator option; expected "
@@ -199,16 +206,17 @@ def _generate_entry(item: Mapping[str, Any], file: str, key: str) -> str:
     opts = []
     for name in sorted(set(item) - {"generate"}):
         v = item[name]
-        ok = isinstance(v, bool) if name == "noise" else (
-            (isinstance(v, int) and not isinstance(v, bool))
-            or (isinstance(v, list) and len(v) == 2
-                and all(isinstance(x, int | float) and not isinstance(x, bool) for x in v)))
-        if not ok:
-            _fail(file, f"{key}.{name}", "must be " + ("true or false" if name == "noise"
-                                                        else "an integer or [low, high]")
-                  + f", got {v!r}")
+        if name == "noise":
+            if not isinstance(v, bool):
+                _fail(file, f"{key}.{name}", f"must be true or false, got {v!r}")
+        elif name not in limits:
+            _fail(file, f"{key}.{name}", f"does not apply to the {family} family")
+        else:
+            try:
+                check_range(name, v, (0, 0), file=file, limits=limits)
+            except GenerateError as exc:
+                _fail(file, f"{key}.{name}", exc.message)
         opts.append(f"{name}={json.dumps(v, separators=(',', ':'))}")
-    family = item["generate"]
     return f"generate:{family}({';'.join(opts)})" if opts else f"generate:{family}"
 
 
