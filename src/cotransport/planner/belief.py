@@ -89,6 +89,15 @@ class KnownObstacle:
     #: Where the outline measured so far still runs into unseen space (lines).
     cuts: BaseGeometry | None = None
     _extent: tuple[int, int, Polygon] | None = field(default=None, repr=False, compare=False)
+    _core: tuple[Polygon, Polygon] | None = field(default=None, repr=False, compare=False)
+
+    @property
+    def core(self) -> Polygon:
+        """The footprint shrunk by 5 cm (`ObstacleMap.clear_unseen`'s test), kept while the
+        footprint is the same object."""
+        if self._core is None or self._core[0] is not self.polygon:
+            self._core = (self.polygon, self.polygon.buffer(-0.05))
+        return self._core[1]
 
     @property
     def extent(self) -> Polygon:
@@ -396,11 +405,21 @@ class ObstacleMap:
         """Drop known obstacles that a shot saw through: an obstacle occludes its own
         interior, so a visible region covering much of a known footprint means nothing is
         there any more (a box that was pushed away, or a noisy ghost). Returns events."""
-        events = []
-        for oid, ob in list(self.known.items()):
+        events: list[str] = []
+        if not self.known or visible.is_empty:
+            return events
+        # Only a footprint within the shot's bounds can be seen through (one vectorised
+        # test: a loop over the whole map for every shot was quadratic; issue 10).
+        items = list(self.known.items())
+        x0, y0, x1, y1 = visible.bounds
+        b = shapely.bounds(np.asarray([ob.polygon for _, ob in items], dtype=object))
+        near = np.flatnonzero((b[:, 2] >= x0) & (b[:, 0] <= x1) & (b[:, 3] >= y0)
+                              & (b[:, 1] <= y1))
+        for k in near.tolist():
+            oid, ob = items[k]
             if ob.last_seen >= t or ob.robot is not None:
                 continue  # detected in this very integration step; or a robot
-            core = ob.polygon.buffer(-0.05)
+            core = ob.core
             if core.is_empty or not visible.intersects(core):
                 continue
             if visible.intersection(core).area > 0.3 * core.area:

@@ -376,6 +376,17 @@ def _segment_distance(p: np.ndarray, e0: np.ndarray, e1: np.ndarray) -> np.ndarr
     return np.hypot(q[:, 0], q[:, 1])
 
 
+def _near(polygons: Sequence[Polygon], box: tuple[float, float, float, float],
+          pad: float) -> list[int]:
+    """Indices of the polygons whose bounds come within `pad` of `box` (x0, y0, x1, y1):
+    the only ones with a point within `pad` of a point in the box."""
+    if not polygons:
+        return []
+    b = shapely.bounds(np.asarray(polygons, dtype=object))
+    return np.flatnonzero((b[:, 2] >= box[0] - pad) & (b[:, 0] <= box[2] + pad)
+                          & (b[:, 3] >= box[1] - pad) & (b[:, 1] <= box[3] + pad)).tolist()
+
+
 def _grown(coords: np.ndarray, by: float) -> np.ndarray:
     """A convex outline pushed out by about `by` (each vertex away from the centroid)."""
     d = coords - coords.mean(axis=0)
@@ -562,13 +573,24 @@ class SearchAround(Task):
         mine = belief.claims(cx, cy)  # several objects: the cells nearest this one
         if mine is not None:
             keep &= mine
-        obstacles = belief.obstacles.polygons()
-        if obstacles and keep.any():
+        # Only what lies near the area can cover a cell of it or hide one from a robot
+        # that can see it: the rest of the floor is left out here, before any work per
+        # obstacle or robot (built from every one, each object's area cost the whole
+        # warehouse; issue 10). `_sight` keeps the edges within 2 x reach of the area's
+        # box; these are all of them, so the same robots see the same cells.
+        box = (cx.min(), cy.min(), cx.max(), cy.max()) if len(cx) else (ox, oy, ox, oy)
+        every = belief.obstacles.polygons()
+        if every and keep.any():
             # The known-obstacle mask, once per cycle, for the whole area at once.
-            keep &= ~shapely.intersects_xy(self._union(obstacles), cx, cy)
-        robots = list(belief.robots.values())
-        pos = np.array([r.position for r in robots], dtype=float).reshape(-1, 2)
-        if robots and len(cx):
+            covering = [every[k] for k in _near(every, box, 1e-9)]
+            if covering:
+                keep &= ~shapely.intersects_xy(self._union(covering), cx, cy)
+        reach = float(self.params["sensor.range"])
+        pad = 2 * (reach * (1.0 + 1e-9) + 1e-9) + _GRAZE + 1e-9
+        obstacles = [every[k] for k in _near(every, box, pad)]
+        team = list(belief.robots.values())
+        pos = np.array([r.position for r in team], dtype=float).reshape(-1, 2)
+        if team and len(cx):
             # Only a robot within its radius of a cell stands on it: those near the area.
             r = rr * (1.0 + 1e-9) + 1e-9
             on = pos[(pos[:, 0] >= cx.min() - r) & (pos[:, 0] <= cx.max() + r)
@@ -588,6 +610,11 @@ class SearchAround(Task):
             owners.append((-1, k))
         octagon = np.array([(math.cos(k * math.pi / 4), math.sin(k * math.pi / 4))
                             for k in range(8)]) * ((rr + _GRAZE) / math.cos(math.pi / 8))
+        grown = (rr + _GRAZE) / math.cos(math.pi / 8)
+        close = ((pos[:, 0] >= box[0] - pad - grown) & (pos[:, 0] <= box[2] + pad + grown)
+                 & (pos[:, 1] >= box[1] - pad - grown) & (pos[:, 1] <= box[3] + pad + grown))
+        robots = [r for r, c in zip(team, close.tolist(), strict=True) if c]
+        pos = pos[close]
         # The robots' octagons at once (the same sums as one robot at a time).
         e0 = np.vstack([*outlines, (octagon[None] + pos[:, None]).reshape(-1, 2)])
         e1 = np.vstack([*(np.concatenate((o[1:], o[:1])) for o in outlines),
@@ -618,7 +645,7 @@ class SearchAround(Task):
         return here
 
     def _union(self, obstacles: list[Polygon]) -> Any:
-        """The union of the known obstacles, kept while the map does not change."""
+        """The union of the known obstacles near the area, kept while they do not change."""
         same = len(obstacles) == len(self._union_of) and all(
             p is q for p, q in zip(obstacles, self._union_of, strict=True))
         if not same:  # holding the polygons keeps their identities from being reused
@@ -948,8 +975,13 @@ class SearchAround(Task):
             self._tried_version += bool(stale)
             return
         xs, ys = timer.cx.ravel(), timer.cy.ravel()
-        obstacles = belief.obstacles.polygons()
-        union = shapely.union_all(obstacles) if obstacles else None
+        # Only the obstacles near the required cells can cover one (as in `_limited_area`).
+        every = belief.obstacles.polygons()
+        flat = np.concatenate([c for _, c in self._required])
+        near = [every[k] for k in _near(every, (xs[flat].min(), ys[flat].min(),
+                                                xs[flat].max(), ys[flat].max()), 1e-9)] \
+            if every and flat.size else []
+        union = self._union(near) if near else None
         rr2 = float(self.params["robot.radius"]) ** 2
         robots = np.array([r.position for r in belief.robots.values()], dtype=float)
         left: list[str] = []
