@@ -481,6 +481,11 @@ class ObstacleMap:
                 if removable is None or o.removable == removable]
 
 
+#: How many times any robot's pose has been set (`RobotState.__setattr__`): poses are
+#: tuples, so an unchanged count means unchanged poses.
+_POSE_SETS = [0]
+
+
 @dataclass
 class RobotState:
     """A robot as the planner knows it after Step 2."""
@@ -497,6 +502,11 @@ class RobotState:
     #: robot can take needs its sensor (the landmark fix of `localize`): templates that
     #: count what free robots can sense at once leave it out (core, Step 3).
     sensor_claimed: bool = False
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        if name == "pose":  # `Belief.robot_discs` rebuilds its discs after any move
+            _POSE_SETS[0] += 1
+        object.__setattr__(self, name, value)
 
     @property
     def position(self) -> Point:
@@ -611,7 +621,7 @@ class Belief:
     #: can be made from there (set by the displace task, `DisplaceMovable._next_step`),
     #: and the cycle it was set; the handle task moves it there (`HandleObject.observe`).
     retreat: tuple[Point, int] | None = field(default=None, compare=False)
-    #: (radius, quad_segs) -> (robot ids, their poses, discs, id -> index): `robot_discs`.
+    #: (radius, quad_segs) -> (robot ids, pose sets then, discs, id -> index): `robot_discs`.
     _discs: dict[tuple[float, int], tuple[Any, ...]] = field(default_factory=dict,
                                                              repr=False, compare=False)
 
@@ -628,12 +638,14 @@ class Belief:
         issue 10). The same GEOS buffer, so the same discs."""
         cache = (self.group[0] if self.group else self)._discs
         ids = tuple(self.robots)
-        poses = tuple(r.pose for r in self.robots.values())
         hit = cache.get((radius, quad_segs))
-        if hit is None or hit[0] != ids or hit[1] != poses:
+        # No pose set since (poses are tuples): the same poses, without reading them all
+        # for each of a cycle's thousands of calls (quadratic in the team; issue 10).
+        if hit is None or hit[0] != ids or hit[1] != _POSE_SETS[0]:
+            poses = [r.pose for r in self.robots.values()]
             xy = np.array([p[:2] for p in poses], dtype=float).reshape(-1, 2)
             discs = shapely.buffer(shapely.points(xy), radius, quad_segs=quad_segs)
-            hit = (ids, poses, list(discs), {rid: k for k, rid in enumerate(ids)})
+            hit = (ids, _POSE_SETS[0], list(discs), {rid: k for k, rid in enumerate(ids)})
             cache[(radius, quad_segs)] = hit
         discs, where = hit[2], hit[3]
         k = where.get(but) if but is not None else None

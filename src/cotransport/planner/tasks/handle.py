@@ -362,8 +362,15 @@ class HandleObject(Task):
         grasps = self.grasp_world(belief)
         held = {r.grasping for r in belief.robots.values() if r.grasping is not None}
 
+        xy = np.array([r.position for r in free], dtype=float)
+
         def rank(g: int) -> tuple[int, float]:
-            nearest = min(distance(r.position, grasps[g]) for r in free)
+            # The nearest free robot's distance, as `distance` gives it: the robots whose
+            # squared distance is within rounding of the least are measured exactly (a
+            # loop over the whole team for each grasp position was quadratic; issue 10).
+            d2 = ((xy - np.asarray(grasps[g], dtype=float)) ** 2).sum(axis=1)
+            near = np.flatnonzero(d2 <= d2.min() * (1 + 1e-9) + 1e-300).tolist()
+            nearest = min(distance(free[k].position, grasps[g]) for k in near)
             return (0 if g in held else 1, nearest)
 
         # N_max = N_freerob: the held positions first, then those nearest a free robot.
