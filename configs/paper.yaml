@@ -29,6 +29,7 @@ robot.max_force: {value: 60.0, unit: N, source: open, reason: "drive force of th
 robot.compliance: {value: 0.025, unit: m, source: "Sec. VI-A", reason: "stroke of the compliance unit of the ZEN hand, +-25 mm"}
 robot.grasp_reach: {value: 0.06, unit: m, source: open, reason: "the stick slider finds the hole when the base is within this of the grasp position"}
 robot.arrive_tolerance: {value: 0.03, unit: m, source: open, reason: "a waypoint counts as reached within 3 cm"}
+robot.plan_horizon: {value: 6.0, unit: m, source: open, reason: "other robots are obstacles to a robot's own path within this distance of it: five cycles of two robots closing at robot.speed_alone (5 x 3 s x 2 x 0.2 m/s); one further away will have moved before it gets there, and every path is planned again next cycle (Sec. II-A, real time). The known obstacles and the objects count at any distance"}
 
 # --- the sensor -------------------------------------------------------------------------
 sensor.range: {value: 1.5, unit: m, source: "Table II", reason: "sector radius (the experiment's 2.0 m is set in its scenario)"}

@@ -247,6 +247,7 @@ _LIMITS: dict[str, tuple[float | None, float | None]] = {
     "robot.compliance": (None, 10.0),
     "robot.grasp_reach": (None, 10.0),
     "robot.arrive_tolerance": (None, 10.0),
+    "robot.plan_horizon": (None, 1e6),
     "sensor.range": (None, 100.0),
     # Below a degree a shot sees no cell, and the search splits the gray area into pieces
     # no wider than a shot: a 1e-9 degree sensor would make millions of instances.

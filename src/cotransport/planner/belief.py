@@ -601,6 +601,9 @@ class Belief:
     events: list[str] = field(default_factory=list)
     grasp_positions: tuple[Point, ...] = ()  # object frame
     robot_radius: float = 0.0
+    #: Other robots are obstacles to a robot's path within this distance of it
+    #: (`robot.plan_horizon`; `robot_discs` with `near`).
+    robot_horizon: float = math.inf
     _formation: dict[Pose, Polygon] = field(default_factory=dict, repr=False, compare=False)
     _path_sweep: tuple[Any, BaseGeometry] | None = field(default=None, repr=False,
                                                          compare=False)
@@ -621,15 +624,18 @@ class Belief:
     #: can be made from there (set by the displace task, `DisplaceMovable._next_step`),
     #: and the cycle it was set; the handle task moves it there (`HandleObject.observe`).
     retreat: tuple[Point, int] | None = field(default=None, compare=False)
-    #: (radius, quad_segs) -> (robot ids, pose sets then, discs, id -> index): `robot_discs`.
+    #: (radius, quad_segs) -> (robot ids, pose sets then, discs, id -> index, centres).
     _discs: dict[tuple[float, int], tuple[Any, ...]] = field(default_factory=dict,
                                                              repr=False, compare=False)
 
-    def robot_discs(self, radius: float, quad_segs: int, but: str | None = None
+    def robot_discs(self, radius: float, quad_segs: int, but: str | None = None,
+                    near: Point | None = None, within: float | None = None
                     ) -> list[BaseGeometry]:
         """Every robot's disc (`shapely.Point(position).buffer(radius, quad_segs)`), in
         the order of `robots`, robot `but`'s left out: the other robots as obstacles to a
-        robot's path or standing room (Sec. II-A, "plan each robot's motion").
+        robot's path or standing room (Sec. II-A, "plan each robot's motion"). With
+        `near`, only the robots whose centres lie within `within` of it (by default
+        `robot_horizon`, the other robots that can matter to a path from there).
 
         Built once for all the calls of a cycle and all objects' beliefs (the cache is
         the first belief's of the group), vectorised, and rebuilt when any robot's pose
@@ -645,10 +651,16 @@ class Belief:
             poses = [r.pose for r in self.robots.values()]
             xy = np.array([p[:2] for p in poses], dtype=float).reshape(-1, 2)
             discs = shapely.buffer(shapely.points(xy), radius, quad_segs=quad_segs)
-            hit = (ids, _POSE_SETS[0], list(discs), {rid: k for k, rid in enumerate(ids)})
+            hit = (ids, _POSE_SETS[0], list(discs), {rid: k for k, rid in enumerate(ids)},
+                   xy)
             cache[(radius, quad_segs)] = hit
         discs, where = hit[2], hit[3]
         k = where.get(but) if but is not None else None
+        within = self.robot_horizon if within is None else within
+        if near is not None and math.isfinite(within):
+            xy = hit[4]
+            d2 = (xy[:, 0] - near[0]) ** 2 + (xy[:, 1] - near[1]) ** 2
+            return [discs[j] for j in np.flatnonzero(d2 <= within * within).tolist() if j != k]
         return list(discs) if k is None else [*discs[:k], *discs[k + 1:]]
 
     def claims(self, x: np.ndarray, y: np.ndarray) -> np.ndarray | None:

@@ -75,9 +75,10 @@ def nearest_in(room: BaseGeometry, p: Point) -> Point | None:
 
 
 def route(belief: Belief, robot: RobotState, to: Point, radius: float) -> list[Point]:
-    """A path for `robot` to `to` round the object, known obstacles and other robots."""
+    """A path for `robot` to `to` round the object, the known obstacles and the other
+    robots within `robot.plan_horizon` of it (`Belief.robot_discs`)."""
     w, h = belief.world_size
-    robots = belief.robot_discs(radius, 2, but=robot.id)
+    robots = belief.robot_discs(radius, 2, but=robot.id, near=robot.position)
     obstacles: Sequence[Polygon] = [belief.object_footprint(), *belief.obstacles.polygons(),
                                     *robots]
     path = shortest_path(robot.position, to, obstacles, clearance=radius + 0.02,

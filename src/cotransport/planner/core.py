@@ -184,6 +184,7 @@ class Planner:
                 else ObstacleView(self.obstacle_map),  # type: ignore[arg-type]
                 grasp_positions=tuple(tuple(g) for g in o.grasp_positions),  # type: ignore[misc]
                 robot_radius=p["robot.radius"],
+                robot_horizon=p["robot.plan_horizon"],
                 index=k,
                 name=o.name,
             ))
