@@ -333,7 +333,7 @@ def shot_cover(sight: np.ndarray, angle_deg: np.ndarray, dist: np.ndarray,
     # Each robot's best window is recomputed only when a part took cells it sees: the
     # others' windows over unchanged cells are the same (the cover is the plain greedy).
     cache: dict[int, tuple[tuple[int, float, int], np.ndarray]] = {}
-    dirty = set(range(sight.shape[0]))
+    dirty = set(np.flatnonzero(sight.any(axis=1)).tolist())
     while left.any():
         for k in dirty:
             idx = np.flatnonzero(sight[k] & left)
@@ -744,6 +744,11 @@ class SearchAround(Task):
         sight, sel = sight[:, seen], sel[seen]
         if sel.size == 0:
             return []
+        # Only the robots that see a cell of it can search it: the rest of the team is
+        # left out (in order, so the cover's ties fall as before; over the whole team,
+        # every object's parts cost the team's size, quadratic in it; issue 10).
+        team, viewers = free, np.flatnonzero(sight.any(axis=1))
+        sight, free = sight[viewers], [free[k] for k in viewers.tolist()]
         group = group_labels(a.bearing[sel], float(self.param("bin_deg")),
                              int(self.param("closing_bins")))
         robot_xy = np.array([r.position for r in free], dtype=float)
@@ -754,7 +759,7 @@ class SearchAround(Task):
         width = float(self.params["sensor.angle_deg"])
         cap = max(belief.t, self.t_old + self.cycle_s)  # never seen: as old as the run
         ox, oy = belief.object_position
-        walkers = [r.id for r in free if r.base_free] if walk else []
+        walkers = [r.id for r in team if r.base_free] if walk else []
         # the parts' centres and mean ages as np.mean gives them (`_mean`), from lists
         xs, ys = a.x[sel].tolist(), a.y[sel].tolist()
         ages = np.minimum(a.age[sel], cap).tolist()
