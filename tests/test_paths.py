@@ -208,3 +208,53 @@ def test_the_windowed_visibility_path_is_as_short_as_the_whole_graphs(seed: int)
         assert _length(windowed) == pytest.approx(_length(whole), rel=1e-9, abs=1e-9)
         inner = blocked.buffer(-1e-6)
         assert not LineString(windowed).intersects(inner)
+
+
+@settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 2**32 - 1))
+def test_a_lazy_union_routes_as_the_whole_union(seed: int) -> None:
+    """The same boxes as a `LazyUnion` (each part built when a window reaches it, issue
+    10) give the whole union's route: None exactly when it is, else as long."""
+    rng = np.random.default_rng(seed)
+    boxes = [shapely.box(x, y, x + w, y + h) for x, y, w, h in zip(
+        rng.uniform(0, SIZE, 70), rng.uniform(0, SIZE, 70), rng.uniform(0.3, 3.0, 70),
+        rng.uniform(0.3, 3.0, 70), strict=True)]
+    built: list[int] = []
+
+    def part(k: int) -> shapely.Polygon:
+        built.append(k)
+        return boxes[k]
+
+    lazy = geometry.LazyUnion(part, shapely.bounds(np.asarray(boxes, dtype=object)))
+    region = shapely.box(0, 0, SIZE, SIZE)
+    start, goal = (tuple(rng.uniform(0, SIZE, 2)) for _ in range(2))
+    got = geometry.visibility_path(start, goal, lazy, region)
+    whole = geometry.visibility_path(start, goal, shapely.union_all(boxes), region)
+    assert (got is None) == (whole is None)
+    if whole is not None:
+        assert got[0] == start and got[-1] == goal
+        assert _length(got) == pytest.approx(_length(whole), rel=1e-9, abs=1e-9)
+    assert lazy.whole().equals(shapely.union_all(boxes))
+
+
+def test_the_formation_routes_lazily_among_many_racks(monkeypatch) -> None:
+    """Above `LAZY_OBSTACLES` racks the formation's route builds its forbidden region
+    window by window; it is the route the whole region gives, vertex for vertex."""
+    from cotransport.planner import route as formation
+
+    rng = np.random.default_rng(7)
+    racks = [shapely.box(x, y, x + 0.6, y + 3.0) for x in np.arange(2.0, 38.0, 2.4)
+             for y in (2.0, 7.0, 12.0, 17.0, 22.0)]
+    assert len(racks) > formation.LAZY_OBSTACLES
+    verts = formation.footprint_vertices(rect_polygon((0.0, 0.0, 0.0), (1.6, 1.2)),
+                                         (0.0, 0.0), 0.3)
+    for _ in range(6):
+        start = (float(rng.uniform(1.0, 39.0)), 1.0)
+        goal = (float(rng.uniform(1.0, 39.0)), 26.0)
+        got = formation.FormationPlanner((40.0, 27.0)).route(start, goal, racks, verts,
+                                                             goal_slack=0.075)
+        monkeypatch.setattr(formation, "LAZY_OBSTACLES", 10**9)
+        whole = formation.FormationPlanner((40.0, 27.0)).route(start, goal, racks, verts,
+                                                               goal_slack=0.075)
+        monkeypatch.setattr(formation, "LAZY_OBSTACLES", 64)
+        assert got is not None and got == whole

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Iterable, Sequence
+from collections.abc import Callable, Iterable, Sequence
 
 import numpy as np
 import shapely
@@ -453,7 +453,39 @@ def crosses(path: Sequence[Point], body: BaseGeometry, inset: float = 0.05,
 VISIBILITY_WINDOW_MIN_VERTICES = 256
 
 
-def visibility_path(start: Point, goal: Point, blocked: BaseGeometry,
+class LazyUnion:
+    """The union of many parts, each built only when a window asks for it: the formation's
+    forbidden region among every rack of a warehouse (`cotransport.planner.route`), where
+    building every part and their union for each route cost the whole floor (issue 10).
+
+    `part(k)` builds part k; `boxes[k]` (x0, y0, x1, y1) holds it. `near(area)` is the
+    union of the parts whose boxes meet `area`'s bounds: within `area` the same point set
+    as `whole()`, the union of them all."""
+
+    def __init__(self, part: Callable[[int], BaseGeometry], boxes: np.ndarray) -> None:
+        self.part = part
+        self.boxes = np.asarray(boxes, dtype=float).reshape(-1, 4)
+        self._whole: BaseGeometry | None = None
+        b = self.boxes
+        self.envelope = (shapely.box(b[:, 0].min(), b[:, 1].min(), b[:, 2].max(), b[:, 3].max())
+                         if len(b) else Polygon())
+
+    def near(self, area: BaseGeometry) -> BaseGeometry:
+        x0, y0, x1, y1 = area.bounds
+        b = self.boxes
+        ks = np.flatnonzero((b[:, 2] >= x0) & (b[:, 0] <= x1) & (b[:, 3] >= y0)
+                            & (b[:, 1] <= y1))
+        return shapely.union_all([self.part(k) for k in ks.tolist()]) if len(ks) \
+            else Polygon()
+
+    def whole(self) -> BaseGeometry:
+        if self._whole is None:
+            self._whole = (shapely.union_all([self.part(k) for k in range(len(self.boxes))])
+                           if len(self.boxes) else Polygon())
+        return self._whole
+
+
+def visibility_path(start: Point, goal: Point, blocked: BaseGeometry | LazyUnion,
                     region: Polygon) -> list[Point] | None:
     """Shortest polyline from `start` to `goal` for a point that must stay in the convex
     `region` and out of the interior of `blocked`; None when there is none.
@@ -475,8 +507,12 @@ def visibility_path(start: Point, goal: Point, blocked: BaseGeometry,
     W grows to hold d's ellipse (d only grows with W), and when W holds all of
     `blocked`, L is G. Of equally short paths the window may return another than the
     whole graph (scipy's predecessors follow its heap); their length is the same.
+
+    A `LazyUnion` is always searched in windows, each window's part of it built from
+    the parts that meet the window (the same point set there as the whole union's).
     """
-    if shapely.get_num_coordinates(blocked) <= VISIBILITY_WINDOW_MIN_VERTICES:
+    lazy = isinstance(blocked, LazyUnion)
+    if not lazy and shapely.get_num_coordinates(blocked) <= VISIBILITY_WINDOW_MIN_VERTICES:
         return _visibility_path(start, goal, blocked, region)
     s, g = start, goal
     dx, dy = g[0] - s[0], g[1] - s[1]
@@ -492,10 +528,13 @@ def visibility_path(start: Point, goal: Point, blocked: BaseGeometry,
                           for a, b in ((-half_a, -half_b), (half_a, -half_b),
                                        (half_a, half_b), (-half_a, half_b))])
         if window.contains(everything):  # L is G
-            return _visibility_path(s, g, blocked, region)
+            return _visibility_path(s, g, blocked.whole() if isinstance(blocked, LazyUnion)
+                                    else blocked, region)
         # Clipped a margin beyond W, so that the cut (and the hair the search erodes
         # `blocked` by) stays outside W.
-        clipped = blocked.intersection(window.buffer(0.1, join_style="mitre"))
+        around = window.buffer(0.1, join_style="mitre")
+        clipped = (blocked.near(around) if isinstance(blocked, LazyUnion)
+                   else blocked).intersection(around)
         path = _visibility_path(s, g, clipped, region)
         if path is None:
             return None  # L's free space holds G's

@@ -7,6 +7,7 @@ from each robot." The planner uses nothing else about the world.
 from __future__ import annotations
 
 import math
+import operator
 from collections.abc import Collection, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
@@ -486,6 +487,12 @@ class ObstacleMap:
 _POSE_SETS = [0]
 
 
+def pose_sets() -> int:
+    """How many times a robot's pose has been set so far: caches of what depends on the
+    robots' poses compare it instead of the poses."""
+    return _POSE_SETS[0]
+
+
 @dataclass
 class RobotState:
     """A robot as the planner knows it after Step 2."""
@@ -543,6 +550,17 @@ class RobotView:
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self.state, name)
+
+    # What the planners read most, read through without `__getattr__`'s failed lookup
+    # first (millions of reads a cycle in a warehouse; issue 10).
+    id = property(operator.attrgetter("state.id"))
+    pose = property(operator.attrgetter("state.pose"))
+    position = property(operator.attrgetter("state.position"))
+    free = property(operator.attrgetter("state.free"))
+    base_free = property(operator.attrgetter("state.base_free"))
+    bound = property(operator.attrgetter("state.bound"))
+    unheard = property(operator.attrgetter("state.unheard"))
+    holding = property(operator.attrgetter("state.holding"))
 
     @property
     def grasping(self) -> int | None:

@@ -24,13 +24,16 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point
-from cotransport.geometry import visibility_path
+from cotransport.geometry import LazyUnion, visibility_path
 
 #: A forbidden region is simplified by at most this much (m), outwards: a wall of 10,000
 #: vertices would otherwise put 10,000 nodes in the visibility graph.
 SIMPLIFY = 0.02
 #: How far (m) the formation may move to get out of a forbidden region it starts in.
 MAX_ESCAPE = 0.5
+#: Above this many obstacles a route's forbidden region is built window by window
+#: (`LazyUnion`): a warehouse's racks, not the paper's few walls.
+LAZY_OBSTACLES = 64
 
 
 def convex_parts(poly: Polygon) -> list[np.ndarray]:
@@ -58,23 +61,39 @@ class FormationPlanner:
         self.world_size = world_size
         self._cache: dict[tuple[bytes, bytes], BaseGeometry] = {}
 
+    def _forbidden_by(self, ob: Polygon, footprint: np.ndarray, fkey: bytes) -> BaseGeometry:
+        """O (+) (-F) for one obstacle, cached on its coordinates and the footprint's."""
+        key = (shapely.to_wkb(ob), fkey)
+        c = self._cache.get(key)
+        if c is None:
+            shape = ob
+            if len(ob.exterior.coords) > 64:  # grown first, so simpler is never smaller
+                shape = ob.buffer(SIMPLIFY, join_style="mitre").simplify(SIMPLIFY)
+                shape = max(shapely.get_parts(shape), key=lambda g: g.area)
+            c = minkowski(shape, footprint)
+            if len(self._cache) > 4096:
+                self._cache.clear()
+            self._cache[key] = c
+        return c
+
     def forbidden(self, obstacles: Iterable[Polygon], footprint: np.ndarray) -> BaseGeometry:
         fkey = np.round(footprint, 6).tobytes()
-        parts = []
-        for ob in obstacles:
-            key = (shapely.to_wkb(ob), fkey)
-            c = self._cache.get(key)
-            if c is None:
-                shape = ob
-                if len(ob.exterior.coords) > 64:  # grown first, so simpler is never smaller
-                    shape = ob.buffer(SIMPLIFY, join_style="mitre").simplify(SIMPLIFY)
-                    shape = max(shapely.get_parts(shape), key=lambda g: g.area)
-                c = minkowski(shape, footprint)
-                if len(self._cache) > 4096:
-                    self._cache.clear()
-                self._cache[key] = c
-            parts.append(c)
+        parts = [self._forbidden_by(ob, footprint, fkey) for ob in obstacles]
         return shapely.union_all(parts) if parts else Polygon()
+
+    def forbidden_lazily(self, obstacles: Sequence[Polygon], footprint: np.ndarray
+                         ) -> LazyUnion:
+        """`forbidden` as a `LazyUnion`: each obstacle's part built when a window of the
+        route's search reaches it. O (+) (-F) lies in O's bounds grown by -F's (and by
+        2 x SIMPLIFY for a simplified outline)."""
+        fkey = np.round(footprint, 6).tobytes()
+        obs = list(obstacles)
+        b = shapely.bounds(np.asarray(obs, dtype=object)).reshape(-1, 4)
+        (fx0, fy0), (fx1, fy1) = footprint.min(axis=0), footprint.max(axis=0)
+        pad = 2 * SIMPLIFY + 1e-9
+        boxes = np.column_stack([b[:, 0] - fx1 - pad, b[:, 1] - fy1 - pad,
+                                 b[:, 2] - fx0 + pad, b[:, 3] - fy0 + pad])
+        return LazyUnion(lambda k: self._forbidden_by(obs[k], footprint, fkey), boxes)
 
     def allowed_box(self, footprint: np.ndarray) -> tuple[float, float, float, float]:
         """Where the reference point may be for the footprint to stay in the workspace."""
@@ -93,10 +112,17 @@ class FormationPlanner:
         if x1 < x0 or y1 < y0:
             return None
         region = shapely.box(x0, y0, x1, y1)
-        blocked = self.forbidden(obstacles, footprint)
+        # Among the racks of a warehouse, only the parts a window of the search reaches
+        # are built (`LazyUnion`); a handful of walls are united whole, as always.
+        lazy = len(obstacles) > LAZY_OBSTACLES
+        blocked: BaseGeometry | LazyUnion = (self.forbidden_lazily(obstacles, footprint)
+                                             if lazy else self.forbidden(obstacles, footprint))
         if goal_slack > 0.0:
-            free = region.difference(blocked).buffer(-1e-3)
             g = shapely.Point(goal)
+            # Only what comes within the slack of the goal decides where it is approached.
+            near = blocked.near(g.buffer(goal_slack + 0.01, quad_segs=2)) \
+                if isinstance(blocked, LazyUnion) else blocked
+            free = region.difference(near).buffer(-1e-3)
             if not free.is_empty and not free.contains(g):
                 near = shapely.ops.nearest_points(free, g)[0]
                 if near.distance(g) <= goal_slack:
@@ -109,6 +135,8 @@ class FormationPlanner:
         # a free part of the plane that leads to the goal, then route. The nearest way
         # out may be a pocket with no way on (between the obstacle it overlaps and
         # another), so each free part within reach is tried, nearest first.
+        if isinstance(blocked, LazyUnion):
+            blocked = blocked.whole()
         free = region.difference(blocked)
         here = shapely.Point(start)
         if free.is_empty or free.buffer(1e-6).contains(here):

@@ -121,7 +121,7 @@ from shapely.geometry.polygon import orient
 
 from cotransport.driver import Point
 from cotransport.geometry import rect_ring
-from cotransport.planner.belief import Belief, RobotState, beyond_cut
+from cotransport.planner.belief import Belief, RobotState, beyond_cut, pose_sets
 from cotransport.planner.clearing import formation_path, route, viewpoint
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.tasks.base import (
@@ -674,7 +674,9 @@ class SearchAround(Task):
         sight is blocked by something the map does not know yet (or the shot's pose was
         off), and the same shot from the same place would fail again.
         """
-        key = (tuple((r.id, r.position) for r in free), self._tried_version)
+        # The same robots (the same objects: tuples compare by identity first) and no
+        # pose set since: the same sight, without reading every robot's pose per call.
+        key = (tuple(free), pose_sets(), self._tried_version)
         if a.sight is not None and a.sight_key == key:
             return a.sight
         reach = float(self.params["sensor.range"])
