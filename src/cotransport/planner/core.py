@@ -259,8 +259,16 @@ class Planner:
         hole touches the truck, so its paths go round it, never through it)."""
         if not self.multi:
             return
+        # Only a robot that holds an object needs a view (of another object it is not
+        # holding); the others are seen as they are: a view for every robot of every
+        # object was a quadratic part of each cycle (issue 10). Who holds what is final
+        # for the cycle here (Step 2's reports and `hear`), so the choice stays right.
+        holding = {rid: r for rid, r in self.robots.items() if r.grasping is not None}
         for b in self.beliefs:
-            b.robots = {rid: RobotView(r, b.index) for rid, r in self.robots.items()}
+            b.robots = dict(self.robots)
+            for rid, r in holding.items():
+                if r.holding != b.index:
+                    b.robots[rid] = RobotView(r, b.index)
         shapes = [(b.name, b.object_footprint()) for b in self.beliefs]
         for b in self.beliefs:
             b.obstacles.extra = {  # type: ignore[union-attr]
