@@ -233,8 +233,10 @@ class Assignment:
 
     `considered` (n_instances x n_robots, bool) marks the pairs the method looked at: for
     the 0-1 program, those that kept a variable (shortcuts 2 and 4: any other pair is in no
-    optimal solution, or can only lower PI), and the chosen pairs always. None: every pair
-    with a finite weight. The trace stores the weights of these pairs only (docs/trace.md).
+    optimal solution, or can only lower PI) and, when the LP stage (shortcut 5) decided
+    it, that its reduced-cost fixing left open (a solution with any other pair is no
+    better than the one returned); the chosen pairs always. None: every pair with a
+    finite weight. The trace stores the weights of these pairs only (docs/trace.md).
     """
 
     sense: dict[str, str]
@@ -733,10 +735,13 @@ def _solve_program(prob: _Problem, need: Mapping[str, int],
     if LP_FIRST and time.perf_counter() < deadline:
         search = _lp_search(prob, prog, split, presolve, deadline)
         if search.proven:
-            return _Outcome(search.best or {}, "optimal", considered=prog.cand)
+            # The pairs its reduced-cost fixing left open: a solution with any other is
+            # no better than the one found (the trace keeps these weights only; at a
+            # thousand robots a tenth of the program's pairs, issue 10).
+            return _Outcome(search.best or {}, "optimal", considered=search.open_pairs)
     inc = search.best  # a feasible solution; the MILP need only look at the open pairs
     if inc is not None and not search.open_pairs.any():
-        return _Outcome(inc, "optimal", considered=prog.cand)
+        return _Outcome(inc, "optimal", considered=search.open_pairs)
     ii, jj, cost, a_mat, lb, ub = _build(prob, prog, search.open_pairs)
     try:
         res = _solve_milp(cost, a_mat, lb, ub, presolve, deadline)
@@ -750,9 +755,9 @@ def _solve_program(prob: _Problem, need: Mapping[str, int],
         robot_of = {int(ii[p]): int(jj[p]) for p in on}
         if inc is not None and _pi(prob, inc) >= _pi(prob, robot_of):
             robot_of = inc
-        return _Outcome(robot_of, "optimal", considered=prog.cand)
+        return _Outcome(robot_of, "optimal", considered=search.open_pairs)
     if res.status == 2 and inc is not None:  # no open solution: none beats the incumbent
-        return _Outcome(inc, "optimal", considered=prog.cand)
+        return _Outcome(inc, "optimal", considered=search.open_pairs)
     if res.status == 2:
         return _Outcome(None, "infeasible", considered=prog.cand)
     reason = {1: "time limit reached", 3: "solver reports unbounded"}.get(
