@@ -2,7 +2,9 @@
 
     python benchmarks/bench_run.py [scenario.yaml ...]
 
-Prints, for each scenario (default: scenarios/*.yaml), the simulated time, the wall time
+Prints, for each scenario (default: the committed scenarios of at most `DEFAULT_ROBOTS`
+robots, each run to its end; the warehouses are `bench_scale.py`'s: warehouse-1000 to its
+end would take hours), the simulated time, the wall time
 of the run, the real-time factor (simulated seconds per wall second), the planning step's
 (Steps 1-6) median and maximum, and where the wall time goes (planning vs physics and
 sensing). Figures are printed, never asserted; record them with the machine in
@@ -11,6 +13,7 @@ docs/performance.md.
 
 from __future__ import annotations
 
+import argparse
 import statistics
 import sys
 import time
@@ -21,6 +24,8 @@ from cotransport import Simulation, load_scenario
 from machine import machine
 
 ROOT = Path(__file__).resolve().parents[1]
+#: The default run leaves out committed scenarios with more robots than this.
+DEFAULT_ROBOTS = 16
 
 
 def bench(path: Path) -> dict[str, float | str]:
@@ -60,7 +65,13 @@ def bench(path: Path) -> dict[str, float | str]:
 
 
 def main(argv: list[str]) -> None:
-    paths = [Path(a) for a in argv] or sorted((ROOT / "scenarios").glob("*.yaml"))
+    ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
+    ap.add_argument("scenarios", nargs="*", type=Path,
+                    help=f"scenario files (default: scenarios/*.yaml of at most "
+                         f"{DEFAULT_ROBOTS} robots)")
+    args = ap.parse_args(argv)
+    paths = args.scenarios or [p for p in sorted((ROOT / "scenarios").glob("*.yaml"))
+                               if len(load_scenario(p).robots) <= DEFAULT_ROBOTS]
     print(f"machine: {machine()}")
     head = (f"{'scenario':<11} {'robots':>6} {'status':>9} {'sim s':>7} {'wall s':>7} "
             f"{'RTF':>6} {'plan med ms':>11} {'plan max ms':>11} {'solve med ms':>12} "
