@@ -713,3 +713,67 @@ def test_the_pairs_the_trace_keeps_hold_an_optimum(problem: tuple) -> None:
     best_only, _ = literal_program(abilities, tasks, required, only, n_min, prio)
     assert math.isclose(best_only, best, rel_tol=1e-9, abs_tol=1e-6)
     assert math.isclose(res.objective, best, rel_tol=1e-9, abs_tol=1e-6)
+
+
+def _plain_greedy(prob, split):  # type: ignore[no-untyped-def]
+    """`assignment._greedy` as it was written first: a Python step per ordered pair."""
+    n_i, n_r = prob.w.shape
+    sense_free = np.ones(n_r, dtype=bool)
+    act_free = np.ones(n_r, dtype=bool)
+    robot_of: dict[int, int] = {}
+
+    def take(i: int, j: int) -> bool:
+        if i in robot_of or (prob.senses[i] and not sense_free[j]) \
+                or (prob.acts[i] and not act_free[j]):
+            return False
+        robot_of[i] = j
+        sense_free[j] &= not prob.senses[i]
+        act_free[j] &= not prob.acts[i]
+        return True
+
+    left = {k: list(v) for k, v in split.items()}
+    for col, mask in ((2, prob.both), (0, prob.senses & ~prob.acts),
+                      (1, prob.acts & ~prob.senses)):
+        rows = [i for i in range(n_i) if mask[i] and prob.required[i]
+                and left.get(prob.task_of[i], (0, 0, 0))[col] > 0]
+        if not rows:
+            continue
+        ii = np.repeat(np.array(rows), n_r)
+        jj = np.tile(np.arange(n_r), len(rows))
+        order = np.lexsort((-prob.w[ii, jj], prob.priority[ii]))
+        order = order[np.isfinite(prob.w[ii, jj])[order]]
+        for i, j in zip(ii[order].tolist(), jj[order].tolist(), strict=True):
+            k = prob.task_of[i]
+            if left[k][col] > 0 and take(i, j):
+                left[k][col] -= 1
+    ii, jj = np.nonzero(prob.w > 0)
+    order = np.argsort(-prob.w[ii, jj], kind="stable")
+    for i, j in zip(ii[order].tolist(), jj[order].tolist(), strict=True):
+        if take(i, j) and not (sense_free.any() or act_free.any()):
+            break
+    return robot_of
+
+
+@settings(max_examples=150, deadline=None)
+@given(st.integers(0, 2**32 - 1), st.sampled_from([3, 7, 4096]))
+def test_the_greedy_filtered_in_chunks_is_the_plain_greedy(seed: int, chunk: int) -> None:
+    """The fallback's greedy skips, a chunk at a time, the pairs it could no longer take
+    (issue 10): the same assignment as a step per pair, whatever the chunk."""
+    rng = np.random.default_rng(seed)
+    n_r, n_i = int(rng.integers(1, 25)), int(rng.integers(1, 30))
+    kinds = {"search": (Ability.SENSE, 1), "displace": (Ability.BOTH, 2),
+             "handle": (Ability.ACT, 3)}
+    names = list(kinds)
+    insts = []
+    for k in range(n_i):
+        task = names[int(rng.integers(3))]
+        insts.append(TaskInstance(id=f"i{k}", task=task, ability=kinds[task][0],
+                                  priority=kinds[task][1], required=bool(rng.random() < 0.6),
+                                  target=(0.0, 0.0), config_task=1.0))
+    w = rng.uniform(-50.0, 300.0, (n_i, n_r))
+    w[rng.random((n_i, n_r)) < 0.2] = -np.inf
+    prob = assignment_mod._problem(insts, [f"r{j}" for j in range(n_r)], w,
+                                   {t: p for t, (_, p) in kinds.items()})
+    split = {t: tuple(int(x) for x in rng.integers(0, 3, 3)) for t in names}
+    with mock.patch.object(assignment_mod, "_GREEDY_CHUNK", chunk):
+        assert assignment_mod._greedy(prob, split) == _plain_greedy(prob, split)

@@ -395,6 +395,14 @@ def _greedy(
         act_free[j] &= not prob.acts[i]
         return True
 
+    def takeable(ii: np.ndarray, jj: np.ndarray) -> np.ndarray:
+        # Which pairs `take` could still accept: what is taken stays taken, so a pair
+        # this rules out now would be refused later too (the same greedy, without a
+        # Python step per pair of a thousand robots' million; issue 10).
+        done = np.zeros(n_i, dtype=bool)
+        done[list(robot_of)] = True
+        return ~done[ii] & (~prob.senses[ii] | sense_free[jj]) & (~prob.acts[ii] | act_free[jj])
+
     left = {k: list(v) for k, v in split.items()}
     for col, mask in ((2, prob.both), (0, prob.senses & ~prob.acts),
                       (1, prob.acts & ~prob.senses)):
@@ -406,16 +414,34 @@ def _greedy(
         jj = np.tile(np.arange(n_r), len(rows))
         order = np.lexsort((-prob.w[ii, jj], prob.priority[ii]))
         order = order[np.isfinite(prob.w[ii, jj])[order]]  # impossible pairs never
-        for i, j in zip(ii[order].tolist(), jj[order].tolist(), strict=True):
-            k = prob.task_of[i]
-            if left[k][col] > 0 and take(i, j):
-                left[k][col] -= 1
+        ii, jj = ii[order], jj[order]
+        tasks = sorted({prob.task_of[i] for i in rows})
+        task_at = np.full(n_i, -1, dtype=np.int64)
+        task_at[rows] = [tasks.index(prob.task_of[i]) for i in rows]
+        for a in range(0, len(ii), _GREEDY_CHUNK):
+            if not any(left[k][col] > 0 for k in tasks):
+                break  # every kept row of this kind is met: no later pair is taken
+            ci, cj = ii[a:a + _GREEDY_CHUNK], jj[a:a + _GREEDY_CHUNK]
+            open_rows = np.array([left[k][col] > 0 for k in tasks])
+            keep = takeable(ci, cj) & open_rows[task_at[ci]]
+            for i, j in zip(ci[keep].tolist(), cj[keep].tolist(), strict=True):
+                k = prob.task_of[i]
+                if left[k][col] > 0 and take(i, j):
+                    left[k][col] -= 1
     ii, jj = np.nonzero(prob.w > 0)
     order = np.argsort(-prob.w[ii, jj], kind="stable")
-    for i, j in zip(ii[order].tolist(), jj[order].tolist(), strict=True):
-        if take(i, j) and not (sense_free.any() or act_free.any()):
-            break  # every ability of every robot is taken
+    ii, jj = ii[order], jj[order]
+    for a in range(0, len(ii), _GREEDY_CHUNK):
+        ci, cj = ii[a:a + _GREEDY_CHUNK], jj[a:a + _GREEDY_CHUNK]
+        keep = takeable(ci, cj)
+        for i, j in zip(ci[keep].tolist(), cj[keep].tolist(), strict=True):
+            if take(i, j) and not (sense_free.any() or act_free.any()):
+                return robot_of  # every ability of every robot is taken
     return robot_of
+
+
+#: `_greedy` filters its ordered pairs this many at a time.
+_GREEDY_CHUNK = 4096
 
 
 @dataclass(frozen=True)
