@@ -30,6 +30,15 @@ program took 0.5-0.6 s, nearly all of it its first LP; with 4 and 5 the solve ta
    sense/act split is balanced, so the minimum is computed in closed form
    (`_required_robots`). The solver runs once, on the first level set that counts feasible
    (should it still report infeasible, relaxation continues with it).
+   1b. With impossible pairs (w_ij = -inf: a search part only some robots can aim at)
+   counting is not enough, and a large program the solver cannot prove infeasible in its
+   time limit ended on the greedy, which missed the rows (a thousand robots: 303 search
+   parts required, at most 222 of them can be held at once). So before the solver, a
+   necessary condition (`_rows_matchable`): for each kept row whose instances all use the
+   sensor (or all the actuator), at least N_min of them can be held by distinct robots
+   (a maximum bipartite matching over the possible pairs); and the rows on one ability
+   together, at most one instance a robot. When it fails the level is infeasible, and is
+   dropped as the solver's verdict would drop it: the same relaxation, found at once.
 2. A pair whose instance is not counted by any kept N_min row and whose weight is <= 0
    gets no variable: setting it to 1 can only lower PI and frees no constraint.
    Required instances keep all their pairs, however negative (they may be needed).
@@ -187,7 +196,7 @@ from scipy.optimize import (
     linprog,
     milp,
 )
-from scipy.sparse.csgraph import connected_components
+from scipy.sparse.csgraph import connected_components, maximum_bipartite_matching
 
 from cotransport.planner.instances import Ability, TaskInstance
 
@@ -370,7 +379,8 @@ def _result(prob: _Problem, robot_of: Mapping[int, int], relaxed: tuple[str, ...
 
 
 def _greedy(
-    prob: _Problem, split: Mapping[str, tuple[int, int, int]]
+    prob: _Problem, split: Mapping[str, tuple[int, int, int]],
+    start: Mapping[int, int] | None = None,
 ) -> dict[int, int]:
     """The fallback: a feasible assignment for the program whose kept N_min rows are `split`.
 
@@ -380,11 +390,19 @@ def _greedy(
     `_required_split`). Within a phase, pairs go by priority level (P = 1 first), then
     by weight, best first. Phase 2 adds every remaining pair of positive weight, best
     first, where the instance is unassigned and the robot's abilities are free.
+
+    `start` (capacity-feasible pairs, instance -> robot) is taken first and counts
+    towards the rows: the completion of an LP solution's rounding (`_lp_search`). It may
+    then miss a row (its instances of another kind than `split` says): callers check.
     """
     n_i, n_r = prob.w.shape
     sense_free = np.ones(n_r, dtype=bool)
     act_free = np.ones(n_r, dtype=bool)
     robot_of: dict[int, int] = {}
+    for i, j in (start or {}).items():
+        robot_of[i] = j
+        sense_free[j] &= not prob.senses[i]
+        act_free[j] &= not prob.acts[i]
 
     def take(i: int, j: int) -> bool:
         if i in robot_of or (prob.senses[i] and not sense_free[j]) \
@@ -404,6 +422,10 @@ def _greedy(
         return ~done[ii] & (~prob.senses[ii] | sense_free[jj]) & (~prob.acts[ii] | act_free[jj])
 
     left = {k: list(v) for k, v in split.items()}
+    for i in robot_of:
+        col = 2 if prob.both[i] else 0 if prob.senses[i] else 1
+        if prob.required[i] and prob.task_of[i] in left:
+            left[prob.task_of[i]][col] = max(0, left[prob.task_of[i]][col] - 1)
     for col, mask in ((2, prob.both), (0, prob.senses & ~prob.acts),
                       (1, prob.acts & ~prob.senses)):
         rows = [i for i in range(n_i) if mask[i] and prob.required[i]
@@ -618,11 +640,15 @@ def _lp_search(prob: _Problem, prog: _Program, split: Mapping[str, tuple[int, in
         if res.status != 0 or res.x is None or lam is None:
             break
         x = res.x
-        if np.abs(x - np.round(x)).max(initial=0.0) <= _INTEGRAL:
-            on = x > 0.5
-            sol = {int(i): int(j) for i, j in zip(ii[on], jj[on], strict=True)}
-            if _feasible(prob, sol, prog.need) and _pi(prob, sol) > out.best_pi:
-                out.best, out.best_pi = sol, _pi(prob, sol)
+        on = x > 0.5
+        sol = {int(i): int(j) for i, j in zip(ii[on], jj[on], strict=True)}
+        if np.abs(x - np.round(x)).max(initial=0.0) > _INTEGRAL:
+            # A fractional LP (a thousand robots): its rounding, completed by the greedy,
+            # is a 0-1 solution in hand, so that fixing can start (x > 1/2 holds each
+            # capacity and instance row, which sum to at most 1).
+            sol = _greedy(prob, split, sol)
+        if _feasible(prob, sol, prog.need) and _pi(prob, sol) > out.best_pi:
+            out.best, out.best_pi = sol, _pi(prob, sol)
         rc, rmax, bound = _price(prob, prog, lam)
         if out.best is not None:
             gap = bound - out.best_pi
@@ -709,6 +735,11 @@ def assign(
 
     deadline = t0 + time_limit
     while True:
+        if need and not _rows_matchable(prob, need):  # shortcut 1b: infeasible
+            drop_level()
+            split = _required_split(need, avail_t)
+            assert split is not None  # dropping rows keeps the split feasible
+            continue
         out = _solve_program(prob, need, split, presolve, deadline)
         if out.status == "infeasible" and kept > 0:  # counting said feasible; trust the solver
             drop_level()
@@ -1058,6 +1089,35 @@ def _solve_group(prob: _Problem, prog: _Program, parts: list[np.ndarray], gs: li
     if out.robot_of is None:
         return out
     return _Outcome({int(rows[i]): int(cols[j]) for i, j in out.robot_of.items()}, out.status)
+
+
+def _rows_matchable(prob: _Problem, need: Mapping[str, int]) -> bool:
+    """Shortcut 1b of the module docstring: False when the kept N_min rows `need` cannot
+    all hold, by matchings over the possible pairs (a necessary condition only)."""
+    possible = np.isfinite(prob.w)
+    task_of = np.asarray(prob.task_of, dtype=object)
+    for side in (prob.senses, prob.acts):
+        together: list[np.ndarray] = []
+        total = 0
+        for k, n in need.items():
+            rows = np.flatnonzero((task_of == k) & prob.required)
+            if n <= 0 or rows.size == 0 or not side[rows].all():
+                continue  # not all on this ability: left out (the condition stays necessary)
+            if _matching(possible[rows]) < n:
+                return False
+            together.append(rows)
+            total += n
+        if len(together) > 1 and _matching(possible[np.concatenate(together)]) < total:
+            return False
+    return True
+
+
+def _matching(pairs: np.ndarray) -> int:
+    """The size of a maximum matching of the bipartite graph `pairs` (rows x robots)."""
+    if not pairs.any():
+        return 0
+    got = maximum_bipartite_matching(sp.csr_matrix(pairs.astype(np.int8)), perm_type="column")
+    return int((got >= 0).sum())
 
 
 def _fallback(prob: _Problem, split: Mapping[str, tuple[int, int, int]],
