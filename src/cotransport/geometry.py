@@ -143,6 +143,26 @@ _WINDOW_SHARE = 0.05
 _WINDOW_TOL = 1e-9
 
 
+#: (id of an obstacle, margin) -> (the obstacle, it grown by the margin, mitred): the
+#: racks and robots' discs of a cycle are grown by the same margin for hundreds of paths.
+#: The obstacle is held, so its id is not reused while it is here.
+_MITRED: dict[tuple[int, float], tuple[BaseGeometry, BaseGeometry]] = {}
+_MITRED_MAX = 20_000
+
+
+def _mitred(ob: BaseGeometry, margin: float) -> BaseGeometry:
+    """`ob.buffer(margin, join_style="mitre", mitre_limit=2.0)`, cached."""
+    key = (id(ob), margin)
+    hit = _MITRED.get(key)
+    if hit is not None and hit[0] is ob:
+        return hit[1]
+    grown = ob.buffer(margin, join_style="mitre", mitre_limit=2.0)
+    if len(_MITRED) >= _MITRED_MAX:
+        _MITRED.clear()
+    _MITRED[key] = (ob, grown)
+    return grown
+
+
 class _RouteSearch:
     """`shortest_path` for one start and goal: obstacles indexed once (shapely STRtree),
     inflated lazily (only those a window reaches), the same inflation for every window."""
@@ -167,18 +187,27 @@ class _RouteSearch:
 
     def _inflate(self, k: int) -> BaseGeometry | None:
         if k not in self._grown:
-            ob = self.obstacles[k]
-            # A robot touching an obstacle (a holder beside the object, a pusher at its
-            # box) must still go round it: inflate that one only as far as the robot
-            # stands off. Only an obstacle the start or goal lies inside is ignored.
-            margin = min(self.clearance, ob.distance(SPoint(self.start)),
-                         ob.distance(SPoint(self.goal))) - 1e-3
+            self._inflate_all([k])
+        return self._grown[k]
+
+    def _inflate_all(self, ks: Sequence[int]) -> None:
+        """Inflate the obstacles `ks` not inflated yet (their distances to start and goal
+        at once)."""
+        ks = [k for k in ks if k not in self._grown]
+        if not ks:
+            return
+        obs = self.obstacles[ks]
+        # A robot touching an obstacle (a holder beside the object, a pusher at its
+        # box) must still go round it: inflate that one only as far as the robot
+        # stands off. Only an obstacle the start or goal lies inside is ignored.
+        d_start = shapely.distance(obs, SPoint(self.start))
+        d_goal = shapely.distance(obs, SPoint(self.goal))
+        for k, ob, ds, dg in zip(ks, obs, d_start.tolist(), d_goal.tolist(), strict=True):
+            margin = min(self.clearance, ds, dg) - 1e-3
             self._margin[k] = margin
             # Mitred corners: as safe as round ones, and a rectangle keeps four vertices,
             # so the visibility graph stays small.
-            self._grown[k] = (None if margin <= 0.0 else
-                              ob.buffer(margin, join_style="mitre", mitre_limit=2.0))
-        return self._grown[k]
+            self._grown[k] = None if margin <= 0.0 else _mitred(ob, margin)
 
     def _covers(self, k: int) -> bool:
         g = self._inflate(k)
@@ -188,9 +217,11 @@ class _RouteSearch:
     def grown(self, ks: Iterable[int], rounded: bool) -> list[BaseGeometry]:
         """The inflated obstacles `ks` (those not ignored), in the order given; with
         `rounded`, the covering ones with round corners."""
+        ks = list(ks)
+        self._inflate_all(ks)
         out = []
         for k in ks:
-            g = self._inflate(k)
+            g = self._grown[k]
             if g is not None and rounded and k in self.covering:
                 g = self.obstacles[k].buffer(self._margin[k], quad_segs=2)
             if g is not None:

@@ -246,8 +246,12 @@ class HandleObject(Task):
         if belief.subgoals != old:
             added = belief.subgoals[:-1]
             where = ", ".join(f"({x:.2f}, {y:.2f})" for x, y in added) or "none"
+            # `ob.extent in walls` by exact coordinates (a polygon's ==), through a set
+            # of their WKB: the list test compared every pair, quadratic in a warehouse.
+            wkb = set(shapely.to_wkb(np.asarray(walls, dtype=object)).tolist()) \
+                if walls else set()
             blocking = [ob.id for ob in belief.obstacles.known.values()
-                        if not ob.removable and ob.extent in walls]
+                        if not ob.removable and shapely.to_wkb(ob.extent) in wkb]
             belief.events.append(f"subgoal added at {where}: route around unremovable "
                                  f"{', '.join(blocking)}")
 
