@@ -9,6 +9,7 @@ import math
 import numpy as np
 import pytest
 import shapely
+import shapely.affinity
 from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 from shapely.geometry import LineString, Polygon
@@ -258,3 +259,32 @@ def test_the_formation_routes_lazily_among_many_racks(monkeypatch) -> None:
                                                                goal_slack=0.075)
         monkeypatch.setattr(formation, "LAZY_OBSTACLES", 64)
         assert got is not None and got == whole
+
+
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 2**32 - 1))
+def test_the_reduced_visibility_graph_keeps_the_shortest_path(seed: int) -> None:
+    """The formation's route leaves out the legs not tangent to the corners they end at
+    (issue 10); among boxes, turned boxes and discs the path is as long as the whole
+    visibility graph's, and None exactly when it is."""
+    rng = np.random.default_rng(seed)
+    shapes = []
+    for x, y, w, h, r in zip(rng.uniform(0, SIZE, 40), rng.uniform(0, SIZE, 40),
+                             rng.uniform(0.3, 3.0, 40), rng.uniform(0.3, 3.0, 40),
+                             rng.random(40), strict=True):
+        b = shapely.box(x, y, x + w, y + h)
+        if r < 0.3:
+            b = shapely.affinity.rotate(b, float(rng.uniform(0, 90)))
+        elif r < 0.5:
+            b = shapely.Point(x, y).buffer(w / 2, quad_segs=2)
+        shapes.append(b)
+    blocked = shapely.union_all(shapes)
+    region = shapely.box(0, 0, SIZE, SIZE)
+    start, goal = (tuple(rng.uniform(0, SIZE, 2)) for _ in range(2))
+    reduced = geometry._visibility_path(start, goal, blocked, region)
+    with pytest.MonkeyPatch.context() as mp:
+        mp.setattr(geometry, "_tangent", lambda d, dirs: np.ones(len(d), dtype=bool))
+        whole = geometry._visibility_path(start, goal, blocked, region)
+    assert (reduced is None) == (whole is None)
+    if whole is not None:
+        assert _length(reduced) == pytest.approx(_length(whole), rel=1e-9, abs=1e-9)

@@ -592,6 +592,10 @@ def _visibility_path(start: Point, goal: Point, blocked: BaseGeometry,
     if inner.is_empty or not LineString([start, goal]).intersects(inner):
         return [start, goal]
     nodes: list[Point] = [start, goal]
+    # Each corner's two edge directions (unit, towards its neighbours): start and goal
+    # have none.
+    sides: list[np.ndarray] = [np.full((2, 4), np.nan)]
+    corners: list[np.ndarray] = [np.array([start, goal], dtype=float)]
     polys = [g for g in shapely.get_parts(blocked) if isinstance(g, Polygon)]
     for poly in polys:
         poly = shapely.geometry.polygon.orient(poly, sign=1.0)
@@ -608,13 +612,25 @@ def _visibility_path(start: Point, goal: Point, blocked: BaseGeometry,
             out /= np.maximum(np.hypot(*out.T), 1e-12)[:, None]
             pts = xy[convex] + 1e-4 * out[convex]
             nodes.extend((float(x), float(y)) for x, y in pts)
+            sides.append(np.hstack([u1, u2])[convex])
+            corners.append(xy[convex])
     xy = np.asarray(nodes)
+    edge_dirs, at = np.vstack(sides), np.vstack(corners)
     keep = shapely.contains_xy(grown_region, xy[:, 0], xy[:, 1])
     keep[:2] = True
     keep[2:] &= ~shapely.contains_xy(inner, xy[2:, 0], xy[2:, 1])
-    xy = xy[keep]
+    xy, edge_dirs, at = xy[keep], edge_dirs[keep], at[keep]
     n = len(xy)
     ii, jj = np.triu_indices(n, k=1)
+    # A shortest path bends only round a corner it is tangent to: both of the corner's
+    # edges on one side of the leg's line (the reduced visibility graph). The other
+    # pairs are left out before the costly segment test (issue 10: a warehouse formation
+    # route's window holds hundreds of corners); the shortest length is the same. The
+    # test is on the corners themselves, not the nodes pushed off them, so that a leg
+    # along an edge is exactly along it.
+    d = at[jj] - at[ii]
+    fit = _tangent(d, edge_dirs[ii]) & _tangent(-d, edge_dirs[jj])
+    ii, jj = ii[fit], jj[fit]
     segments = shapely.linestrings(np.stack([xy[ii], xy[jj]], axis=1))
     shapely.prepare(inner)
     order = graph_path(xy, ~shapely.intersects(inner, segments), ii, jj)
@@ -623,6 +639,21 @@ def _visibility_path(start: Point, goal: Point, blocked: BaseGeometry,
     path = [(float(xy[k, 0]), float(xy[k, 1])) for k in order]
     path[0], path[-1] = start, goal
     return path
+
+
+def _tangent(d: np.ndarray, dirs: np.ndarray) -> np.ndarray:
+    """Whether a leg along `d` (m, 2), from a convex corner whose edges leave along `dirs`
+    (m, 4: two unit vectors; NaN for start and goal, which always pass), may lie on a
+    shortest path: not when its line, continued back through the corner (along -d),
+    runs into the corner's cone, by a sine of more than 1e-9. A path bending there could
+    cut the corner shorter. (Into the cone along +d the leg itself enters the obstacle:
+    the segment test decides that, with its own margin.)"""
+    norm = np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-300)
+    ex, ey = -d[:, 0] / norm, -d[:, 1] / norm
+    ax, ay, bx, by = dirs[:, 0], dirs[:, 1], dirs[:, 2], dirs[:, 3]
+    turn = np.sign(ax * by - ay * bx)  # the cone runs from a to b this way round
+    into = ((ax * ey - ay * ex) * turn > 1e-9) & ((ex * by - ey * bx) * turn > 1e-9)
+    return ~into  # NaN compares False: start and goal pass
 
 
 def graph_path(xy: np.ndarray, free: np.ndarray, ii: np.ndarray, jj: np.ndarray
