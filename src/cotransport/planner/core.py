@@ -226,8 +226,12 @@ class Planner:
         could not be met, and the relaxation of Sec. III-C would drop it and every level
         below it for nothing.)"""
         states = [r.state if isinstance(r, RobotView) else r for r in free]
+        # Set and cleared only where it changes: every free robot's flag written for
+        # every object and level was a million writes a cycle at a thousand robots.
         for r in states:
-            r.sensor_claimed = False
+            if r.sensor_claimed:
+                r.sensor_claimed = False
+        by_id = {r.id: r for r in states}
         out: dict[int, Generated] = {}
         levels = sorted({task.priority for task in tasks})
         for level in levels:
@@ -240,8 +244,10 @@ class Planner:
                            if inst.required and inst.ability.senses
                            and inst.takers is not None and len(inst.takers) == 1
                            for rid in inst.takers}
-            for r in states:
-                r.sensor_claimed = r.sensor_claimed or r.id in claims
+            for rid in claims:
+                r = by_id.get(rid)
+                if r is not None and not r.sensor_claimed:
+                    r.sensor_claimed = True
         return [out[k] for k in range(len(tasks))]
 
     def task(self, name: str, owner: int = 0) -> Task:
