@@ -647,15 +647,13 @@ class Belief:
                                                              repr=False, compare=False)
 
     def robot_discs(self, radius: float, quad_segs: int, but: str | None = None,
-                    near: Point | None = None, within: float | None = None,
-                    to: Point | None = None) -> list[BaseGeometry]:
+                    near: Point | None = None, within: float | None = None
+                    ) -> list[BaseGeometry]:
         """Every robot's disc (`shapely.Point(position).buffer(radius, quad_segs)`), in
         the order of `robots`, robot `but`'s left out: the other robots as obstacles to a
         robot's path or standing room (Sec. II-A, "plan each robot's motion"). With
         `near`, only the robots whose centres lie within `within` of it (by default
-        `robot_horizon`, the other robots that can matter to a path from there), and
-        with `to` also those within `within` of that point (where the path ends: the
-        robots standing there, holders round a truck, will still be there).
+        `robot_horizon`, the other robots that can matter to a path from there).
 
         Built once for all the calls of a cycle and all objects' beliefs (the cache is
         the first belief's of the group), vectorised, and rebuilt when any robot's pose
@@ -679,10 +677,8 @@ class Belief:
         within = self.robot_horizon if within is None else within
         if near is not None and math.isfinite(within):
             xy = hit[4]
-            inside = (xy[:, 0] - near[0]) ** 2 + (xy[:, 1] - near[1]) ** 2 <= within * within
-            if to is not None:
-                inside |= (xy[:, 0] - to[0]) ** 2 + (xy[:, 1] - to[1]) ** 2 <= within * within
-            return [discs[j] for j in np.flatnonzero(inside).tolist() if j != k]
+            d2 = (xy[:, 0] - near[0]) ** 2 + (xy[:, 1] - near[1]) ** 2
+            return [discs[j] for j in np.flatnonzero(d2 <= within * within).tolist() if j != k]
         return list(discs) if k is None else [*discs[:k], *discs[k + 1:]]
 
     def claims(self, x: np.ndarray, y: np.ndarray) -> np.ndarray | None:

@@ -78,8 +78,7 @@ def route(belief: Belief, robot: RobotState, to: Point, radius: float) -> list[P
     """A path for `robot` to `to` round the object, the known obstacles and the other
     robots within `robot.plan_horizon` of it (`Belief.robot_discs`)."""
     w, h = belief.world_size
-    robots = belief.robot_discs(radius, 2, but=robot.id, near=robot.position,
-                                to=to)
+    robots = belief.robot_discs(radius, 2, but=robot.id, near=robot.position)
     obstacles: Sequence[Polygon] = [belief.object_footprint(), *belief.obstacles.polygons(),
                                     *robots]
     path = shortest_path(robot.position, to, obstacles, clearance=radius + 0.02,

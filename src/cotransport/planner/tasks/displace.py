@@ -1096,8 +1096,7 @@ class DisplaceMovable(Task):
             self._touched.add(ob.id)
             path: list[Point] = [end, back]
         else:
-            robots = belief.robot_discs(radius, 2, but=robot.id, near=robot.position,
-                                        to=behind)
+            robots = belief.robot_discs(radius, 2, but=robot.id, near=robot.position)
             obstacles = [belief.object_footprint(), *belief.obstacles.polygons(), *robots]
             route = shortest_path(robot.position, behind, obstacles,
                                   clearance=radius + 0.03, bounds=(0.0, 0.0, w, h))

@@ -519,8 +519,7 @@ class HandleObject(Task):
             cx, cy = belief.object_position
             d = distance(hole, (cx, cy))
             out = (hole[0] + (hole[0] - cx) / d * 0.15, hole[1] + (hole[1] - cy) / d * 0.15)
-            robots = belief.robot_discs(radius, 2, but=robot.id, near=robot.position,
-                                        to=out)
+            robots = belief.robot_discs(radius, 2, but=robot.id, near=robot.position)
             tried = self._approached.get(robot.id) == (g, belief.cycle - 1)
             reach = float(self.params["robot.grasp_reach"])
             gap = distance(robot.position, hole)
