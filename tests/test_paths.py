@@ -288,3 +288,14 @@ def test_the_reduced_visibility_graph_keeps_the_shortest_path(seed: int) -> None
     assert (reduced is None) == (whole is None)
     if whole is not None:
         assert _length(reduced) == pytest.approx(_length(whole), rel=1e-9, abs=1e-9)
+
+
+def test_geometries_near_a_box() -> None:
+    """The bounds test the local searches share: within the pad or not, and an empty
+    geometry's (NaN) bounds meet nothing."""
+    boxes = [shapely.box(0, 0, 1, 1), shapely.box(3, 0, 4, 1), shapely.box(0, 5, 1, 6)]
+    assert geometry.geometries_near(boxes, (1.5, 0.0, 2.0, 1.0)) == []
+    assert geometry.geometries_near(boxes, (1.5, 0.0, 2.0, 1.0), pad=0.5) == [0]
+    assert geometry.geometries_near(boxes, (1.5, 0.0, 2.0, 1.0), pad=1.0) == [0, 1]
+    assert geometry.geometries_near(boxes, Polygon().bounds, pad=100.0) == []
+    assert geometry.geometries_near([], (0.0, 0.0, 1.0, 1.0)) == []

@@ -479,6 +479,24 @@ def crosses(path: Sequence[Point], body: BaseGeometry, inset: float = 0.05,
     return not inner.is_empty and LineString(path).intersects(inner)
 
 
+def boxes_near(bounds: np.ndarray, box: Sequence[float], pad: float = 0.0) -> np.ndarray:
+    """Indices of the rows of `bounds` ((n, 4): x0, y0, x1, y1) whose boxes come within
+    `pad` of `box` (x0, y0, x1, y1): the only geometries with a point within `pad` of a
+    point of the box. A box of NaN (an empty geometry's bounds) meets none."""
+    b = np.asarray(bounds, dtype=float).reshape(-1, 4)
+    x0, y0, x1, y1 = box
+    return np.flatnonzero((b[:, 2] >= x0 - pad) & (b[:, 0] <= x1 + pad)
+                          & (b[:, 3] >= y0 - pad) & (b[:, 1] <= y1 + pad))
+
+
+def geometries_near(geoms: Sequence[BaseGeometry], box: Sequence[float],
+                    pad: float = 0.0) -> list[int]:
+    """`boxes_near` on the geometries' own bounds, as a list of indices."""
+    if not len(geoms):
+        return []
+    return boxes_near(shapely.bounds(np.asarray(geoms, dtype=object)), box, pad).tolist()
+
+
 #: `visibility_path` searches windows only when `blocked` has more vertices than this
 #: (below it the whole graph is cheap: the paper's worlds are always searched whole).
 VISIBILITY_WINDOW_MIN_VERTICES = 256
@@ -502,10 +520,7 @@ class LazyUnion:
                          if len(b) else Polygon())
 
     def near(self, area: BaseGeometry) -> BaseGeometry:
-        x0, y0, x1, y1 = area.bounds
-        b = self.boxes
-        ks = np.flatnonzero((b[:, 2] >= x0) & (b[:, 0] <= x1) & (b[:, 3] >= y0)
-                            & (b[:, 1] <= y1))
+        ks = boxes_near(self.boxes, area.bounds)
         return shapely.union_all([self.part(k) for k in ks.tolist()]) if len(ks) \
             else Polygon()
 
@@ -542,8 +557,8 @@ def visibility_path(start: Point, goal: Point, blocked: BaseGeometry | LazyUnion
     A `LazyUnion` is always searched in windows, each window's part of it built from
     the parts that meet the window (the same point set there as the whole union's).
     """
-    lazy = isinstance(blocked, LazyUnion)
-    if not lazy and shapely.get_num_coordinates(blocked) <= VISIBILITY_WINDOW_MIN_VERTICES:
+    if not isinstance(blocked, LazyUnion) \
+            and shapely.get_num_coordinates(blocked) <= VISIBILITY_WINDOW_MIN_VERTICES:
         return _visibility_path(start, goal, blocked, region)
     s, g = start, goal
     dx, dy = g[0] - s[0], g[1] - s[1]

@@ -21,6 +21,7 @@ from shapely.geometry.base import BaseGeometry
 from cotransport.driver import Point, Pose, Ring
 from cotransport.geometry import (
     body_to_world,
+    geometries_near,
     line_segments,
     path_swept_area,
     rect_polygon,
@@ -412,11 +413,7 @@ class ObstacleMap:
         # Only a footprint within the shot's bounds can be seen through (one vectorised
         # test: a loop over the whole map for every shot was quadratic; issue 10).
         items = list(self.known.items())
-        x0, y0, x1, y1 = visible.bounds
-        b = shapely.bounds(np.asarray([ob.polygon for _, ob in items], dtype=object))
-        near = np.flatnonzero((b[:, 2] >= x0) & (b[:, 0] <= x1) & (b[:, 3] >= y0)
-                              & (b[:, 1] <= y1))
-        for k in near.tolist():
+        for k in geometries_near([ob.polygon for _, ob in items], visible.bounds):
             oid, ob = items[k]
             if ob.last_seen >= t or ob.robot is not None:
                 continue  # detected in this very integration step; or a robot

@@ -32,6 +32,7 @@ from cotransport.driver import Point
 from cotransport.geometry import (
     body_to_world,
     distance,
+    geometries_near,
     path_swept_area,
     shortest_path,
 )
@@ -197,15 +198,10 @@ class HandleObject(Task):
         sweep = belief.path_sweep()
         # Only what the formation would newly cover: where it stands is where it is.
         ahead = sweep.difference(here.buffer(-ROUTE_MARGIN))
-        if ahead.is_empty:
-            return any(w.distance(ahead) < ROUTE_MARGIN for w in walls)
         # Only a wall whose bounds come within the margin of the sweep's can (the
         # distances of every rack in a warehouse, for every object, were quadratic).
-        x0, y0, x1, y1 = ahead.bounds
-        b = shapely.bounds(np.asarray(walls, dtype=object))
-        near = np.flatnonzero((b[:, 2] >= x0 - ROUTE_MARGIN) & (b[:, 0] <= x1 + ROUTE_MARGIN)
-                              & (b[:, 3] >= y0 - ROUTE_MARGIN) & (b[:, 1] <= y1 + ROUTE_MARGIN))
-        return any(walls[k].distance(ahead) < ROUTE_MARGIN for k in near.tolist())
+        near = geometries_near(walls, ahead.bounds, ROUTE_MARGIN)
+        return any(walls[k].distance(ahead) < ROUTE_MARGIN for k in near)
 
     def _replan(self, belief: Belief) -> None:
         """The subgoal list anew: the formation's shortest route to the goal among the

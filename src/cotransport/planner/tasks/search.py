@@ -120,7 +120,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.polygon import orient
 
 from cotransport.driver import Point
-from cotransport.geometry import rect_ring
+from cotransport.geometry import geometries_near, rect_ring
 from cotransport.planner.belief import Belief, RobotState, beyond_cut, pose_sets
 from cotransport.planner.clearing import formation_path, route, viewpoint
 from cotransport.planner.instances import Ability, TaskInstance
@@ -376,17 +376,6 @@ def _segment_distance(p: np.ndarray, e0: np.ndarray, e1: np.ndarray) -> np.ndarr
     return np.hypot(q[:, 0], q[:, 1])
 
 
-def _near(polygons: Sequence[Polygon], box: tuple[float, float, float, float],
-          pad: float) -> list[int]:
-    """Indices of the polygons whose bounds come within `pad` of `box` (x0, y0, x1, y1):
-    the only ones with a point within `pad` of a point in the box."""
-    if not polygons:
-        return []
-    b = shapely.bounds(np.asarray(polygons, dtype=object))
-    return np.flatnonzero((b[:, 2] >= box[0] - pad) & (b[:, 0] <= box[2] + pad)
-                          & (b[:, 3] >= box[1] - pad) & (b[:, 1] <= box[3] + pad)).tolist()
-
-
 def _grown(coords: np.ndarray, by: float) -> np.ndarray:
     """A convex outline pushed out by about `by` (each vertex away from the centroid)."""
     d = coords - coords.mean(axis=0)
@@ -582,12 +571,12 @@ class SearchAround(Task):
         every = belief.obstacles.polygons()
         if every and keep.any():
             # The known-obstacle mask, once per cycle, for the whole area at once.
-            covering = [every[k] for k in _near(every, box, 1e-9)]
+            covering = [every[k] for k in geometries_near(every, box, 1e-9)]
             if covering:
                 keep &= ~shapely.intersects_xy(self._union(covering), cx, cy)
         reach = float(self.params["sensor.range"])
         pad = 2 * (reach * (1.0 + 1e-9) + 1e-9) + _GRAZE + 1e-9
-        obstacles = [every[k] for k in _near(every, box, pad)]
+        obstacles = [every[k] for k in geometries_near(every, box, pad)]
         team = list(belief.robots.values())
         pos = np.array([r.position for r in team], dtype=float).reshape(-1, 2)
         if team and len(cx):
@@ -985,7 +974,7 @@ class SearchAround(Task):
         # Only the obstacles near the required cells can cover one (as in `_limited_area`).
         every = belief.obstacles.polygons()
         flat = np.concatenate([c for _, c in self._required])
-        near = [every[k] for k in _near(every, (xs[flat].min(), ys[flat].min(),
+        near = [every[k] for k in geometries_near(every, (xs[flat].min(), ys[flat].min(),
                                                 xs[flat].max(), ys[flat].max()), 1e-9)] \
             if every and flat.size else []
         union = self._union(near) if near else None
