@@ -25,7 +25,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 import shapely
 import shapely.affinity
-from shapely.geometry import Polygon
+from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point
@@ -213,9 +213,10 @@ class HandleObject(Task):
         clearance = float(self.params["handle.subgoal_clearance"])
         route = None
         slack = 0.5 * float(self.params["goal_tolerance"])
+        verts = np.zeros((1, 2))
         for c in (clearance, clearance / 2, ROUTE_MARGIN, 0.0):
-            route = self._router(belief).route(
-                start, goal, walls, footprint_vertices(footprint, start, c), goal_slack=slack)
+            verts = footprint_vertices(footprint, start, c)
+            route = self._router(belief).route(start, goal, walls, verts, goal_slack=slack)
             if route is not None:
                 break
         # No second chances while the formation backs off for a push sequence: the
@@ -227,9 +228,8 @@ class HandleObject(Task):
             # Last, the formation's hull itself: a gap between walls may leave it less room
             # than the simplified hull's 2 cm (the generator's solvability test has none).
             # After the boxes' second chance: a box pushed away beats a squeeze.
-            route = self._router(belief).route(
-                start, goal, walls, footprint_vertices(footprint, start, 0.0, exact=True),
-                goal_slack=slack)
+            verts = footprint_vertices(footprint, start, 0.0, exact=True)
+            route = self._router(belief).route(start, goal, walls, verts, goal_slack=slack)
         if route is None:
             if not self.no_route:
                 belief.events.append("no known route for the object to the goal: it waits")
@@ -242,14 +242,21 @@ class HandleObject(Task):
         if belief.subgoals != old:
             added = belief.subgoals[:-1]
             where = ", ".join(f"({x:.2f}, {y:.2f})" for x, y in added) or "none"
-            # `ob.extent in walls` by exact coordinates (a polygon's ==), through a set
-            # of their WKB: the list test compared every pair, quadratic in a warehouse.
-            wkb = set(shapely.to_wkb(np.asarray(walls, dtype=object)).tolist()) \
-                if walls else set()
+            # The walls the route goes round: those the formation's footprint, swept
+            # along it, comes within ROUTE_MARGIN of (a warehouse's event named every
+            # rack on the floor, 5 kB a line, issue 10).
+            line = LineString(route) if len(route) > 1 else shapely.Point(route[0])
+            reach = float(np.hypot(verts[:, 0], verts[:, 1]).max()) + ROUTE_MARGIN
+            near = [walls[k] for k in geometries_near(walls, line.bounds, reach)
+                    if walls[k].distance(line) <= reach]
+            # `ob.extent in near` by exact coordinates (a polygon's ==), through a set of
+            # their WKB: the list test compared every pair, quadratic in a warehouse.
+            wkb = set(shapely.to_wkb(np.asarray(near, dtype=object)).tolist()) \
+                if near else set()
             blocking = [ob.id for ob in belief.obstacles.known.values()
                         if not ob.removable and shapely.to_wkb(ob.extent) in wkb]
             belief.events.append(f"subgoal added at {where}: route around unremovable "
-                                 f"{', '.join(blocking)}")
+                                 f"{', '.join(blocking) or 'none'}")
 
     def _blocked(self, belief: Belief, start: Point, goal: Point, footprint: Polygon
                  ) -> Blocked | None:
