@@ -610,6 +610,49 @@ def test_the_matching_shortcut_bounded_by_work_gives_the_same_assignment(seed: i
     assert math.isclose(whole.objective, bounded.objective, rel_tol=1e-12)
 
 
+@pytest.mark.parametrize("seed", range(6))
+def test_large_matchings_without_the_uniqueness_test_are_optimal(seed: int) -> None:
+    """Shortcut 7c: past `MATCHING_EDGES_MAX`, when the solver runs out of time, the two
+    matchings are found on the sparse graph of candidate pairs and returned without the
+    uniqueness test: the same PI as the whole program (no shortcut 7), feasible, with
+    impossible and negative pairs, and with a kept N_min row the matchings meet (a few
+    of its instances are everybody's best)."""
+    rng = np.random.default_rng(seed)
+    n_r = 20
+    n_s, n_a = 30, 14
+    insts = [inst(f"s{k}", "search", S, required=k < 4) for k in range(n_s)] + \
+        [inst(f"h{k}", "handle", A, required=False) for k in range(n_a)]
+    w = rng.uniform(-10, 60, (len(insts), n_r))
+    w[:4] += 200.0  # the required searches are everybody's best: the row is met
+    w[rng.random(w.shape) < 0.3] = -np.inf  # impossible pairs
+    ids = [f"r{j}" for j in range(n_r)]
+    n_min = {"search": 2} if seed % 2 else {}
+    calls = []
+    real = assignment_mod._sparse_matching
+
+    def counted(*args):  # type: ignore[no-untyped-def]
+        calls.append(1)
+        return real(*args)
+
+    def timed_out(*args, **kwargs):  # type: ignore[no-untyped-def]
+        return OptimizeResult(status=1, x=None)
+
+    with mock.patch.object(assignment_mod, "MATCHING_EDGES_MAX", 0), \
+            mock.patch.object(assignment_mod, "_sparse_matching", counted), \
+            mock.patch.object(assignment_mod, "_each_best", lambda prob, prog: None), \
+            mock.patch.object(assignment_mod, "LP_FIRST", False), \
+            mock.patch.object(assignment_mod, "_solve_milp", timed_out):
+        res = assign(insts, ids, w, n_min)
+    assert calls, "7c decided nothing: the test shows nothing"
+    with mock.patch.object(assignment_mod, "EACH_BEST", False):
+        whole = assign(insts, ids, w, n_min)
+    assert res.status == whole.status == "optimal" and res.relaxed == whole.relaxed == ()
+    assert math.isclose(res.objective, whole.objective, rel_tol=1e-9, abs_tol=1e-6)
+    check_feasible(res, insts, ids, n_min)
+    assert all(np.isfinite(w[int(i[1:]) + (n_s if i[0] == "h" else 0), int(r[1:])])
+               for i, r in res.robot_of.items())
+
+
 @st.composite
 def crowded_problems(draw: st.DrawFn) -> tuple:
     """More instances than robots and N_min often all of a task's required instances:

@@ -160,6 +160,17 @@ program took 0.5-0.6 s, nearly all of it its first LP; with 4 and 5 the solve ta
    PI(M') <= PI(M) + the largest such weight. When both bounds are more than delta below
    PI(M), for both matchings, X* is again the only solution within delta of the optimum,
    and the LP stage's assignment.
+   c. The uniqueness test solves one assignment problem per edge, so for a matching that
+   could have more than `MATCHING_EDGES_MAX` edges 7b gives way to the LP stage. Should
+   the LP stage and the branch-and-bound then run out of time, the matchings are found
+   on the sparse graph of candidate pairs (`_sparse_matching`) without the test: X* is
+   still optimal when it meets the kept rows (among tied optima, any one). At a thousand
+   robots with every row relaxed (a warehouse's first cycle: 567 thousand pairs) the
+   solver ran out of its 1 s and the greedy fell 1.3 % short of the optimum; the two
+   matchings take 0.5 s (issue 10, session 12). Not before the LP stage: its
+   reduced-cost fixing is what keeps the trace's weights small (docs/trace.md), and
+   the matchings prove nothing of the other pairs (at 128 robots 7c first would have
+   written 2.6 times the weights).
 
 Tried and dropped (measured at 128 robots): the LP over all pairs, then the integrality
 check (0.30-0.35 s, integral, only half the time of branch-and-bound); interior point
@@ -196,7 +207,11 @@ from scipy.optimize import (
     linprog,
     milp,
 )
-from scipy.sparse.csgraph import connected_components, maximum_bipartite_matching
+from scipy.sparse.csgraph import (
+    connected_components,
+    maximum_bipartite_matching,
+    min_weight_full_bipartite_matching,
+)
 
 from cotransport.planner.instances import Ability, TaskInstance
 
@@ -214,8 +229,8 @@ EACH_BEST = True  # shortcut 7; off sends every program to the LP stage (tests c
 #: Shortcut 7b's uniqueness test solves one assignment problem per edge of a matching:
 #: when a matching could have more edges than this (as many as its instances, or its
 #: robots with a pair), the program goes on to the LP stage instead (a bound on work,
-#: not time). The paper's scenarios and the generated worlds (at most 16 robots)
-#: stay within it. At 256 robots the test alone took 9-10 s of a 1 s limit, and the
+#: not time; 7c after it). The paper's scenarios and the generated worlds (at most 16
+#: robots) stay within it. At 256 robots the test alone took 9-10 s of a 1 s limit, and the
 #: branch-and-bound was left no time (see docs/performance.md).
 MATCHING_EDGES_MAX = 16
 
@@ -819,6 +834,10 @@ def _solve_program(prob: _Problem, need: Mapping[str, int],
         return _Outcome(None, "infeasible", considered=prog.cand)
     reason = {1: "time limit reached", 3: "solver reports unbounded"}.get(
         res.status, f"solver status {res.status}")
+    if EACH_BEST:
+        best = _two_matchings(prob, prog, unique=False)  # shortcut 7c
+        if best is not None:
+            return _Outcome(best, "optimal", considered=prog.cand)
     sol = None
     if res.x is not None:  # a time-out may leave a feasible incumbent
         sol = {int(ii[p]): int(jj[p]) for p in np.flatnonzero(res.x > 0.5)}
@@ -902,10 +921,32 @@ def _best_matching(w: np.ndarray) -> tuple[float, list[tuple[int, int]]]:
     return float(sum(w[i, j] for i, j in edges)), edges
 
 
-def _two_matchings(prob: _Problem, prog: _Program) -> dict[int, int] | None:
+def _sparse_matching(prob: _Problem, prog: _Program, idx: np.ndarray
+                     ) -> list[tuple[int, int]]:
+    """Shortcut 7c: a maximum-weight matching of the instances `idx` to robots over their
+    candidate pairs (any may stay unmatched), as (row in `idx`, robot) edges. scipy's
+    sparse LAPJVsp on instances x (robots + one private dummy robot an instance, cost C):
+    every instance is matched, to a robot at cost C - w_ij or to its dummy at C, so the
+    total is n C - PI of the real edges, and C > max w keeps a pair of weight <= 0 no
+    better than staying unmatched. Over the candidate pairs only: at a thousand robots
+    the dense `_best_matching` square would be 4,600 x 4,600."""
+    n, m = len(idx), prob.w.shape[1]
+    ii, jj = np.nonzero(prog.cand[idx])
+    wv = prob.w[idx][ii, jj]
+    c = float(wv.max(initial=0.0)) + 1.0
+    graph = sp.csr_array((np.concatenate([c - wv, np.full(n, c)]),
+                          (np.concatenate([ii, np.arange(n)]),
+                           np.concatenate([jj, m + np.arange(n)]))), shape=(n, m + n))
+    rows, cols = min_weight_full_bipartite_matching(graph)
+    return [(int(i), int(j)) for i, j in zip(rows, cols, strict=True) if j < m]
+
+
+def _two_matchings(prob: _Problem, prog: _Program, unique: bool = True
+                   ) -> dict[int, int] | None:
     """Shortcut 7b of the module docstring: the sensing and the acting matchings, when
     no sense+act instance has a candidate pair, their union meets the kept N_min rows and
-    each matching beats every other by more than delta; else None. Instance -> robot in
+    each matching beats every other by more than delta (7c, `unique` False: without that
+    test for a matching too large for it); else None. Instance -> robot in
     instance order, as `_lp_search`'s."""
     paired = prog.cand.any(axis=1)
     if (paired & (prob.kind == 2)).any():
@@ -918,7 +959,11 @@ def _two_matchings(prob: _Problem, prog: _Program) -> dict[int, int] | None:
             continue
         # A matching has at most as many edges as instances, and as robots with a pair.
         if min(len(idx), int(prog.cand[idx].any(axis=0).sum())) > MATCHING_EDGES_MAX:
-            return None
+            if unique:
+                return None
+            # 7c: too large for the uniqueness test; the union is still an optimum.
+            robot_of.update({int(idx[i]): j for i, j in _sparse_matching(prob, prog, idx)})
+            continue
         w = np.where(prog.cand[idx], prob.w[idx], -np.inf)
         best, edges = _best_matching(w)
         second = -np.inf
