@@ -93,6 +93,11 @@ class KnownObstacle:
     _extent: tuple[int, int, Polygon] | None = field(default=None, repr=False, compare=False)
     _core: tuple[Polygon, Polygon] | None = field(default=None, repr=False, compare=False)
 
+    def __setattr__(self, name: str, value: Any) -> None:
+        if not name.startswith("_"):  # `ObstacleMap.polygons` rebuilds after any change
+            _OBSTACLE_SETS[0] += 1
+        object.__setattr__(self, name, value)
+
     @property
     def core(self) -> Polygon:
         """The footprint shrunk by 5 cm (`ObstacleMap.clear_unseen`'s test), kept while the
@@ -215,7 +220,8 @@ class ObstacleMap:
         self.noise = noise
         #: A piece within this of a partly seen obstacle may continue it.
         self.gap = 0.05 + 2.0 * noise
-        self.known: dict[str, KnownObstacle] = {}
+        self.known: dict[str, KnownObstacle] = _Known()
+        self._polygons: dict[bool | None, tuple[int, list[Polygon]]] = {}
         self.moving: set[str] = set()  # ids of obstacles being displaced
         self.settling: set[str] = set()  # displaced, not yet seen where they now stand
         self.moving_gate = 0.0  # how far one of those may be from where it is believed
@@ -474,9 +480,56 @@ class ObstacleMap:
                 and self._fits(ob.polygon))
 
     def polygons(self, removable: bool | None = None) -> list[Polygon]:
-        """What paths and lines of sight must go round (`KnownObstacle.extent`)."""
-        return [o.extent for o in self.known.values()
-                if removable is None or o.removable == removable]
+        """What paths and lines of sight must go round (`KnownObstacle.extent`). Kept
+        while no known obstacle has changed: every robot's path and viewpoint asked
+        for it, a pass over every rack each (issue 10)."""
+        hit = self._polygons.get(removable)
+        if hit is None or hit[0] != _OBSTACLE_SETS[0]:
+            hit = (_OBSTACLE_SETS[0], [o.extent for o in self.known.values()
+                                       if removable is None or o.removable == removable])
+            self._polygons[removable] = hit
+        return list(hit[1])
+
+
+#: How many times a known obstacle, or a map's set of them, has changed
+#: (`KnownObstacle.__setattr__`, `_Known`): `polygons` keeps its list while it has not.
+_OBSTACLE_SETS = [0]
+
+
+class _Known(dict[str, KnownObstacle]):
+    """`ObstacleMap.known`: a dict that counts its changes into `_OBSTACLE_SETS`."""
+
+    def __setitem__(self, key: str, value: KnownObstacle) -> None:
+        _OBSTACLE_SETS[0] += 1
+        super().__setitem__(key, value)
+
+    def __delitem__(self, key: str) -> None:
+        _OBSTACLE_SETS[0] += 1
+        super().__delitem__(key)
+
+    def pop(self, key: str, *default: Any) -> Any:  # type: ignore[override]
+        _OBSTACLE_SETS[0] += 1
+        return super().pop(key, *default)
+
+    def popitem(self) -> tuple[str, KnownObstacle]:
+        _OBSTACLE_SETS[0] += 1
+        return super().popitem()
+
+    def clear(self) -> None:
+        _OBSTACLE_SETS[0] += 1
+        super().clear()
+
+    def update(self, *args: Any, **kwargs: Any) -> None:
+        _OBSTACLE_SETS[0] += 1
+        super().update(*args, **kwargs)
+
+    def setdefault(self, key: str, default: Any = None) -> Any:  # type: ignore[override]
+        _OBSTACLE_SETS[0] += 1
+        return super().setdefault(key, default)
+
+    def __ior__(self, other: Any) -> _Known:  # type: ignore[override]
+        _OBSTACLE_SETS[0] += 1
+        return super().__ior__(other)
 
 
 #: How many times any robot's pose has been set (`RobotState.__setattr__`): poses are
@@ -578,12 +631,14 @@ class ObstacleView:
     def __init__(self, base: ObstacleMap) -> None:
         object.__setattr__(self, "_base", base)
         object.__setattr__(self, "extra", {})
+        object.__setattr__(self, "_polygons", {})
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self._base, name)
 
     def __setattr__(self, name: str, value: Any) -> None:
         if name == "extra":
+            _OBSTACLE_SETS[0] += 1
             object.__setattr__(self, name, value)
         else:
             setattr(self._base, name, value)
@@ -593,8 +648,12 @@ class ObstacleView:
         return {**self._base.known, **self.extra} if self.extra else self._base.known
 
     def polygons(self, removable: bool | None = None) -> list[Polygon]:
-        return [o.extent for o in self.known.values()
-                if removable is None or o.removable == removable]
+        hit = self._polygons.get(removable)
+        if hit is None or hit[0] != _OBSTACLE_SETS[0]:
+            hit = (_OBSTACLE_SETS[0], [o.extent for o in self.known.values()
+                                       if removable is None or o.removable == removable])
+            self._polygons[removable] = hit
+        return list(hit[1])
 
 
 @dataclass
@@ -689,6 +748,15 @@ class Belief:
         ox, oy = self.object_position
         mine = (x - ox) ** 2 + (y - oy) ** 2
         keep = np.ones(np.shape(x), dtype=bool)
+        if not keep.size:
+            return keep
+        # Only an object within twice the farthest point's distance can be nearer to a
+        # point than this one (|p - b| >= |b - o| - |p - o|); the margin is far above the
+        # rounding of the squares. All of them, for each object, was quadratic (issue 10).
+        far = 2.0 * math.sqrt(float(mine.max())) * (1 + 1e-9) + 1e-9
+        xy = np.array([b.object_position for b in others], dtype=float)
+        d2 = (xy[:, 0] - ox) ** 2 + (xy[:, 1] - oy) ** 2
+        others = [others[k] for k in np.flatnonzero(d2 <= far * far).tolist()]
         for b in others:
             bx, by = b.object_position
             d = (x - bx) ** 2 + (y - by) ** 2

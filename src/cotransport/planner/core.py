@@ -207,6 +207,9 @@ class Planner:
         #: several objects ids are prefixed by the object's name; tasks see their own).
         self._local: dict[str, TaskInstance] = {}
         self.correction: dict[str, Point] = {}  # robot id -> odometry offset (landmarks)
+        #: This cycle's landmark readings by object (`_sightings`), with the reports read.
+        self._sighted: tuple[Mapping[str, RobotReport], dict[int, list[tuple[str, Pose]]]] \
+            | None = None
         self._far_fix: dict[str, Point] = {}  # robot id -> a fix past max_correction, unconfirmed
         #: object index -> (its holders and holes, how far their heading fit was off the
         #: last landmark reading with those holders): `_estimate_object`.
@@ -354,12 +357,20 @@ class Planner:
     def _sightings(self, reports: Mapping[str, RobotReport], index: int = 0) -> list[Pose]:
         """The object's pose as each landmark reading of this cycle gives it, moved from
         the reader's odometry frame into the group's by that robot's correction."""
+        # The readings grouped by object once per cycle's reports (every object read
+        # every robot's report: a thousand robots, 250 objects; issue 10); the correction
+        # is read here, as another object's landmark fix may just have changed it.
+        if self._sighted is None or self._sighted[0] is not reports:
+            by: dict[int, list[tuple[str, Pose]]] = {}
+            for rid, rep in reports.items():
+                for s in rep.shots:
+                    if s.landmark is not None:
+                        by.setdefault(s.landmark_object, []).append((rid, s.landmark))
+            self._sighted = (reports, by)
         out = []
-        for rid, rep in reports.items():
+        for rid, mark in self._sighted[1].get(index, []):
             dx, dy = self.correction.get(rid, (0.0, 0.0))
-            out += [(s.landmark[0] + dx, s.landmark[1] + dy, s.landmark[2])
-                    for s in rep.shots
-                    if s.landmark is not None and s.landmark_object == index]
+            out.append((mark[0] + dx, mark[1] + dy, mark[2]))
         return out
 
     def _estimate_object(self, reports: Mapping[str, RobotReport],
@@ -730,11 +741,16 @@ class Planner:
         b = self.belief
         robots = []
         names = [view.name for view in self.beliefs]
+        # Each robot's task by its instance's id: a search of the instances for every
+        # robot was quadratic (a thousand robots, five thousand instances; issue 10).
+        task_of: dict[str, str] = {}
+        for i in instances:
+            task_of.setdefault(i.id, i.task)  # the first, as the search found it
         for rid, r in self.robots.items():
             bound = self.bound.get(rid)
             act = bound.id if bound else result.act.get(rid)
             sense = bound.id if bound else result.sense.get(rid)
-            act_task = next((i.task for i in instances if i.id == act), None) if act else None
+            act_task = task_of.get(act) if act else None
             robots.append({
                 "id": rid, "pose": _pt(r.pose), "free": rid in free_ids,
                 "sense": sense, "act": act,
