@@ -278,12 +278,14 @@ class Planner:
             for rid, r in holding.items():
                 if r.holding != b.index:
                     b.robots[rid] = RobotView(r, b.index)
-        shapes = [(b.name, b.object_footprint()) for b in self.beliefs]
+        # One obstacle per truck, shared by every other object's view (all beliefs have
+        # the cycle's t, and nothing writes to these): one per object and view was
+        # quadratic, 62 thousand a refresh at 250 objects (issue 10).
+        trucks = [(b.name, KnownObstacle(f"{b.name}-object", b.object_footprint(), False, 1,
+                                         b.t, b.t)) for b in self.beliefs]
         for b in self.beliefs:
             b.obstacles.extra = {  # type: ignore[union-attr]
-                f"{name}-object": KnownObstacle(f"{name}-object", poly, False, 1,
-                                                b.t, b.t)
-                for name, poly in shapes if name != b.name}
+                truck.id: truck for name, truck in trucks if name != b.name}
 
     # --- Step 1 and 2 --------------------------------------------------------------------
 
