@@ -8,6 +8,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Callable, Iterable, Sequence
+from typing import Any
 
 import numpy as np
 import shapely
@@ -340,6 +341,41 @@ def _enclosed(window: Polygon, grown: list[BaseGeometry], p: Point) -> bool:
     return False
 
 
+#: id of an inflated obstacle -> (it, what was derived from it): the racks' and robots'
+#: grown outlines (`_mitred`) recur in hundreds of path searches a cycle, and their rings
+#: and graph nodes were rebuilt in every one (issue 10). The obstacle is held, so its id
+#: is not reused while it is here.
+_OUTLINE: dict[int, tuple[BaseGeometry, dict[str, Any]]] = {}
+
+
+def _derived(g: BaseGeometry) -> dict[str, Any]:
+    hit = _OUTLINE.get(id(g))
+    if hit is None or hit[0] is not g:
+        if len(_OUTLINE) >= _MITRED_MAX:
+            _OUTLINE.clear()
+        hit = _OUTLINE[id(g)] = (g, {})
+    return hit[1]
+
+
+def _rings(g: BaseGeometry) -> list[np.ndarray]:
+    """The coordinates of every ring of `g`'s polygons, cached."""
+    memo = _derived(g)
+    if "rings" not in memo:
+        memo["rings"] = [np.asarray(r.coords) for p in shapely.get_parts(g)
+                         for r in (p.exterior, *p.interiors)]
+    return memo["rings"]
+
+
+def _hull_nodes(g: BaseGeometry) -> list[tuple[float, float]]:
+    """The visibility graph's nodes of an inflated obstacle: its hull pushed out a hair
+    (1e-3, mitred), cached."""
+    memo = _derived(g)
+    if "nodes" not in memo:
+        hull = g.buffer(1e-3, join_style="mitre", mitre_limit=2.0).convex_hull
+        memo["nodes"] = list(hull.exterior.coords)[:-1]
+    return memo["nodes"]
+
+
 class _Blockers:
     """Inflated obstacles, ready to tell which segments meet none of them.
 
@@ -351,9 +387,7 @@ class _Blockers:
     """
 
     def __init__(self, inflated: list[BaseGeometry]) -> None:
-        self.edges = shapely.MultiLineString([np.asarray(r.coords) for g in inflated
-                                              for p in shapely.get_parts(g)
-                                              for r in (p.exterior, *p.interiors)])
+        self.edges = shapely.MultiLineString([r for g in inflated for r in _rings(g)])
         shapely.prepare(self.edges)
         self.tree = shapely.STRtree(inflated)
 
@@ -381,8 +415,7 @@ def _visibility_route(start: Point, goal: Point, inflated: list[BaseGeometry],
         return [start, goal], math.dist(start, goal)
     nodes: list[Point] = [start, goal]
     for g in inflated:
-        hull = g.buffer(1e-3, join_style="mitre", mitre_limit=2.0).convex_hull
-        for x, y in list(hull.exterior.coords)[:-1]:
+        for x, y in _hull_nodes(g):
             if bounds is not None:
                 x0, y0, x1, y1 = bounds
                 inside_x = x0 + clearance <= x <= x1 - clearance
