@@ -1,7 +1,7 @@
 """Throughput against team size on the warehouse family (issue 10, item 5): docs/scale.md.
 
-    python benchmarks/scale_study.py [--sizes 4,8,16,32,64,128] [--seeds 3]
-                                     [--large 128:2] [--duration 900] [--workers 2]
+    python benchmarks/scale_study.py [--sizes 4,8,16,32,64,128,256,512,1000] [--seeds 3]
+                                     [--large 128:1] [--duration 900] [--workers 2]
                                      [--out benchmarks/results/scale] [--doc docs/scale.md]
 
 For each team size N it runs the warehouse world of N robots and max(1, N/4) objects
@@ -35,7 +35,7 @@ import numpy as np
 from machine import machine
 
 ROOT = Path(__file__).resolve().parent.parent
-SIZES = (4, 8, 16, 32, 64, 128)
+SIZES = (4, 8, 16, 32, 64, 128, 256, 512, 1000)
 
 
 def objects_for(n: int) -> int:
@@ -241,10 +241,12 @@ def _reading(table: Any, duration: float) -> list[str]:
         f"{_f(100 * hi.delivered_share, 0)} % at {n_hi}, whose last delivery comes at "
         f"{_f(hi.last_s, 0)} s (median). Throughput here is the rate over the run, "
         "horizon included.",
-        f"- **Larger teams were not run**: a {n_hi}-robot run took "
-        f"{_f(hi.wall_s / 60, 0)} minutes of wall time on this machine (planning is the "
-        "cost: docs/performance.md, 'Warehouse scale'); 256 robots and more would take "
-        "hours a run until a cycle's planning fits its 3 s.",
+        f"- **What the largest team costs**: a {n_hi}-robot run took "
+        f"{_f(hi.wall_s / 60, 0)} minutes of wall time on this machine for its "
+        f"{duration:.0f} s (real-time factor {_f(hi.rtf, 2)}, planning "
+        f"{_f(hi.planning_median_s, 1)} s a cycle, median, against the paper's 3 s cycle: "
+        "docs/performance.md, 'Warehouse scale'), so it has "
+        f"{'one seed' if int(hi.runs) == 1 else f'{int(hi.runs)} seeds'}.",
     ]
 
 
@@ -290,7 +292,7 @@ def main(argv: list[str] | None = None) -> int:
     ap = argparse.ArgumentParser(description=__doc__.splitlines()[0])
     ap.add_argument("--sizes", default=",".join(map(str, SIZES)))
     ap.add_argument("--seeds", type=int, default=3)
-    ap.add_argument("--large", default="128:2", help="N:K: sizes from N up run K seeds")
+    ap.add_argument("--large", default="128:1", help="N:K: sizes from N up run K seeds")
     ap.add_argument("--duration", type=float, default=900.0)
     ap.add_argument("--workers", type=int, default=None)
     ap.add_argument("--out", type=Path, default=ROOT / "benchmarks" / "results" / "scale")

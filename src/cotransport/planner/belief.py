@@ -221,7 +221,7 @@ class ObstacleMap:
         #: A piece within this of a partly seen obstacle may continue it.
         self.gap = 0.05 + 2.0 * noise
         self.known: dict[str, KnownObstacle] = _Known()
-        self._polygons: dict[bool | None, tuple[int, list[Polygon]]] = {}
+        self._polygons: dict[bool | str | None, tuple[int, Any]] = {}
         self.moving: set[str] = set()  # ids of obstacles being displaced
         self.settling: set[str] = set()  # displaced, not yet seen where they now stand
         self.moving_gate = 0.0  # how far one of those may be from where it is believed
@@ -490,6 +490,16 @@ class ObstacleMap:
             self._polygons[removable] = hit
         return list(hit[1])
 
+    def polygon_bounds(self) -> np.ndarray:
+        """`shapely.bounds` of `polygons()` ((n, 4), in its order), kept as it is."""
+        hit = self._polygons.get("bounds")
+        if hit is None or hit[0] != _OBSTACLE_SETS[0]:
+            polys = self.polygons()
+            hit = (_OBSTACLE_SETS[0], shapely.bounds(np.asarray(polys, dtype=object))
+                   .reshape(-1, 4))
+            self._polygons["bounds"] = hit
+        return hit[1]
+
 
 #: How many times a known obstacle, or a map's set of them, has changed
 #: (`KnownObstacle.__setattr__`, `_Known`): `polygons` keeps its list while it has not.
@@ -654,6 +664,16 @@ class ObstacleView:
                                        if removable is None or o.removable == removable])
             self._polygons[removable] = hit
         return list(hit[1])
+
+    def polygon_bounds(self) -> np.ndarray:
+        """`shapely.bounds` of `polygons()` ((n, 4), in its order), kept as it is."""
+        hit = self._polygons.get("bounds")
+        if hit is None or hit[0] != _OBSTACLE_SETS[0]:
+            polys = self.polygons()
+            hit = (_OBSTACLE_SETS[0], shapely.bounds(np.asarray(polys, dtype=object))
+                   .reshape(-1, 4))
+            self._polygons["bounds"] = hit
+        return hit[1]
 
 
 @dataclass

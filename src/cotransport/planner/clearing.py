@@ -21,7 +21,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point
-from cotransport.geometry import shortest_path
+from cotransport.geometry import boxes_near, shortest_path
 from cotransport.planner.belief import Belief, RobotState
 
 #: How far (m) beyond a robot's radius it keeps from the formation's path.
@@ -45,14 +45,28 @@ def standing_room(belief: Belief, robot: RobotState, keep_out: BaseGeometry,
     point set either way."""
     w, h = belief.world_size
     room: BaseGeometry = shapely.box(radius, radius, w - radius, h - radius)
-    others = belief.robot_discs(2 * radius + 0.05, 4, but=robot.id)
-    taken = [*belief.obstacles.polygons(), belief.object_footprint()]
-    if within is not None:
+    disc = 2 * radius + 0.05
+    if within is None:
+        others = belief.robot_discs(disc, 4, but=robot.id)
+        taken = [*belief.obstacles.polygons(), belief.object_footprint()]
+    else:
         # A disc or a buffered obstacle that misses `within` takes nothing out of it.
+        # Only those whose boxes come near `within`'s are tested (the test over every
+        # robot and rack, for each robot's room, was quadratic; issue 10): the discs
+        # whose centres lie within half `within`'s box diagonal and a disc radius of its
+        # centre, the obstacles whose bounds come within the gap; the same ones pass.
+        x0, y0, x1, y1 = within.bounds
+        centre = (0.5 * (x0 + x1), 0.5 * (y0 + y1))
+        others = belief.robot_discs(disc, 4, but=robot.id, near=centre,
+                                    within=0.5 * math.hypot(x1 - x0, y1 - y0) + disc + 1e-6)
         others = [others[k] for k in np.flatnonzero(shapely.intersects(others, within))] \
             if others else others
-        taken = [taken[k] for k in
-                 np.flatnonzero(shapely.dwithin(taken, within, radius + 0.05))]
+        polys = belief.obstacles.polygons()
+        gap = radius + 0.05
+        taken = [*(polys[k] for k in boxes_near(belief.obstacles.polygon_bounds(),
+                                                within.bounds, gap + 1e-6).tolist()),
+                 belief.object_footprint()]
+        taken = [taken[k] for k in np.flatnonzero(shapely.dwithin(taken, within, gap))]
     blocked = [g.buffer(radius + 0.05, quad_segs=2) for g in taken]
     if not keep_out.is_empty:
         blocked.append(keep_out.buffer(radius + MARGIN, quad_segs=4))
@@ -112,7 +126,10 @@ def viewpoint(belief: Belief, robot: RobotState, target: Point, reach: float,
         return None
     # Lines of sight end at the target and start inside the ring: only what comes
     # within `reach` of the target can block them.
-    sight = [*belief.obstacles.polygons(), belief.object_footprint()]
+    polys = belief.obstacles.polygons()
+    sight = [*(polys[k] for k in boxes_near(belief.obstacles.polygon_bounds(),
+                                            (*target, *target), reach + 1e-6).tolist()),
+             belief.object_footprint()]
     sight = [sight[k] for k in np.flatnonzero(shapely.dwithin(sight, SPoint(target), reach))]
     blockers = shapely.union_all([g.buffer(-0.01) for g in sight]) if sight else None
     # Candidates: the nearest point of the room, then points on rays from the target.
