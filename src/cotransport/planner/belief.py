@@ -490,6 +490,31 @@ class ObstacleMap:
             self._polygons[removable] = hit
         return list(hit[1])
 
+    def fixed(self) -> tuple[list[KnownObstacle], list[Polygon], bool]:
+        """The known obstacles that will not be displaced: neither removable nor maybe
+        removable (`maybe_removable`), in order, their extents, and whether one stands
+        for a robot; kept while no known obstacle and no reclassing (`unpushable`) has
+        changed."""
+        return self._classed()[:3]
+
+    def movable(self) -> list[KnownObstacle]:
+        """The known obstacles that are removable or maybe removable, in order (the
+        others: `fixed`), kept as `fixed` is."""
+        return list(self._classed()[3])
+
+    def _classed(self) -> tuple[list[KnownObstacle], list[Polygon], bool, list[KnownObstacle]]:
+        key = (_OBSTACLE_SETS[0], tuple(self.unpushable))
+        hit = self._polygons.get("classed")
+        if hit is None or hit[0] != key:
+            fixed: list[KnownObstacle] = []
+            movable: list[KnownObstacle] = []
+            for o in self.known.values():
+                (movable if o.removable or self.maybe_removable(o) else fixed).append(o)
+            hit = (key, (fixed, [o.extent for o in fixed],
+                         any(o.robot is not None for o in fixed), movable))
+            self._polygons["classed"] = hit
+        return hit[1]
+
     def polygon_bounds(self) -> np.ndarray:
         """`shapely.bounds` of `polygons()` ((n, 4), in its order), kept as it is."""
         hit = self._polygons.get("bounds")
@@ -664,6 +689,31 @@ class ObstacleView:
                                        if removable is None or o.removable == removable])
             self._polygons[removable] = hit
         return list(hit[1])
+
+    def fixed(self) -> tuple[list[KnownObstacle], list[Polygon], bool]:
+        """The known obstacles that will not be displaced: neither removable nor maybe
+        removable (`maybe_removable`), in order, their extents, and whether one stands
+        for a robot; kept while no known obstacle and no reclassing (`unpushable`) has
+        changed."""
+        return self._classed()[:3]
+
+    def movable(self) -> list[KnownObstacle]:
+        """The known obstacles that are removable or maybe removable, in order (the
+        others: `fixed`), kept as `fixed` is."""
+        return list(self._classed()[3])
+
+    def _classed(self) -> tuple[list[KnownObstacle], list[Polygon], bool, list[KnownObstacle]]:
+        key = (_OBSTACLE_SETS[0], tuple(self.unpushable))
+        hit = self._polygons.get("classed")
+        if hit is None or hit[0] != key:
+            fixed: list[KnownObstacle] = []
+            movable: list[KnownObstacle] = []
+            for o in self.known.values():
+                (movable if o.removable or self.maybe_removable(o) else fixed).append(o)
+            hit = (key, (fixed, [o.extent for o in fixed],
+                         any(o.robot is not None for o in fixed), movable))
+            self._polygons["classed"] = hit
+        return hit[1]
 
     def polygon_bounds(self) -> np.ndarray:
         """`shapely.bounds` of `polygons()` ((n, 4), in its order), kept as it is."""

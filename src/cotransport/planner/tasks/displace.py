@@ -229,9 +229,11 @@ class DisplaceMovable(Task):
         area = self.path_area(belief)
         R_c = self.params["displace.R_c"]
         instances = []
-        for ob in belief.obstacles.known.values():
+        # The removable and maybe removable ones, in order, as the map keeps them (a pass
+        # over every rack for each object was quadratic; issue 10).
+        for ob in belief.obstacles.movable():
             iid = f"d-{ob.id}"
-            if not (ob.removable or belief.obstacles.maybe_removable(ob)) or iid in busy:
+            if iid in busy:
                 continue
             if distance(ob.centre, belief.object_position) > R_c:
                 continue

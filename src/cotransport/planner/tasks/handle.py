@@ -176,11 +176,14 @@ class HandleObject(Task):
         object round one of its own holders) and unless they overlap the formation
         where it stands (a holder that broke down beside the truck: no route can start
         round it, and the truck moves away from it)."""
+        # Not to be displaced, nor seen in part and maybe a box (displace): kept by the
+        # map while nothing known changes (this ran over every rack for each call).
+        fixed, extents, robots = belief.obstacles.fixed()
+        if not robots:
+            return list(extents)
         here = belief.formation_footprint()
         out = []
-        for ob in belief.obstacles.known.values():
-            if ob.removable or belief.obstacles.maybe_removable(ob):
-                continue  # to be displaced, or seen in part and may be a box (displace)
+        for ob in fixed:
             if ob.robot is not None:
                 robot = belief.robots.get(ob.robot)
                 if robot is None or robot.unheard < int(self.params["unheard_release_cycles"]):
