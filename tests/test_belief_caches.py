@@ -1,0 +1,115 @@
+"""The obstacle map's kept lists and the several-object passes stay what they replace
+(issue 10): each is compared with the pass over everything it stands for, after the
+changes that must renew it."""
+
+from __future__ import annotations
+
+import numpy as np
+import pytest
+import shapely
+
+from cotransport.geometry import rect_polygon
+from cotransport.planner.belief import KnownObstacle, ObstacleMap, ObstacleView
+
+
+def _plain(obs: ObstacleMap | ObstacleView) -> tuple[list, list, list]:
+    """What `polygons`, `fixed` and `movable` stand for, computed afresh."""
+    known = list(obs.known.values())
+    polys = [o.extent for o in known]
+    fixed = [o for o in known if not (o.removable or obs.maybe_removable(o))]
+    movable = [o for o in known if o.removable or obs.maybe_removable(o)]
+    return polys, fixed, movable
+
+
+def _check(obs: ObstacleMap | ObstacleView) -> None:
+    polys, fixed, movable = _plain(obs)
+    assert obs.polygons() == polys
+    assert obs.polygons(removable=True) == [o.extent for o in obs.known.values() if o.removable]
+    got_fixed, extents, robots = obs.fixed()
+    assert got_fixed == fixed and extents == [o.extent for o in fixed]
+    assert robots == any(o.robot is not None for o in fixed)
+    assert obs.movable() == movable
+    bounds = obs.polygon_bounds()
+    assert bounds.shape == (len(polys), 4)
+    if polys:
+        assert np.array_equal(bounds, shapely.bounds(np.asarray(polys, dtype=object)))
+
+
+@pytest.mark.parametrize("view", [False, True])
+def test_kept_lists_follow_every_change(view: bool) -> None:
+    base = ObstacleMap((0.4, 0.4), 0.05, 0.3)
+    obs: ObstacleMap | ObstacleView = ObstacleView(base) if view else base
+    _check(obs)
+    base.known["w1"] = KnownObstacle("w1", rect_polygon((2, 2, 0.0), (3, 0.2)), False)
+    base.known["b1"] = KnownObstacle("b1", rect_polygon((5, 5, 0.0), (0.4, 0.4)), True)
+    _check(obs)
+    obs.polygons()
+    base.known["b1"].removable = False  # reclassed in place
+    _check(obs)
+    base.known["b1"].polygon = rect_polygon((6, 5, 0.0), (0.4, 0.4))  # moved by a push
+    _check(obs)
+    part = KnownObstacle("p1", rect_polygon((8, 8, 0.0), (0.3, 0.3)), False, complete=False,
+                         cuts=shapely.LineString([(8.15, 7.8), (8.15, 8.2)]))
+    base.known["p1"] = part  # seen in part, of box size: maybe removable
+    _check(obs)
+    assert part in obs.movable()
+    base.unpushable["p1"] = "no push clears it"  # reclassed for good
+    _check(obs)
+    assert part in obs.fixed()[0]
+    base.known["r1-unheard"] = KnownObstacle("r1-unheard", rect_polygon((1, 1, 0.0), (0.3, 0.3)),
+                                             False, robot="r1")
+    _check(obs)
+    assert obs.fixed()[2]
+    del base.known["w1"]
+    _check(obs)
+    base.known.pop("r1-unheard")
+    _check(obs)
+    if view:
+        assert isinstance(obs, ObstacleView)
+        truck = KnownObstacle("o2-object", rect_polygon((4, 1, 0.0), (1, 1)), False)
+        obs.extra = {"o2-object": truck}
+        _check(obs)
+        obs.extra = {}
+        _check(obs)
+    returned = obs.polygons()
+    returned.clear()  # a caller's list is its own
+    _check(obs)
+
+
+def test_claims_equal_the_comparison_with_every_object() -> None:
+    """`Belief.claims` compares a cell only with the objects near enough to be nearer:
+    the same cells as against every other object, ties to the first listed."""
+    from types import SimpleNamespace
+
+    from cotransport.planner.belief import Belief
+
+    rng = np.random.default_rng(3)
+    for trial in range(20):
+        n = int(rng.integers(2, 40))
+        spread = float(rng.choice([3.0, 30.0, 300.0]))
+        centres = rng.uniform(0, spread, (n, 2))
+        if trial % 4 == 0:  # exact ties between objects
+            centres[1] = centres[0] + [1.0, 0.0]
+            centres[2 % n] = centres[0] - [1.0, 0.0]
+        group = [SimpleNamespace(index=k, active=bool(rng.random() > 0.2),
+                                 object_position=(float(x), float(y)))
+                 for k, (x, y) in enumerate(centres)]
+        me = group[int(rng.integers(0, n))]
+        me.active = True
+        me.group = group
+        x = me.object_position[0] + rng.uniform(-4, 4, 60)
+        y = me.object_position[1] + rng.uniform(-4, 4, 60)
+        x[:3], y[:3] = group[0].object_position[0], group[0].object_position[1]
+        got = Belief.claims(me, x, y)  # type: ignore[arg-type]
+        others = [b for b in group if b is not me and b.active]
+        if not others:
+            assert got is None
+            continue
+        ox, oy = me.object_position
+        mine = (x - ox) ** 2 + (y - oy) ** 2
+        want = np.ones(x.shape, dtype=bool)
+        for b in others:
+            bx, by = b.object_position
+            d = (x - bx) ** 2 + (y - by) ** 2
+            want &= (mine < d) if b.index < me.index else (mine <= d)
+        assert np.array_equal(got, want)
