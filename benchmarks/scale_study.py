@@ -171,6 +171,9 @@ def document(table: Any, duration: float, command: str, stamp: str,
             f"| {_f(100 * r.moving, 0)} / {_f(100 * r.searching, 0)} / {_f(100 * r.waiting, 0)} "
             f"| {_f(1000 * r.planning_median_s, 0)} | {_f(r.wall_s, 0)} | {_f(r.rtf)} |")
     k = growth(table["n"], table["throughput"])
+    shown = {int(n) for n in table["n"]}
+    missing = [f"{n} robots (0 of {want} runs)" for n, want in sorted((expected or {}).items())
+               if n not in shown]
     return "\n".join([
         "# Throughput against team size: the warehouse family",
         "",
@@ -200,6 +203,8 @@ def document(table: Any, duration: float, command: str, stamp: str,
         "",
         "A size with fewer runs than asked ('1 of 2') is one whose other runs had not",
         "finished when the document was written (`--report-only`).",
+        *([f"Asked for but not finished when this was written: {', '.join(missing)}."]
+          if missing else []),
         "",
         "![Throughput and throughput per robot against the team](scale.png)",
         "",
