@@ -305,11 +305,15 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--report-only", action="store_true",
                     help="write the document from the runs already in --out; run none")
     a = ap.parse_args(argv)
-    sizes = [int(s) for s in a.sizes.split(",") if s]
-    large = None
-    if a.large:
-        lo, _, k = a.large.partition(":")
-        large = (int(lo), int(k))
+    try:
+        sizes = [int(s) for s in a.sizes.split(",") if s]
+        large = None
+        if a.large:
+            lo, _, k = a.large.partition(":")
+            large = (int(lo), int(k))
+    except ValueError:
+        ap.error(f"--sizes {a.sizes!r} / --large {a.large!r}: expected N,N,... and N:K "
+                 "(whole numbers)")
     df = run(sizes, a.seeds, large, a.duration, a.out, a.workers, a.report_only)
     if df.empty:
         print(f"scale_study: no runs in {a.out}", file=sys.stderr)
