@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import operator
-from collections.abc import Collection, Mapping
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -204,7 +204,65 @@ def beyond_cut(ob: KnownObstacle, turn: int = 0) -> Point:
 RESTORES = 3
 
 
-class ObstacleMap:
+class _KeptLists:
+    """What `ObstacleMap` and `ObstacleView` keep of their known obstacles while nothing
+    known changes (`_OBSTACLE_SETS`): the polygons, their bounds, the fixed and the
+    movable ones. Every robot's path, room and viewpoint and every object's walls and
+    displace template read them; each was a pass over every rack (issue 10)."""
+
+    known: dict[str, KnownObstacle]
+    unpushable: dict[str, str]
+    _polygons: dict[bool | str | None, tuple[Any, Any]]
+    maybe_removable: Callable[[KnownObstacle], bool]
+
+    def polygons(self, removable: bool | None = None) -> list[Polygon]:
+        """What paths and lines of sight must go round (`KnownObstacle.extent`). Kept
+        while no known obstacle has changed: every robot's path and viewpoint asked
+        for it, a pass over every rack each (issue 10)."""
+        hit = self._polygons.get(removable)
+        if hit is None or hit[0] != _OBSTACLE_SETS[0]:
+            hit = (_OBSTACLE_SETS[0], [o.extent for o in self.known.values()
+                                       if removable is None or o.removable == removable])
+            self._polygons[removable] = hit
+        return list(hit[1])
+
+    def fixed(self) -> tuple[list[KnownObstacle], list[Polygon], bool]:
+        """The known obstacles that will not be displaced: neither removable nor maybe
+        removable (`maybe_removable`), in order, their extents, and whether one stands
+        for a robot; kept while no known obstacle and no reclassing (`unpushable`) has
+        changed."""
+        return self._classed()[:3]
+
+    def movable(self) -> list[KnownObstacle]:
+        """The known obstacles that are removable or maybe removable, in order (the
+        others: `fixed`), kept as `fixed` is."""
+        return list(self._classed()[3])
+
+    def _classed(self) -> tuple[list[KnownObstacle], list[Polygon], bool, list[KnownObstacle]]:
+        key = (_OBSTACLE_SETS[0], tuple(self.unpushable))
+        hit = self._polygons.get("classed")
+        if hit is None or hit[0] != key:
+            fixed: list[KnownObstacle] = []
+            movable: list[KnownObstacle] = []
+            for o in self.known.values():
+                (movable if o.removable or self.maybe_removable(o) else fixed).append(o)
+            hit = (key, (fixed, [o.extent for o in fixed],
+                         any(o.robot is not None for o in fixed), movable))
+            self._polygons["classed"] = hit
+        return hit[1]
+
+    def polygon_bounds(self) -> np.ndarray:
+        """`shapely.bounds` of `polygons()` ((n, 4), in its order), kept as it is."""
+        hit = self._polygons.get("bounds")
+        if hit is None or hit[0] != _OBSTACLE_SETS[0]:
+            polys = self.polygons()
+            hit = (_OBSTACLE_SETS[0], shapely.bounds(np.asarray(polys, dtype=object))
+                   .reshape(-1, 4))
+            self._polygons["bounds"] = hit
+        return hit[1]
+
+
+class ObstacleMap(_KeptLists):
     """Merged detections (Sec. VI-B): "we set an area around the already detected object
     and checked the possibility of duplication". A detection that falls in that area
     updates the known obstacle instead of adding one; the event names the merge and the
@@ -221,7 +279,7 @@ class ObstacleMap:
         #: A piece within this of a partly seen obstacle may continue it.
         self.gap = 0.05 + 2.0 * noise
         self.known: dict[str, KnownObstacle] = _Known()
-        self._polygons: dict[bool | str | None, tuple[int, Any]] = {}
+        self._polygons = {}
         self.moving: set[str] = set()  # ids of obstacles being displaced
         self.settling: set[str] = set()  # displaced, not yet seen where they now stand
         self.moving_gate = 0.0  # how far one of those may be from where it is believed
@@ -479,52 +537,6 @@ class ObstacleMap:
         return (not ob.complete and ob.robot is None and ob.id not in self.unpushable
                 and self._fits(ob.polygon))
 
-    def polygons(self, removable: bool | None = None) -> list[Polygon]:
-        """What paths and lines of sight must go round (`KnownObstacle.extent`). Kept
-        while no known obstacle has changed: every robot's path and viewpoint asked
-        for it, a pass over every rack each (issue 10)."""
-        hit = self._polygons.get(removable)
-        if hit is None or hit[0] != _OBSTACLE_SETS[0]:
-            hit = (_OBSTACLE_SETS[0], [o.extent for o in self.known.values()
-                                       if removable is None or o.removable == removable])
-            self._polygons[removable] = hit
-        return list(hit[1])
-
-    def fixed(self) -> tuple[list[KnownObstacle], list[Polygon], bool]:
-        """The known obstacles that will not be displaced: neither removable nor maybe
-        removable (`maybe_removable`), in order, their extents, and whether one stands
-        for a robot; kept while no known obstacle and no reclassing (`unpushable`) has
-        changed."""
-        return self._classed()[:3]
-
-    def movable(self) -> list[KnownObstacle]:
-        """The known obstacles that are removable or maybe removable, in order (the
-        others: `fixed`), kept as `fixed` is."""
-        return list(self._classed()[3])
-
-    def _classed(self) -> tuple[list[KnownObstacle], list[Polygon], bool, list[KnownObstacle]]:
-        key = (_OBSTACLE_SETS[0], tuple(self.unpushable))
-        hit = self._polygons.get("classed")
-        if hit is None or hit[0] != key:
-            fixed: list[KnownObstacle] = []
-            movable: list[KnownObstacle] = []
-            for o in self.known.values():
-                (movable if o.removable or self.maybe_removable(o) else fixed).append(o)
-            hit = (key, (fixed, [o.extent for o in fixed],
-                         any(o.robot is not None for o in fixed), movable))
-            self._polygons["classed"] = hit
-        return hit[1]
-
-    def polygon_bounds(self) -> np.ndarray:
-        """`shapely.bounds` of `polygons()` ((n, 4), in its order), kept as it is."""
-        hit = self._polygons.get("bounds")
-        if hit is None or hit[0] != _OBSTACLE_SETS[0]:
-            polys = self.polygons()
-            hit = (_OBSTACLE_SETS[0], shapely.bounds(np.asarray(polys, dtype=object))
-                   .reshape(-1, 4))
-            self._polygons["bounds"] = hit
-        return hit[1]
-
 
 #: How many times a known obstacle, or a map's set of them, has changed
 #: (`KnownObstacle.__setattr__`, `_Known`): `polygons` keeps its list while it has not.
@@ -656,7 +668,7 @@ class RobotView:
         return f"RobotView({self.state!r}, object {self._object})"
 
 
-class ObstacleView:
+class ObstacleView(_KeptLists):
     """The shared obstacle map as the planners of one object see it, when there are
     several objects: every other object's truck is an unremovable known obstacle
     named `<name>-object`, so that routes,
@@ -681,49 +693,6 @@ class ObstacleView:
     @property
     def known(self) -> dict[str, KnownObstacle]:
         return {**self._base.known, **self.extra} if self.extra else self._base.known
-
-    def polygons(self, removable: bool | None = None) -> list[Polygon]:
-        hit = self._polygons.get(removable)
-        if hit is None or hit[0] != _OBSTACLE_SETS[0]:
-            hit = (_OBSTACLE_SETS[0], [o.extent for o in self.known.values()
-                                       if removable is None or o.removable == removable])
-            self._polygons[removable] = hit
-        return list(hit[1])
-
-    def fixed(self) -> tuple[list[KnownObstacle], list[Polygon], bool]:
-        """The known obstacles that will not be displaced: neither removable nor maybe
-        removable (`maybe_removable`), in order, their extents, and whether one stands
-        for a robot; kept while no known obstacle and no reclassing (`unpushable`) has
-        changed."""
-        return self._classed()[:3]
-
-    def movable(self) -> list[KnownObstacle]:
-        """The known obstacles that are removable or maybe removable, in order (the
-        others: `fixed`), kept as `fixed` is."""
-        return list(self._classed()[3])
-
-    def _classed(self) -> tuple[list[KnownObstacle], list[Polygon], bool, list[KnownObstacle]]:
-        key = (_OBSTACLE_SETS[0], tuple(self.unpushable))
-        hit = self._polygons.get("classed")
-        if hit is None or hit[0] != key:
-            fixed: list[KnownObstacle] = []
-            movable: list[KnownObstacle] = []
-            for o in self.known.values():
-                (movable if o.removable or self.maybe_removable(o) else fixed).append(o)
-            hit = (key, (fixed, [o.extent for o in fixed],
-                         any(o.robot is not None for o in fixed), movable))
-            self._polygons["classed"] = hit
-        return hit[1]
-
-    def polygon_bounds(self) -> np.ndarray:
-        """`shapely.bounds` of `polygons()` ((n, 4), in its order), kept as it is."""
-        hit = self._polygons.get("bounds")
-        if hit is None or hit[0] != _OBSTACLE_SETS[0]:
-            polys = self.polygons()
-            hit = (_OBSTACLE_SETS[0], shapely.bounds(np.asarray(polys, dtype=object))
-                   .reshape(-1, 4))
-            self._polygons["bounds"] = hit
-        return hit[1]
 
 
 @dataclass
