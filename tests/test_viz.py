@@ -241,3 +241,21 @@ def test_mp4(tmp_path: Path) -> None:
     trace = Trace.from_records(*make_trace(n_cycles=4))
     path = viz.write_animation(trace, tmp_path / "run.mp4", fps=4, dpi=50)
     assert path.stat().st_size > 1000
+
+
+def test_a_scene_title_counts_the_statuses_of_many_objects(trace: Trace) -> None:
+    """A few objects are named with their statuses; a warehouse's are counted, so that
+    the title (and the saved figure's tight bounds) stays the panel's width (issue 10)."""
+    from cotransport.viz.scene import TITLE_OBJECTS, scene_title
+
+    def titled(n: int) -> str:
+        rec = dict(trace.records[0])
+        rec["objects"] = [{"name": f"o{k + 1}", "status": "move" if k % 3 else "reached"}
+                          for k in range(n)]
+        return scene_title(Trace.from_records(trace.header, [rec], None), 0)
+
+    few = titled(TITLE_OBJECTS)
+    assert "o1 reached, o2 move" in few
+    many = titled(32)
+    assert "): 32 objects: 21 move, 11 reached" in many
+    assert "o1" not in many

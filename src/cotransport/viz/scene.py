@@ -7,6 +7,7 @@ with the simulator's ground truth (obstacles not yet known) drawn faint undernea
 
 from __future__ import annotations
 
+from collections import Counter
 from collections.abc import Mapping
 from typing import Any
 
@@ -21,6 +22,8 @@ from cotransport.viz import layout, style
 
 # Drawing order, bottom to top.
 Z_CELLS, Z_TRUTH, Z_KNOWN, Z_PATH, Z_OBJECT, Z_SENSOR, Z_ROBOT, Z_TEXT = 2, 3, 4, 5, 6, 7, 8, 9
+#: Up to this many objects a scene's title names each one's status; above, it counts them.
+TITLE_OBJECTS = 4
 
 
 class SceneStyle:
@@ -240,10 +243,17 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
 def scene_title(trace: Trace, index: int, tau: float = 0.0) -> str:
     rec = trace.records[index]
     status = style.status_name(rec["object"].get("status", "?"))
-    if rec.get("objects"):
+    objects = rec.get("objects") or []
+    short = [style.status_name(o.get("status", "?")).split(":")[0] for o in objects]
+    if len(objects) > TITLE_OBJECTS:
+        # A warehouse's: how many in each status (one per object ran the title, and the
+        # saved figure's tight bounds, metres past the panel; issue 10).
+        counts = Counter(short)
+        status = f"{len(objects)} objects: " + ", ".join(
+            f"{n} {name}" for name, n in sorted(counts.items(), key=lambda kv: -kv[1]))
+    elif objects:
         # Several objects: each one's status, short (the legend of the band says more).
-        status = ", ".join(f"{o['name']} {style.status_name(o.get('status', '?')).split(':')[0]}"
-                           for o in rec["objects"])
+        status = ", ".join(f"{o['name']} {name}" for o, name in zip(objects, short, strict=True))
     t = float(rec["t"]) + tau
     text = f"t = {t:.1f} s (cycle {rec['cycle']}): {status}" if tau > 0 \
         else f"t = {t:g} s (cycle {rec['cycle']}): {status}"
