@@ -211,6 +211,41 @@ def test_the_windowed_visibility_path_is_as_short_as_the_whole_graphs(seed: int)
         assert not LineString(windowed).intersects(inner)
 
 
+@settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 2**32 - 1), st.sampled_from([0.0, 1e-5, 3e-4, 1e-3, 0.5]))
+def test_shut_in_is_proved_only_when_the_whole_graph_has_no_path(seed: int, gap: float
+                                                                 ) -> None:
+    """The goal inside a ring of walls with a gap (none, a hair, a crack, a door) among
+    many boxes: `_apart` says start and goal are apart only when the whole visibility
+    graph has no path, and the windowed search that uses it (issue 10: formations shut in
+    by trucks grew their windows to the whole floor) is None exactly when the whole
+    graph is."""
+    rng = np.random.default_rng(seed)
+    boxes = [shapely.box(x, y, x + w, y + h) for x, y, w, h in zip(
+        rng.uniform(0, SIZE, 60), rng.uniform(0, SIZE, 60), rng.uniform(0.3, 3.0, 60),
+        rng.uniform(0.3, 3.0, 60), strict=True)]
+    cx, cy = rng.uniform(6.0, SIZE - 6.0, 2)
+    half, t = float(rng.uniform(1.5, 4.0)), 0.3
+    ring = shapely.box(cx - half, cy - half, cx + half, cy + half).difference(
+        shapely.box(cx - half + t, cy - half + t, cx + half - t, cy + half - t))
+    door = shapely.box(cx - gap / 2, cy - half - 1.0, cx + gap / 2, cy - half + t + 1e-9)
+    ring = ring.difference(door) if gap > 0 else ring
+    inside = shapely.box(cx - half + t, cy - half + t, cx + half - t, cy + half - t)
+    blocked = shapely.union_all([*(b.difference(inside.buffer(0.05)) for b in boxes), ring])
+    region = shapely.box(0, 0, SIZE, SIZE)
+    goal = (float(cx + rng.uniform(-0.5, 0.5)), float(cy + rng.uniform(-0.5, 0.5)))
+    start = tuple(float(v) for v in rng.uniform(0, SIZE, 2))
+    whole = geometry._visibility_path(start, goal, blocked, region)
+    if geometry._apart(start, goal, blocked, region):
+        assert whole is None
+    windowed = geometry.visibility_path(start, goal, blocked, region)
+    assert (windowed is None) == (whole is None)
+    if whole is not None:
+        assert _length(windowed) == pytest.approx(_length(whole), rel=1e-9, abs=1e-9)
+    if gap == 0.0 and not shapely.Point(start).within(inside):
+        assert windowed is None
+
+
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.integers(0, 2**32 - 1))
 def test_a_lazy_union_routes_as_the_whole_union(seed: int) -> None:
@@ -288,6 +323,33 @@ def test_the_reduced_visibility_graph_keeps_the_shortest_path(seed: int) -> None
     assert (reduced is None) == (whole is None)
     if whole is not None:
         assert _length(reduced) == pytest.approx(_length(whole), rel=1e-9, abs=1e-9)
+
+
+@settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
+@given(st.integers(0, 2**32 - 1))
+def test_probing_legs_decides_as_the_segment_test(seed: int) -> None:
+    """`_legs_free` settles most legs by a point inside an obstacle (issue 10); over
+    the graph's own nodes (corners pushed 1e-4 out) and random points among boxes,
+    turned boxes and discs, it says what the whole segment test says, leg for leg."""
+    rng = np.random.default_rng(seed)
+    shapes = []
+    for x, y, w, h, r in zip(rng.uniform(0, SIZE, 30), rng.uniform(0, SIZE, 30),
+                             rng.uniform(0.3, 3.0, 30), rng.uniform(0.3, 3.0, 30),
+                             rng.random(30), strict=True):
+        b = shapely.box(x, y, x + w, y + h)
+        if r < 0.3:
+            b = shapely.affinity.rotate(b, float(rng.uniform(0, 90)))
+        elif r < 0.5:
+            b = shapely.Point(x, y).buffer(w / 2, quad_segs=2)
+        shapes.append(b)
+    inner = shapely.union_all(shapes).buffer(-1e-6)
+    corners = shapely.get_coordinates(shapely.union_all(shapes).buffer(1e-4, quad_segs=1))
+    xy = np.vstack([corners, rng.uniform(0, SIZE, (60, 2))])
+    ii, jj = np.triu_indices(len(xy), k=1)
+    shapely.prepare(inner)
+    whole = ~shapely.intersects(inner, shapely.linestrings(np.stack([xy[ii], xy[jj]], axis=1)))
+    assert np.array_equal(geometry._legs_free(inner, xy, ii, jj), whole)
+    assert whole.any() and not whole.all()
 
 
 def test_geometries_near_a_box() -> None:

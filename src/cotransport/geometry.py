@@ -589,6 +589,12 @@ def visibility_path(start: Point, goal: Point, blocked: BaseGeometry | LazyUnion
 
     A `LazyUnion` is always searched in windows, each window's part of it built from
     the parts that meet the window (the same point set there as the whole union's).
+
+    No route at all used to be proved only by the window that holds all of `blocked`
+    (a warehouse formation shut in by other objects' trucks grew its window eight times,
+    to the whole floor, for each of four clearances: seconds a cycle; issue 10). So once
+    the first window does not prove its path, `_apart` asks whether start and goal lie
+    in different parts of the free plane: then no graph has a path (None, as before).
     """
     if not isinstance(blocked, LazyUnion) \
             and shapely.get_num_coordinates(blocked) <= VISIBILITY_WINDOW_MIN_VERTICES:
@@ -602,6 +608,7 @@ def visibility_path(start: Point, goal: Point, blocked: BaseGeometry | LazyUnion
     half_b = _WINDOW_MARGIN + _WINDOW_SHARE * length
     half_a = f + half_b
     everything = blocked.envelope
+    tested = False
     while True:
         window = Polygon([(cx + ux * a - uy * b, cy + uy * a + ux * b)
                           for a, b in ((-half_a, -half_b), (half_a, -half_b),
@@ -623,9 +630,33 @@ def visibility_path(start: Point, goal: Point, blocked: BaseGeometry | LazyUnion
         slack = _WINDOW_TOL * (1.0 + a)
         if a + slack < half_a and b + slack < half_b:
             return path
+        if not tested:
+            tested = True
+            if _apart(s, g, blocked.whole() if isinstance(blocked, LazyUnion) else blocked,
+                      region):
+                return None
         # Past d's ellipse (G's path is no shorter), and at least half as wide again.
         half_a = max(1.5 * half_a, a + 0.05 + 1e-6 * a)
         half_b = max(1.5 * half_b, b + 0.05 + 1e-6 * a)
+
+
+def _apart(start: Point, goal: Point, blocked: BaseGeometry, region: Polygon) -> bool:
+    """Whether no path of `_visibility_path` can join `start` and `goal`: they lie in
+    different parts of a free plane that holds every such path.
+
+    `_visibility_path`'s legs keep off `blocked` eroded by 1e-6 (touching it counts) and
+    run between points of `region` grown by 1e-6 (convex). Here the free plane is
+    `region` grown by 1e-5 less `blocked` eroded by 1e-5: a superset, so that the
+    overlay's own rounding cannot close a gap the graph passes (the graph's nodes stand
+    1e-4 off their corners). Its parts touch at most at points of the eroded obstacles,
+    which no leg crosses; so a path stays in one part. A point in no part lies deeper in
+    `blocked` than the graph allows a start or goal."""
+    if blocked.is_empty:
+        return False
+    free = region.buffer(1e-5, join_style="mitre").difference(blocked.buffer(-1e-5))
+    parts = shapely.get_parts(free)
+    return not (shapely.intersects(parts, SPoint(start))
+                & shapely.intersects(parts, SPoint(goal))).any()
 
 
 def _visibility_path(start: Point, goal: Point, blocked: BaseGeometry,
@@ -679,14 +710,43 @@ def _visibility_path(start: Point, goal: Point, blocked: BaseGeometry,
     d = at[jj] - at[ii]
     fit = _tangent(d, edge_dirs[ii]) & _tangent(-d, edge_dirs[jj])
     ii, jj = ii[fit], jj[fit]
-    segments = shapely.linestrings(np.stack([xy[ii], xy[jj]], axis=1))
     shapely.prepare(inner)
-    order = graph_path(xy, ~shapely.intersects(inner, segments), ii, jj)
+    order = graph_path(xy, _legs_free(inner, xy, ii, jj), ii, jj)
     if order is None:
         return None
     path = [(float(xy[k, 0]), float(xy[k, 1])) for k in order]
     path[0], path[-1] = start, goal
     return path
+
+
+#: Where along a leg `_legs_free` looks for a point inside the obstacles first.
+_PROBES = (0.5, 0.25, 0.75)
+
+
+def _legs_free(inner: BaseGeometry, xy: np.ndarray, ii: np.ndarray, jj: np.ndarray
+               ) -> np.ndarray:
+    """Whether each leg xy[ii] -> xy[jj] keeps off the (prepared) `inner`.
+
+    Most legs of a warehouse's visibility graph run through a rack: a point of theirs
+    inside it settles them, and a point test is a small part of a segment's. So the
+    legs are probed at a few points first (`_PROBES`), and only those still open are
+    built as segments and tested whole. A probe inside `inner` is a point of the leg in
+    it (to a float's rounding of the leg, which passes the obstacles by 1e-4 or more
+    wherever the graph lets it near them), as the segment test would find."""
+    free = np.ones(len(ii), dtype=bool)
+    a, b = xy[ii], xy[jj]
+    open_ = np.arange(len(ii))
+    for t in _PROBES:
+        if not open_.size:
+            break
+        p = a[open_] + t * (b[open_] - a[open_])
+        hit = shapely.contains_xy(inner, p[:, 0], p[:, 1])
+        free[open_[hit]] = False
+        open_ = open_[~hit]
+    if open_.size:
+        segments = shapely.linestrings(np.stack([a[open_], b[open_]], axis=1))
+        free[open_] = ~shapely.intersects(inner, segments)
+    return free
 
 
 def _tangent(d: np.ndarray, dirs: np.ndarray) -> np.ndarray:
