@@ -352,6 +352,19 @@ def test_probing_legs_decides_as_the_segment_test(seed: int) -> None:
     assert whole.any() and not whole.all()
 
 
+@pytest.mark.parametrize("n", [2, 3, 7, 50, 301])
+@pytest.mark.parametrize("size", [1, 3, 10, 1000, 10**6])
+def test_pair_blocks_are_the_upper_triangle_in_order(n: int, size: int) -> None:
+    """A visibility graph's node pairs, a run of rows at a time (bounded memory for a
+    window over thousands of corners): together `np.triu_indices(n, k=1)`, in order,
+    and no block over `size` pairs unless it is one row."""
+    blocks = list(geometry._pair_blocks(n, size))
+    ti, tj = np.triu_indices(n, k=1)
+    assert np.array_equal(np.concatenate([b[0] for b in blocks]), ti)
+    assert np.array_equal(np.concatenate([b[1] for b in blocks]), tj)
+    assert all(len(ii) <= size or len(set(ii.tolist())) == 1 for ii, _ in blocks)
+
+
 def test_geometries_near_a_box() -> None:
     """The bounds test the local searches share: within the pad or not, and an empty
     geometry's (NaN) bounds meet nothing."""

@@ -7,7 +7,7 @@ from __future__ import annotations
 
 import itertools
 import math
-from collections.abc import Callable, Iterable, Sequence
+from collections.abc import Callable, Iterable, Iterator, Sequence
 from typing import Any
 
 import numpy as np
@@ -699,24 +699,50 @@ def _visibility_path(start: Point, goal: Point, blocked: BaseGeometry,
     keep[:2] = True
     keep[2:] &= ~shapely.contains_xy(inner, xy[2:, 0], xy[2:, 1])
     xy, edge_dirs, at = xy[keep], edge_dirs[keep], at[keep]
-    n = len(xy)
-    ii, jj = np.triu_indices(n, k=1)
-    # A shortest path bends only round a corner it is tangent to: both of the corner's
-    # edges on one side of the leg's line (the reduced visibility graph). The other
-    # pairs are left out before the costly segment test (issue 10: a warehouse formation
-    # route's window holds hundreds of corners); the shortest length is the same. The
-    # test is on the corners themselves, not the nodes pushed off them, so that a leg
-    # along an edge is exactly along it.
-    d = at[jj] - at[ii]
-    fit = _tangent(d, edge_dirs[ii]) & _tangent(-d, edge_dirs[jj])
-    ii, jj = ii[fit], jj[fit]
     shapely.prepare(inner)
-    order = graph_path(xy, _legs_free(inner, xy, ii, jj), ii, jj)
+    # The node pairs a block of rows at a time: a window over a thousand robots' racks
+    # may hold thousands of corners, and all their pairs at once gigabytes.
+    edges = []
+    for ii, jj in _pair_blocks(len(xy), PAIRS_PER_BLOCK):
+        # A shortest path bends only round a corner it is tangent to: both of the
+        # corner's edges on one side of the leg's line (the reduced visibility graph).
+        # The other pairs are left out before the costly segment test (issue 10: a
+        # warehouse formation route's window holds hundreds of corners); the shortest
+        # length is the same. The test is on the corners themselves, not the nodes
+        # pushed off them, so that a leg along an edge is exactly along it.
+        d = at[jj] - at[ii]
+        fit = _tangent(d, edge_dirs[ii]) & _tangent(-d, edge_dirs[jj])
+        ii, jj = ii[fit], jj[fit]
+        free = _legs_free(inner, xy, ii, jj)
+        edges.append((ii[free], jj[free]))
+    ii, jj = (np.concatenate(e) for e in zip(*edges, strict=True))
+    order = graph_path(xy, np.ones(len(ii), dtype=bool), ii, jj)
     if order is None:
         return None
     path = [(float(xy[k, 0]), float(xy[k, 1])) for k in order]
     path[0], path[-1] = start, goal
     return path
+
+
+#: How many node pairs of a visibility graph are tested at once (`_pair_blocks`).
+PAIRS_PER_BLOCK = 1 << 20
+
+
+def _pair_blocks(n: int, size: int) -> Iterator[tuple[np.ndarray, np.ndarray]]:
+    """`np.triu_indices(n, k=1)` in its order, a run of whole rows at a time of at most
+    `size` pairs (one row at least)."""
+    rows = np.arange(n - 1)
+    ends = np.cumsum(n - 1 - rows)  # pairs up to and including each row
+    r0, done = 0, 0
+    while r0 < n - 1:
+        r1 = max(int(np.searchsorted(ends, done + size, side="right")), r0 + 1)
+        counts = n - 1 - rows[r0:r1]
+        ii = np.repeat(rows[r0:r1], counts)
+        # row i's partners i+1 .. n-1: a running index less each row's start
+        starts = np.cumsum(counts) - counts
+        jj = np.arange(int(counts.sum())) - np.repeat(starts, counts) + ii + 1
+        yield ii, jj
+        done, r0 = int(ends[r1 - 1]), r1
 
 
 #: Where along a leg `_legs_free` looks for a point inside the obstacles first.
