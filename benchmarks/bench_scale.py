@@ -10,8 +10,10 @@ and 1,000 robots is scenarios/warehouse-32.yaml and warehouse-1000.yaml) and run
 memory is its own. Per size it prints:
 
 - planning time per cycle (Steps 1-6, the trace's `wall.planning_time_s`): median, 95th
-  percentile, max; and the median of its parts (`wall.integration_s`, `templates_s`,
-  `weights_s`, `assignment_s`, `motion_s`; docs/trace.md);
+  percentile, max, and (a line after the table) the median of each fifth of the cycles,
+  to show what a run's later cycles cost; and the median of its parts
+  (`wall.integration_s`, `templates_s`, `weights_s`, `assignment_s`, `motion_s`;
+  docs/trace.md);
 - physics and sensing per cycle (Step 7: `fleet.advance`, with the drivers' shots timed
   apart), median;
 - real-time factor: simulated seconds per wall second of the cycles;
@@ -116,6 +118,7 @@ def one(n: int, cycles: int, seed: int, compress: bool) -> dict[str, Any]:
         "walls": sum(o.type == "wall" for o in scenario.obstacles),
         "gen_s": gen_s, "setup_s": setup_s,
         "plan_med": statistics.median(plan), "plan_p95": p95(plan), "plan_max": max(plan),
+        "plan_by_fifth": by_fifth(plan),
         **{k: statistics.median(v) if v else math.nan for k, v in parts.items()},
         "fleet_med": statistics.median(f for f, _ in fleet) if fleet else math.nan,
         "sensing_med": statistics.median(s for _, s in fleet) if fleet else math.nan,
@@ -136,6 +139,15 @@ COLUMNS = (  # key, heading, scale, format
     ("rtf", "RTF", 1, ".2f"), ("peak_mb", "peak MB", 1, ".0f"),
     ("trace_kb_cycle", "trace KB/cyc", 1, ".1f"),
 )
+
+
+def by_fifth(xs: list[float]) -> list[float]:
+    """The median of each fifth of the cycles, in order (fewer parts for fewer than five
+    cycles): how planning grows over a run. A warehouse's first cycles cost a fraction of
+    its later ones (more known, more formations moving, more replanning; session 13's
+    128-robot cycles 43-50 cost a hundred times its first)."""
+    parts = np.array_split(np.asarray(xs, dtype=float), min(5, len(xs)))
+    return [float(np.median(part)) for part in parts if len(part)]
 
 
 def exponent(ns: list[int], ys: list[float]) -> float:
@@ -202,6 +214,8 @@ def main(argv: list[str] | None = None) -> int:
         print(f"{'':>29}" + " ".join(
             f"{exponent(ns, [r[k] for r in rows]):>{max(7, len(h))}.2f}"
             for k, h, _, _ in COLUMNS))
+    print("planning median s by fifth of the cycles, first to last: " + "; ".join(
+        f"{r['robots']}: " + " ".join(f"{v:.3f}" for v in r["plan_by_fifth"]) for r in rows))
     print("\nper size: " + "; ".join(
         f"{r['robots']}: {r['cycles']} cycles, {r['walls']} racks, generated in "
         f"{r['gen_s']:.1f} s, set up in {r['setup_s']:.1f} s, trace header "
