@@ -216,8 +216,9 @@ def test_the_windowed_visibility_path_is_as_short_as_the_whole_graphs(seed: int)
 def test_shut_in_is_proved_only_when_the_whole_graph_has_no_path(seed: int, gap: float
                                                                  ) -> None:
     """The goal inside a ring of walls with a gap (none, a hair, a crack, a door) among
-    many boxes: `_apart` says start and goal are apart only when the whole visibility
-    graph has no path, and the windowed search that uses it (issue 10: formations shut in
+    many boxes: `_apart` (the whole free plane) and `_shut_in` (a window's) say start and
+    goal are apart only when the whole visibility graph has no path, and the windowed
+    search that uses them (issue 10: formations shut in
     by trucks grew their windows to the whole floor) is None exactly when the whole
     graph is."""
     rng = np.random.default_rng(seed)
@@ -238,12 +239,36 @@ def test_shut_in_is_proved_only_when_the_whole_graph_has_no_path(seed: int, gap:
     whole = geometry._visibility_path(start, goal, blocked, region)
     if geometry._apart(start, goal, blocked, region):
         assert whole is None
+    # A window round start and goal, as the search's: shut in only if apart.
+    pad = float(rng.uniform(0.2, 8.0))
+    around = shapely.box(min(start[0], goal[0]) - pad, min(start[1], goal[1]) - pad,
+                         max(start[0], goal[0]) + pad, max(start[1], goal[1]) + pad)
+    if geometry._shut_in(start, goal, blocked.intersection(around), around, region):
+        assert whole is None
     windowed = geometry.visibility_path(start, goal, blocked, region)
     assert (windowed is None) == (whole is None)
     if whole is not None:
         assert _length(windowed) == pytest.approx(_length(whole), rel=1e-9, abs=1e-9)
     if gap == 0.0 and not shapely.Point(start).within(inside):
         assert windowed is None
+
+
+@pytest.mark.parametrize("door", [0.0, 1.0])
+@pytest.mark.parametrize("pad", [0.5, 1.0, 12.0])
+def test_a_window_shuts_in_only_what_it_holds_whole(door: float, pad: float) -> None:
+    """The goal in a room whose door (if any) faces away from the start: a narrow window
+    cuts the room and proves nothing; a window holding the closed room proves the goal
+    shut in; an open door is never shut."""
+    region = shapely.box(0, 0, SIZE, SIZE)
+    room = shapely.box(12, 12, 18, 18).difference(shapely.box(12.3, 12.3, 17.7, 17.7))
+    if door:
+        room = room.difference(shapely.box(15 - door / 2, 11, 15 + door / 2, 12.4))
+    start, goal = (15.0, 25.0), (15.0, 15.0)
+    around = shapely.box(15 - pad, 15 - pad, 15 + pad, 25 + pad)
+    shut = geometry._shut_in(start, goal, room.intersection(around), around, region)
+    whole = geometry._visibility_path(start, goal, room, region)
+    assert shut == (door == 0.0 and pad > 3.0)
+    assert (whole is None) == (door == 0.0)
 
 
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])

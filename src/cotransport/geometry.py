@@ -592,9 +592,12 @@ def visibility_path(start: Point, goal: Point, blocked: BaseGeometry | LazyUnion
 
     No route at all used to be proved only by the window that holds all of `blocked`
     (a warehouse formation shut in by other objects' trucks grew its window eight times,
-    to the whole floor, for each of four clearances: seconds a cycle; issue 10). So once
-    the first window does not prove its path, `_apart` asks whether start and goal lie
-    in different parts of the free plane: then no graph has a path (None, as before).
+    to the whole floor, for each of four clearances: seconds a cycle; issue 10). So
+    after each window that does not prove its path, `_shut_in` asks whether start or
+    goal lies in a part of the free plane that the window holds whole, and after the
+    third, `_apart` whether they lie in different parts of the whole free plane (built
+    whole: at a thousand robots every rack's part, so not at once): either way no graph
+    has a path (None, as before).
     """
     if not isinstance(blocked, LazyUnion) \
             and shapely.get_num_coordinates(blocked) <= VISIBILITY_WINDOW_MIN_VERTICES:
@@ -608,7 +611,7 @@ def visibility_path(start: Point, goal: Point, blocked: BaseGeometry | LazyUnion
     half_b = _WINDOW_MARGIN + _WINDOW_SHARE * length
     half_a = f + half_b
     everything = blocked.envelope
-    tested = False
+    failed = 0
     while True:
         window = Polygon([(cx + ux * a - uy * b, cy + uy * a + ux * b)
                           for a, b in ((-half_a, -half_b), (half_a, -half_b),
@@ -630,14 +633,40 @@ def visibility_path(start: Point, goal: Point, blocked: BaseGeometry | LazyUnion
         slack = _WINDOW_TOL * (1.0 + a)
         if a + slack < half_a and b + slack < half_b:
             return path
-        if not tested:
-            tested = True
-            if _apart(s, g, blocked.whole() if isinstance(blocked, LazyUnion) else blocked,
-                      region):
-                return None
+        failed += 1
+        if _shut_in(s, g, clipped, around, region):
+            return None
+        if failed == _APART_AFTER and _apart(
+                s, g, blocked.whole() if isinstance(blocked, LazyUnion) else blocked, region):
+            return None
         # Past d's ellipse (G's path is no shorter), and at least half as wide again.
         half_a = max(1.5 * half_a, a + 0.05 + 1e-6 * a)
         half_b = max(1.5 * half_b, b + 0.05 + 1e-6 * a)
+
+
+def _shut_in(start: Point, goal: Point, clipped: BaseGeometry, around: Polygon,
+             region: Polygon) -> bool:
+    """Whether start or goal lies in a part of the free plane that the window `around`
+    holds whole, without the other: then no path of `_visibility_path` joins them.
+
+    The free plane here is `region` grown by 1e-5 less `blocked` eroded by 1e-5 (as
+    `_apart`'s), within `around`; `clipped` (`blocked` within `around`) is eroded, not
+    `blocked`, which frees a strip along the window's cut: more free plane, never less.
+    A path from a part P (start's, without the goal) to the goal stays in the free plane
+    and leaves P, so it leaves `around` through its border within the region, the cut;
+    P then reaches the cut. A P that keeps 1e-7 off the cut is shut in."""
+    plane = region.buffer(1e-5, join_style="mitre")
+    free = around.intersection(plane)
+    if not clipped.is_empty:
+        free = free.difference(clipped.buffer(-1e-5))
+    cut = around.exterior.intersection(plane)
+    parts = shapely.get_parts(free)
+    has_s = shapely.intersects(parts, SPoint(start))
+    has_g = shapely.intersects(parts, SPoint(goal))
+    if not has_s.any() or not has_g.any():
+        return True  # deeper in `blocked` than the graph lets a start or goal be
+    alone = np.flatnonzero(has_s != has_g)
+    return bool(alone.size) and bool((shapely.distance(parts[alone], cut) > 1e-7).any())
 
 
 def _apart(start: Point, goal: Point, blocked: BaseGeometry, region: Polygon) -> bool:
@@ -724,6 +753,8 @@ def _visibility_path(start: Point, goal: Point, blocked: BaseGeometry,
     return path
 
 
+#: After how many windows that did not prove their path the whole free plane is tested.
+_APART_AFTER = 3
 #: How many node pairs of a visibility graph are tested at once (`_pair_blocks`).
 PAIRS_PER_BLOCK = 1 << 20
 
