@@ -87,6 +87,36 @@ def test_handle_instances_need_two_holders_to_move() -> None:
     assert abs(vx - 0.1) < 1e-9 and abs(vy) < 1e-9
 
 
+def test_a_free_robot_where_the_object_goes_next_stops_it_and_one_beside_does_not(
+        ) -> None:
+    """Held and moving, the object waits for a free robot in the ground it would newly
+    cover this cycle (the first such robot is named), not for one a radius and more off
+    that ground's bounds (issue 10: only those are tested)."""
+    robots = {f"r{k + 1}": RobotState(f"r{k + 1}", (0.0, 0.0, 0.0)) for k in range(4)}
+    b = belief(robots)
+    h = HandleObject(PARAMS)
+    h.observe(b)
+    grasps = h.grasp_world(b)
+    for k, r in enumerate(robots.values()):
+        r.pose, r.grasping = (*grasps[k], 0.0), k
+    gen = h.generate(b, list(robots.values()))
+    held = [Assigned(i, r) for i, r in zip(gen.instances, robots.values(), strict=True)]
+    assert h.stop_reason(b, held) is None
+    ahead = b.next_sweep(PARAMS["robot.speed_handling"] * PARAMS["cycle_s"]).difference(
+        b.formation_footprint())
+    x0, y0, x1, y1 = ahead.bounds
+    radius = PARAMS["robot.radius"]
+    b.robots["r7"] = RobotState("r7", (x1 + radius + 0.01, 0.5 * (y0 + y1), 0.0))
+    assert h.stop_reason(b, held) is None
+    b.robots["r8"] = RobotState("r8", (x1 + 0.5 * radius, 0.5 * (y0 + y1), 0.0))
+    assert h.stop_reason(b, held) == "stop_waiting" and h.stop_why.startswith("r8 ")
+    del b.robots["r8"]
+    b.robots["r5"] = RobotState("r5", (0.5 * (x0 + x1), 0.5 * (y0 + y1), 0.0))
+    b.robots["r6"] = RobotState("r6", (0.5 * (x0 + x1), 0.5 * (y0 + y1) + 0.01, 0.0))
+    assert h.stop_reason(b, held) == "stop_waiting"
+    assert h.stop_why.startswith("r5 stands where the object goes next cycle")
+
+
 def test_box_in_path_inside_R_c_gives_a_required_indefinite_instance() -> None:
     r = RobotState("r1", (2.3, 4.5, 0.0))
     b = belief({"r1": r})

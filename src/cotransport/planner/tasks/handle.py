@@ -432,9 +432,15 @@ class HandleObject(Task):
         step = self.params["robot.speed_handling"] * self.params["cycle_s"]
         ahead = belief.next_sweep(step).difference(belief.formation_footprint())
         radius = self.params["robot.radius"]
+        # Only a robot within the radius of the ground's bounds can be within the radius
+        # of it (every object tested every robot: 440 thousand points a cycle at a
+        # thousand robots; issue 10). NaN bounds (nothing ahead) pass no robot.
+        x0, y0, x1, y1 = ahead.bounds
+        x0, y0, x1, y1 = x0 - radius, y0 - radius, x1 + radius, y1 + radius
         for r in belief.robots.values():
-            if r.grasping is None and r.free and \
-                    shapely.Point(r.position).distance(ahead) < radius:
+            x, y = r.position
+            if x0 <= x <= x1 and y0 <= y <= y1 and r.grasping is None and r.free and \
+                    shapely.Point(x, y).distance(ahead) < radius:
                 self.stop_why = f"{r.id} stands where the object goes next cycle"
                 return "stop_waiting"
         return None
