@@ -431,15 +431,19 @@ def _visibility_route(start: Point, goal: Point, inflated: list[BaseGeometry],
         keep[:2] = (0, 1)
         xy, to_s, to_g = xy[keep], to_s[keep], to_g[keep]
         nodes = [nodes[k] for k in keep]
-    ii, jj = np.triu_indices(len(nodes), k=1)
-    if math.isfinite(bound):
-        span = np.hypot(*(xy[ii] - xy[jj]).T)
-        ends = np.minimum(to_s[ii] + to_g[jj], to_s[jj] + to_g[ii])
-        short = span + ends <= limit
-        ii, jj = ii[short], jj[short]
-    # The visibility graph in one vectorised test: every node pair's segment at once.
-    free = blockers.free(xy, ii, jj)
-    found = _tie_path(xy, free, ii, jj)
+    # The visibility graph in vectorised tests, a block of node pairs at a time (a
+    # search over every obstacle of a thousand robots' floor has thousands of nodes).
+    edges = []
+    for ii, jj in _pair_blocks(len(nodes), PAIRS_PER_BLOCK):
+        if math.isfinite(bound):
+            span = np.hypot(*(xy[ii] - xy[jj]).T)
+            ends = np.minimum(to_s[ii] + to_g[jj], to_s[jj] + to_g[ii])
+            short = span + ends <= limit
+            ii, jj = ii[short], jj[short]
+        free = blockers.free(xy, ii, jj)
+        edges.append((ii[free], jj[free]))
+    ii, jj = (np.concatenate(e) for e in zip(*edges, strict=True))
+    found = _tie_path(xy, np.ones(len(ii), dtype=bool), ii, jj)
     if found is None:
         return None, math.inf
     order, dist = found
