@@ -321,6 +321,38 @@ def test_the_formation_routes_lazily_among_many_racks(monkeypatch) -> None:
         assert got is not None and got == whole
 
 
+@pytest.mark.parametrize("door", [0.0, 0.5, 1.9, 3.0])
+@pytest.mark.parametrize("seed", [1, 2, 3])
+def test_unreachable_on_the_hull_rules_out_every_clearance(door: float, seed: int) -> None:
+    """Handling skips its route searches when the formation's hull, the smallest
+    footprint, has no way (issue 10): then no clearance's footprint has one. The goal
+    stands in a walled bay among racks, its door too narrow, a squeeze or wide."""
+    from cotransport.planner import route as formation
+
+    rng = np.random.default_rng(seed)
+    racks = [shapely.box(x, y, x + 0.6, y + 2.5) for x in np.arange(2.0, 30.0, 2.0)
+             for y in (1.0, 5.0, 9.0, 13.0, 17.0)]
+    bay = shapely.box(33.0, 8.0, 38.0, 14.0).difference(shapely.box(33.3, 8.3, 37.7, 13.7))
+    if door:
+        bay = bay.difference(shapely.box(32.9, 11.0 - door / 2, 33.4, 11.0 + door / 2))
+    walls = [*racks, *shapely.get_parts(bay)]
+    assert len(walls) > formation.LAZY_OBSTACLES  # the lazy union's whole
+    body = rect_polygon((0.0, 0.0, 0.0), (1.2, 0.6))
+    planner = formation.FormationPlanner((40.0, 20.0))
+    for _ in range(3):
+        start = (float(rng.uniform(2.0, 30.0)), float(rng.choice([4.25, 8.25, 12.25, 16.25])))
+        goal = (35.5, 11.0)
+        hull = formation.footprint_vertices(body, (0.0, 0.0), 0.0, exact=True)
+        shut = planner.unreachable(start, goal, walls, hull, goal_slack=0.075)
+        routes = [planner.route(start, goal, walls,
+                                formation.footprint_vertices(body, (0.0, 0.0), c), 0.075)
+                  for c in (0.3, 0.15, 0.05, 0.0)]
+        routes.append(planner.route(start, goal, walls, hull, 0.075))
+        if shut:
+            assert all(r is None for r in routes)
+        assert shut == (door < 1.0)
+
+
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.integers(0, 2**32 - 1))
 def test_the_reduced_visibility_graph_keeps_the_shortest_path(seed: int) -> None:

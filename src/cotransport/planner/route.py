@@ -102,6 +102,32 @@ class FormationPlanner:
         x1, y1 = footprint.max(axis=0)
         return (-x0, -y0, w - x1, h - y1)
 
+    def unreachable(self, start: Point, goal: Point, obstacles: Sequence[Polygon],
+                    footprint: np.ndarray, goal_slack: float = 0.0) -> bool:
+        """Whether `route` finds no way for this footprint nor for any that holds it.
+
+        Every way `route` returns runs in one part of the free plane (the allowed box
+        less the forbidden region), from the start or an exit within `MAX_ESCAPE` of it
+        to the goal or a point within `goal_slack` of it. A larger footprint's free plane
+        lies within a smaller one's (O (+) (-F) grows with F, the allowed box shrinks).
+        So when no part of the smaller footprint's free plane, taken a little large (the
+        box grown and the region eroded by 1e-5, as `geometry._apart` does), comes that
+        near both the start and the goal, no footprint holding it has a way."""
+        x0, y0, x1, y1 = self.allowed_box(footprint)
+        if x1 < x0 or y1 < y0:
+            return True
+        blocked = (self.forbidden_lazily(obstacles, footprint).whole()
+                   if len(obstacles) > LAZY_OBSTACLES else self.forbidden(obstacles, footprint))
+        free = shapely.box(x0, y0, x1, y1).buffer(1e-5, join_style="mitre")
+        if not blocked.is_empty:
+            free = free.difference(blocked.buffer(-1e-5))
+        parts = shapely.get_parts(free)
+        if len(parts) == 0:
+            return True
+        near_start = shapely.distance(parts, shapely.Point(start)) <= MAX_ESCAPE + 1e-6
+        near_goal = shapely.distance(parts, shapely.Point(goal)) <= goal_slack + 1e-6
+        return not bool((near_start & near_goal).any())
+
     def route(self, start: Point, goal: Point, obstacles: Sequence[Polygon],
               footprint: np.ndarray, goal_slack: float = 0.0) -> list[Point] | None:
         """[start, subgoal, ..., goal] for the footprint (vertices relative to its reference

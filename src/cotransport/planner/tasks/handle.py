@@ -217,8 +217,15 @@ class HandleObject(Task):
         route = None
         slack = 0.5 * float(self.params["goal_tolerance"])
         verts = np.zeros((1, 2))
+        # An object that had no route last time mostly has none now, and proving it took
+        # a search per clearance and the hull's (issue 10: a warehouse's shut-in trucks):
+        # first one test on the hull, the smallest footprint, which rules out all five.
+        shut = self.no_route and self._router(belief).unreachable(
+            start, goal, walls, footprint_vertices(footprint, start, 0.0, exact=True), slack)
         for c in (clearance, clearance / 2, ROUTE_MARGIN, 0.0):
             verts = footprint_vertices(footprint, start, c)
+            if shut:
+                break
             route = self._router(belief).route(start, goal, walls, verts, goal_slack=slack)
             if route is not None:
                 break
@@ -227,7 +234,7 @@ class HandleObject(Task):
         if route is None and belief.retreat is None \
                 and self._second_chance(belief, start, goal, footprint):
             return self._replan(belief)
-        if route is None:
+        if route is None and not shut:
             # Last, the formation's hull itself: a gap between walls may leave it less room
             # than the simplified hull's 2 cm (the generator's solvability test has none).
             # After the boxes' second chance: a box pushed away beats a squeeze.
