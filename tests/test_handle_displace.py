@@ -65,7 +65,8 @@ def test_goal_is_first_subgoal_and_wall_in_the_beeline_adds_a_detour() -> None:
         assert not leg.intersects(wall)
 
 
-def test_handle_instances_need_two_holders_to_move() -> None:
+def _at_the_grasps() -> tuple[dict[str, RobotState], Belief, HandleObject]:
+    """Four robots r1-r4 each at one of the object's grasp positions, not grasping."""
     robots = {f"r{k + 1}": RobotState(f"r{k + 1}", (0.0, 0.0, 0.0)) for k in range(4)}
     b = belief(robots)
     h = HandleObject(PARAMS)
@@ -73,6 +74,11 @@ def test_handle_instances_need_two_holders_to_move() -> None:
     grasps = h.grasp_world(b)
     for k, r in enumerate(robots.values()):
         r.pose = (*grasps[k], 0.0)
+    return robots, b, h
+
+
+def test_handle_instances_need_two_holders_to_move() -> None:
+    robots, b, h = _at_the_grasps()
     gen = h.generate(b, list(robots.values()))
     assert len(gen.instances) == 4 and gen.n_min == 2
     assert all(i.required for i in gen.instances)
@@ -92,13 +98,9 @@ def test_a_free_robot_where_the_object_goes_next_stops_it_and_one_beside_does_no
     """Held and moving, the object waits for a free robot in the ground it would newly
     cover this cycle (the first such robot is named), not for one a radius and more off
     that ground's bounds (issue 10: only those are tested)."""
-    robots = {f"r{k + 1}": RobotState(f"r{k + 1}", (0.0, 0.0, 0.0)) for k in range(4)}
-    b = belief(robots)
-    h = HandleObject(PARAMS)
-    h.observe(b)
-    grasps = h.grasp_world(b)
+    robots, b, h = _at_the_grasps()
     for k, r in enumerate(robots.values()):
-        r.pose, r.grasping = (*grasps[k], 0.0), k
+        r.grasping = k
     gen = h.generate(b, list(robots.values()))
     held = [Assigned(i, r) for i, r in zip(gen.instances, robots.values(), strict=True)]
     assert h.stop_reason(b, held) is None

@@ -353,6 +353,21 @@ def test_unreachable_on_the_hull_rules_out_every_clearance(door: float, seed: in
         assert shut == (door < 1.0)
 
 
+def _mixed_shapes(rng: np.random.Generator, n: int) -> list[shapely.Polygon]:
+    """`n` boxes, three in ten of them turned and two in ten discs, over the square."""
+    shapes = []
+    for x, y, w, h, r in zip(rng.uniform(0, SIZE, n), rng.uniform(0, SIZE, n),
+                             rng.uniform(0.3, 3.0, n), rng.uniform(0.3, 3.0, n),
+                             rng.random(n), strict=True):
+        b = shapely.box(x, y, x + w, y + h)
+        if r < 0.3:
+            b = shapely.affinity.rotate(b, float(rng.uniform(0, 90)))
+        elif r < 0.5:
+            b = shapely.Point(x, y).buffer(w / 2, quad_segs=2)
+        shapes.append(b)
+    return shapes
+
+
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.integers(0, 2**32 - 1))
 def test_the_reduced_visibility_graph_keeps_the_shortest_path(seed: int) -> None:
@@ -360,16 +375,7 @@ def test_the_reduced_visibility_graph_keeps_the_shortest_path(seed: int) -> None
     (issue 10); among boxes, turned boxes and discs the path is as long as the whole
     visibility graph's, and None exactly when it is."""
     rng = np.random.default_rng(seed)
-    shapes = []
-    for x, y, w, h, r in zip(rng.uniform(0, SIZE, 40), rng.uniform(0, SIZE, 40),
-                             rng.uniform(0.3, 3.0, 40), rng.uniform(0.3, 3.0, 40),
-                             rng.random(40), strict=True):
-        b = shapely.box(x, y, x + w, y + h)
-        if r < 0.3:
-            b = shapely.affinity.rotate(b, float(rng.uniform(0, 90)))
-        elif r < 0.5:
-            b = shapely.Point(x, y).buffer(w / 2, quad_segs=2)
-        shapes.append(b)
+    shapes = _mixed_shapes(rng, 40)
     blocked = shapely.union_all(shapes)
     region = shapely.box(0, 0, SIZE, SIZE)
     start, goal = (tuple(rng.uniform(0, SIZE, 2)) for _ in range(2))
@@ -389,16 +395,7 @@ def test_probing_legs_decides_as_the_segment_test(seed: int) -> None:
     the graph's own nodes (corners pushed 1e-4 out) and random points among boxes,
     turned boxes and discs, it says what the whole segment test says, leg for leg."""
     rng = np.random.default_rng(seed)
-    shapes = []
-    for x, y, w, h, r in zip(rng.uniform(0, SIZE, 30), rng.uniform(0, SIZE, 30),
-                             rng.uniform(0.3, 3.0, 30), rng.uniform(0.3, 3.0, 30),
-                             rng.random(30), strict=True):
-        b = shapely.box(x, y, x + w, y + h)
-        if r < 0.3:
-            b = shapely.affinity.rotate(b, float(rng.uniform(0, 90)))
-        elif r < 0.5:
-            b = shapely.Point(x, y).buffer(w / 2, quad_segs=2)
-        shapes.append(b)
+    shapes = _mixed_shapes(rng, 30)
     inner = shapely.union_all(shapes).buffer(-1e-6)
     corners = shapely.get_coordinates(shapely.union_all(shapes).buffer(1e-4, quad_segs=1))
     xy = np.vstack([corners, rng.uniform(0, SIZE, (60, 2))])
