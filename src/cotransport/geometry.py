@@ -443,16 +443,17 @@ def _visibility_route(start: Point, goal: Point, inflated: list[BaseGeometry],
         free = blockers.free(xy, ii, jj)
         edges.append((ii[free], jj[free]))
     ii, jj = (np.concatenate(e) for e in zip(*edges, strict=True))
-    found = _tie_path(xy, np.ones(len(ii), dtype=bool), ii, jj)
+    found = _tie_path(xy, ii, jj)
     if found is None:
         return None, math.inf
     order, dist = found
     return [nodes[k] for k in order], dist
 
 
-def _tie_path(xy: np.ndarray, free: np.ndarray, ii: np.ndarray, jj: np.ndarray
+def _tie_path(xy: np.ndarray, ii: np.ndarray, jj: np.ndarray
               ) -> tuple[list[int], float] | None:
-    """Like `graph_path` (scipy's Dijkstra), but among equally short paths the one with
+    """Like `graph_path` (scipy's Dijkstra) over the edges (ii, jj), every one usable, but
+    among equally short paths the one with
     the fewest legs, then the lowest node indices: a choice made from the distances of
     the nodes on shortest paths alone, where scipy's predecessor depends on its heap's
     order over every node (the window's argument needs the former). Returns the node
@@ -461,8 +462,7 @@ def _tie_path(xy: np.ndarray, free: np.ndarray, ii: np.ndarray, jj: np.ndarray
     from scipy.sparse.csgraph import dijkstra
 
     n = len(xy)
-    length = np.hypot(*(xy[ii] - xy[jj]).T)
-    a, b, w = ii[free], jj[free], length[free]
+    a, b, w = ii, jj, np.hypot(*(xy[ii] - xy[jj]).T)
     graph = csr_matrix((np.concatenate([w, w]), (np.concatenate([a, b]),
                                                  np.concatenate([b, a]))), shape=(n, n))
     dist, pred = dijkstra(graph, directed=True, indices=0, return_predecessors=True)
@@ -648,22 +648,36 @@ def visibility_path(start: Point, goal: Point, blocked: BaseGeometry | LazyUnion
         half_b = max(1.5 * half_b, b + 0.05 + 1e-6 * a)
 
 
+#: How far (m) the no-route tests' free plane reaches past the graph's: the region grown
+#: by this, the obstacles eroded by it (`free_plane`).
+FREE_MARGIN = 1e-5
+
+
+def free_plane(region: Polygon, blocked: BaseGeometry) -> BaseGeometry:
+    """`region` grown by `FREE_MARGIN` less `blocked` eroded by it: a superset of the plane
+    `_visibility_path`'s legs run in (they keep off `blocked` eroded by 1e-6 and within
+    `region` grown by 1e-6; its nodes stand 1e-4 off their corners), so that an overlay's
+    rounding cannot close a gap the graph passes. Its parts touch at most at points of
+    the eroded obstacles, which no leg crosses: a path stays in one part. The no-route
+    tests (`_shut_in`, `_apart`, `FormationPlanner.unreachable`) ask which parts hold or
+    come near start and goal."""
+    grown = region.buffer(FREE_MARGIN, join_style="mitre")
+    return grown if blocked.is_empty else grown.difference(blocked.buffer(-FREE_MARGIN))
+
+
 def _shut_in(start: Point, goal: Point, clipped: BaseGeometry, around: Polygon,
              region: Polygon) -> bool:
     """Whether start or goal lies in a part of the free plane that the window `around`
     holds whole, without the other: then no path of `_visibility_path` joins them.
 
-    The free plane here is `region` grown by 1e-5 less `blocked` eroded by 1e-5 (as
-    `_apart`'s), within `around`; `clipped` (`blocked` within `around`) is eroded, not
-    `blocked`, which frees a strip along the window's cut: more free plane, never less.
+    The free plane here is `free_plane`'s within `around`, of `clipped` (`blocked` within
+    `around`) rather than `blocked`, which frees a strip along the window's cut: more
+    free plane, never less.
     A path from a part P (start's, without the goal) to the goal stays in the free plane
     and leaves P, so it leaves `around` through its border within the region, the cut;
     P then reaches the cut. A P that keeps 1e-7 off the cut is shut in."""
-    plane = region.buffer(1e-5, join_style="mitre")
-    free = around.intersection(plane)
-    if not clipped.is_empty:
-        free = free.difference(clipped.buffer(-1e-5))
-    cut = around.exterior.intersection(plane)
+    free = free_plane(region, clipped).intersection(around)
+    cut = around.exterior.intersection(region.buffer(FREE_MARGIN, join_style="mitre"))
     parts = shapely.get_parts(free)
     has_s = shapely.intersects(parts, SPoint(start))
     has_g = shapely.intersects(parts, SPoint(goal))
@@ -675,19 +689,11 @@ def _shut_in(start: Point, goal: Point, clipped: BaseGeometry, around: Polygon,
 
 def _apart(start: Point, goal: Point, blocked: BaseGeometry, region: Polygon) -> bool:
     """Whether no path of `_visibility_path` can join `start` and `goal`: they lie in
-    different parts of a free plane that holds every such path.
-
-    `_visibility_path`'s legs keep off `blocked` eroded by 1e-6 (touching it counts) and
-    run between points of `region` grown by 1e-6 (convex). Here the free plane is
-    `region` grown by 1e-5 less `blocked` eroded by 1e-5: a superset, so that the
-    overlay's own rounding cannot close a gap the graph passes (the graph's nodes stand
-    1e-4 off their corners). Its parts touch at most at points of the eroded obstacles,
-    which no leg crosses; so a path stays in one part. A point in no part lies deeper in
-    `blocked` than the graph allows a start or goal."""
+    different parts of `free_plane`, which holds every such path. A point in no part lies
+    deeper in `blocked` than the graph allows a start or goal."""
     if blocked.is_empty:
         return False
-    free = region.buffer(1e-5, join_style="mitre").difference(blocked.buffer(-1e-5))
-    parts = shapely.get_parts(free)
+    parts = shapely.get_parts(free_plane(region, blocked))
     return not (shapely.intersects(parts, SPoint(start))
                 & shapely.intersects(parts, SPoint(goal))).any()
 

@@ -24,7 +24,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point
-from cotransport.geometry import LazyUnion, visibility_path
+from cotransport.geometry import LazyUnion, free_plane, visibility_path
 
 #: A forbidden region is simplified by at most this much (m), outwards: a wall of 10,000
 #: vertices would otherwise put 10,000 nodes in the visibility graph.
@@ -110,18 +110,14 @@ class FormationPlanner:
         less the forbidden region), from the start or an exit within `MAX_ESCAPE` of it
         to the goal or a point within `goal_slack` of it. A larger footprint's free plane
         lies within a smaller one's (O (+) (-F) grows with F, the allowed box shrinks).
-        So when no part of the smaller footprint's free plane, taken a little large (the
-        box grown and the region eroded by 1e-5, as `geometry._apart` does), comes that
-        near both the start and the goal, no footprint holding it has a way."""
+        So when no part of the smaller footprint's free plane, taken a little large
+        (`geometry.free_plane`), comes that near both the start and the goal, no
+        footprint holding it has a way."""
         x0, y0, x1, y1 = self.allowed_box(footprint)
         if x1 < x0 or y1 < y0:
             return True
-        blocked = (self.forbidden_lazily(obstacles, footprint).whole()
-                   if len(obstacles) > LAZY_OBSTACLES else self.forbidden(obstacles, footprint))
-        free = shapely.box(x0, y0, x1, y1).buffer(1e-5, join_style="mitre")
-        if not blocked.is_empty:
-            free = free.difference(blocked.buffer(-1e-5))
-        parts = shapely.get_parts(free)
+        parts = shapely.get_parts(free_plane(shapely.box(x0, y0, x1, y1),
+                                             self.forbidden(obstacles, footprint)))
         if len(parts) == 0:
             return True
         near_start = shapely.distance(parts, shapely.Point(start)) <= MAX_ESCAPE + 1e-6

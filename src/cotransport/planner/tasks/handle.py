@@ -222,10 +222,8 @@ class HandleObject(Task):
         # first one test on the hull, the smallest footprint, which rules out all five.
         shut = self.no_route and self._router(belief).unreachable(
             start, goal, walls, footprint_vertices(footprint, start, 0.0, exact=True), slack)
-        for c in (clearance, clearance / 2, ROUTE_MARGIN, 0.0):
+        for c in () if shut else (clearance, clearance / 2, ROUTE_MARGIN, 0.0):
             verts = footprint_vertices(footprint, start, c)
-            if shut:
-                break
             route = self._router(belief).route(start, goal, walls, verts, goal_slack=slack)
             if route is not None:
                 break
