@@ -480,3 +480,42 @@ def test_a_box_in_the_way_of_another_box_s_push_is_displaced_out_of_that_push_s_
     # No push of it clears the way: not offered again while ob1 waits.
     d._walled_in(b, blocker, "ob1")
     assert d._clearing(b, set()) == []
+
+
+@pytest.mark.parametrize("size", [(0.6, 0.4), (3.0, 0.2), (0.2, 2.5)])
+@pytest.mark.parametrize("heading", [0.0, 0.4, math.pi / 4, 2.0])
+def test_every_push_tested_lies_within_the_push_reach(size, heading) -> None:
+    # `_push_plan` unites only what comes within `_push_reach` of the box: everything a
+    # push may test (the box moved, its sweep, the pusher from behind it to the push's
+    # end, the disc where it stands) must lie there, for any axis and any length the
+    # search may try (a long thin box pushed at a slant starts its pusher outside the box's
+    # bounds).
+    from shapely.geometry import LineString
+
+    from cotransport.geometry import translate
+    from cotransport.planner.rearrange import pusher_start
+    from cotransport.planner.tasks.displace import (
+        FAR_PUSH,
+        FORWARD_MAX,
+        PUSH_STEPS,
+        _push_reach,
+    )
+
+    radius = PARAMS["robot.radius"]
+    box = rect_polygon((5.0, 5.0, heading), size)
+    lengths = [0.4, 2.7, 5.5]
+    (x0, y0, x1, y1), pad = _push_reach(box, lengths, radius)
+    reach = shapely.box(x0 - pad, y0 - pad, x1 + pad, y1 + pad)
+    c = box.centroid.coords[0]
+    longest = max(FAR_PUSH, FORWARD_MAX, *lengths) + 0.1 * (PUSH_STEPS - 1)
+    for k in range(24):
+        a = 2 * math.pi * k / 24
+        axis = (math.cos(a), math.sin(a))
+        behind = pusher_start(box, axis, radius)
+        for dist in (0.0, 1.0, longest):
+            dest = translate(box, axis[0] * dist, axis[1] * dist)
+            end = (behind[0] + axis[0] * dist, behind[1] + axis[1] * dist)
+            tested = [dest, swept_area(box, c, dest.centroid.coords[0]),
+                      LineString([behind, end]).buffer(radius, quad_segs=4),
+                      shapely.Point(behind).buffer(radius, quad_segs=4)]
+            assert all(reach.contains(g) for g in tested)

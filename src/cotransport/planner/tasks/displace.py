@@ -33,6 +33,7 @@ from cotransport.driver import Point
 from cotransport.geometry import (
     crosses,
     distance,
+    geometries_near,
     path_swept_area,
     shortest_path,
     swept_area,
@@ -42,6 +43,7 @@ from cotransport.planner.belief import Belief, KnownObstacle, RobotState, beyond
 from cotransport.planner.clearing import formation_path, make_way, route, viewpoint
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.rearrange import (
+    GAP,
     SLIDE,
     Blocked,
     Push,
@@ -148,6 +150,26 @@ def _clearing_distance(box: Polygon, axis: Point, area: BaseGeometry, clearance:
         if translate(box, axis[0] * d, axis[1] * d).distance(area) >= clearance:
             return d
     return None
+
+
+#: `_first_push` tries each push this many times, 0.1 m longer each time.
+PUSH_STEPS = 12
+#: What `_push_reach` adds to its bound, far above any rounding.
+REACH_SLACK = 0.5
+
+
+def _push_reach(box: Polygon, lengths: Sequence[float], radius: float
+                ) -> tuple[tuple[float, float, float, float], float]:
+    """`box`'s bounds and a pad (`geometries_near`) within which lies all that the push
+    search of `DisplaceMovable._push_plan` tests for it: the box moved by up to the
+    longest push it may try (`lengths`, the far, staged and aside pushes' bounds, and 0.1
+    m for each further step of `_first_push`), and its pusher from behind it (a robot's
+    diameter and the gap beyond where the box ends on the axis through its centroid,
+    which lies within the box's diagonal of its bounds)."""
+    x0, y0, x1, y1 = box.bounds
+    longest = max([FAR_PUSH, FORWARD_MAX, ASIDE_MIN, *lengths]) + 0.1 * PUSH_STEPS
+    pad = longest + 2.0 * (radius + GAP) + math.hypot(x1 - x0, y1 - y0) + REACH_SLACK
+    return (x0, y0, x1, y1), pad
 
 
 def _oblique(box: Polygon, n: Point, area: BaseGeometry, clearance: float, longest: float,
@@ -670,17 +692,27 @@ class DisplaceMovable(Task):
         workspace = Polygon([(0, 0), (w, 0), (w, h), (0, h)])
         taken = [p.destination for k, p in self._pushes.items() if k != ob.id]
         radius = float(self.params["robot.radius"])
-        walls = [o.extent for o in belief.obstacles.known.values()
-                 if o.id != ob.id and not o.removable]
-        boxes = [o.polygon for o in belief.obstacles.known.values()
-                 if o.id != ob.id and o.removable]
+        # The paper's push is perpendicular to the path; where walls or the workspace
+        # leave no room for it (a box against a wall), oblique pushes, up to along the
+        # path, each as far as it must go to clear the path's swept area.
+        area = lane.area
+        oblique = _oblique(ob.polygon, n, area, clearance, NEAR_PUSH)
+        # Only what comes within reach of the box is united below: every push tested here
+        # (`_first_push`, `_forward`, `_aside`) moves the box and its pusher within it, so
+        # nothing farther can meet them, and the tests are the same (issue 10: these
+        # unions took every rack of a warehouse, for each push plan).
+        near = _push_reach(ob.polygon, [d for _, d in options + oblique], radius)
+        known = [o for o in belief.obstacles.known.values() if o.id != ob.id]
+        known = [known[k] for k in geometries_near(
+            [o.polygon if o.removable else o.extent for o in known], *near)]
+        walls = [o.extent for o in known if not o.removable]
+        boxes = [o.polygon for o in known if o.removable]
         # First among everything known. Failing that, a chain push: the box may shove
         # other boxes ahead of it, but its pusher must find room behind it. Failing that,
         # if a push would do with the other boxes gone, wait for them (`Boxed`); if even
         # that fails, only walls and the workspace are in the way: no push will do (None).
         # A box another robot is pushing is not there to be shoved along: fixed too.
-        pushed = [o.polygon for o in belief.obstacles.known.values()
-                  if o.id != ob.id and o.id in self._pushes]
+        pushed = [o.polygon for o in known if o.id in self._pushes]
         # The holders stay with the formation; a holder bound to another instance (a box
         # of its own to push) lets go this cycle and is no part of it.
         holders = [shapely.Point(r.position[0] + shift[0], r.position[1] + shift[1])
@@ -695,14 +727,8 @@ class DisplaceMovable(Task):
         # yet move out of this one's way (`_clearing`): they are no walls to wait on.
         unpushable = belief.obstacles.unpushable
         walls_only = shapely.union_all([
-            *[o.extent for o in belief.obstacles.known.values()
-              if o.id != ob.id and not o.removable and o.id not in unpushable],
+            *[o.extent for o in known if not o.removable and o.id not in unpushable],
             *holders, belief.object_footprint(at=(x + shift[0], y + shift[1]))])
-        # The paper's push is perpendicular to the path; where walls or the workspace
-        # leave no room for it (a box against a wall), oblique pushes, up to along the
-        # path, each as far as it must go to clear the path's swept area.
-        area = lane.area
-        oblique = _oblique(ob.polygon, n, area, clearance, NEAR_PUSH)
         # Not again the way a push already stalled (within 30 degrees).
         failed = self._failed_axes.get(ob.id, [])
         def fresh(opts: list[tuple[Point, float]]) -> list[tuple[Point, float]]:
@@ -844,17 +870,27 @@ class DisplaceMovable(Task):
         tries = _back_off_tries(here, ob.centre, ahead, float(self.params["robot.radius"]))
         w, h = belief.world_size
         inner = Polygon([(0, 0), (w, 0), (w, h), (0, h)]).buffer(-1e-3)
-        solid = shapely.union_all([o.polygon if o.removable else o.extent
-                                   for o in belief.obstacles.known.values() if o.id != ob.id])
-        shapely.prepare(solid)
         formation = belief.formation_footprint()
-        # Nor may the way on from there run into a wall: the handling path would be
-        # planned anew (`HandleObject._path_blocked`) and the point lost.
-        walls = [o.extent for o in belief.obstacles.known.values()
-                 if not o.removable and o.id != ob.id]
-        walls_near = shapely.union_all(walls).buffer(ROUTE_MARGIN) if walls else None
         # The object stops within goal_tolerance of a subgoal: aim that much further.
         tol = float(self.params["goal_tolerance"])
+        # What is tested below lies in the bounds of the formation backed off by up to
+        # the longest try and of the formation at `ahead`: only what comes that near
+        # is united (issue 10: the union of every rack on a warehouse's floor).
+        x0, y0, x1, y1 = formation.bounds
+        back = max((d for d, _ in tries), default=0.0) + tol
+        ax, ay = ahead[0] - here[0], ahead[1] - here[1]
+        box = (min(x0 - back, x0 + ax), min(y0 - back, y0 + ay),
+               max(x1 + back, x1 + ax), max(y1 + back, y1 + ay))
+        pad = ROUTE_MARGIN + REACH_SLACK
+        known = [o for o in belief.obstacles.known.values() if o.id != ob.id]
+        solids = [o.polygon if o.removable else o.extent for o in known]
+        solid = shapely.union_all([solids[k] for k in geometries_near(solids, box, pad)])
+        shapely.prepare(solid)
+        # Nor may the way on from there run into a wall: the handling path would be
+        # planned anew (`HandleObject._path_blocked`) and the point lost.
+        walls = [o.extent for o in known if not o.removable]
+        walls = [walls[k] for k in geometries_near(walls, box, pad)]
+        walls_near = shapely.union_all(walls).buffer(ROUTE_MARGIN) if walls else None
         for dist, u in tries:
             to = (here[0] + u[0] * (dist + tol), here[1] + u[1] * (dist + tol))
             sweep = swept_area(formation, here, to)
@@ -923,7 +959,7 @@ class DisplaceMovable(Task):
                     workspace: Polygon, taken: list[Polygon], solid: BaseGeometry,
                     pusher_solid: BaseGeometry, radius: float,
                     seen: Callable[[BaseGeometry], bool] | None = None,
-                    steps: int = 12) -> PushPlan | None:
+                    steps: int = PUSH_STEPS) -> PushPlan | None:
         c = ob.centre
         inner = workspace.buffer(-1e-3)
         shapely.prepare(inner)
