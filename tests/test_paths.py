@@ -353,6 +353,41 @@ def test_unreachable_on_the_hull_rules_out_every_clearance(door: float, seed: in
         assert shut == (door < 1.0)
 
 
+@pytest.mark.parametrize("door", [0.0, 3.0])
+def test_a_lazy_route_with_no_way_or_a_way_out_is_the_whole_regions(monkeypatch,
+                                                                   door: float) -> None:
+    """A formation that finds no way is asked whether it stands free near its start only
+    (issue 10), before every rack's part is built for the ways out: the answer, a way
+    out and on or none, is the whole region's, for starts that stand free and starts
+    whose hull overlaps a rack's corner (the way out is needed)."""
+    from cotransport.planner import route as formation
+
+    racks = [shapely.box(x, y, x + 0.6, y + 2.5) for x in np.arange(2.0, 30.0, 2.0)
+             for y in (1.0, 5.0, 9.0, 13.0, 17.0)]
+    bay = shapely.box(33.0, 8.0, 38.0, 14.0).difference(shapely.box(33.3, 8.3, 37.7, 13.7))
+    if door:
+        bay = bay.difference(shapely.box(32.9, 11.0 - door / 2, 33.4, 11.0 + door / 2))
+    walls = [*racks, *shapely.get_parts(bay)]
+    assert len(walls) > formation.LAZY_OBSTACLES
+    hull = formation.footprint_vertices(rect_polygon((0.0, 0.0, 0.0), (1.2, 0.6)),
+                                        (0.0, 0.0), 0.0, exact=True)
+    # two that stand free, four whose hull overlaps a rack by 5 mm (free space within
+    # the box the test asks) to 0.2 m
+    starts = [(5.0, 4.25), (7.5, 8.25), (5.0, 4.705), (5.0, 4.8), (7.0, 4.9), (3.0, 3.7)]
+    union = shapely.union_all(walls)
+    body = [shapely.Polygon(hull + np.asarray(s)) for s in starts]
+    assert [b.intersects(union) for b in body] == [False, False, True, True, True, True]
+    got = {}
+    for lazy in (64, 10**9):
+        monkeypatch.setattr(formation, "LAZY_OBSTACLES", lazy)
+        planner = formation.FormationPlanner((40.0, 20.0))
+        got[lazy] = [planner.route(s, (35.5, 11.0), walls, hull, 0.075) for s in starts]
+    assert got[64] == got[10**9]
+    assert all((r is None) == (door == 0.0) for r in got[64])
+    if door:  # the overlapping starts leave by a way out, then route
+        assert all(r[0] == s for r, s in zip(got[64], starts, strict=True))
+
+
 def _mixed_shapes(rng: np.random.Generator, n: int) -> list[shapely.Polygon]:
     """`n` boxes, three in ten of them turned and two in ten discs, over the square."""
     shapes = []

@@ -34,6 +34,9 @@ MAX_ESCAPE = 0.5
 #: Above this many obstacles a route's forbidden region is built window by window
 #: (`LazyUnion`): a warehouse's racks, not the paper's few walls.
 LAZY_OBSTACLES = 64
+#: Half the side (m) of the box round the start in which `route` asks whether a formation
+#: with no way stands free: far more than the 1e-6 that test reaches.
+STANDS_FREE_BOX = 0.01
 
 
 def convex_parts(poly: Polygon) -> list[np.ndarray]:
@@ -157,10 +160,17 @@ class FormationPlanner:
         # a free part of the plane that leads to the goal, then route. The nearest way
         # out may be a pocket with no way on (between the obstacle it overlaps and
         # another), so each free part within reach is tried, nearest first.
+        here = shapely.Point(start)
         if isinstance(blocked, LazyUnion):
+            # Most formations with no way stand free: that is asked of the free plane
+            # near the start (within it, the same point set as the whole one's), before
+            # every rack's part is built for the ways out (issue 10).
+            box = here.buffer(STANDS_FREE_BOX, cap_style="square")
+            near_free = region.intersection(box).difference(blocked.near(box))
+            if not near_free.is_empty and near_free.buffer(1e-6).contains(here):
+                return None
             blocked = blocked.whole()
         free = region.difference(blocked)
-        here = shapely.Point(start)
         if free.is_empty or free.buffer(1e-6).contains(here):
             return None  # it stands free: there is just no way
         parts = sorted((p for p in shapely.get_parts(free) if p.distance(here) <= MAX_ESCAPE),
