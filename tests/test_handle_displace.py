@@ -519,3 +519,53 @@ def test_every_push_tested_lies_within_the_push_reach(size, heading) -> None:
                       LineString([behind, end]).buffer(radius, quad_segs=4),
                       shapely.Point(behind).buffer(radius, quad_segs=4)]
             assert all(reach.contains(g) for g in tested)
+
+
+@pytest.mark.parametrize("seed", range(6))
+def test_the_vectorised_first_push_is_the_push_tried_one_at_a_time(seed: int) -> None:
+    # `_first_push` tests each length's candidates at once; `_first_push_each` one by
+    # one, in order. Among random walls, destinations taken and seen space, every search
+    # gives the same push (axis, length, destination's coordinates), or none from both.
+    import numpy as np
+
+    from cotransport.planner.belief import KnownObstacle
+
+    rng = np.random.default_rng(seed)
+    d = DisplaceMovable(PARAMS)
+    radius = PARAMS["robot.radius"]
+    workspace = shapely.box(0.0, 0.0, 12.0, 8.0)
+    found = 0
+    for _ in range(40):
+        # near the workspace's edge or among many walls, half the time
+        edge = rng.random() < 0.5
+        x = float(rng.uniform(0.35, 0.9)) if edge else float(rng.uniform(1, 11))
+        box = rect_polygon((x, float(rng.uniform(1, 7)), float(rng.uniform(0, math.pi))),
+                           (0.6, 0.4))
+        ob = KnownObstacle("ob1", box, True)
+        cx, cy = box.centroid.x, box.centroid.y
+        walls = [rect_polygon((cx + float(rng.uniform(-2.5, 2.5)),
+                               cy + float(rng.uniform(-2.5, 2.5)),
+                               float(rng.uniform(0, math.pi))),
+                              (float(rng.uniform(0.2, 2.0)), float(rng.uniform(0.1, 0.6))))
+                 for _ in range(int(rng.integers(0, 14)))]
+        walls = [w for w in walls if not w.intersects(box)]
+        solid = shapely.union_all(walls)
+        pusher_solid = shapely.union_all([solid, *walls[:1]])
+        taken = [rect_polygon((float(rng.uniform(0, 12)), float(rng.uniform(0, 8)), 0.0),
+                              (0.6, 0.4)) for _ in range(int(rng.integers(0, 3)))]
+        options = []
+        for _ in range(int(rng.integers(1, 8))):
+            a = float(rng.uniform(0, 2 * math.pi))
+            options.append(((math.cos(a), math.sin(a)), float(rng.uniform(-0.5, 3.0))))
+        seen = None if rng.random() < 0.7 else (lambda g: g.centroid.x < 6.0)
+        steps = int(rng.choice([1, 12]))
+        got = d._first_push(ob, options, workspace, taken, solid, pusher_solid, radius,
+                            seen, steps)
+        want = d._first_push_each(ob, options, workspace, taken, solid, pusher_solid,
+                                  radius, seen, steps)
+        assert (got is None) == (want is None)
+        if want is not None:
+            found += 1
+            assert got.n == want.n and got.length == want.length
+            assert got.destination.equals_exact(want.destination, 0.0)
+    assert found > 0

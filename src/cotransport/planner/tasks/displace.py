@@ -960,6 +960,87 @@ class DisplaceMovable(Task):
                     pusher_solid: BaseGeometry, radius: float,
                     seen: Callable[[BaseGeometry], bool] | None = None,
                     steps: int = PUSH_STEPS) -> PushPlan | None:
+        """The first push, in the order of `options` tried `steps` times 0.1 m longer each
+        time (all options at each length before the next), whose box stays in the
+        workspace off the `taken` destinations (and, with `seen`, in seen space), whose
+        pusher has room behind the box and sweeps nothing `solid`, and whose box sweeps
+        into nothing `solid` past `SLIDE`.
+
+        The candidates of a length, then of all the longer ones, are tested at once with
+        shapely's vectorised calls on the same geometries (the same coordinates, buffers
+        and predicates as `_first_push_each`, one at a time): the first that passes is the
+        same push (tests/test_handle_displace.py compares the two). A push plan in a
+        warehouse tests a hundred thousand candidates in some cycles (issue 10)."""
+        if len(ob.polygon.interiors) or not options:
+            return self._first_push_each(ob, options, workspace, taken, solid, pusher_solid,
+                                         radius, seen, steps)
+        c = ob.centre
+        inner = workspace.buffer(-1e-3)
+        for g in (inner, solid, pusher_solid):
+            shapely.prepare(g)
+        ring = shapely.get_coordinates(ob.polygon)
+        behind_of: dict[Point, np.ndarray] = {}
+        crowded: dict[Point, bool] = {}
+
+        def behind(axis: Point) -> np.ndarray:
+            if axis not in behind_of:
+                behind_of[axis] = np.asarray(pusher_start(ob.polygon, axis, radius))
+                crowded[axis] = shapely.Point(behind_of[axis]).buffer(
+                    radius, quad_segs=4).intersects(pusher_solid)
+            return behind_of[axis]
+
+        for lo, hi in ((0, 1), (1, steps)):
+            cand = [(axis, max(dist, 0.0) + 0.1 * extra)
+                    for extra in range(lo, hi) for axis, dist in options]
+            if not cand:
+                continue
+            u = np.array([a for a, _ in cand], dtype=float)
+            d = np.array([x for _, x in cand], dtype=float)
+            dests = shapely.polygons(ring[None, :, :] + (u * d[:, None])[:, None, :])
+            ok = shapely.contains(workspace, dests)
+            for t in taken:
+                ok[ok] &= ~shapely.intersects(dests[ok], t)
+            idx = np.flatnonzero(ok)
+            if seen is not None:
+                idx = np.array([i for i in idx if seen(dests[i])], dtype=np.int64)
+            if not len(idx):
+                continue
+            # The pusher from behind the box to where the push ends: room for it, and
+            # nothing solid on its way or where it stands.
+            b = np.array([behind(cand[i][0]) for i in idx])
+            end = b + u[idx] * d[idx, None]
+            pushers = shapely.buffer(shapely.linestrings(np.stack([b, end], axis=1)), radius,
+                                     quad_segs=4)
+            room = shapely.contains(inner, pushers)
+            if not room.all():  # what holds the pusher holds its inward buffer
+                room[~room] = shapely.contains(
+                    inner, shapely.buffer(pushers[~room], -0.02, quad_segs=16))
+            free = room & ~np.array([crowded[cand[i][0]] for i in idx], dtype=bool)
+            free[free] = ~shapely.intersects(pushers[free], solid)
+            idx = idx[free]
+            if not len(idx):
+                continue
+            # A box may slide along what it touches: only a sweep into something, past
+            # `SLIDE`, is blocked.
+            to = shapely.get_coordinates(shapely.centroid(dests[idx]))
+            moved = shapely.polygons(ring[None, :, :]
+                                     + np.stack([to[:, 0] - c[0], to[:, 1] - c[1]],
+                                                axis=1)[:, None, :])
+            sweeps = shapely.convex_hull(shapely.union(ob.polygon, moved))
+            into = shapely.intersects(shapely.buffer(sweeps, -SLIDE, quad_segs=16,
+                                                     join_style="mitre"), solid)
+            if (~into).any():
+                i = int(idx[np.flatnonzero(~into)[0]])
+                return PushPlan(cand[i][0], cand[i][1], dests[i])
+        return None
+
+    def _first_push_each(self, ob: KnownObstacle, options: list[tuple[Point, float]],
+                    workspace: Polygon, taken: list[Polygon], solid: BaseGeometry,
+                    pusher_solid: BaseGeometry, radius: float,
+                    seen: Callable[[BaseGeometry], bool] | None = None,
+                    steps: int = PUSH_STEPS) -> PushPlan | None:
+        """`_first_push` one candidate at a time: for a box with holes, and the
+        reference its vectorised tests are compared with."""
         c = ob.centre
         inner = workspace.buffer(-1e-3)
         shapely.prepare(inner)
