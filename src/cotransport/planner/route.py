@@ -161,6 +161,7 @@ class FormationPlanner:
         # out may be a pocket with no way on (between the obstacle it overlaps and
         # another), so each free part within reach is tried, nearest first.
         here = shapely.Point(start)
+        lazily = blocked  # the searches from an exit go window by window, as the first
         if isinstance(blocked, LazyUnion):
             # Most formations with no way stand free: that is asked of the free plane
             # near the start (within it, the same point set as the whole one's), before
@@ -187,7 +188,7 @@ class FormationPlanner:
             way_out = shapely.LineString([start, (exit_.x, exit_.y)]).intersection(blocked)
             if len(shapely.get_parts(way_out)) > 1:
                 continue
-            rest = visibility_path((exit_.x, exit_.y), goal, blocked, region)
+            rest = visibility_path((exit_.x, exit_.y), goal, lazily, region)
             if rest is not None:
                 return [start, *rest]
         return None
