@@ -367,16 +367,19 @@ def test_a_lazy_route_with_no_way_or_a_way_out_is_the_whole_regions(monkeypatch,
     bay = shapely.box(33.0, 8.0, 38.0, 14.0).difference(shapely.box(33.3, 8.3, 37.7, 13.7))
     if door:
         bay = bay.difference(shapely.box(32.9, 11.0 - door / 2, 33.4, 11.0 + door / 2))
-    walls = [*racks, *shapely.get_parts(bay)]
+    # a thin wall along the aisle at y = 20, its ends far outside a way out's reach
+    walls = [*racks, *shapely.get_parts(bay), shapely.box(5.0, 19.95, 25.0, 20.05)]
     assert len(walls) > formation.LAZY_OBSTACLES
     hull = formation.footprint_vertices(rect_polygon((0.0, 0.0, 0.0), (1.2, 0.6)),
                                         (0.0, 0.0), 0.0, exact=True)
     # two that stand free, four whose hull overlaps a rack by 5 mm (free space within
-    # the box the test asks) to 0.2 m
-    starts = [(5.0, 4.25), (7.5, 8.25), (5.0, 4.705), (5.0, 4.8), (7.0, 4.9), (3.0, 3.7)]
+    # the box the test asks) to 0.2 m, one astride the thin wall (a way out on either
+    # side within reach, one part of the whole plane round its ends)
+    starts = [(5.0, 4.25), (7.5, 8.25), (5.0, 4.705), (5.0, 4.8), (7.0, 4.9), (3.0, 3.7),
+              (15.0, 20.02)]
     union = shapely.union_all(walls)
     body = [shapely.Polygon(hull + np.asarray(s)) for s in starts]
-    assert [b.intersects(union) for b in body] == [False, False, True, True, True, True]
+    assert [b.intersects(union) for b in body] == [False, False, *[True] * 5]
     got = {}
     for lazy in (64, 10**9):
         monkeypatch.setattr(formation, "LAZY_OBSTACLES", lazy)

@@ -34,9 +34,9 @@ MAX_ESCAPE = 0.5
 #: Above this many obstacles a route's forbidden region is built window by window
 #: (`LazyUnion`): a warehouse's racks, not the paper's few walls.
 LAZY_OBSTACLES = 64
-#: Half the side (m) of the box round the start in which `route` asks whether a formation
-#: with no way stands free: far more than the 1e-6 that test reaches.
-STANDS_FREE_BOX = 0.01
+#: How far (m) beyond `MAX_ESCAPE` the box round the start reaches in which `route` seeks
+#: a formation's ways out: more than the 1e-3 by which a part is eroded for its exit.
+ESCAPE_BOX_MARGIN = 0.01
 
 
 def convex_parts(poly: Polygon) -> list[np.ndarray]:
@@ -162,20 +162,31 @@ class FormationPlanner:
         # another), so each free part within reach is tried, nearest first.
         here = shapely.Point(start)
         lazily = blocked  # the searches from an exit go window by window, as the first
+        parts: list[BaseGeometry] | None = None
         if isinstance(blocked, LazyUnion):
-            # Most formations with no way stand free: that is asked of the free plane
-            # near the start (within it, the same point set as the whole one's), before
-            # every rack's part is built for the ways out (issue 10).
-            box = here.buffer(STANDS_FREE_BOX, cap_style="square")
-            near_free = region.intersection(box).difference(blocked.near(box))
+            # Among a warehouse's racks the free plane is first taken within a box that
+            # holds every way out (issue 10: the whole union for each formation with
+            # no way). Within it, the same point set as the whole plane's.
+            box = here.buffer(MAX_ESCAPE + ESCAPE_BOX_MARGIN, cap_style="square")
+            near = blocked.near(box)
+            near_free = region.intersection(box).difference(near)
             if not near_free.is_empty and near_free.buffer(1e-6).contains(here):
-                return None
-            blocked = blocked.whole()
-        free = region.difference(blocked)
-        if free.is_empty or free.buffer(1e-6).contains(here):
-            return None  # it stands free: there is just no way
-        parts = sorted((p for p in shapely.get_parts(free) if p.distance(here) <= MAX_ESCAPE),
-                       key=lambda p: p.distance(here))
+                return None  # it stands free: there is just no way
+            pieces = [p for p in shapely.get_parts(near_free) if p.distance(here) <= MAX_ESCAPE]
+            # Each part of the whole free plane within reach has a piece here within
+            # reach; with at most one piece there is at most one part, and the piece
+            # holds all of it within reach (its exit, its way out): the same tries.
+            # More pieces may be one part or several, which only the whole plane tells.
+            if len(pieces) <= 1:
+                parts, blocked = pieces, near
+            else:
+                blocked = blocked.whole()
+        if parts is None:
+            free = region.difference(blocked)
+            if free.is_empty or free.buffer(1e-6).contains(here):
+                return None  # it stands free: there is just no way
+            parts = sorted((p for p in shapely.get_parts(free)
+                            if p.distance(here) <= MAX_ESCAPE), key=lambda p: p.distance(here))
         for part in parts:
             inner = part.buffer(-1e-3)
             if inner.is_empty:
