@@ -569,3 +569,34 @@ def test_the_vectorised_first_push_is_the_push_tried_one_at_a_time(seed: int) ->
             assert got.n == want.n and got.length == want.length
             assert got.destination.equals_exact(want.destination, 0.0)
     assert found > 0
+
+
+def test_the_batched_clearing_distance_is_the_first_length_that_clears() -> None:
+    # `_clearing_distance` tests its 5 cm steps a batch at a time: the length is the
+    # first step, one at a time, whose box stands the clearance off the area.
+    import numpy as np
+
+    from cotransport.geometry import translate
+    from cotransport.planner.tasks.displace import _clearing_distance
+
+    def one_at_a_time(box, axis, area, clearance, longest, shortest):
+        for k in range(round(shortest / 0.05) + 1, round(longest / 0.05) + 1):
+            d = 0.05 * k
+            if translate(box, axis[0] * d, axis[1] * d).distance(area) >= clearance:
+                return d
+        return None
+
+    rng = np.random.default_rng(3)
+    area = swept_area(rect_polygon((2.0, 4.0, 0.0), (1.6, 1.0)), (2.0, 4.0), (9.0, 4.0))
+    answers = set()
+    for _ in range(200):
+        box = rect_polygon((float(rng.uniform(1, 10)), float(rng.uniform(2.5, 5.5)),
+                            float(rng.uniform(0, math.pi))), (0.6, 0.4))
+        a = float(rng.uniform(0, 2 * math.pi))
+        axis = (math.cos(a), math.sin(a))
+        clearance = float(rng.uniform(0.0, 0.6))
+        longest, shortest = float(rng.choice([2.0, 4.0])), float(rng.choice([0.0, 2.0]))
+        got = _clearing_distance(box, axis, area, clearance, longest, shortest)
+        assert got == one_at_a_time(box, axis, area, clearance, longest, shortest)
+        answers.add(got is None)
+    assert answers == {True, False}

@@ -140,15 +140,34 @@ class Lane:
     area: BaseGeometry  # what it sweeps
 
 
+#: How many push lengths `_clearing_distance` tests at once.
+CLEARING_BATCH = 8
+
+
 def _clearing_distance(box: Polygon, axis: Point, area: BaseGeometry, clearance: float,
                        longest: float = NEAR_PUSH, shortest: float = 0.0) -> float | None:
     """How far `box` must be pushed along `axis` to stand `clearance` clear of `area`
     (to 5 cm), or None if no push longer than `shortest` and up to `longest` metres
-    does it."""
-    for k in range(round(shortest / 0.05) + 1, round(longest / 0.05) + 1):
-        d = 0.05 * k
-        if translate(box, axis[0] * d, axis[1] * d).distance(area) >= clearance:
-            return d
+    does it.
+
+    The lengths are tried `CLEARING_BATCH` at a time with shapely's vectorised distance,
+    on the coordinates `translate` gives (the push search asks this of a dozen axes for
+    every push plan)."""
+    ks = list(range(round(shortest / 0.05) + 1, round(longest / 0.05) + 1))
+    if len(box.interiors):
+        for k in ks:
+            d = 0.05 * k
+            if translate(box, axis[0] * d, axis[1] * d).distance(area) >= clearance:
+                return d
+        return None
+    ring = shapely.get_coordinates(box)
+    for at in range(0, len(ks), CLEARING_BATCH):
+        ds = [0.05 * k for k in ks[at:at + CLEARING_BATCH]]
+        off = np.array([(axis[0] * d, axis[1] * d) for d in ds])
+        far = shapely.distance(shapely.polygons(ring[None, :, :] + off[:, None, :]),
+                               area) >= clearance
+        if far.any():
+            return ds[int(np.argmax(far))]
     return None
 
 
