@@ -371,13 +371,18 @@ def weight_matrix(
     # An instance only some robots can do this cycle (a search part no other robot can
     # aim at from where it stands): the others cannot take it, and are not tested.
     possible = np.ones((n_i, n_r), dtype=bool)
-    column: dict[str, int] | None = None
-    for i, inst in enumerate(instances):
-        if inst.takers is not None:
-            if column is None:
-                column = {r.id: j for j, r in enumerate(robots)}
-            possible[i] = False
-            possible[i, [column[t] for t in inst.takers if t in column]] = True
+    limited = [i for i, inst in enumerate(instances) if inst.takers is not None]
+    if limited:
+        # gathered, then set at once (a warehouse's thousands of search parts)
+        column = {r.id: j for j, r in enumerate(robots)}
+        ii, jj = [], []
+        for i in limited:
+            for t in instances[i].takers or ():
+                if t in column:
+                    ii.append(i)
+                    jj.append(column[t])
+        possible[limited] = False
+        possible[ii, jj] = True
     occluded = np.zeros((n_i, n_r), dtype=bool)
     for sense, radius, graze_ in ((False, robot_radius, graze), (True, LINE_OF_SIGHT, 0.0)):
         rows = looked_at == sense
