@@ -10,10 +10,11 @@ import pytest
 import shapely
 import yaml
 
-from cotransport.geometry import rect_polygon, rect_ring, swept_area
+from cotransport.geometry import rect_polygon, rect_ring, swept_area, translate
 from cotransport.planner.belief import Belief, ObstacleMap, RobotState, TimerGrid
+from cotransport.planner.rearrange import pusher_start
 from cotransport.planner.tasks.base import Assigned
-from cotransport.planner.tasks.displace import SLIDE, DisplaceMovable
+from cotransport.planner.tasks.displace import SLIDE, DisplaceMovable, PushPlan
 from cotransport.planner.tasks.handle import HandleObject
 
 PARAMS = {k: v["value"] for k, v in yaml.safe_load(
@@ -492,8 +493,6 @@ def test_every_push_tested_lies_within_the_push_reach(size, heading) -> None:
     # bounds).
     from shapely.geometry import LineString
 
-    from cotransport.geometry import translate
-    from cotransport.planner.rearrange import pusher_start
     from cotransport.planner.tasks.displace import (
         FAR_PUSH,
         FORWARD_MAX,
@@ -521,11 +520,62 @@ def test_every_push_tested_lies_within_the_push_reach(size, heading) -> None:
             assert all(reach.contains(g) for g in tested)
 
 
+def _first_push_one_at_a_time(ob, options, workspace, taken, solid, pusher_solid, radius,
+                              seen, steps):
+    """`DisplaceMovable._first_push` as it was before its candidates were tested at once:
+    one candidate at a time, in order (the reference the vectorised search is held to)."""
+    c = ob.centre
+    inner = workspace.buffer(-1e-3)
+    shapely.prepare(inner)
+    shapely.prepare(solid)
+    shapely.prepare(pusher_solid)
+    # What depends on the axis alone, once per axis (the same tests, in the same order,
+    # as when each candidate made them anew): where the pusher stands, and whether it
+    # has room there.
+    behind_of: dict = {}
+    crowded: dict = {}
+    for extra_steps in range(0, steps):
+        for axis, dist in options:
+            dist = max(dist, 0.0) + 0.1 * extra_steps
+            dest = translate(ob.polygon, axis[0] * dist, axis[1] * dist)
+            if not workspace.contains(dest):
+                continue
+            if any(dest.intersects(t) for t in taken):
+                continue
+            if seen is not None and not seen(dest):
+                continue
+            # Into free space: the box's sweep, and the pusher's from behind the box
+            # to where the push ends, must meet nothing known.
+            behind = behind_of.get(axis)
+            if behind is None:
+                behind = behind_of[axis] = pusher_start(ob.polygon, axis, radius)
+            end = (behind[0] + axis[0] * dist, behind[1] + axis[1] * dist)
+            pusher = shapely.LineString([behind, end]).buffer(radius, quad_segs=4)
+            # What holds the pusher holds its inward buffer: that buffer only when not.
+            if not inner.contains(pusher) and not inner.contains(pusher.buffer(-0.02)):
+                continue
+            # The pusher needs room behind the box; what it then sweeps, the boxes it
+            # shoves ahead of it have left.
+            # A box may slide along what it touches (a box against a wall, pushed
+            # along it): only a sweep into something, past `SLIDE`, is blocked.
+            if axis not in crowded:
+                crowded[axis] = shapely.Point(behind).buffer(
+                    radius, quad_segs=4).intersects(pusher_solid)
+            if crowded[axis] or pusher.intersects(solid):
+                continue
+            sweep = swept_area(ob.polygon, c, dest.centroid.coords[0])
+            if sweep.buffer(-SLIDE, join_style="mitre").intersects(solid):
+                continue
+            return PushPlan(axis, dist, dest)
+    return None
+
+
 @pytest.mark.parametrize("seed", range(6))
 def test_the_vectorised_first_push_is_the_push_tried_one_at_a_time(seed: int) -> None:
-    # `_first_push` tests each length's candidates at once; `_first_push_each` one by
-    # one, in order. Among random walls, destinations taken and seen space, every search
-    # gives the same push (axis, length, destination's coordinates), or none from both.
+    # `_first_push` tests each length's candidates at once; the reference one by one, in
+    # order. Among random walls, destinations taken and seen space, boxes with a hole or
+    # none, every search gives the same push (axis, length, destination's coordinates),
+    # or none from both.
     import numpy as np
 
     from cotransport.planner.belief import KnownObstacle
@@ -541,6 +591,8 @@ def test_the_vectorised_first_push_is_the_push_tried_one_at_a_time(seed: int) ->
         x = float(rng.uniform(0.35, 0.9)) if edge else float(rng.uniform(1, 11))
         box = rect_polygon((x, float(rng.uniform(1, 7)), float(rng.uniform(0, math.pi))),
                            (0.6, 0.4))
+        if rng.random() < 0.25:  # a box with a hole: its coordinates are moved too
+            box = box.difference(box.centroid.buffer(0.1, quad_segs=2))
         ob = KnownObstacle("ob1", box, True)
         cx, cy = box.centroid.x, box.centroid.y
         walls = [rect_polygon((cx + float(rng.uniform(-2.5, 2.5)),
@@ -561,8 +613,8 @@ def test_the_vectorised_first_push_is_the_push_tried_one_at_a_time(seed: int) ->
         steps = int(rng.choice([1, 12]))
         got = d._first_push(ob, options, workspace, taken, solid, pusher_solid, radius,
                             seen, steps)
-        want = d._first_push_each(ob, options, workspace, taken, solid, pusher_solid,
-                                  radius, seen, steps)
+        want = _first_push_one_at_a_time(ob, options, workspace, taken, solid, pusher_solid,
+                                         radius, seen, steps)
         assert (got is None) == (want is None)
         if want is not None:
             found += 1
@@ -576,7 +628,6 @@ def test_the_batched_clearing_distance_is_the_first_length_that_clears() -> None
     # first step, one at a time, whose box stands the clearance off the area.
     import numpy as np
 
-    from cotransport.geometry import translate
     from cotransport.planner.tasks.displace import _clearing_distance
 
     def one_at_a_time(box, axis, area, clearance, longest, shortest):

@@ -66,6 +66,16 @@ def translate(geom: BaseGeometry, dx: float, dy: float) -> BaseGeometry:
     return shapely.transform(geom, lambda c: c + offset)
 
 
+def translated(geom: BaseGeometry, offsets: np.ndarray) -> np.ndarray:
+    """`geom` moved by each row (dx, dy) of `offsets`, as an array of geometries: the
+    coordinates `translate` gives, bit for bit, for many moves in one call (the push
+    search's candidates, tested with shapely's vectorised predicates)."""
+    offsets = np.asarray(offsets, dtype=float).reshape(-1, 2)
+    many = np.full(len(offsets), geom, dtype=object)
+    each = np.repeat(offsets, shapely.get_num_coordinates(geom), axis=0)
+    return shapely.transform(many, lambda c: c + each)
+
+
 def swept_area(footprint: Polygon, start: Point, end: Point) -> Polygon:
     """Area swept by translating `footprint` (placed at `start`) to `end` without turning.
 

@@ -162,31 +162,27 @@ class FormationPlanner:
         # another), so each free part within reach is tried, nearest first.
         here = shapely.Point(start)
         lazily = blocked  # the searches from an exit go window by window, as the first
-        parts: list[BaseGeometry] | None = None
         if isinstance(blocked, LazyUnion):
-            # Among a warehouse's racks the free plane is first taken within a box that
-            # holds every way out (issue 10: the whole union for each formation with
-            # no way). Within it, the same point set as the whole plane's.
+            # Among a warehouse's racks the free plane is taken within a box that holds
+            # every way out (issue 10: the whole union for each formation with no way):
+            # within it, the same point set as the whole plane's.
             box = here.buffer(MAX_ESCAPE + ESCAPE_BOX_MARGIN, cap_style="square")
-            near = blocked.near(box)
-            near_free = region.intersection(box).difference(near)
-            if not near_free.is_empty and near_free.buffer(1e-6).contains(here):
-                return None  # it stands free: there is just no way
-            pieces = [p for p in shapely.get_parts(near_free) if p.distance(here) <= MAX_ESCAPE]
-            # Each part of the whole free plane within reach has a piece here within
-            # reach; with at most one piece there is at most one part, and the piece
-            # holds all of it within reach (its exit, its way out): the same tries.
-            # More pieces may be one part or several, which only the whole plane tells.
-            if len(pieces) <= 1:
-                parts, blocked = pieces, near
-            else:
-                blocked = blocked.whole()
-        if parts is None:
+            blocked = blocked.near(box)
+            free = region.intersection(box).difference(blocked)
+        else:
             free = region.difference(blocked)
-            if free.is_empty or free.buffer(1e-6).contains(here):
-                return None  # it stands free: there is just no way
-            parts = sorted((p for p in shapely.get_parts(free)
-                            if p.distance(here) <= MAX_ESCAPE), key=lambda p: p.distance(here))
+        if free.is_empty or free.buffer(1e-6).contains(here):
+            return None  # it stands free (or nowhere is): there is just no way
+        parts = [p for p in shapely.get_parts(free) if p.distance(here) <= MAX_ESCAPE]
+        # Each part of the whole free plane within reach has a piece in the box within
+        # reach; with at most one piece there is at most one part, and the piece holds
+        # all of it within reach (its exit, its way out): the same tries. Several pieces
+        # may be one part or several, which only the whole plane tells.
+        if isinstance(lazily, LazyUnion) and len(parts) > 1:
+            blocked = lazily.whole()
+            parts = [p for p in shapely.get_parts(region.difference(blocked))
+                     if p.distance(here) <= MAX_ESCAPE]
+        parts.sort(key=lambda p: p.distance(here))
         for part in parts:
             inner = part.buffer(-1e-3)
             if inner.is_empty:

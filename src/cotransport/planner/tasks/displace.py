@@ -38,6 +38,7 @@ from cotransport.geometry import (
     shortest_path,
     swept_area,
     translate,
+    translated,
 )
 from cotransport.planner.belief import Belief, KnownObstacle, RobotState, beyond_cut
 from cotransport.planner.clearing import formation_path, make_way, route, viewpoint
@@ -150,22 +151,13 @@ def _clearing_distance(box: Polygon, axis: Point, area: BaseGeometry, clearance:
     (to 5 cm), or None if no push longer than `shortest` and up to `longest` metres
     does it.
 
-    The lengths are tried `CLEARING_BATCH` at a time with shapely's vectorised distance,
-    on the coordinates `translate` gives (the push search asks this of a dozen axes for
-    every push plan)."""
+    The lengths are tried `CLEARING_BATCH` at a time with shapely's vectorised distance
+    (`translated`: the push search asks this of a dozen axes for every push plan)."""
     ks = list(range(round(shortest / 0.05) + 1, round(longest / 0.05) + 1))
-    if len(box.interiors):
-        for k in ks:
-            d = 0.05 * k
-            if translate(box, axis[0] * d, axis[1] * d).distance(area) >= clearance:
-                return d
-        return None
-    ring = shapely.get_coordinates(box)
     for at in range(0, len(ks), CLEARING_BATCH):
         ds = [0.05 * k for k in ks[at:at + CLEARING_BATCH]]
-        off = np.array([(axis[0] * d, axis[1] * d) for d in ds])
-        far = shapely.distance(shapely.polygons(ring[None, :, :] + off[:, None, :]),
-                               area) >= clearance
+        moved = translated(box, [(axis[0] * d, axis[1] * d) for d in ds])
+        far = shapely.distance(moved, area) >= clearance
         if far.any():
             return ds[int(np.argmax(far))]
     return None
@@ -986,18 +978,15 @@ class DisplaceMovable(Task):
         into nothing `solid` past `SLIDE`.
 
         The candidates of a length, then of all the longer ones, are tested at once with
-        shapely's vectorised calls on the same geometries (the same coordinates, buffers
-        and predicates as `_first_push_each`, one at a time): the first that passes is the
-        same push (tests/test_handle_displace.py compares the two). A push plan in a
-        warehouse tests a hundred thousand candidates in some cycles (issue 10)."""
-        if len(ob.polygon.interiors) or not options:
-            return self._first_push_each(ob, options, workspace, taken, solid, pusher_solid,
-                                         radius, seen, steps)
+        shapely's vectorised calls on the same geometries (the coordinates `translate`
+        gives, the buffers the geometry methods make) that a search one candidate at a
+        time tests, so the first that passes is the same push (tests/test_handle_displace
+        .py compares the two). A push plan in a warehouse tests a hundred thousand
+        candidates in some cycles (issue 10)."""
         c = ob.centre
         inner = workspace.buffer(-1e-3)
         for g in (inner, solid, pusher_solid):
             shapely.prepare(g)
-        ring = shapely.get_coordinates(ob.polygon)
         behind_of: dict[Point, np.ndarray] = {}
         crowded: dict[Point, bool] = {}
 
@@ -1015,7 +1004,7 @@ class DisplaceMovable(Task):
                 continue
             u = np.array([a for a, _ in cand], dtype=float)
             d = np.array([x for _, x in cand], dtype=float)
-            dests = shapely.polygons(ring[None, :, :] + (u * d[:, None])[:, None, :])
+            dests = translated(ob.polygon, u * d[:, None])
             ok = shapely.contains(workspace, dests)
             for t in taken:
                 ok[ok] &= ~shapely.intersects(dests[ok], t)
@@ -1042,67 +1031,13 @@ class DisplaceMovable(Task):
             # A box may slide along what it touches: only a sweep into something, past
             # `SLIDE`, is blocked.
             to = shapely.get_coordinates(shapely.centroid(dests[idx]))
-            moved = shapely.polygons(ring[None, :, :]
-                                     + np.stack([to[:, 0] - c[0], to[:, 1] - c[1]],
-                                                axis=1)[:, None, :])
+            moved = translated(ob.polygon, np.stack([to[:, 0] - c[0], to[:, 1] - c[1]], axis=1))
             sweeps = shapely.convex_hull(shapely.union(ob.polygon, moved))
             into = shapely.intersects(shapely.buffer(sweeps, -SLIDE, quad_segs=16,
                                                      join_style="mitre"), solid)
             if (~into).any():
                 i = int(idx[np.flatnonzero(~into)[0]])
                 return PushPlan(cand[i][0], cand[i][1], dests[i])
-        return None
-
-    def _first_push_each(self, ob: KnownObstacle, options: list[tuple[Point, float]],
-                    workspace: Polygon, taken: list[Polygon], solid: BaseGeometry,
-                    pusher_solid: BaseGeometry, radius: float,
-                    seen: Callable[[BaseGeometry], bool] | None = None,
-                    steps: int = PUSH_STEPS) -> PushPlan | None:
-        """`_first_push` one candidate at a time: for a box with holes, and the
-        reference its vectorised tests are compared with."""
-        c = ob.centre
-        inner = workspace.buffer(-1e-3)
-        shapely.prepare(inner)
-        shapely.prepare(solid)
-        shapely.prepare(pusher_solid)
-        # What depends on the axis alone, once per axis (the same tests, in the same order,
-        # as when each candidate made them anew): where the pusher stands, and whether it
-        # has room there.
-        behind_of: dict[Point, Point] = {}
-        crowded: dict[Point, bool] = {}
-        for extra_steps in range(0, steps):
-            for axis, dist in options:
-                dist = max(dist, 0.0) + 0.1 * extra_steps
-                dest = translate(ob.polygon, axis[0] * dist, axis[1] * dist)
-                if not workspace.contains(dest):
-                    continue
-                if any(dest.intersects(t) for t in taken):
-                    continue
-                if seen is not None and not seen(dest):
-                    continue
-                # Into free space: the box's sweep, and the pusher's from behind the box
-                # to where the push ends, must meet nothing known.
-                behind = behind_of.get(axis)
-                if behind is None:
-                    behind = behind_of[axis] = pusher_start(ob.polygon, axis, radius)
-                end = (behind[0] + axis[0] * dist, behind[1] + axis[1] * dist)
-                pusher = shapely.LineString([behind, end]).buffer(radius, quad_segs=4)
-                # What holds the pusher holds its inward buffer: that buffer only when not.
-                if not inner.contains(pusher) and not inner.contains(pusher.buffer(-0.02)):
-                    continue
-                # The pusher needs room behind the box; what it then sweeps, the boxes it
-                # shoves ahead of it have left.
-                # A box may slide along what it touches (a box against a wall, pushed
-                # along it): only a sweep into something, past `SLIDE`, is blocked.
-                if axis not in crowded:
-                    crowded[axis] = shapely.Point(behind).buffer(
-                        radius, quad_segs=4).intersects(pusher_solid)
-                if crowded[axis] or pusher.intersects(solid):
-                    continue
-                sweep = swept_area(ob.polygon, c, dest.centroid.coords[0])
-                if sweep.buffer(-SLIDE, join_style="mitre").intersects(solid):
-                    continue
-                return PushPlan(axis, dist, dest)
         return None
 
     def _look(self, belief: Belief, ob: KnownObstacle, robot: RobotState) -> CommandPart:
