@@ -1,13 +1,16 @@
 """Warehouse scale (issue 10, item 4): how every part of a cycle grows with the team.
 
     python benchmarks/bench_scale.py [--sizes 16,32,64,128,256,512,1000] [--cycles 5]
-                                     [--seed 1] [--compress]
+                                     [--seed 1] [--objects K] [--compress]
+                                     [--trace-detail light]
 
 For each size N it draws the warehouse world of N robots and N/4 objects
 (`cotransport generate --family warehouse --robots N --objects N/4 --seed S`; seed 1 at 32
 and 1,000 robots is scenarios/warehouse-32.yaml and warehouse-1000.yaml) and runs it for
 `--cycles` cycles (not to the goal) in a subprocess of its own, so that each size's peak
-memory is its own. Per size it prints:
+memory is its own. `--objects K` gives every size K objects instead of N/4: at a fixed team,
+how planning grows with the objects. `--trace-detail light` writes a light trace
+(docs/trace.md, "Light traces"): the trace column is then its bytes. Per size it prints:
 
 - planning time per cycle (Steps 1-6, the trace's `wall.planning_time_s`): median, 95th
   percentile, max, and (a line after the table) the median of each fifth of the cycles,
@@ -52,19 +55,26 @@ def p95(xs: list[float]) -> float:
     return float(np.percentile(xs, 95)) if xs else math.nan
 
 
-def one(n: int, cycles: int, seed: int, compress: bool) -> dict[str, Any]:
+def objects_for(n: int, objects: int | None) -> int:
+    """The objects of the size of n robots: `--objects`, else a quarter of the team."""
+    return objects if objects is not None else max(1, n // 4)
+
+
+def one(n: int, cycles: int, seed: int, compress: bool,
+        objects: int | None = None, detail: str = "full") -> dict[str, Any]:
     """Run one size in this process; its figures as a mapping."""
     from cotransport import Simulation
     from cotransport.worldgen import generate_world
 
     t0 = time.perf_counter()
-    world = generate_world(seed, family="warehouse", robots=n, objects=max(1, n // 4))
+    world = generate_world(seed, family="warehouse", robots=n,
+                           objects=objects_for(n, objects))
     scenario = world.scenario()
     gen_s = time.perf_counter() - t0
     with tempfile.TemporaryDirectory() as tmp:
         path = Path(tmp) / ("trace.jsonl.gz" if compress else "trace.jsonl")
         t0 = time.perf_counter()
-        sim = Simulation(scenario, trace_path=path)
+        sim = Simulation(scenario, trace_path=path, trace_detail=detail)
         setup_s = time.perf_counter() - t0
         sensing = [0.0]
         for driver in sim.fleet.drivers.values():
@@ -166,7 +176,11 @@ def main(argv: list[str] | None = None) -> int:
                     help="robot counts, comma-separated (objects: a quarter of each)")
     ap.add_argument("--cycles", type=int, default=5, help="cycles run per size (default 5)")
     ap.add_argument("--seed", type=int, default=1, help="generator and run seed (default 1)")
+    ap.add_argument("--objects", type=int, default=None, metavar="K",
+                    help="objects in every size (default: a quarter of its robots)")
     ap.add_argument("--compress", action="store_true", help="write the trace gzip-compressed")
+    ap.add_argument("--trace-detail", choices=("full", "light"), default="full",
+                    help="the trace's detail (default full; docs/trace.md)")
     ap.add_argument("--timeout", type=float, default=None, metavar="S",
                     help="give up a size after S wall seconds (it is reported as not run; "
                          "the larger sizes are not tried)")
@@ -174,8 +188,11 @@ def main(argv: list[str] | None = None) -> int:
     args = ap.parse_args(argv)
     if args.cycles < 1:
         ap.error("--cycles must be at least 1")
+    if args.objects is not None and args.objects < 1:
+        ap.error("--objects must be at least 1")
     if args.one is not None:
-        print(json.dumps(one(args.one, args.cycles, args.seed, args.compress)))
+        print(json.dumps(one(args.one, args.cycles, args.seed, args.compress, args.objects,
+                             args.trace_detail)))
         return 0
     try:
         sizes = [int(s) for s in args.sizes.split(",") if s.strip()]
@@ -184,6 +201,8 @@ def main(argv: list[str] | None = None) -> int:
     print(f"machine: {machine()}")
     print(f"load: {os.getloadavg()[0]:.2f} {os.getloadavg()[1]:.2f} {os.getloadavg()[2]:.2f} "
           f"(1, 5, 15 min); {args.cycles} cycles a size, seed {args.seed}"
+          + (f", {args.objects} objects a size" if args.objects is not None else "")
+          + (f", trace {args.trace_detail}" if args.trace_detail != "full" else "")
           + (", trace compressed" if args.compress else ""))
     head = f"{'robots':>6} {'objects':>7} {'floor m':>13} " + " ".join(
         f"{h:>{max(7, len(h))}}" for _, h, _, _ in COLUMNS)
@@ -192,7 +211,9 @@ def main(argv: list[str] | None = None) -> int:
     rows: list[dict[str, Any]] = []
     for n in sizes:
         cmd = [sys.executable, __file__, "--one", str(n), "--cycles", str(args.cycles),
-               "--seed", str(args.seed), *(["--compress"] if args.compress else [])]
+               "--seed", str(args.seed), *(["--compress"] if args.compress else []),
+               *(["--objects", str(args.objects)] if args.objects is not None else []),
+               "--trace-detail", args.trace_detail]
         try:
             res = subprocess.run(cmd, capture_output=True, text=True, check=False,
                                  timeout=args.timeout)
@@ -219,7 +240,9 @@ def main(argv: list[str] | None = None) -> int:
     print("\nper size: " + "; ".join(
         f"{r['robots']}: {r['cycles']} cycles, {r['walls']} racks, generated in "
         f"{r['gen_s']:.1f} s, set up in {r['setup_s']:.1f} s, trace header "
-        f"{r['header_kb']:.0f} KB" for r in rows))
+        f"{r['header_kb']:.0f} KB"
+        + (f", trace {r['trace_raw_kb_cycle']:.1f} KB a cycle uncompressed"
+           if args.compress else "") for r in rows))
     return 0
 
 

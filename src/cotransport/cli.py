@@ -32,6 +32,7 @@ from cotransport.trace import (
     atomic_write_text,
     temp_path_for,
 )
+from cotransport.trace_light import TRACE_DETAILS
 
 EXIT_REACHED, EXIT_NOT_REACHED, EXIT_ERROR, EXIT_INTERRUPTED = 0, 1, 3, 130
 #: 128 + SIGTERM, what a shell reports for a process SIGTERM ended.
@@ -77,6 +78,7 @@ def _parser() -> argparse.ArgumentParser:
     run.add_argument("--compress", action="store_true",
                      help="write the trace gzip-compressed, as trace.jsonl.gz (render, view "
                           "and Trace.load read either)")
+    _detail_option(run, "the trace")
     _animation_options(run)
     run.add_argument("--crop", action="store_true",
                      help="snapshots show only the region where things happened")
@@ -98,6 +100,7 @@ def _parser() -> argparse.ArgumentParser:
                      help="keep each run's trace in OUT/traces/")
     swp.add_argument("--compress", action="store_true",
                      help="with --keep-traces: write them gzip-compressed (.jsonl.gz)")
+    _detail_option(swp, "with --keep-traces: the traces")
     swp.add_argument("--no-plots", action="store_true", help="do not draw OUT/sweep.png")
     swp.add_argument("--quiet", action="store_true", help="no progress bar, no summary")
 
@@ -135,6 +138,13 @@ def _parser() -> argparse.ArgumentParser:
     gen.add_argument("--family", help="a preset: " + ", ".join(_family_names()))
     gen.add_argument("-o", "--out", required=True, metavar="FILE.yaml", help="file to write")
     return ap
+
+
+def _detail_option(cmd: argparse.ArgumentParser, what: str) -> None:
+    cmd.add_argument("--trace-detail", choices=TRACE_DETAILS, default="full",
+                     help=f"{what}: full (default) or light, without the weights, the "
+                          "sensors' visible areas, the gray cells and the sampled motion "
+                          "(for large fleets and long runs; docs/trace.md)")
 
 
 def _animation_options(cmd: argparse.ArgumentParser) -> None:
@@ -269,7 +279,8 @@ def _run(args: argparse.Namespace) -> int:
 
     try:
         sim = Simulation(scenario,
-                         trace_path=out / (TRACE_NAME_GZ if args.compress else TRACE_NAME))
+                         trace_path=out / (TRACE_NAME_GZ if args.compress else TRACE_NAME),
+                         trace_detail=args.trace_detail)
     except Exception as exc:  # building the world failed: nothing ran
         write_json_atomic(out / "summary.json", {
             "scenario": scenario.name, "seed": scenario.seed, "status": "error",
@@ -588,6 +599,7 @@ def _sweep(args: argparse.Namespace) -> int:
     try:
         df = run_sweep(spec, args.out, workers=args.workers, scheduler=args.scheduler,
                        keep_traces=args.keep_traces, compress_traces=args.compress,
+                       trace_detail=args.trace_detail,
                        progress=False if args.quiet else None,
                        plots=not args.no_plots)
     except (KeyboardInterrupt, Terminated):

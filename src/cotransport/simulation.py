@@ -6,7 +6,9 @@
 
 Each cycle's record is written to the trace as the run goes when `trace_path` is given
 (`.jsonl`, or `.jsonl.gz` compressed), and is then let go: memory stays bounded however
-long the run and however large the team. `keep_records=True` keeps them too, for a
+long the run and however large the team; `trace_detail="light"` writes a light trace
+(format 5, `cotransport.trace_light`: no per-pair detail, for large fleets and long runs).
+`keep_records=True` keeps them too (whole, whatever the trace's detail), for a
 notebook or a test that reads `sim.records`; `result.trace` is the kept records, or the
 written trace read back (on first use), so one of the two is needed to look at the run.
 """
@@ -61,7 +63,8 @@ class Simulation:
     """Miyata et al.'s seven-step cycle on a simulated (or any other) fleet."""
 
     def __init__(self, scenario: Scenario, *, fleet: Fleet | None = None,
-                 trace_path: str | Path | None = None, keep_records: bool = False) -> None:
+                 trace_path: str | Path | None = None, keep_records: bool = False,
+                 trace_detail: str = "full") -> None:
         self.scenario = scenario
         self.params = scenario.params
         if fleet is None:
@@ -102,7 +105,8 @@ class Simulation:
             "wall": {"started": _dt.datetime.now(_dt.UTC).isoformat(timespec="seconds")},
         }
         self.trace_path = Path(trace_path) if trace_path is not None else None
-        self._writer = TraceWriter(trace_path) if trace_path is not None else None
+        self._writer = TraceWriter(trace_path, detail=trace_detail) \
+            if trace_path is not None else None
         if self._writer:
             self._writer.header(self.header)
 

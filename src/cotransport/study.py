@@ -62,6 +62,7 @@ from typing import TYPE_CHECKING, Any
 
 from cotransport.errors import InputError
 from cotransport.trace import atomic_write_bytes, atomic_write_text
+from cotransport.trace_light import check_detail
 
 if TYPE_CHECKING:
     import pandas as pd
@@ -414,9 +415,11 @@ def _generated(run: Run) -> Scenario:
                                duration=run.duration or made.duration)
 
 
-def run_one(run: Run, traces: str | None = None, compress: bool = False) -> dict[str, Any]:
+def run_one(run: Run, traces: str | None = None, compress: bool = False,
+            detail: str = "full") -> dict[str, Any]:
     """Run one sweep run to its end and return its row; never raises (an error is a row).
-    With `traces` (a folder) its trace is written there, gzip-compressed with `compress`."""
+    With `traces` (a folder) its trace is written there, gzip-compressed with `compress`,
+    light with `detail="light"` (`cotransport.trace_light`)."""
     t0, c0 = time.perf_counter(), time.process_time()
     row = run.inputs()
     try:
@@ -429,7 +432,7 @@ def run_one(run: Run, traces: str | None = None, compress: bool = False) -> dict
         row["stochastic"] = bool(random_sources(scenario))
         suffix = ".jsonl.gz" if compress else ".jsonl"
         path = Path(traces) / f"{run.run_id}{suffix}" if traces else None
-        result = Simulation(scenario, trace_path=path).run()
+        result = Simulation(scenario, trace_path=path, trace_detail=detail).run()
         s = result.summary
         row.update(status=s["status"], reason=s["reason"], error="", time_s=s["time_s"])
         row.update({k: math.nan if v is None else v for k, v in s["metrics"].items()})
@@ -507,7 +510,7 @@ def _client(workers: int | None, scheduler: str | None) -> tuple[Any, Any]:
 def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
               scheduler: str | None = None, client: Any = None, keep_traces: bool = False,
               compress_traces: bool = False, progress: bool | None = None,
-              plots: bool = True) -> pd.DataFrame:
+              plots: bool = True, trace_detail: str = "full") -> pd.DataFrame:
     """Run every run of `spec` not yet in `out`, then write and return the results table.
 
     `workers`: processes of the local cluster (default one per core); `scheduler`: the
@@ -515,9 +518,11 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
     already made (its cluster is used as it is). `progress`: a progress bar on stderr
     (default: when stderr is a terminal). The DataFrame's `attrs` say how many runs ran
     now (`ran`) and were found done (`skipped`). `keep_traces` writes each run's trace
-    to `out/traces/`, gzip-compressed with `compress_traces`.
+    to `out/traces/`, gzip-compressed with `compress_traces`, light with
+    `trace_detail="light"` (`cotransport.trace_light`).
     """
     out = Path(out)
+    check_detail(trace_detail)
     if out.exists() and not out.is_dir():
         raise InputError(str(out), "--out", "exists and is not a directory")
     runs = _check_inputs(spec)
@@ -530,7 +535,8 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
     done = _done(out)
     todo = [r for r in runs if r.run_id not in done]
     if todo:
-        _execute(todo, out, workers, scheduler, client, traces, progress, compress_traces)
+        _execute(todo, out, workers, scheduler, client, traces, progress, compress_traces,
+                 trace_detail)
     df = results_table(out, runs)
     df.attrs.update(ran=len(todo), skipped=len(runs) - len(todo))
     _write_table(df, out)
@@ -551,7 +557,7 @@ def _warm() -> None:
 
 def _execute(todo: Sequence[Run], out: Path, workers: int | None, scheduler: str | None,
              client: Any, traces: str | None, progress: bool | None,
-             compress: bool = False) -> None:
+             compress: bool = False, detail: str = "full") -> None:
     from dask.distributed import as_completed
     from tqdm import tqdm
 
@@ -563,8 +569,8 @@ def _execute(todo: Sequence[Run], out: Path, workers: int | None, scheduler: str
                disable=(not sys.stderr.isatty()) if progress is None else not progress)
     try:
         client.run(_warm)  # imports once per worker, before the clock of any run starts
-        futures = {client.submit(run_one, r, traces, compress, key=f"run-{r.run_id}",
-                                 pure=False): r for r in todo}
+        futures = {client.submit(run_one, r, traces, compress, detail,
+                                 key=f"run-{r.run_id}", pure=False): r for r in todo}
         for fut in as_completed(futures):
             run = futures[fut]
             try:

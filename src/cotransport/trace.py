@@ -21,6 +21,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any, BinaryIO
 
+from cotransport.trace_light import LIGHT_FORMAT, Expander, Lightener, check_detail
+
 
 class TraceWriter:
     """Writes `trace.jsonl` as the run goes: every line is flushed whole, so an interrupted
@@ -31,9 +33,15 @@ class TraceWriter:
     to whole lines, and only `close` writes the gzip trailer, so a reader tells a run that
     was killed (no trailer: `Trace.load` warns that the stream ends early) from a whole
     file. The header carries no name and no time (`mtime=0`): one seed, one file.
+
+    `detail="light"` writes a light trace (format 5, `cotransport.trace_light`): each
+    record without its per-pair detail, its id-keyed lists as changes.
     """
 
-    def __init__(self, path: str | os.PathLike[str], *, compresslevel: int = 6) -> None:
+    def __init__(self, path: str | os.PathLike[str], *, compresslevel: int = 6,
+                 detail: str = "full") -> None:
+        self.detail = check_detail(detail)
+        self._lighten = Lightener() if detail == "light" else None
         self.path = Path(path)
         self._fh: BinaryIO | None = self.path.open("wb")
         self._gz: gzip.GzipFile | None = None
@@ -60,10 +68,12 @@ class TraceWriter:
             self._fh.flush()
 
     def header(self, header: dict[str, Any]) -> None:
+        if self._lighten is not None:  # what a reader needs to tell a light trace
+            header = {**header, "format": LIGHT_FORMAT, "detail": "light"}
         self._write({"header": header})
 
     def record(self, record: dict[str, Any]) -> None:
-        self._write(record)
+        self._write(self._lighten(record) if self._lighten is not None else record)
 
     def end(self, end: dict[str, Any]) -> None:
         self._write({"end": end})
@@ -85,11 +95,13 @@ class TraceWriter:
 TRACE_NAME = "trace.jsonl"
 TRACE_NAME_GZ = "trace.jsonl.gz"
 
-#: The header's `format`: 4 stores `weights` sparsely, only the pairs the assignment
-#: program considered (docs/trace.md); 3 adds the sampled true motion (`truth.motion`),
-#: the object's `why` and the tasks' `priority` levels, all optional to a reader; 2 groups
-#: the wall-clock fields under `wall` (a trace without `format` is 1, with `started`,
-#: `planning_time_s` and `solver.time_s` at top level; `Trace.load` reads it as format 2).
+#: The header's `format` of a full trace (a light one is `LIGHT_FORMAT`, 5, and says
+#: `"detail": "light"`: docs/trace.md, "Light traces"): 4 stores `weights` sparsely, only
+#: the pairs the assignment program considered (docs/trace.md); 3 adds the sampled true
+#: motion (`truth.motion`), the object's `why` and the tasks' `priority` levels, all
+#: optional to a reader; 2 groups the wall-clock fields under `wall` (a trace without
+#: `format` is 1, with `started`, `planning_time_s` and `solver.time_s` at top level;
+#: `Trace.load` reads it as format 2).
 TRACE_FORMAT = 4
 
 #: The first two bytes of a gzip file: `Trace.load` reads by content, not by name.
@@ -312,9 +324,10 @@ class Trace:
         if not isinstance(header.get("scenario", {}), dict):
             raise TraceError(f"{path}: the header's scenario is not a mapping")
         fmt = header.get("format", 1)
-        if not isinstance(fmt, int) or fmt > TRACE_FORMAT:
+        if not isinstance(fmt, int) or fmt > LIGHT_FORMAT:
             raise TraceError(f"{path}: trace format {fmt!r}; this cotransport reads up to "
-                             f"{TRACE_FORMAT} (upgrade cotransport)")
+                             f"{LIGHT_FORMAT} (upgrade cotransport)")
+        expand = Expander() if header.get("detail") == "light" else None
         records: list[dict[str, Any]] = []
         end: dict[str, Any] | None = None
         for (n, _), obj in zip(lines[1:], objs[1:], strict=False):
@@ -324,6 +337,12 @@ class Trace:
             if "end" in obj and "cycle" not in obj:
                 end = obj["end"] if isinstance(obj["end"], dict) else {}
             elif "cycle" in obj:
+                if expand is not None:
+                    try:
+                        obj = expand(obj, f"{path}:{n}")
+                    except (ValueError, KeyError, TypeError) as exc:
+                        raise TraceError(f"{path}:{n}: a light record that cannot be read "
+                                         f"({exc})") from None
                 _check_record(obj, f"{path}:{n}")
                 records.append(obj)
             else:
@@ -340,6 +359,11 @@ class Trace:
         return cls(dict(header), list(records), end)
 
     # --- what the header says ------------------------------------------------------------
+
+    @property
+    def detail(self) -> str:
+        """"full", or "light" for a light trace (format 5: `cotransport.trace_light`)."""
+        return str(self.header.get("detail", "full"))
 
     @property
     def complete(self) -> bool:
@@ -398,9 +422,11 @@ class Trace:
         """Tasks in the scenario's order, then any others that generated instances."""
         names = [str(t) for t in self.scenario.get("tasks", [])]
         for rec in self.records:
-            for inst in rec.get("instances", []):
-                if inst["task"] not in names:
-                    names.append(inst["task"])
+            # A light record's counts list every task its instances had, in their order.
+            for task in rec.get("instance_counts") or [i["task"] for i in
+                                                       rec.get("instances", [])]:
+                if task not in names:
+                    names.append(task)
             for rob in rec.get("robots", []):
                 if rob.get("task") and rob["task"] not in names:
                     names.append(rob["task"])
@@ -474,7 +500,11 @@ class Trace:
         lookup = self.instance_tasks()
         for k, rec in enumerate(self.records):
             row: dict[str, Any] = {"cycle": int(rec["cycle"]), "time": float(rec["t"])}
+            counts = rec.get("instance_counts")  # a light trace's (its instances are a part)
             for task in tasks:
+                if isinstance(counts, dict):
+                    row[task], row[f"{task}_required"] = counts.get(task, (0, 0))
+                    continue
                 mine = [i for i in rec.get("instances", []) if i["task"] == task]
                 row[task] = len(mine)
                 row[f"{task}_required"] = sum(1 for i in mine if i.get("required"))

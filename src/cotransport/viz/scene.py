@@ -39,6 +39,8 @@ class SceneStyle:
         self.goal_tolerance = float(p.get("goal_tolerance", 0.15))
         self.sensor_range = float(p.get("sensor.range", 1.5))
         self.sensor_angle = float(p.get("sensor.angle_deg", 20.0))
+        #: A light trace records no visible areas and no gray cells (docs/trace.md).
+        self.light = trace.detail == "light"
         self.goal = trace.goal
         self.colours = style.task_colours(trace.task_names())
         self.instance_tasks = trace.instance_tasks()
@@ -269,19 +271,27 @@ def legend_handles(st: SceneStyle) -> list[Any]:
         Patch(fc=colour, ec="black", label=f"task: {style.task_label(task)}")
         for task, colour in st.colours.items()
     ]
-    handles += [
-        Line2D([], [], color="black", lw=0, marker="o", markersize=8, mfc="#BBBBBB",
-               label="robot body: colour of its acting task\n(white: none)"),
+    shots = [  # a light trace has the sectors, not what they saw
+        Patch(fill=False, ec="#555555",
+              label="sector: its last shot, colour of the sensing\ntask that aimed it "
+                    "(light trace: what it\nsaw and the gray cells not recorded)"),
+    ] if st.light else [
         Patch(fc="#BBBBBB", ec="#555555", alpha=0.6,
               label="sector: its last shot, colour of the sensing\ntask that aimed it; "
                     "filled: what it saw"),
         Patch(fill=False, ec="#555555",
               label="outline-only sector: the shot saw nothing\n(all hidden, or the shot lost)"),
+    ]
+    handles += [
+        Line2D([], [], color="black", lw=0, marker="o", markersize=8, mfc="#BBBBBB",
+               label="robot body: colour of its acting task\n(white: none)"),
+        *shots,
         Line2D([], [], color="#555555", lw=0.9, ls=(0, (1, 1.5)),
                label="to where this cycle's sensing instance looks"),
         Line2D([], [], color="black", lw=0, marker="o", markersize=7, mfc="#DDDDDD", mew=1.8,
                label="thick rim: grasping; dashed: handling, apart"),
-        Patch(fc=style.GRAY_CELL_COLOUR, alpha=0.55, ec="white", label="cell that needs searching"),
+        *([] if st.light else [Patch(fc=style.GRAY_CELL_COLOUR, alpha=0.55, ec="white",
+                                     label="cell that needs searching")]),
         Patch(fc=style.KNOWN_REMOVABLE_COLOUR, ec="black", hatch="///", alpha=0.85,
               label="known obstacle, removable"),
         Patch(fc=style.KNOWN_FIXED_COLOUR, ec="black", alpha=0.85,
