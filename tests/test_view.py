@@ -256,6 +256,40 @@ def test_view_of_an_old_trace(tmp_path: Path, browser: Any) -> None:
     page.page.close()
 
 
+def test_view_of_a_light_trace(tmp_path: Path, browser: Any) -> None:
+    """A light trace (format 5) opens; the page says what it leaves out, and the weight
+    matrix lists the kept instances with no weights."""
+    text = (ROOT / "scenarios" / "sim1.yaml").read_text()
+    scenario = tmp_path / "sim1-short.yaml"
+    scenario.write_text(re.sub(r"(?m)^duration: .*$", f"duration: {CYCLES * 3}", text))
+    run = tmp_path / "light"
+    assert cli.main(["run", str(scenario), "--out", str(run), "--no-plots", "--quiet",
+                     "--trace-detail", "light"]) == 1
+    trace = Trace.load(run)
+    assert trace.detail == "light"
+    path = run / "view.html"
+    path.write_text(view_html(trace))
+    page = Page(browser, path)
+    assert "a light trace" in page.text("#warnings")
+    assert "trace format 5 (light)" in page.text("#subtitle")
+    page.page.locator("#slider").fill("5")
+    assert page.text("#cycle") == str(trace.records[5]["cycle"])
+    assert "A light trace records no weights" in page.text("#matrix-note")
+    # The required instances counted in full, though only the assigned are listed.
+    required = trace.records[5]["instance_counts"]["search"][1]
+    assert required > sum(i["task"] == "search" for i in trace.records[5]["instances"])
+    row = page.page.locator('#levels tr[data-task="search"] td').all_inner_texts()
+    assert row[3] == str(required)
+    rows = page.page.locator("#matrix tbody tr").count()
+    assert rows == len(trace.records[5]["instances"]) > 0
+    assert page.page.locator("#matrix td.w").count() == 0 or \
+        all(not t.strip() for t in page.page.locator("#matrix td.w").all_inner_texts())
+    page.page.screenshot(path=str(_shots_dir(tmp_path) / "view-light-trace.png"))
+    assert page.errors == []
+    assert page.requests == []
+    page.page.close()
+
+
 def test_view_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
     assert cli.main(["view", str(tmp_path)]) == 2
     assert "holds no trace.jsonl" in capsys.readouterr().err

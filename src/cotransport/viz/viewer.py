@@ -81,7 +81,11 @@ def view_data(trace: Trace) -> dict[str, Any]:
             "shot_task": layout.shot_tasks(trace, k, lookup),
         })
     warnings = list(trace.warnings)
-    if not any((r.get("truth") or {}).get("motion") for r in trace.records):
+    if trace.detail == "light":
+        warnings.append("a light trace (--trace-detail light): it records no weights, no "
+                        "visible areas, no gray cells and no pose samples within cycles, "
+                        "and only the instances a robot names or that are assigned")
+    elif not any((r.get("truth") or {}).get("motion") for r in trace.records):
         warnings.append("the trace has no pose samples within cycles (truth.motion: a trace "
                         "before format 3, or trace.motion_hz = 0): motion jumps a cycle at "
                         "a time")
@@ -93,6 +97,7 @@ def view_data(trace: Trace) -> dict[str, Any]:
         "assigner": (trace.header.get("assigner") or {}).get("name", "paper"),
         "version": trace.header.get("version", "?"),
         "format": trace.header.get("format", 1),
+        "detail": trace.detail,
         "viewer_version": __version__,
         "end": end,
         "warnings": warnings,

@@ -310,7 +310,10 @@
     levels.innerHTML = "";
     const prio = Object.assign({}, M.priorities, rec.priority || {});
     const relaxed = new Set(rec.relaxed || []);
-    const tasks = M.tasks.filter((t) => t in (rec.n_min || {}) || (rec.instances || []).some((i) => i.task === t));
+    // A light trace keeps only the instances named or assigned, and each task's counts.
+    const counts = rec.instance_counts || null;
+    const tasks = M.tasks.filter((t) => t in (rec.n_min || {}) || t in (counts || {}) ||
+      (rec.instances || []).some((i) => i.task === t));
     for (const task of tasks) {
       const mine = (rec.instances || []).filter((i) => i.task === task);
       const req = mine.filter((i) => i.required);
@@ -321,7 +324,7 @@
       td(tr, prio[task] !== undefined ? String(prio[task]) : "?");
       const n = (rec.n_min || {})[task];
       td(tr, n === undefined ? "-" : String(n));
-      td(tr, String(req.length));
+      td(tr, String(counts ? (counts[task] || [0, 0])[1] : req.length));
       td(tr, String(req.filter((i) => i.assigned).length));
       if (relaxed.has(task)) td(tr, "relaxed", { class: "relaxed" });
       else td(tr, n ? "kept" : "none (N_min 0)", { class: n ? "" : "muted" });
@@ -458,11 +461,14 @@
     }
     const bound = (rec.robots || []).filter((r) => !r.free).map((r) => r.id + (r.act ? " (" + r.act + ")" : ""));
     const blanks = insts.length * free.length - all.length;
-    $("matrix-note").textContent = (insts.length && free.length ? "w from " + fmt(lo, 1) + " to " +
+    const pairs = M.detail === "light" ? "A light trace records no weights: the instances " +
+      "here are those a robot names or that are assigned. " : (insts.length && free.length ?
+      "w from " + fmt(lo, 1) + " to " +
       fmt(hi, 1) + "; colour: its rank in this cycle (light lowest, dark highest); * required. " +
       (blanks > 0 ? "Blank: a pair the assignment did not consider (" + blanks + " of " +
         insts.length * free.length + "; an optimal assignment needs none of them). " : "") :
-      "no instance or no free robot this cycle. ") +
+      "no instance or no free robot this cycle. ");
+    $("matrix-note").textContent = pairs +
       (bound.length ? "Not free (bound to an indefinite instance, or unheard): " + bound.join(", ") + "." : "");
   }
 
@@ -617,7 +623,7 @@
       : "no end line (interrupted or crashed)";
     $("title").textContent = M.name + " (seed " + M.seed + ")";
     $("subtitle").textContent = (M.description ? M.description + " - " : "") + R.length + " cycles of " + M.cycle_s +
-      " s; assigner " + M.assigner + "; " + end + "; trace format " + M.format + ", written by cotransport " + M.version;
+      " s; assigner " + M.assigner + "; " + end + "; trace format " + M.format + (M.detail === "light" ? " (light)" : "") + ", written by cotransport " + M.version;
     for (const w of M.warnings || []) h("li", {}, $("warnings"), w);
     setupWorld();
     const defs = el("defs", {}, svg);
