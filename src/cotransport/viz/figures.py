@@ -9,6 +9,7 @@ from __future__ import annotations
 
 import io
 import os
+import textwrap
 from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
@@ -59,6 +60,10 @@ def snapshot_indices(trace: Trace, times: Sequence[float] | None = None) -> list
 #: Room (in) above and below each row of snapshot panels, beyond what the layout counts.
 ROW_PAD = 0.08
 
+#: Characters of a 9-point panel title an inch of panel holds (DejaVu Sans, about 5 pt a
+#: character): the width a snapshot's title is wrapped to.
+TITLE_CHARS_PER_INCH = 14
+
 
 def snapshots(trace: Trace, times: Sequence[float] | None = None, *,
               crop: bool = False) -> Figure:
@@ -90,7 +95,10 @@ def snapshots(trace: Trace, times: Sequence[float] | None = None, *,
             ax.set_visible(False)
             continue
         draw_scene(ax, trace, indices[k], st)
-        ax.set_title(f"({letters[k % 26]}) " + ax.get_title(loc="left"), fontsize=9, loc="left")
+        # Wrapped to the panel: a warehouse's status counts ran into the next panel's.
+        title = f"({letters[k % 26]}) " + ax.get_title(loc="left")
+        ax.set_title(textwrap.fill(title, width=int(panel_w * TITLE_CHARS_PER_INCH)),
+                     fontsize=9, loc="left")
     for ax in axes[-1, :]:
         ax.set_xlabel("x [m]", fontsize=8)
     for ax in axes[:, 0]:
