@@ -57,7 +57,7 @@ removable_tolerance: {value: 0.1, unit: m, source: "Sec. V-A", reason: "an obsta
 C0: {value: 100.0, unit: "", source: "Sec. III-C", reason: "weight of the task's dynamic priority"}
 C1: {value: 1.0, unit: 1/m, source: "Sec. III-C", reason: "weight of the robot-instance distance"}
 alpha_occluded: {value: 10.0, unit: "", source: "Table I", reason: "alpha when the way from the robot to the instance is occluded (1 otherwise)"}
-solver_time_limit: {value: 1.0, unit: s, source: open, reason: "a third of the cycle; past it the documented greedy fallback is used"}
+solver_time_limit: {value: 10.0, unit: s, source: open, reason: "a safety net on the wall clock; the solver's work is bounded by iterations and nodes (planner.assignment.LP_ITERATIONS), so one seed gives one trace on any machine; past it the documented greedy fallback is used"}
 
 # --- search around (Table I, Sec. IV-A) -------------------------------------------------
 search.priority: {value: 1, unit: "", source: "Table I(d)", reason: "P = 1, the highest level"}

@@ -301,6 +301,51 @@ def test_real_time_out_on_a_large_problem_falls_back() -> None:
     check_feasible(res, insts, ids, n_min)
 
 
+def large_problem() -> tuple[list, list[str], np.ndarray, dict[str, int]]:
+    rng = np.random.default_rng(11)
+    n_r = 64
+    insts = [inst(f"s{k}", "search", S, k < 30) for k in range(70)]
+    insts += [inst(f"d{k}", "displace", B) for k in range(16)]
+    insts += [inst(f"h{k}", "handle", A) for k in range(100)]
+    ids = [f"r{j}" for j in range(n_r)]
+    w = rng.uniform(-100, 800, (len(insts), n_r))
+    return insts, ids, w, {"search": 30, "displace": 16, "handle": 2}
+
+
+@pytest.mark.parametrize("iterations", [1, 60, 400])
+def test_the_work_bound_decides_not_the_clock(monkeypatch: pytest.MonkeyPatch,
+                                              iterations: int) -> None:
+    """With the solver's work bounded (`LP_ITERATIONS`), a program gets the same answer
+    on a clock a thousand times slower (a loaded machine): the wall clock is only the
+    safety net, here far off. Under the old 1 s deadline the slow clock cut the LP stage."""
+    insts, ids, w, n_min = large_problem()
+    monkeypatch.setattr(assignment_mod, "LP_ITERATIONS", iterations)
+    fast = assign(insts, ids, w, n_min, time_limit=600.0)
+    # 400 iterations are enough for the LP stage to prove its optimum; 1 and 60 are not.
+    assert fast.status.startswith("fallback: work limit reached") == (iterations < 400)
+    check_feasible(fast, insts, ids, n_min)
+    real = assignment_mod.time.perf_counter
+    start = real()
+    monkeypatch.setattr(assignment_mod.time, "perf_counter",
+                        lambda: start + 1000.0 * (real() - start))
+    slow = assign(insts, ids, w, n_min, time_limit=600.0)
+    assert (slow.status, slow.robot_of, slow.objective) == \
+        (fast.status, fast.robot_of, fast.objective)
+
+
+def test_a_program_too_large_for_branch_and_bound_is_not_given_to_it(
+        monkeypatch: pytest.MonkeyPatch) -> None:
+    """A program the LP stage leaves open with more than `MILP_PAIRS_MAX` pairs ends on
+    its incumbent (or the greedy) without calling HiGHS's branch-and-bound."""
+    insts, ids, w, n_min = large_problem()
+    monkeypatch.setattr(assignment_mod, "LP_ITERATIONS", 60)
+    monkeypatch.setattr(assignment_mod, "MILP_PAIRS_MAX", 10)
+    monkeypatch.setattr(assignment_mod, "milp", lambda *a, **k: pytest.fail("milp called"))
+    res = assign(insts, ids, w, n_min)
+    assert res.status.startswith("fallback: work limit reached")
+    check_feasible(res, insts, ids, n_min)
+
+
 # --- property: optimal and relaxed exactly as an exhaustive search says ------------------
 
 def exhaustive(abilities: Sequence[Ability], tasks: Sequence[str], required: Sequence[bool],

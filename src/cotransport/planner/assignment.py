@@ -182,11 +182,16 @@ robot (5.8-50 s against 7-11 s), growing the core by only each instance's and ro
 2-6 best positive reduced costs (10-15 s), interior point (66 s), and scipy's
 `linear_sum_assignment` for the act-only part alone (5 s: no use as a dual start).
 
-A solver error, a time-out (`time_limit`, params `solver_time_limit`) or any non-optimal
-status never raises: the documented greedy (`_greedy`) is used instead, with the
-reason in `status` as "fallback: <reason>" (or a solver's incumbent, from the LP stage or
-the branch-and-bound, when there is one and it is better). Trouble in the LP stage
-itself only hands the program to the branch-and-bound.
+The solver's work is bounded, not its time (issue 10): `LP_ITERATIONS` dual simplex
+iterations over the LP stage, `MILP_NODES` branch-and-bound nodes, and no branch-and-bound
+over more than `MILP_PAIRS_MAX` open pairs, so that one program gets one answer on any
+machine under any load; the wall clock (`time_limit`, params `solver_time_limit`, 10 s)
+is a safety net only. A solver error, the work bound or the safety net reached ("work
+limit reached", "time limit reached"), or any non-optimal status never raises: the
+documented greedy (`_greedy`) is used instead, with the reason in `status` as
+"fallback: <reason>" (or a solver's incumbent, from the LP stage or the branch-and-bound,
+when there is one and it is better; shortcut 7c's matchings first, when they apply).
+Trouble in the LP stage itself only hands the program to the branch-and-bound.
 """
 
 from __future__ import annotations
@@ -243,6 +248,47 @@ _TOL = 1e-6  # absolute optimality tolerance, as HiGHS's mip_abs_gap
 _INTEGRAL = 1e-9  # an LP solution this close to 0/1 is a 0-1 solution
 _SMALL_GRAPH = 2000  # `_parts`: up to this many candidate pairs, components by union-find
 _MARGIN = 1e-3  # shortcut 7: a robot's best option beats its second by more than this
+
+#: The solver's work on one cycle's program (issue 10): the LP stage's dual simplex
+#: iterations, summed over its rounds (and the parts and levels of the program), and the
+#: branch-and-bound's nodes. A bound on work, not time, so that a program gets the same
+#: answer on any machine under any load (one seed, one trace): `time_limit` (params
+#: `solver_time_limit`) is a safety net only. Measured on the warehouse family
+#: (docs/performance.md): a 512-robot program's LP stage takes 12-17 thousand iterations
+#: (0.3-0.4 s), a thousand robots' first LP alone 9.5-12 thousand (0.45-0.6 s).
+LP_ITERATIONS = 30_000
+MILP_NODES = 1_000
+#: A program left with more open pairs than this is not given to the branch-and-bound:
+#: at a thousand robots (250-570 thousand) its setup alone took 0.5-1.4 s and it never
+#: ended; up to 512 robots the LP stage decides every program (the largest core, 45
+#: thousand pairs, is the LP's, not the MILP's).
+MILP_PAIRS_MAX = 20_000
+
+
+@dataclass
+class _Budget:
+    """What one cycle's program may still spend: simplex iterations, and the wall clock's
+    deadline (the safety net)."""
+
+    iterations: int
+    deadline: float
+
+    def spent(self) -> bool:
+        return self.iterations <= 0 or time.perf_counter() >= self.deadline
+
+    def seconds(self) -> float:
+        """The wall clock left, for HiGHS's own time limit."""
+        return max(1e-3, self.deadline - time.perf_counter())
+
+    def charge(self, res: OptimizeResult) -> None:
+        self.iterations -= int(getattr(res, "nit", 0) or 0)
+
+    def why(self, res: OptimizeResult | None = None) -> str:
+        """Why the solver stopped short: the wall clock (the deadline passed, or HiGHS
+        says so), else the work bound."""
+        timed_out = "time limit" in str(getattr(res, "message", "")).lower()
+        return "time limit reached" if timed_out or time.perf_counter() >= self.deadline \
+            else "work limit reached"
 
 
 @dataclass(frozen=True)
@@ -628,7 +674,7 @@ class _Search:
 
 
 def _lp_search(prob: _Problem, prog: _Program, split: Mapping[str, tuple[int, int, int]],
-               presolve: bool, deadline: float) -> _Search:
+               presolve: bool, budget: _Budget) -> _Search:
     """Shortcut 5 of the module docstring: LP relaxations over a growing core of pairs."""
     cand = prog.cand
     score = np.where(cand, prob.w, -np.inf)
@@ -640,11 +686,11 @@ def _lp_search(prob: _Problem, prog: _Program, split: Mapping[str, tuple[int, in
     seeded = False
     lam: np.ndarray | None = None
     for _ in range(MAX_LP_ROUNDS):
-        if time.perf_counter() >= deadline:
+        if budget.spent():
             break
         ii, jj = np.nonzero(core)
         try:
-            res, lam = _solve_lp(prob, prog, ii, jj, lam, presolve, deadline)
+            res, lam = _solve_lp(prob, prog, ii, jj, lam, presolve, budget)
         except Exception:  # the LP stage only saves time: leave the program to the MILP
             break
         if res.status == 2 and not seeded:  # the core cannot meet the N_min rows
@@ -694,7 +740,7 @@ def assign(
     weights: np.ndarray,
     n_min: Mapping[str, int],
     *,
-    time_limit: float = 1.0,
+    time_limit: float = 10.0,
     presolve: bool = False,
     priorities: Mapping[str, int] | None = None,
 ) -> Assignment:
@@ -748,14 +794,14 @@ def assign(
     if n_i == 0 or n_r == 0:
         return _result(prob, {}, tuple(relaxed), "empty", t0)
 
-    deadline = t0 + time_limit
+    budget = _Budget(LP_ITERATIONS, t0 + time_limit)
     while True:
         if need and not _rows_matchable(prob, need):  # shortcut 1b: infeasible
             drop_level()
             split = _required_split(need, avail_t)
             assert split is not None  # dropping rows keeps the split feasible
             continue
-        out = _solve_program(prob, need, split, presolve, deadline)
+        out = _solve_program(prob, need, split, presolve, budget)
         if out.status == "infeasible" and kept > 0:  # counting said feasible; trust the solver
             drop_level()
             split = _required_split(need, avail_t)
@@ -781,7 +827,7 @@ class _Outcome:
 
 
 def _solve_program(prob: _Problem, need: Mapping[str, int],
-                   split: Mapping[str, tuple[int, int, int]], presolve: bool, deadline: float,
+                   split: Mapping[str, tuple[int, int, int]], presolve: bool, budget: _Budget,
                    coupled: frozenset[str] = frozenset(), whole: bool = False) -> _Outcome:
     """The 0-1 program with the N_min rows `need`: its independent parts separately
     (shortcut 6, `_solve_parts`; the rows `coupled` are kept whole from the start), else
@@ -795,7 +841,7 @@ def _solve_program(prob: _Problem, need: Mapping[str, int],
         if parts is None:
             return _Outcome(None, "infeasible", considered=prog.cand)
         if len(parts) > 1:
-            out = _solve_parts(prob, prog, parts, split, presolve, deadline, coupled)
+            out = _solve_parts(prob, prog, parts, split, presolve, budget, coupled)
             return replace(out, considered=prog.cand)
     if EACH_BEST:
         best = _each_best(prob, prog)
@@ -804,8 +850,8 @@ def _solve_program(prob: _Problem, need: Mapping[str, int],
         if best is not None:
             return _Outcome(best, "optimal", considered=prog.cand)
     search = _Search(None, -math.inf, prog.cand, False)
-    if LP_FIRST and time.perf_counter() < deadline:
-        search = _lp_search(prob, prog, split, presolve, deadline)
+    if LP_FIRST and not budget.spent():
+        search = _lp_search(prob, prog, split, presolve, budget)
         if search.proven:
             # The pairs its reduced-cost fixing left open: a solution with any other is
             # no better than the one found (the trace keeps these weights only; at a
@@ -814,9 +860,14 @@ def _solve_program(prob: _Problem, need: Mapping[str, int],
     inc = search.best  # a feasible solution; the MILP need only look at the open pairs
     if inc is not None and not search.open_pairs.any():
         return _Outcome(inc, "optimal", considered=search.open_pairs)
+    if budget.spent() or np.count_nonzero(search.open_pairs) > MILP_PAIRS_MAX:
+        # No branch-and-bound: nothing left to spend, or a program it would not finish
+        # (its setup alone took 0.5-1.4 s of a thousand robots' cycle, for nothing).
+        reason = budget.why() if budget.spent() else "too large for branch-and-bound"
+        return _unproven(prob, prog, split, inc, None, reason)
     ii, jj, cost, a_mat, lb, ub = _build(prob, prog, search.open_pairs)
     try:
-        res = _solve_milp(cost, a_mat, lb, ub, presolve, deadline)
+        res = _solve_milp(cost, a_mat, lb, ub, presolve, budget)
     except Exception as exc:  # the solver must never stop the cycle
         reason = f"solver error: {type(exc).__name__}: {exc}"
         robot_of, how = _fallback(prob, split, inc, None)
@@ -832,17 +883,25 @@ def _solve_program(prob: _Problem, need: Mapping[str, int],
         return _Outcome(inc, "optimal", considered=search.open_pairs)
     if res.status == 2:
         return _Outcome(None, "infeasible", considered=prog.cand)
-    reason = {1: "time limit reached", 3: "solver reports unbounded"}.get(
+    reason = {1: budget.why(res), 3: "solver reports unbounded"}.get(
         res.status, f"solver status {res.status}")
-    if EACH_BEST:
-        best = _two_matchings(prob, prog, unique=False)  # shortcut 7c
-        if best is not None:
-            return _Outcome(best, "optimal", considered=prog.cand)
     sol = None
     if res.x is not None:  # a time-out may leave a feasible incumbent
         sol = {int(ii[p]): int(jj[p]) for p in np.flatnonzero(res.x > 0.5)}
         if not _feasible(prob, sol, need):
             sol = None
+    return _unproven(prob, prog, split, inc, sol, reason)
+
+
+def _unproven(prob: _Problem, prog: _Program, split: Mapping[str, tuple[int, int, int]],
+              inc: dict[int, int] | None, sol: dict[int, int] | None,
+              reason: str) -> _Outcome:
+    """The program neither the LP stage nor the branch-and-bound decided: shortcut 7c's
+    matchings when they apply, else the better of the greedy and the incumbents."""
+    if EACH_BEST:
+        best = _two_matchings(prob, prog, unique=False)  # shortcut 7c
+        if best is not None:
+            return _Outcome(best, "optimal", considered=prog.cand)
     robot_of, how = _fallback(prob, split, inc, sol)
     return _Outcome(robot_of, f"fallback: {reason}; {how}", considered=prog.cand)
 
@@ -1043,7 +1102,7 @@ def _subproblem(prob: _Problem, prog: _Program, rows: np.ndarray, cols: np.ndarr
 
 
 def _solve_parts(prob: _Problem, prog: _Program, parts: list[np.ndarray],
-                 split: Mapping[str, tuple[int, int, int]], presolve: bool, deadline: float,
+                 split: Mapping[str, tuple[int, int, int]], presolve: bool, budget: _Budget,
                  coupled_rows: frozenset[str]) -> _Outcome:
     """Shortcut 6 of the module docstring: solve the independent parts separately, with
     the non-tight N_min rows that span parts dropped until the union violates one, when
@@ -1073,7 +1132,7 @@ def _solve_parts(prob: _Problem, prog: _Program, parts: list[np.ndarray],
         for g in range(len(parts)):
             members.setdefault(int(group[g]), []).append(g)
         if len(members) == 1:  # the rows kept whole join every part: nothing to split
-            return _solve_program(prob, prog.need, split, presolve, deadline, frozenset(),
+            return _solve_program(prob, prog.need, split, presolve, budget, frozenset(),
                                   whole=True)
         robot_of: dict[int, int] = {}
         fallback = ""
@@ -1081,7 +1140,7 @@ def _solve_parts(prob: _Problem, prog: _Program, parts: list[np.ndarray],
             key = tuple(gs)
             if key not in solved:
                 solved[key] = _solve_group(prob, prog, parts, gs, spans, coupled, tight,
-                                           presolve, deadline)
+                                           presolve, budget)
             out = solved[key]
             if out.robot_of is None:  # a relaxation of the program is infeasible: so is it
                 return _Outcome(None, "infeasible")
@@ -1106,7 +1165,7 @@ def _solve_parts(prob: _Problem, prog: _Program, parts: list[np.ndarray],
 
 def _solve_group(prob: _Problem, prog: _Program, parts: list[np.ndarray], gs: list[int],
                  spans: Mapping[str, list[int]], coupled: set[str], tight: set[str],
-                 presolve: bool, deadline: float) -> _Outcome:
+                 presolve: bool, budget: _Budget) -> _Outcome:
     """The program of the parts `gs` (shortcut 6): a tight row asks for all its instances
     in them; a row whose instances are all in them, or kept whole, for its N_min; a row
     spanning other parts is dropped. The outcome's indices are those of `prob`."""
@@ -1130,7 +1189,7 @@ def _solve_group(prob: _Problem, prog: _Program, parts: list[np.ndarray], gs: li
     if sub_split is None or _required_robots(sub_split) > len(cols):
         return _Outcome(None, "infeasible")  # by counting
     # rows kept whole here stay so in the parts' own split (they span its parts)
-    out = _solve_program(sub, need, sub_split, presolve, deadline, frozenset(coupled))
+    out = _solve_program(sub, need, sub_split, presolve, budget, frozenset(coupled))
     if out.robot_of is None:
         return out
     return _Outcome({int(rows[i]): int(cols[j]) for i, j in out.robot_of.items()}, out.status)
@@ -1191,7 +1250,7 @@ def _feasible(prob: _Problem, robot_of: Mapping[int, int], need: Mapping[str, in
 
 
 def _solve_lp(prob: _Problem, prog: _Program, ii: np.ndarray, jj: np.ndarray,
-              shift: np.ndarray | None, presolve: bool, deadline: float
+              shift: np.ndarray | None, presolve: bool, budget: _Budget
               ) -> tuple[OptimizeResult, np.ndarray | None]:
     """The LP relaxation over the pairs (ii, jj) by HiGHS's dual simplex; returns the result
     (`x` over the pairs, `fun` = -PI) and the row duals (>= 0, rows as in `_matrix`, the
@@ -1207,10 +1266,12 @@ def _solve_lp(prob: _Problem, prog: _Program, ii: np.ndarray, jj: np.ndarray,
     a_ub = _matrix(prob, prog, ii, jj, -1.0)
     b_ub = np.concatenate([np.ones(2 * n_r + n_i), -prog.n_min])
     cost = -prob.w[ii, jj]
-    options = {"presolve": presolve, "time_limit": max(1e-3, deadline - time.perf_counter())}
+    options = {"presolve": presolve, "time_limit": budget.seconds(),
+               "maxiter": max(1, budget.iterations)}
     if shift is None:
         res = linprog(cost, A_ub=a_ub, b_ub=b_ub, bounds=(0.0, 1.0), method="highs-ds",
                       options=options)
+        budget.charge(res)
         duals = res.ineqlin.marginals if res.status == 0 else None
         return res, None if duals is None else np.maximum(-duals, 0.0)
     n_rows = len(b_ub)
@@ -1220,6 +1281,7 @@ def _solve_lp(prob: _Problem, prog: _Program, ii: np.ndarray, jj: np.ndarray,
     bounds[len(ii):, 1] = np.inf
     res = linprog(np.concatenate([cost + a_ub.T @ shift, shift]), A_eq=a_eq, b_eq=b_ub,
                   bounds=bounds, method="highs-ds", options=options)
+    budget.charge(res)
     if res.status != 0 or res.x is None or res.eqlin.marginals is None:
         return res, None
     # back to the original LP: x without the slacks, fun without the constant, duals unshifted
@@ -1229,12 +1291,13 @@ def _solve_lp(prob: _Problem, prog: _Program, ii: np.ndarray, jj: np.ndarray,
 
 
 def _solve_milp(cost: np.ndarray, a_mat: sp.csr_array, lb: np.ndarray, ub: np.ndarray,
-                presolve: bool, deadline: float) -> OptimizeResult:
-    """One HiGHS branch-and-bound call on the program (status as `scipy.optimize.milp`)."""
-    budget = max(1e-3, deadline - time.perf_counter())
+                presolve: bool, budget: _Budget) -> OptimizeResult:
+    """One HiGHS branch-and-bound call on the program (status as `scipy.optimize.milp`),
+    bounded by `MILP_NODES` nodes (and the wall clock's safety net)."""
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", "Unrecognized options")  # HIGHS_OPTIONS, verbatim
         return milp(cost, integrality=np.ones(len(cost)), bounds=Bounds(0.0, 1.0),
                     constraints=LinearConstraint(a_mat, lb, ub),
-                    options={"presolve": presolve, "time_limit": budget, "mip_rel_gap": 0.0,
+                    options={"presolve": presolve, "time_limit": budget.seconds(),
+                             "node_limit": MILP_NODES, "mip_rel_gap": 0.0,
                              **HIGHS_OPTIONS})
