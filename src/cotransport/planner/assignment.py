@@ -255,8 +255,9 @@ _MARGIN = 1e-3  # shortcut 7: a robot's best option beats its second by more tha
 #: answer on any machine under any load (one seed, one trace): `time_limit` (params
 #: `solver_time_limit`) is a safety net only. Measured on the warehouse family
 #: (docs/performance.md): a 512-robot program's LP stage takes 12-17 thousand iterations
-#: (0.3-0.4 s), a thousand robots' first LP alone 9.5-12 thousand (0.45-0.6 s).
-LP_ITERATIONS = 30_000
+#: (0.3-0.4 s), a thousand robots' first LP alone 9.5-12 thousand (0.45-0.6 s): 20
+#: thousand keep the former at its optimum and the latter near its former second.
+LP_ITERATIONS = 20_000
 MILP_NODES = 1_000
 #: A program left with more open pairs than this is not given to the branch-and-bound:
 #: at a thousand robots (250-570 thousand) its setup alone took 0.5-1.4 s and it never
