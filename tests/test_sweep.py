@@ -127,7 +127,7 @@ def test_the_sweep_command_writes_the_table_and_the_picture(tmp_path: Path, caps
                     "assigner: [paper, random]\n")
     out = tmp_path / "out"
     assert main(["sweep", str(path), "--out", str(out), "--workers", "2",
-                 "--keep-traces", "--compress"]) == 0
+                 "--keep-traces", "--compress", "--trace-detail", "light"]) == 0
     io = capsys.readouterr()
     assert "4 runs (4 run now, 0 found done): 4 timeout" in io.out
     # paper on small.yaml is deterministic: two seeds of it draw the warning, once.
@@ -136,7 +136,7 @@ def test_the_sweep_command_writes_the_table_and_the_picture(tmp_path: Path, caps
         assert (out / name).is_file(), name
     traces = sorted((out / "traces").glob("*.jsonl.gz"))
     assert len(traces) == 4 and not list((out / "traces").glob("*.jsonl"))
-    assert all(Trace.load(t).complete for t in traces)
+    assert all(Trace.load(t).complete and Trace.load(t).detail == "light" for t in traces)
 
 
 def test_bad_sweep_files_are_one_line_errors(tmp_path: Path, capsys: Any) -> None:
