@@ -271,6 +271,9 @@ def test_view_of_a_light_trace(tmp_path: Path, browser: Any) -> None:
     path.write_text(view_html(trace))
     page = Page(browser, path)
     assert "a light trace" in page.text("#warnings")
+    legend = page.page.inner_text("body")
+    assert "light trace: what it saw and the gray cells not recorded" in legend
+    assert "the shot saw nothing" not in legend and "cell that needs searching" not in legend
     assert "trace format 5 (light)" in page.text("#subtitle")
     page.page.locator("#slider").fill("5")
     assert page.text("#cycle") == str(trace.records[5]["cycle"])

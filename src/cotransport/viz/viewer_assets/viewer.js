@@ -601,13 +601,18 @@
     for (const t of M.tasks) item(sw("background:" + colourOf(t)), "task: " + (M.task_labels[t] || t));
     item(icon((s) => el("circle", { cx: 11, cy: 7, r: 6, fill: "#bbb", stroke: "#000" }, s)),
       "robot body: colour of its acting task (white: none); thick rim: grasping; dashed: handling, apart; red dotted rim: not heard");
-    item(icon((s) => el("path", { d: "M2 12 L20 2 L20 12 Z", fill: "#bbb", "fill-opacity": 0.6, stroke: "#555" }, s)),
-      "sector: its last shot, colour of the sensing task that aimed it; filled: what it saw");
-    item(icon((s) => el("path", { d: "M2 12 L20 2 L20 12 Z", fill: "none", stroke: "#555" }, s)),
-      "outline-only sector: the shot saw nothing (hidden or lost)");
+    if (M.detail === "light") {  // a light trace has the sectors, not what they saw
+      item(icon((s) => el("path", { d: "M2 12 L20 2 L20 12 Z", fill: "none", stroke: "#555" }, s)),
+        "sector: its last shot, colour of the sensing task that aimed it (light trace: what it saw and the gray cells not recorded)");
+    } else {
+      item(icon((s) => el("path", { d: "M2 12 L20 2 L20 12 Z", fill: "#bbb", "fill-opacity": 0.6, stroke: "#555" }, s)),
+        "sector: its last shot, colour of the sensing task that aimed it; filled: what it saw");
+      item(icon((s) => el("path", { d: "M2 12 L20 2 L20 12 Z", fill: "none", stroke: "#555" }, s)),
+        "outline-only sector: the shot saw nothing (hidden or lost)");
+    }
     item(icon((s) => { el("path", { d: "M5 7 L11 1 L17 7 L11 13 Z", fill: "#0072B2", stroke: "#0072B2" }, s); }),
       "instance target (filled: required, hollow: optional); dotted line: to the robot it went to");
-    item(sw("background:" + M.colour.gray + ";opacity:.6"), "cell that needs searching");
+    if (M.detail !== "light") item(sw("background:" + M.colour.gray + ";opacity:.6"), "cell that needs searching");
     item(sw("background:" + M.colour.removable), "known obstacle, removable (hatched)");
     item(sw("background:" + M.colour.fixed), "known obstacle, unremovable");
     item(sw("background:" + M.colour.truth + ";border:1px dashed #8c8c8c"), "obstacle (ground truth)");
