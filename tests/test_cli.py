@@ -9,6 +9,7 @@ import subprocess
 import sys
 import time
 from pathlib import Path
+from typing import Any
 
 import pytest
 
@@ -374,3 +375,18 @@ def test_a_compressed_run_killed_outright_leaves_a_readable_torn_trace(tmp_path:
     assert len(got.records) >= 3 and got.end is None
     assert [r["cycle"] for r in got.records] == list(range(len(got.records)))
     assert any("compressed stream ends early" in w for w in got.warnings)
+
+
+def test_a_large_team_is_told_what_a_full_trace_costs(tmp_path: Path, monkeypatch: Any,
+                                                      capsys: Any) -> None:
+    """From `LARGE_TEAM` robots `run` warns that a full trace is large, and not with
+    --trace-detail light."""
+    from cotransport import cli as cli_mod
+
+    monkeypatch.setattr(cli_mod, "LARGE_TEAM", 2)  # small.yaml's team, as if it were large
+    common = ["--quiet", "--no-plots"]
+    assert cli_mod.main(["run", str(SMALL), "--out", str(tmp_path / "full"), *common]) in (0, 1)
+    assert "--trace-detail light writes a tenth" in capsys.readouterr().err
+    assert cli_mod.main(["run", str(SMALL), "--out", str(tmp_path / "light"), *common,
+                         "--trace-detail", "light"]) in (0, 1)
+    assert "--trace-detail light" not in capsys.readouterr().err

@@ -35,6 +35,9 @@ from cotransport.trace import (
 from cotransport.trace_light import TRACE_DETAILS
 
 EXIT_REACHED, EXIT_NOT_REACHED, EXIT_ERROR, EXIT_INTERRUPTED = 0, 1, 3, 130
+#: From this team on `run` says what a full trace costs (docs/performance.md, "Light
+#: traces": 0.6 MB a cycle at 256 robots, 1 MB at 512, 6 MB at a thousand).
+LARGE_TEAM = 256
 #: 128 + SIGTERM, what a shell reports for a process SIGTERM ended.
 EXIT_TERMINATED = 143
 
@@ -263,6 +266,11 @@ def _run(args: argparse.Namespace) -> int:
     scenario = load_scenario(args.scenario, seed=args.seed, overrides=overrides,
                              assigner=args.assigner)
     _warn(scenario)
+    if args.trace_detail == "full" and len(scenario.robots) >= LARGE_TEAM:
+        print(f"cotransport: warning: {scenario.source}: a full trace of "
+              f"{len(scenario.robots)} robots is half a megabyte a cycle or more (6 MB at "
+              "a thousand robots); --trace-detail light writes a tenth of it or less "
+              "(docs/trace.md, \"Light traces\")", file=sys.stderr)
     if args.seed is not None:
         from cotransport.randomness import warn_if_deterministic
 
