@@ -9,7 +9,13 @@ import pytest
 import shapely
 
 from cotransport.geometry import rect_polygon
-from cotransport.planner.belief import KnownObstacle, ObstacleMap, ObstacleView
+from cotransport.planner.belief import (
+    KnownObstacle,
+    ObstacleMap,
+    ObstacleView,
+    RobotState,
+    positions,
+)
 
 
 def _plain(obs: ObstacleMap | ObstacleView) -> tuple[list, list, list]:
@@ -113,3 +119,23 @@ def test_claims_equal_the_comparison_with_every_object() -> None:
             d = (x - bx) ** 2 + (y - by) ** 2
             want &= (mine < d) if b.index < me.index else (mine <= d)
         assert np.array_equal(got, want)
+
+
+def test_positions_follow_every_pose_set() -> None:
+    """`positions` is the array the robots' positions give, whichever robots are asked
+    and after any of them moves; it is read-only, as it is shared."""
+    team = [RobotState(f"r{k}", (0.1 * k, 0.2 * k, 0.0)) for k in range(6)]
+
+    def fresh(robots: list[RobotState]) -> np.ndarray:
+        return np.array([r.position for r in robots], dtype=float).reshape(-1, 2)
+
+    for robots in (team, team[1:4], team[::-1], []):
+        assert np.array_equal(positions(robots), fresh(robots))
+    first = positions(team)
+    assert positions(iter(team)) is first  # the same robots: the kept array
+    with pytest.raises(ValueError):
+        first[0, 0] = 9.0
+    team[2].pose = (5.0, 6.0, 1.0)
+    assert positions(team)[2].tolist() == [5.0, 6.0] and first[2].tolist() == [0.2, 0.4]
+    other = [RobotState("r0", team[0].pose), *team[1:]]  # another robot, the same pose
+    assert np.array_equal(positions(other), fresh(other))

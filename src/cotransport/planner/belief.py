@@ -8,7 +8,7 @@ from __future__ import annotations
 
 import math
 import operator
-from collections.abc import Callable, Collection, Mapping
+from collections.abc import Callable, Collection, Iterable, Mapping
 from dataclasses import dataclass, field
 from typing import TYPE_CHECKING, Any
 
@@ -588,6 +588,30 @@ def pose_sets() -> int:
     """How many times a robot's pose has been set so far: caches of what depends on the
     robots' poses compare it instead of the poses."""
     return _POSE_SETS[0]
+
+
+#: `positions`' arrays of the current pose count, by the robots' identities.
+_POSITIONS: dict[tuple[int, ...], np.ndarray] = {}
+_POSITIONS_AT = [-1]
+
+
+def positions(robots: Iterable[RobotState]) -> np.ndarray:
+    """The robots' positions as an (n, 2) array, read-only. Every object's templates ask
+    for the team's or the free robots' (four times an object a cycle: a thousand robots'
+    positions read 250 x 4 times, a quadratic part; issue 10), so the array is kept
+    until a pose is set. The key is the robots' identities: alive while the caller holds
+    them, and a new robot in a dead one's place has had its pose set, which clears it."""
+    team = list(robots)
+    if _POSITIONS_AT[0] != _POSE_SETS[0]:
+        _POSITIONS.clear()
+        _POSITIONS_AT[0] = _POSE_SETS[0]
+    key = tuple(map(id, team))
+    xy = _POSITIONS.get(key)
+    if xy is None:
+        xy = np.array([r.position for r in team], dtype=float).reshape(-1, 2)
+        xy.flags.writeable = False
+        _POSITIONS[key] = xy
+    return xy
 
 
 @dataclass

@@ -36,7 +36,7 @@ from cotransport.geometry import (
     path_swept_area,
     shortest_path,
 )
-from cotransport.planner.belief import Belief, RobotState
+from cotransport.planner.belief import Belief, RobotState, positions
 from cotransport.planner.clearing import look_ahead, make_way
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.rearrange import Blocked
@@ -385,7 +385,7 @@ class HandleObject(Task):
         grasps = self.grasp_world(belief)
         held = {r.grasping for r in belief.robots.values() if r.grasping is not None}
 
-        xy = np.array([r.position for r in free], dtype=float)
+        xy = positions(free)
 
         def rank(g: int) -> tuple[int, float]:
             # The nearest free robot's distance, as `distance` gives it: the robots whose

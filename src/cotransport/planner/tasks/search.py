@@ -121,7 +121,7 @@ from shapely.geometry.polygon import orient
 
 from cotransport.driver import Point
 from cotransport.geometry import geometries_near, rect_ring
-from cotransport.planner.belief import Belief, RobotState, beyond_cut, pose_sets
+from cotransport.planner.belief import Belief, RobotState, beyond_cut, pose_sets, positions
 from cotransport.planner.clearing import formation_path, route, viewpoint
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.tasks.base import (
@@ -578,7 +578,7 @@ class SearchAround(Task):
         pad = 2 * (reach * (1.0 + 1e-9) + 1e-9) + _GRAZE + 1e-9
         obstacles = [every[k] for k in geometries_near(every, box, pad)]
         team = list(belief.robots.values())
-        pos = np.array([r.position for r in team], dtype=float).reshape(-1, 2)
+        pos = positions(team)
         if team and len(cx):
             # Only a robot within its radius of a cell stands on it: those near the area.
             r = rr * (1.0 + 1e-9) + 1e-9
@@ -672,7 +672,7 @@ class SearchAround(Task):
         rr = float(self.params["robot.radius"])
         half_cell2 = (float(self.params["grid.cell"]) / 2) ** 2
         sight = np.zeros((len(free), a.x.size), dtype=bool)
-        robot_xy = np.array([r.position for r in free], dtype=float).reshape(-1, 2)
+        robot_xy = positions(free)
         body_xy = a.e0[a.edge_robot >= 0].reshape(-1, 8, 2).mean(axis=1)  # robot centres
         # Only robots within `reach` of the area's bounding box can see a cell of it, and
         # only edges within 2 x reach of that box can come within reach of such a robot
@@ -979,7 +979,7 @@ class SearchAround(Task):
             if every and flat.size else []
         union = self._union(near) if near else None
         rr2 = float(self.params["robot.radius"]) ** 2
-        robots = np.array([r.position for r in belief.robots.values()], dtype=float)
+        robots = positions(belief.robots.values())
         left: list[str] = []
         tried = sum(len(w) for w in self._tried.values())
         how: dict[str, str] = {}
