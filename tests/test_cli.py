@@ -386,7 +386,7 @@ def test_a_large_team_is_told_what_a_full_trace_costs(tmp_path: Path, monkeypatc
     monkeypatch.setattr(cli_mod, "LARGE_TEAM", 2)  # small.yaml's team, as if it were large
     common = ["--quiet", "--no-plots"]
     assert cli_mod.main(["run", str(SMALL), "--out", str(tmp_path / "full"), *common]) in (0, 1)
-    assert "--trace-detail light writes a tenth" in capsys.readouterr().err
+    assert "--trace-detail light writes a quarter" in capsys.readouterr().err
     assert cli_mod.main(["run", str(SMALL), "--out", str(tmp_path / "light"), *common,
                          "--trace-detail", "light"]) in (0, 1)
     assert "--trace-detail light" not in capsys.readouterr().err

@@ -269,8 +269,8 @@ def _run(args: argparse.Namespace) -> int:
     if args.trace_detail == "full" and len(scenario.robots) >= LARGE_TEAM:
         print(f"cotransport: warning: {scenario.source}: a full trace of "
               f"{len(scenario.robots)} robots is half a megabyte a cycle or more (6 MB at "
-              "a thousand robots); --trace-detail light writes a tenth of it or less "
-              "(docs/trace.md, \"Light traces\")", file=sys.stderr)
+              "a thousand robots); --trace-detail light writes a quarter of it or less "
+              "(a tenth at a thousand; docs/trace.md, \"Light traces\")", file=sys.stderr)
     if args.seed is not None:
         from cotransport.randomness import warn_if_deterministic
 
