@@ -45,6 +45,7 @@ from typing import Any
 
 import numpy as np
 
+from cotransport.trace_light import TRACE_DETAILS
 from machine import machine
 
 SIZES = (16, 32, 64, 128, 256, 512, 1000)
@@ -179,7 +180,7 @@ def main(argv: list[str] | None = None) -> int:
     ap.add_argument("--objects", type=int, default=None, metavar="K",
                     help="objects in every size (default: a quarter of its robots)")
     ap.add_argument("--compress", action="store_true", help="write the trace gzip-compressed")
-    ap.add_argument("--trace-detail", choices=("full", "light"), default="full",
+    ap.add_argument("--trace-detail", choices=TRACE_DETAILS, default="full",
                     help="the trace's detail (default full; docs/trace.md)")
     ap.add_argument("--timeout", type=float, default=None, metavar="S",
                     help="give up a size after S wall seconds (it is reported as not run; "

@@ -287,20 +287,6 @@ def test_time_out_keeps_a_better_solver_incumbent(monkeypatch: pytest.MonkeyPatc
     check_feasible(res, insts, ids, n_min)
 
 
-def test_real_time_out_on_a_large_problem_falls_back() -> None:
-    rng = np.random.default_rng(11)
-    n_r = 64
-    insts = [inst(f"s{k}", "search", S, k < 30) for k in range(70)]
-    insts += [inst(f"d{k}", "displace", B) for k in range(16)]
-    insts += [inst(f"h{k}", "handle", A) for k in range(100)]
-    ids = [f"r{j}" for j in range(n_r)]
-    w = rng.uniform(-100, 800, (len(insts), n_r))
-    n_min = {"search": 30, "displace": 16, "handle": 2}
-    res = assign(insts, ids, w, n_min, time_limit=1e-4)
-    assert res.status.startswith("fallback: time limit reached")
-    check_feasible(res, insts, ids, n_min)
-
-
 def large_problem() -> tuple[list, list[str], np.ndarray, dict[str, int]]:
     rng = np.random.default_rng(11)
     n_r = 64
@@ -310,6 +296,13 @@ def large_problem() -> tuple[list, list[str], np.ndarray, dict[str, int]]:
     ids = [f"r{j}" for j in range(n_r)]
     w = rng.uniform(-100, 800, (len(insts), n_r))
     return insts, ids, w, {"search": 30, "displace": 16, "handle": 2}
+
+
+def test_real_time_out_on_a_large_problem_falls_back() -> None:
+    insts, ids, w, n_min = large_problem()
+    res = assign(insts, ids, w, n_min, time_limit=1e-4)
+    assert res.status.startswith("fallback: time limit reached")
+    check_feasible(res, insts, ids, n_min)
 
 
 @pytest.mark.parametrize("iterations", [1, 60, 400])

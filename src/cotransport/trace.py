@@ -40,8 +40,7 @@ class TraceWriter:
 
     def __init__(self, path: str | os.PathLike[str], *, compresslevel: int = 6,
                  detail: str = "full") -> None:
-        self.detail = check_detail(detail)
-        self._lighten = Lightener() if detail == "light" else None
+        self._lighten = Lightener() if check_detail(detail) == "light" else None
         self.path = Path(path)
         self._fh: BinaryIO | None = self.path.open("wb")
         self._gz: gzip.GzipFile | None = None

@@ -62,8 +62,9 @@ def list_delta(prev: Sequence[Mapping[str, Any]], cur: Sequence[Mapping[str, Any
     ids = [e["id"] for e in cur]
     if len(before) != len(prev) or len(set(ids)) != len(ids):
         return None
+    kept = set(ids)
     delta = {"changed": [dict(e) for e in cur if before.get(e["id"]) != e],
-             "gone": [i for i in before if i not in set(ids)]}
+             "gone": [i for i in before if i not in kept]}
     return delta if apply_delta(prev, delta) == list(cur) else None
 
 
@@ -75,15 +76,6 @@ def apply_delta(prev: Sequence[Mapping[str, Any]], delta: Mapping[str, Any]
     changed = {e["id"]: e for e in delta.get("changed", [])}
     out = [dict(changed.pop(e["id"], e)) for e in prev if e["id"] not in gone]
     return out + [dict(e) for e in changed.values()]
-
-
-def _get(record: Mapping[str, Any], path: tuple[str, ...]) -> Any:
-    node: Any = record
-    for key in path:
-        if not isinstance(node, Mapping) or key not in node:
-            return None
-        node = node[key]
-    return node
 
 
 def _parent(record: dict[str, Any], path: tuple[str, ...]) -> dict[str, Any] | None:
@@ -163,7 +155,7 @@ class Expander:
                     raise ValueError(f"{where}: `{key}` with no earlier "
                                      f"`{'.'.join(path)}` to change")
                 parent[path[-1]] = apply_delta(prev, parent.pop(key))
-            cur = _get(record, path)
+            cur = parent.get(path[-1])
             if isinstance(cur, list):
                 self._last[path] = cur
         return record
