@@ -29,6 +29,8 @@ markdown_extensions:
   - toc: {permalink: true}
   - pymdownx.highlight
   - pymdownx.superfences
+  # docs/changelog.md includes the repository's CHANGELOG.md (Keep a Changelog).
+  - pymdownx.snippets: {base_path: ["."], check_paths: true}
 plugins:
   - search
   - mkdocstrings:
@@ -70,6 +72,7 @@ nav:
       - Robustness: robustness.md
       - Performance: performance.md
       - Throughput and team size: scale.md
+  - Changelog: changelog.md
   - API reference:
       - api/index.md
       - Scenarios and parameters: api/scenarios.md
