@@ -33,14 +33,17 @@ def displace_world(*rects: tuple[tuple[float, float, float], tuple[float, float]
                    robot: tuple[float, float, float] = (2.3, 4.5, 0.0)
                    ) -> tuple[RobotState, Belief, HandleObject, DisplaceMovable]:
     """A robot r1, the belief with the subgoal list started, and the obstacles
-    `rects` ((x, y, heading), (length, width)) mapped as ob1, ob2, ... in order."""
+    `rects` ((x, y, heading), (length, width)) mapped as ob1, ob2, ... in order. The two
+    tasks share one handling route, as the planner's tasks of one object do."""
     r = RobotState("r1", robot)
     b = belief({"r1": r})
     h = HandleObject(PARAMS)
     h.observe(b)
     for pose, size in rects:
         b.obstacles.integrate(rect_ring(pose, size), 0.0, "r1")
-    return r, b, h, DisplaceMovable(PARAMS)
+    d = DisplaceMovable(PARAMS)
+    d.route = h.route
+    return r, b, h, d
 
 
 #: Walls above and below y = 4, 0.8 m apart, from x = 2.3 to 5.3: a corridor on the path.

@@ -71,7 +71,7 @@ def test_a_layout_that_leaves_a_route_ends_the_search() -> None:
 
 
 def test_the_displace_task_offers_the_first_push_beside_its_own_instances(monkeypatch) -> None:
-    """No route known (`Belief.blocked`): beside the template's own instances, the
+    """No route known (`HandlingRoute.blocked`): beside the template's own instances, the
     displace task offers the sequence's first push; while a robot is bound to it, no
     other step. The sequence is planned once for a layout, again only when the boxes or
     the object have moved."""
@@ -87,7 +87,7 @@ def test_the_displace_task_offers_the_first_push_beside_its_own_instances(monkey
     _, b, _, d = displace_world(((5.0, 2.5, 0.0), (0.6, 0.4)), ((5.0, 3.6, 0.0), (0.6, 0.4)))
     plain = [i.id for i in d.generate(b, [b.robots["r1"]]).instances]
     assert "d-ob2" not in plain  # out of the (straight) path: the template leaves it
-    b.blocked = Blocked(AREA, ("ob1", "ob2"), WALLS, lambda layout: False)
+    d.route.block(Blocked(AREA, ("ob1", "ob2"), WALLS, lambda layout: False))
     gen = d.generate(b, [b.robots["r1"]])
     steps = [(i.id, i.data["obstacle"], i.required) for i in gen.instances if "step" in i.data]
     assert steps == [("d-ob2", "ob2", True)]
@@ -149,7 +149,7 @@ def test_with_no_sequence_from_where_it_stands_the_formation_backs_off_first() -
     """A box against the side of the formation, with a wall on either side of it: its
     only way out of the path is straight up, and its pusher would stand inside the
     formation. From where the formation may back off to, the push is free: the displace
-    task asks for the retreat (`Belief.retreat`, the first subgoal), offers no step
+    task asks for the retreat (`HandlingRoute.retreat`, the first subgoal), offers no step
     until the formation is there, and then the push."""
     _, b, h, d = displace_world(((2.0, 4.75, 0.0), (0.6, 0.4)), ((1.2, 5.2, 0.0), (0.4, 1.0)),
                                 ((2.8, 5.2, 0.0), (0.4, 1.0)))
@@ -162,22 +162,23 @@ def test_with_no_sequence_from_where_it_stands_the_formation_backs_off_first() -
                        lambda layout: False, blocked_at)
 
     here = b.object_position
-    b.blocked = blocked_at(here)
-    assert d._plan_sequence(b, b.blocked, {"ob1": b.obstacles.known["ob1"].polygon}) is None
+    d.route.block(blocked_at(here))
+    assert d._plan_sequence(b, d.route.blocked, {"ob1": b.obstacles.known["ob1"].polygon}) \
+        is None
     gen = d.generate(b, [b.robots["r1"]])
     assert not [i for i in gen.instances if "step" in i.data]
-    assert b.retreat is not None and b.subgoals[0] == b.retreat[0]
+    assert d.route.retreat is not None and b.subgoals[0] == d.route.retreat.to
     assert any("it backs off to" in e for e in b.events)
-    to = b.retreat[0]
+    to = d.route.retreat.to
     assert math.dist(to, here) > 0.7
     # The handle task moves the object there although no route is known.
     h.no_route = True
     assert h.stop_reason(b, []) != "stop_no_route"
-    b.retreat = None
+    h.route.end_retreat()
     assert h.stop_reason(b, []) == "stop_no_route"
     # There: the push is offered.
     b.object_pose = (*to, b.object_pose[2])
-    b.blocked = blocked_at(to)
+    d.route.block(blocked_at(to))
     steps = [i.data["obstacle"] for i in d.generate(b, [b.robots["r1"]]).instances
              if "step" in i.data]
     assert steps == ["ob1"]

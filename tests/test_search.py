@@ -17,9 +17,7 @@ from cotransport.geometry import body_to_world, rect_polygon, sector
 from cotransport.planner.belief import Belief, ObstacleMap, RobotState, TimerGrid
 from cotransport.planner.instances import Ability
 from cotransport.planner.tasks.base import Assigned, registered_tasks
-from cotransport.planner.tasks.search import (
-    STOP_UNSEARCHED,
-    SearchAround,
+from cotransport.planner.shots import (
     bearing_groups,
     best_window,
     circular_closing,
@@ -27,6 +25,7 @@ from cotransport.planner.tasks.search import (
     group_labels,
     shot_cover,
 )
+from cotransport.planner.tasks.search import STOP_UNSEARCHED, SearchAround
 
 CONFIG = Path(__file__).resolve().parents[1] / "configs" / "paper.yaml"
 DIAGONAL = ((0.3, 0.5), (-0.3, -0.5))  # two holders on opposite long sides

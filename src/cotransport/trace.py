@@ -221,10 +221,23 @@ class TraceError(ValueError):
 
 
 def task_letter(task: str | None) -> str:
-    """Fig. 13's letter for a task ("S", "D", "H"); a plugin task's first letter, upper case."""
+    """Fig. 13's letter for a task ("S", "D", "H"): the one it declares
+    (`Capabilities.letter`), else its name's first letter, upper case."""
     if not task:
         return ""
-    return TASK_LETTERS.get(task, task[:1].upper())
+    from cotransport.tasks import capabilities_of
+
+    declared = capabilities_of(task)
+    return (declared.letter if declared is not None else "") \
+        or TASK_LETTERS.get(task, task[:1].upper())
+
+
+def holds_object(task: str | None) -> bool:
+    """Whether robots assigned `task` act by holding the object (`Capabilities`)."""
+    from cotransport.tasks import capabilities_of
+
+    declared = capabilities_of(task) if task else None
+    return declared is not None and declared.holds_object
 
 
 def atomic_write_bytes(path: str | os.PathLike[str], data: bytes) -> Path:
@@ -479,7 +492,7 @@ class Trace:
             if act is not None and act != sense:
                 task = rob.get("task") or lookup.get(str(act), "?")
                 letter = task_letter(task)
-                if task == "handle" and rob.get("grasping") is None:
+                if holds_object(task) and rob.get("grasping") is None:
                     letter = letter.lower()
                 parts.append(letter)
             roles[str(rob["id"])] = "+".join(parts) or "-"

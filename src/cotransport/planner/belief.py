@@ -10,7 +10,7 @@ import math
 import operator
 from collections.abc import Callable, Collection, Iterable, Mapping
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import shapely
@@ -27,9 +27,6 @@ from cotransport.geometry import (
     rect_polygon,
     swept_area,
 )
-
-if TYPE_CHECKING:
-    from cotransport.planner.rearrange import Blocked
 
 
 class TimerGrid:
@@ -754,13 +751,6 @@ class Belief:
     group: list[Belief] = field(default_factory=list, repr=False, compare=False)
     #: Still to be delivered (a delivered object generates no task instances).
     active: bool = True
-    #: What is known leaves the formation no route, but the walls alone would: set by the
-    #: handle task each cycle (`HandleObject._replan`), read by the displace task.
-    blocked: Blocked | None = field(default=None, repr=False, compare=False)
-    #: Where the formation backs off to, with no route known, so that a push sequence
-    #: can be made from there (set by the displace task, `DisplaceMovable._next_step`),
-    #: and the cycle it was set; the handle task moves it there (`HandleObject.observe`).
-    retreat: tuple[Point, int] | None = field(default=None, compare=False)
     #: (radius, quad_segs) -> (robot ids, pose sets then, discs, id -> index, centres).
     _discs: dict[tuple[float, int], tuple[Any, ...]] = field(default_factory=dict,
                                                              repr=False, compare=False)

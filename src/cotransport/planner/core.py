@@ -44,6 +44,7 @@ from cotransport.planner.belief import (
     TimerGrid,
 )
 from cotransport.planner.clearing import formation_path, look_ahead, make_way
+from cotransport.planner.handling import HandlingRoute
 from cotransport.planner.instances import TaskInstance
 from cotransport.planner.tasks.base import (
     Assigned,
@@ -58,8 +59,6 @@ from cotransport.spec import ObjectSpec
 #: Two landmark fixes past `odometry.max_correction` that agree within this (m) are taken:
 #: the robot's dead reckoning has drifted that far (a misreading would not repeat).
 CONFIRM_FIX = 0.1
-#: When several tasks would keep the object still, the status names the first of these.
-STOP_PRECEDENCE = ("reached", "stop_no_route", "stop_waiting", "stop_displacing", "stop_unsearched")
 
 
 @dataclass
@@ -192,12 +191,25 @@ class Planner:
             own = p if not self.multi else ChainMap(
                 {"object.size": list(o.size),
                  "object.grasp_positions": [list(g) for g in o.grasp_positions]}, dict(p))
-            self.task_sets.append([available[name](own) for name in setup.tasks])
+            tasks = [available[name](own) for name in setup.tasks]
+            #: The object's handling route, shared by its tasks (`HandlingRoute`).
+            route = HandlingRoute()
+            for task in tasks:
+                task.route = route
+            self.task_sets.append(tasks)
         if self.multi:
             for b in self.beliefs:
                 b.group = self.beliefs
         self.belief = self.beliefs[0]
         self.tasks: list[Task] = self.task_sets[0]
+        #: When several tasks would keep an object still, the status of the lowest rank
+        #: its task declares names the cycle's (`Capabilities.stops`); an undeclared
+        #: one ranks after all declared ones, ties by name.
+        self._stop_rank = {status: rank for name in setup.tasks
+                           for status, rank in available[name].capabilities.stops}
+        #: The tasks whose command parts carry the object's velocity, in order.
+        self._movers = [name for name in setup.tasks
+                        if available[name].capabilities.moves_object]
         #: When each object reached its goal (None: not yet).
         self.reached_at: list[float | None] = [None] * len(objects)
         self.assigner: Assigner = make_assigner(setup.assigner, setup.assigner_params,
@@ -593,8 +605,8 @@ class Planner:
             mine = per_task[view.index]
             stops = {task.name: task.stop_reason(view, mine[task.name]) for task in tasks}
             reasons = set(stops.values()) - {None}
-            status = next((s for s in STOP_PRECEDENCE if s in reasons),
-                          min(reasons) if reasons else "move")  # type: ignore[type-var]
+            status = min(reasons, key=lambda s: (self._stop_rank.get(s, math.inf), s)) \
+                if reasons else "move"  # type: ignore[type-var]
             statuses.append(status)
             whys.append("; ".join(task.stop_why for task in tasks
                                   if stops[task.name] == status and task.stop_why))
@@ -654,7 +666,7 @@ class Planner:
         velocity = []
         for mine in parts:
             v = (0.0, 0.0)
-            for part in mine.get("handle", {}).values():
+            for part in (part for name in self._movers for part in mine.get(name, {}).values()):
                 if part.velocity is not None:
                     v = part.velocity
                     break

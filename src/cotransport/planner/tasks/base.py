@@ -14,6 +14,7 @@ from typing import Any, ClassVar
 
 from cotransport.driver import Point
 from cotransport.planner.belief import Belief, RobotState
+from cotransport.planner.handling import HandlingRoute
 from cotransport.planner.instances import Ability, TaskInstance
 
 Params = Mapping[str, Any]
@@ -49,6 +50,28 @@ class CommandPart:
 
 
 @dataclass(frozen=True, slots=True)
+class Capabilities:
+    """What a task is to the planner, the trace and the advice, declared by the task
+    (`Task.capabilities`) so that none of them tests a task's name."""
+
+    #: Its command parts' `velocity` is the object's (Sec. IV-C: the handling robots move
+    #: the object): a holder with no acting instance of its own moves with it.
+    moves_object: bool = False
+    #: Its robots act by holding the object: one assigned it while not holding (on its
+    #: way to a hole) is shown in lower case in the task table (Fig. 13's "h").
+    holds_object: bool = False
+    #: The object-motion statuses `stop_reason` may return, as (status, rank): when
+    #: several tasks keep the object still, the status of the lowest rank names the
+    #: cycle's, and one no task declares ranks after all that are (ties by name). The
+    #: built-in ranks: reached 0 (the goal, which ends an object's run), stop_no_route
+    #: 10, stop_waiting 20 (handle), stop_displacing 30 (displace), stop_unsearched 40
+    #: (search).
+    stops: tuple[tuple[str, int], ...] = ()
+    #: Fig. 13's letter in the task table; "" for the name's first letter, upper case.
+    letter: str = ""
+
+
+@dataclass(frozen=True, slots=True)
 class Assigned:
     """An instance and the robot that will execute it in the coming cycle."""
 
@@ -75,10 +98,15 @@ class Task(ABC):
     #: objects' templates is one instance (the first object's), counted once in N_min.
     #: The instance ids of other tasks are prefixed with the object's name.
     shared: ClassVar[bool] = False
+    #: What the planner, the trace and the advice need to know of it (`Capabilities`).
+    capabilities: ClassVar[Capabilities] = Capabilities()
 
     def __init__(self, params: Params) -> None:
         #: Why this task stopped the object this cycle (set by `stop_reason`); "" if not.
         self.stop_why = ""
+        #: The object's handling route as its tasks share it (`HandlingRoute`): the
+        #: planner gives every task of one object the same; a task made alone has its own.
+        self.route = HandlingRoute()
         own = {f"{self.name}.{k}": v for k, v in self.defaults.items()}
         self.params: Params = {**own, **params} if own else params
 
@@ -129,6 +157,12 @@ class Task(ABC):
     def trace_fields(self, belief: Belief) -> dict[str, Any]:
         """Extra top-level fields this task adds to the cycle's trace record."""
         return {}
+
+    @classmethod
+    def warnings(cls, params: Params, robots: int) -> list[str]:
+        """Warnings about a valid scenario with these parameters and this many robots
+        that this task is unlikely to work with as meant (`cotransport.advice`)."""
+        return []
 
 
 _REGISTRY: dict[str, type[Task]] = {}

@@ -42,6 +42,7 @@ from cotransport.geometry import (
 )
 from cotransport.planner.belief import Belief, KnownObstacle, RobotState, beyond_cut
 from cotransport.planner.clearing import formation_path, make_way, route, viewpoint
+from cotransport.planner.handling import ROUTE_MARGIN
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.rearrange import (
     GAP,
@@ -55,12 +56,12 @@ from cotransport.planner.rearrange import (
 )
 from cotransport.planner.tasks.base import (
     Assigned,
+    Capabilities,
     CommandPart,
     Generated,
     Task,
     register_task,
 )
-from cotransport.planner.tasks.handle import ROUTE_MARGIN
 
 BACK_OFF = 0.3  # m the robot steps back from a box it has pushed into place
 PUSH_MARGIN = 0.1  # m a box is pushed beyond the clearance the template asks for
@@ -206,6 +207,7 @@ def _oblique(box: Polygon, n: Point, area: BaseGeometry, clearance: float, longe
 class DisplaceMovable(Task):
     name = "displace"
     ability = Ability.BOTH
+    capabilities = Capabilities(letter="D", stops=(("stop_displacing", 30),))
     shared = True  # one instance per box, whichever objects' paths it is in
 
     def __init__(self, params) -> None:  # type: ignore[no-untyped-def]
@@ -227,7 +229,7 @@ class DisplaceMovable(Task):
         self._retreats: dict[str, int] = {}  # id -> times the formation has backed off
         # boxes in the way -> times the formation has backed off for a sequence (`_retreat`)
         self._seq_retreats: dict[tuple[str, ...], int] = {}
-        # No route (`Belief.blocked`): the push sequence planned for the layout it was
+        # No route (`HandlingRoute.blocked`): the push sequence planned for the layout it was
         # planned in (`_sequence`), and the step being offered or made (box id -> push).
         self._sequence: tuple[tuple[object, ...], list[PushPlan], list[str]] | None = None
         self._steps: dict[str, PushPlan] = {}
@@ -257,7 +259,8 @@ class DisplaceMovable(Task):
         busy = {r.bound for r in belief.robots.values() if r.bound}
         # No route known: the next push of a sequence planned together, beside the
         # template's own instances (a box's step replaces its own instance).
-        step = [] if belief.blocked is None else self._next_step(belief, belief.blocked, busy)
+        blocked = self.route.blocked
+        step = [] if blocked is None else self._next_step(belief, blocked, busy)
         busy |= {i.id for i in step}
         area = self.path_area(belief)
         R_c = self.params["displace.R_c"]
@@ -283,7 +286,7 @@ class DisplaceMovable(Task):
 
     def _next_step(self, belief: Belief, blocked: Blocked, busy: set[str]
                    ) -> list[TaskInstance]:
-        """No known route, but one among the walls alone (`Belief.blocked`): the first
+        """No known route, but one among the walls alone (`HandlingRoute.blocked`): the first
         push of a sequence that leaves the formation a route (`plan_pushes`); while it
         is being made, none (the next is planned from where it leaves the box). Empty
         too when no sequence is found: the boxes are then displaced one by one.
@@ -292,18 +295,18 @@ class DisplaceMovable(Task):
         them may have no push at all (its pusher would stand inside the formation). When
         no sequence is found from where the formation stands, it is searched again from
         where the formation may back off to (`_retreat`); if one is found from there,
-        the formation backs off first (`Belief.retreat`, moved by the handle task) and
+        the formation backs off first (`HandlingRoute.retreat`, moved by the handle task) and
         the sequence is planned again once it is there."""
         if any(f"d-{oid}" in busy for oid in self._steps):
             return []
         self._steps.clear()
-        if belief.retreat is not None:
-            if belief.cycle - belief.retreat[1] <= int(self.param("stall_cycles")):
+        if self.route.retreat is not None:
+            if belief.cycle - self.route.retreat.since <= int(self.param("stall_cycles")):
                 return []  # backing off: the sequence is planned from where it ends
-            to = belief.retreat[0]
+            to = self.route.retreat.to
             belief.events.append(f"the object did not back off to ({to[0]:.2f}, "
                                  f"{to[1]:.2f}) in time: it stays")
-            belief.retreat = None
+            self.route.end_retreat()
             if to in belief.subgoals[:-1]:
                 belief.subgoals.remove(to)
         obs = belief.obstacles
@@ -321,7 +324,7 @@ class DisplaceMovable(Task):
             before = self._sequence[2] if self._sequence is not None else []
             self._sequence = (key, plans, order)
             if retreat is not None:
-                belief.retreat = (retreat, belief.cycle)
+                self.route.request_retreat(retreat, belief.cycle)
                 belief.subgoals.insert(0, retreat)
                 belief.events.append(
                     f"no push sequence from where the object stands: it backs off to "

@@ -38,19 +38,19 @@ from cotransport.geometry import (
 )
 from cotransport.planner.belief import Belief, RobotState, positions
 from cotransport.planner.clearing import look_ahead, make_way
+from cotransport.planner.handling import ROUTE_MARGIN
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.rearrange import Blocked
 from cotransport.planner.route import FormationPlanner, footprint_vertices
 from cotransport.planner.tasks.base import (
     Assigned,
+    Capabilities,
     CommandPart,
     Generated,
     Task,
     register_task,
 )
 
-#: An unremovable obstacle closer than this (m) to the formation's swept path blocks it.
-ROUTE_MARGIN = 0.05
 #: How far (m) a robot that missed its hole backs off to read the landmark again.
 RETRY_BACK_OFF = 0.8
 #: A robot coming in that gets no closer to its hole than this (m) ...
@@ -106,6 +106,10 @@ def _heading(path: Sequence[Point]) -> np.ndarray:
 class HandleObject(Task):
     name = "handle"
     ability = Ability.ACT
+    # Its holders move the object; the route's stops rank first (the goal above all).
+    capabilities = Capabilities(
+        moves_object=True, holds_object=True, letter="H",
+        stops=(("reached", 0), ("stop_no_route", 10), ("stop_waiting", 20)))
 
     def __init__(self, params) -> None:  # type: ignore[no-untyped-def]
         super().__init__(params)
@@ -160,14 +164,15 @@ class HandleObject(Task):
             belief.events.append(f"object reached subgoal ({reached[0]:.2f}, {reached[1]:.2f})")
         # Step 3: when an unremovable obstacle lies in what the formation sweeps along
         # the subgoal list, plan the route again around everything known.
-        belief.blocked = None  # (set again there while no route is known)
+        self.route.block(None)  # (set again there while no route is known)
         if self._path_blocked(belief):
             self._replan(belief)
-        # Backing off for a push sequence (`Belief.retreat`, set by the displace task):
-        # over once there (step 1 dropped the subgoal), or once a route is known again.
-        if belief.retreat is not None and (
-                not self.no_route or belief.retreat[0] not in belief.subgoals):
-            belief.retreat = None
+        # Backing off for a push sequence (`HandlingRoute.retreat`, requested by the
+        # displace task): over once there (step 1 dropped the subgoal), or once a route
+        # is known again.
+        retreat = self.route.retreat
+        if retreat is not None and (not self.no_route or retreat.to not in belief.subgoals):
+            self.route.end_retreat()
 
     def unremovable(self, belief: Belief) -> list[Polygon]:
         """What the handling path must go round: obstacles that will not be displaced,
@@ -228,8 +233,8 @@ class HandleObject(Task):
             if route is not None:
                 break
         # No second chances while the formation backs off for a push sequence: the
-        # sequence moves those boxes, from where it backs off to (`Belief.retreat`).
-        if route is None and belief.retreat is None \
+        # sequence moves those boxes, from where it backs off to (`HandlingRoute`).
+        if route is None and self.route.retreat is None \
                 and self._second_chance(belief, start, goal, footprint):
             return self._replan(belief)
         if route is None and not shut:
@@ -242,7 +247,7 @@ class HandleObject(Task):
             if not self.no_route:
                 belief.events.append("no known route for the object to the goal: it waits")
             self.no_route = True
-            belief.blocked = self._blocked(belief, start, goal, footprint)
+            self.route.block(self._blocked(belief, start, goal, footprint))
             return
         self.no_route = False
         old = list(belief.subgoals)
@@ -420,8 +425,9 @@ class HandleObject(Task):
         if self.reached(belief):
             self.stop_why = "the object's centre is within the goal tolerance"
             return "reached"
-        if self.no_route and (belief.retreat is None or not belief.subgoals
-                              or belief.subgoals[0] != belief.retreat[0]):
+        retreat = self.route.retreat
+        if self.no_route and (retreat is None or not belief.subgoals
+                              or belief.subgoals[0] != retreat.to):
             self.stop_why = "what is known leaves the formation no route to the goal"
             return "stop_no_route"
         holding = [a for a in assigned if a.robot.grasping is not None]

@@ -44,6 +44,7 @@ from cotransport.planner.belief import Belief, RobotState
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.tasks.base import (
     Assigned,
+    Capabilities,
     CommandPart,
     Generated,
     Task,
@@ -64,6 +65,7 @@ class Localize(Task):
     name = "localize"
     ability = Ability.SENSE
     shared = True  # one instance per robot, whichever object it is near
+    capabilities = Capabilities(letter="L")  # it never stops the object
     defaults: ClassVar[dict[str, Any]] = {
         # Above search's P = 1: see the module docstring.
         "priority": 0,

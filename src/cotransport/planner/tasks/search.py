@@ -84,30 +84,14 @@ and the same shot would fail again, so such cells stop the object for one cycle,
 ever. Before the first cycle nothing has been searched: the first cycle is
 "stop_unsearched" (Fig. 13 shows stop1 from the start).
 
-The search budget (paper-reading.md; `SearchAround.budget` computes the first four lines
-from the parameters; tests/test_search.py runs the kinematic check behind the rest). With
-configs/paper.yaml (R_s 1.6 m, T_old 90 s, 0.2 m cells, a 1.2 x 0.6 m object moving
-0.3 m a cycle, sensor 1.5 m / 20 deg, two holders):
-
-- the limited area holds ~183 cells (the 8.0 m^2 disc minus the 0.72 m^2 object);
-- one shot covers (20/360) pi 1.5^2 / 0.04 = 9.8 cells, but from a holder standing
-  0.58 m from the object centre only ~4-7 of them fall inside the disc;
-- a 0.3 m move uncovers 2 R_s 0.3 / 0.04 = 24 cells, a crescent over the leading 180 deg;
-- the whole area expires every T_old / cycle_s = 30 cycles: 183 / 30 = 6 cells a cycle to
-  refresh, well under the ~12 that two sensors refresh (T_old = 15 s would need 37);
-- at the start the whole disc is never-seen: 17 (holders on one side) to 28 (opposite
-  sides) one-shot parts, 11-13 cycles of two sensors before the first move;
-- then each move brings a crescent of new cells, partly searched beforehand by the
-  look-ahead: the object moves ~26% (opposite sides) to ~47% (same side) of the cycles
-  after its first move (the kinematic check, 90 cycles; 27-38% before the cover by
-  shots and the look-ahead ahead). With T_old of 15-30 s the object never moves
-  (bankruptcy).
+The search budget (what the team can refresh a cycle against what expires) is
+`cotransport.planner.shots.search_budget`; `warnings` turns it into the advice that
+T_old is too short for the team.
 """
 
 from __future__ import annotations
 
 import math
-from bisect import bisect_left, bisect_right
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
 from typing import Any
@@ -124,8 +108,21 @@ from cotransport.geometry import geometries_near, rect_ring
 from cotransport.planner.belief import Belief, RobotState, beyond_cut, pose_sets, positions
 from cotransport.planner.clearing import formation_path, route, viewpoint
 from cotransport.planner.instances import Ability, TaskInstance
+from cotransport.planner.shots import (
+    best_window,
+    crossed,
+    group_labels,
+    group_members,
+    grown_outline,
+    mean_of,
+    search_budget,
+    search_warning,
+    segment_distance,
+    shot_cover,
+)
 from cotransport.planner.tasks.base import (
     Assigned,
+    Capabilities,
     CommandPart,
     Generated,
     Task,
@@ -152,234 +149,6 @@ _URGENT = 0.2
 # Occluders are grown by this much (metres) for the line-of-sight test, so that a line
 # grazing a corner counts as blocked, as it would be for a sensor with any pose error.
 _GRAZE = 0.01
-
-
-# --- the radial histogram (Fig. 4(a), (b)) and the cuts (Fig. 4(c)) ---------------------
-
-
-def circular_closing(bits: np.ndarray, gap: int) -> np.ndarray:
-    """Morphological closing of a circular 0/1 sequence: dilate, then erode.
-
-    Fig. 4(b): "the histogram is converted into a sequence of 1 or 0, and the contraction
-    and extraction operation is executed". With a flat structuring element of `gap` + 1
-    bins, a run of at most `gap` zeros between ones is filled and longer runs are kept as
-    they are; np.roll makes the sequence wrap around 0/360 degrees.
-    """
-    b = np.asarray(bits, dtype=bool)
-    if gap <= 0 or b.all() or not b.any():
-        return b.copy()
-    dil = np.zeros_like(b)
-    for s in range(gap + 1):
-        dil |= np.roll(b, s)  # dil[i] = OR b[i - s]: each run grows forward by `gap`
-    ero = np.ones_like(b)
-    for s in range(gap + 1):
-        ero &= np.roll(dil, -s)  # ero[i] = AND dil[i + s]: and shrinks back
-    return ero
-
-
-def circular_runs(bits: np.ndarray) -> list[tuple[int, int]]:
-    """Runs of ones of a circular sequence as (start, length); a run may wrap past the end.
-
-    A sequence of all ones is one run (0, n): a fully gray ring is a single group.
-    """
-    b = np.asarray(bits, dtype=bool)
-    n = b.size
-    if n == 0 or not b.any():
-        return []
-    if b.all():
-        return [(0, n)]
-    z = int(np.flatnonzero(~b)[0])  # scan from a zero, so that no run is cut in two
-    runs: list[tuple[int, int]] = []
-    start, length = -1, 0
-    for k in range(1, n + 1):
-        i = (z + k) % n
-        if b[i]:
-            if length == 0:
-                start = i
-            length += 1
-        elif length:
-            runs.append((start, length))
-            length = 0
-    if length:
-        runs.append((start, length))
-    return runs
-
-
-def group_labels(bearing_deg: np.ndarray, bin_deg: float, closing_bins: int) -> np.ndarray:
-    """Fig. 4(a), (b): the group (run of the closed radial histogram) of each point.
-
-    The bin count is 360 / bin_deg rounded, so that the bins tile the circle. Closing
-    never clears a bin, so every point gets a group, numbered 0, 1, ... in scan order.
-    """
-    b = np.mod(np.asarray(bearing_deg, dtype=float), 360.0)
-    label = np.full(b.size, -1)
-    if b.size == 0:
-        return label
-    nbins = max(1, round(360.0 / bin_deg))
-    bins = np.minimum((b * (nbins / 360.0)).astype(int), nbins - 1)
-    closed = circular_closing(np.bincount(bins, minlength=nbins) > 0, closing_bins)
-    of_bin = np.full(nbins, -1)
-    for g, (start, length) in enumerate(circular_runs(closed)):
-        of_bin[np.mod(np.arange(start, start + length), nbins)] = g
-    return of_bin[bins]
-
-
-def _members(labels: np.ndarray) -> list[np.ndarray]:
-    """Index arrays of the points of each label 0, 1, ..., in label order."""
-    if labels.size == 0:
-        return []
-    order = np.argsort(labels, kind="stable")
-    return np.split(order, np.flatnonzero(np.diff(labels[order])) + 1)
-
-
-def bearing_groups(bearing_deg: np.ndarray, bin_deg: float, closing_bins: int) -> list[np.ndarray]:
-    """Fig. 4(a), (b): index arrays of the points of each group."""
-    return _members(group_labels(bearing_deg, bin_deg, closing_bins))
-
-
-def _mean(values: Sequence[float], idx: Sequence[int]) -> float:
-    """`np.mean` of the array values[idx], bit for bit, without numpy's overhead for the
-    few values a window or a part holds: numpy adds fewer than 8 values one after the
-    other (its pairwise summation starts at blocks of 8), then divides by the count."""
-    if len(idx) < 8:
-        s = 0.0
-        for j in idx:
-            s += values[j]
-        return s / len(idx)
-    return float(np.mean(np.array([values[j] for j in idx])))
-
-
-def _window(angle_deg: np.ndarray, dist: np.ndarray, width_deg: float,
-            aim_tol: float) -> tuple[list[int], float, list[float]]:
-    """`best_window` as (the indices of the cells the shot holds, ascending; the aim,
-    degrees; `dist` as a list). Empty indices when no cell fits a window."""
-    n = angle_deg.size
-    d = dist.tolist()
-    if n == 0:
-        return [], 0.0, d
-    ang = angle_deg.tolist()
-    tol = np.degrees(np.arctan2(aim_tol, np.maximum(dist, 1e-9))).tolist()
-    # The view is opened at its widest empty gap, so that no window wraps past it (the
-    # first widest gap in the stable sort by angle; one cell: its own angle).
-    if n == 1:
-        base = ang[0]
-    else:
-        order = sorted(range(n), key=ang.__getitem__)
-        s = [ang[k] for k in order]
-        gaps = [s[k + 1] - s[k] for k in range(n - 1)]
-        gaps.append((s[0] + 360.0) - s[-1])
-        base = ang[order[(max(range(n), key=gaps.__getitem__) + 1) % n]]
-    a = [(x - base) % 360.0 for x in ang]  # Python's % on floats is np.mod's
-    lo = [x - t for x, t in zip(a, tol, strict=True)]
-    hi = [x + t for x, t in zip(a, tol, strict=True)]
-    # Candidate windows start at each cell's lower bound; window i, [lo_i, lo_i + w],
-    # holds cell j iff lo_j >= lo_i - 1e-9 and hi_j <= lo_i + w + 1e-9 (the same float
-    # expressions as the n x n test this replaces). As lo_j <= hi_j, those cells are
-    # among the lo_j in [lo_i - 1e-9, lo_i + w + 1e-9]: a slice of the cells sorted by lo.
-    by_lo = sorted(range(n), key=lo.__getitem__)
-    los = [lo[j] for j in by_lo]
-    most, top = 0, []
-    for i in range(n):
-        l0 = lo[i] - 1e-9
-        l1 = lo[i] + width_deg + 1e-9
-        held = [j for j in by_lo[bisect_left(los, l0):bisect_right(los, l1)] if hi[j] <= l1]
-        if len(held) > most:
-            most, top = len(held), [held]
-        elif held and len(held) == most:
-            top.append(held)
-    if most == 0:  # no cell fits a window at all (all too near)
-        return [], 0.0, d
-    # Ties: the nearer cells on average, then the first window in cell order.
-    top = [sorted(held) for held in top]
-    if len(top) == 1:
-        inner = top[0]
-    else:
-        means = [_mean(d, held) for held in top]
-        inner = top[means.index(min(means))]
-    mid = (min(lo[j] for j in inner) + max(hi[j] for j in inner)) / 2
-    return inner, (base + mid + 180.0) % 360.0 - 180.0, d
-
-
-def best_window(angle_deg: np.ndarray, dist: np.ndarray, width_deg: float,
-                aim_tol: float) -> tuple[np.ndarray, float]:
-    """The shot of one robot that holds the most of the given cells, seen from it at
-    `angle_deg` and `dist`: (mask of the cells it holds, the angle to aim at, degrees).
-
-    A shot is a window of `width_deg` of the view. The robot's pose is known to `aim_tol`
-    metres, so a cell d metres away must lie atan(aim_tol / d) inside the window's
-    edges: a cell next to the robot cannot be aimed at (at 0.2 m, 2 cm of pose error
-    turn it by 6 degrees). Ties: the nearer cells on average. The aim is the middle of
-    what the window must hold.
-    """
-    inner, mid, _ = _window(angle_deg, dist, width_deg, aim_tol)
-    mask = np.zeros(angle_deg.size, dtype=bool)
-    mask[inner] = True
-    return mask, mid
-
-
-def shot_cover(sight: np.ndarray, angle_deg: np.ndarray, dist: np.ndarray,
-               width_deg: float, aim_tol: float) -> list[tuple[int, np.ndarray]]:
-    """Divide cells into parts each of which one robot sees in one shot (Fig. 4(c)).
-
-    `sight[k, c]` says whether robot k sees cell c from where it stands, `angle_deg[k, c]`
-    at which angle, `dist[k, c]` how far. A greedy set cover: each part is the
-    `best_window` of one robot over the cells not yet in a part (ties: the nearer cells
-    on average, then the lower robot), until every cell that some robot can aim at is in
-    one; greedy cover is within a factor ln(n) + 1 of the fewest parts. Returns (robot,
-    indices of its cells) per part.
-    """
-    left = sight.any(axis=0)
-    out: list[tuple[int, np.ndarray]] = []
-    # Each robot's best window is recomputed only when a part took cells it sees: the
-    # others' windows over unchanged cells are the same (the cover is the plain greedy).
-    cache: dict[int, tuple[tuple[int, float, int], np.ndarray]] = {}
-    dirty = set(np.flatnonzero(sight.any(axis=1)).tolist())
-    while left.any():
-        for k in dirty:
-            idx = np.flatnonzero(sight[k] & left)
-            if idx.size == 0:
-                cache.pop(k, None)
-                continue
-            inner, _, d = _window(angle_deg[k, idx], dist[k, idx], width_deg, aim_tol)
-            if not inner:
-                cache.pop(k, None)
-                continue
-            cache[k] = ((len(inner), -_mean(d, inner), -k), idx[inner])
-        if not cache:  # what is left is too near every robot that sees it
-            break
-        k = max(cache, key=lambda j: cache[j][0])
-        cells = cache[k][1]
-        left[cells] = False
-        out.append((k, cells))
-        dirty = set(np.flatnonzero(sight[:, cells].any(axis=1)).tolist())
-    return out
-
-
-def _crossed(apex: np.ndarray, px: np.ndarray, py: np.ndarray,
-             e0: np.ndarray, e1: np.ndarray) -> np.ndarray:
-    """Whether the segment apex -> (px, py) properly crosses any edge e0[k] -> e1[k]."""
-    ax, ay = float(apex[0]), float(apex[1])
-    qx, qy = px[:, None], py[:, None]
-    x0, y0, x1, y1 = e0[:, 0], e0[:, 1], e1[:, 0], e1[:, 1]
-    d1 = (qx - ax) * (y0 - ay) - (qy - ay) * (x0 - ax)  # which side of the sight line
-    d2 = (qx - ax) * (y1 - ay) - (qy - ay) * (x1 - ax)  # each edge end lies on
-    d3 = (x1 - x0) * (ay - y0) - (y1 - y0) * (ax - x0)  # and which side of the edge
-    d4 = (x1 - x0) * (qy - y0) - (y1 - y0) * (qx - x0)  # the apex and the cell lie on
-    return ((d1 * d2 < 0) & (d3 * d4 < 0)).any(axis=1)
-
-
-def _segment_distance(p: np.ndarray, e0: np.ndarray, e1: np.ndarray) -> np.ndarray:
-    """Distance from point p to each segment e0[k] -> e1[k]."""
-    d = e1 - e0
-    t = np.clip(((p - e0) * d).sum(axis=1) / np.maximum((d * d).sum(axis=1), 1e-18), 0.0, 1.0)
-    q = e0 + t[:, None] * d - p
-    return np.hypot(q[:, 0], q[:, 1])
-
-
-def _grown(coords: np.ndarray, by: float) -> np.ndarray:
-    """A convex outline pushed out by about `by` (each vertex away from the centroid)."""
-    d = coords - coords.mean(axis=0)
-    return coords + d / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)[:, None] * by
 
 
 # --- per-cycle state --------------------------------------------------------------------
@@ -497,6 +266,7 @@ class SearchAround(Task):
 
     name = "search"
     ability = Ability.SENSE
+    capabilities = Capabilities(letter="S", stops=((STOP_UNSEARCHED, 40),))
 
     def __init__(self, params: Mapping[str, Any]) -> None:
         super().__init__(params)
@@ -595,7 +365,7 @@ class SearchAround(Task):
         owners: list[tuple[int, int]] = [(-1, -1)]
         for k, poly in enumerate(obstacles):
             ccw = orient(poly, 1.0)
-            outlines.append(_grown(np.asarray(ccw.exterior.coords)[:-1], _GRAZE))
+            outlines.append(grown_outline(np.asarray(ccw.exterior.coords)[:-1], _GRAZE))
             owners.append((-1, k))
         octagon = np.array([(math.cos(k * math.pi / 4), math.sin(k * math.pi / 4))
                             for k in range(8)]) * ((rr + _GRAZE) / math.cos(math.pi / 8))
@@ -713,12 +483,12 @@ class SearchAround(Task):
             skip_robot = np.append(np.hypot(*(body_xy - apex).T) < rr, False)
             skip_obstacle = np.append(inside[k], False)
             use = ~skip_robot[edge_robot] & ~skip_obstacle[edge_obstacle]
-            use &= _segment_distance(apex, e0, e1) <= reach
+            use &= segment_distance(apex, e0, e1) <= reach
             # A sight line enters a body through an edge that faces the apex (outlines
             # run anticlockwise): the edges facing away need no test.
             use &= d[:, 0] * (apex[1] - e0[:, 1]) - d[:, 1] * (apex[0] - e0[:, 0]) < 0
             if idx.size and use.any():
-                idx = idx[~_crossed(apex, a.x[idx], a.y[idx], e0[use], e1[use])]
+                idx = idx[~crossed(apex, a.x[idx], a.y[idx], e0[use], e1[use])]
             sight[k, idx] = True
         a.sight_key, a.sight = key, sight
         return sight
@@ -751,11 +521,11 @@ class SearchAround(Task):
         cap = max(belief.t, self.t_old + self.cycle_s)  # never seen: as old as the run
         ox, oy = belief.object_position
         walkers = [r.id for r in team if r.base_free] if walk else []
-        # the parts' centres and mean ages as np.mean gives them (`_mean`), from lists
+        # the parts' centres and mean ages as np.mean gives them (`mean_of`), from lists
         xs, ys = a.x[sel].tolist(), a.y[sel].tolist()
         ages = np.minimum(a.age[sel], cap).tolist()
         out: list[_Piece] = []
-        for members in _members(group):
+        for members in group_members(group):
             for k, part in shot_cover(sight[:, members], seen_at[:, members],
                                       dist[:, members], width, self._aim_tol):
                 cells = members[part]
@@ -774,7 +544,7 @@ class SearchAround(Task):
                     if 2 * int(inner.sum()) > cells.size:
                         takers.add(free[j].id)
                 order = cells.tolist()
-                cx, cy, age = _mean(xs, order), _mean(ys, order), _mean(ages, order)
+                cx, cy, age = mean_of(xs, order), mean_of(ys, order), mean_of(ages, order)
                 where = math.degrees(math.atan2(cy - oy, cx - ox)) % 360.0
                 out.append(_Piece(sel[cells], (cx, cy), age, where, free[k].id,
                                   tuple(sorted(takers))))
@@ -1028,20 +798,11 @@ class SearchAround(Task):
     # --- the numbers of the module docstring ---
 
     def budget(self) -> dict[str, float]:
-        """The search budget of these parameters (paper-reading.md, "The search budget"):
-        cells of the limited area, cells of one full shot, never-seen cells a 0.3 m move
-        (one cycle at handling speed) brings, and cells to refresh a cycle to keep the
-        whole area fresher than T_old."""
-        p = self.params
-        cell2 = float(p["grid.cell"]) ** 2
-        r_s = float(self.param("R_s"))
-        length, width = (float(v) for v in p["object.size"])
-        area = (math.pi * r_s**2 - length * width) / cell2
-        step = float(p["robot.speed_handling"]) * self.cycle_s
-        return {
-            "area_cells": area,
-            "shot_cells": math.radians(float(p["sensor.angle_deg"])) / 2
-            * float(p["sensor.range"]) ** 2 / cell2,
-            "new_cells_per_move": 2 * r_s * step / cell2,
-            "refresh_cells_per_cycle": area * self.cycle_s / self.t_old,
-        }
+        """The search budget of these parameters (`cotransport.planner.shots.search_budget`)."""
+        return search_budget(self.params)
+
+    @classmethod
+    def warnings(cls, params: Mapping[str, Any], robots: int) -> list[str]:
+        """search.T_old too short for the team (`cotransport.planner.shots.search_warning`)."""
+        warning = search_warning(params, robots)
+        return [warning] if warning else []
