@@ -61,6 +61,7 @@ nav:
       - Gallery: gallery.md
       - The trace: trace.md
       - Assigners: assigners.md
+      - Task plugins: plugins.md
   - The paper:
       - Reproduction: reproduction.md
       - Decisions: decisions.md

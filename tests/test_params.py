@@ -259,13 +259,15 @@ def test_wheel_copy_is_preferred(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 def test_every_numeric_parameter_has_limits_its_default_keeps() -> None:
     """Issue 7, item 5: each number of paper.yaml has explicit bounds, and the paper's value
     lies within them (a new parameter must choose its own)."""
-    from cotransport.params import _LIMITS, limits_of
+    from cotransport.params import _LIMITS, declared, limits_of
 
     for key, entry in param_table().items():
         value = entry["value"]
         if isinstance(value, bool) or not isinstance(value, int | float | list):
             continue
-        assert key in _LIMITS, f"{key} has no entry in params._LIMITS"
+        # A task's parameters are declared by the task (`TaskParam.limits`).
+        assert key in _LIMITS or declared(key) is not None, \
+            f"{key} has no entry in params._LIMITS nor a task's declaration"
         lo, hi = limits_of(key)
         flat = [v for row in value for v in (row if isinstance(row, list) else [row])] \
             if isinstance(value, list) else [value]

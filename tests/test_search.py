@@ -16,7 +16,6 @@ from shapely.geometry import Point as SPoint
 from cotransport.geometry import body_to_world, rect_polygon, sector
 from cotransport.planner.belief import Belief, ObstacleMap, RobotState, TimerGrid
 from cotransport.planner.instances import Ability
-from cotransport.planner.tasks.base import Assigned, registered_tasks
 from cotransport.planner.shots import (
     bearing_groups,
     best_window,
@@ -25,6 +24,7 @@ from cotransport.planner.shots import (
     group_labels,
     shot_cover,
 )
+from cotransport.planner.tasks.base import Assigned, registered_tasks
 from cotransport.planner.tasks.search import STOP_UNSEARCHED, SearchAround
 
 CONFIG = Path(__file__).resolve().parents[1] / "configs" / "paper.yaml"

@@ -203,16 +203,16 @@ def _raise(file: str, key: str | None, message: str) -> Any:
 
 # Sign rules. By default a number with a physical unit must be > 0 and a unitless one
 # >= 0; these keys differ (coordinates, noise levels that may be 0, counts of at least 1).
+# A task's own parameters (`<task>.<name>`) are declared by the task (`TaskParam`: its
+# sign rule and limits), not here.
 _POSITIVE_UNITS = {"s", "m", "m/s", "N", "kg", "Hz", "cycles", "deg", "robots", "shots"}
 _BOUNDS: dict[str, str | None] = {
     "object.grasp_positions": None,  # body-frame coordinates: any sign
     "sensor.position_noise": ">=0",
     "odometry.drift": ">=0",
     "robot.compliance": ">=0",
-    "search.closing_bins": ">=0",
     "sensor.detect_fraction": "(0,1]",
     "alpha_occluded": ">0",
-    "handle.n_min": ">0",
     "trace.motion_hz": ">=0",  # 0: no pose samples in the trace
 }
 
@@ -271,25 +271,6 @@ _LIMITS: dict[str, tuple[float | None, float | None]] = {
     "C1": (None, 1e6),
     "alpha_occluded": (None, 1e6),
     "solver_time_limit": (0.001, 600.0),
-    "search.priority": (1, 1000),
-    "displace.priority": (1, 1000),
-    "handle.priority": (1, 1000),
-    "search.C_surp": (None, 1e6),
-    "search.C_lack": (None, 1e6),
-    "displace.C_surp": (None, 1e6),
-    "displace.C_lack": (None, 1e6),
-    "handle.C_surp": (None, 1e6),
-    "handle.C_lack": (None, 1e6),
-    "search.T_old": (None, 1e6),
-    "search.R_s": (None, 1000.0),
-    # At least a degree: 360 bins at most in the radial histogram.
-    "search.bin_deg": (1.0, 360.0),
-    "search.closing_bins": (None, 360),
-    "displace.R_c": (None, 1000.0),
-    "displace.stall_cycles": (1, 10_000),
-    "displace.clearance": (None, 100.0),
-    "handle.n_min": (1, 1000),
-    "handle.subgoal_clearance": (None, 100.0),
 }
 
 #: Parameters that existed once, and why they are gone (named in the error).
@@ -302,8 +283,28 @@ REMOVED: dict[str, str] = {
 MAX_POINTS = 1000
 
 
+@functools.cache
+def _declared() -> dict[str, Any]:
+    """`<task>.<name>` -> the `TaskParam` the built-in or installed task declares: the
+    tasks whose parameters the table holds are the built-in ones, so the registry is read
+    once."""
+    from cotransport.planner.tasks.base import registered_tasks
+
+    return {f"{name}.{q.name}": q for name, cls in registered_tasks().items()
+            for q in cls.parameters}
+
+
+def declared(full: str) -> Any:
+    """The task parameter declaration (`TaskParam`) of parameter `full`, None if it is
+    not a task's."""
+    return _declared().get(full) if "." in full else None
+
+
 def limits_of(full: str) -> tuple[float | None, float | None]:
     """(least, most) a numeric parameter may take, in its unit (None: the sign rule)."""
+    own = declared(full)
+    if own is not None:
+        return own.limits
     return _LIMITS.get(full, _DEFAULT_LIMIT)
 
 
@@ -326,6 +327,9 @@ def _check_limits(value: float, full: str, unit: str, file: str, key: str) -> No
 def _bound(full: str) -> str | None:
     if full in _BOUNDS:
         return _BOUNDS[full]
+    own = declared(full)
+    if own is not None and own.sign != "":
+        return own.sign
     if _bare(full) == "priority":
         return ">0"
     return ">0" if unit_of(full) in _POSITIVE_UNITS else ">=0"

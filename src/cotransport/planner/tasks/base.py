@@ -50,6 +50,35 @@ class CommandPart:
 
 
 @dataclass(frozen=True, slots=True)
+class TaskParam:
+    """One parameter of a task, `<task>.<name>` in the parameter table.
+
+    A built-in task's default, unit and source are configs/paper.yaml's (the one table of
+    values and sources; `unit` and `type` must agree with it, which `cotransport.tasks.check`
+    verifies). A plugin's parameter that the table does not hold takes `default`. The
+    validator (`cotransport.params`) holds an override within `limits`, in `unit`, and to
+    the sign `sign` ("" for the rule by unit: positive for a physical unit, else zero or
+    positive; ">0", ">=0", "(0,1]", or None for any sign)."""
+
+    name: str
+    unit: str = ""
+    type: type = float
+    limits: tuple[float | None, float | None] = (None, 1e6)
+    sign: str | None = ""
+    default: Any = None
+
+
+def assignment_parameters(least_priority: int = 1) -> tuple[TaskParam, ...]:
+    """The parameters every task has for Step 4: its priority level P (Table I(d)) and
+    C_surp, C_lack of its C_num (Table I(e)). `least_priority`: 0 for a level above the
+    paper's three (`localize`)."""
+    return (TaskParam("priority", "", int, (least_priority, 1000),
+                      ">0" if least_priority > 0 else ">=0"),
+            TaskParam("C_surp", "", float, (None, 1e6)),
+            TaskParam("C_lack", "", float, (None, 1e6)))
+
+
+@dataclass(frozen=True, slots=True)
 class Capabilities:
     """What a task is to the planner, the trace and the advice, declared by the task
     (`Task.capabilities`) so that none of them tests a task's name."""
@@ -89,8 +118,12 @@ class Task(ABC):
 
     name: ClassVar[str]
     ability: ClassVar[Ability]
+    #: Its parameters (`TaskParam`), read as `param(name)`: Step 4's three
+    #: (`assignment_parameters`) and its own.
+    parameters: ClassVar[tuple[TaskParam, ...]] = assignment_parameters()
     #: A plugin's own parameters (without the `<name>.` prefix), used where the run's
-    #: parameter table has none: `{"priority": 2, "C_surp": 1.0, "C_lack": 8.0}`.
+    #: parameter table has none: `{"priority": 2, "C_surp": 1.0, "C_lack": 8.0}`. The
+    #: `default`s of `parameters` come first, these after.
     defaults: ClassVar[dict[str, Any]] = {}
     #: With several objects each object has its own template of every task (issue 10).
     #: A task whose instances name a thing of the world rather than of the object (a
@@ -107,7 +140,9 @@ class Task(ABC):
         #: The object's handling route as its tasks share it (`HandlingRoute`): the
         #: planner gives every task of one object the same; a task made alone has its own.
         self.route = HandlingRoute()
-        own = {f"{self.name}.{k}": v for k, v in self.defaults.items()}
+        own = {f"{self.name}.{q.name}": q.default for q in self.parameters
+               if q.default is not None}
+        own.update({f"{self.name}.{k}": v for k, v in self.defaults.items()})
         self.params: Params = {**own, **params} if own else params
 
     def param(self, key: str) -> Any:

@@ -60,6 +60,8 @@ from cotransport.planner.tasks.base import (
     CommandPart,
     Generated,
     Task,
+    TaskParam,
+    assignment_parameters,
     register_task,
 )
 
@@ -208,6 +210,12 @@ class DisplaceMovable(Task):
     name = "displace"
     ability = Ability.BOTH
     capabilities = Capabilities(letter="D", stops=(("stop_displacing", 30),))
+    parameters = (
+        *assignment_parameters(),
+        TaskParam("R_c", "m", float, (None, 1000.0)),
+        TaskParam("stall_cycles", "cycles", int, (1, 10_000)),
+        TaskParam("clearance", "m", float, (None, 100.0)),
+    )
     shared = True  # one instance per box, whichever objects' paths it is in
 
     def __init__(self, params) -> None:  # type: ignore[no-untyped-def]

@@ -48,6 +48,8 @@ from cotransport.planner.tasks.base import (
     CommandPart,
     Generated,
     Task,
+    TaskParam,
+    assignment_parameters,
     register_task,
 )
 
@@ -110,6 +112,11 @@ class HandleObject(Task):
     capabilities = Capabilities(
         moves_object=True, holds_object=True, letter="H",
         stops=(("reached", 0), ("stop_no_route", 10), ("stop_waiting", 20)))
+    parameters = (
+        *assignment_parameters(),
+        TaskParam("n_min", "", int, (1, 1000), ">0"),
+        TaskParam("subgoal_clearance", "m", float, (None, 100.0)),
+    )
 
     def __init__(self, params) -> None:  # type: ignore[no-untyped-def]
         super().__init__(params)

@@ -36,7 +36,7 @@ need a fix, for one or a few cycles, while they walk back to the object.
 from __future__ import annotations
 
 from collections.abc import Sequence
-from typing import Any, ClassVar
+from typing import Any
 
 from cotransport.driver import Point
 from cotransport.geometry import distance
@@ -48,6 +48,7 @@ from cotransport.planner.tasks.base import (
     CommandPart,
     Generated,
     Task,
+    TaskParam,
     register_task,
 )
 
@@ -66,16 +67,17 @@ class Localize(Task):
     ability = Ability.SENSE
     shared = True  # one instance per robot, whichever object it is near
     capabilities = Capabilities(letter="L")  # it never stops the object
-    defaults: ClassVar[dict[str, Any]] = {
+    # Not in configs/paper.yaml: the paper does not detail this task.
+    parameters = (
         # Above search's P = 1: see the module docstring.
-        "priority": 0,
-        "C_surp": 1.0,
-        "C_lack": 1.0,
+        TaskParam("priority", "", int, (0, 1000), ">=0", default=0),
+        TaskParam("C_surp", "", float, (None, 1e6), default=1.0),
+        TaskParam("C_lack", "", float, (None, 1e6), default=1.0),
         # Metres walked (as dead-reckoned) before a robot asks for a new fix: with
         # odometry.drift 0.02 m/m the error's std. dev. after 1 m is 0.02 m, near the
         # +-25 mm a grasp can absorb (the ZEN hand's compliance, Sec. VI-A).
-        "min_travel": 1.0,
-    }
+        TaskParam("min_travel", "m", float, (None, 1000.0), default=1.0),
+    )
 
     def __init__(self, params: Any) -> None:
         super().__init__(params)

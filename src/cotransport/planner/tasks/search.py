@@ -126,6 +126,8 @@ from cotransport.planner.tasks.base import (
     CommandPart,
     Generated,
     Task,
+    TaskParam,
+    assignment_parameters,
     register_task,
 )
 
@@ -267,6 +269,16 @@ class SearchAround(Task):
     name = "search"
     ability = Ability.SENSE
     capabilities = Capabilities(letter="S", stops=((STOP_UNSEARCHED, 40),))
+    parameters = (
+        *assignment_parameters(),
+        TaskParam("T_old", "s", float, (None, 1e6)),
+        TaskParam("R_s", "m", float, (None, 1000.0)),
+        # At least a degree: 360 bins at most in the radial histogram.
+        TaskParam("bin_deg", "deg", float, (1.0, 360.0)),
+        TaskParam("closing_bins", "bins", int, (None, 360), ">=0"),
+        TaskParam("lookahead", "", bool),
+        TaskParam("unit_cycles", "", bool),
+    )
 
     def __init__(self, params: Mapping[str, Any]) -> None:
         super().__init__(params)
