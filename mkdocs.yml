@@ -63,6 +63,7 @@ nav:
       - Gallery: gallery.md
       - The trace: trace.md
       - Assigners: assigners.md
+      - Task plugins: plugins.md
   - The paper:
       - Reproduction: reproduction.md
       - Decisions: decisions.md
