@@ -55,8 +55,8 @@ from shapely.geometry import Polygon, box
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.geometry import rect_polygon
-from cotransport.planner import assignment, weights
-from cotransport.planner.assignment import Assignment, assign
+from cotransport.planner import milp, program, shortcuts, weights
+from cotransport.planner.assignment import Assignment, assign, task_priorities
 from cotransport.planner.belief import RobotState
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.weights import c_num, weight_matrix
@@ -186,8 +186,8 @@ def bench(n: int, repeats: int, seed: int) -> dict[str, object]:
     res: dict[str, Assignment] = {}
 
     def variant(name: str, lp_first: bool, pruning: bool, presolve: bool = False) -> None:
-        with mock.patch.object(assignment, "LP_FIRST", lp_first), \
-                mock.patch.object(assignment, "EXACT_PRUNING", pruning):
+        with mock.patch.object(milp, "LP_FIRST", lp_first), \
+                mock.patch.object(program, "EXACT_PRUNING", pruning):
             r = timed(lambda: assign(insts, ids, w, n_min, time_limit=30.0,
                                      presolve=presolve), t[name], t["cpu"] if name == "new"
                       else None)
@@ -261,10 +261,10 @@ def top_parts(insts: Sequence[TaskInstance], ids: Sequence[str], w: np.ndarray,
               n_min: dict[str, int], relaxed: Sequence[str]) -> tuple[int, int]:
     """How many parts the program of the level `assign` ended at (`relaxed` dropped)
     splits into at the top level, and the largest one's robots."""
-    prob = assignment._problem(insts, ids, w, assignment.task_priorities(insts, n_min))
+    prob = program._problem(insts, ids, w, task_priorities(insts, n_min))
     need = {k: n for k, n in n_min.items() if n > 0 and k not in relaxed}
-    prog = assignment._program(prob, need)
-    parts = assignment._parts(prob, prog) or []
+    prog = program._program(prob, need)
+    parts = shortcuts._parts(prob, prog) or []
     return len(parts), max((int(prog.cand[p].any(axis=0).sum()) for p in parts), default=0)
 
 
@@ -290,7 +290,7 @@ def bench_split(n: int, repeats: int, seed: int, zone: int) -> list[str]:
         got: dict[str, Assignment] = {}
         for _ in range(repeats):
             for name, on in (("whole", False), ("split", True)):
-                with mock.patch.object(assignment, "SPLIT", on):
+                with mock.patch.object(milp, "SPLIT", on):
                     got[name] = timed(lambda w=w: assign(insts, ids, w, n_min, time_limit=60.0),
                                       times[name])
         a, b = got["whole"], got["split"]

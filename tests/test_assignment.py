@@ -15,6 +15,8 @@ from scipy.optimize import Bounds, LinearConstraint, OptimizeResult, milp
 
 from cotransport.geometry import rect_polygon
 from cotransport.planner import assignment as assignment_mod
+from cotransport.planner import lp_stage, program, shortcuts
+from cotransport.planner import milp as milp_mod
 from cotransport.planner.assignment import Assignment, assign
 from cotransport.planner.belief import RobotState
 from cotransport.planner.instances import Ability, TaskInstance
@@ -220,8 +222,8 @@ def break_solvers(monkeypatch: pytest.MonkeyPatch, milp_stub: object) -> None:
     def no_lp(*args: object, **kwargs: object) -> OptimizeResult:
         raise RuntimeError("no LP")
 
-    monkeypatch.setattr(assignment_mod, "linprog", no_lp)
-    monkeypatch.setattr(assignment_mod, "milp", milp_stub)
+    monkeypatch.setattr(lp_stage, "linprog", no_lp)
+    monkeypatch.setattr(milp_mod, "milp", milp_stub)
 
 
 def fallback_problem() -> tuple[list[TaskInstance], list[str], np.ndarray, dict[str, int]]:
@@ -266,8 +268,8 @@ def test_time_out_keeps_a_better_solver_incumbent(monkeypatch: pytest.MonkeyPatc
     w = np.array([[10.0, 9.0], [9.0, 1.0]])  # greedy by weight: 10 + 1; optimum 9 + 9
     n_min = {"handle": 2}
     best = assign(insts, ids, w, n_min)
-    real = assignment_mod.milp
-    monkeypatch.setattr(assignment_mod, "EACH_BEST", False)  # shortcut 7 would decide it
+    real = milp_mod.milp
+    monkeypatch.setattr(milp_mod, "EACH_BEST", False)  # shortcut 7 would decide it
 
     def broken(*args: object, **kwargs: object) -> OptimizeResult:
         raise RuntimeError("no solver")
@@ -280,7 +282,7 @@ def test_time_out_keeps_a_better_solver_incumbent(monkeypatch: pytest.MonkeyPatc
         res = real(*args, **kwargs)  # the optimum, reported as a time-out's incumbent
         return OptimizeResult(status=1, x=res.x, message="Time limit reached")
 
-    monkeypatch.setattr(assignment_mod, "milp", timed_out)
+    monkeypatch.setattr(milp_mod, "milp", timed_out)
     res = assign(insts, ids, w, n_min)
     assert res.status == "fallback: time limit reached; solver incumbent"
     assert res.objective == pytest.approx(best.objective)
@@ -332,8 +334,8 @@ def test_a_program_too_large_for_branch_and_bound_is_not_given_to_it(
     its incumbent (or the greedy) without calling HiGHS's branch-and-bound."""
     insts, ids, w, n_min = large_problem()
     monkeypatch.setattr(assignment_mod, "LP_ITERATIONS", 60)
-    monkeypatch.setattr(assignment_mod, "MILP_PAIRS_MAX", 10)
-    monkeypatch.setattr(assignment_mod, "milp", lambda *a, **k: pytest.fail("milp called"))
+    monkeypatch.setattr(milp_mod, "MILP_PAIRS_MAX", 10)
+    monkeypatch.setattr(milp_mod, "milp", lambda *a, **k: pytest.fail("milp called"))
     res = assign(insts, ids, w, n_min)
     assert res.status.startswith("fallback: work limit reached")
     check_feasible(res, insts, ids, n_min)
@@ -428,9 +430,9 @@ def test_greedy_fallback_is_feasible_for_the_same_relaxation(problem: tuple) -> 
     n_r, abilities, tasks, required, w, n_min, prio = problem
     insts, ids = build(n_r, abilities, tasks, required, prio)
     best = assign(insts, ids, w, n_min, priorities=prio)
-    with mock.patch.object(assignment_mod, "milp", side_effect=MemoryError("boom")), \
-            mock.patch.object(assignment_mod, "linprog", side_effect=MemoryError("boom")), \
-            mock.patch.object(assignment_mod, "EACH_BEST", False):  # the solver must run
+    with mock.patch.object(milp_mod, "milp", side_effect=MemoryError("boom")), \
+            mock.patch.object(lp_stage, "linprog", side_effect=MemoryError("boom")), \
+            mock.patch.object(milp_mod, "EACH_BEST", False):  # the solver must run
         res = assign(insts, ids, w, n_min, priorities=prio)
     # (with no pair worth a variable the solver is not called: status "optimal")
     assert res.status == "fallback: solver error: MemoryError: boom" or not res.robot_of
@@ -538,13 +540,13 @@ def test_forced_instances_leave_no_sensing_slot_for_optional_ones() -> None:
     w = np.array([[1.0, 2.0], [3.0, 1.0], [50.0, 60.0], [40.0, 9.0], [8.0, 7.0], [5.0, 6.0]])
     ids = ["r0", "r1"]
     prob_prog: dict[str, object] = {}
-    real = assignment_mod._program
+    real = milp_mod._program
 
     def spy(*args: object) -> object:
         prob_prog["prog"] = real(*args)  # type: ignore[arg-type]
         return prob_prog["prog"]
 
-    with mock.patch.object(assignment_mod, "_program", side_effect=spy):
+    with mock.patch.object(milp_mod, "_program", side_effect=spy):
         res = assign(insts, ids, w, {"search": 2})
     cand = prob_prog["prog"].cand  # type: ignore[attr-defined]
     assert not cand[2:5].any() and cand[:2].all()
@@ -563,7 +565,7 @@ def test_fractional_lp_relaxation_goes_to_branch_and_bound() -> None:
     insts = [TaskInstance(f"i{k}", tasks[k], abilities[k], 1, required[k], (0.0, 0.0))
              for k in range(6)]
     ids = ["r0", "r1", "r2"]
-    with mock.patch.object(assignment_mod, "milp", side_effect=milp) as spy:
+    with mock.patch.object(milp_mod, "milp", side_effect=milp) as spy:
         res = assign(insts, ids, w, {})
     assert spy.call_count == 1  # the LP stage could not settle it: its LP is fractional
     assert res.status == "optimal"
@@ -579,7 +581,7 @@ def test_lp_stage_failure_leaves_the_program_to_the_milp(monkeypatch: pytest.Mon
     def no_lp(*args: object, **kwargs: object) -> OptimizeResult:
         raise RuntimeError("no LP")
 
-    monkeypatch.setattr(assignment_mod, "linprog", no_lp)
+    monkeypatch.setattr(lp_stage, "linprog", no_lp)
     res = assign(insts, ids, w, n_min)
     assert res.status == "optimal" and res.objective == pytest.approx(best.objective)
 
@@ -606,8 +608,8 @@ def structured_problem(n_r: int, seed: int) -> tuple[list[TaskInstance], list[st
 def test_shortcuts_agree_with_the_plain_milp_on_structured_problems(seed: int) -> None:
     insts, ids, w, n_min = structured_problem(24, seed)
     res = assign(insts, ids, w, n_min)
-    with mock.patch.object(assignment_mod, "LP_FIRST", False), \
-            mock.patch.object(assignment_mod, "EXACT_PRUNING", False):
+    with mock.patch.object(milp_mod, "LP_FIRST", False), \
+            mock.patch.object(program, "EXACT_PRUNING", False):
         plain = assign(insts, ids, w, n_min)
     assert res.status == plain.status == "optimal" and res.relaxed == plain.relaxed
     assert math.isclose(res.objective, plain.objective, rel_tol=1e-9, abs_tol=1e-6)
@@ -630,18 +632,18 @@ def test_the_matching_shortcut_bounded_by_work_gives_the_same_assignment(seed: i
         w[n_r + (j + 1) % n_r, j] += 500.0
     ids = [f"r{j}" for j in range(n_r)]
     calls = []
-    real = assignment_mod._two_matchings
+    real = milp_mod._two_matchings
 
     def counted(prob, prog):  # type: ignore[no-untyped-def]
         out = real(prob, prog)
         calls.append(out is not None)
         return out
 
-    with mock.patch.object(assignment_mod, "_two_matchings", counted), \
-            mock.patch.object(assignment_mod, "MATCHING_EDGES_MAX", 10**9):
+    with mock.patch.object(milp_mod, "_two_matchings", counted), \
+            mock.patch.object(shortcuts, "MATCHING_EDGES_MAX", 10**9):
         whole = assign(insts, ids, w, {})
     assert any(calls), "7b decided none of the programs: the test shows nothing"
-    with mock.patch.object(assignment_mod, "MATCHING_EDGES_MAX", 0):
+    with mock.patch.object(shortcuts, "MATCHING_EDGES_MAX", 0):
         bounded = assign(insts, ids, w, {})
     assert whole.status == bounded.status == "optimal"
     assert whole.robot_of == bounded.robot_of and whole.sense == bounded.sense
@@ -666,7 +668,7 @@ def test_large_matchings_without_the_uniqueness_test_are_optimal(seed: int) -> N
     ids = [f"r{j}" for j in range(n_r)]
     n_min = {"search": 2} if seed % 2 else {}
     calls = []
-    real = assignment_mod._sparse_matching
+    real = shortcuts._sparse_matching
 
     def counted(*args):  # type: ignore[no-untyped-def]
         calls.append(1)
@@ -675,14 +677,14 @@ def test_large_matchings_without_the_uniqueness_test_are_optimal(seed: int) -> N
     def timed_out(*args, **kwargs):  # type: ignore[no-untyped-def]
         return OptimizeResult(status=1, x=None)
 
-    with mock.patch.object(assignment_mod, "MATCHING_EDGES_MAX", 0), \
-            mock.patch.object(assignment_mod, "_sparse_matching", counted), \
-            mock.patch.object(assignment_mod, "_each_best", lambda prob, prog: None), \
-            mock.patch.object(assignment_mod, "LP_FIRST", False), \
-            mock.patch.object(assignment_mod, "_solve_milp", timed_out):
+    with mock.patch.object(shortcuts, "MATCHING_EDGES_MAX", 0), \
+            mock.patch.object(shortcuts, "_sparse_matching", counted), \
+            mock.patch.object(milp_mod, "_each_best", lambda prob, prog: None), \
+            mock.patch.object(milp_mod, "LP_FIRST", False), \
+            mock.patch.object(milp_mod, "_solve_milp", timed_out):
         res = assign(insts, ids, w, n_min)
     assert calls, "7c decided nothing: the test shows nothing"
-    with mock.patch.object(assignment_mod, "EACH_BEST", False):
+    with mock.patch.object(milp_mod, "EACH_BEST", False):
         whole = assign(insts, ids, w, n_min)
     assert res.status == whole.status == "optimal" and res.relaxed == whole.relaxed == ()
     assert math.isclose(res.objective, whole.objective, rel_tol=1e-9, abs_tol=1e-6)
@@ -717,9 +719,9 @@ def test_exchange_pruning_and_a_tiny_core_keep_the_optimum(problem: tuple, lp: b
     n_r, abilities, tasks, required, w, n_min, prio = problem
     insts, ids = build(n_r, abilities, tasks, required, prio)
     best, relaxed = literal_program(abilities, tasks, required, w, n_min, prio)
-    with mock.patch.object(assignment_mod, "LP_FIRST", lp), \
-            mock.patch.object(assignment_mod, "CORE_PER_INSTANCE", 1), \
-            mock.patch.object(assignment_mod, "CORE_PER_ROBOT", 0):
+    with mock.patch.object(milp_mod, "LP_FIRST", lp), \
+            mock.patch.object(lp_stage, "CORE_PER_INSTANCE", 1), \
+            mock.patch.object(lp_stage, "CORE_PER_ROBOT", 0):
         res = assign(insts, ids, w, n_min, priorities=prio)
     assert res.status == "optimal"
     assert set(res.relaxed) == relaxed
@@ -750,11 +752,11 @@ def test_lp_stage_rounds_and_fixing_agree_with_the_plain_milp(problem: tuple) ->
     insts = [TaskInstance(f"i{k}", tasks[k], abilities[k], int(tasks[k][1]) + 1, required[k],
                           (0.0, 0.0)) for k in range(len(tasks))]
     ids = [f"r{j}" for j in range(n_r)]
-    with mock.patch.object(assignment_mod, "CORE_PER_INSTANCE", core[0]), \
-            mock.patch.object(assignment_mod, "CORE_PER_ROBOT", core[1]):
+    with mock.patch.object(lp_stage, "CORE_PER_INSTANCE", core[0]), \
+            mock.patch.object(lp_stage, "CORE_PER_ROBOT", core[1]):
         res = assign(insts, ids, w, n_min)
-    with mock.patch.object(assignment_mod, "LP_FIRST", False), \
-            mock.patch.object(assignment_mod, "EXACT_PRUNING", False):
+    with mock.patch.object(milp_mod, "LP_FIRST", False), \
+            mock.patch.object(program, "EXACT_PRUNING", False):
         plain = assign(insts, ids, w, n_min)
     assert res.status == plain.status == "optimal" and res.relaxed == plain.relaxed
     assert math.isclose(res.objective, plain.objective, rel_tol=1e-9, abs_tol=1e-6)
@@ -766,13 +768,14 @@ def test_core_that_cannot_meet_n_min_is_seeded_with_the_greedy() -> None:
     insts = [inst("s0", "search", S), inst("s1", "search", S)]
     insts += [inst(f"o{k}", "search", S, required=False) for k in range(3)]
     w = np.array([[10.0, 1, 0.5], [9, 2, 0.5], [5, 4, 3], [5, 4, 3], [5, 4, 3]])
-    with mock.patch.object(assignment_mod, "CORE_PER_INSTANCE", 1), \
-            mock.patch.object(assignment_mod, "CORE_PER_ROBOT", 0), \
-            mock.patch.object(assignment_mod, "EACH_BEST", False), \
-            mock.patch.object(assignment_mod, "_greedy", side_effect=assignment_mod._greedy) \
-            as greedy:  # (shortcut 7 would decide it without the LP stage)
+    with mock.patch.object(lp_stage, "CORE_PER_INSTANCE", 1), \
+            mock.patch.object(lp_stage, "CORE_PER_ROBOT", 0), \
+            mock.patch.object(milp_mod, "EACH_BEST", False), \
+            mock.patch.object(lp_stage, "_greedy", side_effect=program._greedy) as seed, \
+            mock.patch.object(milp_mod, "_greedy", side_effect=program._greedy) as fallback:
+        # (shortcut 7 would decide it without the LP stage)
         res = assign(insts, ["r0", "r1", "r2"], w, {"search": 2})
-    assert greedy.call_count == 1 and res.status == "optimal"
+    assert (seed.call_count, fallback.call_count) == (1, 0) and res.status == "optimal"
     assert res.robot_of == {"s0": "r0", "s1": "r1", "o0": "r2"} and res.objective == 15.0
 
 
@@ -797,7 +800,7 @@ def test_the_pairs_the_trace_keeps_hold_an_optimum(problem: tuple) -> None:
 
 
 def _plain_greedy(prob, split):  # type: ignore[no-untyped-def]
-    """`assignment._greedy` as it was written first: a Python step per ordered pair."""
+    """`program._greedy` as it was written first: a Python step per ordered pair."""
     n_i, n_r = prob.w.shape
     sense_free = np.ones(n_r, dtype=bool)
     act_free = np.ones(n_r, dtype=bool)
@@ -853,8 +856,8 @@ def test_the_greedy_filtered_in_chunks_is_the_plain_greedy(seed: int, chunk: int
                                   target=(0.0, 0.0), config_task=1.0))
     w = rng.uniform(-50.0, 300.0, (n_i, n_r))
     w[rng.random((n_i, n_r)) < 0.2] = -np.inf
-    prob = assignment_mod._problem(insts, [f"r{j}" for j in range(n_r)], w,
+    prob = program._problem(insts, [f"r{j}" for j in range(n_r)], w,
                                    {t: p for t, (_, p) in kinds.items()})
     split = {t: tuple(int(x) for x in rng.integers(0, 3, 3)) for t in names}
-    with mock.patch.object(assignment_mod, "_GREEDY_CHUNK", chunk):
-        assert assignment_mod._greedy(prob, split) == _plain_greedy(prob, split)
+    with mock.patch.object(program, "_GREEDY_CHUNK", chunk):
+        assert program._greedy(prob, split) == _plain_greedy(prob, split)

@@ -14,6 +14,8 @@ from hypothesis import strategies as st
 from scipy.optimize import Bounds, LinearConstraint, milp
 
 from cotransport.planner import assignment as assignment_mod
+from cotransport.planner import lp_stage, shortcuts
+from cotransport.planner import milp as milp_mod
 from cotransport.planner.assignment import Assignment, assign
 from cotransport.planner.instances import Ability, TaskInstance
 
@@ -141,7 +143,7 @@ def test_split_and_prune_equals_the_whole_program(problem: tuple) -> None:
     assert set(res.relaxed) == set(relaxed)
     assert math.isclose(res.objective, ref, rel_tol=1e-9, abs_tol=1e-6)
     check(res, insts, ids, w, n_min)
-    with mock.patch.object(assignment_mod, "SPLIT", False):
+    with mock.patch.object(milp_mod, "SPLIT", False):
         whole = assign(insts, ids, w, n_min, priorities=prio, time_limit=30.0)
     assert whole.relaxed == res.relaxed
     assert math.isclose(whole.objective, res.objective, rel_tol=1e-9, abs_tol=1e-6)
@@ -169,16 +171,16 @@ def three_rooms() -> tuple[list[TaskInstance], list[str], np.ndarray, dict[str, 
 def test_a_row_violated_by_the_parts_merges_them() -> None:
     insts, ids, w, n_min = three_rooms()
     groups: list[int] = []
-    real = assignment_mod._solve_group
+    real = milp_mod._solve_group
 
     def spy(prob: object, prog: object, parts: list, gs: list, *args: object) -> object:
         groups.append(len(gs))
         return real(prob, prog, parts, gs, *args)
 
-    with mock.patch.object(assignment_mod, "_solve_group", spy):
+    with mock.patch.object(milp_mod, "_solve_group", spy):
         res = assign(insts, ids, w, n_min)
     assert groups == [1, 1, 1, 2]  # each room alone, then the first two with the row
-    with mock.patch.object(assignment_mod, "SPLIT", False):
+    with mock.patch.object(milp_mod, "SPLIT", False):
         whole = assign(insts, ids, w, n_min)
     assert res.status == whole.status == "optimal"
     assert res.objective == whole.objective == whole_milp(insts, 5, w, n_min,
@@ -204,13 +206,15 @@ def test_a_part_that_cannot_meet_a_tight_row_relaxes_its_level() -> None:
 def test_parts_of_a_sparse_problem_are_solved_separately() -> None:
     insts, ids, w, _ = three_rooms()
     calls: list[int] = []
-    real = assignment_mod._solve_program
+    real = milp_mod._solve_program
 
     def spy(prob: object, *args: object) -> object:
         calls.append(len(prob.ids))  # type: ignore[attr-defined]
         return real(prob, *args)  # type: ignore[arg-type]
 
-    with mock.patch.object(assignment_mod, "_solve_program", spy):
+    # assign calls it for the whole program, the parts' solver for each part
+    with mock.patch.object(assignment_mod, "_solve_program", spy), \
+            mock.patch.object(milp_mod, "_solve_program", spy):
         assign(insts, ids, w, {"handle": 2})  # one per room meets it: no merge
     assert calls == [7, 3, 3, 1]
 
@@ -222,16 +226,16 @@ def test_each_robot_its_best_gives_the_lp_stages_assignment(problem: tuple) -> N
     the same pairs in the same order, hence the same objective to the last bit."""
     insts, ids, w, n_min, prio = problem
     calls = []
-    each_best = assignment_mod._each_best
+    each_best = milp_mod._each_best
 
     def spy(*args: object) -> object:
         out = each_best(*args)
         calls.append(out is not None)
         return out
 
-    with mock.patch.object(assignment_mod, "_each_best", spy):
+    with mock.patch.object(milp_mod, "_each_best", spy):
         res = assign(insts, ids, w, n_min, priorities=prio, time_limit=30.0)
-    with mock.patch.object(assignment_mod, "EACH_BEST", False):
+    with mock.patch.object(milp_mod, "EACH_BEST", False):
         ref = assign(insts, ids, w, n_min, priorities=prio, time_limit=30.0)
     assert list(res.robot_of.items()) == list(ref.robot_of.items())
     assert (res.objective, res.relaxed, res.status) == (ref.objective, ref.relaxed, ref.status)
@@ -252,13 +256,13 @@ def test_each_robot_its_best_decides_when_the_bests_are_apart() -> None:
                   [400.0, 388.3, 399.4, 390.0], [388.4, 400.0, 389.9, 399.4],
                   [399.4, 390.0, 400.0, 388.3], [390.1, 399.4, 388.2, 400.0]])
     ids = ["r1", "r2", "r3", "r4"]
-    with mock.patch.object(assignment_mod, "linprog", side_effect=AssertionError("no LP")), \
-            mock.patch.object(assignment_mod, "milp", side_effect=AssertionError("no MILP")):
+    with mock.patch.object(lp_stage, "linprog", side_effect=AssertionError("no LP")), \
+            mock.patch.object(milp_mod, "milp", side_effect=AssertionError("no MILP")):
         res = assign(insts, ids, w, {"search": 1, "handle": 2})
     assert res.status == "optimal"
     assert res.robot_of == {"s0": "r1", "la1": "r4", "h0": "r1", "h1": "r2", "h2": "r3",
                             "h3": "r4"}
-    with mock.patch.object(assignment_mod, "EACH_BEST", False):
+    with mock.patch.object(milp_mod, "EACH_BEST", False):
         ref = assign(insts, ids, w, {"search": 1, "handle": 2})
     assert list(ref.robot_of.items()) == list(res.robot_of.items())
 
@@ -270,11 +274,11 @@ def test_colliding_bests_are_settled_by_the_two_matchings() -> None:
     insts += [TaskInstance(f"h{k}", "handle", A, 3, True, (0.0, 0.0)) for k in range(2)]
     w = np.array([[50.0, 40.0], [20.0, 5.0], [400.0, 399.0], [390.0, 380.0]])
     ids = ["r1", "r2"]
-    with mock.patch.object(assignment_mod, "linprog", side_effect=AssertionError("no LP")), \
-            mock.patch.object(assignment_mod, "milp", side_effect=AssertionError("no MILP")):
+    with mock.patch.object(lp_stage, "linprog", side_effect=AssertionError("no LP")), \
+            mock.patch.object(milp_mod, "milp", side_effect=AssertionError("no MILP")):
         res = assign(insts, ids, w, {"search": 1, "handle": 2})
     assert res.robot_of == {"s0": "r2", "s1": "r1", "h0": "r2", "h1": "r1"}
-    with mock.patch.object(assignment_mod, "EACH_BEST", False):
+    with mock.patch.object(milp_mod, "EACH_BEST", False):
         ref = assign(insts, ids, w, {"search": 1, "handle": 2})
     assert list(ref.robot_of.items()) == list(res.robot_of.items())
     assert ref.objective == res.objective
@@ -288,7 +292,7 @@ def test_union_find_parts_are_scipys_components() -> None:
     for _ in range(300):
         n, m = int(rng.integers(1, 30)), int(rng.integers(0, 40))
         a, b = rng.integers(0, n, m), rng.integers(0, n, m)
-        mine = assignment_mod._components(n, a.tolist(), b.tolist())
+        mine = shortcuts._components(n, a.tolist(), b.tolist())
         _, ref = connected_components(sp.coo_array((np.ones(m), (a, b)), shape=(n, n)),
                                       directed=False)
         for x in range(n):
