@@ -575,7 +575,12 @@ class _ScenarioFile(_Strict):
 
 def _assigner(raw: Any, file: str, key: str) -> tuple[str, dict[str, Any]]:
     """`assigner:` as a name or `{name: ..., <param>: ...}` -> (name, params)."""
-    from cotransport.planner.assigners import DEFAULT, check_assigner_params, registered_assigners
+    from cotransport.planner.assigners import (
+        ASSIGNERS,
+        DEFAULT,
+        check_assigner_params,
+        registered_assigners,
+    )
 
     if raw is None:
         return DEFAULT, {}
@@ -590,9 +595,7 @@ def _assigner(raw: Any, file: str, key: str) -> tuple[str, dict[str, Any]]:
         _fail(file, key, f"must be a name or {{name: ..., params}}, got {_short(raw)}")
     known = registered_assigners()
     if name not in known:
-        hint = suggest(name, known)
-        tail = f"did you mean {hint[0]}?" if hint else f"known: {', '.join(sorted(known))}"
-        _fail(file, key, f"unknown assigner {name!r}; {tail}")
+        _fail(file, key, ASSIGNERS.unknown(name, known))
     problem = check_assigner_params(name, params)
     if problem:
         _fail(file, key, problem)

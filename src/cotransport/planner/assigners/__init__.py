@@ -5,6 +5,7 @@ Built in: `paper` (the default, Sec. III-C's 0-1 program), `greedy`, `hungarian`
 """
 
 from cotransport.planner.assigners.base import (
+    ASSIGNERS,
     BUILTIN,
     DEFAULT,
     Assigner,
@@ -15,5 +16,5 @@ from cotransport.planner.assigners.base import (
     registered_assigners,
 )
 
-__all__ = ["BUILTIN", "DEFAULT", "Assigner", "Slots", "check_assigner_params",
+__all__ = ["ASSIGNERS", "BUILTIN", "DEFAULT", "Assigner", "Slots", "check_assigner_params",
            "make_assigner", "register_assigner", "registered_assigners"]

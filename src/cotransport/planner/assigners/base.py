@@ -31,6 +31,7 @@ import numpy as np
 
 from cotransport.planner.assignment import Assignment, task_priorities
 from cotransport.planner.instances import Ability, TaskInstance
+from cotransport.planner.registry import Registry
 
 
 class Assigner(ABC):
@@ -58,33 +59,22 @@ class Assigner(ABC):
         """Step 4 for one cycle; see the module docstring for the contract."""
 
 
-_REGISTRY: dict[str, type[Assigner]] = {}
-
 #: The built-in assigners, one module each under cotransport.planner.assigners.
 BUILTIN = ("paper", "greedy", "hungarian", "auction", "random")
 DEFAULT = "paper"
 
+ASSIGNERS: Registry[Assigner] = Registry(
+    "assigner", "cotransport.planner.assigners", "cotransport.assigners", article="an")
+
 
 def register_assigner(cls: type[Assigner]) -> type[Assigner]:
     """Class decorator: make an assigner available by its `name`. Duplicates are refused."""
-    name = cls.name
-    if name in _REGISTRY and _REGISTRY[name] is not cls:
-        raise ValueError(f"an assigner named {name!r} is already registered "
-                         f"({_REGISTRY[name]!r})")
-    _REGISTRY[name] = cls
-    return cls
+    return ASSIGNERS.register(cls)
 
 
 def registered_assigners() -> dict[str, type[Assigner]]:
     """Built-in assigners plus plugins (entry point group `cotransport.assigners`)."""
-    from importlib import import_module
-    from importlib.metadata import entry_points
-
-    for name in BUILTIN:
-        import_module(f"cotransport.planner.assigners.{name}")
-    for ep in entry_points(group="cotransport.assigners"):
-        ep.load()
-    return dict(_REGISTRY)
+    return ASSIGNERS.load()
 
 
 def check_assigner_params(name: str, params: Mapping[str, Any]) -> str | None:
@@ -92,7 +82,7 @@ def check_assigner_params(name: str, params: Mapping[str, Any]) -> str | None:
     key, wrong type). Used by the scenario schema so that a bad value is one line."""
     known = registered_assigners()
     if name not in known:
-        return f"unknown assigner {name!r}; known: {', '.join(sorted(known))}"
+        return ASSIGNERS.unknown(name, known)
     defaults = known[name].defaults
     for key, value in params.items():
         if key not in defaults:

@@ -15,6 +15,7 @@ from typing import Any, ClassVar
 from cotransport.driver import Point
 from cotransport.planner.belief import Belief, RobotState
 from cotransport.planner.instances import Ability, TaskInstance
+from cotransport.planner.registry import Registry
 
 Params = Mapping[str, Any]
 
@@ -131,27 +132,14 @@ class Task(ABC):
         return {}
 
 
-_REGISTRY: dict[str, type[Task]] = {}
+TASKS: Registry[Task] = Registry("task", "cotransport.planner.tasks", "cotransport.tasks")
 
 
 def register_task(cls: type[Task]) -> type[Task]:
     """Class decorator: make a task available by its `name`. Duplicate names are refused."""
-    name = cls.name
-    if name in _REGISTRY and _REGISTRY[name] is not cls:
-        raise ValueError(f"a task named {name!r} is already registered ({_REGISTRY[name]!r})")
-    _REGISTRY[name] = cls
-    return cls
+    return TASKS.register(cls)
 
 
 def registered_tasks() -> dict[str, type[Task]]:
     """Built-in tasks plus those registered by plugins (entry point group `cotransport.tasks`)."""
-    from importlib import import_module
-    from importlib.metadata import entry_points
-
-    from cotransport.planner.tasks import BUILTIN
-
-    for name in BUILTIN:
-        import_module(f"cotransport.planner.tasks.{name}")
-    for ep in entry_points(group="cotransport.tasks"):
-        ep.load()
-    return dict(_REGISTRY)
+    return TASKS.load()
