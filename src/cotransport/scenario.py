@@ -75,10 +75,11 @@ from cotransport.params import (
     parse_quantity,
     suggest,
 )
+from cotransport.planner import tasks as _tasks
 from cotransport.spec import FaultSpec, ObjectSpec, ObstacleSpec, RobotSpec, Scenario
 
 #: The tasks a scenario may name when the caller gives no list (the paper's three).
-DEFAULT_TASKS = ("search", "displace", "handle")
+DEFAULT_TASKS = _tasks.DEFAULT
 
 _EPS = 1e-9  # m^2 / m: touching is fine, overlapping is not
 
@@ -555,7 +556,7 @@ class _ScenarioFile(_Strict):
         default_text="none")
     tasks: list[str] = _field(
         "the task templates the planner runs, each listed once",
-        example=["search", "displace", "handle"],
+        example=list(DEFAULT_TASKS),
         default_factory=lambda: list(DEFAULT_TASKS), default_text=", ".join(DEFAULT_TASKS))
     faults: Annotated[Any, _described(
         list[Annotated[_Breakdown | _Silent | _Loss, Field(discriminator="kind")]] | None,

@@ -15,6 +15,7 @@ from typing import Any, Literal
 import numpy as np
 
 from cotransport.driver import Point, Pose, Ring
+from cotransport.planner.tasks import DEFAULT as DEFAULT_TASKS
 
 #: The independent random streams of a run, in a fixed order (same seed, same trace).
 #: New streams are appended only: `SeedSequence.spawn` gives child i the same state
@@ -114,7 +115,7 @@ class Scenario:
     description: str = ""
     seed: int = 0
     duration: float = 600.0
-    tasks: tuple[str, ...] = ("search", "displace", "handle")
+    tasks: tuple[str, ...] = DEFAULT_TASKS
     source: str = ""
     extra: Mapping[str, Any] = field(default_factory=dict)
     faults: tuple[FaultSpec, ...] = ()

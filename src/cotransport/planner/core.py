@@ -45,6 +45,7 @@ from cotransport.planner.belief import (
 )
 from cotransport.planner.clearing import formation_path, look_ahead, make_way
 from cotransport.planner.instances import TaskInstance
+from cotransport.planner.tasks import DEFAULT as DEFAULT_TASKS
 from cotransport.planner.tasks.base import (
     Assigned,
     CommandPart,
@@ -71,7 +72,7 @@ class PlannerSetup:
     object_pose: Pose
     goal: Point
     params: Mapping[str, Any]
-    tasks: Sequence[str] = ("search", "displace", "handle")
+    tasks: Sequence[str] = DEFAULT_TASKS
     #: Step 4's method (`cotransport.planner.assigners`), its parameters and random stream.
     assigner: str = DEFAULT_ASSIGNER
     assigner_params: Mapping[str, Any] = field(default_factory=dict)

@@ -27,6 +27,7 @@ from shapely.geometry.polygon import orient
 from cotransport.errors import InputError
 from cotransport.geometry import body_to_world, rect_polygon, rect_ring
 from cotransport.params import COMMAND_LINE, defaults
+from cotransport.planner.tasks import DEFAULT as DEFAULT_TASKS
 from cotransport.worldgen import shapes
 from cotransport.worldgen.cspace import (
     Route,
@@ -546,7 +547,7 @@ class _Draw:
         drift = 0.0 if rng.random() < 0.25 else _r3(rng.uniform(0.005, 0.03))
         if on is None:
             on = chance < self.family.noise
-        tasks = ["search", "displace", "handle"]
+        tasks = list(DEFAULT_TASKS)
         if not on:
             return {}, tasks
         params: dict[str, Any] = {"sensor.position_noise": position}

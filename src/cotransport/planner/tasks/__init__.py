@@ -5,3 +5,5 @@
 """
 
 BUILTIN = ("search", "displace", "handle", "localize")
+#: The tasks a run has when its scenario names none: the paper's three (Table I, Sec. IV).
+DEFAULT = ("search", "displace", "handle")
