@@ -31,8 +31,8 @@ from typing import Any
 
 from cotransport import Simulation, load_scenario
 from cotransport.world.zen import SimZenDriver
+from cotransport.worldgen import families as worldgen
 from cotransport.worldgen import generate_world
-from cotransport.worldgen import world as worldgen
 from machine import machine
 
 ROOT = Path(__file__).resolve().parents[1]

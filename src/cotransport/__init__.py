@@ -15,7 +15,7 @@ from __future__ import annotations
 from importlib import import_module
 from typing import TYPE_CHECKING, Any
 
-__version__ = "0.1.0"
+from cotransport._version import __version__
 
 _EXPORTS = {
     "load_scenario": "cotransport.scenario",

@@ -23,7 +23,7 @@ from pathlib import Path
 from types import FrameType
 from typing import Any
 
-from cotransport import __version__
+from cotransport._version import __version__
 from cotransport.errors import EXIT_BAD_INPUT, InputError, Terminated
 from cotransport.trace import (
     TRACE_NAME,
@@ -178,7 +178,7 @@ def _animation_args(args: argparse.Namespace) -> dict[str, Any]:
 
 
 def _family_names() -> list[str]:
-    from cotransport.worldgen.world import FAMILIES
+    from cotransport.worldgen.families import FAMILIES
 
     return list(FAMILIES)
 
@@ -570,7 +570,8 @@ _SIGNALS = _Signals()
 
 def _generate(args: argparse.Namespace) -> int:
     from cotransport.params import COMMAND_LINE
-    from cotransport.worldgen.world import GenerateError, generate_world, parse_range
+    from cotransport.worldgen.families import GenerateError, parse_range
+    from cotransport.worldgen.world import generate_world
 
     try:
         seed = int(args.seed)

@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from cotransport import __version__
+from cotransport._version import __version__
 from cotransport.driver import Fleet, RobotReport
 from cotransport.errors import Terminated
 from cotransport.faults import FaultLink

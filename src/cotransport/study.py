@@ -196,7 +196,7 @@ def _generate_entry(item: Mapping[str, Any], file: str, key: str) -> str:
     is checked as `cotransport generate` checks it (`worldgen.check_range`, the family's
     limits), so a bad one stops the sweep before it starts."""
     from cotransport.worldgen import GenerateError, check_range
-    from cotransport.worldgen.world import LIMITS, WAREHOUSE_LIMITS
+    from cotransport.worldgen.families import LIMITS, WAREHOUSE_LIMITS
 
     family = item["generate"]
     limits = WAREHOUSE_LIMITS if family == "warehouse" else LIMITS

@@ -16,7 +16,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
-from cotransport import __version__
+from cotransport._version import __version__
 from cotransport.geometry import rect_ring
 from cotransport.trace import Trace, TraceError, atomic_write_text
 from cotransport.viz import layout, style

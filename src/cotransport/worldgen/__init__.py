@@ -28,18 +28,16 @@ submodule of that name would shadow it once imported.
 """
 
 from cotransport.worldgen.cspace import Route, formation_route, scenario_route
-from cotransport.worldgen.world import (
+from cotransport.worldgen.families import (
     BENCHMARK_FAMILIES,
     FAMILIES,
     Family,
-    GeneratedWorld,
     GenerateError,
     check_range,
     format_range,
-    generate,
-    generate_world,
     parse_range,
 )
+from cotransport.worldgen.world import GeneratedWorld, generate, generate_world
 
 __all__ = [
     "BENCHMARK_FAMILIES",

@@ -57,7 +57,7 @@ from cotransport.worldgen.cspace import (
     free_space,
     shortest_route,
 )
-from cotransport.worldgen.world import scenario_head, time_limit
+from cotransport.worldgen.draw import scenario_head, time_limit
 
 AISLE = 2.6  # m, between rack rows: the formation (1.4 m deep) and a robot pass each other
 RACK_D = 1.0  # m, a rack's depth (a double-sided rack)
