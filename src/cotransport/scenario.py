@@ -3,7 +3,10 @@
 The schema (pydantic models with unknown keys refused) checks structure, types and units;
 then the geometry is checked (everything inside the walled workspace, nothing overlapping,
 the goal reachable by the object's footprint). Every problem becomes one `ScenarioError`
-or `ParamError` line, `<file>: <key path>: <message>`, never a traceback.
+or `ParamError` line, `<file>: <key path>: <message>`, never a traceback. The file is read
+by `scenario_yaml`, checked by the models of `scenario_schema` within the bounds of
+`scenario_limits`; this module checks the geometry and builds the `Scenario`, with spare
+robots placed by `placement`.
 
 ```yaml
 name: sim1
@@ -40,738 +43,70 @@ from __future__ import annotations
 
 import json
 import math
-import re
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
 from types import MappingProxyType
-from typing import Annotated, Any, Literal, NoReturn, TypeVar
+from typing import Any
 
 import shapely
-import yaml
-from pydantic import (
-    BaseModel,
-    ConfigDict,
-    Field,
-    PlainValidator,
-    ValidationError,
-    WithJsonSchema,
-    model_validator,
-)
 from pydantic_core import PydanticCustomError
 from shapely.geometry import Point as SPoint
 from shapely.geometry import Polygon
-from shapely.geometry.polygon import orient
-from shapely.validation import explain_validity
-from yaml.constructor import ConstructorError
 
 from cotransport import shipped
-from cotransport.errors import ScenarioError
-from cotransport.geometry import body_to_world, rect_polygon, rect_ring, ring_of
+from cotransport.geometry import body_to_world, rect_polygon, rect_ring
 from cotransport.params import (
     COMMAND_LINE,
-    UnitError,
     check_overrides,
     defaults,
-    parse_quantity,
     suggest,
 )
+from cotransport.placement import SPARE_GAP as SPARE_GAP
+from cotransport.placement import spare_positions as spare_positions
 from cotransport.planner import tasks as _tasks
+from cotransport.scenario_limits import (
+    _EPS,
+    MAX_CYCLES,
+    MAX_EXTRA_BYTES,
+    MAX_GRID_CELLS,
+    MAX_OBJECTS,
+    MAX_OBSTACLES,
+    MAX_PHYSICS_STEPS,
+    MAX_ROBOTS,
+    _fail,
+    _fmt,
+    _key_path,
+    _short,
+)
+
+# The limits are public here as before (re-exported).
+from cotransport.scenario_limits import MAX_FILE_BYTES as MAX_FILE_BYTES
+from cotransport.scenario_limits import MAX_NAME_CHARS as MAX_NAME_CHARS
+from cotransport.scenario_limits import MAX_SEED as MAX_SEED
+from cotransport.scenario_limits import MAX_TEXT_CHARS as MAX_TEXT_CHARS
+from cotransport.scenario_limits import MAX_VERTICES as MAX_VERTICES
+from cotransport.scenario_limits import MAX_WORLD_M as MAX_WORLD_M
+from cotransport.scenario_limits import MAX_YAML_CHARS as MAX_YAML_CHARS
+from cotransport.scenario_limits import MAX_YAML_DEPTH as MAX_YAML_DEPTH
+from cotransport.scenario_limits import MAX_YAML_NODES as MAX_YAML_NODES
+from cotransport.scenario_schema import (
+    _FAULT_KINDS,
+    _OBSTACLE_TYPES,
+    _assigner,
+    _Box,
+    _Breakdown,
+    _Robot,
+    _RobotCount,
+    _ScenarioFile,
+    _seed,
+    _Silent,
+    _validate,
+)
+from cotransport.scenario_yaml import _read
 from cotransport.spec import FaultSpec, ObjectSpec, ObstacleSpec, RobotSpec, Scenario
 
 #: The tasks a scenario may name when the caller gives no list (the paper's three).
 DEFAULT_TASKS = _tasks.DEFAULT
-
-_EPS = 1e-9  # m^2 / m: touching is fine, overlapping is not
-
-# --- limits (issue 7, item 5): whatever passes runs in bounded time and memory --------
-# Generous, far past any world drawn by hand; each refusal names the key and the limit.
-
-#: Largest scenario file read, in bytes (a 20,000-vertex wall takes some 0.5 MB; YAML is
-#: read at some 1 MB/s).
-MAX_FILE_BYTES = 4 * 1024 * 1024
-#: Most YAML nodes after expanding anchors and aliases (a billion-laughs file has 1e9).
-MAX_YAML_NODES = 1_000_000
-#: Most characters of scalars after expanding aliases.
-MAX_YAML_CHARS = 16 * 1024 * 1024
-#: Deepest nesting of YAML collections.
-MAX_YAML_DEPTH = 64
-#: Longest name or id, and longest description, in characters.
-MAX_NAME_CHARS = 200
-MAX_TEXT_CHARS = 100_000
-#: Largest `extra:` mapping, as JSON (it is copied into every trace header).
-MAX_EXTRA_BYTES = 1024 * 1024
-#: Most robots: the team is bounded by time and memory only, and this is far past both
-#: the paper's 4-6 robots and what one cycle plans in seconds.
-MAX_ROBOTS = 10_000
-#: Most obstacles (and faults), and most vertices of one wall polygon. GEOS's validity check is
-#: quadratic on spiky outlines (a 10,000-point star: 0.5 s; 20,000: 2 s; 50,000: 12 s;
-#: 100,000: a minute), so the cap is at 20,000, twice the 10,000 issue 7 asks for.
-MAX_OBSTACLES = 10_000
-#: Most handling objects (issue 10: a warehouse of a thousand robots moves some 250).
-MAX_OBJECTS = 2_500
-MAX_VERTICES = 20_000
-#: Longest side of the workspace (m).
-MAX_WORLD_M = 10_000.0
-#: Most cells of the timer grid (world.size / grid.cell): three float arrays of this size
-#: are kept and scanned every cycle (the paper's 12 x 8 m at 0.2 m has 2,400).
-MAX_GRID_CELLS = 1_000_000
-#: Most cycles of a run (duration / cycle_s): the trace and the run's records grow by one
-#: record a cycle (the paper's runs have some 200).
-MAX_CYCLES = 10_000
-#: Most physics steps of a run (duration x physics_hz).
-MAX_PHYSICS_STEPS = 10_000_000
-#: Largest seed (numpy's SeedSequence takes any, but a seed is written in file names and
-#: tables; 2**63 - 1 keeps it an int64 everywhere).
-MAX_SEED = 2**63 - 1
-
-# --- value types (pydantic plain validators with one-line messages) -----------------
-
-
-def _bad(message: str) -> PydanticCustomError:
-    # The message goes in the context: a literal template would choke on braces.
-    return PydanticCustomError("bad_value", "{message}", {"message": message})
-
-
-def _short(value: Any) -> str:
-    text = repr(value)
-    return text if len(text) <= 60 else text[:57] + "..."
-
-
-def _number(value: Any, unit: str, *, positive: bool = False) -> float:
-    if isinstance(value, str):
-        try:
-            value = parse_quantity(value, unit)
-        except UnitError as exc:
-            raise _bad(str(exc)) from None
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise _bad(f"expected a number ({unit}), got {_short(value)}")
-    if isinstance(value, int) and abs(value) > 1e300:  # math.isfinite would overflow
-        raise _bad(f"expected a finite number ({unit}), got {_short(value)}")
-    if not math.isfinite(value):
-        raise _bad(f"expected a finite number ({unit}), got {_short(value)}")
-    if positive and value <= 0:
-        raise _bad(f"must be positive, got {value!r}")
-    return float(value)
-
-
-def _numbers(value: Any, units: Sequence[str], shape: str, *, positive: bool = False) -> tuple:
-    """A list of len(units) numbers in those units; `shape` describes it for messages."""
-    if not isinstance(value, list | tuple) or len(value) != len(units):
-        raise _bad(f"must be {shape}, got {_short(value)}")
-    out = []
-    for v, unit in zip(value, units, strict=True):
-        if isinstance(v, str):  # a unit problem gets its own, more precise message
-            try:
-                parse_quantity(v, unit)
-            except UnitError as exc:
-                raise _bad(str(exc)) from None
-        try:
-            out.append(_number(v, unit, positive=positive))
-        except PydanticCustomError:
-            raise _bad(f"must be {shape}, got {_short(value)}") from None
-    return tuple(out)
-
-
-def _size(value: Any) -> tuple[float, float]:
-    return _numbers(value, ("m", "m"), "two positive numbers [length, width] (m)", positive=True)
-
-
-def _world_size(value: Any) -> tuple[float, float]:
-    size = _size(value)
-    if max(size) > MAX_WORLD_M:
-        raise _bad(f"at most {MAX_WORLD_M:g} m a side (got {_fmt(max(size))} m)")
-    return size
-
-
-def _point(value: Any) -> tuple[float, float]:
-    return _numbers(value, ("m", "m"), "[x, y] (m)")
-
-
-def _pose(value: Any) -> tuple[float, float, float]:
-    return _numbers(value, ("m", "m", "rad"), "[x, y, heading] (m, m, rad)")
-
-
-def _points(value: list[Any] | tuple[Any, ...]) -> list[tuple[float, float]]:
-    """Each item as an [x, y] point; a bad one is named by its index."""
-    out = []
-    for i, p in enumerate(value):
-        try:
-            out.append(_point(p))
-        except PydanticCustomError as exc:
-            raise _bad(f"point {i}: {exc.message()}") from None
-    return out
-
-
-def _polygon(value: Any) -> tuple[tuple[float, float], ...]:
-    if not isinstance(value, list | tuple) or len(value) < 3:
-        raise _bad(f"must be a list of at least three [x, y] points (m), got {_short(value)}")
-    if len(value) > MAX_VERTICES:
-        raise _bad(f"at most {MAX_VERTICES:,} vertices (got {len(value):,})")
-    points = _points(value)
-    poly = Polygon(points)
-    if poly.convex_hull.area <= _EPS:
-        raise _bad("invalid polygon: it has no area (its points are collinear)")
-    if not poly.is_valid:
-        raise _bad(f"invalid polygon: {_validity(poly)}")
-    return ring_of(orient(poly, sign=1.0))  # counter-clockwise, as the spec wants
-
-
-def _validity(poly: Polygon) -> str:
-    # shapely says "Self-intersection[6.5 1.5]"; say "self-intersection at (6.5, 1.5)".
-    why = explain_validity(poly)
-    m = re.fullmatch(r"(.*?)\s*\[(\S+) (\S+)\]", why)
-    return f"{m[1].lower()} at ({m[2]}, {m[3]})" if m else why
-
-
-def _duration(value: Any) -> float:
-    return _number(value, "s", positive=True)
-
-
-def _seed(value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise _bad(f"must be an integer, got {_short(value)}")
-    if value < 0:
-        raise _bad(f"must be zero or positive, got {_short(value)}")
-    if value > MAX_SEED:
-        raise _bad(f"at most 2**63 - 1 (got {_short(value)})")
-    return value
-
-
-def _count(value: Any) -> int:
-    if isinstance(value, bool) or not isinstance(value, int):
-        raise _bad(f"must be an integer, got {_short(value)}")
-    if value < 1:
-        raise _bad(f"must be at least 1, got {_short(value)}")
-    if value > MAX_ROBOTS:
-        raise _bad(f"at most {MAX_ROBOTS:,} robots (got {_short(value)})")
-    return value
-
-
-def _ident(value: Any) -> str:
-    if not isinstance(value, str):
-        raise _bad(f"must be a string, got {_short(value)} (quote it)")
-    if not value.strip():
-        raise _bad("must not be empty")
-    if len(value) > MAX_NAME_CHARS:
-        raise _bad(f"at most {MAX_NAME_CHARS} characters (got {len(value):,})")
-    return value
-
-
-def _text(value: Any) -> str:
-    if value is None:  # `description:` with nothing after it reads as null
-        return ""
-    if not isinstance(value, str):
-        raise _bad(f"must be a string, got {_short(value)}")
-    if len(value) > MAX_TEXT_CHARS:
-        raise _bad(f"at most {MAX_TEXT_CHARS:,} characters (got {len(value):,})")
-    return value
-
-
-def _mapping(value: Any) -> dict:
-    if value is None:  # `params:` with nothing after it reads as null
-        return {}
-    if not isinstance(value, Mapping):
-        raise _bad(f"must be a mapping, got {_short(value)}")
-    return dict(value)
-
-
-def _list_or_none(value: Any) -> Any:
-    return [] if value is None else value  # checked item by item later
-
-
-# --- what the JSON Schema says of each value type (`cotransport schema`) ------------
-# The validators above are the rules; these describe them to editors and to the reference
-# page (docs/scenarios.md, cotransport.schema). "x-unit" and "x-default" are annotations
-# of ours, which JSON Schema allows and editors ignore.
-
-
-def _json_number(unit: str, **bounds: float) -> dict[str, Any]:
-    """A number, or a string "<number> <unit>" in a unit of the same quantity."""
-    from cotransport.params import quantity_pattern
-
-    number: dict[str, Any] = {"type": "number", **bounds}
-    return {"anyOf": [number, {"type": "string", "pattern": quantity_pattern(unit)}],
-            "x-unit": unit}
-
-
-def _json_vector(units: Sequence[str], **bounds: float) -> dict[str, Any]:
-    """A list of len(units) numbers (each may be a quantity string), in that order."""
-    from cotransport.params import quantity_pattern
-
-    kinds = sorted(set(units))
-    strings = [{"type": "string", "pattern": quantity_pattern(u)} for u in kinds]
-    items = {"anyOf": [{"type": "number", **bounds}, *strings]}
-    n = len(units)
-    return {"type": "array", "items": items, "minItems": n, "maxItems": n,
-            "x-unit": ", ".join(units)}
-
-
-def _schema(schema: dict[str, Any]) -> WithJsonSchema:
-    return WithJsonSchema(schema)
-
-
-_POSITIVE = {"exclusiveMinimum": 0}
-Size = Annotated[tuple[float, float], PlainValidator(_size),
-                 _schema(_json_vector(("m", "m"), **_POSITIVE))]
-PointT = Annotated[tuple[float, float], PlainValidator(_point), _schema(_json_vector(("m", "m")))]
-Pose = Annotated[tuple[float, float, float], PlainValidator(_pose),
-                 _schema(_json_vector(("m", "m", "rad")))]
-PolygonT = Annotated[tuple[tuple[float, float], ...], PlainValidator(_polygon), _schema({
-    "type": "array", "items": _json_vector(("m", "m")), "minItems": 3,
-    "maxItems": MAX_VERTICES, "x-unit": "m"})]
-Ident = Annotated[str, PlainValidator(_ident), _schema(
-    {"type": "string", "minLength": 1, "maxLength": MAX_NAME_CHARS})]
-
-# --- the schema ---------------------------------------------------------------------
-
-
-def _field(description: str, *, example: Any = None, default_text: str | None = None,
-           **kwargs: Any) -> Any:
-    """A pydantic Field with the description (and an example) the reference page shows."""
-    extra: dict[str, Any] = {}
-    if default_text is not None:
-        extra["x-default"] = default_text
-    return Field(description=description,
-                 examples=None if example is None else [example],
-                 json_schema_extra=extra or None, **kwargs)
-
-
-class _Strict(BaseModel):
-    """Unknown keys are refused with a suggestion among this level's keys."""
-
-    model_config = ConfigDict(extra="forbid", frozen=True)
-
-    @model_validator(mode="before")
-    @classmethod
-    def _known_keys(cls, data: Any) -> Any:
-        if isinstance(data, Mapping):
-            # A field may be spelt by its alias in the file (`from`, a Python keyword).
-            names = [f.alias or n for n, f in cls.model_fields.items()]
-            for key in data:
-                if key not in names:
-                    hint = suggest(str(key), names)
-                    tail = f"did you mean {hint[0]}?" if hint else f"expected {', '.join(names)}"
-                    raise PydanticCustomError(
-                        "unknown_key", "unknown key; {tail}", {"key": str(key), "tail": tail}
-                    )
-        return data
-
-
-class _World(_Strict):
-    """The workspace: a rectangle from (0, 0), walled all round."""
-
-    size: Annotated[tuple[float, float], PlainValidator(_world_size), _schema(
-        _json_vector(("m", "m"), exclusiveMinimum=0, maximum=MAX_WORLD_M))] = _field(
-        f"[length along x, width along y]; at most {MAX_WORLD_M:g} m a side",
-        example=[12.0, 8.0])
-
-
-def _grasps(value: Any) -> tuple[tuple[float, float], ...]:
-    if not isinstance(value, list | tuple) or not value:
-        raise _bad(f"must be a list of [x, y] points (m, object frame), got {_short(value)}")
-    if len(value) > 64:
-        raise _bad(f"at most 64 grasp positions (got {len(value)})")
-    return tuple(_points(value))
-
-
-GraspsT = Annotated[tuple[tuple[float, float], ...], PlainValidator(_grasps), _schema({
-    "type": "array", "items": _json_vector(("m", "m")), "minItems": 1, "maxItems": 64,
-    "x-unit": "m"})]
-
-
-class _Object(_Strict):
-    """A handling object (a truck) and where it goes."""
-
-    name: Ident | None = _field("its name in the trace and the summary (objects: only)",
-                                example="crate", default=None,
-                                default_text="o1, o2, ... in the listed order")
-    pose: Pose = _field("where the object's centre starts and its heading (0: length "
-                        "along x)", example=[2.0, 4.0, 0.0])
-    goal: PointT = _field("where its centre is to go; reached within goal_tolerance",
-                          example=[10.0, 4.0])
-    size: Size | None = _field("its [length, width]", example=[1.2, 0.6], default=None,
-                               default_text="the parameter object.size")
-    grasp_positions: GraspsT | None = _field(
-        "its holes, [x, y] in its own frame (x along its length), diagonal pairs first",
-        example=[[0.3, 0.5], [-0.3, -0.5], [-0.3, 0.5], [0.3, -0.5]], default=None,
-        default_text="the parameter object.grasp_positions")
-
-
-class _RobotCount(_Strict):
-    """So many robots, placed by the program: first at the grasp positions."""
-
-    count: Annotated[int, PlainValidator(_count), _schema(
-        {"type": "integer", "minimum": 1, "maximum": MAX_ROBOTS})] = _field(
-        "robots r1..rn: the first at object.grasp_positions in order, headed like the "
-        "object; any beyond them on rings around the formation", example=4)
-
-
-class _Robot(_Strict):
-    """One robot where you put it."""
-
-    id: Ident | None = _field("its name in the trace", example="r1", default=None,
-                              default_text="r1, r2, ... (ids not given elsewhere)")
-    pose: Pose = _field("its centre and heading", example=[2.3, 4.5, 0.0])
-
-
-class _Box(_Strict):
-    """A movable obstacle (a box the robots can push aside), unknown to the robots."""
-
-    type: Literal["box"] = _field("the obstacle's kind", example="box")
-    id: Ident | None = _field("its name in the trace", example="boxA", default=None,
-                              default_text="box1, box2, ...")
-    pose: Pose = _field("its centre and heading", example=[4.6, 4.7, 0.0])
-    size: Size | None = _field("[length, width]", example=[0.6, 0.4], default=None,
-                               default_text="the parameter box.size")
-
-
-class _Wall(_Strict):
-    """An immovable obstacle: a rectangle (pose and size) or a polygon."""
-
-    type: Literal["wall"] = _field("the obstacle's kind", example="wall")
-    id: Ident | None = _field("its name in the trace", example="pillar", default=None,
-                              default_text="wall1, wall2, ...")
-    pose: Pose | None = _field("a rectangle's centre and heading (with size)",
-                               example=[3.6, 4.5, 0.0], default=None)
-    size: Size | None = _field("a rectangle's [length, width] (with pose)",
-                               example=[1.0, 2.0], default=None)
-    polygon: PolygonT | None = _field(
-        f"its outline, [x, y] points (at least 3, at most {MAX_VERTICES:,}, a simple "
-        "polygon; instead of pose and size)", example=[[7, 1], [8, 1], [7.5, 2]], default=None)
-
-    @model_validator(mode="after")
-    def _one_shape(self) -> _Wall:
-        rect = self.pose is not None or self.size is not None
-        if self.polygon is not None and rect:
-            raise _bad("a wall is either a polygon or a rectangle (pose and size), not both")
-        if self.polygon is None and (self.pose is None or self.size is None):
-            raise _bad("a wall needs pose and size (a rectangle), or polygon")
-        return self
-
-
-_OBSTACLE_TYPES: dict[str, type[_Strict]] = {"box": _Box, "wall": _Wall}
-
-
-def _time(value: Any) -> float:
-    t = _number(value, "s")
-    if t < 0:
-        raise _bad(f"must be zero or positive, got {t!r}")
-    return t
-
-
-def _probability(value: Any) -> float:
-    if isinstance(value, bool) or not isinstance(value, int | float):
-        raise _bad(f"must be a probability between 0 and 1, got {_short(value)}")
-    if not 0.0 <= value <= 1.0:  # compared before float(): a huge int would overflow
-        raise _bad(f"must be a probability between 0 and 1, got {_short(value)}")
-    return float(value)
-
-
-TimeT = Annotated[float, PlainValidator(_time), _schema(_json_number("s", minimum=0))]
-Probability = Annotated[float, PlainValidator(_probability), _schema(
-    {"type": "number", "minimum": 0, "maximum": 1})]
-
-
-class _Breakdown(_Strict):
-    """A robot stops for good: it lets go, reports nothing, ignores commands."""
-
-    kind: Literal["breakdown"] = _field("the fault's kind", example="breakdown")
-    robot: Ident = _field("which robot (an id of robots)", example="r3")
-    at: TimeT = _field("from when", example=60)
-
-
-class _Silent(_Strict):
-    """A robot's reports and commands are lost for a while (Sec. II-A)."""
-
-    kind: Literal["silent"] = _field("the fault's kind", example="silent")
-    robot: Ident = _field("which robot (an id of robots)", example="r2")
-    from_: TimeT = _field("from when", example=30, alias="from")
-    to: TimeT = _field("until when (after from)", example=60)
-
-
-class _Loss(_Strict):
-    """Each report and command (message_loss), or each sensor shot (sensor_miss), is lost
-    at random, drawn from the run's seed."""
-
-    kind: Literal["message_loss", "sensor_miss"] = _field("the fault's kind",
-                                                          example="message_loss")
-    p: Probability = _field("the probability that each one is lost", example=0.2)
-    robot: Ident | None = _field("only this robot's", example="r1", default=None,
-                                 default_text="every robot's")
-
-
-_FAULT_KINDS: dict[str, type[_Strict]] = {
-    "breakdown": _Breakdown, "silent": _Silent, "message_loss": _Loss, "sensor_miss": _Loss,
-}
-
-
-def _passed(value: Any) -> Any:
-    return value  # checked by the function named beside the field
-
-
-def _described(schema: Any, check: Any = _passed) -> PlainValidator:
-    """A field checked by `check` and then by hand (it needs the rest of the file);
-    `schema` is the type its JSON Schema shows."""
-    return PlainValidator(check, json_schema_input_type=schema)
-
-
-class _ScenarioFile(_Strict):
-    """A scenario: the workspace, the object and its goal, the robots, the obstacles (which
-    the robots do not know), the tasks, and what differs from configs/paper.yaml."""
-
-    name: Ident | None = _field("shown in outputs and the trace", example="sim1", default=None,
-                                default_text="the file's name without .yaml")
-    description: Annotated[str, PlainValidator(_text), _schema(
-        {"type": ["string", "null"], "maxLength": MAX_TEXT_CHARS})] = _field(
-        "one line on what the scenario is", example="Simulation 1 of the paper", default="")
-    seed: Annotated[int, PlainValidator(_seed), _schema(
-        {"type": "integer", "minimum": 0, "maximum": MAX_SEED})] = _field(
-        "the run's seed: every random stream is drawn from it (`run --seed` replaces it)",
-        example=1, default=0)
-    duration: Annotated[float, PlainValidator(_duration), _schema(
-        _json_number("s", exclusiveMinimum=0))] = _field(
-        "the time limit; the run ends there as timeout", example=600, default=600.0)
-    params: Annotated[dict[Any, Any], PlainValidator(_mapping), _schema(
-        {"type": ["object", "null"]})] = _field(
-        "parameters that differ from configs/paper.yaml (full or unambiguous bare names, "
-        "or nested by namespace); see the parameter table", example={"T_old": 60},
-        default_factory=dict, default_text="none: every parameter as in configs/paper.yaml")
-    world: _World = _field("the workspace")
-    object: _Object | None = _field("the handling object (or objects:, a list)",
-                                    default=None, default_text="objects: is given instead")
-    objects: list[_Object] | None = _field(
-        f"several handling objects (at most {MAX_OBJECTS:,}), each with its own goal; "
-        "the run ends when every one has reached its goal (instead of object:)",
-        example=[{"name": "a", "pose": [2.0, 2.0, 0.0], "goal": [10.0, 2.0]},
-                 {"name": "b", "pose": [2.0, 6.0, 0.0], "goal": [10.0, 6.0]}],
-        default=None, default_text="object: is given instead")
-    robots: Annotated[Any, _described(_RobotCount | list[_Robot])] = _field(
-        "{count: n} robots placed at the grasp positions, or a list of {id, pose}",
-        example={"count": 4})
-    obstacles: Annotated[Any, _described(
-        list[Annotated[_Box | _Wall, Field(discriminator="type")]] | None,
-        _list_or_none)] = _field(
-        f"boxes and walls (at most {MAX_OBSTACLES:,}), unknown to the robots",
-        example=[{"type": "box", "pose": [4.6, 4.7, 0.0]}], default_factory=list,
-        default_text="none")
-    tasks: list[str] = _field(
-        "the task templates the planner runs, each listed once",
-        example=list(DEFAULT_TASKS),
-        default_factory=lambda: list(DEFAULT_TASKS), default_text=", ".join(DEFAULT_TASKS))
-    faults: Annotated[Any, _described(
-        list[Annotated[_Breakdown | _Silent | _Loss, Field(discriminator="kind")]] | None,
-        _list_or_none)] = _field(
-        f"failures to inject (at most {MAX_OBSTACLES:,}; cotransport.faults)",
-        example=[{"kind": "breakdown", "robot": "r3", "at": 60}], default_factory=list,
-        default_text="none")
-    extra: Annotated[dict[Any, Any], PlainValidator(_mapping), _schema(
-        {"type": ["object", "null"]})] = _field(
-        "free-form, carried into Scenario.extra and the trace header; JSON values only, "
-        f"at most {MAX_EXTRA_BYTES // 1024} kB", example={"note": "pilot"},
-        default_factory=dict, default_text="{}")
-    assigner: Annotated[Any, _described(str | dict[str, Any] | None)] = _field(
-        "Step 4's method: a name, or {name: ..., <its parameters>}", example="greedy",
-        default=None, default_text="paper")  # checked by _assigner against the registry
-
-
-def _assigner(raw: Any, file: str, key: str) -> tuple[str, dict[str, Any]]:
-    """`assigner:` as a name or `{name: ..., <param>: ...}` -> (name, params)."""
-    from cotransport.planner.assigners import (
-        ASSIGNERS,
-        DEFAULT,
-        check_assigner_params,
-        registered_assigners,
-    )
-
-    if raw is None:
-        return DEFAULT, {}
-    if isinstance(raw, str):
-        name, params = raw, {}
-    elif isinstance(raw, Mapping):
-        params = dict(raw)
-        name = params.pop("name", None)
-        if not isinstance(name, str):
-            _fail(file, f"{key}.name", "required: the assigner's name (e.g. paper, greedy)")
-    else:
-        _fail(file, key, f"must be a name or {{name: ..., params}}, got {_short(raw)}")
-    known = registered_assigners()
-    if name not in known:
-        _fail(file, key, ASSIGNERS.unknown(name, known))
-    problem = check_assigner_params(name, params)
-    if problem:
-        _fail(file, key, problem)
-    return name, params
-
-
-# --- errors -------------------------------------------------------------------------
-
-_MESSAGES = {
-    "missing": "required key is missing",
-    "model_type": "must be a mapping of keys, got {input}",
-    "dict_type": "must be a mapping, got {input}",
-    "model_attributes_type": "must be a mapping of keys, got {input}",
-    "list_type": "must be a list, got {input}",
-    "string_type": "must be a string, got {input}",
-    "int_type": "must be an integer, got {input}",
-}
-
-
-def _key_path(loc: Iterable[str | int]) -> str:
-    out = ""
-    for part in loc:
-        out += f"[{part}]" if isinstance(part, int) else (f".{part}" if out else str(part))
-    return out
-
-
-def _fail(file: str, loc: Iterable[str | int] | str | None, message: str) -> NoReturn:
-    key = loc if isinstance(loc, str) or loc is None else _key_path(loc)
-    raise ScenarioError(file, key or None, message)
-
-
-_M = TypeVar("_M", bound=BaseModel)
-
-
-def _validate(model: type[_M], data: Any, file: str, loc: tuple = ()) -> _M:
-    """`model.model_validate(data)`, its first error turned into one ScenarioError line."""
-    try:
-        return model.model_validate(data)
-    except ValidationError as exc:
-        err = exc.errors(include_url=False)[0]
-        where = loc + tuple(err["loc"])
-        if err["type"] == "unknown_key":
-            where += (err["ctx"]["key"],)
-        template = _MESSAGES.get(err["type"])
-        message = template.format(input=_short(err.get("input"))) if template else err["msg"]
-        _fail(file, where, message)
-
-
-# --- reading ------------------------------------------------------------------------
-
-
-# libyaml's parser when PyYAML has it: some ten times faster on long polygons.
-_SafeLoader: type = getattr(yaml, "CSafeLoader", yaml.SafeLoader)
-
-
-class _Loader(_SafeLoader):  # type: ignore[misc, valid-type]
-    """SafeLoader that refuses duplicate keys (PyYAML would silently keep the last)."""
-
-    def construct_mapping(self, node: yaml.MappingNode, deep: bool = False) -> dict:
-        seen: set = set()
-        for key_node, _ in node.value:
-            if key_node.tag == "tag:yaml.org,2002:merge":
-                continue
-            key = self.construct_object(key_node, deep=deep)
-            try:
-                duplicate = key in seen
-            except TypeError:  # unhashable: the base class reports it
-                continue
-            if duplicate:
-                raise ConstructorError(
-                    None, None, f"duplicate key {key!r}", key_node.start_mark
-                )
-            seen.add(key)
-        return super().construct_mapping(node, deep=deep)
-
-
-def _check_expansion(root: yaml.Node, file: str) -> None:
-    """Refuse a document whose anchors and aliases expand past the limits.
-
-    PyYAML shares an aliased node's object, so loading a billion-laughs file is cheap; but
-    everything after (validation, the JSON of the trace header) walks the expanded tree.
-    The expanded size is counted per distinct node (memoised), so this takes time in the
-    file's size, not in the expansion's.
-    """
-    sizes: dict[int, tuple[int, int]] = {}  # id(node) -> (nodes, characters) expanded
-    open_: set[int] = set()
-
-    def size(node: yaml.Node, depth: int) -> tuple[int, int]:
-        key = id(node)
-        if key in sizes:
-            return sizes[key]
-        if key in open_:
-            _fail(file, None, "an alias refers to a node that contains it (a recursive "
-                  "anchor); scenario files must be trees")
-        if depth > MAX_YAML_DEPTH:
-            _fail(file, None, f"nested deeper than {MAX_YAML_DEPTH} levels")
-        if isinstance(node, yaml.ScalarNode):
-            out = (1, len(node.value))
-        else:
-            open_.add(key)
-            children = (node.value if isinstance(node, yaml.SequenceNode)
-                        else [n for pair in node.value for n in pair])
-            nodes, chars = 1, 0
-            for child in children:
-                n, c = size(child, depth + 1)
-                nodes, chars = nodes + n, chars + c
-                if nodes > MAX_YAML_NODES:
-                    _fail(file, None, f"expands (anchors and aliases included) to more than "
-                          f"{MAX_YAML_NODES:,} YAML nodes")
-                if chars > MAX_YAML_CHARS:
-                    _fail(file, None, f"expands (anchors and aliases included) to more than "
-                          f"{MAX_YAML_CHARS:,} characters of text")
-            open_.discard(key)
-            out = (nodes, chars)
-        sizes[key] = out
-        return out
-
-    size(root, 0)
-
-
-def _parse(text: str, file: str) -> Any:
-    """`yaml.load` with the expansion checked between composing and constructing."""
-    loader = _Loader(text)
-    try:
-        node = loader.get_single_node()
-        if node is None:
-            return None
-        _check_expansion(node, file)
-        return loader.construct_document(node)
-    finally:
-        loader.dispose()
-
-
-def _no_such_file(given: str) -> str:
-    """The message for a missing file, naming the shipped scenarios when `given` is a name."""
-    known = shipped.names()
-    stem = shipped.name_of(given)
-    if stem is None or not known:
-        return "no such file"
-    hint = suggest(stem, known)
-    tail = f"did you mean {hint[0]}?" if hint else f"shipped: {', '.join(known)}"
-    return f"no such file, nor a shipped scenario of that name; {tail}"
-
-
-def _read(path: str | Path, file: str) -> Any:
-    p = Path(path)
-    if not p.exists():
-        _fail(file, None, _no_such_file(file))
-    if p.is_dir():
-        _fail(file, None, "is a directory, not a scenario file")
-    if not p.is_file():
-        _fail(file, None, "is not a regular file")
-    try:
-        with p.open("rb") as fh:
-            raw = fh.read(MAX_FILE_BYTES + 1)
-        if len(raw) > MAX_FILE_BYTES:
-            _fail(file, None, f"is larger than {MAX_FILE_BYTES // 2**20} MB, the most a "
-                  "scenario file may be")
-        text = raw.decode("utf-8")
-    except UnicodeDecodeError:
-        _fail(file, None, "is not UTF-8 text")
-    except OSError as exc:
-        _fail(file, None, f"cannot read ({exc.strerror or exc})")
-    try:
-        return _parse(text, file)  # a SafeLoader subclass
-    except yaml.YAMLError as exc:
-        mark = getattr(exc, "problem_mark", None)
-        problem = getattr(exc, "problem", None) or str(exc)
-        at = f" at line {mark.line + 1}, column {mark.column + 1}" if mark else ""
-        _fail(file, None, f"invalid YAML{at}: {problem}")
-    except RecursionError:
-        _fail(file, None, f"nested deeper than {MAX_YAML_DEPTH} levels")
-    except (ValueError, TypeError, OverflowError) as exc:
-        # A scalar the constructor cannot make: an int of 5,000 digits, a bad date, ...
-        _fail(file, None, f"invalid YAML: {exc}")
 
 
 # --- building the scenario ----------------------------------------------------------
@@ -931,10 +266,6 @@ def _check_placement(
             continue
         if spec.type in kinds and _overlaps(shape, poly):
             _fail(file, key, f"{what} overlaps {spec.type} {spec.id} ({where})")
-
-
-def _fmt(v: float) -> str:
-    return f"{v:.3g}"
 
 
 def scenario_from_dict(
@@ -1228,72 +559,6 @@ def _robots(
     hint = f"; write robots: {{count: {raw}}}" if isinstance(raw, int) else ""
     _fail(file, "robots", f"must be {{count: n}} or a list of {{id, pose}}, got {_short(raw)}"
           + hint)
-
-
-#: Gap (m) between a spare robot and the formation, the other robots and the obstacles.
-SPARE_GAP = 0.1
-
-
-def spare_positions(
-    n: int,
-    params: Mapping[str, Any],
-    object_pose: tuple[float, float, float],
-    world: Polygon,
-    obstacles: Sequence[Polygon],
-    *,
-    size: Sequence[float] | None = None,
-    grasps: Sequence[Sequence[float]] | None = None,
-) -> list[tuple[float, float]]:
-    """Up to `n` positions for robots beyond the grasp positions, on rings around the
-    formation (the truck plus a robot disc at every grasp position, convex hull), clear
-    of the workspace edge, of `obstacles` and of each other. Deterministic: the rings go
-    outwards, each walked from its first vertex, so the same scenario gives the same
-    places."""
-    radius = float(params["robot.radius"])
-    pitch = 2.0 * radius + SPARE_GAP
-    x0, y0, x1, y1 = world.bounds
-    # Each robot needs about pitch^2 of floor: refuse at once what cannot fit at all.
-    if n <= 0 or n * pitch * pitch > (x1 - x0) * (y1 - y0):
-        return []
-    parts = [rect_polygon(object_pose, size or params["object.size"])]
-    parts += [SPoint(body_to_world(object_pose, g)).buffer(radius, quad_segs=8)
-              for g in (grasps or params["object.grasp_positions"])]
-    hull = shapely.union_all(parts).convex_hull
-    blocked = shapely.union_all(list(obstacles)) if obstacles else None
-    if blocked is not None:
-        shapely.prepare(blocked)
-    reach = math.hypot(x1 - x0, y1 - y0)
-    out: list[tuple[float, float]] = []
-    # Placed positions hashed by pitch-sized cell: a new one is checked against the 3 x 3
-    # cells around it, not against all (10,000 spare robots validate in seconds).
-    cells: dict[tuple[int, int], list[tuple[float, float]]] = {}
-
-    def crowded(x: float, y: float) -> bool:
-        i, j = int(x // pitch), int(y // pitch)
-        return any(math.dist((x, y), q) < pitch
-                   for di in (-1, 0, 1) for dj in (-1, 0, 1)
-                   for q in cells.get((i + di, j + dj), ()))
-
-    offset = radius + SPARE_GAP
-    while len(out) < n and offset <= reach:
-        ring = hull.buffer(offset, quad_segs=16).exterior
-        steps = max(1, int(ring.length // pitch))
-        for k in range(steps):
-            p = ring.interpolate(k * ring.length / steps)
-            x, y = float(p.x), float(p.y)
-            if not (x0 + radius <= x <= x1 - radius and y0 + radius <= y <= y1 - radius):
-                continue
-            if blocked is not None and blocked.distance(p) < radius + SPARE_GAP:
-                continue
-            if crowded(x, y):
-                continue
-            q = (round(x, 3), round(y, 3))
-            out.append(q)
-            cells.setdefault((int(q[0] // pitch), int(q[1] // pitch)), []).append(q)
-            if len(out) == n:
-                break
-        offset += pitch
-    return out
 
 
 def load_scenario(

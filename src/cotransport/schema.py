@@ -157,7 +157,7 @@ def scenario_schema(tasks: Sequence[str] | None = None,
     """
     from cotransport.planner.assigners import registered_assigners
     from cotransport.planner.tasks.base import registered_tasks
-    from cotransport.scenario import _ScenarioFile
+    from cotransport.scenario_schema import _ScenarioFile
 
     raw = _ScenarioFile.model_json_schema(by_alias=True, schema_generator=_InOrder)
     defs = {k: k.lstrip("_") for k in raw.get("$defs", {})}
@@ -414,7 +414,7 @@ extra: {note: a free-form mapping, carried into the trace}"""
 
 
 def _rules() -> str:
-    from cotransport import scenario as sc
+    from cotransport import scenario_limits as sc
 
     return f"""
 ## The rules `cotransport validate` enforces

@@ -362,7 +362,8 @@ def _patched(data: Mapping[str, Any], run: Run, file: str) -> dict[str, Any]:
 
 def build_scenario(run: Run) -> Scenario:
     """The validated scenario of a run (InputError on a bad combination)."""
-    from cotransport.scenario import _read, scenario_from_dict
+    from cotransport.scenario import scenario_from_dict
+    from cotransport.scenario_yaml import _read
 
     if run.scenario.startswith("generate:"):
         return _generated(run)
@@ -387,7 +388,8 @@ def generator() -> Any | None:
 
 def _generated(run: Run) -> Scenario:
     from cotransport.params import check_overrides
-    from cotransport.scenario import _assigner, scenario_from_dict
+    from cotransport.scenario import scenario_from_dict
+    from cotransport.scenario_schema import _assigner
     from cotransport.spec import Scenario
 
     family, options = _generate_parts(run.scenario)

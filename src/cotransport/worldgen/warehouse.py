@@ -47,7 +47,7 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.geometry import body_to_world, rect_polygon
-from cotransport.scenario import MAX_GRID_CELLS
+from cotransport.scenario_limits import MAX_GRID_CELLS
 from cotransport.worldgen.cspace import (
     Route,
     blocked_by,
