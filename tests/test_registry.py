@@ -40,8 +40,8 @@ def test_a_second_class_under_a_taken_name_is_refused() -> None:
 def test_an_unknown_name_gets_the_closest_known_one() -> None:
     with pytest.raises(ValueError, match=r"unknown assigner 'hungarain'; did you mean hungarian\?"):
         make_assigner("hungarain")
-    with pytest.raises(ValueError, match=r"unknown assigner 'xyz'; known: auction, greedy, "):
-        make_assigner("xyz")
+    with pytest.raises(ValueError, match=r"^unknown assigner 'xyz'; known: (\w+, )*greedy, "):
+        make_assigner("xyz")  # (other tests register plugins: the list may be longer)
 
 
 def test_the_task_registry_words_its_errors_by_its_kind() -> None:

@@ -5,8 +5,8 @@ for a sensing instance, A_ij for an acting one, one variable for both of a sense
 instance), at most one sensing and one acting instance a robot, each instance at most
 once, at least N_min of a kept task's required instances, and PI = sum w_ij X_ij
 maximised. This module holds what every way of solving it shares: the arrays
-(`_Problem`), one relaxation level's rows and candidate pairs (`_Program`: a pair gets a
-variable unless it is in no optimal solution, shortcuts 2 and 4), the counting that
+(`_Problem`), one relaxation level's rows and candidate pairs (`_Program`: no variable
+for a pair an optimum can do without, shortcuts 2 and 4), the counting that
 decides feasibility (shortcut 1), the work budget (`_Budget`) and the documented greedy
 the solver falls back on. `planner/assignment.py` says where the other shortcuts live;
 docs/decisions.md derives them.
