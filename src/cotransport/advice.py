@@ -43,7 +43,10 @@ def search_warning(scenario: Scenario) -> str | None:
     """A warning when search.T_old is shorter than `search_refresh_s` for the team."""
     if "search" not in scenario.tasks:
         return None
-    p = scenario.params
+    # The first object's size and holes (each object's own, else the parameters').
+    first = scenario.objects[0]
+    p = {**scenario.params, "object.size": list(first.size),
+         "object.grasp_positions": [list(g) for g in first.grasp_positions]}
     n = len(scenario.robots)
     need = search_refresh_s(p, n)
     t_old = float(p["search.T_old"])

@@ -1017,14 +1017,6 @@ def scenario_from_dict(
         footprints.append((footprint, at_goal))
     pose = objects[0][1].pose
     goal = objects[0][1].goal
-    if len(objects) == 1:
-        # One object: its own size and holes are the parameters (the planner, the world
-        # and the figures read those).
-        ob = objects[0][1]
-        if ob.own_size:
-            params["object.size"] = [ob.size[0], ob.size[1]]
-        if ob.own_grasps:
-            params["object.grasp_positions"] = [list(g) for g in ob.grasp_positions]
 
     # The robots.
     robots = _robots(top.robots, params, [o for _, o in objects], file, world, placed.items)
@@ -1069,7 +1061,7 @@ def scenario_from_dict(
         faults=faults,
         assigner=assigner_name,
         assigner_params=MappingProxyType(assigner_params),
-        objects=tuple(o for _, o in objects) if top.objects is not None else (),
+        objects=tuple(o for _, o in objects),
     )
 
 
@@ -1345,10 +1337,10 @@ def describe(scenario: Scenario) -> str:
     dist = math.dist((x, y), s.goal)
     where = (f"object at ({x:.2f}, {y:.2f}, {math.degrees(th):.0f} deg) -> goal "
              f"({s.goal[0]:.2f}, {s.goal[1]:.2f}), {dist:.2f} m away")
-    if len(s.all_objects) > 1:
-        where = f"{len(s.all_objects)} objects: " + ", ".join(
+    if len(s.objects) > 1:
+        where = f"{len(s.objects)} objects: " + ", ".join(
             f"{o.name} ({o.pose[0]:.2f}, {o.pose[1]:.2f}) -> ({o.goal[0]:.2f}, "
-            f"{o.goal[1]:.2f})" for o in s.all_objects)
+            f"{o.goal[1]:.2f})" for o in s.objects)
     boxes = [o.id for o in s.obstacles if o.type == "box"]
     walls = [o.id for o in s.obstacles if o.type == "wall"]
     base = defaults()

@@ -75,11 +75,10 @@ class Simulation:
         # Communication faults sit between the planner and the drivers (cotransport.faults).
         self.link = FaultLink(scenario.faults, list(fleet.drivers), scenario.seed)
         self.planner = Planner(PlannerSetup(
-            world_size=scenario.world_size, object_pose=scenario.object_pose,
-            goal=scenario.goal, params=scenario.params, tasks=scenario.tasks,
+            world_size=scenario.world_size, objects=scenario.objects,
+            params=scenario.params, tasks=scenario.tasks,
             assigner=scenario.assigner, assigner_params=scenario.assigner_params,
             assigner_rng=streams(scenario.seed)["assigner"],
-            objects=scenario.objects,
         ))
         self.t = 0.0
         self.cycle = 0
@@ -193,8 +192,6 @@ class Simulation:
         """Each object's name, status (reached or not) and the time it reached its goal."""
         out = []
         for view, at in zip(self.planner.beliefs, self.planner.reached_at, strict=True):
-            if len(self.planner.beliefs) == 1:
-                at = self.t if self.status == "reached" else None
             out.append({"name": view.name, "status": "reached" if at is not None
                         else "not reached", "time_s": None if at is None else round(at, 3)})
         return out
@@ -229,9 +226,7 @@ class Simulation:
         if status is not None:
             self.status, self.reason = status, reason
         summary = self.summary()
-        end = {k: summary[k] for k in ("status", "reason", "time_s", "cycles")}
-        if self.scenario.multi:
-            end["objects"] = summary["objects"]
+        end = {k: summary[k] for k in ("status", "reason", "time_s", "cycles", "objects")}
         if self._writer:
             self._write_pending()
             self._writer.end(end)

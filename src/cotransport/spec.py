@@ -48,7 +48,8 @@ class ObstacleSpec:
 @dataclass(frozen=True, slots=True)
 class ObjectSpec:
     """One handling object (a truck): where it starts, where it goes, its footprint and
-    its grasp positions (object frame). A scenario's `object:` is a one-element list."""
+    its grasp positions (object frame). A scenario's `object:` is a one-element list.
+    Built once, when the scenario is read; the planner and the world take it as it is."""
 
     name: str
     pose: Pose
@@ -59,6 +60,23 @@ class ObjectSpec:
     #: object.grasp_positions): only those are written back in `Scenario.to_dict`.
     own_size: bool = False
     own_grasps: bool = False
+
+    @classmethod
+    def default(cls, pose: Pose, goal: Point, params: Mapping[str, Any],
+                name: str = "o1") -> ObjectSpec:
+        """An object of the parameters' object.size and object.grasp_positions."""
+        return cls(name, tuple(pose), tuple(goal),  # type: ignore[arg-type]
+                   (float(params["object.size"][0]), float(params["object.size"][1])),
+                   tuple((float(g[0]), float(g[1])) for g in params["object.grasp_positions"]))
+
+    def resolved(self, params: Mapping[str, Any]) -> ObjectSpec:
+        """This object with the size and grasp positions it did not give its own taken
+        from `params` (after a change of the parameters)."""
+        base = ObjectSpec.default(self.pose, self.goal, params, self.name)
+        return ObjectSpec(self.name, self.pose, self.goal,
+                          self.size if self.own_size else base.size,
+                          self.grasp_positions if self.own_grasps else base.grasp_positions,
+                          self.own_size, self.own_grasps)
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {"name": self.name, "pose": list(self.pose),
@@ -120,26 +138,15 @@ class Scenario:
     faults: tuple[FaultSpec, ...] = ()
     assigner: str = "paper"  # Step 4's method, cotransport.planner.assigners
     assigner_params: Mapping[str, Any] = field(default_factory=dict)
-    #: Every handling object, the first at `object_pose` / `goal`; empty: one object
-    #: there, of the parameters' object.size and object.grasp_positions.
+    #: Every handling object, the first at `object_pose` / `goal` (`object:` is one);
+    #: given empty, the one object there, of the parameters' object.size and
+    #: object.grasp_positions. Never empty once built.
     objects: tuple[ObjectSpec, ...] = ()
 
-    @property
-    def all_objects(self) -> tuple[ObjectSpec, ...]:
-        """The handling objects (issue 10: a scenario may list several)."""
-        if self.objects:
-            return self.objects
-        p = self.params
-        return (ObjectSpec("o1", self.object_pose, self.goal,
-                           (float(p["object.size"][0]), float(p["object.size"][1])),
-                           tuple((float(g[0]), float(g[1])) for g in p["object.grasp_positions"])),)
-
-    @property
-    def multi(self) -> bool:
-        """Whether the run has more than one object, or one described beyond pose and goal
-        (then the trace carries the per-object fields)."""
-        return len(self.objects) > 1 or any(o.own_size or o.own_grasps or o.name != "o1"
-                                            for o in self.objects)
+    def __post_init__(self) -> None:
+        if not self.objects:
+            object.__setattr__(self, "objects", (
+                ObjectSpec.default(self.object_pose, self.goal, self.params),))
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-ready form, as written in the trace header."""
@@ -149,8 +156,7 @@ class Scenario:
             "seed": self.seed,
             "duration": self.duration,
             "world": {"size": list(self.world_size)},
-            "object": {"pose": list(self.object_pose), "goal": list(self.goal)},
-            **({"objects": [o.to_dict() for o in self.objects]} if self.multi else {}),
+            "objects": [o.to_dict() for o in self.objects],
             "robots": [{"id": r.id, "pose": list(r.pose)} for r in self.robots],
             "obstacles": [asdict(o) for o in self.obstacles],
             "tasks": list(self.tasks),

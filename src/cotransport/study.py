@@ -410,7 +410,9 @@ def _generated(run: Run) -> Scenario:
             raise InputError(run.scenario, "robots", f"{run.robots} robots asked; the "
                              f"generated world has {len(robots)}")
         robots = robots[:run.robots]
+    # The objects' sizes and holes not their own follow the changed parameters.
     return dataclasses.replace(made, params=params, seed=run.seed, assigner=name,
+                               objects=tuple(o.resolved(params) for o in made.objects),
                                assigner_params=aparams, robots=robots,
                                duration=run.duration or made.duration)
 

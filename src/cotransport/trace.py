@@ -34,7 +34,7 @@ class TraceWriter:
     was killed (no trailer: `Trace.load` warns that the stream ends early) from a whole
     file. The header carries no name and no time (`mtime=0`): one seed, one file.
 
-    `detail="light"` writes a light trace (format 5, `cotransport.trace_light`): each
+    `detail="light"` writes a light trace (format 7, `cotransport.trace_light`): each
     record without its per-pair detail, its id-keyed lists as changes.
     """
 
@@ -94,14 +94,19 @@ class TraceWriter:
 TRACE_NAME = "trace.jsonl"
 TRACE_NAME_GZ = "trace.jsonl.gz"
 
-#: The header's `format` of a full trace (a light one is `LIGHT_FORMAT`, 5, and says
-#: `"detail": "light"`: docs/trace.md, "Light traces"): 4 stores `weights` sparsely, only
-#: the pairs the assignment program considered (docs/trace.md); 3 adds the sampled true
-#: motion (`truth.motion`), the object's `why` and the tasks' `priority` levels, all
-#: optional to a reader; 2 groups the wall-clock fields under `wall` (a trace without
-#: `format` is 1, with `started`, `planning_time_s` and `solver.time_s` at top level;
-#: `Trace.load` reads it as format 2).
-TRACE_FORMAT = 4
+#: The header's `format` of a full trace (a light one is `LIGHT_FORMAT`, 7, and says
+#: `"detail": "light"`: docs/trace.md, "Light traces"): 6 lists every object under
+#: `objects`, in the header's scenario and in each record (one object is a one-element
+#: list), and names each instance's `object` and each holder's `holding`; 4 stores
+#: `weights` sparsely, only the pairs the assignment program considered (docs/trace.md);
+#: 3 adds the sampled true motion (`truth.motion`), the object's `why` and the tasks'
+#: `priority` levels, all optional to a reader; 2 groups the wall-clock fields under
+#: `wall` (a trace without `format` is 1, with `started`, `planning_time_s` and
+#: `solver.time_s` at top level). `Trace.load` reads every one of them as format 6.
+TRACE_FORMAT = 6
+
+#: The first format that lists every object (`objects`) in every record and header.
+OBJECTS_FORMAT = 6
 
 #: The first two bytes of a gzip file: `Trace.load` reads by content, not by name.
 GZIP_MAGIC = b"\x1f\x8b"
@@ -160,12 +165,22 @@ def without_wall_clock(line: Mapping[str, Any]) -> dict[str, Any]:
     return out
 
 
-def _upgrade(header: dict[str, Any], records: list[dict[str, Any]]) -> None:
-    """Format 1 -> 2 in place: move the wall-clock fields under `wall`. Formats 2 and 3
-    read as they are: what 3 adds is optional, and their dense `weights` have the shape of
-    format 4's sparse ones, every pair present (docs/trace.md, "Formats")."""
-    if "format" in header:
-        return
+def _upgrade(header: dict[str, Any], records: list[dict[str, Any]],
+             end: dict[str, Any] | None = None) -> None:
+    """An older trace read in place as format 6 (docs/trace.md, "Formats"): format 1's
+    wall-clock fields moved under `wall` (format 2), then one object's `object` made the
+    one-element `objects` (`_upgrade_objects`). What format 3 adds is optional, and the
+    dense `weights` of formats 2 and 3 have the shape of format 4's sparse ones, every
+    pair present."""
+    fmt = header.get("format", 1)
+    if "format" not in header:
+        _upgrade_wall(header, records)
+    if isinstance(fmt, int) and fmt < OBJECTS_FORMAT:
+        _upgrade_objects(header, records, end)
+
+
+def _upgrade_wall(header: dict[str, Any], records: list[dict[str, Any]]) -> None:
+    """Format 1 -> 2 in place: move the wall-clock fields under `wall`."""
     header["format"] = 2
     if "started" in header:
         header[WALL] = {"started": header.pop("started")}
@@ -180,9 +195,54 @@ def _upgrade(header: dict[str, Any], records: list[dict[str, Any]]) -> None:
             rec[WALL] = wall
 
 
+def _upgrade_objects(header: dict[str, Any], records: list[dict[str, Any]],
+                     end: dict[str, Any] | None) -> None:
+    """Formats 1-5 -> 6 in place. The header's scenario lists its one object under
+    `objects` (a file that described it beyond pose and goal did already); a record of
+    one object gets its `object` as the one-element `objects` (with `reached_t` when it
+    reached), its instances their `object` and its holders their `holding`, as format 6
+    writes them; a record of several drops `object`, the first of its `objects`; an end
+    line of one object gets its `objects` (name, status, time_s)."""
+    scenario = header.get("scenario")
+    name = "o1"
+    if isinstance(scenario, dict):
+        listed = scenario.get("objects")
+        first = scenario.get("object")
+        if not listed and isinstance(first, dict):
+            listed = scenario["objects"] = [{"name": "o1", **first}]
+        scenario.pop("object", None)
+        if listed and isinstance(listed[0], dict):
+            name = str(listed[0].get("name", name))
+    for k, rec in enumerate(records):
+        one = rec.get("object")
+        if "objects" in rec:
+            rec.pop("object", None)
+            continue
+        if not isinstance(one, dict):
+            continue
+        entry = {"name": name, **one}
+        if one.get("status") == "reached":
+            entry["reached_t"] = rec.get("t")
+        # The same place among the record's keys as format 6 writes it.
+        records[k] = rec = {("objects" if key == "object" else key):
+                            ([entry] if key == "object" else value)
+                            for key, value in rec.items()}
+        for inst in rec.get("instances") or []:
+            if isinstance(inst, dict):
+                inst.setdefault("object", name)
+        for rob in rec.get("robots") or []:
+            if isinstance(rob, dict) and rob.get("grasping") is not None:
+                rob.setdefault("holding", name)
+    if end is not None and "objects" not in end:
+        reached = end.get("status") == "reached"
+        end["objects"] = [{"name": name, "status": "reached" if reached else "not reached",
+                           "time_s": end.get("time_s") if reached else None}]
+
+
 def record_objects(record: Mapping[str, Any]) -> list[dict[str, Any]]:
     """Every object's entry of a cycle record (name, pose, status, subgoals, holders,
-    why): the record's `objects` (several objects, issue 10), else its one `object`."""
+    why): the record's `objects` (format 6, and every trace as `Trace.load` reads it);
+    a record of an older format made by hand, its one `object`."""
     many = record.get("objects")
     if many:
         return [dict(o) for o in many]
@@ -195,11 +255,12 @@ def _check_record(obj: dict[str, Any], where: str) -> None:
         raise TraceError(f"{where}: not a cycle record (`cycle` is not an integer)")
     if not isinstance(obj.get("t"), int | float) or isinstance(obj.get("t"), bool):
         raise TraceError(f"{where}: not a cycle record (`t` is not a number)")
-    ob = obj.get("object")
-    pose = ob.get("pose") if isinstance(ob, dict) else None
-    if not (isinstance(pose, list) and len(pose) == 3
-            and all(isinstance(v, int | float) for v in pose)):
-        raise TraceError(f"{where}: not a cycle record (no `object.pose` [x, y, theta])")
+    many = obj.get("objects") if "objects" in obj else [obj.get("object")]
+    poses = [ob.get("pose") if isinstance(ob, dict) else None
+             for ob in (many if isinstance(many, list) and many else [None])]
+    if not all(isinstance(pose, list) and len(pose) == 3
+               and all(isinstance(v, int | float) for v in pose) for pose in poses):
+        raise TraceError(f"{where}: not a cycle record (no `objects[].pose` [x, y, theta])")
     if not isinstance(obj.get("robots", []), list):
         raise TraceError(f"{where}: not a cycle record (`robots` is not a list)")
 
@@ -323,9 +384,10 @@ class Trace:
         if not isinstance(header.get("scenario", {}), dict):
             raise TraceError(f"{path}: the header's scenario is not a mapping")
         fmt = header.get("format", 1)
-        if not isinstance(fmt, int) or fmt > LIGHT_FORMAT:
+        newest = max(TRACE_FORMAT, LIGHT_FORMAT)
+        if not isinstance(fmt, int) or fmt > newest:
             raise TraceError(f"{path}: trace format {fmt!r}; this cotransport reads up to "
-                             f"{LIGHT_FORMAT} (upgrade cotransport)")
+                             f"{newest} (upgrade cotransport)")
         expand = Expander() if header.get("detail") == "light" else None
         records: list[dict[str, Any]] = []
         end: dict[str, Any] | None = None
@@ -348,7 +410,7 @@ class Trace:
                 warnings.append(f"{path}: a line that is neither a cycle nor the end skipped")
         if end is None:
             warnings.append(f"{path}: no end line: the run was interrupted or crashed")
-        _upgrade(header, records)
+        _upgrade(header, records, end)
         return cls(header, records, end, warnings, path)
 
     @classmethod
@@ -361,7 +423,7 @@ class Trace:
 
     @property
     def detail(self) -> str:
-        """"full", or "light" for a light trace (format 5: `cotransport.trace_light`)."""
+        """"full", or "light" for a light trace (formats 5 and 7: `cotransport.trace_light`)."""
         return str(self.header.get("detail", "full"))
 
     @property
@@ -394,12 +456,14 @@ class Trace:
 
     @property
     def goal(self) -> tuple[float, float] | None:
-        goal = self.scenario.get("object", {}).get("goal")
+        """The first object's goal."""
+        listed = self.scenario.get("objects") or [self.scenario.get("object") or {}]
+        goal = listed[0].get("goal")
         return (float(goal[0]), float(goal[1])) if goal else None
 
     def objects(self) -> list[dict[str, Any]]:
         """Every object of the scenario: name, pose (at the start), goal, size and grasp
-        positions (from the header; one object when it lists none)."""
+        positions (from the header; those it does not give, the parameters')."""
         p = self.params
         size = [float(v) for v in p.get("object.size", (1.2, 0.6))]
         grasps = [list(g) for g in p.get("object.grasp_positions", [])]
@@ -491,7 +555,7 @@ class Trace:
         Keys: `cycle`, `time`; per task `<task>` (instances generated this cycle) and
         `<task>_required` (those of them that "should be done at least", Fig. 13's "O");
         `role_<robot>` (see `roles`); `status` (the object's, the first's with several,
-        and then `status_<name>` for each); `events` ("; "-joined).
+        and then, with several, `status_<name>` for each); `events` ("; "-joined).
         """
         tasks = self.task_names()
         robots = self.robot_ids()
@@ -510,9 +574,10 @@ class Trace:
             roles = self.roles(k, lookup)
             for rid in robots:
                 row[f"role_{rid}"] = roles.get(rid, "")
-            row["status"] = rec.get("object", {}).get("status", "")
-            if rec.get("objects"):  # several objects: each one's status too
-                for o in rec["objects"]:
+            objects = rec.get("objects") or [{}]
+            row["status"] = objects[0].get("status", "")
+            if len(objects) > 1:  # several objects: each one's status too
+                for o in objects:
                     row[f"status_{o['name']}"] = o.get("status", "")
             row["events"] = "; ".join(rec.get("events", []))
             rows.append(row)
@@ -576,8 +641,8 @@ class Trace:
 
     def _object_names(self) -> list[str]:
         """The objects' names when the records list several objects, else []."""
-        first = next((r for r in self.records if r.get("objects")), None)
-        return [str(o["name"]) for o in first["objects"]] if first else []
+        first = self.records[0].get("objects") or [] if self.records else []
+        return [str(o["name"]) for o in first] if len(first) > 1 else []
 
     def write_table(self, out_dir: str | os.PathLike[str]) -> list[Path]:
         """Write `tasks.csv` and `tasks.md` into `out_dir` (atomically); return their paths."""
@@ -590,21 +655,16 @@ class Trace:
     def object_path(self, upto: int | None = None, k: int = 0) -> list[tuple[float, float]]:
         """Object `k`'s estimated positions, cycle by cycle, up to record `upto` included."""
         recs = self.records if upto is None else self.records[: upto + 1]
-        if k == 0:
-            return [(float(r["object"]["pose"][0]), float(r["object"]["pose"][1]))
-                    for r in recs]
-        out = []
-        for r in recs:
-            o = record_objects(r)[k]
-            out.append((float(o["pose"][0]), float(o["pose"][1])))
-        return out
+        return [(float(r["objects"][k]["pose"][0]), float(r["objects"][k]["pose"][1]))
+                for r in recs]
 
     def goal_distance(self, index: int) -> float | None:
-        """Distance from the object's estimated position to the goal in record `index`."""
+        """Distance from the first object's estimated position to its goal in record
+        `index`."""
         goal = self.goal
         if goal is None:
             return None
-        x, y = self.records[index]["object"]["pose"][:2]
+        x, y = self.records[index]["objects"][0]["pose"][:2]
         return math.hypot(goal[0] - x, goal[1] - y)
 
     def first_index(self, predicate: Callable[[dict[str, Any]], bool]) -> int | None:

@@ -1,6 +1,6 @@
-"""Light traces (trace format 5): a fleet's run recorded without the per-pair detail.
+"""Light traces (trace format 7): a fleet's run recorded without the per-pair detail.
 
-A full trace (format 4) writes every cycle's whole record: at a thousand robots that is
+A full trace (format 6) writes every cycle's whole record: at a thousand robots that is
 about 6 MB a cycle (1.6 MB compressed), mostly the assignment's considered weights, the
 sensors' visible rings, the gray cells and the sampled true motion (docs/performance.md).
 A run of an hour would write gigabytes. `cotransport run --trace-detail light` writes, for
@@ -31,11 +31,12 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
-#: What `detail` may be: "full" (format 4) or "light" (format 5).
+#: What `detail` may be: "full" (format 6) or "light" (format 7).
 TRACE_DETAILS = ("full", "light")
 
-#: The trace format of a light trace (a full trace stays format 4, as written before).
-LIGHT_FORMAT = 5
+#: The trace format of a light trace: 7, the light form of a full trace's 6 (5 was the
+#: light form of 4, before every record listed its `objects`).
+LIGHT_FORMAT = 7
 
 #: The id-keyed lists a light record writes as a change to the record before: (the
 #: record's key path, the key that holds the change).

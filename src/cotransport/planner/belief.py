@@ -693,11 +693,11 @@ class RobotView:
 
 
 class ObstacleView(_KeptLists):
-    """The shared obstacle map as the planners of one object see it, when there are
-    several objects: every other object's truck is an unremovable known obstacle
-    named `<name>-object`, so that routes,
-    pushes, paths, lines of sight and the searched area go round it. Reads and writes
-    of everything else go to the shared map."""
+    """The shared obstacle map as the planners of one object see it: every other
+    object's truck (`extra`) is an unremovable known obstacle named `<name>-object`, so
+    that routes, pushes, paths, lines of sight and the searched area go round it. Reads
+    and writes of everything else go to the shared map; with no other truck (one object)
+    the view is the map, its kept lists the map's own."""
 
     def __init__(self, base: ObstacleMap) -> None:
         object.__setattr__(self, "_base", base)
@@ -709,7 +709,8 @@ class ObstacleView(_KeptLists):
 
     def __setattr__(self, name: str, value: Any) -> None:
         if name == "extra":
-            _OBSTACLE_SETS[0] += 1
+            if value or self.extra:  # no truck before or after: nothing known changed
+                _OBSTACLE_SETS[0] += 1
             object.__setattr__(self, name, value)
         else:
             setattr(self._base, name, value)
@@ -717,6 +718,22 @@ class ObstacleView(_KeptLists):
     @property
     def known(self) -> dict[str, KnownObstacle]:
         return {**self._base.known, **self.extra} if self.extra else self._base.known
+
+    # What the planners read most, read through without `__getattr__`'s failed lookup
+    # first, and the kept lists shared with the map while the view adds nothing to it.
+    moving = property(operator.attrgetter("_base.moving"))
+    settling = property(operator.attrgetter("_base.settling"))
+    unpushable = property(operator.attrgetter("_base.unpushable"))
+    pinned = property(operator.attrgetter("_base.pinned"))
+
+    def polygons(self, removable: bool | None = None) -> list[Polygon]:
+        return super().polygons(removable) if self.extra else self._base.polygons(removable)
+
+    def polygon_bounds(self) -> np.ndarray:
+        return super().polygon_bounds() if self.extra else self._base.polygon_bounds()
+
+    def _classed(self) -> tuple[list[KnownObstacle], list[Polygon], bool, list[KnownObstacle]]:
+        return super()._classed() if self.extra else self._base._classed()
 
 
 @dataclass

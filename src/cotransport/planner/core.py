@@ -18,7 +18,6 @@ from __future__ import annotations
 import dataclasses
 import math
 import time
-from collections import ChainMap
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
@@ -65,20 +64,17 @@ STOP_PRECEDENCE = ("reached", "stop_no_route", "stop_waiting", "stop_displacing"
 @dataclass
 class PlannerSetup:
     """What the robot group is given before the start (Sec. VI-B: "after being given the
-    map"): the workspace, the object and its goal, and the parameters."""
+    map"): the workspace, the objects and their goals, and the parameters."""
 
     world_size: tuple[float, float]
-    object_pose: Pose
-    goal: Point
+    #: Every handling object (one or more), each with its start, goal, size and holes.
+    objects: Sequence[ObjectSpec]
     params: Mapping[str, Any]
     tasks: Sequence[str] = ("search", "displace", "handle")
     #: Step 4's method (`cotransport.planner.assigners`), its parameters and random stream.
     assigner: str = DEFAULT_ASSIGNER
     assigner_params: Mapping[str, Any] = field(default_factory=dict)
     assigner_rng: Any = None  # a numpy Generator; None: seeded 0
-    #: Every handling object (issue 10), the first at `object_pose` / `goal`; empty: one,
-    #: of the parameters' object.size and object.grasp_positions.
-    objects: Sequence[ObjectSpec] = ()
 
 
 @dataclass
@@ -157,13 +153,12 @@ class Planner:
         unknown = [t for t in setup.tasks if t not in available]
         if unknown:
             raise ValueError(f"unknown task(s) {unknown}; known: {sorted(available)}")
-        objects = list(setup.objects) or [ObjectSpec(
-            "o1", tuple(setup.object_pose), tuple(setup.goal),  # type: ignore[arg-type]
-            tuple(p["object.size"]), tuple(tuple(g) for g in p["object.grasp_positions"]))]  # type: ignore[arg-type]
-        #: Several objects (issue 10): one belief and one template of every task per
-        #: object, sharing the robots, the timer grid and the obstacle map; one
-        #: assignment program a cycle for all. With one, all is as before.
-        self.multi = len(objects) > 1
+        objects = list(setup.objects)
+        if not objects:
+            raise ValueError("nothing to plan for: the setup lists no object")
+        # One belief and one template of every task per object, sharing the robots, the
+        # timer grid and the obstacle map; one assignment program a cycle for all. One
+        # object is the case N = 1 of the same path.
         self.robots: dict[str, RobotState] = {}
         self.obstacle_map = ObstacleMap(tuple(p["box.size"]), p["removable_tolerance"],  # type: ignore[arg-type]
                                         p["merge_radius"], p["sensor.position_noise"])
@@ -178,10 +173,9 @@ class Planner:
                 object_pose=tuple(o.pose),  # type: ignore[arg-type]
                 object_size=tuple(o.size),  # type: ignore[arg-type]
                 goal=tuple(o.goal),  # type: ignore[arg-type]
-                robots=self.robots if not self.multi else {},
+                robots=self.robots,
                 timer=timer,
-                obstacles=self.obstacle_map if not self.multi
-                else ObstacleView(self.obstacle_map),  # type: ignore[arg-type]
+                obstacles=ObstacleView(self.obstacle_map),  # type: ignore[arg-type]
                 grasp_positions=tuple(tuple(g) for g in o.grasp_positions),  # type: ignore[misc]
                 robot_radius=p["robot.radius"],
                 robot_horizon=p["robot.plan_horizon"],
@@ -189,13 +183,11 @@ class Planner:
                 name=o.name,
             ))
             # Each object's templates read its own size and holes as the parameters.
-            own = p if not self.multi else ChainMap(
-                {"object.size": list(o.size),
-                 "object.grasp_positions": [list(g) for g in o.grasp_positions]}, dict(p))
+            own = {**p, "object.size": list(o.size),
+                   "object.grasp_positions": [list(g) for g in o.grasp_positions]}
             self.task_sets.append([available[name](own) for name in setup.tasks])
-        if self.multi:
-            for b in self.beliefs:
-                b.group = self.beliefs
+        for b in self.beliefs:
+            b.group = self.beliefs
         self.belief = self.beliefs[0]
         self.tasks: list[Task] = self.task_sets[0]
         #: When each object reached its goal (None: not yet).
@@ -257,32 +249,41 @@ class Planner:
         """Task `name` of object `owner` (the first by default)."""
         return next(t for t in self.task_sets[owner] if t.name == name)
 
+    def name_of(self, view: Belief) -> str | None:
+        """The name events and instance ids give object `view`: None when it is the only
+        one (its events say "the object", its instances keep their templates' ids and its
+        delivery ends the run, as before several objects existed)."""
+        return view.name if len(self.beliefs) > 1 else None
+
     def _view_robot(self, owner: int, rid: str) -> RobotState:
         """Robot `rid` as object `owner`'s planners see it."""
         return self.beliefs[owner].robots[rid]
 
     def _refresh_views(self) -> None:
-        """With several objects, after Step 2: each object's view of the robots (holding
-        another object is not holding this one) and of the other objects (their trucks
-        are unremovable obstacles; their holders are robots, as any other: a robot at a
-        hole touches the truck, so its paths go round it, never through it)."""
-        if not self.multi:
-            return
+        """After Step 2: each object's view of the robots (holding another object is not
+        holding this one) and of the other objects (their trucks are unremovable
+        obstacles; their holders are robots, as any other: a robot at a hole touches the
+        truck, so its paths go round it, never through it). A view with nothing to add
+        is what it views: one object sees the robots and the map as they are."""
         # Only a robot that holds an object needs a view (of another object it is not
         # holding); the others are seen as they are: a view for every robot of every
-        # object was a quadratic part of each cycle (issue 10). Who holds what is final
-        # for the cycle here (Step 2's reports and `hear`), so the choice stays right.
+        # object was a quadratic part of each cycle. Who holds what is final for the
+        # cycle here (Step 2's reports and `hear`), so the choice stays right.
         holding = {rid: r for rid, r in self.robots.items() if r.grasping is not None}
         for b in self.beliefs:
+            others = [(rid, r) for rid, r in holding.items() if r.holding != b.index]
+            if not others:
+                b.robots = self.robots
+                continue
             b.robots = dict(self.robots)
-            for rid, r in holding.items():
-                if r.holding != b.index:
-                    b.robots[rid] = RobotView(r, b.index)
+            for rid, r in others:
+                b.robots[rid] = RobotView(r, b.index)
         # One obstacle per truck, shared by every other object's view (all beliefs have
         # the cycle's t, and nothing writes to these): one per object and view was
-        # quadratic, 62 thousand a refresh at 250 objects (issue 10).
+        # quadratic, 62 thousand a refresh at 250 objects. One object sees no other.
         trucks = [(b.name, KnownObstacle(f"{b.name}-object", b.object_footprint(), False, 1,
-                                         b.t, b.t)) for b in self.beliefs]
+                                         b.t, b.t)) for b in self.beliefs] \
+            if len(self.beliefs) > 1 else []
         for b in self.beliefs:
             b.obstacles.extra = {  # type: ignore[union-attr]
                 truck.id: truck for name, truck in trucks if name != b.name}
@@ -299,8 +300,7 @@ class Planner:
         p = self.params
         if not first:
             b.timer.tick(p["cycle_s"])
-        if self.multi:
-            b.robots = self.robots  # the robots' own states, written here
+        b.robots = self.robots  # the robots' own states, written here
         for rid, rep in reports.items():
             b.events.extend(rep.events)
             state = b.robots.get(rid) or RobotState(rid, rep.pose)
@@ -310,18 +310,13 @@ class Planner:
             state.pose = self._pose(rid, rep.pose)
             b.robots[rid] = state
         # Those not heard from: not holders, not free, obstacles.
-        b.hear(reports, self.beliefs if self.multi else None)
-        if not self.multi:
-            held = self._estimate_object(reports)
+        b.hear(reports, self.beliefs)
+        self._refresh_views()
+        for view in self.beliefs:
+            held = self._estimate_object(reports, view)
             if p["odometry.landmark_correction"] and held:
-                self._correct_odometry(reports)
-        else:
-            self._refresh_views()
-            for view in self.beliefs:
-                held = self._estimate_object(reports, view)
-                if p["odometry.landmark_correction"] and held:
-                    self._correct_odometry(reports, view)
-            self._refresh_views()
+                self._correct_odometry(reports, view)
+        self._refresh_views()
         # Obstacles being displaced may have moved up to one cycle's push since last seen.
         b.obstacles.moving = {str(inst.data["obstacle"]) for inst in self.bound.values()
                               if "obstacle" in inst.data}
@@ -350,8 +345,8 @@ class Planner:
                 b.events.extend(b.obstacles.clear_unseen(visible, t))
         radius = p["robot.radius"]
         bodies: dict[str, BaseGeometry] = {
-            f"object {o.name}" if self.multi else "the object": o.object_footprint()
-            for o in self.beliefs}
+            "the object" if (name := self.name_of(o)) is None else f"object {name}":
+            o.object_footprint() for o in self.beliefs}
         bodies.update({rid: shapely.Point(b.robots[rid].position).buffer(radius, quad_segs=4)
                        for rid in reports})
         b.events.extend(b.obstacles.clear_occupied(bodies))
@@ -384,10 +379,10 @@ class Planner:
         With neither, nothing has moved it that the group knows of: the last estimate
         stands. Returns whether some robot holds it. `view`: which object (the first)."""
         b = self.belief if view is None else view
-        grasps = self.params["object.grasp_positions"] if view is None else b.grasp_positions
+        grasps = b.grasp_positions
         holders = [r for r in b.robots.values() if r.grasping is not None and r.id in reports]
         seen = self._sightings(reports, b.index)
-        what = "object" if not self.multi else f"object {b.name}"
+        what = "object" if (name := self.name_of(b)) is None else f"object {name}"
         x, y, th = b.object_pose
         # Readings are taken only when they say more than their noise: a sub-degree or
         # centimetre jitter would only shake the grasp positions from cycle to cycle.
@@ -440,7 +435,8 @@ class Planner:
                           view: Belief | None = None) -> None:
         """The landmark gives the object's pose in a robot's odometry frame; the object's
         pose is known from its holders, so the difference is that robot's dead-reckoning
-        error, kept as a per-robot offset (Sec. VI-B, Fig. 12(e))."""
+        error, kept as a per-robot offset (Sec. VI-B, Fig. 12(e)). `view`: which object (the
+        first)."""
         b = self.belief if view is None else view
         p = self.params
         ox, oy = b.object_pose[0], b.object_pose[1]
@@ -528,20 +524,21 @@ class Planner:
         # all, with each task's N_min summed over the objects (docs/decisions.md).
         instances: list[TaskInstance] = []
         n_min: dict[str, int] = {}
-        local = {iid: inst for iid, inst in self._local.items()
-                 if any(bound.id == iid for bound in self.bound.values())}
+        kept = {bound.id for bound in self.bound.values()}
+        local = {iid: inst for iid, inst in self._local.items() if iid in kept}
         for view in active:
-            mine = free if not self.multi else [view.robots[r.id] for r in free]
+            mine = [view.robots[r.id] for r in free]
             tasks = self.task_sets[view.index]
+            name = self.name_of(view)
             for task, gen in zip(tasks, self._generate(view, tasks, mine), strict=True):
                 need = gen.n_min
                 for inst in gen.instances:
-                    if self.multi:
-                        iid = inst.id if task.shared else f"{view.name}:{inst.id}"
-                        if iid in local:  # the same box or robot, from another object
-                            need -= inst.required
-                            continue
-                        local[iid] = inst
+                    iid = inst.id if task.shared or name is None else f"{name}:{inst.id}"
+                    if iid in local:  # the same box or robot, from another object
+                        need -= inst.required
+                        continue
+                    local[iid] = inst
+                    if iid != inst.id or inst.owner != view.index:
                         inst = dataclasses.replace(inst, id=iid, owner=view.index)
                     instances.append(inst)
                 n_min[task.name] = n_min.get(task.name, 0) + max(need, 0)
@@ -553,8 +550,7 @@ class Planner:
         t2 = time.perf_counter()
 
         # Step 4: weights and the 0-1 program with priority relaxation.
-        occluders = [view.object_footprint() for view in self.beliefs] if self.multi \
-            else [b.object_footprint()]
+        occluders = [view.object_footprint() for view in self.beliefs]
         occluders += self.obstacle_map.polygons()
         weights = weight_matrix(
             instances, free, c_nums, occluders,
@@ -610,28 +606,19 @@ class Planner:
         parts_s = {"integration_s": t1 - t0, "templates_s": t2 - t1, "weights_s": t3 - t2,
                    "assignment_s": t4 - t3, "motion_s": t5 - t4}
 
-        if self.multi:
-            for view, status in zip(self.beliefs, statuses, strict=True):
-                if status == "reached" and view.active:
+        for view, status in zip(self.beliefs, statuses, strict=True):
+            if status == "reached" and self.reached_at[view.index] is None:
+                self.reached_at[view.index] = t
+                name = self.name_of(view)
+                if name is not None:
+                    # One of several delivered: it is planned for no more, and its robots
+                    # go on to the others (the only one's delivery ends the run).
                     view.active = False
-                    self.reached_at[view.index] = t
-                    b.events.append(f"object {view.name} reached its goal")
-            left = [s for s in statuses if s != "reached"]
-            overall = left[0] if left else "reached"
-        else:
-            overall = statuses[0]
-        record = self._record(t, statuses[0], instances, result, weights, free_ids, n_min,
+                    b.events.append(f"object {name} reached its goal")
+        left = [s for s in statuses if s != "reached"]
+        overall = left[0] if left else "reached"
+        record = self._record(t, statuses, whys, instances, result, weights, free_ids, n_min,
                               planning_time, parts_s)
-        record["object"]["why"] = whys[0]
-        if self.multi:
-            record["objects"] = [
-                {"name": view.name, "pose": _pt(view.object_pose), "status": status,
-                 "subgoals": [_pt(sg) for sg in view.subgoals],
-                 "holders": [r.id for r in view.robots.values() if r.grasping is not None],
-                 "why": why,
-                 **({"reached_t": _r(self.reached_at[view.index], 3)}  # type: ignore[arg-type]
-                    if self.reached_at[view.index] is not None else {})}
-                for view, status, why in zip(self.beliefs, statuses, whys, strict=True)]
         # Progress, for deadlock detection: where things are (to 5 cm), who holds, what is
         # known, who is bound to what; not the one-cycle assignments, which may flicker.
         change_key = (
@@ -698,9 +685,9 @@ class Planner:
                                               speed=float(self.params["robot.speed_alone"]),
                                               sensor_target=look_ahead(robot.position, out,
                                                                        out[-1], 0.0))
+                            name = self.name_of(view)
                             self.belief.events.append(f"{rid} makes way for the object"
-                                                      + (f" {view.name}" if self.multi
-                                                         else ""))
+                                                      + ("" if name is None else f" {name}"))
                             break
             sensor_target = (sense.sensor_target if sense is not None else None) \
                 or act.sensor_target
@@ -713,7 +700,7 @@ class Planner:
                 if part is not None:
                     self.belief.events.extend(part.events)
             # A holder sent to another object's hole lets go of the one it holds first.
-            switch = (self.multi and robot.grasping is not None and act.grasp is not None
+            switch = (robot.grasping is not None and act.grasp is not None
                       and grasp_object != robot.holding)
             # Plans are in the group's frame; the robot steers by its own odometry, which
             # its landmark correction says is off by (dx, dy): send targets in its frame.
@@ -736,7 +723,8 @@ class Planner:
 
     # --- the trace record ----------------------------------------------------------------
 
-    def _record(self, t: float, status: str, instances: Sequence[TaskInstance],
+    def _record(self, t: float, statuses: Sequence[str], whys: Sequence[str],
+                instances: Sequence[TaskInstance],
                 result: Assignment, weights: Any, free_ids: Sequence[str],
                 n_min: Mapping[str, int], planning_time: float,
                 parts_s: Mapping[str, float] | None = None) -> dict[str, Any]:
@@ -760,8 +748,7 @@ class Planner:
                 "grasping": r.grasping,
                 "heard": r.heard,
                 "sensor": self.last_shot.get(rid),
-                **({"holding": names[r.holding]}
-                   if self.multi and r.grasping is not None else {}),
+                **({"holding": names[r.holding]} if r.grasping is not None else {}),
             })
         rows = []
         for i in instances:
@@ -769,17 +756,21 @@ class Planner:
                 "id": i.id, "task": i.task, "ability": str(i.ability), "priority": i.priority,
                 "required": i.required, "target": _pt(i.target),
                 "assigned": result.robot_of.get(i.id),
-                **({"object": names[i.owner]} if self.multi else {}),
+                "object": names[i.owner],
             })
         w = sparse_weights(instances, free_ids, weights, result.considered)
         record: dict[str, Any] = {
             "cycle": b.cycle,
             "t": _r(t, 3),
-            "object": {
-                "pose": _pt(b.object_pose), "status": status,
-                "subgoals": [_pt(s) for s in b.subgoals],
-                "holders": [r.id for r in b.robots.values() if r.grasping is not None],
-            },
+            # Every object's pose, status (and why), handling path and holders.
+            "objects": [
+                {"name": view.name, "pose": _pt(view.object_pose), "status": status,
+                 "subgoals": [_pt(sg) for sg in view.subgoals],
+                 "holders": [r.id for r in view.robots.values() if r.grasping is not None],
+                 "why": why,
+                 **({"reached_t": _r(at, 3)} if (at := self.reached_at[view.index]) is not None
+                    else {})}
+                for view, status, why in zip(self.beliefs, statuses, whys, strict=True)],
             "robots": robots,
             "instances": rows,
             "weights": w,

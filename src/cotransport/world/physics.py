@@ -149,11 +149,6 @@ class PhysicsWorld:
         self.world_size = (float(scenario.world_size[0]), float(scenario.world_size[1]))
         self.robot_radius = float(p["robot.radius"])
         self.compliance = float(p["robot.compliance"])
-        self.object_size = (float(p["object.size"][0]), float(p["object.size"][1]))
-        self.grasp_local: list[Point] = [
-            (float(g[0]), float(g[1])) for g in p["object.grasp_positions"]
-        ]
-
         space = pymunk.Space()
         space.gravity = (0.0, 0.0)
         space.collision_slop = COLLISION_SLOP
@@ -178,9 +173,10 @@ class PhysicsWorld:
             else:
                 self._add_box(ob, float(p["box.mass"]), float(p["box.friction"]))
 
-        # One truck body per object (issue 10); the first is `truck`, as with one.
+        # One truck body per object, each of its spec's size and holes; the first is
+        # `truck` (and its size `object_size`, its holes `grasp_local`).
         self.trucks: list[_Truck] = []
-        for spec in scenario.all_objects:
+        for spec in scenario.objects:
             body, shape = self._add_truck(spec.pose, spec.size, float(p["object.mass"]),
                                           float(p["object.rolling_friction"]))
             self.trucks.append(_Truck(spec.name, body, shape, spec.size,
@@ -189,8 +185,8 @@ class PhysicsWorld:
         self.truck_shape = self.trucks[0].shape
         self.truck_local = self.trucks[0].local
         self._truck_of_shape = {t.shape: k for k, t in enumerate(self.trucks)}
-        self.object_size = self.trucks[0].size
-        self.grasp_local = self.trucks[0].grasp_local
+        self.object_size: tuple[float, float] = self.trucks[0].size
+        self.grasp_local: list[Point] = self.trucks[0].grasp_local
         self.robots: dict[str, _Robot] = {}
         #: Released robot -> (time of release, the truck it let go of).
         self._separating: dict[str, tuple[float, int]] = {}
