@@ -124,7 +124,7 @@ def one(n: int, cycles: int, seed: int, compress: bool,
         raw = sum(len(line) for line in opener(path, "rb")) if compress else size
     done = len(plan)
     return {
-        "robots": n, "objects": len(scenario.all_objects), "cycles": done,
+        "robots": n, "objects": len(scenario.objects), "cycles": done,
         "floor": f"{scenario.world_size[0]:g} x {scenario.world_size[1]:g}",
         "walls": sum(o.type == "wall" for o in scenario.obstacles),
         "gen_s": gen_s, "setup_s": setup_s,

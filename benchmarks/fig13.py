@@ -353,7 +353,7 @@ def event_times(trace: Trace) -> dict[str, float | None]:
     recs = trace.records
     out: dict[str, float | None] = {
         "found": _first(recs, lambda r: any(_FOUND.search(e) for e in r.get("events", []))),
-        "first_move": _first(recs, lambda r: r["object"]["status"] == "move"),
+        "first_move": _first(recs, lambda r: r["objects"][0]["status"] == "move"),
         "displace_instance": _first(
             recs, lambda r: any(i["task"] == "displace" for i in r.get("instances", []))
         ),
@@ -377,7 +377,7 @@ def event_times(trace: Trace) -> dict[str, float | None]:
     out["moves_again"] = (
         None
         if grasp is None
-        else _first(recs, lambda r: float(r["t"]) >= grasp and r["object"]["status"] == "move")
+        else _first(recs, lambda r: float(r["t"]) >= grasp and r["objects"][0]["status"] == "move")
     )
     return out
 

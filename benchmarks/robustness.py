@@ -108,8 +108,11 @@ def last_state(trace: Path, goal: tuple[float, float]) -> dict[str, Any]:
         last = next(json.loads(x) for x in reversed(lines) if x.startswith('{"cycle"'))
     except (OSError, StopIteration, ValueError):
         return {}
-    obj = last.get("object", {})
-    pose = (last.get("truth") or {}).get("object_pose") or obj.get("pose")
+    # The first object (trace format 6 lists every one; older traces had `object`).
+    obj = (last.get("objects") or [last.get("object") or {}])[0]
+    truth = last.get("truth") or {}
+    pose = ((truth.get("object_poses") or [None])[0] or truth.get("object_pose")
+            or obj.get("pose"))
     out: dict[str, Any] = {"object_status": obj.get("status"),
                            "holders": len(obj.get("holders") or [])}
     if pose:

@@ -146,7 +146,7 @@ def _xy(pose: Sequence[float]) -> tuple[float, float]:
 def motion(trace: Any) -> list[float]:
     """How far the object's true centre moved during each cycle (to the next record's
     start); the last record, which is not executed, counts as 0."""
-    poses = [_xy(r["truth"]["object_pose"]) for r in trace.records]
+    poses = [_xy(r["truth"]["object_poses"][0]) for r in trace.records]
     return [math.dist(a, b) for a, b in itertools.pairwise(poses)] + [0.0]
 
 
@@ -169,7 +169,7 @@ def move_stop_move(trace: Any) -> int:
     moved = motion(trace)
     runs: list[tuple[str, bool]] = []  # (status, truly moved during the run)
     for rec, d in zip(trace.records, moved, strict=True):
-        status = rec["object"]["status"]
+        status = rec["objects"][0]["status"]
         if runs and runs[-1][0] == status:
             runs[-1] = (status, runs[-1][1] or d > MOVED)
         else:
@@ -295,7 +295,7 @@ def check_sim1(trace: Any) -> list[str]:
                            "object (the other two keep transferring it, Fig. 6(c)-(d))")
                 break
         moved = motion(trace)
-        if not any(displacers(r) and r["object"]["status"] == "move" and d > MOVED
+        if not any(displacers(r) and r["objects"][0]["status"] == "move" and d > MOVED
                    for r, d in zip(recs, moved, strict=True)):
             out.append("the object never moved while a robot was displacing "
                        "(Fig. 6(c)-(d): the rest of them continue transferring)")
@@ -328,7 +328,7 @@ def check_sim2(trace: Any, sim1_time_s: float | None = None) -> list[str]:
     out += PAPER["sim2_displace"].check("the first robot left to displace", t_first)
     moved = motion(trace)
     for rec, d in zip(recs, moved, strict=True):
-        if not holders(rec) and (d > MOVED or rec["object"]["status"] == "move"):
+        if not holders(rec) and (d > MOVED or rec["objects"][0]["status"] == "move"):
             how = f"moved {d:.2f} m" if d > MOVED else "has status move"
             out.append(f"at {rec['t']:g} s nobody holds the object, yet it {how}")
             break
@@ -339,7 +339,7 @@ def check_sim2(trace: Any, sim1_time_s: float | None = None) -> list[str]:
         if t_away is None:
             out.append("the robots never all let go of the object to displace")
         elif first(trace, lambda r: r["t"] > t_away and len(holders(r)) == 1
-                   and r["object"]["status"] == "stop_waiting") is None:
+                   and r["objects"][0]["status"] == "stop_waiting") is None:
             out.append("no cycle, after both robots had left, with one robot holding and the "
                        "object stop_waiting (Fig. 7(d): the first back waits for the other)")
     out += _came_back(trace, spans)
@@ -376,17 +376,17 @@ def check_sim3(trace: Any) -> list[str]:
     found = [t for t, m in events(trace, _DETECT) if m[2] == "unremovable" or m[3] in later]
     out += PAPER["sim3_detect"].check("the unremovable object was detected",
                                       found[0] if found else None)
-    if not any(len(r["object"]["subgoals"]) > 1 for r in recs):
+    if not any(len(r["objects"][0]["subgoals"]) > 1 for r in recs):
         out.append("no subgoal was ever added to the handling path (Sec. IV-C, Step 3)")
     walls = [(o["id"], Polygon(o["polygon"])) for o in recs[0]["truth"]["obstacles"]
              if o["type"] == "wall"]
-    start = recs[0]["truth"]["object_pose"]
+    start = recs[0]["truth"]["object_poses"][0]
     goal = trace.goal
     beeline = _footprint(trace, start).union(_footprint(trace, (*goal, start[2]))).convex_hull
     blocking = [(i, w) for i, w in walls if beeline.intersection(w).area > OVERLAP]
     if not blocking:
         out.append("no unremovable obstacle stands in the beeline: nothing to go around")
-    poses = [r["truth"]["object_pose"] for r in recs]
+    poses = [r["truth"]["object_poses"][0] for r in recs]
     for a, b in itertools.pairwise(poses):
         swept = _footprint(trace, a).union(_footprint(trace, b)).convex_hull
         for oid, w in walls:
@@ -436,7 +436,7 @@ def check_experiment(trace: Any) -> list[str]:
             if task not in ("search", None):
                 out.append(f"at {rec['t']:g} s {rid} senses for {task} while {', '.join(busy)} "
                            "displaces (robot 1 only searches, Fig. 13)")
-        if d > MOVED or rec["object"]["status"] == "move":
+        if d > MOVED or rec["objects"][0]["status"] == "move":
             out.append(f"at {rec['t']:g} s the object moves while {', '.join(busy)} displaces "
                        "(it waits, Fig. 13)")
             break
@@ -519,11 +519,11 @@ def timeline(trace: Any) -> dict[str, Any]:
         "all_back": max(back.values()) if back and None not in back.values() else None,
         "one_waits": first(trace, lambda r: t_away is not None and r["t"] > t_away
                            and len(holders(r)) == 1
-                           and r["object"]["status"] == "stop_waiting"),
+                           and r["objects"][0]["status"] == "stop_waiting"),
         "moved_while_displacing": first(trace, lambda r: bool(displacers(r))
-                                        and r["object"]["status"] == "move"),
+                                        and r["objects"][0]["status"] == "move"),
         "first_move": first_move,
-        "subgoal": first(trace, lambda r: len(r["object"]["subgoals"]) > 1),
+        "subgoal": first(trace, lambda r: len(r["objects"][0]["subgoals"]) > 1),
         "move_stop_move": move_stop_move(trace),
         "searched_first": first(trace, lambda r: bool(instances_of(r, "displace"))
                                 and "displace" in r["relaxed"]

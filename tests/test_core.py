@@ -79,7 +79,7 @@ def test_step_returns_the_record_and_run_ends(tmp_path: Path) -> None:
     assert set(rec["wall"]) == WALL_KEYS
     parts = sum(rec["wall"][k] for k in WALL_KEYS - {"planning_time_s", "solver_time_s"})
     assert parts == pytest.approx(rec["wall"]["planning_time_s"], abs=1e-4)
-    assert rec["object"]["status"] in {"move", "stop_unsearched", "stop_waiting",
+    assert rec["objects"][0]["status"] in {"move", "stop_unsearched", "stop_waiting",
                                        "stop_displacing", "reached"}
     free = {r["id"] for r in rec["robots"] if r["free"]}
     assert set(rec["weights"]) <= {i["id"] for i in rec["instances"]}

@@ -228,7 +228,7 @@ def test_an_unheard_holder_is_no_holder_an_obstacle_and_comes_back() -> None:
     plan = planner.cycle({"r1": reports["r1"]}, sim.t)
     r2 = next(r for r in plan.record["robots"] if r["id"] == "r2")
     assert r2["heard"] is False and r2["free"] is False and r2["grasping"] is None
-    assert "r2" not in plan.record["object"]["holders"] and "r2" not in plan.commands
+    assert "r2" not in plan.record["objects"][0]["holders"] and "r2" not in plan.commands
     ob = next(o for o in plan.record["known_obstacles"] if o.get("robot") == "r2")
     assert ob["removable"] is False
     assert any(e.startswith("r2 not heard") for e in plan.record["events"])
@@ -238,7 +238,7 @@ def test_an_unheard_holder_is_no_holder_an_obstacle_and_comes_back() -> None:
     reports = {rid: d.report() for rid, d in sim.fleet.drivers.items()}
     plan = planner.cycle(reports, sim.t + 3.0)
     assert not any(o.get("robot") for o in plan.record["known_obstacles"])
-    assert "r2" in plan.record["object"]["holders"] and "r2" in plan.commands
+    assert "r2" in plan.record["objects"][0]["holders"] and "r2" in plan.commands
     assert "r2 heard again after 1 cycle" in plan.record["events"]
     assert b.subgoals == subgoals  # the detour made while it was unheard is taken back
 
@@ -292,9 +292,9 @@ def test_sim1_with_a_robot_broken_down_at_60_s_reaches_the_goal() -> None:
         assert truth.get("broken", False) == (r["t"] >= 60.0)
         if r["t"] >= 60.0:  # never heard, never a holder, never free again
             assert not r3["heard"] and r3["grasping"] is None and not r3["free"]
-            assert "r3" not in r["object"]["holders"]
+            assert "r3" not in r["objects"][0]["holders"]
     # The others handled the object to the goal without it: at least two held it.
-    assert len(records[-1]["object"]["holders"]) >= 2
+    assert len(records[-1]["objects"][0]["holders"]) >= 2
 
 
 # Lost shots and lost messages slow the search (the object waits until every required

@@ -101,8 +101,8 @@ def test_a_far_fix_is_taken_once_the_next_reading_confirms_it() -> None:
     from cotransport.scenario import load_scenario
 
     s = load_scenario("sim1")
-    planner = Planner(PlannerSetup(world_size=s.world_size, object_pose=s.object_pose,
-                                   goal=s.goal, params=s.params, tasks=s.tasks))
+    planner = Planner(PlannerSetup(world_size=s.world_size, objects=s.objects,
+                                   params=s.params, tasks=s.tasks))
     planner.cycle({r.id: RobotReport(r.id, r.pose, None) for r in s.robots}, 0.0)
     rid = s.robots[0].id
     ox, oy, oh = planner.belief.object_pose
@@ -134,8 +134,8 @@ def test_the_holders_heading_fit_is_taken_less_its_bias_at_the_last_reading() ->
     from cotransport.scenario import load_scenario
 
     s = load_scenario("sim1")
-    planner = Planner(PlannerSetup(world_size=s.world_size, object_pose=s.object_pose,
-                                   goal=s.goal, params=s.params, tasks=s.tasks))
+    planner = Planner(PlannerSetup(world_size=s.world_size, objects=s.objects,
+                                   params=s.params, tasks=s.tasks))
     grasps = s.params["object.grasp_positions"]
     ox, oy, _ = planner.belief.object_pose
     holders = [r.id for r in s.robots[:2]]

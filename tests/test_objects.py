@@ -140,9 +140,9 @@ def test_count_fills_each_objects_holes_in_turn() -> None:
             "robots": {"count": 5},
         }
     )
-    assert [o.name for o in s.all_objects] == ["a", "b"]
-    assert s.all_objects[1].size == (1.0, 0.5) and s.all_objects[0].size == (1.2, 0.6)
-    a, b = s.all_objects
+    assert [o.name for o in s.objects] == ["a", "b"]
+    assert s.objects[1].size == (1.0, 0.5) and s.objects[0].size == (1.2, 0.6)
+    a, b = s.objects
     want = [
         body_to_world(o.pose, o.grasp_positions[k])
         for k, o in ((0, a), (0, b), (1, a), (1, b), (2, a))
@@ -193,8 +193,6 @@ def _planner(tasks: tuple[str, ...]) -> tuple[Planner, dict[str, RobotReport]]:
     planner = Planner(
         PlannerSetup(
             world_size=s.world_size,
-            object_pose=s.object_pose,
-            goal=s.goal,
             params=s.params,
             tasks=s.tasks,
             objects=s.objects,
@@ -255,7 +253,7 @@ def test_a_box_in_one_objects_way_stops_only_that_object() -> None:
 
 def test_two_objects_are_both_delivered(tmp_path: Path) -> None:
     scenario = load_scenario(TWO)
-    assert len(scenario.all_objects) == 2 and len(scenario.robots) >= 4
+    assert len(scenario.objects) == 2 and len(scenario.robots) >= 4
     out = tmp_path / "trace.jsonl"
     result = Simulation(scenario, trace_path=out).run()
     assert result.status == "reached", result.reason

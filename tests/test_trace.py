@@ -94,7 +94,7 @@ def test_from_records_and_time_lookup(run: tuple[dict, list[dict], dict]) -> Non
     assert trace.at(-5.0) is records[0]
     assert trace.at(1e6) is records[-1]
     assert trace.cycle_s == 3.0
-    assert trace.goal == tuple(header["scenario"]["object"]["goal"])
+    assert trace.goal == tuple(header["scenario"]["objects"][0]["goal"])
     assert trace.param("grid.cell") == 0.2
     with pytest.raises(LookupError):
         Trace.from_records(header, []).at(0.0)
@@ -119,7 +119,7 @@ def test_table_counts_match_instances(run: tuple[dict, list[dict], dict]) -> Non
             mine = [i for i in rec["instances"] if i["task"] == t]
             assert row[t] == len(mine)
             assert row[f"{t}_required"] == sum(i["required"] for i in mine)
-        assert row["status"] == rec["object"]["status"]
+        assert row["status"] == rec["objects"][0]["status"]
         assert row["events"] == "; ".join(rec["events"])
 
 
@@ -232,7 +232,8 @@ def test_format_1_traces_are_read_as_format_2(tmp_path: Path,
     path = tmp_path / "trace.jsonl"
     path.write_text("".join(json.dumps(x) + "\n" for x in lines))
     trace = Trace.load(path)
-    assert trace.header == header and trace.records == records and trace.end == end
+    assert trace.header == {**header, "format": 2}
+    assert trace.records == records and trace.end == end
     # A newer format than this reader knows is refused, not misread.
     path.write_text(json.dumps({"header": {**header, "format": 99}}) + "\n")
     with pytest.raises(TraceError, match="trace format 99"):
@@ -244,7 +245,10 @@ def test_format_1_traces_are_read_as_format_2(tmp_path: Path,
     [
         ('{"header": 5}\n', "no header"),
         ('{"header": {}}\n{"cycle": 0}\n', "`t` is not a number"),
-        ('{"header": {}}\n{"cycle": 0, "t": 0, "object": {}}\n{"end": {}}\n', "object.pose"),
+        ('{"header": {}}\n{"cycle": 0, "t": 0, "object": {}}\n{"end": {}}\n',
+         r"objects\[\]\.pose"),
+        ('{"header": {}}\n{"cycle": 0, "t": 0, "objects": [{}]}\n{"end": {}}\n',
+         r"objects\[\]\.pose"),
         ('{"header": {}}\n{"cycle": "a", "t": 0}\n', "`cycle` is not an integer"),
     ],
 )

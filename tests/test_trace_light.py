@@ -1,4 +1,4 @@
-"""Light traces (format 5, `cotransport.trace_light`): what they keep reads back exactly."""
+"""Light traces (format 7, `cotransport.trace_light`): what they keep reads back exactly."""
 
 from __future__ import annotations
 
@@ -13,7 +13,7 @@ from hypothesis import strategies as st
 
 from cotransport import Simulation
 from cotransport.study import Run, run_one
-from cotransport.trace import Trace, TraceError
+from cotransport.trace import TRACE_FORMAT, Trace, TraceError
 from cotransport.trace_light import (
     LIGHT_FORMAT,
     apply_delta,
@@ -92,10 +92,10 @@ def test_a_light_change_without_its_list_is_refused(runs: dict[str, Any],
 
 
 def test_the_full_trace_is_as_before(runs: dict[str, Any]) -> None:
-    """`detail="full"` writes format 4, each record whole (what the run returned)."""
+    """`detail="full"` writes format 6, each record whole (what the run returned)."""
     result, path = runs["full.jsonl"]
     trace = Trace.load(path)
-    assert trace.header["format"] == 4 and trace.detail == "full"
+    assert trace.header["format"] == TRACE_FORMAT == 6 and trace.detail == "full"
     assert trace.records == json.loads(json.dumps(result.trace.records))
 
 

@@ -93,7 +93,7 @@ def _frames(trace: Trace) -> list[tuple[int, float]]:
         motion = rec["truth"].get("motion")
         last = k == len(trace.records) - 1
         span = (trace.records[k + 1]["t"] - rec["t"]) if not last else \
-            ((len(motion["object"]) - 1) * motion["dt"] if motion else 0.0)
+            ((len(motion["objects"][0]) - 1) * motion["dt"] if motion else 0.0)
         n = max(1, round(span / motion["dt"])) if motion else 1
         out += [(k, j * span / n) for j in range(n)]
         if last and motion and span > 0:
@@ -104,8 +104,8 @@ def _frames(trace: Trace) -> list[tuple[int, float]]:
 def _check_cycle(page: Page, rec: dict[str, Any]) -> None:
     """The panels show record `rec` of the trace."""
     assert page.text("#cycle") == str(rec["cycle"])
-    assert page.text("#status") == rec["object"]["status"]
-    assert rec["object"]["why"] in page.text("#why")
+    assert page.text("#status") == rec["objects"][0]["status"]
+    assert rec["objects"][0]["why"] in page.text("#why")
     assert page.text("#objective") == f"{rec['objective']:.3f}"
     assert page.text("#solver-status") == rec["solver"]["status"]
     # The weight matrix: a row per instance, a column per free robot, the values.
@@ -247,7 +247,7 @@ def test_view_of_an_old_trace(tmp_path: Path, browser: Any) -> None:
     assert "no pose samples" in page.text("#warnings")
     page.page.locator("#slider").fill("5")
     assert page.text("#cycle") == str(trace.records[5]["cycle"])
-    assert page.text("#status") == trace.records[5]["object"]["status"]
+    assert page.text("#status") == trace.records[5]["objects"][0]["status"]
     page.page.keyboard.press("End")
     assert "no end line" in page.text("#within")
     page.page.screenshot(path=str(_shots_dir(tmp_path) / "view-old-trace.png"))

@@ -123,7 +123,7 @@ def _with_motion(header: dict, records: list[dict], end: dict, dt: float = 0.5) 
 
         truth, later = rec["truth"], nxt["truth"]
         rec["truth"]["motion"] = {
-            "dt": dt, "object": track(truth["object_pose"], later["object_pose"]),
+            "dt": dt, "objects": [track(truth["object_poses"][0], later["object_poses"][0])],
             "robots": [track(r["pose"], q["pose"])
                        for r, q in zip(truth["robots"], later["robots"], strict=True)],
             "boxes": {}}
@@ -145,7 +145,7 @@ def test_smooth_frames_follow_the_sampled_motion() -> None:
         true1 = next(r["pose"] for r in nxt["truth"]["robots"] if r["id"] == rob["id"])
         want = [rob["pose"][i] + (true1[i] - true0[i]) / 2 for i in range(2)]
         assert half.robots[rob["id"]][:2] == pytest.approx(want, abs=1e-9)
-    assert layout.poses_at(rec, 0.0).object == tuple(rec["object"]["pose"])
+    assert layout.poses_at(rec, 0.0).object == tuple(rec["objects"][0]["pose"])
 
 
 def test_labels_off_robots_and_sectors() -> None:

@@ -55,7 +55,7 @@ def swept_formation_is_free(scenario: cotransport.Scenario, start: tuple[float, 
 def test_generated_warehouses_are_valid_and_every_object_is_solvable(worlds) -> None:
     for (seed, n, k), world in zip(SEEDS, worlds, strict=True):
         s = world.scenario()
-        objects = s.all_objects
+        objects = s.objects
         assert len(s.robots) == n and len(objects) == (k or n // 4)
         assert sum(o.type == "box" for o in s.obstacles) == len(objects)  # one an object
         racks = [Polygon(o.polygon) for o in s.obstacles if o.type == "wall"]
@@ -123,7 +123,7 @@ def test_cli_generates_a_warehouse_validate_accepts(tmp_path: Path) -> None:
     assert (f"cotransport generate --seed 2 --family warehouse --robots 20 --objects 4 -o {out}"
             in out.read_text().splitlines()[1])
     s = load_scenario(out)
-    assert len(s.robots) == 20 and len(s.all_objects) == 4
+    assert len(s.robots) == 20 and len(s.objects) == 4
     res = subprocess.run([sys.executable, "-m", "cotransport", "generate", "--seed", "2",
                           "--objects", "4", "-o", str(tmp_path / "bad.yaml")],
                          capture_output=True, text=True, timeout=300)
@@ -141,7 +141,7 @@ def test_committed_warehouses_are_the_generators_and_valid(name: str, robots: in
     assert lines[0] == "# yaml-language-server: $schema=scenario.schema.json"
     assert lines[2] == f"#   {command}"
     s = load_scenario(path)
-    assert len(s.robots) == robots and len(s.all_objects) == objects
+    assert len(s.robots) == robots and len(s.objects) == objects
     if robots <= 32:  # the 1,000's takes a minute to draw
         world = generate_world(1, family="warehouse", robots=robots, objects=objects)
         assert world.yaml_text(f"scenarios/{name}.yaml") == path.read_text()

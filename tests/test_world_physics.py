@@ -202,7 +202,7 @@ def test_ground_truth_is_json_ready() -> None:
     fleet.drivers["r1"].send(RobotCommand("r1", path=((2.5, 2.0),)))
     fleet.advance(1.0)
     gt = json.loads(json.dumps(fleet.ground_truth()))
-    assert gt["object_pose"] == pytest.approx([5.0, 5.0, 0.0])
+    assert gt["object_poses"][0] == pytest.approx([5.0, 5.0, 0.0])
     assert gt["robots"][0]["id"] == "r1"
     assert gt["robots"][0]["pose"][2] == pytest.approx(0.5)  # the omni base does not turn
     assert [o["id"] for o in gt["obstacles"]] == ["b1", "w1"]

@@ -1,4 +1,4 @@
-"""A synthetic but realistic trace, following docs/trace.md line by line.
+"""A synthetic but realistic trace (format 6), following docs/trace.md line by line.
 
 A small fake of Simulation 1 (Sec. V-B): four robots hold the object and search around
 it; the object stops while cells remain unsearched, moves right, and stops again while
@@ -84,7 +84,7 @@ def make_trace(n_cycles: int = 40, seed: int = 1, extra_task: str | None = None
     scenario = {
         "name": "synthetic", "description": "tests/tracegen.py: a fake of Simulation 1",
         "seed": seed, "duration": 150.0, "world": {"size": list(WORLD)},
-        "object": {"pose": list(obj), "goal": list(GOAL)},
+        "objects": [{"name": "o1", "pose": list(obj), "goal": list(GOAL)}],
         "robots": [{"id": rid, "pose": [obj[0] + gx, obj[1] + gy, 0.0]}
                    for rid, (gx, gy) in zip(ids, grasps, strict=True)],
         "obstacles": [
@@ -94,7 +94,7 @@ def make_trace(n_cycles: int = 40, seed: int = 1, extra_task: str | None = None
         ],
         "tasks": tasks, "params": dict(PARAMS), "extra": {}, "source": "tracegen",
     }
-    header = {"format": 2, "version": "0.1.0", "seed": seed, "scenario": scenario,
+    header = {"format": 6, "version": "0.1.0", "seed": seed, "scenario": scenario,
               "params": dict(PARAMS), "wall": {"started": "2026-12-14T01:00:00+00:00"}}
 
     box = list(BOX0)
@@ -221,7 +221,8 @@ def make_trace(n_cycles: int = 40, seed: int = 1, extra_task: str | None = None
                 "id": rid, "pose": [_r(v) for v in pose[rid]],
                 "free": not (rid == "r2" and displace_id is not None),
                 "sense": sense, "act": act, "task": task, "grasping": grasping[rid],
-                "sensor": sensor})
+                "sensor": sensor,
+                **({"holding": "o1"} if grasping[rid] is not None else {})})
 
         free = [r["id"] for r in robots if r["free"]]
         weights = {i["id"]: {rid: _r(100.0 * (4 - i["priority"]) - rng.uniform(0.2, 3.0))
@@ -243,10 +244,13 @@ def make_trace(n_cycles: int = 40, seed: int = 1, extra_task: str | None = None
         holders = [rid for rid in ids if grasping[rid] is not None]
         truth_obs = [{"id": "box1", "type": "box", "polygon": _rect(*box, 0.6, 0.4)},
                      {"id": "wall1", "type": "wall", "polygon": WALL}]
+        for inst in instances:
+            inst["object"] = "o1"  # format 6: each instance names its object
         records.append({
             "cycle": c, "t": t,
-            "object": {"pose": [_r(v) for v in obj], "status": status,
-                       "subgoals": [list(s) for s in subgoals], "holders": holders},
+            "objects": [{"name": "o1", "pose": [_r(v) for v in obj], "status": status,
+                         "subgoals": [list(s) for s in subgoals], "holders": holders,
+                         **({"reached_t": t} if status == "reached" else {})}],
             "robots": robots, "instances": instances, "weights": weights, "n_min": n_min,
             "relaxed": ["handle"] if status == "stop_waiting" else [],
             "objective": _r(sum(max(w.values(), default=0.0) for w in weights.values())),
@@ -254,7 +258,7 @@ def make_trace(n_cycles: int = 40, seed: int = 1, extra_task: str | None = None
             "wall": {"planning_time_s": _r(rng.uniform(0.01, 0.05)),
                      "solver_time_s": _r(rng.uniform(0.002, 0.01))},
             "known_obstacles": [dict(k) for k in known], "gray_cells": gray,
-            "truth": {"object_pose": [_r(v) for v in obj],
+            "truth": {"object_poses": [[_r(v) for v in obj]],
                       "robots": [{"id": r["id"], "pose": r["pose"]} for r in robots],
                       "obstacles": truth_obs},
             "events": events,
@@ -272,6 +276,8 @@ def make_trace(n_cycles: int = 40, seed: int = 1, extra_task: str | None = None
     end = {"status": "reached" if reached else "timeout",
            "reason": "the object is within 0.15 m of the goal" if reached else "duration over",
            "time_s": last["t"] + cycle, "cycles": len(records)}
+    end["objects"] = [{"name": "o1", "status": "reached" if reached else "not reached",
+                       "time_s": end["time_s"] if reached else None}]
     # A point of the footprint must stay clear of the wall: a cheap sanity check.
     assert not Polygon(WALL).intersects(SPoint(obj[0], obj[1]).buffer(0.3))
     return header, records, end

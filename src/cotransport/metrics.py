@@ -47,18 +47,18 @@ class RunMetrics:
         self.planning_times: list[float] = []
         self.solver_times: list[float] = []
         self.delivered: dict[str, float] = {}  # object name -> when it reached its goal
-        self.names: list[str] = []  # the objects, when there are several
+        #: The objects, when there are several (one object's is `completion_time_s`).
+        self.names: list[str] = []
 
     def add(self, rec: Mapping[str, Any]) -> None:
         self.cycles += 1
-        if rec.get("objects"):
-            self.names = self.names or [str(o["name"]) for o in rec["objects"]]
-            for o in rec["objects"]:
-                self.statuses[o["status"]] += 1
-                if o.get("reached_t") is not None:
-                    self.delivered.setdefault(str(o["name"]), float(o["reached_t"]))
-        else:
-            self.statuses[rec["object"]["status"]] += 1
+        objects = rec["objects"]
+        if len(objects) > 1:
+            self.names = self.names or [str(o["name"]) for o in objects]
+        for o in objects:
+            self.statuses[o["status"]] += 1
+            if o.get("reached_t") is not None:
+                self.delivered.setdefault(str(o["name"]), float(o["reached_t"]))
         task_of = {i["id"]: i["task"] for i in rec.get("instances", [])}
         for r in rec.get("robots", []):
             on = {r.get("task"), task_of.get(r.get("sense") or "")} - {None}

@@ -40,7 +40,8 @@ class Progress:
             enabled = _isatty(self.file)
         self.enabled = bool(enabled)
         if goal is None and header is not None:
-            goal = header.get("scenario", {}).get("object", {}).get("goal")
+            listed = header.get("scenario", {}).get("objects") or [{}]
+            goal = listed[0].get("goal")
         self.goal = (float(goal[0]), float(goal[1])) if goal is not None else None
         if desc is None and header is not None:
             desc = header.get("scenario", {}).get("name")
@@ -54,11 +55,11 @@ class Progress:
         """Show one cycle's record (a dict of docs/trace.md)."""
         if self._bar is None:
             return
-        obj = record.get("object", {})
+        many = record.get("objects") or [{}]
+        obj = many[0]
         parts = [f"cycle {record.get('cycle', '?')}", str(obj.get("status", "?"))]
         pose = obj.get("pose")
-        many = record.get("objects")
-        if many:  # several objects: how many are delivered, not one's distance
+        if len(many) > 1:  # several objects: how many are delivered, not one's distance
             done = sum(1 for o in many if o.get("status") == "reached")
             parts[1] = f"{done} of {len(many)} objects delivered"
         elif self.goal is not None and pose is not None:

@@ -143,7 +143,7 @@ class Simulation:
         truth = getattr(self.fleet, "ground_truth", None)
         if truth is not None:
             record["truth"] = truth()
-            pose = record["truth"]["object_pose"]
+            pose = record["truth"]["object_poses"][0]  # the path of the first object
             if self._last_truth_pose is not None:
                 self._object_path += distance(pose, self._last_truth_pose)
             self._last_truth_pose = pose

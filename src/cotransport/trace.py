@@ -102,7 +102,8 @@ TRACE_NAME_GZ = "trace.jsonl.gz"
 #: 3 adds the sampled true motion (`truth.motion`), the object's `why` and the tasks'
 #: `priority` levels, all optional to a reader; 2 groups the wall-clock fields under
 #: `wall` (a trace without `format` is 1, with `started`, `planning_time_s` and
-#: `solver.time_s` at top level). `Trace.load` reads every one of them as format 6.
+#: `solver.time_s` at top level). `Trace.load` reads each one's records as format 6 writes
+#: them; the header keeps the format the file was written in (format 1 says 2).
 TRACE_FORMAT = 6
 
 #: The first format that lists every object (`objects`) in every record and header.
@@ -202,7 +203,9 @@ def _upgrade_objects(header: dict[str, Any], records: list[dict[str, Any]],
     one object gets its `object` as the one-element `objects` (with `reached_t` when it
     reached), its instances their `object` and its holders their `holding`, as format 6
     writes them; a record of several drops `object`, the first of its `objects`; an end
-    line of one object gets its `objects` (name, status, time_s)."""
+    line of one object gets its `objects` (name, status, time_s). The ground truth's
+    `object_pose` and sampled `motion.object` become `object_poses` and
+    `motion.objects` (the first of them when several were written)."""
     scenario = header.get("scenario")
     name = "o1"
     if isinstance(scenario, dict):
@@ -214,6 +217,11 @@ def _upgrade_objects(header: dict[str, Any], records: list[dict[str, Any]],
         if listed and isinstance(listed[0], dict):
             name = str(listed[0].get("name", name))
     for k, rec in enumerate(records):
+        truth = rec.get("truth")
+        if isinstance(truth, dict):
+            _listed(truth, "object_pose", "object_poses")
+            if isinstance(truth.get("motion"), dict):
+                _listed(truth["motion"], "object", "objects")
         one = rec.get("object")
         if "objects" in rec:
             rec.pop("object", None)
@@ -237,6 +245,19 @@ def _upgrade_objects(header: dict[str, Any], records: list[dict[str, Any]],
         reached = end.get("status") == "reached"
         end["objects"] = [{"name": name, "status": "reached" if reached else "not reached",
                            "time_s": end.get("time_s") if reached else None}]
+
+
+def _listed(d: dict[str, Any], one: str, many: str) -> None:
+    """`d[one]` as the one-element list `d[many]`, in its place (dropped when `d` has the
+    list already: its first element)."""
+    if one not in d:
+        return
+    if many in d:
+        del d[one]
+        return
+    items = list(d.items())
+    d.clear()
+    d.update((many, [v]) if k == one else (k, v) for k, v in items)
 
 
 def record_objects(record: Mapping[str, Any]) -> list[dict[str, Any]]:

@@ -55,7 +55,7 @@ def frame_times(trace: Trace, frame_step: float | None = None, step: int = 1
     times = trace.times()
     last = trace.records[-1]
     motion = (last.get("truth") or {}).get("motion")
-    end = times[-1] + ((len(motion["object"]) - 1) * float(motion["dt"]) if motion else 0.0)
+    end = times[-1] + ((len(motion["objects"][0]) - 1) * float(motion["dt"]) if motion else 0.0)
     out: list[tuple[int, float]] = []
     n = math.floor((end - times[0]) / frame_step + 1e-9)
     for j in range(n + 1):
@@ -119,9 +119,10 @@ class _Film:
             artist.remove()
         draw_scene(ax, self.trace, index, self.st, fontsize=FONT, tau=tau)
         rec = self.trace.records[index]
-        why = str(rec["object"].get("why") or "")
-        if rec.get("objects"):  # several objects: each one's that has a why
-            why = "; ".join(f"{o['name']}: {o['why']}" for o in rec["objects"]
+        objects = rec["objects"]
+        why = str(objects[0].get("why") or "")
+        if len(objects) > 1:  # several objects: each one's that has a why
+            why = "; ".join(f"{o['name']}: {o['why']}" for o in objects
                             if o.get("why") and o.get("status") != "reached")
         self.why.set_text(textwrap.shorten(f"why: {why}", 150) if why else "")
         return []

@@ -123,13 +123,11 @@ def _status_band(ax: Any, trace: Trace, cycle: float) -> list[Patch]:
     """The object's motion status as a coloured band (one row per object when there are
     several, the first on top); returns legend handles."""
     seen: list[str] = []
-    many = [o["name"] for o in (trace.records[0].get("objects") or [])] if trace.records \
-        else []
+    names = [o["name"] for o in trace.records[0]["objects"]] if trace.records else []
+    many = names if len(names) > 1 else []  # one object's row is "object"
     rows = len(many) or 1
     for k in range(rows):
-        values = [r["object"].get("status", "?") if not many
-                  else (r.get("objects") or [{}] * rows)[k].get("status", "?")
-                  for r in trace.records]
+        values = [r["objects"][k].get("status", "?") for r in trace.records]
         y = (rows - 1 - k) / rows
         for start, stop, status in _runs(values, trace.times(), cycle):
             ax.broken_barh([(start, stop - start)], (y, 1 / rows),

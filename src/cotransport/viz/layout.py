@@ -77,29 +77,29 @@ def poses_at(record: Mapping[str, Any], tau: float = 0.0) -> CyclePoses:
     Without `truth.motion` (an older trace, sampling off, the last cycle) nothing moves
     within the cycle.
     """
-    obj = tuple(float(v) for v in record["object"]["pose"][:3])
+    many = record["objects"]
+    obj = tuple(float(v) for v in many[0]["pose"][:3])
     truth = record.get("truth") or {}
     motion = truth.get("motion") if tau > 0 else None
     robots = {str(r["id"]): tuple(float(v) for v in r["pose"][:3])
               for r in record.get("robots", [])}
     true_robots = {str(r["id"]): tuple(float(v) for v in r["pose"][:3])
                    for r in truth.get("robots", [])}
-    true_obj = tuple(float(v) for v in truth["object_pose"][:3]) \
-        if truth.get("object_pose") else None
-    boxes: dict[str, tuple[float, float, float, tuple[float, float]]] = {}
-    many = record.get("objects") or []
-    objs = [tuple(float(v) for v in o["pose"][:3]) for o in many[1:]]
     true_many = truth.get("object_poses") or []
+    true_obj = tuple(float(v) for v in true_many[0][:3]) if true_many else None
+    boxes: dict[str, tuple[float, float, float, tuple[float, float]]] = {}
+    objs = [tuple(float(v) for v in o["pose"][:3]) for o in many[1:]]
     trues: list[Pose | None] = [tuple(float(v) for v in q[:3]) for q in true_many[1:]]  # type: ignore[misc]
     trues += [None] * (len(objs) - len(trues))
     if motion:
         dt = float(motion["dt"])
-        track = motion.get("object") or []
+        tracks = motion.get("objects") or []
+        track = tracks[0] if tracks else []
         if track:
             now = _lerp_pose(track, dt, tau)
             obj = _carried(obj, track[0], now)
             true_obj = now
-        for k, otrack in enumerate((motion.get("objects") or [])[1:len(objs) + 1]):
+        for k, otrack in enumerate(tracks[1:len(objs) + 1]):
             if otrack:
                 now = _lerp_pose(otrack, dt, tau)
                 objs[k] = _carried(objs[k], otrack[0], now)  # type: ignore[arg-type]
@@ -338,7 +338,7 @@ def activity_bounds(trace: Trace, *, margin: float = 0.6, robot_radius: float = 
         ys.extend((y - r, y + r))
 
     for rec in trace.records:
-        for obj in rec.get("objects") or [rec["object"]]:
+        for obj in rec["objects"]:
             ox, oy = obj["pose"][:2]
             add(ox, oy, 0.8)
             for s in obj.get("subgoals") or []:

@@ -17,7 +17,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Polygon, Rectangle
 
 from cotransport.geometry import rect_ring
-from cotransport.trace import Trace, record_objects
+from cotransport.trace import Trace
 from cotransport.viz import layout, style
 
 # Drawing order, bottom to top.
@@ -35,7 +35,6 @@ class SceneStyle:
         self.world = _world_size(trace)
         self.cell = float(p.get("grid.cell", 0.2))
         self.robot_radius = float(p.get("robot.radius", 0.2))
-        self.object_size = tuple(float(v) for v in p.get("object.size", (1.2, 0.6)))
         self.goal_tolerance = float(p.get("goal_tolerance", 0.15))
         self.sensor_range = float(p.get("sensor.range", 1.5))
         self.sensor_angle = float(p.get("sensor.angle_deg", 20.0))
@@ -44,11 +43,12 @@ class SceneStyle:
         self.goal = trace.goal
         self.colours = style.task_colours(trace.task_names())
         self.instance_tasks = trace.instance_tasks()
-        self.path = trace.object_path()
-        #: Every object (issue 10): name, goal, size; and each one's path after the first.
+        #: Every object: name, goal, size (the first's is `object_size`); each one's path.
         self.objects = trace.objects()
-        self.paths = [self.path, *(trace.object_path(k=k) for k in range(1, len(self.objects)))] \
-            if any(r.get("objects") for r in trace.records[:1]) else [self.path]
+        self.object_size = tuple(float(v) for v in self.objects[0]["size"])
+        listed = len(trace.records[0]["objects"]) if trace.records else 1
+        self.paths = [trace.object_path(k=k) for k in range(min(listed, len(self.objects)))]
+        self.path = self.paths[0] if self.paths else []
         self.names = layout.obstacle_names(trace)
         self.label_spots: dict[tuple[int, float, float], dict[str, tuple[float, float]]] = {}
         W, H = self.world
@@ -67,8 +67,9 @@ def _world_size(trace: Trace) -> tuple[float, float]:
         for r in rec.get("robots", []):
             xs.append(r["pose"][0])
             ys.append(r["pose"][1])
-        xs.append(rec["object"]["pose"][0])
-        ys.append(rec["object"]["pose"][1])
+        for obj in rec["objects"]:
+            xs.append(obj["pose"][0])
+            ys.append(obj["pose"][1])
     return (max(xs) + 1.0, max(ys) + 1.0)
 
 
@@ -136,14 +137,13 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
 
     # Each object's path so far, its planned subgoals and its goal; the truck where the
     # planner believes it, the true one faint when they differ.
-    entries = record_objects(rec) if rec.get("objects") else [rec["object"]]
+    entries = rec["objects"]
     for k, obj in enumerate(entries):
         here = poses.objects[k] if k < len(poses.objects) else tuple(obj["pose"][:3])
         true_here = poses.true_objects[k] if k < len(poses.true_objects) else None
         spec = st.objects[k] if k < len(st.objects) else {}
-        size = tuple(spec.get("size", st.object_size)) if len(entries) > 1 else st.object_size
-        goal = (tuple(spec["goal"]) if spec.get("goal") else None) if len(entries) > 1 \
-            else st.goal
+        size = tuple(spec.get("size", st.object_size))
+        goal = tuple(spec["goal"]) if spec.get("goal") else None
         track = st.paths[k] if k < len(st.paths) else []
         path = [*track[:index + 1], (here[0], here[1])] if tau > 0 else track[: index + 1]
         if len(path) > 1:
@@ -169,7 +169,7 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
             done = obj.get("status") == "reached"
             ax.text(here[0], here[1], str(obj.get("name", k + 1)) + (" \u2713" if done else ""),
                     ha="center", va="center", fontsize=fontsize - 2, zorder=Z_TEXT)
-    obj = rec["object"]
+    obj = entries[0]
 
     # Robots: the body coloured by the acting task, a thick rim while grasping; the last
     # shot's sector by the sensing task that aimed it (its visible part filled), and a
@@ -244,8 +244,8 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
 
 def scene_title(trace: Trace, index: int, tau: float = 0.0) -> str:
     rec = trace.records[index]
-    status = style.status_name(rec["object"].get("status", "?"))
-    objects = rec.get("objects") or []
+    objects = rec["objects"]
+    status = style.status_name(objects[0].get("status", "?"))
     short = [style.status_name(o.get("status", "?")).split(":")[0] for o in objects]
     if len(objects) > TITLE_OBJECTS:
         # A warehouse's: how many in each status (one per object ran the title, and the
@@ -253,7 +253,7 @@ def scene_title(trace: Trace, index: int, tau: float = 0.0) -> str:
         counts = Counter(short)
         status = f"{len(objects)} objects: " + ", ".join(
             f"{n} {name}" for name, n in sorted(counts.items(), key=lambda kv: -kv[1]))
-    elif objects:
+    elif len(objects) > 1:
         # Several objects: each one's status, short (the legend of the band says more).
         status = ", ".join(f"{o['name']} {name}" for o, name in zip(objects, short, strict=True))
     t = float(rec["t"]) + tau

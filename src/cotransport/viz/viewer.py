@@ -58,7 +58,8 @@ def view_data(trace: Trace) -> dict[str, Any]:
     radius = float(p.get("robot.radius", 0.2))
     s_range = float(p.get("sensor.range", 1.5))
     s_angle = float(p.get("sensor.angle_deg", 20.0))
-    obj_size = [float(v) for v in p.get("object.size", (1.2, 0.6))]
+    objects = trace.objects()
+    obj_size = [float(v) for v in objects[0]["size"]]  # the first object's
     font = max(W, H) * LABEL_FONT
     tasks = trace.task_names()
     lookup = trace.instance_tasks()
@@ -70,7 +71,7 @@ def view_data(trace: Trace) -> dict[str, Any]:
                  for ob in known]
         spots: dict[str, tuple[float, float]] = {}
         if items:
-            body = rect_ring(tuple(rec["object"]["pose"][:3]), obj_size)  # type: ignore[arg-type]
+            body = rect_ring(tuple(rec["objects"][0]["pose"][:3]), obj_size)  # type: ignore[arg-type]
             blocked = layout.blockers(rec, robot_radius=radius, sensor_range=s_range,
                                       sensor_angle=s_angle, object_ring=body)
             spots = layout.place_labels(items, blocked, 0.6 * font, 1.3 * font,
@@ -106,7 +107,7 @@ def view_data(trace: Trace) -> dict[str, Any]:
         "goal": list(trace.goal) if trace.goal else None,
         "goal_tolerance": float(p.get("goal_tolerance", 0.15)),
         "object_size": obj_size,
-        "objects": trace.objects(),
+        "objects": objects,
         "robot_radius": radius,
         "sensor_range": s_range,
         "sensor_angle": s_angle,

@@ -116,28 +116,21 @@ class SimFleet:
             if any(max(abs(a - b) for a, b in zip(q, track[0], strict=True)) >= 1e-3
                    for q in track[1:]):
                 boxes[bid] = track
-        out = {
+        return {
             "dt": round(self.sample_every * self.world.dt, 6),
-            "object": [pose(s[0]) for s in samples],
+            # Every object's track, in the scenario's order.
+            "objects": [[pose(s[0]) for s in samples],
+                        *([pose(s[3][k]) for s in samples]
+                          for k in range(len(self.world.trucks) - 1))],
             "robots": [[pose(s[1][k]) for s in samples] for k in range(len(self.drivers))],
             "boxes": boxes,
         }
-        if len(self.world.trucks) > 1:  # every object's track, the first's as "object"
-            out["objects"] = [[pose(s[0]) for s in samples],
-                              *([pose(s[3][k]) for s in samples]
-                                for k in range(len(self.world.trucks) - 1))]
-        return out
 
     def ground_truth(self) -> dict[str, Any]:
         """The true state, JSON-ready, for the trace (the planner never reads it)."""
-        x, y, th = self.world.truck_pose()
-        more: dict[str, Any] = {}
-        if len(self.world.trucks) > 1:
-            more["object_poses"] = [[float(v) for v in self.world.truck_pose(k)]
-                                    for k in range(len(self.world.trucks))]
         return {
-            "object_pose": [float(x), float(y), float(th)],
-            **more,
+            "object_poses": [[float(v) for v in self.world.truck_pose(k)]
+                             for k in range(len(self.world.trucks))],
             "robots": [
                 {"id": rid, "pose": [float(v) for v in d.true_pose()],
                  **({"broken": True} if d.broken else {})}

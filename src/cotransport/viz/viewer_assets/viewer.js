@@ -65,16 +65,19 @@
   function posesAt(rec, tau) {
     const truth = rec.truth || {};
     const motion = tau > 0 ? truth.motion : null;
-    let obj = rec.object.pose.slice(0, 3);
-    let trueObj = truth.object_pose ? truth.object_pose.slice(0, 3) : null;
+    // The first object (records list every object under `objects`, trace format 6).
+    let obj = rec.objects[0].pose.slice(0, 3);
+    const truePose = (truth.object_poses || [])[0];
+    let trueObj = truePose ? truePose.slice(0, 3) : null;
     const robots = {}, trueRobots = {}, boxes = {};
     for (const r of rec.robots || []) robots[r.id] = r.pose.slice(0, 3);
     for (const r of truth.robots || []) trueRobots[r.id] = r.pose.slice(0, 3);
     if (motion) {
       const dt = motion.dt;
-      if (motion.object && motion.object.length) {
-        const now = lerpPose(motion.object, dt, tau);
-        obj = carried(obj, motion.object[0], now);
+      const track = (motion.objects || [])[0];
+      if (track && track.length) {
+        const now = lerpPose(track, dt, tau);
+        obj = carried(obj, track[0], now);
         trueObj = now;
       }
       (truth.robots || []).forEach((r, i) => {
@@ -105,7 +108,7 @@
     firstFrame.push(frames.length);
     const m = (rec.truth || {}).motion;
     const last = k === R.length - 1;
-    const span = !last ? R[k + 1].t - rec.t : (m ? (m.object.length - 1) * m.dt : 0);
+    const span = !last ? R[k + 1].t - rec.t : (m ? (m.objects[0].length - 1) * m.dt : 0);
     const n = m && m.dt > 0 ? Math.max(1, Math.round(span / m.dt)) : 1;
     for (let j = 0; j < n; j++) frames.push({ k, tau: j * span / n });
     if (last && m && span > 0) frames.push({ k, tau: span });
@@ -200,13 +203,13 @@
     }
     // The object's path so far, the subgoals, the goal.
     const path = [];
-    for (let i = 0; i <= k; i++) path.push(R[i].object.pose);
+    for (let i = 0; i <= k; i++) path.push(R[i].objects[0].pose);
     if (tau > 0) path.push(ps.obj);
     if (path.length > 1) {
       el("polyline", { points: pts(path), fill: "none", stroke: "#000", "stroke-width": 1,
         class: "nss" }, layers.path);
     }
-    const sub = rec.object.subgoals || [];
+    const sub = rec.objects[0].subgoals || [];
     if (sub.length) {
       el("polyline", { points: pts([ps.obj].concat(sub)), fill: "none", stroke: "#000",
         "stroke-width": 0.9, "stroke-dasharray": "5 3", class: "nss" }, layers.path);
@@ -231,7 +234,7 @@
       "stroke-width": 1, class: "nss", id: "truck" }, layers.truck);
     // The other objects (a scenario with several): each truck where the planner believes
     // it at the record, its subgoals and its goal.
-    (rec.objects || []).slice(1).forEach((o, i) => {
+    rec.objects.slice(1).forEach((o, i) => {
       const spec = (M.objects || [])[i + 1] || {};
       const size = spec.size || M.object_size;
       const sg = o.subgoals || [];
@@ -290,19 +293,20 @@
   function td(tr, text, attrs) { return h("td", attrs, tr, text); }
   function drawPanels(k) {
     const rec = R[k], der = DER[k];
-    const st = rec.object.status;
+    const first = rec.objects[0];
+    const st = first.status;
     const badge = $("status");
     badge.textContent = st;
     badge.style.background = M.status_colours[st] || "#8dd3c7";
     $("status-name").textContent = statusName(st);
-    $("why").textContent = rec.object.why ? "why: " + rec.object.why :
-      (rec.object.why === "" ? (st === "move" ? "nothing keeps it still" : "") : "(this trace does not record why)");
+    $("why").textContent = first.why ? "why: " + first.why :
+      (first.why === "" ? (st === "move" ? "nothing keeps it still" : "") : "(this trace does not record why)");
     const truth = rec.truth || {};
-    const op = rec.object.pose;
+    const op = first.pose, tp = (truth.object_poses || [])[0];
     let poseText = "estimate (" + fmt(op[0]) + ", " + fmt(op[1]) + ") m, " + fmt(op[2] * 180 / Math.PI, 1) + " deg";
-    if (truth.object_pose) poseText += "; true (" + fmt(truth.object_pose[0]) + ", " + fmt(truth.object_pose[1]) +
-      "), off by " + fmt(100 * dist(op, truth.object_pose), 1) + " cm";
-    poseText += "; holders: " + ((rec.object.holders || []).join(", ") || "none");
+    if (tp) poseText += "; true (" + fmt(tp[0]) + ", " + fmt(tp[1]) +
+      "), off by " + fmt(100 * dist(op, tp), 1) + " cm";
+    poseText += "; holders: " + ((first.holders || []).join(", ") || "none");
     $("object-pose").textContent = poseText;
 
     // N_min per task and the relaxed levels.
