@@ -11,7 +11,7 @@ module imports neither physics nor plotting: the planning core depends on it.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Protocol
+from typing import Any, Protocol
 
 Point = tuple[float, float]
 Pose = tuple[float, float, float]  # x (m), y (m), heading (rad)
@@ -118,9 +118,28 @@ class Fleet(Protocol):
 
     The simulated fleet steps pymunk for `duration` seconds; a real one would wait for the
     wall clock (the pattern of simpy's RealtimeEnvironment: only the time driver differs).
+
+    `drivers` and `advance` are what every fleet has. The rest are capabilities a fleet
+    may have, for the trace only (the planner never reads them): a fleet that subclasses
+    `Fleet` gets the defaults here, "nothing to tell", and overrides what it can tell.
     """
 
     drivers: dict[str, RobotDriver]
 
     def advance(self, duration: float) -> None:
         """Let the robots execute their commands for `duration` seconds (Step 7)."""
+
+    def drain_faults(self) -> list[str]:
+        """The injected faults that happened since the last call, readable (the trace's
+        `faults`, with the communication link's); a fleet that injects none: none."""
+        return []
+
+    def ground_truth(self) -> dict[str, Any] | None:
+        """The true state, JSON-ready (the trace's `truth`: docs/trace.md); None when the
+        fleet does not know it (real robots)."""
+        return None
+
+    def drain_motion(self) -> dict[str, Any] | None:
+        """The true poses sampled during the last `advance` (the trace's `truth.motion`);
+        None when the fleet samples none."""
+        return None

@@ -128,8 +128,7 @@ class Simulation:
                                  self.t)
 
     def _fault_events(self) -> list[str]:
-        drain = getattr(self.fleet, "drain_faults", None)
-        return [*(drain() if drain is not None else []), *self.link.drain()]
+        return [*self.fleet.drain_faults(), *self.link.drain()]
 
     def step(self) -> dict[str, Any]:
         """Plan one cycle (Steps 1-6), execute it (Step 7), and return its record."""
@@ -140,10 +139,10 @@ class Simulation:
         record = plan.record
         # Ground truth of the faults (the planner only saw who reported).
         record["faults"] = self._fault_events()
-        truth = getattr(self.fleet, "ground_truth", None)
+        truth = self.fleet.ground_truth()
         if truth is not None:
-            record["truth"] = truth()
-            pose = record["truth"]["object_poses"][0]  # the path of the first object
+            record["truth"] = truth
+            pose = truth["object_poses"][0]  # the path of the first object
             if self._last_truth_pose is not None:
                 self._object_path += distance(pose, self._last_truth_pose)
             self._last_truth_pose = pose
@@ -169,8 +168,7 @@ class Simulation:
                 self.fleet.drivers[rid].send(cmd)
             self.fleet.advance(self.params["cycle_s"])
             # The true motion that executed this plan (sampled by the fleet, if it can).
-            drain = getattr(self.fleet, "drain_motion", None)
-            motion = drain() if drain is not None else None
+            motion = self.fleet.drain_motion()
             if motion is not None and "truth" in record:
                 record["truth"]["motion"] = motion
             self.t += self.params["cycle_s"]

@@ -12,13 +12,14 @@ from typing import Any
 
 import numpy as np
 
+from cotransport.driver import Fleet
 from cotransport.faults import loss_probability
 from cotransport.spec import Scenario, streams
 from cotransport.world.physics import PhysicsWorld
 from cotransport.world.zen import SimZenDriver
 
 
-class SimFleet:
+class SimFleet(Fleet):
     """`Fleet` over a `PhysicsWorld`: every physics step, each driver sets its base's
     velocity, the space steps, then each driver integrates odometry and shoots if due."""
 
