@@ -74,7 +74,7 @@ def test_step_returns_the_record_and_run_ends(tmp_path: Path) -> None:
     sim = Simulation(load_scenario(SMALL), keep_records=True)
     rec = sim.step()
     assert rec["cycle"] == 0 and rec["t"] == 0.0
-    assert {"object", "robots", "instances", "weights", "n_min", "relaxed", "objective",
+    assert {"objects", "robots", "instances", "weights", "n_min", "relaxed", "objective",
             "solver", "wall", "known_obstacles", "events"} <= rec.keys()
     assert set(rec["wall"]) == WALL_KEYS
     parts = sum(rec["wall"][k] for k in WALL_KEYS - {"planning_time_s", "solver_time_s"})

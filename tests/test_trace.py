@@ -23,6 +23,18 @@ def run() -> tuple[dict, list[dict], dict]:
     return make_trace()
 
 
+def test_a_format_2_trace_reads_as_the_format_6_one(tmp_path: Path,
+                                                    run: tuple[dict, list[dict], dict]) -> None:
+    """One `object` (header, records, truth) is read as the one-element `objects`: the
+    records and the end line as format 6 writes them, field for field and in order."""
+    header, records, end = json.loads(json.dumps(run))
+    old = Trace.load(write_trace(tmp_path / "old", format_2=True))
+    assert old.header == {**header, "format": 2}
+    assert old.records == records and old.end == end
+    assert [list(r) for r in old.records] == [list(r) for r in records]
+    assert records[-1]["objects"][0]["reached_t"] == records[-1]["t"]
+
+
 def test_load_complete(tmp_path: Path, run: tuple[dict, list[dict], dict]) -> None:
     header, records, end = run
     trace = Trace.load(write_trace(tmp_path / "run"))

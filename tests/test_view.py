@@ -19,6 +19,7 @@ import pytest
 
 from cotransport import cli
 from cotransport.trace import Trace
+from cotransport.trace_light import LIGHT_FORMAT
 from cotransport.viz.viewer import view_html
 from tracegen import write_trace
 
@@ -237,9 +238,9 @@ def test_view_of_an_old_trace(tmp_path: Path, browser: Any) -> None:
     """A format-2 trace (no pose samples, no `why`, no `priority`) opens, one frame a
     cycle, with a note saying why motion jumps."""
     run = tmp_path / "old"
-    write_trace(run, n_cycles=12, end=False)
+    write_trace(run, n_cycles=12, end=False, format_2=True)
     trace = Trace.load(run)
-    assert trace.header["format"] == 2
+    assert trace.header["format"] == 2 and "objects" in trace.records[0]
     path = run / "view.html"
     path.write_text(view_html(trace))
     page = Page(browser, path)
@@ -257,7 +258,7 @@ def test_view_of_an_old_trace(tmp_path: Path, browser: Any) -> None:
 
 
 def test_view_of_a_light_trace(tmp_path: Path, browser: Any) -> None:
-    """A light trace (format 5) opens; the page says what it leaves out, and the weight
+    """A light trace (format 7) opens; the page says what it leaves out, and the weight
     matrix lists the kept instances with no weights."""
     text = (ROOT / "scenarios" / "sim1.yaml").read_text()
     scenario = tmp_path / "sim1-short.yaml"
@@ -274,7 +275,7 @@ def test_view_of_a_light_trace(tmp_path: Path, browser: Any) -> None:
     legend = page.page.inner_text("body")
     assert "light trace: what it saw and the gray cells not recorded" in legend
     assert "the shot saw nothing" not in legend and "cell that needs searching" not in legend
-    assert "trace format 5 (light)" in page.text("#subtitle")
+    assert f"trace format {LIGHT_FORMAT} (light)" in page.text("#subtitle")
     page.page.locator("#slider").fill("5")
     assert page.text("#cycle") == str(trace.records[5]["cycle"])
     assert "A light trace records no weights" in page.text("#matrix-note")

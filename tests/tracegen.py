@@ -283,18 +283,49 @@ def make_trace(n_cycles: int = 40, seed: int = 1, extra_task: str | None = None
     return header, records, end
 
 
+def as_format_2(header: dict[str, Any], records: list[dict[str, Any]],
+                end: dict[str, Any]) -> tuple[dict, list[dict], dict]:
+    """The same run as 0.1.x wrote it (format 2, before every record listed its
+    `objects`): one `object` in the header's scenario and in each record, instances and
+    holders that name no object, the true `object_pose`, an end line without objects."""
+    header, records, end = json.loads(json.dumps([header, records, end]))
+    header["format"] = 2
+    scenario = header["scenario"]
+    first = scenario.pop("objects")[0]
+    scenario["object"] = {"pose": first["pose"], "goal": first["goal"]}
+    old = []
+    for rec in records:
+        obj = {k: v for k, v in rec["objects"][0].items() if k not in ("name", "reached_t")}
+        rec = {("object" if k == "objects" else k): (obj if k == "objects" else v)
+               for k, v in rec.items()}
+        for inst in rec["instances"]:
+            del inst["object"]
+        for rob in rec["robots"]:
+            rob.pop("holding", None)
+        truth = rec["truth"]
+        rec["truth"] = {("object_pose" if k == "object_poses" else k):
+                        (v[0] if k == "object_poses" else v) for k, v in truth.items()}
+        old.append(rec)
+    del end["objects"]
+    return header, old, end
+
+
 def write_trace(path: str | Path, *, end: bool = True, torn: bool = False,
-                n_cycles: int = 40, extra_task: str | None = None) -> Path:
+                n_cycles: int = 40, extra_task: str | None = None,
+                format_2: bool = False) -> Path:
     """Write a synthetic trace.jsonl at `path` (a file, or a directory to hold one).
 
     `end=False` leaves out the end line (a crash); `torn=True` also cuts the last line in
-    half, as if the process died inside a write.
+    half, as if the process died inside a write; `format_2=True` writes it as 0.1.x did
+    (`as_format_2`).
     """
     path = Path(path)
     if path.is_dir() or not path.suffix:
         path.mkdir(parents=True, exist_ok=True)
         path = path / "trace.jsonl"
     header, records, end_line = make_trace(n_cycles, extra_task=extra_task)
+    if format_2:
+        header, records, end_line = as_format_2(header, records, end_line)
     lines = [json.dumps({"header": header})] + [json.dumps(r) for r in records]
     if end:
         lines.append(json.dumps({"end": end_line}))
