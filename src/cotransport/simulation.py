@@ -7,7 +7,7 @@
 Each cycle's record is written to the trace as the run goes when `trace_path` is given
 (`.jsonl`, or `.jsonl.gz` compressed), and is then let go: memory stays bounded however
 long the run and however large the team; `trace_detail="light"` writes a light trace
-(format 5, `cotransport.trace_light`: no per-pair detail, for large fleets and long runs).
+(format 7, `cotransport.trace_light`: no per-pair detail, for large fleets and long runs).
 `keep_records=True` keeps them too (whole, whatever the trace's detail), for a
 notebook or a test that reads `sim.records`; `result.trace` is the kept records, or the
 written trace read back (on first use), so one of the two is needed to look at the run.
