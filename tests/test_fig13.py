@@ -108,7 +108,7 @@ def _record(
         "t": 3.0 * cycle,
         "instances": instances,
         "robots": robots,
-        "object": {"pose": [0.0, 0.0, 0.0], "status": status},
+        "objects": [{"name": "o1", "pose": [0.0, 0.0, 0.0], "status": status}],
         "events": events or [],
     }
 
