@@ -19,5 +19,9 @@ __all__ = ["search_refresh_s", "warnings"]
 def warnings(scenario: Scenario) -> list[str]:
     """Every warning for `scenario` (empty: none), its tasks' in the scenario's order."""
     available = registered_tasks()
+    # The first object's size and holes (each object's own, else the parameters').
+    first = scenario.objects[0]
+    params = {**scenario.params, "object.size": list(first.size),
+              "object.grasp_positions": [list(g) for g in first.grasp_positions]}
     return [w for name in scenario.tasks if name in available
-            for w in available[name].warnings(scenario.params, len(scenario.robots))]
+            for w in available[name].warnings(params, len(scenario.robots))]
