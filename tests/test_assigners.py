@@ -25,7 +25,7 @@ from cotransport.planner.assigners import (
 from cotransport.planner.assignment import Assignment, assign
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.randomness import random_sources
-from test_assignment import build, check_feasible, inst, pi, small_problems
+from tests.test_assignment import build, check_feasible, inst, pi, small_problems
 
 SMALL = Path(__file__).parent / "data" / "small.yaml"
 S, A, B = Ability.SENSE, Ability.ACT, Ability.BOTH

@@ -11,7 +11,7 @@ from shapely.geometry import Polygon, box
 from cotransport.planner import rearrange as R
 from cotransport.planner.belief import RobotState
 from cotransport.planner.rearrange import Blocked, plan_pushes
-from test_handle_displace import displace_world
+from tests.test_handle_displace import displace_world
 
 RADIUS = 0.2
 CLEAR = 0.25

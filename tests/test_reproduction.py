@@ -1,7 +1,7 @@
 """The paper's stories, reproduced: Sec. V-B (Simulations 1-3) and Sec. VI-B (the experiment).
 
 Each scenario of scenarios/ runs once per module (in-process, a few seconds each) and its
-story is checked from the trace only, by the functions of tests/stories.py; the paper's
+story is checked from the trace only, by the functions of tests/helpers/stories.py; the paper's
 figures and our tolerances are `stories.PAPER`. A failing test prints every part of the
 story that did not happen.
 
@@ -19,8 +19,8 @@ from pathlib import Path
 
 import pytest
 
-import stories
 from cotransport import RunResult, Simulation, load_scenario
+from tests.helpers import stories
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 SEEDS = (1, 2, 3, 4, 5)

@@ -21,7 +21,7 @@ from cotransport.planner.tasks.handle import HandleObject
 from cotransport.planner.tasks.search import SearchAround
 from cotransport.scenario import scenario_from_dict
 from cotransport.simulation import Simulation
-from test_handle_displace import PARAMS
+from tests.test_handle_displace import PARAMS
 
 
 def _belief(robots: dict[str, RobotState] | None = None, pose=(2.0, 4.0, 0.0)) -> Belief:

@@ -15,7 +15,7 @@ import pytest
 
 from cotransport.progress import Progress, summary_lines
 from cotransport.trace import TRACE_NAME, TRACE_NAME_GZ, Trace, TraceError, TraceWriter, task_letter
-from tracegen import make_trace, write_trace
+from tests.helpers.tracegen import make_trace, write_trace
 
 
 @pytest.fixture(scope="module")

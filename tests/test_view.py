@@ -20,7 +20,7 @@ import pytest
 from cotransport import cli
 from cotransport.trace import Trace
 from cotransport.viz.viewer import view_html
-from tracegen import write_trace
+from tests.helpers.tracegen import write_trace
 
 ROOT = Path(__file__).resolve().parents[1]
 CYCLES = 17

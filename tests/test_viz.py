@@ -17,7 +17,7 @@ from cotransport.viz import layout, video
 from cotransport.viz.animation import frame_times
 from cotransport.viz.figures import default_indices
 from cotransport.viz.style import FALLBACK_COLOURS, TASK_COLOURS, task_colours
-from tracegen import make_trace, write_trace
+from tests.helpers.tracegen import make_trace, write_trace
 
 pytest.importorskip("matplotlib")
 

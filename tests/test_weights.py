@@ -225,7 +225,7 @@ def test_weight_matrix_equals_the_reference_bit_for_bit(seed: int, n_r: int, n_o
     """Issue 10: the indexed occlusion test gives every w_ij (and every -inf) of the
     implementation it replaced, on worlds denser and sparser than the scenarios; `snap`
     puts every point on a quarter-metre grid (ties: targets on edges, aligned pairs)."""
-    import weights_reference as ref
+    from tests.helpers import weights_reference as ref
 
     insts, robots, occ = _world(seed, n_r, n_occ, n_i, side)
     if snap:
