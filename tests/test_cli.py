@@ -1,9 +1,14 @@
-"""`cotransport run / validate` end to end, as a user would call it."""
+"""`cotransport run / validate` end to end, as a user would call it.
+
+The runs of tests/data/small.yaml that several tests read are made once a session
+(tests/conftest.py: `small_run`, `packed_run`); a test that writes into one copies it first.
+"""
 
 from __future__ import annotations
 
 import json
 import os
+import shutil
 import signal
 import subprocess
 import sys
@@ -13,31 +18,26 @@ from typing import Any
 
 import pytest
 
-SMALL = Path(__file__).parent / "data" / "small.yaml"
+from tests.helpers.cli import ROOT, SMALL, CliRun, cli, one_line_error
 
 
-def cli(*args: str, cwd: Path | None = None) -> subprocess.CompletedProcess[str]:
-    return subprocess.run([sys.executable, "-m", "cotransport", *args], capture_output=True,
-                          text=True, cwd=cwd, timeout=600)
-
-
-def test_run_writes_trace_summary_and_figures(tmp_path: Path) -> None:
-    out = tmp_path / "run"
-    res = cli("run", str(SMALL), "--out", str(out), "--quiet")
-    assert res.returncode in (0, 1), res.stderr
-    summary = json.loads((out / "summary.json").read_text())
+def test_run_writes_trace_summary_and_figures(small_run: CliRun) -> None:
+    out = small_run.out
+    assert small_run.res.returncode == 0, small_run.res.stderr  # reached: exit 0
+    summary = small_run.summary
     assert summary["scenario"] == "small" and summary["seed"] == 3
-    assert summary["status"] in {"reached", "timeout", "deadlock"}
-    assert res.returncode == (0 if summary["status"] == "reached" else 1)
+    assert summary["status"] == "reached"
     lines = (out / "trace.jsonl").read_text().splitlines()
     assert "header" in json.loads(lines[0]) and "end" in json.loads(lines[-1])
     assert len(lines) == summary["cycles"] + 2
     for name in ("snapshots.png", "instances.png", "roles.png", "tasks.csv", "tasks.md"):
         assert (out / name).stat().st_size > 0
-    # An existing --out is not silently mixed with old results.
+    # An existing --out is not silently mixed with old results (and is left as it was).
+    before = {p.name: p.stat().st_mtime_ns for p in out.iterdir()}
     again = cli("run", str(SMALL), "--out", str(out), "--quiet")
     assert again.returncode == 2 and "--overwrite" in again.stderr
     assert "Traceback" not in again.stderr
+    assert {p.name: p.stat().st_mtime_ns for p in out.iterdir()} == before
 
 
 def test_bad_input_is_one_line_and_exit_2(tmp_path: Path) -> None:
@@ -61,13 +61,7 @@ def test_validate_prints_a_summary() -> None:
     assert res.returncode == 0 and "valid" in res.stdout
 
 
-# --- issue 7, item 5: hostile input, errors before and inside the run, SIGTERM ----------
-
-def one_line_error(res: subprocess.CompletedProcess[str], code: int = 2) -> str:
-    assert res.returncode == code, (res.returncode, res.stderr)
-    assert res.stderr.count("\n") == 1 and "Traceback" not in res.stderr, res.stderr
-    return res.stderr
-
+# --- hostile input, errors before and inside the run, SIGTERM ---------------------------
 
 def test_hostile_scenarios_are_one_line_exit_2(tmp_path: Path) -> None:
     laughs = tmp_path / "laughs.yaml"
@@ -225,7 +219,7 @@ def test_render_animation_options(tmp_path: Path) -> None:
     """--fps, --dpi, --frame-step and --crop reach the animation; bad values are bad input."""
     from PIL import Image
 
-    from tracegen import write_trace
+    from tests.helpers.tracegen import write_trace
 
     run = tmp_path / "run"
     write_trace(run, n_cycles=6)
@@ -244,10 +238,7 @@ def test_render_animation_options(tmp_path: Path) -> None:
     assert res.returncode == 2 and "applies to --animate only" in res.stderr
 
 
-# --- issue 9, items 4 and 6: scenarios by name, render, --overwrite, Ctrl-C ---------------
-
-ROOT = Path(__file__).resolve().parents[1]
-
+# --- scenarios by name, render, --overwrite, Ctrl-C ---------------------------------------
 
 def test_shipped_scenarios_by_name_from_any_folder(tmp_path: Path) -> None:
     (tmp_path / "sim1").mkdir()  # a run's output folder does not hide the scenario
@@ -279,31 +270,32 @@ def test_validate_warns_when_t_old_is_too_short() -> None:
     assert cli("validate", "sim2").stderr == ""
 
 
-def test_render_overwrite_and_the_animation(tmp_path: Path) -> None:
-    out = tmp_path / "run"
-    # --animate into the --out folder the run is about to make.
-    res = cli("run", str(SMALL), "--out", str(out), "--quiet", "--no-plots",
-              "--animate", str(out / "run.gif"))
-    assert res.returncode in (0, 1), res.stderr
-    assert json.loads((out / "summary.json").read_text())["animation"] == "run.gif"
-    assert (out / "run.gif").stat().st_size > 0
-    # render takes the trace file too, and says what it draws other than asked, and when
-    # the trace is torn or has no end line.
+def test_run_animates_into_the_out_folder_it_makes(packed_run: CliRun) -> None:
+    """--animate into the --out folder the run is about to make; the animation options
+    reach the run's animation as they reach render's."""
+    from PIL import Image
+
+    assert packed_run.res.returncode == 0, packed_run.res.stderr
+    summary = packed_run.summary
+    assert summary["status"] == "reached" and summary["animation"] == "run.gif"
+    args = packed_run.res.args
+    fps = float(args[args.index("--fps") + 1])
+    with Image.open(packed_run.out / "run.gif") as im:
+        assert im.n_frames > 1
+        assert im.info["duration"] == round(1000 / fps)
+
+
+def test_render_says_what_it_draws_other_than_asked(small_run: CliRun, tmp_path: Path) -> None:
+    """render takes the trace file too, and says what it draws other than asked, and when
+    the trace is torn or has no end line."""
     torn = tmp_path / "torn.jsonl"
-    torn.write_text((out / "trace.jsonl").read_text()[:-300])
+    torn.write_text((small_run.out / "trace.jsonl").read_text()[:-300])
     res = cli("render", str(torn), "--times", "0,1,9999")
     assert res.returncode == 0, res.stderr
     assert "--times 1: the same cycle as 0" in res.stderr
     assert "--times 9999: after the last cycle" in res.stderr
     assert "torn last line skipped" in res.stderr and "no end line" in res.stderr
     assert (tmp_path / "snapshots.png").stat().st_size > 0
-    # --overwrite removes the old animation with the other outputs.
-    again = one_line_error(cli("run", str(SMALL), "--out", str(out), "--quiet"))
-    assert "run.gif" in again
-    res = cli("run", str(SMALL), "--out", str(out), "--quiet", "--no-plots", "--overwrite")
-    assert res.returncode in (0, 1), res.stderr
-    assert not (out / "run.gif").exists() and not (out / "snapshots.png").exists()
-    assert "animation" not in json.loads((out / "summary.json").read_text())
 
 
 def test_ctrl_c_says_where_the_partial_outputs_are(tmp_path: Path) -> None:
@@ -315,14 +307,18 @@ def test_ctrl_c_says_where_the_partial_outputs_are(tmp_path: Path) -> None:
     assert json.loads((out / "summary.json").read_text())["status"] == "interrupted"
 
 
-def test_a_compressed_run_is_rendered_and_viewed(tmp_path: Path) -> None:
+def test_a_compressed_run_is_rendered_viewed_and_overwritten(packed_run: CliRun,
+                                                             tmp_path: Path) -> None:
     """`run --compress` writes trace.jsonl.gz (and no trace.jsonl); render and view read it
-    as they read the plain one; a cut one is a torn trace, a warning, not a traceback."""
+    as they read the plain one; a cut one is a torn trace, a warning, not a traceback.
+    --overwrite then removes every old output, the animation and the compressed trace
+    included."""
+    assert packed_run.res.returncode == 0, packed_run.res.stderr
     out = tmp_path / "run"
-    res = cli("run", str(SMALL), "--out", str(out), "--quiet", "--no-plots", "--compress")
-    assert res.returncode in (0, 1), res.stderr
+    shutil.copytree(packed_run.out, out)  # render and --overwrite write into it
     assert (out / "trace.jsonl.gz").is_file() and not (out / "trace.jsonl").exists()
-    summary = json.loads((out / "summary.json").read_text())
+    summary = packed_run.summary
+    assert summary["status"] == "reached"
     res = cli("render", str(out))
     assert res.returncode == 0 and res.stderr == "", res.stderr
     assert (out / "snapshots.png").stat().st_size > 0
@@ -339,11 +335,20 @@ def test_a_compressed_run_is_rendered_and_viewed(tmp_path: Path) -> None:
     cut.write_bytes(data[:20])
     err = one_line_error(cli("render", str(cut)))
     assert "no header" in err
-    # Running again over it: a plain run after a compressed one replaces it.
+    # Not over old results without --overwrite: it names them, the animation too.
+    err = one_line_error(cli("run", str(SMALL), "--out", str(out), "--quiet"))
+    for name in ("run.gif", "trace.jsonl.gz", "snapshots.png", "view.html"):
+        assert name in err, err
+    # A plain run after a compressed one replaces it, and removes the old animation and
+    # figures with the other outputs.
     res = cli("run", str(SMALL), "--out", str(out), "--quiet", "--no-plots", "--overwrite")
-    assert res.returncode in (0, 1), res.stderr
+    assert res.returncode == 0, res.stderr
     assert (out / "trace.jsonl").is_file() and not (out / "trace.jsonl.gz").exists()
-    assert json.loads((out / "summary.json").read_text())["cycles"] == summary["cycles"]
+    for name in ("run.gif", "snapshots.png", "instances.png", "roles.png", "view.html"):
+        assert not (out / name).exists(), name
+    again = json.loads((out / "summary.json").read_text())
+    assert again["status"] == "reached" and "animation" not in again
+    assert again["cycles"] == summary["cycles"]
 
 
 def test_a_compressed_run_killed_outright_leaves_a_readable_torn_trace(tmp_path: Path) -> None:
@@ -385,8 +390,10 @@ def test_a_large_team_is_told_what_a_full_trace_costs(tmp_path: Path, monkeypatc
 
     monkeypatch.setattr(cli_mod, "LARGE_TEAM", 2)  # small.yaml's team, as if it were large
     common = ["--quiet", "--no-plots"]
-    assert cli_mod.main(["run", str(SMALL), "--out", str(tmp_path / "full"), *common]) in (0, 1)
+    assert cli_mod.main(["run", str(SMALL), "--out", str(tmp_path / "full"), *common]) == 0
     assert "--trace-detail light writes a quarter" in capsys.readouterr().err
     assert cli_mod.main(["run", str(SMALL), "--out", str(tmp_path / "light"), *common,
-                         "--trace-detail", "light"]) in (0, 1)
+                         "--trace-detail", "light"]) == 0
     assert "--trace-detail light" not in capsys.readouterr().err
+    for name in ("full", "light"):
+        assert json.loads((tmp_path / name / "summary.json").read_text())["status"] == "reached"
