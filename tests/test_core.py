@@ -88,7 +88,7 @@ def test_step_returns_the_record_and_run_ends(tmp_path: Path) -> None:
         if inst["assigned"] in free:
             assert inst["assigned"] in rec["weights"][inst["id"]]
     result = sim.run()
-    assert result.status in {"reached", "timeout", "deadlock"}
+    assert result.status == "reached"  # small.yaml: a 2 m trip, nothing on the path
     assert result.trace.records[-1]["cycle"] == len(result.trace.records) - 1
     assert result.summary["cycles"] == len(result.trace.records)
 
