@@ -41,7 +41,9 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     scenario = tmp / "sim1-short.yaml"
     scenario.write_text(re.sub(r"(?m)^duration: .*$", f"duration: {CYCLES * 3}", text))
     out = tmp / "run"
+    # Cut short: the run ends on its time limit (exit 1), as the viewer should show.
     assert cli.main(["run", str(scenario), "--out", str(out), "--no-plots", "--quiet"]) == 1
+    assert json.loads((out / "summary.json").read_text())["status"] == "timeout"
     assert cli.main(["view", str(out)]) == 0
     return out
 
@@ -265,6 +267,7 @@ def test_view_of_a_light_trace(tmp_path: Path, browser: Any) -> None:
     run = tmp_path / "light"
     assert cli.main(["run", str(scenario), "--out", str(run), "--no-plots", "--quiet",
                      "--trace-detail", "light"]) == 1
+    assert json.loads((run / "summary.json").read_text())["status"] == "timeout"
     trace = Trace.load(run)
     assert trace.detail == "light"
     path = run / "view.html"
