@@ -33,7 +33,7 @@ print(json.dumps({
     "instances": sum(i["task"] == "watch_goal" for r in records for i in r["instances"]),
     "assigned": sum(bool(i["assigned"]) for r in records for i in r["instances"]
                     if i["task"] == "watch_goal"),
-    "statuses": sorted({r["object"]["status"] for r in records}),
+    "statuses": sorted({r["objects"][0]["status"] for r in records}),
     "letters": sorted({role for k in range(len(records))
                        for role in trace.roles(k).values()}),
 }))
