@@ -205,6 +205,55 @@ def _oblique(box: Polygon, n: Point, area: BaseGeometry, clearance: float, longe
     return out
 
 
+@dataclass(slots=True)
+class BoxState:
+    """What the displace task keeps of one box (`DisplaceMovable.box`), between cycles.
+
+    The values are immutable (tuples, frozensets, frozen plans): a copy is a snapshot."""
+
+    #: Its planned push, while a pusher is on it (kept with where the box stood, `_keep`).
+    push: PushPlan | None = None
+    #: The progress monitor's (closest the pusher has come to the push's end, cycles
+    #: since it came closer), while it is pushed or waits.
+    progress: tuple[float, int] | None = None
+    #: Pushes of it given up (by the monitor, or seen not to have moved it).
+    given_up: int = 0
+    #: Directions in which a push of it stalled: not tried again.
+    failed_axes: tuple[Point, ...] = ()
+    #: Its pusher has stood against it on its push line since the last push given up (a
+    #: push that stalls then failed to move the box, not to reach it) ...
+    touched: bool = False
+    #: ... and a push was given up while it was touched (pinned at the second).
+    stuck: bool = False
+    #: Every push of it is blocked by other boxes, for now ...
+    boxed: bool = False
+    #: ... and what its push needs clear (`Boxed`): the boxes there are displaced first
+    #: (instances "for" it, `_clearing`), in `wanted_order`.
+    wanted: Boxed | None = None
+    #: Boxes found to have no push that clears the way for its push (`_walled_in`).
+    no_clear: frozenset[str] = frozenset()
+    #: A push declared done, to check when the box is seen again (`observe`, in
+    #: `verify_order`): where the box stood, and the push.
+    verify: tuple[Point, PushPlan] | None = None
+    #: Cycles spent looking at its outline (seen only in part, `_look`).
+    looking: int = 0
+    #: Where the formation backs off to so it can be pushed (`_make_room`), and the cycle
+    #: it began; and how many times it has backed off for it.
+    room: tuple[Point, int] | None = None
+    retreats: int = 0
+    #: Its pusher's place and the cycles it has stood there (within `STILL_MOVE`).
+    still: tuple[Point, int] | None = None
+    #: Its pusher knows no way to it but through the truck.
+    no_way: bool = False
+    #: The step of a push sequence being offered or made for it (`_next_step`).
+    step: PushPlan | None = None
+    #: When `wanted` and `verify` were last set from nothing: the order in which the
+    #: boxes are visited, as the order of first insertion into a dict would be (it
+    #: decides the instances' order and the events', so the runs).
+    wanted_order: int = 0
+    verify_order: int = 0
+
+
 @register_task
 class DisplaceMovable(Task):
     name = "displace"
@@ -220,33 +269,46 @@ class DisplaceMovable(Task):
 
     def __init__(self, params) -> None:  # type: ignore[no-untyped-def]
         super().__init__(params)
-        self._pushes: dict[str, PushPlan] = {}  # obstacle id -> its planned destination
-        self._progress: dict[str, tuple[float, int]] = {}  # id -> (closest yet, stalled)
-        self._given_up: dict[str, int] = {}  # id -> pushes given up by the monitor
-        self._boxed: set[str] = set()  # ids whose every push other boxes block, for now
-        # id of a boxed box -> what its push needs clear: the boxes there are displaced
-        # first (instances "for" it, `generate`).
-        self._wanted: dict[str, Boxed] = {}
-        self._no_clear: dict[str, set[str]] = {}  # boxed id -> blockers with no push for it
-        self._failed_axes: dict[str, list[Point]] = {}  # id -> directions pushes stalled
-        # id -> (where a box stood, the push declared done): checked when it is seen again.
-        self._verify: dict[str, tuple[Point, PushPlan]] = {}
-        self._looking: dict[str, int] = {}  # id -> cycles spent looking at its outline
-        # id -> where the formation backs off to so its box can be pushed (`_make_room`).
-        self._room: dict[str, tuple[Point, int]] = {}  # ... and the cycle it began
-        self._retreats: dict[str, int] = {}  # id -> times the formation has backed off
+        self._boxes: dict[str, BoxState] = {}  # obstacle id -> what the task knows of it
+        # Orders `BoxState.wanted_order` and `verify_order` (see there).
+        self._order = itertools.count()
         # boxes in the way -> times the formation has backed off for a sequence (`_retreat`)
         self._seq_retreats: dict[tuple[str, ...], int] = {}
         # No route (`HandlingRoute.blocked`): the push sequence planned for the layout it was
-        # planned in (`_sequence`), and the step being offered or made (box id -> push).
+        # planned in (`_sequence`); the step being offered or made is `BoxState.step`.
         self._sequence: tuple[tuple[object, ...], list[PushPlan], list[str]] | None = None
-        self._steps: dict[str, PushPlan] = {}
-        # ids of boxes a pusher has stood against, on its push line, since the last push
-        # given up: a push that stalls then failed to move the box, not to reach it.
-        self._touched: set[str] = set()
-        self._stuck: set[str] = set()  # ids with a push given up while the box was touched
-        self._still: dict[str, tuple[Point, int]] = {}  # id -> (pusher's place, cycles there)
-        self._no_way: set[str] = set()  # ids whose pusher knows no way but through the truck
+
+    # --- the state kept per box -----------------------------------------------------------
+
+    @property
+    def boxes(self) -> dict[str, BoxState]:
+        """What the task keeps of each box it has dealt with, by obstacle id (a copy: the
+        task's own state changes only through its planning calls)."""
+        return {oid: dataclasses.replace(s) for oid, s in self._boxes.items()}
+
+    def box(self, oid: str) -> BoxState:
+        """What the task keeps of box `oid` (a copy; all defaults for a box it has not
+        dealt with)."""
+        s = self._boxes.get(oid)
+        return BoxState() if s is None else dataclasses.replace(s)
+
+    def _box(self, oid: str) -> BoxState:
+        """Box `oid`'s state, to write (made when first needed)."""
+        s = self._boxes.get(oid)
+        if s is None:
+            s = self._boxes[oid] = BoxState()
+        return s
+
+    def _pushing(self, oid: str) -> bool:
+        """Whether a push of `oid` is planned (a pusher is on it)."""
+        s = self._boxes.get(oid)
+        return s is not None and s.push is not None
+
+    def _drop_push(self, oid: str) -> None:
+        """`oid`'s push is over: its plan and its progress are forgotten."""
+        s = self._boxes.get(oid)
+        if s is not None:
+            s.push = s.progress = None
 
     # --- the handling path and what it sweeps ------------------------------------------
 
@@ -305,9 +367,10 @@ class DisplaceMovable(Task):
         where the formation may back off to (`_retreat`); if one is found from there,
         the formation backs off first (`HandlingRoute.retreat`, moved by the handle task) and
         the sequence is planned again once it is there."""
-        if any(f"d-{oid}" in busy for oid in self._steps):
+        if any(f"d-{oid}" in busy for oid, b in self._boxes.items() if b.step is not None):
             return []
-        self._steps.clear()
+        for b in self._boxes.values():
+            b.step = None
         if self.route.retreat is not None:
             if belief.cycle - self.route.retreat.since <= int(self.param("stall_cycles")):
                 return []  # backing off: the sequence is planned from where it ends
@@ -346,7 +409,7 @@ class DisplaceMovable(Task):
         if not plans or f"d-{order[0]}" in busy:
             return []
         oid = order[0]
-        self._steps[oid] = plans[0]
+        self._box(oid).step = plans[0]
         ob = obs.known[oid]
         return [TaskInstance(
             id=f"d-{oid}", task=self.name, ability=self.ability, priority=self.priority,
@@ -420,15 +483,19 @@ class DisplaceMovable(Task):
         (`ObstacleMap.unpushable`) are still boxes: they may move out of a push's way."""
         obs = belief.obstacles
         out = []
-        for aid, boxed in list(self._wanted.items()):
-            if aid not in obs.known or aid not in self._boxed:
-                del self._wanted[aid]
-                self._no_clear.pop(aid, None)
+        waiting = sorted(((aid, s) for aid, s in self._boxes.items() if s.wanted is not None),
+                         key=lambda w: w[1].wanted_order)
+        for aid, s in waiting:
+            boxed = s.wanted
+            assert boxed is not None
+            if aid not in obs.known or not s.boxed:
+                s.wanted = None
+                s.no_clear = frozenset()
                 continue
-            hopeless = self._no_clear.get(aid, set())
+            hopeless = s.no_clear
             for ob in obs.known.values():
                 iid = f"d-{ob.id}"
-                if ob.id == aid or iid in taken or ob.id in self._pushes or ob.id in hopeless:
+                if ob.id == aid or iid in taken or self._pushing(ob.id) or ob.id in hopeless:
                     continue
                 if not ob.complete or ob.robot is not None or not (
                         ob.removable or ob.id in obs.unpushable):
@@ -448,102 +515,108 @@ class DisplaceMovable(Task):
         than where it was to go, did not move with its pusher (something unseen holds it,
         or the pusher slid off it). That counts as a push given up, in that direction."""
         obs = belief.obstacles
-        for oid, (before, push) in list(self._verify.items()):
+        checks = sorted(((oid, s) for oid, s in self._boxes.items() if s.verify is not None),
+                        key=lambda c: c[1].verify_order)
+        for oid, s in checks:
+            assert s.verify is not None
+            before, push = s.verify
             ob = obs.known.get(oid)
             if ob is None:
-                del self._verify[oid]
+                s.verify = None
                 continue
             if oid in obs.settling:
                 continue  # not seen since
-            del self._verify[oid]
+            s.verify = None
             to = push.destination.centroid.coords[0]
             # Believed near its destination already when the push ended (seen on the
             # way): nothing to tell apart.
             if distance(before, to) > 0.1 and distance(ob.centre, before) < distance(ob.centre, to):
                 belief.events.append(f"{oid} did not move with its push")
-                self._touched.add(oid)
+                s.touched = True
                 self._give_up(belief, oid, push.n)
 
     def _give_up(self, belief: Belief, oid: str, axis: Point | None) -> None:
         """A push of `oid` that made no progress. Something unseen stopped it along `axis`:
         that way is not tried again. A box that pushes did not move is not removable
         after all (pinned, or a wall of box size): the second time, it is gone round."""
+        s = self._box(oid)
         if axis is not None:
-            self._failed_axes.setdefault(oid, []).append(axis)
-        self._given_up[oid] = self._given_up.get(oid, 0) + 1
-        if oid in self._touched:
-            self._stuck.add(oid)
-        self._touched.discard(oid)
-        if self._given_up[oid] >= GIVE_UPS:
+            s.failed_axes += (axis,)
+        s.given_up += 1
+        if s.touched:
+            s.stuck = True
+        s.touched = False
+        if s.given_up >= GIVE_UPS:
             belief.events.append(belief.obstacles.reclass_unremovable(
                 oid, f"{GIVE_UPS} pushes made no progress"))
             # Pinned (no push sequence counts on moving it) only if a pusher stood
             # against it and it did not move: one that never got there says nothing.
-            if oid in self._stuck:
+            if s.stuck:
                 belief.obstacles.pinned.add(oid)
 
     def finished(self, belief: Belief, instance: TaskInstance, robot: RobotState) -> bool:
         """Completion: the robot declared it, or the obstacle no longer needs displacing."""
         done = self._finished(belief, instance, robot)
-        if done:
-            self._room.pop(instance.data["obstacle"], None)
+        if done and (s := self._boxes.get(instance.data["obstacle"])) is not None:
+            s.room = None
         return done
 
     def _finished(self, belief: Belief, instance: TaskInstance, robot: RobotState) -> bool:
-        ob = belief.obstacles.known.get(instance.data["obstacle"])
+        oid = instance.data["obstacle"]
+        ob = belief.obstacles.known.get(oid)
         clears = instance.data.get("clears")
         area: BaseGeometry | None = None
         if instance.data.get("step"):
             # A step of a push sequence (`_next_step`): done once pushed, or given up.
-            if ob is None or instance.data["obstacle"] not in self._steps:
-                self._pushes.pop(instance.data["obstacle"], None)
-                self._progress.pop(instance.data["obstacle"], None)
+            if ob is None or self._box(oid).step is None:
+                self._drop_push(oid)
                 return True
         elif clears is not None:
             # Out of the way of another box's push: done once that box no longer waits.
-            wanted = self._wanted.get(clears)
-            if ob is None or wanted is None or clears not in self._boxed \
-                    or ob.id in self._no_clear.get(clears, ()):
+            waits = self._box(clears)
+            wanted = waits.wanted
+            if ob is None or wanted is None or not waits.boxed or oid in waits.no_clear:
                 if ob is not None:
-                    self._pushes.pop(ob.id, None)
-                    self._progress.pop(ob.id, None)
+                    self._drop_push(oid)
                 return True
             area = wanted.sweep
         elif ob is None or not (ob.removable or belief.obstacles.maybe_removable(ob)):
             # Gone, or gone round: its planned push is no more (left, it would keep other
             # boxes' destinations off its own and count it as being pushed).
-            oid = instance.data["obstacle"]
-            self._looking.pop(oid, None)
-            self._pushes.pop(oid, None)
-            self._progress.pop(oid, None)
-            self._boxed.discard(oid)
+            s = self._box(oid)
+            s.looking = 0
+            s.push = s.progress = None
+            s.boxed = False
             return True
         else:
             area = self.path_area(belief)
+        s = self._box(oid)
         out = area is not None and not self.in_the_way(belief, ob, area)
         if not ob.complete and clears is None and area is not None:
             # Inspecting (see `_look`): bounded like a push by the progress monitor.
-            looked = self._looking.get(ob.id, 0) + 1
-            self._looking[ob.id] = looked
+            looked = s.looking + 1
+            s.looking = looked
             if out:
-                self._looking.pop(ob.id, None)
+                s.looking = 0
                 return True
             if looked > int(self.param("stall_cycles")):
-                self._looking.pop(ob.id, None)
+                s.looking = 0
                 belief.events.append(belief.obstacles.reclass_unremovable(
                     ob.id, f"its outline was not seen whole in {looked - 1} cycles"))
                 return True
             return False
-        self._looking.pop(ob.id, None)
+        s.looking = 0
         if robot.done:
             # The robot pushed the box along the planned line to its destination: that is
             # where the group now believes it stands, until a sensor says otherwise (the
             # sector next to a pushing robot is too narrow to have seen it go).
-            push = self._pushes.get(ob.id)
+            push = s.push
             if push is not None:
                 # Where it stood when the push began: seen on the way, it may be
                 # believed near its destination already.
-                self._verify[ob.id] = (push.origin or ob.centre, push)
+                if s.verify is None:
+                    s.verify_order = next(self._order)
+                s.verify = (push.origin or ob.centre, push)
                 ob.polygon = push.destination
                 belief.obstacles.settling.add(ob.id)
                 c = ob.centre
@@ -552,13 +625,10 @@ class DisplaceMovable(Task):
                     belief.events.append(belief.obstacles.reclass_unremovable(
                         ob.id, "pushed as far aside as there was room; gone round"))
         if robot.done or out:
-            self._pushes.pop(ob.id, None)
-            self._progress.pop(ob.id, None)
-            self._still.pop(ob.id, None)
-            self._boxed.discard(ob.id)
-            self._steps.pop(ob.id, None)
+            s.push = s.progress = s.still = s.step = None
+            s.boxed = False
             if clears is not None:
-                self._progress.pop(clears, None)  # the boxed box's wait made progress
+                self._box(clears).progress = None  # the boxed box's wait made progress
             return True
         # The upper-level monitor Sec. VI-B asks for ("to add the upper-level process that
         # monitors the progress of the task execution"): a robot that has come no nearer
@@ -568,33 +638,30 @@ class DisplaceMovable(Task):
         # (in a team too small to move the object without it, or with no way to its
         # box but through the truck): with a push to make, or with its box waiting for
         # others (`Boxed`) that nobody is pushing.
-        push = self._pushes.get(ob.id)
-        if push is not None or ob.id in self._boxed:
+        push = s.push
+        if push is not None or s.boxed:
             left = (distance(robot.position, push.destination.centroid.coords[0])
                     if push is not None else float("inf"))
-            best, stalled = self._progress.get(ob.id, (float("inf"), 0))
+            best, stalled = s.progress or (float("inf"), 0)
             stalled = 0 if left < best - 0.05 else stalled + 1
-            self._progress[ob.id] = (min(best, left), stalled)
-            at, still = self._still.get(ob.id, (robot.position, -1))
+            s.progress = (min(best, left), stalled)
+            at, still = s.still or (robot.position, -1)
             if distance(at, robot.position) > STILL_MOVE:
                 at, still = robot.position, -1
-            self._still[ob.id] = (at, still + 1)
+            s.still = (at, still + 1)
             # Standing is futile when the object cannot move without it (nothing it
             # waits for will change), or when it knows no way to the box but through
             # the truck, which is not moving while the box it waits on is in the way.
-            futile = ob.id in self._no_way or not self._can_move_without(belief, robot)
-            standing = (still + 1 >= STILL_CYCLES and ob.id not in self._room and futile
+            futile = s.no_way or not self._can_move_without(belief, robot)
+            standing = (still + 1 >= STILL_CYCLES and s.room is None and futile
                         and (push is not None or not self._served(belief, ob)))
             if stalled >= int(self.param("stall_cycles")) or standing:
                 how = (f"stood still for {still + 1} cycles" if standing and
                        stalled < int(self.param("stall_cycles"))
                        else f"no progress for {stalled} cycles")
                 belief.events.append(f"{robot.id} gave up displacing {ob.id}: {how}")
-                self._still.pop(ob.id, None)
-                self._pushes.pop(ob.id, None)
-                self._progress.pop(ob.id, None)
-                self._boxed.discard(ob.id)
-                self._steps.pop(ob.id, None)
+                s.still = s.push = s.progress = s.step = None
+                s.boxed = False
                 self._give_up(belief, ob.id, push.n if push is not None else None)
                 return True
         return False
@@ -615,16 +682,17 @@ class DisplaceMovable(Task):
         radius = self.params["robot.radius"]
         clearance = self.params["displace.clearance"]
         pushing = {a.instance.data["obstacle"] for a in assigned}
-        for oid in [k for k in self._room if k not in pushing]:
-            del self._room[oid]
+        for oid, s in self._boxes.items():
+            if s.room is not None and oid not in pushing:
+                s.room = None
         for a in assigned:
             oid = a.instance.data["obstacle"]
             ob = belief.obstacles.known.get(oid)
-            room = self._room.get(oid)
-            if room is not None and room[0] not in belief.subgoals and distance(
+            s = self._boxes.get(oid)
+            room = s.room if s is not None else None
+            if s is not None and room is not None and room[0] not in belief.subgoals and distance(
                     room[0], belief.object_position) > 2.0 * self.params["goal_tolerance"]:
-                del self._room[oid]  # the path was planned anew before it got there
-                room = None
+                s.room = room = None  # the path was planned anew before it got there
             if room is not None and room[0] not in belief.subgoals:
                 # Backed off to give the pusher room (`_make_room`): the formation stays
                 # there until the box is out of the way, or it would crowd it again.
@@ -712,7 +780,8 @@ class DisplaceMovable(Task):
         options.sort(key=lambda o: o[1])
         w, h = belief.world_size
         workspace = Polygon([(0, 0), (w, 0), (w, h), (0, h)])
-        taken = [p.destination for k, p in self._pushes.items() if k != ob.id]
+        taken = [s.push.destination for k, s in self._boxes.items()
+                 if k != ob.id and s.push is not None]
         radius = float(self.params["robot.radius"])
         # The paper's push is perpendicular to the path; where walls or the workspace
         # leave no room for it (a box against a wall), oblique pushes, up to along the
@@ -734,7 +803,7 @@ class DisplaceMovable(Task):
         # if a push would do with the other boxes gone, wait for them (`Boxed`); if even
         # that fails, only walls and the workspace are in the way: no push will do (None).
         # A box another robot is pushing is not there to be shoved along: fixed too.
-        pushed = [o.polygon for o in known if o.id in self._pushes]
+        pushed = [o.polygon for o in known if self._pushing(o.id)]
         # The holders stay with the formation; a holder bound to another instance (a box
         # of its own to push) lets go this cycle and is no part of it.
         holders = [shapely.Point(r.position[0] + shift[0], r.position[1] + shift[1])
@@ -752,7 +821,7 @@ class DisplaceMovable(Task):
             *[o.extent for o in known if not o.removable and o.id not in unpushable],
             *holders, belief.object_footprint(at=(x + shift[0], y + shift[1]))])
         # Not again the way a push already stalled (within 30 degrees).
-        failed = self._failed_axes.get(ob.id, [])
+        failed = self.box(ob.id).failed_axes
         def fresh(opts: list[tuple[Point, float]]) -> list[tuple[Point, float]]:
             return [o for o in opts if all(o[0][0] * f[0] + o[0][1] * f[1] < COS_30
                                            for f in failed)]
@@ -796,7 +865,7 @@ class DisplaceMovable(Task):
 
     def _clear_way(self, belief: Belief, ob: KnownObstacle, boxed_id: str) -> PushPlan | None:
         """A push of `ob` out of the way of the push the boxed box `boxed_id` waits for."""
-        wanted = self._wanted.get(boxed_id)
+        wanted = self.box(boxed_id).wanted
         other = belief.obstacles.known.get(boxed_id)
         if wanted is None or other is None:
             return None
@@ -807,7 +876,7 @@ class DisplaceMovable(Task):
         """Whether every box in the way of `wait`'s push has been found to have no push
         that clears it (`_walled_in`), and none is being pushed: waiting for them is
         waiting for nothing, and the pushes ahead, further and aside are tried instead."""
-        no_clear = self._no_clear.get(ob.id)
+        no_clear = self.box(ob.id).no_clear
         if not no_clear:
             return False
         obs = belief.obstacles
@@ -815,7 +884,7 @@ class DisplaceMovable(Task):
             if o.id == ob.id or not (o.removable or o.id in obs.unpushable):
                 continue
             if self.in_the_way(belief, o, wait.sweep) and (
-                    o.id not in no_clear or o.id in self._pushes):
+                    o.id not in no_clear or self._pushing(o.id)):
                 return False
         return True
 
@@ -823,7 +892,8 @@ class DisplaceMovable(Task):
         """No push of `ob` clears the way for `boxed_id`'s: `ob` is not offered for it
         again while it waits (other boxes moving may still clear the way; the boxed box's
         own progress monitor bounds the wait). The events to report."""
-        self._no_clear.setdefault(boxed_id, set()).add(ob.id)
+        waits = self._box(boxed_id)
+        waits.no_clear |= {ob.id}
         return [f"no push of {ob.id} clears the way for a push of {boxed_id}"]
 
     def _forward(self, belief: Belief, ob: KnownObstacle, u: Point, shift: Point,
@@ -848,12 +918,13 @@ class DisplaceMovable(Task):
         """Where the formation is backing off to for `oid`, if it is on its way there.
         Bounded like a push by the progress monitor: a formation that has not got there
         in `displace.stall_cycles` cycles stops trying (the point leaves the path)."""
-        room = self._room.get(oid)
-        if room is None or room[0] not in belief.subgoals:
+        s = self._boxes.get(oid)
+        room = s.room if s is not None else None
+        if s is None or room is None or room[0] not in belief.subgoals:
             return None
         if belief.cycle - room[1] > int(self.param("stall_cycles")):
             belief.subgoals.remove(room[0])
-            del self._room[oid]
+            s.room = None
             return None
         return room[0]
 
@@ -861,10 +932,10 @@ class DisplaceMovable(Task):
         """Whether a box that waits for others (`Boxed`) is being served: one of the
         boxes in the way of its push is being pushed. With two robots, each waiting for
         the other's box, nobody ever was (cluttered 27: 8 cycles at a time)."""
-        wanted = self._wanted.get(ob.id)
+        wanted = self.box(ob.id).wanted
         if wanted is None:
             return False
-        return any(o.id in self._pushes and self.in_the_way(belief, o, wanted.sweep)
+        return any(self._pushing(o.id) and self.in_the_way(belief, o, wanted.sweep)
                    for o in belief.obstacles.known.values() if o.id != ob.id)
 
     def _can_move_without(self, belief: Belief, robot: RobotState) -> bool:
@@ -885,7 +956,7 @@ class DisplaceMovable(Task):
         through what is known to be free.
         None when that would not do either, or the formation has backed off for this box
         `RETREATS` times already."""
-        if self._retreats.get(ob.id, 0) >= RETREATS:
+        if self.box(ob.id).retreats >= RETREATS:
             return None
         here = belief.object_position
         ahead = belief.subgoals[0] if belief.subgoals else belief.goal
@@ -1058,7 +1129,7 @@ class DisplaceMovable(Task):
         way it looks at the rest of it, from a viewpoint with a clear line of sight past
         where the outline was cut off. Once the whole outline is seen the obstacle is a
         box (pushed) or not (gone round; the instance ends)."""
-        target = beyond_cut(ob, self._looking.get(ob.id, 0))
+        target = beyond_cut(ob, self.box(ob.id).looking)
         reach = float(self.params["sensor.range"])
         radius = float(self.params["robot.radius"])
         spot = viewpoint(belief, robot, target, 0.6 * reach, radius, formation_path(belief))
@@ -1081,13 +1152,14 @@ class DisplaceMovable(Task):
             if not ob.complete:
                 parts[robot.id] = self._look(belief, ob, robot)
                 continue
-            push = self._pushes.get(ob.id)
+            s = self._box(ob.id)
+            push = s.push
             if push is not None and self._blocked_now(belief, ob, push):
                 push = None  # a wall has been seen where the box was to go: plan again
             clears = a.instance.data.get("clears")
             if a.instance.data.get("step"):
                 # A step of a push sequence: the push it was planned with (`_next_step`).
-                push = self._steps.get(ob.id, push)
+                push = s.step if s.step is not None else push
                 if push is None:
                     parts[robot.id] = CommandPart(sensor_target=ob.centre)
                     continue
@@ -1108,8 +1180,8 @@ class DisplaceMovable(Task):
                     room = self._backing_off(belief, ob.id)
                     if room is None and self._can_move_without(belief, robot) \
                             and (room := self._make_room(belief, ob)) is not None:
-                        self._room[ob.id] = (room, belief.cycle)
-                        self._retreats[ob.id] = self._retreats.get(ob.id, 0) + 1
+                        s.room = (room, belief.cycle)
+                        s.retreats += 1
                         belief.subgoals.insert(0, room)
                         belief.events.append(
                             f"the object backs off to ({room[0]:.2f}, {room[1]:.2f}): "
@@ -1130,25 +1202,27 @@ class DisplaceMovable(Task):
                         events.append(belief.obstacles.reclass_unremovable(
                             ob.id, "no push into free space clears the path"))
                     else:  # other boxes first; the progress monitor bounds the wait
-                        self._pushes.pop(ob.id, None)
-                        self._boxed.add(ob.id)
-                        self._wanted[ob.id] = plan
+                        s.push = None
+                        s.boxed = True
+                        if s.wanted is None:
+                            s.wanted_order = next(self._order)
+                        s.wanted = plan
                         events.append(f"{robot.id} waits: other boxes block every push "
                                       f"of {ob.id}")
                     parts[robot.id] = CommandPart(sensor_target=ob.centre, events=events)
                     continue
                 push = self._keep(ob, plan)
-                self._boxed.discard(ob.id)
+                s.boxed = False
             parts[robot.id] = self._push_part(belief, robot, ob, push)
         return parts
 
     def _keep(self, ob: KnownObstacle, push: PushPlan) -> PushPlan:
         """Plan `ob`'s push: kept with where the box stands now, to tell afterwards
         whether it moved (`observe`), unless it is the push already planned."""
-        kept = self._pushes.get(ob.id)
+        s = self._box(ob.id)
+        kept = s.push
         if kept is None or not kept.destination.equals(push.destination):
-            kept = dataclasses.replace(push, origin=ob.centre)
-            self._pushes[ob.id] = kept
+            kept = s.push = dataclasses.replace(push, origin=ob.centre)
         return kept
 
     def _push_part(self, belief: Belief, robot: RobotState, ob: KnownObstacle,
@@ -1177,7 +1251,7 @@ class DisplaceMovable(Task):
                       and along_n >= b_lo - radius - 0.03 - 0.1
                       and along_n < b_lo - radius - 0.03 + remaining)
         if in_contact:
-            self._touched.add(ob.id)
+            self._box(ob.id).touched = True
             path: list[Point] = [end, back]
         else:
             robots = belief.robot_discs(radius, 2, but=robot.id, near=robot.position)
@@ -1189,9 +1263,9 @@ class DisplaceMovable(Task):
             # progress monitor bounds the wait); it would shove the truck along.
             if crosses([robot.position, *path], belief.object_footprint()):
                 path = []
-                self._no_way.add(ob.id)
+                self._box(ob.id).no_way = True
             else:
-                self._no_way.discard(ob.id)
+                self._box(ob.id).no_way = False
         return CommandPart(path=tuple(path), speed=self.params["robot.speed_alone"],
                            release=True, done_at_end=bool(path), sensor_target=c)
 
