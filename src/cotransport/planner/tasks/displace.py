@@ -20,40 +20,32 @@ from __future__ import annotations
 import dataclasses
 import itertools
 import math
-from collections.abc import Callable, Sequence
+from collections.abc import Sequence
 from dataclasses import dataclass
 
-import numpy as np
 import shapely
-import shapely.affinity
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point
-from cotransport.geometry import (
-    crosses,
-    distance,
-    geometries_near,
-    path_swept_area,
-    shortest_path,
-    swept_area,
-    translate,
-    translated,
-)
+from cotransport.geometry import distance, swept_area
 from cotransport.planner.belief import Belief, KnownObstacle, RobotState, beyond_cut
 from cotransport.planner.clearing import formation_path, make_way, route, viewpoint
-from cotransport.planner.handling import ROUTE_MARGIN
 from cotransport.planner.instances import Ability, TaskInstance
-from cotransport.planner.rearrange import (
-    GAP,
-    SLIDE,
-    Blocked,
-    Push,
-    plan_pushes,
-    project,
-    push_sweep,
-    pusher_start,
+from cotransport.planner.pushes import (
+    Boxed,
+    Lane,
+    PushPlan,
+    PushSearch,
+    back_off_point,
+    blocked_now,
+    plan_sequence,
+    push_clearance,
+    push_lane,
+    pusher_path,
+    sequence_retreat,
 )
+from cotransport.planner.rearrange import Blocked, Push
 from cotransport.planner.tasks.base import (
     Assigned,
     Capabilities,
@@ -65,21 +57,7 @@ from cotransport.planner.tasks.base import (
     register_task,
 )
 
-BACK_OFF = 0.3  # m the robot steps back from a box it has pushed into place
-PUSH_MARGIN = 0.1  # m a box is pushed beyond the clearance the template asks for
 GIVE_UPS = 2  # pushes given up before a box is taken for unremovable
-ASIDE_MIN = 0.3  # m: the least a box is pushed aside when no push clears the path
-ASIDE_GAIN = 2.0 / 3.0  # ... and what may stay of its overlap with the path, at most
-COS_30 = math.cos(math.radians(30.0))
-#: How far (m) a box may be pushed along the path, ahead of the formation, to where a
-#: push aside clears the path (a box in a corridor between walls).
-FORWARD_MAX = 3.0
-FORWARD_STEP = 0.3
-#: The longest oblique push (m) tried first; pushes up to `FAR_PUSH` only when no shorter
-#: push clears the path, not even once other boxes have moved (a box in a pocket whose
-#: only way out is a long one, past the goal).
-NEAR_PUSH = 2.0
-FAR_PUSH = 4.0
 #: Times the formation backs off to give one box's pusher room behind it.
 RETREATS = 2
 #: Cycles a pusher may stand still (within `STILL_MOVE` m) before its push is given up,
@@ -88,121 +66,6 @@ RETREATS = 2
 #: the truck.
 STILL_CYCLES = 3
 STILL_MOVE = 0.03
-
-
-def _back_off_tries(here: Point, away_from: Point, ahead: Point, radius: float
-                    ) -> list[tuple[float, Point]]:
-    """Where the formation may back off to, as (distance, unit direction) in the order
-    to try: away from `away_from` (the box, or the boxes' centre), back from `ahead`,
-    between the two, then to either side of the box (the pusher then finds room beside
-    the truck, when a wall or the workspace's edge is behind the formation too); by two
-    robot diameters, then three."""
-    def unit(v: Point) -> Point | None:
-        n = math.hypot(*v)
-        return (v[0] / n, v[1] / n) if n > 1e-9 else None
-    away = unit((here[0] - away_from[0], here[1] - away_from[1]))
-    back = unit((here[0] - ahead[0], here[1] - ahead[1]))
-    both = unit((away[0] + back[0], away[1] + back[1])) if away and back else None
-    sides = [(-away[1], away[0]), (away[1], -away[0])] if away else []
-    return [(dist, u) for group in ((away, both, back), sides)
-            for dist in (4.0 * radius, 6.0 * radius) for u in group if u is not None]
-
-
-@dataclass(frozen=True, slots=True)
-class PushPlan:
-    """Where one box goes: along the unit normal `n` to the path, by `length` metres."""
-
-    n: Point
-    length: float
-    destination: Polygon
-    #: No push clears the path: the box goes as far aside as there is room, and is then
-    #: gone round (reclassed unremovable where it stands).
-    aside: bool = False
-    #: Along the path to where a push aside will clear it (`DisplaceMovable._forward`):
-    #: the box stays in the way and is offered again from there.
-    staged: bool = False
-    #: Where the box stood when its pusher set out (`DisplaceMovable._keep`).
-    origin: Point | None = None
-
-
-@dataclass(frozen=True, slots=True)
-class Boxed:
-    """Every push of a box is blocked by other boxes, for now: `push` would do with them
-    gone, and `sweep` is what it needs clear (the box's sweep and its pusher's)."""
-
-    push: PushPlan
-    sweep: BaseGeometry
-
-
-@dataclass(frozen=True, slots=True)
-class Lane:
-    """What a push must clear: the handling path (the formation along the subgoals) or,
-    for a box in the way of another box's push, that push (the box and its pusher)."""
-
-    waypoints: tuple[Point, ...]
-    footprint: Callable[[Point], BaseGeometry]  # what moves along it, standing at a point
-    area: BaseGeometry  # what it sweeps
-
-
-#: How many push lengths `_clearing_distance` tests at once.
-CLEARING_BATCH = 8
-
-
-def _clearing_distance(box: Polygon, axis: Point, area: BaseGeometry, clearance: float,
-                       longest: float = NEAR_PUSH, shortest: float = 0.0) -> float | None:
-    """How far `box` must be pushed along `axis` to stand `clearance` clear of `area`
-    (to 5 cm), or None if no push longer than `shortest` and up to `longest` metres
-    does it.
-
-    The lengths are tried `CLEARING_BATCH` at a time with shapely's vectorised distance
-    (`translated`: the push search asks this of a dozen axes for every push plan)."""
-    ks = list(range(round(shortest / 0.05) + 1, round(longest / 0.05) + 1))
-    for at in range(0, len(ks), CLEARING_BATCH):
-        ds = [0.05 * k for k in ks[at:at + CLEARING_BATCH]]
-        moved = translated(box, [(axis[0] * d, axis[1] * d) for d in ds])
-        far = shapely.distance(moved, area) >= clearance
-        if far.any():
-            return ds[int(np.argmax(far))]
-    return None
-
-
-#: `_first_push` tries each push this many times, 0.1 m longer each time.
-PUSH_STEPS = 12
-#: What `_push_reach` adds to its bound, far above any rounding.
-REACH_SLACK = 0.5
-
-
-def _push_reach(box: Polygon, lengths: Sequence[float], radius: float
-                ) -> tuple[tuple[float, float, float, float], float]:
-    """`box`'s bounds and a pad (`geometries_near`) within which lies all that the push
-    search of `DisplaceMovable._push_plan` tests for it: the box moved by up to the
-    longest push it may try (`lengths`, the far, staged and aside pushes' bounds, and 0.1
-    m for each further step of `_first_push`), and its pusher from behind it (a robot's
-    diameter and the gap beyond where the box ends on the axis through its centroid,
-    which lies within the box's diagonal of its bounds)."""
-    x0, y0, x1, y1 = box.bounds
-    longest = max([FAR_PUSH, FORWARD_MAX, ASIDE_MIN, *lengths]) + 0.1 * PUSH_STEPS
-    pad = longest + 2.0 * (radius + GAP) + math.hypot(x1 - x0, y1 - y0) + REACH_SLACK
-    return (x0, y0, x1, y1), pad
-
-
-def _oblique(box: Polygon, n: Point, area: BaseGeometry, clearance: float, longest: float,
-             shortest: float = 0.0) -> list[tuple[Point, float]]:
-    """Pushes at 30, 60 and 90 degrees either way from the normals `n` and -n, each as
-    far as it must go to clear `area` (longer than `shortest`, at most `longest`),
-    shortest first."""
-    out = []
-    for sign in (1.0, -1.0):
-        for deg in (30.0, 60.0, 90.0):
-            t = math.radians(deg) * sign
-            for base in (n, (-n[0], -n[1])):
-                axis = (base[0] * math.cos(t) - base[1] * math.sin(t),
-                        base[0] * math.sin(t) + base[1] * math.cos(t))
-                d = _clearing_distance(box, axis, area, clearance, longest, shortest)
-                if d is not None:
-                    out.append((axis, d))
-    out.sort(key=lambda o: o[1])
-    return out
 
 
 @dataclass(slots=True)
@@ -419,60 +282,29 @@ class DisplaceMovable(Task):
 
     def _plan_sequence(self, belief: Belief, blocked: Blocked,
                        boxes: dict[str, Polygon]) -> list[Push] | None:
-        """`plan_pushes` on `blocked` (the formation where it stands, or where it may back
-        off to), with the template's clearance and margin."""
-        w, h = belief.world_size
-        margin = max(PUSH_MARGIN, 2.0 * float(self.params["sensor.position_noise"]))
-        return plan_pushes(boxes, blocked.fixed, Polygon([(0, 0), (w, 0), (w, h), (0, h)]),
-                           blocked.area, self.params["displace.clearance"] + margin,
-                           float(self.params["robot.radius"]), blocked.routable,
-                           longest=FAR_PUSH)
+        """`plan_sequence` with the template's clearance and margin."""
+        return plan_sequence(belief, blocked, boxes, self._clearance(),
+                             float(self.params["robot.radius"]))
 
     def _retreat(self, belief: Belief, blocked: Blocked, boxes: dict[str, Polygon]
                  ) -> tuple[Point | None, list[Push] | None]:
-        """Where the formation may back off to, through what is known to be free, so that
-        a push sequence leaves it a route from there, and that sequence: the places
-        `_make_room` tries for one box (`_back_off_tries`), away from the boxes in the
-        way and back from the goal. At most
-        `RETREATS` times for the same boxes in the way: (None, None) when there is no
-        such place, or no more backing off."""
+        """Where the formation may back off to so that a push sequence leaves it a route
+        from there, and that sequence (`sequence_retreat`). At most `RETREATS` times for
+        the same boxes in the way: (None, None) when there is no such place, or no more
+        backing off."""
         if blocked.moved is None:
             return None, None
         clear = self.params["displace.clearance"]
         in_way = tuple(sorted(o for o, p in boxes.items() if p.distance(blocked.area) < clear))
         if not in_way or self._seq_retreats.get(in_way, 0) >= RETREATS:
             return None, None
-        here = belief.object_position
-        c = shapely.MultiPoint([boxes[o].centroid for o in in_way]).centroid
-        tries = _back_off_tries(here, (c.x, c.y), belief.goal,
-                                float(self.params["robot.radius"]))
-        w, h = belief.world_size
-        inner = Polygon([(0, 0), (w, 0), (w, h), (0, h)]).buffer(-1e-3)
-        formation = belief.formation_footprint()
-        solid = shapely.union_all([o.polygon if o.removable else o.extent
-                                   for o in belief.obstacles.known.values()
-                                   if o.robot is None])
-        tol = float(self.params["goal_tolerance"])
-        for dist, u in tries:
-            # The object stops within goal_tolerance of its subgoal: aim that much
-            # further, and plan from where it will stand.
-            stand = (here[0] + u[0] * dist, here[1] + u[1] * dist)
-            to = (here[0] + u[0] * (dist + tol), here[1] + u[1] * (dist + tol))
-            sweep = swept_area(formation, here, to)
-            if not inner.contains(sweep):
-                continue
-            # Only the ground it newly covers: what the formation overlaps where it
-            # stands (a box found against a holder) does not stop it backing off.
-            if sweep.difference(formation).intersection(solid).area > 1e-4:
-                continue
-            there = blocked.moved(stand)
-            if there is None:
-                continue
-            steps = self._plan_sequence(belief, there, boxes)
-            if steps:
-                self._seq_retreats[in_way] = self._seq_retreats.get(in_way, 0) + 1
-                return to, steps
-        return None, None
+        found = sequence_retreat(belief, blocked, boxes, in_way, self._clearance(),
+                                 float(self.params["robot.radius"]),
+                                 float(self.params["goal_tolerance"]))
+        if found is None:
+            return None, None
+        self._seq_retreats[in_way] = self._seq_retreats.get(in_way, 0) + 1
+        return found
 
     def _clearing(self, belief: Belief, taken: set[str]) -> list[TaskInstance]:
         """Fig. 5 adjusts the removing paths of several boxes so that they do not meet; a
@@ -714,154 +546,22 @@ class DisplaceMovable(Task):
 
     # --- Step 5: the motion planner -----------------------------------------------------
 
-    def _path_lane(self, belief: Belief) -> Lane:
-        """The handling path: the formation along the subgoal list."""
-        return Lane((belief.object_position, *belief.subgoals),
-                    lambda at: belief.formation_footprint(at=at), self.path_area(belief))
-
-    def _pusher_start(self, ob: KnownObstacle, n: Point) -> Point:
-        """Where the pusher stands to push `ob` along `n`: behind it, touching."""
-        return pusher_start(ob.polygon, n, float(self.params["robot.radius"]))
-
-    def _push_lane(self, ob: KnownObstacle, wait: Boxed) -> Lane:
-        """The push `ob` waits for as a lane: the box and its pusher along it."""
-        c = ob.centre
-        push = wait.push
-        radius = float(self.params["robot.radius"])
-        body = shapely.union_all([ob.polygon, shapely.Point(self._pusher_start(ob, push.n))
-                                  .buffer(radius, quad_segs=4)])
-        def at(p: Point) -> BaseGeometry:
-            return translate(body, p[0] - c[0], p[1] - c[1])
-        return Lane((c, push.destination.centroid.coords[0]), at, wait.sweep)
-
-    def _push_sweep(self, ob: KnownObstacle, push: PushPlan) -> BaseGeometry:
-        """What a push of `ob` sweeps: the box to its destination, and its pusher from
-        behind the box to where the push ends (what `_first_push` checks)."""
-        return push_sweep(ob.polygon, push.n, push.length, float(self.params["robot.radius"]),
-                          to=push.destination.centroid.coords[0])
-
     def _push_plan(self, belief: Belief, ob: KnownObstacle, shift: Point = (0.0, 0.0),
-                   forward: bool = True, lane: Lane | None = None) -> PushPlan | Boxed | None:
-        """Push perpendicular to the path leg nearest the box, towards the nearer edge of
-        the swept area, far enough to clear it; further if the destination would overlap
-        another box's destination or a known obstacle (Fig. 5). The box and its pusher
-        must sweep only free space (a box against a wall or another box is pushed the
-        other way); `Boxed` when only other boxes are in the way of every push (boxes
-        reclassed unremovable for want of a push that clears the path count as boxes
-        here), None when walls are. Pushes longer than `NEAR_PUSH` (up to `FAR_PUSH`)
-        come only after the staged push ahead (`_forward`), before a push aside. `shift`:
-        the push as it would be with the formation (object and holders) moved by that
-        much. `lane`: what the push must clear, the handling path by default; for any
-        other (the push of a box this one is in the way of) only the passes, no push
-        ahead, longer or aside."""
-        along_path = lane is None
-        lane = lane or self._path_lane(belief)
-        waypoints = list(lane.waypoints)
-        c = ob.centre
-        best_leg, best_d = (waypoints[0], waypoints[-1]), float("inf")
-        for a, b in itertools.pairwise(waypoints):
-            d = shapely.LineString([a, b]).distance(shapely.Point(c)) if a != b else distance(a, c)
-            if d < best_d:
-                best_leg, best_d = (a, b), d
-        a, b = best_leg
-        length = distance(a, b)
-        u = ((b[0] - a[0]) / length, (b[1] - a[1]) / length) if length > 1e-9 else (1.0, 0.0)
-        n = (-u[1], u[0])
-        footprint = lane.footprint(a)
-        f_lo, f_hi = project(footprint, a, n)
-        b_lo, b_hi = project(ob.polygon, a, n)
-        # Aim past the clearance by a margin, so the box is out of the way for certain:
-        # at least two standard deviations of the sensor's position noise, so that a
-        # noisy sighting of the displaced box does not put it back in the way.
-        margin = max(PUSH_MARGIN, 2.0 * float(self.params["sensor.position_noise"]))
-        clearance = self.params["displace.clearance"] + margin
-        # Distance to push along +n (box's low edge past the footprint's high edge) or -n.
-        options = [(n, f_hi + clearance - b_lo), ((-n[0], -n[1]), b_hi - (f_lo - clearance))]
-        options.sort(key=lambda o: o[1])
-        w, h = belief.world_size
-        workspace = Polygon([(0, 0), (w, 0), (w, h), (0, h)])
-        taken = [s.push.destination for k, s in self._boxes.items()
-                 if k != ob.id and s.push is not None]
-        radius = float(self.params["robot.radius"])
-        # The paper's push is perpendicular to the path; where walls or the workspace
-        # leave no room for it (a box against a wall), oblique pushes, up to along the
-        # path, each as far as it must go to clear the path's swept area.
-        area = lane.area
-        oblique = _oblique(ob.polygon, n, area, clearance, NEAR_PUSH)
-        # Only what comes within reach of the box is united below: every push tested here
-        # (`_first_push`, `_forward`, `_aside`) moves the box and its pusher within it, so
-        # nothing farther can meet them, and the tests are the same (issue 10: these
-        # unions took every rack of a warehouse, for each push plan).
-        near = _push_reach(ob.polygon, [d for _, d in options + oblique], radius)
-        known = [o for o in belief.obstacles.known.values() if o.id != ob.id]
-        known = [known[k] for k in geometries_near(
-            [o.polygon if o.removable else o.extent for o in known], *near)]
-        walls = [o.extent for o in known if not o.removable]
-        boxes = [o.polygon for o in known if o.removable]
-        # First among everything known. Failing that, a chain push: the box may shove
-        # other boxes ahead of it, but its pusher must find room behind it. Failing that,
-        # if a push would do with the other boxes gone, wait for them (`Boxed`); if even
-        # that fails, only walls and the workspace are in the way: no push will do (None).
-        # A box another robot is pushing is not there to be shoved along: fixed too.
-        pushed = [o.polygon for o in known if self._pushing(o.id)]
-        # The holders stay with the formation; a holder bound to another instance (a box
-        # of its own to push) lets go this cycle and is no part of it.
-        holders = [shapely.Point(r.position[0] + shift[0], r.position[1] + shift[1])
-                   .buffer(radius, quad_segs=4)
-                   for r in belief.robots.values() if r.grasping is not None and r.bound is None]
-        x, y = belief.object_position
-        walled = shapely.union_all([*walls, *holders,
-                                    belief.object_footprint(at=(x + shift[0], y + shift[1]))])
-        fixed = shapely.union_all([walled, *pushed])
-        everything = shapely.union_all([fixed, *boxes])
-        # Boxes that are unremovable only for want of a push that cleared the path may
-        # yet move out of this one's way (`_clearing`): they are no walls to wait on.
-        unpushable = belief.obstacles.unpushable
-        walls_only = shapely.union_all([
-            *[o.extent for o in known if not o.removable and o.id not in unpushable],
-            *holders, belief.object_footprint(at=(x + shift[0], y + shift[1]))])
-        # Not again the way a push already stalled (within 30 degrees).
-        failed = self.box(ob.id).failed_axes
-        def fresh(opts: list[tuple[Point, float]]) -> list[tuple[Point, float]]:
-            return [o for o in opts if all(o[0][0] * f[0] + o[0][1] * f[1] < COS_30
-                                           for f in failed)]
-        options, oblique = fresh(options), fresh(oblique)
-        # Once a push of this box has stalled (something unseen stopped it), into space
-        # the group has seen first, then into any space not known to be taken.
-        checks = (self._seen_by(belief), None) if failed else (None,)
-        for sweep_solid, pusher_solid, boxed in ((everything, everything, False),
-                                                 (fixed, everything, False),
-                                                 (walls_only, walls_only, True)):
-            # The paper's perpendicular pushes first, then oblique ones.
-            for opts in (options, oblique):
-                for seen in checks:
-                    plan = self._first_push(ob, opts, workspace, taken, sweep_solid,
-                                            pusher_solid, radius, seen)
-                    if plan is None:
-                        continue
-                    if not boxed:
-                        return plan
-                    wait = Boxed(plan, self._push_sweep(ob, plan))
-                    if not self._hopeless(belief, ob, wait):
-                        return wait
-        if not along_path:
-            return None
-        if forward:
-            staged = self._forward(belief, ob, u, shift, workspace, taken, fixed, everything,
-                                   radius)
-            if staged is not None:
-                return staged
-            # Walls leave no push up to NEAR_PUSH, nor one ahead: a longer one into free
-            # space, if any, before a push aside. (Not for the second push of a staged
-            # one: a push ahead is worth it only if a short one then clears the path.)
-            far = fresh(_oblique(ob.polygon, n, area, clearance, FAR_PUSH, shortest=NEAR_PUSH))
-            for seen in checks:
-                plan = self._first_push(ob, far, workspace, taken, everything, everything,
-                                        radius, seen)
-                if plan is not None:
-                    return plan
-        return self._aside(ob, [*options, *oblique], workspace, taken, fixed, everything, radius,
-                           area)
+                   lane: Lane | None = None) -> PushPlan | Boxed | None:
+        """`ob`'s push (`PushSearch.plan`), off the destinations of the pushes being made
+        and not the ways its pushes stalled."""
+        s = self._boxes.get(ob.id)
+        search = PushSearch(
+            belief, clearance=self._clearance(), radius=float(self.params["robot.radius"]),
+            planned={k: b.push.destination for k, b in self._boxes.items() if b.push is not None},
+            failed=s.failed_axes if s is not None else (),
+            hopeless=lambda o, wait: self._hopeless(belief, o, wait))
+        return search.plan(ob, shift, lane=lane)
+
+    def _clearance(self) -> float:
+        """How far clear of what it must clear a box is pushed (`push_clearance`)."""
+        return push_clearance(self.params["displace.clearance"],
+                              self.params["sensor.position_noise"])
 
     def _clear_way(self, belief: Belief, ob: KnownObstacle, boxed_id: str) -> PushPlan | None:
         """A push of `ob` out of the way of the push the boxed box `boxed_id` waits for."""
@@ -869,7 +569,8 @@ class DisplaceMovable(Task):
         other = belief.obstacles.known.get(boxed_id)
         if wanted is None or other is None:
             return None
-        plan = self._push_plan(belief, ob, lane=self._push_lane(other, wanted))
+        plan = self._push_plan(belief, ob, lane=push_lane(other, wanted,
+                                                          float(self.params["robot.radius"])))
         return plan if isinstance(plan, PushPlan) else None
 
     def _hopeless(self, belief: Belief, ob: KnownObstacle, wait: Boxed) -> bool:
@@ -895,24 +596,6 @@ class DisplaceMovable(Task):
         waits = self._box(boxed_id)
         waits.no_clear |= {ob.id}
         return [f"no push of {ob.id} clears the way for a push of {boxed_id}"]
-
-    def _forward(self, belief: Belief, ob: KnownObstacle, u: Point, shift: Point,
-                 workspace: Polygon, taken: list[Polygon], solid: BaseGeometry,
-                 pusher_solid: BaseGeometry, radius: float) -> PushPlan | None:
-        """No push aside clears the path where the box stands (walls on both sides, as
-        in a corridor): push it ahead along the path leg, the shortest way (in steps of
-        `FORWARD_STEP`, up to `FORWARD_MAX`) to where a push aside into free space will
-        clear the path. The first push of two: the box is then offered again."""
-        for k in range(1, int(FORWARD_MAX / FORWARD_STEP) + 1):
-            plan = self._first_push(ob, [(u, FORWARD_STEP * k)], workspace, taken, solid,
-                                    pusher_solid, radius, None, steps=1)
-            if plan is None:
-                return None  # the box's sweep only grows: a longer push meets it too
-            moved = dataclasses.replace(ob, polygon=plan.destination, _extent=None)
-            then = self._push_plan(belief, moved, shift, forward=False)
-            if isinstance(then, PushPlan) and not then.aside:
-                return PushPlan(plan.n, plan.length, plan.destination, staged=True)
-        return None
 
     def _backing_off(self, belief: Belief, oid: str) -> Point | None:
         """Where the formation is backing off to for `oid`, if it is on its way there.
@@ -950,177 +633,18 @@ class DisplaceMovable(Task):
     def _make_room(self, belief: Belief, ob: KnownObstacle) -> Point | None:
         """Where the formation may back off to so that `ob` can be pushed out of the path
         (or ahead along it), when there is no such push, or only one aside, because the
-        formation itself stands where the pusher would (a box found against the truck,
-        its far side a wall or the workspace's edge): away from the box, back along the
-        way it came, or to either side of the box, by two robot diameters or three,
-        through what is known to be free.
-        None when that would not do either, or the formation has backed off for this box
-        `RETREATS` times already."""
+        formation itself stands where the pusher would (`back_off_point`). None when that
+        would not do either, or the formation has backed off for this box `RETREATS`
+        times already."""
         if self.box(ob.id).retreats >= RETREATS:
             return None
-        here = belief.object_position
-        ahead = belief.subgoals[0] if belief.subgoals else belief.goal
-        tries = _back_off_tries(here, ob.centre, ahead, float(self.params["robot.radius"]))
-        w, h = belief.world_size
-        inner = Polygon([(0, 0), (w, 0), (w, h), (0, h)]).buffer(-1e-3)
-        formation = belief.formation_footprint()
-        # The object stops within goal_tolerance of a subgoal: aim that much further.
-        tol = float(self.params["goal_tolerance"])
-        # What is tested below lies in the bounds of the formation backed off by up to
-        # the longest try and of the formation at `ahead`: only what comes that near
-        # is united (issue 10: the union of every rack on a warehouse's floor).
-        x0, y0, x1, y1 = formation.bounds
-        back = max((d for d, _ in tries), default=0.0) + tol
-        ax, ay = ahead[0] - here[0], ahead[1] - here[1]
-        box = (min(x0 - back, x0 + ax), min(y0 - back, y0 + ay),
-               max(x1 + back, x1 + ax), max(y1 + back, y1 + ay))
-        pad = ROUTE_MARGIN + REACH_SLACK
-        known = [o for o in belief.obstacles.known.values() if o.id != ob.id]
-        solids = [o.polygon if o.removable else o.extent for o in known]
-        solid = shapely.union_all([solids[k] for k in geometries_near(solids, box, pad)])
-        shapely.prepare(solid)
-        # Nor may the way on from there run into a wall: the handling path would be
-        # planned anew (`HandleObject._path_blocked`) and the point lost.
-        walls = [o.extent for o in known if not o.removable]
-        walls = [walls[k] for k in geometries_near(walls, box, pad)]
-        walls_near = shapely.union_all(walls).buffer(ROUTE_MARGIN) if walls else None
-        for dist, u in tries:
-            to = (here[0] + u[0] * (dist + tol), here[1] + u[1] * (dist + tol))
-            sweep = swept_area(formation, here, to)
-            if not inner.contains(sweep) or sweep.intersects(solid):
-                continue
-            if walls_near is not None:
-                onward = path_swept_area(belief.formation_footprint(at=to), [to, ahead])
-                new = shapely.union_all([sweep, onward]).difference(
-                    formation.buffer(-ROUTE_MARGIN))
-                if new.intersects(walls_near):
-                    continue
-            plan = self._push_plan(belief, ob, shift=(u[0] * dist, u[1] * dist))
-            if isinstance(plan, PushPlan) and not plan.aside:
-                return to
-        return None
 
-    def _aside(self, ob: KnownObstacle, opts: list[tuple[Point, float]], workspace: Polygon,
-               taken: list[Polygon], solid: BaseGeometry, pusher_solid: BaseGeometry,
-               radius: float, area: BaseGeometry) -> PushPlan | None:
-        """No push into free space clears the path (a box in a corridor, or hemmed in by
-        walls): push it as far aside as there is room, at least `ASIDE_MIN`, along the
-        direction that needs the least (shoving other boxes ahead of it if need be), so
-        that the route can go round it where it then stands. None when there is no room
-        for even that."""
-        # Aside means out of the way by much: a third less of it on the path.
-        most = ASIDE_GAIN * ob.polygon.intersection(area).area
-        for axis, need in sorted(opts, key=lambda o: o[1]):
-            dist = max(need, ASIDE_MIN)
-            while dist >= ASIDE_MIN - 1e-9:
-                plan = self._first_push(ob, [(axis, dist)], workspace, taken, solid,
-                                        pusher_solid, radius, None, steps=1)
-                if plan is not None and plan.destination.intersection(area).area <= most:
-                    return PushPlan(plan.n, plan.length, plan.destination, aside=True)
-                dist -= 0.1
-        return None
+        def clears_from(shift: Point) -> bool:
+            plan = self._push_plan(belief, ob, shift=shift)
+            return isinstance(plan, PushPlan) and not plan.aside
 
-    @staticmethod
-    def _seen_by(belief: Belief) -> Callable[[BaseGeometry], bool]:
-        """Whether the group has ever seen (most of) the cells under a footprint."""
-        timer = belief.timer
-
-        def seen(geom: BaseGeometry) -> bool:
-            x0, y0, x1, y1 = geom.bounds
-            i0, i1 = max(0, int(x0 / timer.cell)), min(timer.nx, int(x1 / timer.cell) + 1)
-            j0, j1 = max(0, int(y0 / timer.cell)), min(timer.ny, int(y1 / timer.cell) + 1)
-            if i1 <= i0 or j1 <= j0:
-                return False
-            inside = shapely.contains_xy(geom, timer.cx[i0:i1, j0:j1], timer.cy[i0:i1, j0:j1])
-            if not inside.any():
-                return True  # smaller than a cell: nothing to tell
-            ages = timer.age[i0:i1, j0:j1][inside]
-            return bool(np.isfinite(ages).mean() >= 0.8)
-
-        return seen
-
-    @staticmethod
-    def _blocked_now(belief: Belief, ob: KnownObstacle, push: PushPlan) -> bool:
-        walls = [o.extent for o in belief.obstacles.known.values()
-                 if o.id != ob.id and not o.removable]
-        if not walls:
-            return False
-        sweep = swept_area(ob.polygon, ob.centre, push.destination.centroid.coords[0])
-        return any(w.intersects(sweep) for w in walls)
-
-    def _first_push(self, ob: KnownObstacle, options: list[tuple[Point, float]],
-                    workspace: Polygon, taken: list[Polygon], solid: BaseGeometry,
-                    pusher_solid: BaseGeometry, radius: float,
-                    seen: Callable[[BaseGeometry], bool] | None = None,
-                    steps: int = PUSH_STEPS) -> PushPlan | None:
-        """The first push, in the order of `options` tried `steps` times 0.1 m longer each
-        time (all options at each length before the next), whose box stays in the
-        workspace off the `taken` destinations (and, with `seen`, in seen space), whose
-        pusher has room behind the box and sweeps nothing `solid`, and whose box sweeps
-        into nothing `solid` past `SLIDE`.
-
-        The candidates of a length, then of all the longer ones, are tested at once with
-        shapely's vectorised calls on the same geometries (the coordinates `translate`
-        gives, the buffers the geometry methods make) that a search one candidate at a
-        time tests, so the first that passes is the same push (tests/test_handle_displace
-        .py compares the two). A push plan in a warehouse tests a hundred thousand
-        candidates in some cycles (issue 10)."""
-        c = ob.centre
-        inner = workspace.buffer(-1e-3)
-        for g in (inner, solid, pusher_solid):
-            shapely.prepare(g)
-        behind_of: dict[Point, np.ndarray] = {}
-        crowded: dict[Point, bool] = {}
-
-        def behind(axis: Point) -> np.ndarray:
-            if axis not in behind_of:
-                behind_of[axis] = np.asarray(pusher_start(ob.polygon, axis, radius))
-                crowded[axis] = shapely.Point(behind_of[axis]).buffer(
-                    radius, quad_segs=4).intersects(pusher_solid)
-            return behind_of[axis]
-
-        for lo, hi in ((0, 1), (1, steps)):
-            cand = [(axis, max(dist, 0.0) + 0.1 * extra)
-                    for extra in range(lo, hi) for axis, dist in options]
-            if not cand:
-                continue
-            u = np.array([a for a, _ in cand], dtype=float)
-            d = np.array([x for _, x in cand], dtype=float)
-            dests = translated(ob.polygon, u * d[:, None])
-            ok = shapely.contains(workspace, dests)
-            for t in taken:
-                ok[ok] &= ~shapely.intersects(dests[ok], t)
-            idx = np.flatnonzero(ok)
-            if seen is not None:
-                idx = np.array([i for i in idx if seen(dests[i])], dtype=np.int64)
-            if not len(idx):
-                continue
-            # The pusher from behind the box to where the push ends: room for it, and
-            # nothing solid on its way or where it stands.
-            b = np.array([behind(cand[i][0]) for i in idx])
-            end = b + u[idx] * d[idx, None]
-            pushers = shapely.buffer(shapely.linestrings(np.stack([b, end], axis=1)), radius,
-                                     quad_segs=4)
-            room = shapely.contains(inner, pushers)
-            if not room.all():  # what holds the pusher holds its inward buffer
-                room[~room] = shapely.contains(
-                    inner, shapely.buffer(pushers[~room], -0.02, quad_segs=16))
-            free = room & ~np.array([crowded[cand[i][0]] for i in idx], dtype=bool)
-            free[free] = ~shapely.intersects(pushers[free], solid)
-            idx = idx[free]
-            if not len(idx):
-                continue
-            # A box may slide along what it touches: only a sweep into something, past
-            # `SLIDE`, is blocked.
-            to = shapely.get_coordinates(shapely.centroid(dests[idx]))
-            moved = translated(ob.polygon, np.stack([to[:, 0] - c[0], to[:, 1] - c[1]], axis=1))
-            sweeps = shapely.convex_hull(shapely.union(ob.polygon, moved))
-            into = shapely.intersects(shapely.buffer(sweeps, -SLIDE, quad_segs=16,
-                                                     join_style="mitre"), solid)
-            if (~into).any():
-                i = int(idx[np.flatnonzero(~into)[0]])
-                return PushPlan(cand[i][0], cand[i][1], dests[i])
-        return None
+        return back_off_point(belief, ob, float(self.params["robot.radius"]),
+                              float(self.params["goal_tolerance"]), clears_from)
 
     def _look(self, belief: Belief, ob: KnownObstacle, robot: RobotState) -> CommandPart:
         """An obstacle seen only in part that may be a box is not pushed (issue 7: "an
@@ -1154,7 +678,7 @@ class DisplaceMovable(Task):
                 continue
             s = self._box(ob.id)
             push = s.push
-            if push is not None and self._blocked_now(belief, ob, push):
+            if push is not None and blocked_now(belief, ob, push):
                 push = None  # a wall has been seen where the box was to go: plan again
             clears = a.instance.data.get("clears")
             if a.instance.data.get("step"):
@@ -1229,43 +753,12 @@ class DisplaceMovable(Task):
                    push: PushPlan) -> CommandPart:
         """The pusher's command: to the contact point behind the box, along the push to
         its end, and a step back."""
-        radius = self.params["robot.radius"]
-        w, h = belief.world_size
-        n = push.n
-        c = ob.centre
-        b_lo, _ = project(ob.polygon, c, n)
-        # Contact point behind the box, on the line through its centre along n.
-        behind = pusher_start(ob.polygon, n, radius)
-        d_cd = distance(push.destination.centroid.coords[0], c)
-        remaining = max(0.0, d_cd)
-        end = (behind[0] + n[0] * remaining, behind[1] + n[1] * remaining)
-        # Step back after the push, so the last shot of the cycle sees the whole face
-        # of the box where it now stands (the sector is narrow next to the sensor).
-        back = (end[0] - n[0] * BACK_OFF, end[1] - n[1] * BACK_OFF)
-        rel = (robot.position[0] - c[0], robot.position[1] - c[1])
-        along_n = rel[0] * n[0] + rel[1] * n[1]
-        lateral = abs(rel[0] * -n[1] + rel[1] * n[0])
-        # On the push line at or past the contact point: keep pushing. (Past it is
-        # normal: the box ahead has moved since it was last seen.)
-        in_contact = (lateral < 0.12
-                      and along_n >= b_lo - radius - 0.03 - 0.1
-                      and along_n < b_lo - radius - 0.03 + remaining)
-        if in_contact:
-            self._box(ob.id).touched = True
-            path: list[Point] = [end, back]
+        way = pusher_path(belief, robot, ob, push, self.params["robot.radius"])
+        s = self._box(ob.id)
+        if way.in_contact:
+            s.touched = True
         else:
-            robots = belief.robot_discs(radius, 2, but=robot.id, near=robot.position)
-            obstacles = [belief.object_footprint(), *belief.obstacles.polygons(), *robots]
-            route = shortest_path(robot.position, behind, obstacles,
-                                  clearance=radius + 0.03, bounds=(0.0, 0.0, w, h))
-            path = [*route[1:], end, back]
-            # No way to the box but through the truck: wait where it stands (the
-            # progress monitor bounds the wait); it would shove the truck along.
-            if crosses([robot.position, *path], belief.object_footprint()):
-                path = []
-                self._box(ob.id).no_way = True
-            else:
-                self._box(ob.id).no_way = False
-        return CommandPart(path=tuple(path), speed=self.params["robot.speed_alone"],
-                           release=True, done_at_end=bool(path), sensor_target=c)
+            s.no_way = way.no_way
+        return CommandPart(path=tuple(way.path), speed=self.params["robot.speed_alone"],
+                           release=True, done_at_end=bool(way.path), sensor_target=ob.centre)
 
