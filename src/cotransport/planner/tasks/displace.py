@@ -18,10 +18,8 @@ adjusted so that the final destinations do not overlap with each other (Fig. 5).
 from __future__ import annotations
 
 import dataclasses
-import itertools
 import math
 from collections.abc import Sequence
-from dataclasses import dataclass
 
 import shapely
 from shapely.geometry import Polygon
@@ -30,6 +28,7 @@ from shapely.geometry.base import BaseGeometry
 from cotransport.driver import Point
 from cotransport.geometry import distance, swept_area
 from cotransport.planner.belief import Belief, KnownObstacle, RobotState, beyond_cut
+from cotransport.planner.boxes import BoxBook, BoxState
 from cotransport.planner.clearing import formation_path, make_way, route, viewpoint
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.pushes import (
@@ -68,55 +67,6 @@ STILL_CYCLES = 3
 STILL_MOVE = 0.03
 
 
-@dataclass(slots=True)
-class BoxState:
-    """What the displace task keeps of one box (`DisplaceMovable.box`), between cycles.
-
-    The values are immutable (tuples, frozensets, frozen plans): a copy is a snapshot."""
-
-    #: Its planned push, while a pusher is on it (kept with where the box stood, `_keep`).
-    push: PushPlan | None = None
-    #: The progress monitor's (closest the pusher has come to the push's end, cycles
-    #: since it came closer), while it is pushed or waits.
-    progress: tuple[float, int] | None = None
-    #: Pushes of it given up (by the monitor, or seen not to have moved it).
-    given_up: int = 0
-    #: Directions in which a push of it stalled: not tried again.
-    failed_axes: tuple[Point, ...] = ()
-    #: Its pusher has stood against it on its push line since the last push given up (a
-    #: push that stalls then failed to move the box, not to reach it) ...
-    touched: bool = False
-    #: ... and a push was given up while it was touched (pinned at the second).
-    stuck: bool = False
-    #: Every push of it is blocked by other boxes, for now ...
-    boxed: bool = False
-    #: ... and what its push needs clear (`Boxed`): the boxes there are displaced first
-    #: (instances "for" it, `_clearing`), in `wanted_order`.
-    wanted: Boxed | None = None
-    #: Boxes found to have no push that clears the way for its push (`_walled_in`).
-    no_clear: frozenset[str] = frozenset()
-    #: A push declared done, to check when the box is seen again (`observe`, in
-    #: `verify_order`): where the box stood, and the push.
-    verify: tuple[Point, PushPlan] | None = None
-    #: Cycles spent looking at its outline (seen only in part, `_look`).
-    looking: int = 0
-    #: Where the formation backs off to so it can be pushed (`_make_room`), and the cycle
-    #: it began; and how many times it has backed off for it.
-    room: tuple[Point, int] | None = None
-    retreats: int = 0
-    #: Its pusher's place and the cycles it has stood there (within `STILL_MOVE`).
-    still: tuple[Point, int] | None = None
-    #: Its pusher knows no way to it but through the truck.
-    no_way: bool = False
-    #: The step of a push sequence being offered or made for it (`_next_step`).
-    step: PushPlan | None = None
-    #: When `wanted` and `verify` were last set from nothing: the order in which the
-    #: boxes are visited, as the order of first insertion into a dict would be (it
-    #: decides the instances' order and the events', so the runs).
-    wanted_order: int = 0
-    verify_order: int = 0
-
-
 @register_task
 class DisplaceMovable(Task):
     name = "displace"
@@ -132,9 +82,7 @@ class DisplaceMovable(Task):
 
     def __init__(self, params) -> None:  # type: ignore[no-untyped-def]
         super().__init__(params)
-        self._boxes: dict[str, BoxState] = {}  # obstacle id -> what the task knows of it
-        # Orders `BoxState.wanted_order` and `verify_order` (see there).
-        self._order = itertools.count()
+        self._book = BoxBook()  # what the task keeps of each box, by obstacle id
         # boxes in the way -> times the formation has backed off for a sequence (`_retreat`)
         self._seq_retreats: dict[tuple[str, ...], int] = {}
         # No route (`HandlingRoute.blocked`): the push sequence planned for the layout it was
@@ -147,31 +95,12 @@ class DisplaceMovable(Task):
     def boxes(self) -> dict[str, BoxState]:
         """What the task keeps of each box it has dealt with, by obstacle id (a copy: the
         task's own state changes only through its planning calls)."""
-        return {oid: dataclasses.replace(s) for oid, s in self._boxes.items()}
+        return self._book.copies()
 
     def box(self, oid: str) -> BoxState:
         """What the task keeps of box `oid` (a copy; all defaults for a box it has not
         dealt with)."""
-        s = self._boxes.get(oid)
-        return BoxState() if s is None else dataclasses.replace(s)
-
-    def _box(self, oid: str) -> BoxState:
-        """Box `oid`'s state, to write (made when first needed)."""
-        s = self._boxes.get(oid)
-        if s is None:
-            s = self._boxes[oid] = BoxState()
-        return s
-
-    def _pushing(self, oid: str) -> bool:
-        """Whether a push of `oid` is planned (a pusher is on it)."""
-        s = self._boxes.get(oid)
-        return s is not None and s.push is not None
-
-    def _drop_push(self, oid: str) -> None:
-        """`oid`'s push is over: its plan and its progress are forgotten."""
-        s = self._boxes.get(oid)
-        if s is not None:
-            s.push = s.progress = None
+        return self._book.copy(oid)
 
     # --- the handling path and what it sweeps ------------------------------------------
 
@@ -230,9 +159,9 @@ class DisplaceMovable(Task):
         where the formation may back off to (`_retreat`); if one is found from there,
         the formation backs off first (`HandlingRoute.retreat`, moved by the handle task) and
         the sequence is planned again once it is there."""
-        if any(f"d-{oid}" in busy for oid, b in self._boxes.items() if b.step is not None):
+        if any(f"d-{oid}" in busy for oid, b in self._book.items() if b.step is not None):
             return []
-        for b in self._boxes.values():
+        for _, b in self._book.items():
             b.step = None
         if self.route.retreat is not None:
             if belief.cycle - self.route.retreat.since <= int(self.param("stall_cycles")):
@@ -272,7 +201,7 @@ class DisplaceMovable(Task):
         if not plans or f"d-{order[0]}" in busy:
             return []
         oid = order[0]
-        self._box(oid).step = plans[0]
+        self._book[oid].step = plans[0]
         ob = obs.known[oid]
         return [TaskInstance(
             id=f"d-{oid}", task=self.name, ability=self.ability, priority=self.priority,
@@ -315,9 +244,7 @@ class DisplaceMovable(Task):
         (`ObstacleMap.unpushable`) are still boxes: they may move out of a push's way."""
         obs = belief.obstacles
         out = []
-        waiting = sorted(((aid, s) for aid, s in self._boxes.items() if s.wanted is not None),
-                         key=lambda w: w[1].wanted_order)
-        for aid, s in waiting:
+        for aid, s in self._book.waiting():
             boxed = s.wanted
             assert boxed is not None
             if aid not in obs.known or not s.boxed:
@@ -327,7 +254,7 @@ class DisplaceMovable(Task):
             hopeless = s.no_clear
             for ob in obs.known.values():
                 iid = f"d-{ob.id}"
-                if ob.id == aid or iid in taken or self._pushing(ob.id) or ob.id in hopeless:
+                if ob.id == aid or iid in taken or self._book.pushing(ob.id) or ob.id in hopeless:
                     continue
                 if not ob.complete or ob.robot is not None or not (
                         ob.removable or ob.id in obs.unpushable):
@@ -347,9 +274,7 @@ class DisplaceMovable(Task):
         than where it was to go, did not move with its pusher (something unseen holds it,
         or the pusher slid off it). That counts as a push given up, in that direction."""
         obs = belief.obstacles
-        checks = sorted(((oid, s) for oid, s in self._boxes.items() if s.verify is not None),
-                        key=lambda c: c[1].verify_order)
-        for oid, s in checks:
+        for oid, s in self._book.to_check():
             assert s.verify is not None
             before, push = s.verify
             ob = obs.known.get(oid)
@@ -371,7 +296,7 @@ class DisplaceMovable(Task):
         """A push of `oid` that made no progress. Something unseen stopped it along `axis`:
         that way is not tried again. A box that pushes did not move is not removable
         after all (pinned, or a wall of box size): the second time, it is gone round."""
-        s = self._box(oid)
+        s = self._book[oid]
         if axis is not None:
             s.failed_axes += (axis,)
         s.given_up += 1
@@ -389,7 +314,7 @@ class DisplaceMovable(Task):
     def finished(self, belief: Belief, instance: TaskInstance, robot: RobotState) -> bool:
         """Completion: the robot declared it, or the obstacle no longer needs displacing."""
         done = self._finished(belief, instance, robot)
-        if done and (s := self._boxes.get(instance.data["obstacle"])) is not None:
+        if done and (s := self._book.get(instance.data["obstacle"])) is not None:
             s.room = None
         return done
 
@@ -400,29 +325,29 @@ class DisplaceMovable(Task):
         area: BaseGeometry | None = None
         if instance.data.get("step"):
             # A step of a push sequence (`_next_step`): done once pushed, or given up.
-            if ob is None or self._box(oid).step is None:
-                self._drop_push(oid)
+            if ob is None or self._book[oid].step is None:
+                self._book.drop_push(oid)
                 return True
         elif clears is not None:
             # Out of the way of another box's push: done once that box no longer waits.
-            waits = self._box(clears)
+            waits = self._book[clears]
             wanted = waits.wanted
             if ob is None or wanted is None or not waits.boxed or oid in waits.no_clear:
                 if ob is not None:
-                    self._drop_push(oid)
+                    self._book.drop_push(oid)
                 return True
             area = wanted.sweep
         elif ob is None or not (ob.removable or belief.obstacles.maybe_removable(ob)):
             # Gone, or gone round: its planned push is no more (left, it would keep other
             # boxes' destinations off its own and count it as being pushed).
-            s = self._box(oid)
+            s = self._book[oid]
             s.looking = 0
             s.push = s.progress = None
             s.boxed = False
             return True
         else:
             area = self.path_area(belief)
-        s = self._box(oid)
+        s = self._book[oid]
         out = area is not None and not self.in_the_way(belief, ob, area)
         if not ob.complete and clears is None and area is not None:
             # Inspecting (see `_look`): bounded like a push by the progress monitor.
@@ -446,9 +371,7 @@ class DisplaceMovable(Task):
             if push is not None:
                 # Where it stood when the push began: seen on the way, it may be
                 # believed near its destination already.
-                if s.verify is None:
-                    s.verify_order = next(self._order)
-                s.verify = (push.origin or ob.centre, push)
+                self._book.check_later(ob.id, push.origin or ob.centre, push)
                 ob.polygon = push.destination
                 belief.obstacles.settling.add(ob.id)
                 c = ob.centre
@@ -457,10 +380,9 @@ class DisplaceMovable(Task):
                     belief.events.append(belief.obstacles.reclass_unremovable(
                         ob.id, "pushed as far aside as there was room; gone round"))
         if robot.done or out:
-            s.push = s.progress = s.still = s.step = None
-            s.boxed = False
+            s.end_push()
             if clears is not None:
-                self._box(clears).progress = None  # the boxed box's wait made progress
+                self._book[clears].progress = None  # the boxed box's wait made progress
             return True
         # The upper-level monitor Sec. VI-B asks for ("to add the upper-level process that
         # monitors the progress of the task execution"): a robot that has come no nearer
@@ -492,8 +414,7 @@ class DisplaceMovable(Task):
                        stalled < int(self.param("stall_cycles"))
                        else f"no progress for {stalled} cycles")
                 belief.events.append(f"{robot.id} gave up displacing {ob.id}: {how}")
-                s.still = s.push = s.progress = s.step = None
-                s.boxed = False
+                s.end_push()
                 self._give_up(belief, ob.id, push.n if push is not None else None)
                 return True
         return False
@@ -514,13 +435,13 @@ class DisplaceMovable(Task):
         radius = self.params["robot.radius"]
         clearance = self.params["displace.clearance"]
         pushing = {a.instance.data["obstacle"] for a in assigned}
-        for oid, s in self._boxes.items():
+        for oid, s in self._book.items():
             if s.room is not None and oid not in pushing:
                 s.room = None
         for a in assigned:
             oid = a.instance.data["obstacle"]
             ob = belief.obstacles.known.get(oid)
-            s = self._boxes.get(oid)
+            s = self._book.get(oid)
             room = s.room if s is not None else None
             if s is not None and room is not None and room[0] not in belief.subgoals and distance(
                     room[0], belief.object_position) > 2.0 * self.params["goal_tolerance"]:
@@ -550,10 +471,10 @@ class DisplaceMovable(Task):
                    lane: Lane | None = None) -> PushPlan | Boxed | None:
         """`ob`'s push (`PushSearch.plan`), off the destinations of the pushes being made
         and not the ways its pushes stalled."""
-        s = self._boxes.get(ob.id)
+        s = self._book.get(ob.id)
         search = PushSearch(
             belief, clearance=self._clearance(), radius=float(self.params["robot.radius"]),
-            planned={k: b.push.destination for k, b in self._boxes.items() if b.push is not None},
+            planned=self._book.planned(),
             failed=s.failed_axes if s is not None else (),
             hopeless=lambda o, wait: self._hopeless(belief, o, wait))
         return search.plan(ob, shift, lane=lane)
@@ -585,7 +506,7 @@ class DisplaceMovable(Task):
             if o.id == ob.id or not (o.removable or o.id in obs.unpushable):
                 continue
             if self.in_the_way(belief, o, wait.sweep) and (
-                    o.id not in no_clear or self._pushing(o.id)):
+                    o.id not in no_clear or self._book.pushing(o.id)):
                 return False
         return True
 
@@ -593,15 +514,14 @@ class DisplaceMovable(Task):
         """No push of `ob` clears the way for `boxed_id`'s: `ob` is not offered for it
         again while it waits (other boxes moving may still clear the way; the boxed box's
         own progress monitor bounds the wait). The events to report."""
-        waits = self._box(boxed_id)
-        waits.no_clear |= {ob.id}
+        self._book[boxed_id].no_clear |= {ob.id}
         return [f"no push of {ob.id} clears the way for a push of {boxed_id}"]
 
     def _backing_off(self, belief: Belief, oid: str) -> Point | None:
         """Where the formation is backing off to for `oid`, if it is on its way there.
         Bounded like a push by the progress monitor: a formation that has not got there
         in `displace.stall_cycles` cycles stops trying (the point leaves the path)."""
-        s = self._boxes.get(oid)
+        s = self._book.get(oid)
         room = s.room if s is not None else None
         if s is None or room is None or room[0] not in belief.subgoals:
             return None
@@ -618,7 +538,7 @@ class DisplaceMovable(Task):
         wanted = self.box(ob.id).wanted
         if wanted is None:
             return False
-        return any(self._pushing(o.id) and self.in_the_way(belief, o, wanted.sweep)
+        return any(self._book.pushing(o.id) and self.in_the_way(belief, o, wanted.sweep)
                    for o in belief.obstacles.known.values() if o.id != ob.id)
 
     def _can_move_without(self, belief: Belief, robot: RobotState) -> bool:
@@ -676,7 +596,7 @@ class DisplaceMovable(Task):
             if not ob.complete:
                 parts[robot.id] = self._look(belief, ob, robot)
                 continue
-            s = self._box(ob.id)
+            s = self._book[ob.id]
             push = s.push
             if push is not None and blocked_now(belief, ob, push):
                 push = None  # a wall has been seen where the box was to go: plan again
@@ -728,9 +648,7 @@ class DisplaceMovable(Task):
                     else:  # other boxes first; the progress monitor bounds the wait
                         s.push = None
                         s.boxed = True
-                        if s.wanted is None:
-                            s.wanted_order = next(self._order)
-                        s.wanted = plan
+                        self._book.want(ob.id, plan)
                         events.append(f"{robot.id} waits: other boxes block every push "
                                       f"of {ob.id}")
                     parts[robot.id] = CommandPart(sensor_target=ob.centre, events=events)
@@ -743,7 +661,7 @@ class DisplaceMovable(Task):
     def _keep(self, ob: KnownObstacle, push: PushPlan) -> PushPlan:
         """Plan `ob`'s push: kept with where the box stands now, to tell afterwards
         whether it moved (`observe`), unless it is the push already planned."""
-        s = self._box(ob.id)
+        s = self._book[ob.id]
         kept = s.push
         if kept is None or not kept.destination.equals(push.destination):
             kept = s.push = dataclasses.replace(push, origin=ob.centre)
@@ -754,7 +672,7 @@ class DisplaceMovable(Task):
         """The pusher's command: to the contact point behind the box, along the push to
         its end, and a step back."""
         way = pusher_path(belief, robot, ob, push, self.params["robot.radius"])
-        s = self._box(ob.id)
+        s = self._book[ob.id]
         if way.in_contact:
             s.touched = True
         else:
