@@ -12,9 +12,10 @@ import yaml
 
 from cotransport.geometry import rect_polygon, rect_ring, swept_area, translate
 from cotransport.planner.belief import Belief, ObstacleMap, RobotState, TimerGrid
-from cotransport.planner.rearrange import pusher_start
+from cotransport.planner.pushes import PushPlan
+from cotransport.planner.rearrange import SLIDE, pusher_start
 from cotransport.planner.tasks.base import Assigned
-from cotransport.planner.tasks.displace import SLIDE, DisplaceMovable, PushPlan
+from cotransport.planner.tasks.displace import DisplaceMovable
 from cotransport.planner.tasks.handle import HandleObject
 
 PARAMS = {k: v["value"] for k, v in yaml.safe_load(
@@ -137,8 +138,8 @@ def test_box_in_path_inside_R_c_gives_a_required_indefinite_instance() -> None:
     parts = d.plan(b, [Assigned(gen.instances[0], r)], moving=False)
     path = parts["r1"].path
     # Pushed perpendicular to the path, out of the swept corridor, towards the near side.
-    push = d._pushes["ob1"]
-    assert abs(push.n[0]) < 1e-9 and push.n[1] > 0
+    push = d.box("ob1").push
+    assert push is not None and abs(push.n[0]) < 1e-9 and push.n[1] > 0
     corridor = swept_area(b.object_footprint(), (2.0, 4.0), (10.0, 4.0))
     assert push.destination.distance(corridor) >= PARAMS["displace.clearance"] - 1e-6
     assert parts["r1"].done_at_end and parts["r1"].sensor_target == b.obstacles.known["ob1"].centre
@@ -159,12 +160,12 @@ def test_two_boxes_get_destinations_that_do_not_overlap() -> None:
     # Each blocks the other's pusher on one side: ob1 goes up, shoving ob2 ahead of it
     # (a chain push); ob2, whose pusher has no room below it and which may not be pushed
     # down through a box being pushed, waits to be seen where it ends up.
-    assert d._pushes["ob1"].n[1] > 0
-    assert "ob2" not in d._pushes and "ob2" in d._boxed
+    assert d.box("ob1").push.n[1] > 0
+    assert d.box("ob2").push is None and d.box("ob2").boxed
     # Seen again clear of ob1's destination, it gets a push that does not overlap it.
     b.obstacles.known["ob2"].polygon = rect_polygon((3.8, 5.6, 0.0), (0.6, 0.4))
     d.plan(b, both, moving=False)
-    a, c = d._pushes["ob1"].destination, d._pushes["ob2"].destination
+    a, c = d.box("ob1").push.destination, d.box("ob2").push.destination
     assert not a.intersects(c)
 
 
@@ -181,7 +182,7 @@ def test_box_whose_every_push_another_box_blocks_waits() -> None:
     gen = d.generate(b, [r1])
     inst = next(i for i in gen.instances if i.data["obstacle"] == "ob1")
     d.plan(b, [Assigned(inst, r1)], moving=False)
-    assert "ob1" not in d._pushes and "ob1" in d._boxed
+    assert d.box("ob1").push is None and d.box("ob1").boxed
     assert b.obstacles.known["ob1"].removable
 
 
@@ -192,7 +193,7 @@ def test_box_under_a_wall_is_pushed_along_it_then_aside() -> None:
     r, b, _, d = displace_world(((3.8, 4.3, 0.0), (0.6, 0.4)), ((3.8, 5.6, 0.0), (3.0, 1.6)))
     gen = d.generate(b, [r])
     d.plan(b, [Assigned(gen.instances[0], r)], moving=False)
-    push = d._pushes["ob1"]
+    push = d.box("ob1").push
     assert push.staged and not push.aside
     assert push.n == pytest.approx((1.0, 0.0))  # along the path leg, to the goal
     wall = b.obstacles.known["ob2"].polygon
@@ -203,7 +204,7 @@ def test_box_under_a_wall_is_pushed_along_it_then_aside() -> None:
     ob = b.obstacles.known["ob1"]
     assert ob.removable and d.in_the_way(b, ob, d.path_area(b))  # still in the way
     d.plan(b, [Assigned(gen.instances[0], r)], moving=False)  # offered again, from there
-    second = d._pushes["ob1"]
+    second = d.box("ob1").push
     assert not second.staged and not second.aside
     assert second.destination.distance(d.path_area(b)) >= PARAMS["displace.clearance"]
 
@@ -216,7 +217,7 @@ def test_box_walled_in_is_pushed_aside_or_gone_round() -> None:
                                 ((4.9, 4.0, 0.0), (0.4, 1.6)))
     gen = d.generate(b, [r])
     d.plan(b, [Assigned(gen.instances[0], r)], moving=False)
-    push = d._pushes["ob1"]
+    push = d.box("ob1").push
     area = d.path_area(b)
     box = b.obstacles.known["ob1"].polygon
     assert push.aside and push.length >= 0.3 - 1e-9
@@ -247,7 +248,7 @@ def test_corridor_box_is_pushed_ahead_along_it() -> None:
     r, b, _, d = displace_world(((3.8, 4.0, 0.0), (0.6, 0.4)), *CORRIDOR)
     gen = d.generate(b, [r])
     d.plan(b, [Assigned(gen.instances[0], r)], moving=False)
-    push = d._pushes["ob1"]
+    push = d.box("ob1").push
     assert push.staged and push.n == pytest.approx((1.0, 0.0))
     assert push.destination.bounds[0] > 5.3 - 0.3  # out past the corridor's end, or nearly
     assert b.obstacles.known["ob1"].removable
@@ -406,7 +407,7 @@ def test_formation_backs_off_to_give_the_pusher_room() -> None:
     assert any("backs off" in e for e in b.events)
     room = b.subgoals[0]
     assert room[0] < 2.0 - 0.5 and b.subgoals[-1] == (10.0, 4.0)
-    assert b.obstacles.known["ob1"].removable and "ob1" not in d._pushes
+    assert b.obstacles.known["ob1"].removable and d.box("ob1").push is None
     # Backing away from the box it touches: the box does not stop it.
     assert d.stop_reason(b, [Assigned(inst, r)]) is None
     # There: it waits for the push, which now has room.
@@ -416,7 +417,7 @@ def test_formation_backs_off_to_give_the_pusher_room() -> None:
     assert d.stop_reason(b, [Assigned(inst, r)]) == "stop_displacing"
     assert "backed off" in d.stop_why
     d.plan(b, [Assigned(inst, r)], moving=False)
-    assert "ob1" in d._pushes and b.obstacles.known["ob1"].removable
+    assert d.box("ob1").push is not None and b.obstacles.known["ob1"].removable
 
 
 def test_a_box_where_a_robot_or_the_object_stands_is_removed() -> None:
@@ -454,59 +455,78 @@ def test_the_back_off_point_to_read_the_landmark_is_on_the_floor_and_clear() -> 
     assert p == pytest.approx((5.0 - RETRY_BACK_OFF, 4.0))
 
 
+def _pocket(closed: bool) -> tuple[RobotState, Belief, DisplaceMovable]:
+    """ob1 on the path at the bottom of a pocket open upwards (walls ob4, ob5 beside it,
+    floor ob6), ob3 below it where its pusher would stand, ob2 above it, out of the
+    path; `closed`: a wall ob7 over the pocket, on ob2. Its one push (up) waits for the
+    other boxes. Planned once: the state the template then reads."""
+    rects = [((3.8, 4.0, 0.0), (0.6, 0.4)), ((3.8, 5.2, 0.0), (0.6, 0.4)),
+             ((3.8, 3.5, 0.0), (0.6, 0.4)), ((3.175, 4.2, 0.0), (0.55, 2.6)),
+             ((4.425, 4.2, 0.0), (0.55, 2.6)), ((3.8, 3.05, 0.0), (1.8, 0.3))]
+    if closed:
+        rects.append(((3.8, 5.75, 0.0), (1.8, 0.4)))
+    r, b, _, d = displace_world(*rects, robot=(2.3, 4.6, 0.0))
+    inst = next(i for i in d.generate(b, [r]).instances if i.data["obstacle"] == "ob1")
+    events = d.plan(b, [Assigned(inst, r)], moving=False)["r1"].events
+    assert events == ["r1 waits: other boxes block every push of ob1"]
+    return r, b, d
+
+
+def _clearing(d: DisplaceMovable, b: Belief, r: RobotState) -> list:
+    """The instances the template makes for boxes in the way of another box's push."""
+    return [i for i in d.generate(b, [r]).instances if "clears" in i.data]
+
+
 def test_a_box_in_the_way_of_another_box_s_push_is_displaced_out_of_that_push_s_way() -> None:
-    """Fig. 5, extended (docs/decisions.md, session 7): a box whose every push other boxes
-    block waits for them (`Boxed`: the push that would do, and what it sweeps). Each box
-    in that sweep gets an instance "for" it, whose push clears the boxed box's push, not
-    the path; a box reclassed unremovable for want of a push that clears the path counts
-    too; one found to have no such push is not offered again."""
-    import shapely.affinity
-
-    from cotransport.planner.tasks.displace import Boxed, PushPlan
-
-    # ob1 on the path (y = 4), ob2 above it, out of the path; ob3 far away.
-    _, b, _, d = displace_world(((5.0, 4.0, 0.0), (0.6, 0.4)), ((5.0, 5.6, 0.0), (0.6, 0.4)),
-                                ((9.0, 1.0, 0.0), (0.6, 0.4)))
-    a, blocker = b.obstacles.known["ob1"], b.obstacles.known["ob2"]
-    up = PushPlan((0.0, 1.0), 1.3, shapely.affinity.translate(a.polygon, 0.0, 1.3))
-    wait = Boxed(up, d._push_sweep(a, up))
-    assert wait.sweep.intersects(blocker.polygon)
-    d._boxed.add("ob1")
-    d._wanted["ob1"] = wait
-    made = d._clearing(b, set())
+    """Fig. 5, extended (docs/decisions.md, "Boxes in the way of a push are displaced
+    first"): a box whose every push other boxes block waits for them (`Boxed`: the push
+    that would do, and what it sweeps). Each box in that sweep gets an instance "for"
+    it, whose push clears the boxed box's push, not the path; a box reclassed unremovable
+    for want of a push that clears the path counts too; one found to have no such push
+    is not offered again."""
+    r, b, d = _pocket(closed=False)
+    wait = d.box("ob1")
+    assert wait.boxed and wait.push is None and wait.wanted is not None
+    assert wait.wanted.push.n == pytest.approx((0.0, 1.0))  # up, out of the pocket
+    blocker = b.obstacles.known["ob2"]
+    assert wait.wanted.sweep.intersects(blocker.polygon.buffer(PARAMS["displace.clearance"]))
+    # ob3 is in the sweep too, but on the path: the template's own instance has it.
+    made = _clearing(d, b, r)
     assert [(i.id, i.data) for i in made] == [("d-ob2", {"obstacle": "ob2", "clears": "ob1"})]
-    push = d._clear_way(b, blocker, "ob1")
-    assert push is not None
-    assert push.destination.distance(wait.sweep) >= PARAMS["displace.clearance"]
     # Reclassed unremovable for the path's sake, it is still a box to move for a push.
     b.obstacles.reclass_unremovable("ob2", "test")
-    assert [i.id for i in d._clearing(b, set())] == ["d-ob2"]
-    # No push of it clears the way: not offered again while ob1 waits.
-    d._walled_in(b, blocker, "ob1")
-    assert d._clearing(b, set()) == []
+    assert [i.id for i in _clearing(d, b, r)] == ["d-ob2"]
+    d.plan(b, [Assigned(made[0], r)], moving=False)
+    push = d.box("ob2").push
+    assert push is not None
+    assert push.destination.distance(wait.wanted.sweep) >= PARAMS["displace.clearance"]
+    # No push of it clears the way (the pocket closed over it): not offered again while
+    # ob1 waits.
+    r, b, d = _pocket(closed=True)
+    made = _clearing(d, b, r)
+    assert [i.id for i in made] == ["d-ob2"]
+    part = d.plan(b, [Assigned(made[0], r)], moving=False)["r1"]
+    assert part.events == ["no push of ob2 clears the way for a push of ob1"]
+    assert d.box("ob2").push is None and d.box("ob1").no_clear == {"ob2"}
+    assert _clearing(d, b, r) == []
 
 
 @pytest.mark.parametrize("size", [(0.6, 0.4), (3.0, 0.2), (0.2, 2.5)])
 @pytest.mark.parametrize("heading", [0.0, 0.4, math.pi / 4, 2.0])
 def test_every_push_tested_lies_within_the_push_reach(size, heading) -> None:
-    # `_push_plan` unites only what comes within `_push_reach` of the box: everything a
+    # `PushSearch.plan` unites only what comes within `push_reach` of the box: everything a
     # push may test (the box moved, its sweep, the pusher from behind it to the push's
     # end, the disc where it stands) must lie there, for any axis and any length the
     # search may try (a long thin box pushed at a slant starts its pusher outside the box's
     # bounds).
     from shapely.geometry import LineString
 
-    from cotransport.planner.tasks.displace import (
-        FAR_PUSH,
-        FORWARD_MAX,
-        PUSH_STEPS,
-        _push_reach,
-    )
+    from cotransport.planner.pushes import FAR_PUSH, FORWARD_MAX, PUSH_STEPS, push_reach
 
     radius = PARAMS["robot.radius"]
     box = rect_polygon((5.0, 5.0, heading), size)
     lengths = [0.4, 2.7, 5.5]
-    (x0, y0, x1, y1), pad = _push_reach(box, lengths, radius)
+    (x0, y0, x1, y1), pad = push_reach(box, lengths, radius)
     reach = shapely.box(x0 - pad, y0 - pad, x1 + pad, y1 + pad)
     c = box.centroid.coords[0]
     longest = max(FAR_PUSH, FORWARD_MAX, *lengths) + 0.1 * (PUSH_STEPS - 1)
@@ -525,7 +545,7 @@ def test_every_push_tested_lies_within_the_push_reach(size, heading) -> None:
 
 def _first_push_one_at_a_time(ob, options, workspace, taken, solid, pusher_solid, radius,
                               seen, steps):
-    """`DisplaceMovable._first_push` as it was before its candidates were tested at once:
+    """`pushes.first_push` as it was before its candidates were tested at once:
     one candidate at a time, in order (the reference the vectorised search is held to)."""
     c = ob.centre
     inner = workspace.buffer(-1e-3)
@@ -575,16 +595,16 @@ def _first_push_one_at_a_time(ob, options, workspace, taken, solid, pusher_solid
 
 @pytest.mark.parametrize("seed", range(6))
 def test_the_vectorised_first_push_is_the_push_tried_one_at_a_time(seed: int) -> None:
-    # `_first_push` tests each length's candidates at once; the reference one by one, in
+    # `first_push` tests each length's candidates at once; the reference one by one, in
     # order. Among random walls, destinations taken and seen space, boxes with a hole or
     # none, every search gives the same push (axis, length, destination's coordinates),
     # or none from both.
     import numpy as np
 
     from cotransport.planner.belief import KnownObstacle
+    from cotransport.planner.pushes import first_push
 
     rng = np.random.default_rng(seed)
-    d = DisplaceMovable(PARAMS)
     radius = PARAMS["robot.radius"]
     workspace = shapely.box(0.0, 0.0, 12.0, 8.0)
     found = 0
@@ -614,8 +634,8 @@ def test_the_vectorised_first_push_is_the_push_tried_one_at_a_time(seed: int) ->
             options.append(((math.cos(a), math.sin(a)), float(rng.uniform(-0.5, 3.0))))
         seen = None if rng.random() < 0.7 else (lambda g: g.centroid.x < 6.0)
         steps = int(rng.choice([1, 12]))
-        got = d._first_push(ob, options, workspace, taken, solid, pusher_solid, radius,
-                            seen, steps)
+        got = first_push(ob.polygon, options, workspace, taken, solid, pusher_solid, radius,
+                         seen, steps)
         want = _first_push_one_at_a_time(ob, options, workspace, taken, solid, pusher_solid,
                                          radius, seen, steps)
         assert (got is None) == (want is None)
@@ -627,11 +647,11 @@ def test_the_vectorised_first_push_is_the_push_tried_one_at_a_time(seed: int) ->
 
 
 def test_the_batched_clearing_distance_is_the_first_length_that_clears() -> None:
-    # `_clearing_distance` tests its 5 cm steps a batch at a time: the length is the
+    # `clearing_distance` tests its 5 cm steps a batch at a time: the length is the
     # first step, one at a time, whose box stands the clearance off the area.
     import numpy as np
 
-    from cotransport.planner.tasks.displace import _clearing_distance
+    from cotransport.planner.pushes import clearing_distance
 
     def one_at_a_time(box, axis, area, clearance, longest, shortest):
         for k in range(round(shortest / 0.05) + 1, round(longest / 0.05) + 1):
@@ -650,7 +670,7 @@ def test_the_batched_clearing_distance_is_the_first_length_that_clears() -> None
         axis = (math.cos(a), math.sin(a))
         clearance = float(rng.uniform(0.0, 0.6))
         longest, shortest = float(rng.choice([2.0, 4.0])), float(rng.choice([0.0, 2.0]))
-        got = _clearing_distance(box, axis, area, clearance, longest, shortest)
+        got = clearing_distance(box, axis, area, clearance, longest, shortest)
         assert got == one_at_a_time(box, axis, area, clearance, longest, shortest)
         answers.add(got is None)
     assert answers == {True, False}

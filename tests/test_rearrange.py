@@ -8,10 +8,14 @@ import math
 import shapely
 from shapely.geometry import Polygon, box
 
+from cotransport.geometry import rect_ring
 from cotransport.planner import rearrange as R
 from cotransport.planner.belief import RobotState
+from cotransport.planner.pushes import plan_sequence, push_clearance
 from cotransport.planner.rearrange import Blocked, plan_pushes
-from test_handle_displace import displace_world
+from cotransport.planner.tasks.base import Assigned
+from cotransport.planner.tasks.displace import STILL_CYCLES
+from test_handle_displace import PARAMS, displace_world
 
 RADIUS = 0.2
 CLEAR = 0.25
@@ -75,7 +79,7 @@ def test_the_displace_task_offers_the_first_push_beside_its_own_instances(monkey
     displace task offers the sequence's first push; while a robot is bound to it, no
     other step. The sequence is planned once for a layout, again only when the boxes or
     the object have moved."""
-    import cotransport.planner.tasks.displace as displace
+    import cotransport.planner.pushes as pushes
 
     calls = []
 
@@ -83,7 +87,7 @@ def test_the_displace_task_offers_the_first_push_beside_its_own_instances(monkey
         calls.append(1)
         return plan_pushes(*args, **kwargs)
 
-    monkeypatch.setattr(displace, "plan_pushes", counted)
+    monkeypatch.setattr(pushes, "plan_pushes", counted)
     _, b, _, d = displace_world(((5.0, 2.5, 0.0), (0.6, 0.4)), ((5.0, 3.6, 0.0), (0.6, 0.4)))
     plain = [i.id for i in d.generate(b, [b.robots["r1"]]).instances]
     assert "d-ob2" not in plain  # out of the (straight) path: the template leaves it
@@ -102,32 +106,46 @@ def test_the_displace_task_offers_the_first_push_beside_its_own_instances(monkey
 
 def test_a_box_is_pinned_only_if_a_pusher_stood_against_it() -> None:
     """Two pushes given up reclass a box unremovable either way; only one a pusher
-    touched and could not move is pinned (no push sequence counts on moving it)."""
+    touched and could not move is pinned (no push sequence counts on moving it): its
+    push declared done, it is seen again where it stood (`observe`). A pusher that stood
+    still away from it (the progress monitor gives the push up) says nothing of it."""
     for touched in (False, True):
-        _, b, _, d = displace_world(((5.0, 4.0, 0.0), (0.6, 0.4)))
-        for _ in range(2):
-            if touched:
-                d._touched.add("ob1")
-            d._give_up(b, "ob1", (0.0, 1.0))
+        r, b, _, d = displace_world(((3.5, 4.1, 0.0), (0.6, 0.4)))
+        b.obstacles.moving_gate = PARAMS["robot.speed_alone"] * PARAMS["cycle_s"]  # as Step 2
+        for k in range(2):
+            inst = next(i for i in d.generate(b, [r]).instances if i.data["obstacle"] == "ob1")
+            d.plan(b, [Assigned(inst, r)], moving=False)
+            if touched:  # pushed to the end of its push, then seen where it stood
+                r.done = True
+                assert d.finished(b, inst, r)
+                r.done = False
+                b.obstacles.integrate(rect_ring((3.5, 4.1, 0.0), (0.6, 0.4)), 1.0 + k, "r1")
+                d.observe(b)
+                assert b.events.count("ob1 did not move with its push") == k + 1
+            else:
+                assert any(d.finished(b, inst, r) for _ in range(STILL_CYCLES + 1))
+        assert d.box("ob1").given_up == 2 and d.box("ob1").stuck is touched
         assert "ob1" in b.obstacles.unpushable
         assert ("ob1" in b.obstacles.pinned) is touched
 
 
 def test_a_push_keeps_where_its_box_stood_when_it_began() -> None:
-    """`_keep`: the origin is set when a push is planned and kept while the same push
-    goes on, so that a box seen on the way (believed near its destination) is not
-    taken for one that did not move."""
+    """The origin is set when a push is planned and kept while the same push goes on (a
+    step of a sequence is kept again each cycle), so that a box seen on the way
+    (believed near its destination) is not taken for one that did not move."""
     import shapely.affinity
 
-    from cotransport.planner.tasks.displace import PushPlan
-
-    _, b, _, d = displace_world(((5.0, 4.0, 0.0), (0.6, 0.4)))
-    ob = b.obstacles.known["ob1"]
-    up = PushPlan((0.0, 1.0), 1.0, shapely.affinity.translate(ob.polygon, 0.0, 1.0))
-    kept = d._keep(ob, up)
-    assert kept.origin == ob.centre
+    _, b, _, d = displace_world(((5.0, 2.5, 0.0), (0.6, 0.4)), ((5.0, 3.6, 0.0), (0.6, 0.4)))
+    d.route.block(Blocked(AREA, ("ob1", "ob2"), WALLS, lambda layout: False))
+    r = b.robots["r1"]
+    step = next(i for i in d.generate(b, [r]).instances if "step" in i.data)
+    ob = b.obstacles.known[step.data["obstacle"]]
+    d.plan(b, [Assigned(step, r)], moving=False)
+    kept = d.box(ob.id).push
+    assert kept is not None and kept.origin == ob.centre
     ob.polygon = shapely.affinity.translate(ob.polygon, 0.0, 0.8)  # seen on the way
-    assert d._keep(ob, up).origin == kept.origin
+    d.plan(b, [Assigned(step, r)], moving=False)
+    assert d.box(ob.id).push.origin == kept.origin != ob.centre
 
 
 def test_a_box_whose_outline_overlaps_another_may_be_pushed_off_it() -> None:
@@ -163,8 +181,9 @@ def test_with_no_sequence_from_where_it_stands_the_formation_backs_off_first() -
 
     here = b.object_position
     d.route.block(blocked_at(here))
-    assert d._plan_sequence(b, d.route.blocked, {"ob1": b.obstacles.known["ob1"].polygon}) \
-        is None
+    clearance = push_clearance(PARAMS["displace.clearance"], PARAMS["sensor.position_noise"])
+    assert plan_sequence(b, d.route.blocked, {"ob1": b.obstacles.known["ob1"].polygon},
+                         clearance, PARAMS["robot.radius"]) is None
     gen = d.generate(b, [b.robots["r1"]])
     assert not [i for i in gen.instances if "step" in i.data]
     assert d.route.retreat is not None and b.subgoals[0] == d.route.retreat.to

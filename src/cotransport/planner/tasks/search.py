@@ -55,7 +55,7 @@ The template, step by step (numpy on the `TimerGrid` arrays, once per cycle):
    N_freerob optional instances over cells that have not expired and were not seen in
    the last cycle, the oldest first, preferring the direction of travel (ahead weighs
    three times behind), cut the same way. Their area is the disc and the disc where the
-   object will be after three moves along its path (`_AHEAD_CYCLES`): the strip that a
+   object will be after three moves along its path (`sight.AHEAD_CYCLES`): the strip that a
    move brings into the limited area is searched before it gets there, so the next move
    finds it fresh instead of stopping for it. They keep idle sensors useful and never
    count toward N_min. Their C_config-task is the average timer count in units of
@@ -100,25 +100,29 @@ import numpy as np
 import shapely
 from scipy.sparse import csr_matrix
 from scipy.sparse.csgraph import maximum_bipartite_matching
-from shapely.geometry import Polygon
-from shapely.geometry.polygon import orient
 
 from cotransport.driver import Point
-from cotransport.geometry import geometries_near, rect_ring
-from cotransport.planner.belief import Belief, RobotState, beyond_cut, pose_sets, positions
+from cotransport.geometry import geometries_near
+from cotransport.planner.belief import Belief, RobotState, beyond_cut, positions
 from cotransport.planner.clearing import formation_path, route, viewpoint
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.shots import (
     best_window,
-    crossed,
     group_labels,
     group_members,
-    grown_outline,
     mean_of,
     search_budget,
     search_warning,
-    segment_distance,
     shot_cover,
+)
+from cotransport.planner.sight import (
+    EDGE_TOL,
+    Area,
+    ObstacleUnion,
+    ahead_centre,
+    limited_area,
+    under_object,
+    who_sees,
 )
 from cotransport.planner.tasks.base import (
     Assigned,
@@ -137,51 +141,15 @@ STOP_UNSEARCHED = "stop_unsearched"
 # sum of many physics sub-step ticks.
 _SEEN_TOL = 1e-6
 
-# Cell centres this close to the truck's edge count as under it (metres): a grid line can
-# run exactly along its side.
-_EDGE_TOL = 1e-6
-
-# The look-ahead also covers the disc where the object will be after this many moves: the
-# strip that a move brings into the limited area is searched before it gets there.
-_AHEAD_CYCLES = 3
-
 # How much more urgent a required part straight ahead is than one to the side (`_urgency`).
 _URGENT = 0.2
-
-# Occluders are grown by this much (metres) for the line-of-sight test, so that a line
-# grazing a corner counts as blocked, as it would be for a sensor with any pose error.
-_GRAZE = 0.01
-
 
 # --- per-cycle state --------------------------------------------------------------------
 
 
-@dataclass(slots=True)
-class _Area:
-    """The limited area of one cycle, as compact arrays over its cells, and the edges
-    that can block a line of sight (the object, known obstacles, robots' bodies)."""
-
-    key: tuple[Any, ...]
-    flat: np.ndarray  # flat indices into the timer grid
-    x: np.ndarray
-    y: np.ndarray
-    age: np.ndarray
-    bearing: np.ndarray  # degrees in [0, 360) from the object centre
-    gray: np.ndarray  # gray cells of the limited area (the disc; never `ahead`)
-    ahead: np.ndarray  # cells outside the disc that it will cover after the next moves
-    e0: np.ndarray  # (m, 2) edge starts
-    e1: np.ndarray  # (m, 2) edge ends
-    edge_robot: np.ndarray  # (m,) index into robot_ids of the body an edge belongs to, or -1
-    edge_obstacle: np.ndarray  # (m,) index into obstacles, or -1
-    robot_ids: list[str]
-    obstacles: list[Polygon]
-    sight_key: tuple[Any, ...] | None = None
-    sight: np.ndarray | None = None  # robots x cells: which free robot sees which cell
-
-
 @dataclass(frozen=True, slots=True)
 class _Piece:
-    cells: np.ndarray  # indices into the _Area arrays
+    cells: np.ndarray  # indices into the `Area` arrays
     target: Point
     mean_age_s: float
     bearing_deg: float
@@ -253,15 +221,6 @@ def _urgency(bearing_deg: float, heading: float | None) -> float:
     return 1.0 + _URGENT * math.cos(math.radians(bearing_deg - heading))
 
 
-def _under_object(belief: Belief, x: np.ndarray, y: np.ndarray, tol: float) -> np.ndarray:
-    """Whether points lie on or under the object's footprint (in its body frame)."""
-    ox, oy, th = belief.object_pose
-    c, s = math.cos(th), math.sin(th)
-    dx, dy = x - ox, y - oy
-    half_l, half_w = belief.object_size[0] / 2 + tol, belief.object_size[1] / 2 + tol
-    return (np.abs(c * dx + s * dy) <= half_l) & (np.abs(-s * dx + c * dy) <= half_w)
-
-
 @register_task
 class SearchAround(Task):
     """Search around: sensing only, one cycle, priority `search.priority` (Table I)."""
@@ -282,7 +241,7 @@ class SearchAround(Task):
 
     def __init__(self, params: Mapping[str, Any]) -> None:
         super().__init__(params)
-        self._area: _Area | None = None
+        self._area: Area | None = None
         self._required: list[tuple[str, np.ndarray]] = []  # last cycle's (id, flat cells)
         self._assigned: dict[str, tuple[str, Point]] = {}  # id -> (robot, its position)
         # Cells a shot was turned to and did not see: flat index -> (robot, position).
@@ -291,12 +250,11 @@ class SearchAround(Task):
         #: otherwise take turns at a cell that neither can see, for ever).
         self._tried: dict[int, dict[str, Point]] = {}
         self._tried_version = 0
-        self._object_tol = max(_EDGE_TOL, float(params["robot.compliance"]))
+        self._object_tol = max(EDGE_TOL, float(params["robot.compliance"]))
         # How well a robot's sensor apex is known when it aims a shot: a holder's place
         # on the truck to the hands' compliance stroke (+-25 mm, Sec. VI-A).
         self._aim_tol = float(params["robot.compliance"])
-        self._union_of: tuple[Polygon, ...] = ()
-        self._union_geom: Any = None
+        self._union = ObstacleUnion()
         self._generated = False
         self._unsearched = True  # nothing has been searched before the first cycle
         self.unsearched_ids: list[str] = []  # why the object stops (readable)
@@ -315,114 +273,19 @@ class SearchAround(Task):
 
     # --- Step 3: the template ---
 
-    def _limited_area(self, belief: Belief) -> _Area:
-        """Steps 1-2 of the module docstring, cached per cycle (the trace asks again)."""
-        timer = belief.timer
-        key = (id(timer), belief.cycle, belief.t, tuple(belief.object_pose),
+    def _limited_area(self, belief: Belief) -> Area:
+        """Steps 1-2 of the module docstring (`limited_area`), cached per cycle (the trace
+        asks again)."""
+        key = (id(belief.timer), belief.cycle, belief.t, tuple(belief.object_pose),
                tuple(belief.subgoals))
         if self._area is not None and self._area.key == key:
             return self._area
-        ox, oy = belief.object_position
-        r_s, cell = float(self.param("R_s")), timer.cell
-        rr = float(self.params["robot.radius"])
-        fx, fy = self._ahead_centre(belief)
-        i0 = max(0, math.floor((min(ox, fx) - r_s) / cell))
-        i1 = max(i0, min(timer.nx, math.floor((max(ox, fx) + r_s) / cell) + 1))
-        j0 = max(0, math.floor((min(oy, fy) - r_s) / cell))
-        j1 = max(j0, min(timer.ny, math.floor((max(oy, fy) + r_s) / cell) + 1))
-        cx = timer.cx[i0:i1, j0:j1].ravel()
-        cy = timer.cy[i0:i1, j0:j1].ravel()
-        flat = (np.arange(i0, i1)[:, None] * timer.ny + np.arange(j0, j1)[None, :]).ravel()
-        w, h = belief.world_size
-        disc = (cx - ox) ** 2 + (cy - oy) ** 2 <= r_s * r_s
-        ahead = ~disc & ((cx - fx) ** 2 + (cy - fy) ** 2 <= r_s * r_s)
-        # Centres on the workspace's edge are never inside a (clipped) sector: out.
-        keep = (disc | ahead) & (cx < w - _EDGE_TOL) & (cy < h - _EDGE_TOL)
-        # The believed pose may be off by the hands' compliance: cells that close to the
-        # truck's edge may lie under it, and no shot would ever see them.
-        keep &= ~_under_object(belief, cx, cy, self._object_tol)
-        mine = belief.claims(cx, cy)  # several objects: the cells nearest this one
-        if mine is not None:
-            keep &= mine
-        # Only what lies near the area can cover a cell of it or hide one from a robot
-        # that can see it: the rest of the floor is left out here, before any work per
-        # obstacle or robot (built from every one, each object's area cost the whole
-        # warehouse; issue 10). `_sight` keeps the edges within 2 x reach of the area's
-        # box; these are all of them, so the same robots see the same cells.
-        box = (cx.min(), cy.min(), cx.max(), cy.max()) if len(cx) else (ox, oy, ox, oy)
-        every = belief.obstacles.polygons()
-        if every and keep.any():
-            # The known-obstacle mask, once per cycle, for the whole area at once.
-            covering = [every[k] for k in geometries_near(every, box, 1e-9)]
-            if covering:
-                keep &= ~shapely.intersects_xy(self._union(covering), cx, cy)
-        reach = float(self.params["sensor.range"])
-        pad = 2 * (reach * (1.0 + 1e-9) + 1e-9) + _GRAZE + 1e-9
-        obstacles = [every[k] for k in geometries_near(every, box, pad)]
-        team = list(belief.robots.values())
-        pos = positions(team)
-        if team and len(cx):
-            # Only a robot within its radius of a cell stands on it: those near the area.
-            r = rr * (1.0 + 1e-9) + 1e-9
-            on = pos[(pos[:, 0] >= cx.min() - r) & (pos[:, 0] <= cx.max() + r)
-                     & (pos[:, 1] >= cy.min() - r) & (pos[:, 1] <= cy.max() + r)]
-            d2 = (cx[:, None] - on[None, :, 0]) ** 2 + (cy[:, None] - on[None, :, 1]) ** 2
-            keep &= (d2 > rr * rr).all(axis=1)
-        flat, cx, cy, ahead = flat[keep], cx[keep], cy[keep], ahead[keep]
-        age = timer.age.ravel()[flat]
-
-        # What can block a line of sight, as one stack of edges.
-        size = (belief.object_size[0] + 2 * _GRAZE, belief.object_size[1] + 2 * _GRAZE)
-        outlines = [np.array(rect_ring(belief.object_pose, size))]
-        owners: list[tuple[int, int]] = [(-1, -1)]
-        for k, poly in enumerate(obstacles):
-            ccw = orient(poly, 1.0)
-            outlines.append(grown_outline(np.asarray(ccw.exterior.coords)[:-1], _GRAZE))
-            owners.append((-1, k))
-        octagon = np.array([(math.cos(k * math.pi / 4), math.sin(k * math.pi / 4))
-                            for k in range(8)]) * ((rr + _GRAZE) / math.cos(math.pi / 8))
-        grown = (rr + _GRAZE) / math.cos(math.pi / 8)
-        close = ((pos[:, 0] >= box[0] - pad - grown) & (pos[:, 0] <= box[2] + pad + grown)
-                 & (pos[:, 1] >= box[1] - pad - grown) & (pos[:, 1] <= box[3] + pad + grown))
-        robots = [r for r, c in zip(team, close.tolist(), strict=True) if c]
-        pos = pos[close]
-        # The robots' octagons at once (the same sums as one robot at a time).
-        e0 = np.vstack([*outlines, (octagon[None] + pos[:, None]).reshape(-1, 2)])
-        e1 = np.vstack([*(np.concatenate((o[1:], o[:1])) for o in outlines),
-                        (np.roll(octagon, -1, axis=0)[None] + pos[:, None]).reshape(-1, 2)])
-        owners += [(k, -1) for k in range(len(robots))]
-        counts = [len(o) for o in outlines] + [len(octagon)] * len(robots)
-        self._area = _Area(
-            key=key, flat=flat, x=cx, y=cy,
-            age=age, bearing=np.mod(np.degrees(np.arctan2(cy - oy, cx - ox)), 360.0),
-            gray=(age > self.t_old) & ~ahead, ahead=ahead, e0=e0, e1=e1,
-            edge_robot=np.repeat([o[0] for o in owners], counts),
-            edge_obstacle=np.repeat([o[1] for o in owners], counts),
-            robot_ids=[r.id for r in robots], obstacles=obstacles)
+        self._area = limited_area(
+            belief, key, r_s=float(self.param("R_s")), radius=float(self.params["robot.radius"]),
+            reach=float(self.params["sensor.range"]), t_old=self.t_old,
+            object_tol=self._object_tol, union=self._union,
+            ahead=ahead_centre(belief, float(self.params["robot.speed_handling"]), self.cycle_s))
         return self._area
-
-    def _ahead_centre(self, belief: Belief) -> Point:
-        """Where the object's centre will be after `_AHEAD_CYCLES` moves along its path
-        (its centre now when it has no path): the look-ahead's disc is centred there."""
-        here = belief.object_position
-        left = _AHEAD_CYCLES * float(self.params["robot.speed_handling"]) * self.cycle_s
-        for nxt in belief.subgoals:
-            d = math.dist(here, nxt)
-            if d >= left:
-                f = left / d if d > 0 else 0.0
-                return (here[0] + f * (nxt[0] - here[0]), here[1] + f * (nxt[1] - here[1]))
-            left -= d
-            here = nxt
-        return here
-
-    def _union(self, obstacles: list[Polygon]) -> Any:
-        """The union of the known obstacles near the area, kept while they do not change."""
-        same = len(obstacles) == len(self._union_of) and all(
-            p is q for p, q in zip(obstacles, self._union_of, strict=True))
-        if not same:  # holding the polygons keeps their identities from being reused
-            self._union_of, self._union_geom = tuple(obstacles), shapely.union_all(obstacles)
-            shapely.prepare(self._union_geom)
-        return self._union_geom
 
     def gray_cells(self, belief: Belief) -> list[Point]:
         """Centres of the gray cells of the limited area (the trace's `gray_cells`):
@@ -434,78 +297,15 @@ class SearchAround(Task):
         """The trace's `gray_cells`: [[x, y], ...], from this cycle's cached area."""
         return {"gray_cells": [[round(x, 3), round(y, 3)] for x, y in self.gray_cells(belief)]}
 
-    def _sight(self, a: _Area, free: Sequence[RobotState]) -> np.ndarray:
-        """Fig. 4(c), "Adjusted to robots' searchable area": which free robot sees which
-        cell of the area from where it stands (bool, robots x cells): within
-        `sensor.range`, and no edge of the object, of a known obstacle or of another
-        robot's body crosses the line of sight.
+    def _sight(self, a: Area, free: Sequence[RobotState]) -> np.ndarray:
+        """Which free robot sees which cell of the area (`who_sees`), but not the cells a
+        shot of its, from where it stands, turned to and did not see."""
+        return who_sees(a, free, reach=float(self.params["sensor.range"]),
+                        radius=float(self.params["robot.radius"]),
+                        cell=float(self.params["grid.cell"]), tried=self._tried,
+                        tried_version=self._tried_version)
 
-        A robot does not count as seeing a cell that its last shot turned to it could not
-        see, as long as it stands where it stood then (within half a cell): the line of
-        sight is blocked by something the map does not know yet (or the shot's pose was
-        off), and the same shot from the same place would fail again.
-        """
-        # The same robots (the same objects: tuples compare by identity first) and no
-        # pose set since: the same sight, without reading every robot's pose per call.
-        key = (tuple(free), pose_sets(), self._tried_version)
-        if a.sight is not None and a.sight_key == key:
-            return a.sight
-        reach = float(self.params["sensor.range"])
-        rr = float(self.params["robot.radius"])
-        half_cell2 = (float(self.params["grid.cell"]) / 2) ** 2
-        sight = np.zeros((len(free), a.x.size), dtype=bool)
-        robot_xy = positions(free)
-        body_xy = a.e0[a.edge_robot >= 0].reshape(-1, 8, 2).mean(axis=1)  # robot centres
-        # Only robots within `reach` of the area's bounding box can see a cell of it, and
-        # only edges within 2 x reach of that box can come within reach of such a robot
-        # (what the loop below tests): the rest of the team and the floor are left out
-        # before the loop, which made every object's area cost the whole team's edges
-        # (issue 10). The same robots see the same cells through the same edges.
-        if len(a.x):
-            bx0, by0, bx1, by1 = a.x.min(), a.y.min(), a.x.max(), a.y.max()
-        else:
-            bx0 = by0 = bx1 = by1 = 0.0
-        pad = reach * (1.0 + 1e-9) + 1e-9
-        near = np.flatnonzero((robot_xy[:, 0] >= bx0 - pad) & (robot_xy[:, 0] <= bx1 + pad)
-                              & (robot_xy[:, 1] >= by0 - pad) & (robot_xy[:, 1] <= by1 + pad))
-        lo, hi = np.minimum(a.e0, a.e1), np.maximum(a.e0, a.e1)
-        keep = ((hi[:, 0] >= bx0 - 2 * pad) & (lo[:, 0] <= bx1 + 2 * pad)
-                & (hi[:, 1] >= by0 - 2 * pad) & (lo[:, 1] <= by1 + 2 * pad))
-        e0, e1 = a.e0[keep], a.e1[keep]
-        edge_robot, edge_obstacle = a.edge_robot[keep], a.edge_obstacle[keep]
-        d = e1 - e0
-        inside = np.zeros((len(free), len(a.obstacles)), dtype=bool)
-        for k, poly in enumerate(a.obstacles):
-            inside[near, k] = shapely.contains_xy(poly, robot_xy[near, 0], robot_xy[near, 1])
-        for k in near.tolist():
-            robot = free[k]
-            apex = robot_xy[k]
-            d2 = (a.x - apex[0]) ** 2 + (a.y - apex[1]) ** 2
-            idx = np.flatnonzero(d2 <= reach * reach)
-            if idx.size == 0:
-                continue
-            failed = [f for f, who in self._tried.items() for rid, (px, py) in who.items()
-                      if rid == robot.id
-                      and (px - apex[0]) ** 2 + (py - apex[1]) ** 2 <= half_cell2]
-            if failed:
-                idx = idx[~np.isin(a.flat[idx], failed)]
-            # Not its own body, nor one it overlaps, nor an obstacle it stands in (a box
-            # it is pushing, as measured): those hide nothing from where it stands. Nor
-            # an edge out of range: it cannot cross a line of sight shorter than that.
-            skip_robot = np.append(np.hypot(*(body_xy - apex).T) < rr, False)
-            skip_obstacle = np.append(inside[k], False)
-            use = ~skip_robot[edge_robot] & ~skip_obstacle[edge_obstacle]
-            use &= segment_distance(apex, e0, e1) <= reach
-            # A sight line enters a body through an edge that faces the apex (outlines
-            # run anticlockwise): the edges facing away need no test.
-            use &= d[:, 0] * (apex[1] - e0[:, 1]) - d[:, 1] * (apex[0] - e0[:, 0]) < 0
-            if idx.size and use.any():
-                idx = idx[~crossed(apex, a.x[idx], a.y[idx], e0[use], e1[use])]
-            sight[k, idx] = True
-        a.sight_key, a.sight = key, sight
-        return sight
-
-    def _pieces(self, belief: Belief, a: _Area, select: np.ndarray,
+    def _pieces(self, belief: Belief, a: Area, select: np.ndarray,
                 free: Sequence[RobotState], walk: bool = False) -> list[_Piece]:
         """Fig. 4: group the selected cells by bearing (the radial histogram and its
         closing), then divide each group into as few parts "that can be searched by one
@@ -563,7 +363,7 @@ class SearchAround(Task):
         out.sort(key=lambda p: p.bearing_deg)  # readable ids: anticlockwise from +x
         return out
 
-    def _instance(self, iid: str, piece: _Piece, required: bool, a: _Area,
+    def _instance(self, iid: str, piece: _Piece, required: bool, a: Area,
                   belief: Belief) -> TaskInstance:
         unit = self.cycle_s if self.param("unit_cycles") else 1.0
         if not required:
@@ -641,7 +441,7 @@ class SearchAround(Task):
                 data={"cells": (), "outline": ob.id, "viewer": viewer.id}))
         return out
 
-    def _lookahead(self, belief: Belief, a: _Area,
+    def _lookahead(self, belief: Belief, a: Area,
                    free: Sequence[RobotState]) -> list[TaskInstance]:
         """Table I(b)'s N_freerob extra instances: the oldest cells that have not expired
         yet and were not seen in the last cycle, preferring the direction of travel.
@@ -772,7 +572,7 @@ class SearchAround(Task):
                 continue
             px, py = xs[cells], ys[cells]
             # Cells now known to lie under something no sensor sees through do not count.
-            keep = ~_under_object(belief, px, py, self._object_tol)
+            keep = ~under_object(belief, px, py, self._object_tol)
             if union is not None:
                 keep &= ~shapely.intersects_xy(union, px, py)
             # Only a robot within its radius of a cell hides it: those near the cells.
