@@ -102,7 +102,7 @@ def test_a_free_robot_where_the_object_goes_next_stops_it_and_one_beside_does_no
         ) -> None:
     """Held and moving, the object waits for a free robot in the ground it would newly
     cover this cycle (the first such robot is named), not for one a radius and more off
-    that ground's bounds (issue 10: only those are tested)."""
+    that ground's bounds (only those are tested)."""
     robots, b, h = _at_the_grasps()
     for k, r in enumerate(robots.values()):
         r.grasping = k
@@ -140,6 +140,10 @@ def test_box_in_path_inside_R_c_gives_a_required_indefinite_instance() -> None:
     # Pushed perpendicular to the path, out of the swept corridor, towards the near side.
     push = d.box("ob1").push
     assert push is not None and abs(push.n[0]) < 1e-9 and push.n[1] > 0
+    # The state is read through copies: changing one changes nothing in the task.
+    d.box("ob1").push = None
+    d.boxes["ob1"].push = None
+    assert d.box("ob1").push == push and list(d.boxes) == ["ob1"]
     corridor = swept_area(b.object_footprint(), (2.0, 4.0), (10.0, 4.0))
     assert push.destination.distance(corridor) >= PARAMS["displace.clearance"] - 1e-6
     assert parts["r1"].done_at_end and parts["r1"].sensor_target == b.obstacles.known["ob1"].centre
@@ -302,7 +306,7 @@ def test_a_displacing_robot_that_makes_no_progress_gives_up() -> None:
     assert any("gave up displacing ob1: no progress" in e for e in events)
 
 
-# --- obstacles seen only in part (issue 7) ------------------------------------------------
+# --- obstacles seen only in part ------------------------------------------------------------
 
 
 def _cut(poly: shapely.Polygon, keep: shapely.Polygon) -> tuple:

@@ -137,7 +137,8 @@ def test_all_gray_at_start_gives_one_shot_required_pieces() -> None:
         # One shot of its viewer, turned where the plan turns it, holds the whole piece,
         # each cell at least the compliance stroke inside the sector's edges.
         viewer = belief.robots[inst.data["viewer"]]
-        (vx, vy), (tx, ty) = viewer.position, task._aim(belief, viewer, inst)
+        aim = task.plan(belief, [Assigned(inst, viewer)], moving=False)[viewer.id]
+        (vx, vy), (tx, ty) = viewer.position, aim.sensor_target
         shot = sector((vx, vy, math.atan2(ty - vy, tx - vx)), params["sensor.range"],
                       params["sensor.angle_deg"])
         assert all(shot.contains(SPoint(p)) for p in xy)
@@ -267,15 +268,14 @@ def test_gray_cells_are_computed_once_per_cycle() -> None:
     belief = make_belief(params)
     task = SearchAround(params)
     gray = task.gray_cells(belief)
-    area = task._area
+    area = task.area(belief)
     task.generate(belief, list(belief.robots.values()))
-    assert task._area is area and task.gray_cells(belief) == gray
+    assert task.area(belief) is area and task.gray_cells(belief) == gray
     fields = task.trace_fields(belief)
-    assert task._area is area
+    assert task.area(belief) is area
     assert fields == {"gray_cells": [[round(x, 3), round(y, 3)] for x, y in gray]}
     next_cycle(belief, params)
-    task.gray_cells(belief)
-    assert task._area is not area
+    assert task.area(belief) is not area
 
 
 def test_plan_turns_each_assigned_sensor_to_hold_its_part() -> None:
@@ -534,7 +534,7 @@ def test_best_window_is_the_n_by_n_test() -> None:
 
 
 def test_a_robot_whose_sensor_a_higher_level_claims_is_not_counted_as_a_searcher() -> None:
-    """N_min of the search is what the free robots can search at once (`_most_at_once`);
+    """N_min of the search is what the free robots can search at once (`most_at_once`);
     a robot whose sensor a higher level's required instance needs, and only it can take
     (its landmark fix: `RobotState.sensor_claimed`, set by the core), can search nothing
     this cycle. Counted, the search row could not be met and the relaxation of Sec. III-C
@@ -542,11 +542,11 @@ def test_a_robot_whose_sensor_a_higher_level_claims_is_not_counted_as_a_searcher
     import numpy as np
 
     from cotransport.planner.belief import RobotState
-    from cotransport.planner.tasks.search import _most_at_once, _Piece
+    from cotransport.planner.tasks.search import Piece, most_at_once
 
     r1, r2 = RobotState("r1", (1.0, 1.0, 0.0)), RobotState("r2", (2.0, 1.0, 0.0))
-    pieces = [_Piece(np.array([0]), (1.5, 2.0), 10.0, 90.0, "r1", ("r1",)),
-              _Piece(np.array([1]), (2.5, 2.0), 10.0, 90.0, "r1", ("r1", "r2"))]
-    assert _most_at_once(pieces, [r1, r2]) == 2
+    pieces = [Piece(np.array([0]), (1.5, 2.0), 10.0, 90.0, "r1", ("r1",)),
+              Piece(np.array([1]), (2.5, 2.0), 10.0, 90.0, "r1", ("r1", "r2"))]
+    assert most_at_once(pieces, [r1, r2]) == 2
     r1.sensor_claimed = True
-    assert _most_at_once(pieces, [r1, r2]) == 1
+    assert most_at_once(pieces, [r1, r2]) == 1

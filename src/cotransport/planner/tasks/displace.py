@@ -69,6 +69,10 @@ STILL_MOVE = 0.03
 
 @register_task
 class DisplaceMovable(Task):
+    """Displace movable objects (Table I, Sec. IV-B). What it keeps of each box between
+    cycles (its push, the monitor's count, what failed, what it waits for) is one
+    `BoxState` per box id, read through `box` and `boxes`."""
+
     name = "displace"
     ability = Ability.BOTH
     capabilities = Capabilities(letter="D", stops=(("stop_displacing", 30),))
@@ -128,7 +132,7 @@ class DisplaceMovable(Task):
         R_c = self.params["displace.R_c"]
         instances = []
         # The removable and maybe removable ones, in order, as the map keeps them (a pass
-        # over every rack for each object was quadratic; issue 10).
+        # over every rack for each object was quadratic).
         for ob in belief.obstacles.movable():
             iid = f"d-{ob.id}"
             if iid in busy:
@@ -174,8 +178,9 @@ class DisplaceMovable(Task):
                 belief.subgoals.remove(to)
         obs = belief.obstacles
         boxes = {oid: obs.known[oid].polygon for oid in blocked.boxes}
-        key = tuple((oid, round(p.centroid.x / 0.1), round(p.centroid.y / 0.1))
-                    for oid, p in boxes.items())
+        key: tuple[object, ...] = tuple(
+            (oid, round(p.centroid.x / 0.1), round(p.centroid.y / 0.1))
+            for oid, p in boxes.items())
         key += tuple(round(v / 0.1) for v in belief.object_position)
         if self._sequence is None or self._sequence[0] != key:
             steps = self._plan_sequence(belief, blocked, boxes)
@@ -435,9 +440,9 @@ class DisplaceMovable(Task):
         radius = self.params["robot.radius"]
         clearance = self.params["displace.clearance"]
         pushing = {a.instance.data["obstacle"] for a in assigned}
-        for oid, s in self._book.items():
-            if s.room is not None and oid not in pushing:
-                s.room = None
+        for oid, b in self._book.items():
+            if b.room is not None and oid not in pushing:
+                b.room = None
         for a in assigned:
             oid = a.instance.data["obstacle"]
             ob = belief.obstacles.known.get(oid)
@@ -567,9 +572,9 @@ class DisplaceMovable(Task):
                               float(self.params["goal_tolerance"]), clears_from)
 
     def _look(self, belief: Belief, ob: KnownObstacle, robot: RobotState) -> CommandPart:
-        """An obstacle seen only in part that may be a box is not pushed (issue 7: "an
-        outline that runs into unseen or occluded space is of unknown size and is not
-        pushed"): "a robot first approaches a removable object" (Sec. IV-B), and on the
+        """An obstacle seen only in part that may be a box is not pushed (an outline that
+        runs into unseen or occluded space is of unknown size): "a robot first
+        approaches a removable object" (Sec. IV-B), and on the
         way it looks at the rest of it, from a viewpoint with a clear line of sight past
         where the outline was cut off. Once the whole outline is seen the obstacle is a
         box (pushed) or not (gone round; the instance ends)."""
@@ -610,12 +615,12 @@ class DisplaceMovable(Task):
                 push = self._keep(ob, push)
             elif clears is not None and (push is None or robot.done):
                 # Out of the way of a boxed box's push (`_clearing`).
-                plan = self._clear_way(belief, ob, clears)
-                if plan is None:
+                way_out = self._clear_way(belief, ob, clears)
+                if way_out is None:
                     parts[robot.id] = CommandPart(sensor_target=ob.centre,
                                                   events=self._walled_in(belief, ob, clears))
                     continue
-                push = self._keep(ob, plan)
+                push = self._keep(ob, way_out)
             elif push is None or robot.done:
                 plan = self._push_plan(belief, ob)
                 # Only a push aside, or none: better, if backing off makes room for one

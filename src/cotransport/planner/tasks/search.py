@@ -46,7 +46,7 @@ The template, step by step (numpy on the `TimerGrid` arrays, once per cycle):
    whose own best window holds more than half of it; a look-ahead also to robots whose
    base is free, which walk to a viewpoint): a holder sent to a part it cannot aim at
    left it unsearched and stopped the object for nothing. N_min = the most parts the
-   free robots can take at once (`_most_at_once`, a matching), so that the search row
+   free robots can take at once (`most_at_once`, a matching), so that the search row
    can be met and search comes before displacing; parts left over stop the object. The
    part's viewer is in `data["viewer"]`, its cells (i, j) in `data["cells"]`; the
    motion planner turns each robot's sensor to the middle of its own best window over
@@ -148,7 +148,9 @@ _URGENT = 0.2
 
 
 @dataclass(frozen=True, slots=True)
-class _Piece:
+class Piece:
+    """One part of the search (Fig. 4(c)): cells one robot can search in one cycle."""
+
     cells: np.ndarray  # indices into the `Area` arrays
     target: Point
     mean_age_s: float
@@ -173,7 +175,7 @@ def _unsearched_why(ids: Sequence[str], how: Mapping[str, str], most: int = 6) -
     return "the last cycle's required search left unsearched: " + "; ".join(parts)
 
 
-def _most_at_once(pieces: Sequence[_Piece], free: Sequence[RobotState]) -> int:
+def most_at_once(pieces: Sequence[Piece], free: Sequence[RobotState]) -> int:
     """N_min: the most required parts the free robots can search in one cycle, one part a
     robot and each by one of its takers (a maximum bipartite matching).
 
@@ -273,9 +275,9 @@ class SearchAround(Task):
 
     # --- Step 3: the template ---
 
-    def _limited_area(self, belief: Belief) -> Area:
-        """Steps 1-2 of the module docstring (`limited_area`), cached per cycle (the trace
-        asks again)."""
+    def area(self, belief: Belief) -> Area:
+        """This cycle's limited area: steps 1-2 of the module docstring (`limited_area`),
+        made once a cycle (the trace asks again)."""
         key = (id(belief.timer), belief.cycle, belief.t, tuple(belief.object_pose),
                tuple(belief.subgoals))
         if self._area is not None and self._area.key == key:
@@ -290,7 +292,7 @@ class SearchAround(Task):
     def gray_cells(self, belief: Belief) -> list[Point]:
         """Centres of the gray cells of the limited area (the trace's `gray_cells`):
         "cells whose timer shows time exceeding a threshold [gray cells in Fig. 4(c)]"."""
-        a = self._limited_area(belief)
+        a = self.area(belief)
         return list(zip(a.x[a.gray].tolist(), a.y[a.gray].tolist(), strict=True))
 
     def trace_fields(self, belief: Belief) -> dict[str, Any]:
@@ -306,7 +308,7 @@ class SearchAround(Task):
                         tried_version=self._tried_version)
 
     def _pieces(self, belief: Belief, a: Area, select: np.ndarray,
-                free: Sequence[RobotState], walk: bool = False) -> list[_Piece]:
+                free: Sequence[RobotState], walk: bool = False) -> list[Piece]:
         """Fig. 4: group the selected cells by bearing (the radial histogram and its
         closing), then divide each group into as few parts "that can be searched by one
         robot in one cycle" as a greedy cover by sensor shots finds (`shot_cover`).
@@ -319,7 +321,7 @@ class SearchAround(Task):
             return []
         # Only the robots that see a cell of it can search it: the rest of the team is
         # left out (in order, so the cover's ties fall as before; over the whole team,
-        # every object's parts cost the team's size, quadratic in it; issue 10).
+        # every object's parts cost the team's size, quadratic in it).
         team, viewers = free, np.flatnonzero(sight.any(axis=1))
         sight, free = sight[viewers], [free[k] for k in viewers.tolist()]
         group = group_labels(a.bearing[sel], float(self.param("bin_deg")),
@@ -336,7 +338,7 @@ class SearchAround(Task):
         # the parts' centres and mean ages as np.mean gives them (`mean_of`), from lists
         xs, ys = a.x[sel].tolist(), a.y[sel].tolist()
         ages = np.minimum(a.age[sel], cap).tolist()
-        out: list[_Piece] = []
+        out: list[Piece] = []
         for members in group_members(group):
             for k, part in shot_cover(sight[:, members], seen_at[:, members],
                                       dist[:, members], width, self._aim_tol):
@@ -358,12 +360,12 @@ class SearchAround(Task):
                 order = cells.tolist()
                 cx, cy, age = mean_of(xs, order), mean_of(ys, order), mean_of(ages, order)
                 where = math.degrees(math.atan2(cy - oy, cx - ox)) % 360.0
-                out.append(_Piece(sel[cells], (cx, cy), age, where, free[k].id,
+                out.append(Piece(sel[cells], (cx, cy), age, where, free[k].id,
                                   tuple(sorted(takers))))
         out.sort(key=lambda p: p.bearing_deg)  # readable ids: anticlockwise from +x
         return out
 
-    def _instance(self, iid: str, piece: _Piece, required: bool, a: Area,
+    def _instance(self, iid: str, piece: Piece, required: bool, a: Area,
                   belief: Belief) -> TaskInstance:
         unit = self.cycle_s if self.param("unit_cycles") else 1.0
         if not required:
@@ -388,7 +390,7 @@ class SearchAround(Task):
     def generate(self, belief: Belief, free: Sequence[RobotState]) -> Generated:
         """Table I, "Search around": one required instance per group of gray cells that one
         robot can search in one cycle (N_min of them), plus up to N_freerob look-ahead."""
-        a = self._limited_area(belief)
+        a = self.area(belief)
         pieces = self._pieces(belief, a, a.gray, free) if free else []
         instances = [self._instance(f"s{belief.cycle}-{k}", p, True, a, belief)
                      for k, p in enumerate(pieces)]
@@ -400,11 +402,11 @@ class SearchAround(Task):
             instances += self._outlines(belief, free)
         if self.param("lookahead") and free:
             instances += self._lookahead(belief, a, free)
-        return Generated(instances=instances, n_min=_most_at_once(pieces, free))
+        return Generated(instances=instances, n_min=most_at_once(pieces, free))
 
     def _outlines(self, belief: Belief, free: Sequence[RobotState]) -> list[TaskInstance]:
-        """Look at the rest of an obstacle seen only in part (issue 7: "an outline that
-        runs into unseen or occluded space is of unknown size and is not pushed").
+        """Look at the rest of an obstacle seen only in part (an outline that runs into
+        unseen or occluded space is of unknown size, and is not pushed).
 
         Sec. V-A: "Robots estimate whether the observed obstacle is removable or not by its
         size", and a size is known only once the whole outline has been measured. For each
@@ -553,7 +555,7 @@ class SearchAround(Task):
             self._tried_version += bool(stale)
             return
         xs, ys = timer.cx.ravel(), timer.cy.ravel()
-        # Only the obstacles near the required cells can cover one (as in `_limited_area`).
+        # Only the obstacles near the required cells can cover one (as in `limited_area`).
         every = belief.obstacles.polygons()
         flat = np.concatenate([c for _, c in self._required])
         near = [every[k] for k in geometries_near(every, (xs[flat].min(), ys[flat].min(),
