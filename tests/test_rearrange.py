@@ -15,7 +15,7 @@ from cotransport.planner.pushes import plan_sequence, push_clearance
 from cotransport.planner.rearrange import Blocked, plan_pushes
 from cotransport.planner.tasks.base import Assigned
 from cotransport.planner.tasks.displace import STILL_CYCLES
-from test_handle_displace import PARAMS, displace_world
+from test_handle_displace import displace_world
 
 RADIUS = 0.2
 CLEAR = 0.25
@@ -111,7 +111,7 @@ def test_a_box_is_pinned_only_if_a_pusher_stood_against_it() -> None:
     still away from it (the progress monitor gives the push up) says nothing of it."""
     for touched in (False, True):
         r, b, _, d = displace_world(((3.5, 4.1, 0.0), (0.6, 0.4)))
-        b.obstacles.moving_gate = PARAMS["robot.speed_alone"] * PARAMS["cycle_s"]  # as Step 2
+        b.obstacles.moving_gate = d.params["robot.speed_alone"] * d.params["cycle_s"]  # Step 2
         for k in range(2):
             inst = next(i for i in d.generate(b, [r]).instances if i.data["obstacle"] == "ob1")
             d.plan(b, [Assigned(inst, r)], moving=False)
@@ -181,9 +181,9 @@ def test_with_no_sequence_from_where_it_stands_the_formation_backs_off_first() -
 
     here = b.object_position
     d.route.block(blocked_at(here))
-    clearance = push_clearance(PARAMS["displace.clearance"], PARAMS["sensor.position_noise"])
+    clearance = push_clearance(d.params["displace.clearance"], d.params["sensor.position_noise"])
     assert plan_sequence(b, d.route.blocked, {"ob1": b.obstacles.known["ob1"].polygon},
-                         clearance, PARAMS["robot.radius"]) is None
+                         clearance, d.params["robot.radius"]) is None
     gen = d.generate(b, [b.robots["r1"]])
     assert not [i for i in gen.instances if "step" in i.data]
     assert d.route.retreat is not None and b.subgoals[0] == d.route.retreat.to
