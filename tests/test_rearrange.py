@@ -13,8 +13,6 @@ from cotransport.planner import rearrange as R
 from cotransport.planner.belief import RobotState
 from cotransport.planner.pushes import plan_sequence, push_clearance
 from cotransport.planner.rearrange import Blocked, plan_pushes
-from cotransport.planner.tasks.base import Assigned
-from cotransport.planner.tasks.displace import STILL_CYCLES
 from test_handle_displace import displace_world
 
 RADIUS = 0.2
@@ -109,6 +107,9 @@ def test_a_box_is_pinned_only_if_a_pusher_stood_against_it() -> None:
     touched and could not move is pinned (no push sequence counts on moving it): its
     push declared done, it is seen again where it stood (`observe`). A pusher that stood
     still away from it (the progress monitor gives the push up) says nothing of it."""
+    from cotransport.planner.tasks.base import Assigned
+    from cotransport.planner.tasks.displace import STILL_CYCLES
+
     for touched in (False, True):
         r, b, _, d = displace_world(((3.5, 4.1, 0.0), (0.6, 0.4)))
         b.obstacles.moving_gate = d.params["robot.speed_alone"] * d.params["cycle_s"]  # Step 2
@@ -134,6 +135,8 @@ def test_a_push_keeps_where_its_box_stood_when_it_began() -> None:
     step of a sequence is kept again each cycle), so that a box seen on the way
     (believed near its destination) is not taken for one that did not move."""
     import shapely.affinity
+
+    from cotransport.planner.tasks.base import Assigned
 
     _, b, _, d = displace_world(((5.0, 2.5, 0.0), (0.6, 0.4)), ((5.0, 3.6, 0.0), (0.6, 0.4)))
     d.route.block(Blocked(AREA, ("ob1", "ob2"), WALLS, lambda layout: False))
