@@ -1,4 +1,4 @@
-"""Path planning and sensing per cycle as the team grows (issue 10, item 3).
+"""Path planning and sensing per cycle as the team grows.
 
     python benchmarks/bench_paths.py [--robots 16,64,128,256] [--cycles 5] [--seed 1]
                                      [--work DIR]

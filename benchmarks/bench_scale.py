@@ -1,4 +1,4 @@
-"""Warehouse scale (issue 10, item 4): how every part of a cycle grows with the team.
+"""Warehouse scale: how every part of a cycle grows with the team.
 
     python benchmarks/bench_scale.py [--sizes 16,32,64,128,256,512,1000] [--cycles 5]
                                      [--seed 1] [--objects K] [--compress]
@@ -155,8 +155,8 @@ COLUMNS = (  # key, heading, scale, format
 def by_fifth(xs: list[float]) -> list[float]:
     """The median of each fifth of the cycles, in order (fewer parts for fewer than five
     cycles): how planning grows over a run. A warehouse's first cycles cost a fraction of
-    its later ones (more known, more formations moving, more replanning; session 13's
-    128-robot cycles 43-50 cost a hundred times its first)."""
+    its later ones (more known, more formations moving, more replanning; a
+    128-robot warehouse's cycles 43-50 cost a hundred times its first)."""
     parts = np.array_split(np.asarray(xs, dtype=float), min(5, len(xs)))
     return [float(np.median(part)) for part in parts if len(part)]
 

@@ -6,7 +6,7 @@ Runs sim1 to its end and a generated world of `--robots` robots (`cotransport ge
 generator: boxes and walls in proportion, no noise) for `--cycles` cycles, each in three
 ways, each in a fresh process (so that its peak memory is its own):
 
-- **before**: what main did before issue 10: every record kept in memory, the weights of
+- **before**: the trace before records were streamed: every record kept in memory, the weights of
   every instance-robot pair in the trace (`Assignment.considered` ignored), plain JSONL;
 - **streamed**: records streamed to the trace and let go, weights sparse (only the pairs
   the assignment considered, trace format 4), plain `trace.jsonl`;

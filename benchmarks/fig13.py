@@ -51,8 +51,8 @@ the readings that hold for the whole table are here:
   paper's row at `t`. Robot 1 and 2 are the scenario's first and second robots (r1, r2):
   in our run, as in the paper's, r1 finds the box and r2 displaces it.
 
-`side_by_side(paper, trace)` pairs the rows, `agreement(rows)` gives the fractions the
-issue names, `event_times(trace)` the times of Fig. 13's events in a trace,
+`side_by_side(paper, trace)` pairs the rows, `agreement(rows)` gives the agreement
+fractions, `event_times(trace)` the times of Fig. 13's events in a trace,
 `render_section(...)` the Markdown that benchmarks/reproduction.py puts into
 docs/reproduction.md and `plot(...)` docs/fig13.png. Every number of ours is read from
 the trace (its records' `instances`, `robots`, `object.status` and `events`), never from
@@ -76,7 +76,7 @@ PAPER_CSV = Path(__file__).resolve().parent / "data" / "fig13.csv"
 #: Our statuses in Fig. 13's names (its legend: Stop1, Stop2); others keep their own.
 STATUS = {"move": "move", "stop_unsearched": "stop1", "stop_waiting": "stop2"}
 
-#: The issue's tolerance for S (instances a cycle) and its target fraction (item 2).
+#: The tolerance for S (instances a cycle) within which a cycle agrees.
 S_TOLERANCE = 2
 
 #: Fig. 13's robots and ours: the scenario's first and second robot.
@@ -236,7 +236,7 @@ class Agreement:
     """Fractions of the compared cycles (those the paper gives counts for)."""
 
     cycles: int
-    s_required: float  # our required S within S_TOLERANCE of the paper's (the issue's S)
+    s_required: float  # our required S within S_TOLERANCE of the paper's (the target's S)
     s_total: float  # all our S within S_TOLERANCE of the paper's two S columns' sum
     d: float  # D exactly equal
     h: float  # H exactly equal
@@ -245,8 +245,8 @@ class Agreement:
 
 
 def agreement(pairs: Iterable[Pair]) -> Agreement:
-    """The agreement figures of issue 11, item 2, over the cycles the paper gives counts
-    for; a cycle our run has no record for counts as a disagreement."""
+    """The agreement figures (the target: 80 % of cycles), over the cycles the paper gives
+    counts for; a cycle our run has no record for counts as a disagreement."""
     rows = [p for p in pairs if p.compared]
     n = len(rows)
 
@@ -282,7 +282,7 @@ class Event:
     ours: str  # how we read it from a trace
 
 
-#: The events of Fig. 13 the issue names, with the paper's times.
+#: The events of Fig. 13 we compare, with the paper's times.
 EVENTS = (
     Event(
         "found",
@@ -447,7 +447,7 @@ def render_section(
         f"![Fig. 13's instance counts and status, the paper's and ours]({figure})",
         "",
         f"Agreement over the {agree.cycles} cycles the paper gives counts for (3-117 s; "
-        "issue 11, item 2 asks for 80 %):",
+        "the target is 80 %):",
         "",
         "| measure | cycles that agree |",
         "| --- | --- |",
@@ -459,7 +459,7 @@ def render_section(
         f"| object status the same | {_pct(agree.status)} |",
         f"| both robots' roles the same | {_pct(agree.roles)} |",
         "",
-        "The events of Fig. 13 (issue 11 asks for each within 6 s):",
+        "The events of Fig. 13 (the target is each within 6 s):",
         "",
         "| event | paper | where | ours | difference | read from the trace as |",
         "| --- | --- | --- | --- | --- | --- |",

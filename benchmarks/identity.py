@@ -60,6 +60,8 @@ CASES: dict[str, tuple[str, int | None, int | None]] = {
 #: Fields of a trace line that may differ between two runs of one seed or two versions.
 IGNORED_HEADER = {"wall", "version", "format"}
 IGNORED_RECORD = {"wall"}
+#: Keys of the header's scenario that say nothing about the run.
+IGNORED_SCENARIO = {"source", "description"}
 
 
 def _scenario(source: str, seed: int | None) -> Any:
@@ -137,9 +139,12 @@ def compare_case(base: Path, new: Path, name: str, limit: int = 8) -> list[str]:
     out += [f"outcome{d[len('x'):]}" for d in _diffs(ob, on, "x")]
     tb, tn = (Trace.load(d / f"{name}.jsonl.gz") for d in (base, new))
     hb, hn = ({k: v for k, v in t.header.items() if k not in IGNORED_HEADER} for t in (tb, tn))
-    for h in (hb, hn):  # where the file was read from (the baseline's is a temporary worktree)
+    # Where the file was read from (the baseline's is a temporary worktree) and its prose
+    # description (text for people, which no run reads) may differ.
+    for h in (hb, hn):
         if isinstance(h.get("scenario"), dict):
-            h["scenario"] = {k: v for k, v in h["scenario"].items() if k != "source"}
+            h["scenario"] = {k: v for k, v in h["scenario"].items()
+                             if k not in IGNORED_SCENARIO}
     out += [f"header{d[len('x'):]}" for d in _diffs(hb, hn, "x")]
     if len(tb.records) != len(tn.records):
         out.append(f"records: {len(tb.records)} != {len(tn.records)}")

@@ -1,4 +1,4 @@
-"""sim1-3 with the experiment's imperfections, over seeds (issue 7, item 3, "Noise and drift").
+"""sim1-3 with the experiment's imperfections (Sec. VI: noise and drift), over seeds.
 
     python benchmarks/imperfections.py [--seeds 10] [--jobs 2]
 
@@ -34,7 +34,7 @@ def with_imperfections(name: str) -> dict[str, Any]:
     """The scenario's mapping with the experiment's imperfections and the localize task."""
     data = yaml.safe_load((ROOT / "scenarios" / f"{name}.yaml").read_text())
     data["params"] = {**(data.get("params") or {}), **IMPERFECTIONS}
-    # The issue asks whether they reach the goal, not by when: with the localize task
+    # The question is whether they reach the goal, not by when: with the localize task
     # and noisy search the team is slower (sim2's two robots by about half), so the run
     # gets twice the noise-free scenario's time limit, the same rule for all three.
     data["duration"] = 2 * float(data["duration"])

@@ -1,4 +1,4 @@
-"""Robustness: run generated worlds and write docs/robustness.md (issue 7, item 2).
+"""Robustness: run generated worlds and write docs/robustness.md.
 
     python benchmarks/robustness.py [--worlds 200] [--jobs 2] [--timeout 300]
                                     [--family few,many,...] [--label after] [--work DIR]
@@ -177,7 +177,7 @@ HEAD = """# Robustness
 
 Generated worlds (`cotransport generate`, see README and docs/decisions.md, "World
 generator"), each run as `cotransport run FILE --out DIR --quiet --no-plots` under a
-wall-clock timeout, by `python benchmarks/robustness.py` (issue 7). Every world is valid
+wall-clock timeout, by `python benchmarks/robustness.py`. Every world is valid
 and solvable: the formation has a route around the walls once the boxes are removed.
 *time / ideal* is the run's completion time over the formation's shortest route at
 handling speed (0.1 m/s). Every failure is listed with the commands that reproduce it.

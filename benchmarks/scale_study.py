@@ -1,4 +1,4 @@
-"""Throughput against team size on the warehouse family (issue 10, item 5): docs/scale.md.
+"""Throughput against team size on the warehouse family: docs/scale.md.
 
     python benchmarks/scale_study.py [--sizes 4,8,16,32,64,128,256,512,1000] [--seeds 3]
                                      [--large 128:1] [--duration 900] [--workers 2]
@@ -177,7 +177,7 @@ def document(table: Any, duration: float, command: str, stamp: str,
     return "\n".join([
         "# Throughput against team size: the warehouse family",
         "",
-        "Issue 10, item 5. How many objects a team delivers per hour as the team grows, on",
+        "How many objects a team delivers per hour as the team grows, on",
         "the warehouse family of worlds (`cotransport generate --family warehouse --robots N",
         "--objects N/4`): racks in rows with aisles, docks where the objects wait, goals",
         "where they go, robots spread over the floor, boxes dropped in the aisles; the floor",

@@ -1,9 +1,9 @@
 # yaml-language-server: $schema=scenario.schema.json
-# Two handling objects (issue 10): each truck to its own goal along its own lane, a box in
+# Two handling objects: each truck to its own goal along its own lane, a box in
 # each lane, six robots (count fills each object's holes in turn: three a truck). The run
 # ends when both have reached their goals; docs/decisions.md, "Many objects".
 name: two-objects
-description: Two trucks, each to its own goal, six robots and a box in each lane (issue 10)
+description: Two trucks, each to its own goal, six robots and a box in each lane
 seed: 1
 duration: 900
 world: {size: [14.0, 9.0]}

@@ -218,7 +218,7 @@ _BOUNDS: dict[str, str | None] = {
 
 
 # Limits, in each parameter's unit, so that any value that passes runs in bounded time and
-# memory (issue 7, item 5): (least, most), None where the sign rule above is enough. They
+# memory, however hostile the input: (least, most), None where the sign rule above is enough. They
 # are generous, orders of magnitude around the paper's numbers; the reason for each
 # is beside it. A parameter not listed gets `_DEFAULT_LIMIT` (its magnitude), so that no
 # value can overflow the objective or the physics. Cross-parameter limits (cells of the

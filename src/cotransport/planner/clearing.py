@@ -40,8 +40,8 @@ def standing_room(belief: Belief, robot: RobotState, keep_out: BaseGeometry,
 
     With `within`, only the part of the room inside it is wanted (the caller intersects
     with it): only what blocks some of `within` is taken out, so that a robot's room
-    costs what stands near it, not the whole floor (issue 10: every robot's viewpoint
-    took out every robot and every rack). The room's part inside `within` is the same
+    costs what stands near it, not the whole floor (in a warehouse every robot's
+    viewpoint took out every robot and every rack). The room's part inside `within` is the same
     point set either way."""
     w, h = belief.world_size
     room: BaseGeometry = shapely.box(radius, radius, w - radius, h - radius)
@@ -52,7 +52,7 @@ def standing_room(belief: Belief, robot: RobotState, keep_out: BaseGeometry,
     else:
         # A disc or a buffered obstacle that misses `within` takes nothing out of it.
         # Only those whose boxes come near `within`'s are tested (the test over every
-        # robot and rack, for each robot's room, was quadratic; issue 10): the discs
+        # robot and rack, for each robot's room, was quadratic in the team): the discs
         # whose centres lie within half `within`'s box diagonal and a disc radius of its
         # centre, the obstacles whose bounds come within the gap; the same ones pass.
         x0, y0, x1, y1 = within.bounds

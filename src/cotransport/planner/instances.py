@@ -50,7 +50,7 @@ class TaskInstance:
     config_task: float = 1.0
     term: Literal["cycle", "indefinite"] = "cycle"
     data: dict[str, Any] = field(default_factory=dict, compare=False, hash=False)
-    #: Which object's template made it (index among the objects; issue 10).
+    #: Which object's template made it (index among the objects).
     owner: int = 0
     #: The free robots that can do it this cycle (None: any); w_ij = -inf for the others.
     takers: frozenset[str] | None = field(default=None, compare=False, hash=False)

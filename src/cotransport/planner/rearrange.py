@@ -5,9 +5,9 @@ the removing paths of several boxes "so that the final destinations do not overl
 each other (Fig. 5)": one push per box, planned box by box. Where boxes stand close
 (against each other near the goal, or in a corridor), no push of any one of them is
 free: each is in the way of the others' pushes, the planner classes them all
-unremovable, and what is known leaves the formation no route (issue 7, "boxes against
-boxes or walls"). Planned together they may still clear it: one box pushed out of the
-way of another's push (even a push that clears nothing by itself), then the other
+unremovable, and what is known leaves the formation no route (boxes against boxes or
+walls). Planned together they may still clear it: one box pushed out of the way of
+another's push (even a push that clears nothing by itself), then the other
 pushed out of the path, then the first.
 
 `plan_pushes` searches those sequences: best-first over the boxes' places, each step

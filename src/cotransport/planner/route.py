@@ -164,7 +164,7 @@ class FormationPlanner:
         lazily = blocked  # the searches from an exit go window by window, as the first
         if isinstance(blocked, LazyUnion):
             # Among a warehouse's racks the free plane is taken within a box that holds
-            # every way out (issue 10: the whole union for each formation with no way):
+            # every way out (not the whole union for each formation with no way):
             # within it, the same point set as the whole plane's.
             box = here.buffer(MAX_ESCAPE + ESCAPE_BOX_MARGIN, cap_style="square")
             blocked = blocked.near(box)

@@ -253,10 +253,10 @@ def occlusion_matrix(
     grown by that distance, overlap its bounding box are tested; the exclusions (the target
     or the robot inside the occluder) are point-in-polygon tests on the targets and robots
     within its bounding box. The segments a box can concern are found by direction from
-    their robot (`_Fan`), not by testing every segment's box (issue 10: that was quadratic
-    in the team times the occluders); since every test a pair meets is the same, so is
+    their robot (`_Fan`), not by testing every segment's box (that was quadratic in the
+    team times the occluders); since every test a pair meets is the same, so is
     the result (tests/test_weights.py compares it bit for bit with the earlier module,
-    tests/weights_reference.py). This replaced in turn a prepared-union `intersects` of
+    tests/helpers/weights_reference.py). This replaced in turn a prepared-union `intersects` of
     shapely segments against the buffered occluders, which took 3-4 times as long at 128
     robots and approximated the arcs.
     """

@@ -154,8 +154,7 @@ def outline_pieces(
     owners: Sequence[frozenset[int]],
 ) -> list[tuple[np.ndarray, tuple[tuple[Point, Point], ...]]]:
     """What the sensor measures of each footprint: the part in its field, and where it is
-    cut off (issue 7: "an outline that runs into unseen or occluded space is of unknown
-    size").
+    cut off (an outline that runs into unseen or occluded space is of unknown size).
 
     Sec. IV: robots detect "obstacles' shape inside the limited stretch of their sensing
     area". The field of footprint k is the sector (range, interior angle, workspace) minus

@@ -311,8 +311,8 @@ class SimZenDriver:
         ox, oy = self._odom_position()
         self._aim()
         px, py = self._true_xy()
-        # Only the bodies near the sensor (issue 10: a shot looked at every body in the
-        # world): those the reach test of `sector_shadows` can keep, a superset of them
+        # Only the bodies near the sensor (not every body in the world, as a shot once
+        # looked at): those the reach test of `sector_shadows` can keep, a superset of them
         # from pymunk's index (moving bodies) and an STRtree (walls), each kind in the
         # world's order. The shot is the one the whole world gives: far bodies cast no
         # shadow (the reach test drops them), show no outline (the visible region lies

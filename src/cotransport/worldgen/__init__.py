@@ -1,4 +1,4 @@
-"""The world generator: random, valid, solvable scenarios for robustness testing (issue 7).
+"""The world generator: random, valid, solvable scenarios for robustness testing.
 
     from cotransport import generate
     scenario = generate(3, family="walled")           # a validated Scenario
@@ -17,7 +17,7 @@ task of the experiment). Each world passes `scenario_from_dict` and is solvable 
 of `cspace`: the formation (truck plus robots at every grasp position) has a route from the
 start to the goal around the walls, boxes removed. Otherwise it is drawn again.
 
-`family="warehouse"` (issue 10) is a family of its own, with many objects:
+`family="warehouse"` is a family of its own, with many objects:
 `generate(1, family="warehouse", robots=1000, objects=250)` draws racks in rows with
 aisles, docks and goals, robots over the floor and boxes in the aisles, on a floor that
 grows with the team; every object's formation has a route from its dock to its goal

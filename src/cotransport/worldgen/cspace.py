@@ -1,6 +1,6 @@
 """Is a world solvable? The formation's configuration space, exactly, and its shortest route.
 
-Solvable means (issue 7): a route for the object's formation, the truck plus a robot at
+Solvable means: a route for the object's formation, the truck plus a robot at
 every grasp position, exists from the start to the goal around the walls once the boxes are
 taken away. The formation translates and keeps the object's heading (the handle task moves
 the object without turning it, Sec. IV-C), so its configuration space is the plane of the

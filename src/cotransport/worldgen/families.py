@@ -54,7 +54,8 @@ _POLYGONS = {"rect": 0.5, "convex": 1.0, "L": 1.0, "U": 1.0, "star": 1.0, "blob"
 #: The families. `any` is what `generate` draws from when no family is named (the widest
 #: ranges); `small` is the fixed small family of tests/test_robustness_worlds.py.
 FAMILIES: dict[str, Family] = {f.name: f for f in (
-    Family("any", "issue 7's full ranges", (2, 16), (0, 15), (0, 5), (6.0, 30.0), 0.3),
+    Family("any", "the full ranges of every argument", (2, 16), (0, 15), (0, 5),
+           (6.0, 30.0), 0.3),
     Family("few", "2-4 robots", (2, 4), (0, 6), (0, 3), (6.0, 14.0), 0.0),
     Family("many", "5-16 robots: more robots than grasp positions", (5, 16), (0, 6), (0, 3),
            (8.0, 16.0), 0.0),

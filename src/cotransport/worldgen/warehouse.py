@@ -1,4 +1,4 @@
-"""The warehouse family (issue 10, item 2): racks, docks, goals, a fleet over the floor.
+"""The warehouse family: racks, docks, goals, a fleet over the floor.
 
     cotransport generate --family warehouse --robots 32 --objects 8 --seed 1 -o w.yaml
 

@@ -126,7 +126,7 @@ class Task(ABC):
     #: parameter table has none: `{"priority": 2, "C_surp": 1.0, "C_lack": 8.0}`. The
     #: `default`s of `parameters` come first, these after.
     defaults: ClassVar[dict[str, Any]] = {}
-    #: With several objects each object has its own template of every task (issue 10).
+    #: With several objects each object has its own template of every task.
     #: A task whose instances name a thing of the world rather than of the object (a
     #: box to displace, a robot to localise) is `shared`: the same instance id from two
     #: objects' templates is one instance (the first object's), counted once in N_min.

@@ -230,8 +230,8 @@ class HandleObject(Task):
         slack = 0.5 * float(self.params["goal_tolerance"])
         verts = np.zeros((1, 2))
         # An object that had no route last time mostly has none now, and proving it took
-        # a search per clearance and the hull's (issue 10: a warehouse's shut-in trucks):
-        # first one test on the hull, the smallest footprint, which rules out all five.
+        # a search per clearance and the hull's (a warehouse's shut-in trucks): first
+        # one test on the hull, the smallest footprint, which rules out all five.
         shut = self.no_route and self._router(belief).unreachable(
             start, goal, walls, footprint_vertices(footprint, start, 0.0, exact=True), slack)
         for c in () if shut else (clearance, clearance / 2, ROUTE_MARGIN, 0.0):
@@ -264,7 +264,7 @@ class HandleObject(Task):
             where = ", ".join(f"({x:.2f}, {y:.2f})" for x, y in added) or "none"
             # The walls the route goes round: those the formation's footprint, swept
             # along it, comes within ROUTE_MARGIN of (a warehouse's event named every
-            # rack on the floor, 5 kB a line, issue 10).
+            # rack on the floor, 5 kB a line).
             line = LineString(route) if len(route) > 1 else shapely.Point(route[0])
             reach = float(np.hypot(verts[:, 0], verts[:, 1]).max()) + ROUTE_MARGIN
             near = [walls[k] for k in geometries_near(walls, line.bounds, reach)
@@ -402,7 +402,7 @@ class HandleObject(Task):
         def rank(g: int) -> tuple[int, float]:
             # The nearest free robot's distance, as `distance` gives it: the robots whose
             # squared distance is within rounding of the least are measured exactly (a
-            # loop over the whole team for each grasp position was quadratic; issue 10).
+            # loop over the whole team for each grasp position was quadratic).
             d2 = ((xy - np.asarray(grasps[g], dtype=float)) ** 2).sum(axis=1)
             near = np.flatnonzero(d2 <= d2.min() * (1 + 1e-9) + 1e-300).tolist()
             nearest = min(distance(free[k].position, grasps[g]) for k in near)
@@ -452,7 +452,7 @@ class HandleObject(Task):
         radius = self.params["robot.radius"]
         # Only a robot within the radius of the ground's bounds can be within the radius
         # of it (every object tested every robot: 440 thousand points a cycle at a
-        # thousand robots; issue 10). NaN bounds (nothing ahead) pass no robot.
+        # thousand robots). NaN bounds (nothing ahead) pass no robot.
         x0, y0, x1, y1 = ahead.bounds
         x0, y0, x1, y1 = x0 - radius, y0 - radius, x1 + radius, y1 + radius
         for r in belief.robots.values():
@@ -529,8 +529,8 @@ class HandleObject(Task):
                 if free_holes and not open_holes:
                     # Stuck short of every free hole: trying again from where it stands
                     # in the formation's way, it only keeps the object waiting for it
-                    # (issue 7: the object never waits for a robot that nothing will
-                    # move). It steps out of the way; the holes open again later.
+                    # (the object never waits for a robot that nothing will move). It
+                    # steps out of the way; the holes open again later.
                     way = make_way(belief, a.robot, radius)
                     if way:
                         parts[a.robot.id] = CommandPart(
