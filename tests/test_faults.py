@@ -19,7 +19,7 @@ from cotransport.geometry import rect_ring
 from cotransport.planner.belief import KnownObstacle
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.scenario import scenario_from_dict
-from cotransport.spec import STREAMS, FaultSpec, streams
+from cotransport.spec import STREAMS, FaultSpec, Streams, streams
 from cotransport.world.fleet import SimFleet
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -97,8 +97,14 @@ def test_new_streams_leave_the_old_ones_alone() -> None:
 # --- the fault link -----------------------------------------------------------------
 
 
+def loss_stream(seed: int) -> np.random.Generator:
+    """The message_loss stream a run of `seed` hands its fault link."""
+    return Streams(seed).take("message_loss")
+
+
 def test_silent_window_loses_reports_and_commands_and_says_so() -> None:
-    link = FaultLink([FaultSpec("silent", "r2", start=30.0, end=60.0)], ["r1", "r2"], 0)
+    link = FaultLink([FaultSpec("silent", "r2", start=30.0, end=60.0)], ["r1", "r2"],
+                     loss_stream(0))
     sent = {"r1": report("r1"), "r2": report("r2")}
     cmds = {rid: RobotCommand(rid) for rid in ("r1", "r2")}
     assert set(link.reports(sent, 27.0)) == {"r1", "r2"}
@@ -112,7 +118,7 @@ def test_silent_window_loses_reports_and_commands_and_says_so() -> None:
 
 
 def test_a_robot_that_sends_nothing_is_not_heard() -> None:
-    link = FaultLink([], ["r1", "r2"], 0)
+    link = FaultLink([], ["r1", "r2"], loss_stream(0))
     assert set(link.reports({"r1": report("r1"), "r2": None}, 0.0)) == {"r1"}
 
 
@@ -122,7 +128,7 @@ def test_message_loss_is_seeded_per_robot_and_at_the_rate_asked() -> None:
     assert loss_probability(faults, "message_loss", "r2") == pytest.approx(0.2)
 
     def run(seed: int) -> list[list[str]]:
-        link = FaultLink(faults, ["r1", "r2"], seed)
+        link = FaultLink(faults, ["r1", "r2"], loss_stream(seed))
         heard = []
         for k in range(2000):
             heard.append(sorted(link.reports({"r1": report("r1"), "r2": report("r2")}, 3.0 * k)))
@@ -137,7 +143,7 @@ def test_message_loss_is_seeded_per_robot_and_at_the_rate_asked() -> None:
 
 
 def test_no_loss_no_draws_no_events() -> None:
-    link = FaultLink([FaultSpec("message_loss", "r1", p=0.0)], ["r1"], 0)
+    link = FaultLink([FaultSpec("message_loss", "r1", p=0.0)], ["r1"], loss_stream(0))
     for k in range(50):
         assert set(link.reports({"r1": report("r1")}, k)) == {"r1"}
         assert set(link.commands({"r1": RobotCommand("r1")}, k)) == {"r1"}

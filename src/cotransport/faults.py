@@ -21,8 +21,8 @@ The planner is never told of any of this; it only sees who reported
 (`cotransport.planner.belief.Belief.hear`). The fault events go into the trace's
 `faults` field, the ground truth beside the planner's own `events`.
 
-Every random draw comes from the run's seed: stream `message_loss` here and
-`sensor_miss` in the fleet, one child stream per robot (in the scenario's robot order),
+Every random draw comes from the run's seed (`cotransport.spec.Streams`, derived once
+a run and handed out): stream `message_loss` here and `sensor_miss` in the fleet, one child stream per robot (in the scenario's robot order),
 one draw per robot for each report and each command whether or not anything was lost, so
 a robot's losses do not depend on what the others did.
 """
@@ -34,7 +34,7 @@ from collections.abc import Mapping, Sequence
 import numpy as np
 
 from cotransport.driver import RobotCommand, RobotReport
-from cotransport.spec import FaultSpec, streams
+from cotransport.spec import FaultSpec
 
 
 def loss_probability(faults: Sequence[FaultSpec], kind: str, robot_id: str) -> float:
@@ -51,10 +51,11 @@ class FaultLink:
     """The radio between the planner and the robots, with the scenario's communication
     faults: silent windows (`start` <= t < `end`) and independent message loss."""
 
-    def __init__(self, faults: Sequence[FaultSpec], robot_ids: Sequence[str], seed: int
-                 ) -> None:
+    def __init__(self, faults: Sequence[FaultSpec], robot_ids: Sequence[str],
+                 stream: np.random.Generator) -> None:
+        """`stream`: the run's `message_loss` stream (`cotransport.spec.Streams`)."""
         self.robot_ids = list(robot_ids)
-        children = streams(seed)["message_loss"].spawn(len(self.robot_ids))
+        children = stream.spawn(len(self.robot_ids))
         self.p = {rid: loss_probability(faults, "message_loss", rid) for rid in self.robot_ids}
         self._rng: dict[str, np.random.Generator] = {
             rid: np.random.default_rng(c) for rid, c in zip(self.robot_ids, children,

@@ -1,6 +1,6 @@
 """Which scenarios a seed changes, so that a study never reports zero variance unawares.
 
-The seed of a run is split into streams (`cotransport.spec.streams`); a stream changes the
+The seed of a run is split into streams (`cotransport.spec.Streams`); a stream changes the
 run only when something draws on it. What draws, as the simulation stands:
 
 - `sensor.position_noise` > 0: detections are displaced (the sensing stream);

@@ -30,7 +30,7 @@ from cotransport.faults import FaultLink
 from cotransport.geometry import distance
 from cotransport.metrics import RunMetrics, overridden
 from cotransport.planner.core import Planner, PlannerSetup
-from cotransport.spec import Scenario, streams
+from cotransport.spec import Scenario, Streams
 from cotransport.trace import TRACE_FORMAT, Trace, TraceWriter
 
 
@@ -67,18 +67,21 @@ class Simulation:
                  trace_detail: str = "full") -> None:
         self.scenario = scenario
         self.params = scenario.params
+        # The seed's streams, derived once for this run and handed to what draws on them.
+        self.streams = Streams(scenario.seed)
         if fleet is None:
             from cotransport.world.fleet import SimFleet  # physics only when simulating
 
-            fleet = SimFleet(scenario)
+            fleet = SimFleet(scenario, self.streams)
         self.fleet = fleet
         # Communication faults sit between the planner and the drivers (cotransport.faults).
-        self.link = FaultLink(scenario.faults, list(fleet.drivers), scenario.seed)
+        self.link = FaultLink(scenario.faults, list(fleet.drivers),
+                              self.streams.take("message_loss"))
         self.planner = Planner(PlannerSetup(
             world_size=scenario.world_size, object_pose=scenario.object_pose,
             goal=scenario.goal, params=scenario.params, tasks=scenario.tasks,
             assigner=scenario.assigner, assigner_params=scenario.assigner_params,
-            assigner_rng=streams(scenario.seed)["assigner"],
+            assigner_rng=self.streams.take("assigner"),
             objects=scenario.objects,
         ))
         self.t = 0.0

@@ -28,6 +28,31 @@ def streams(seed: int) -> dict[str, np.random.Generator]:
     return {name: np.random.default_rng(s) for name, s in zip(STREAMS, children, strict=True)}
 
 
+class Streams:
+    """One run's random streams (`STREAMS`), derived once from its seed and handed out by
+    name, each to the one part of the run that draws on it: the fleet (sensing, odometry,
+    sensor_miss), the fault link (message_loss), the assigner.
+
+    A stream goes to one taker only. Its takers spawn per-robot children from it, and a
+    generator's `spawn` moves its seed sequence on: a second taker of the same stream
+    would draw other numbers, and two runs given one `Streams` would change each other.
+    So `take` hands each stream out once, and each run makes its own `Streams`."""
+
+    def __init__(self, seed: int) -> None:
+        self.seed = seed
+        self._left = streams(seed)
+
+    def take(self, name: str) -> np.random.Generator:
+        """Stream `name`, fresh from the seed; a stream already taken is refused."""
+        if name not in STREAMS:
+            raise KeyError(f"no random stream {name!r}; the streams: {', '.join(STREAMS)}")
+        try:
+            return self._left.pop(name)
+        except KeyError:
+            raise ValueError(f"the random stream {name!r} of seed {self.seed} has been "
+                             "handed out already: each run draws on its own") from None
+
+
 @dataclass(frozen=True, slots=True)
 class RobotSpec:
     id: str

@@ -13,7 +13,7 @@ from typing import Any
 import numpy as np
 
 from cotransport.faults import loss_probability
-from cotransport.spec import Scenario, streams
+from cotransport.spec import Scenario, Streams
 from cotransport.world.physics import PhysicsWorld
 from cotransport.world.zen import SimZenDriver
 
@@ -22,15 +22,17 @@ class SimFleet:
     """`Fleet` over a `PhysicsWorld`: every physics step, each driver sets its base's
     velocity, the space steps, then each driver integrates odometry and shoots if due."""
 
-    def __init__(self, scenario: Scenario) -> None:
+    def __init__(self, scenario: Scenario, streams: Streams | None = None) -> None:
+        """`streams`: the run's (`Simulation` hands out one set per run); None: the
+        scenario's seed's own, for a fleet used on its own."""
         self.scenario = scenario
         self.world = PhysicsWorld(scenario)
-        rngs = streams(scenario.seed)
+        rngs = streams if streams is not None else Streams(scenario.seed)
         n = len(scenario.robots)
         # One child stream per robot: a robot's noise does not depend on the others' work.
-        odometry = rngs["odometry"].spawn(n)
-        sensing = rngs["sensing"].spawn(n)
-        missing = rngs["sensor_miss"].spawn(n)
+        odometry = rngs.take("odometry").spawn(n)
+        sensing = rngs.take("sensing").spawn(n)
+        missing = rngs.take("sensor_miss").spawn(n)
         faults = scenario.faults
         self.drivers: dict[str, SimZenDriver] = {}
         for i, spec in enumerate(scenario.robots):
