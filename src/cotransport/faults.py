@@ -21,10 +21,11 @@ The planner is never told of any of this; it only sees who reported
 (`cotransport.planner.belief.Belief.hear`). The fault events go into the trace's
 `faults` field, the ground truth beside the planner's own `events`.
 
-Every random draw comes from the run's seed (`cotransport.spec.Streams`, derived once
-a run and handed out): stream `message_loss` here and `sensor_miss` in the fleet, one child stream per robot (in the scenario's robot order),
-one draw per robot for each report and each command whether or not anything was lost, so
-a robot's losses do not depend on what the others did.
+Every random draw comes from the run's seed (`cotransport.spec.Streams`, derived once a
+run and handed out): stream `message_loss` here and `sensor_miss` in the fleet, one child
+stream per robot (in the scenario's robot order), one draw per robot for each report and
+each command whether or not anything was lost, so a robot's losses do not depend on what
+the others did.
 """
 
 from __future__ import annotations
