@@ -14,8 +14,8 @@ from cotransport.planner.belief import (
     ObstacleMap,
     ObstacleView,
     RobotState,
-    positions,
 )
+from cotransport.planner.cache import PlanCache
 
 
 def _plain(obs: ObstacleMap | ObstacleView) -> tuple[list, list, list]:
@@ -46,29 +46,33 @@ def test_kept_lists_follow_every_change(view: bool) -> None:
     base = ObstacleMap((0.4, 0.4), 0.05, 0.3)
     obs: ObstacleMap | ObstacleView = ObstacleView(base) if view else base
     _check(obs)
-    base.known["w1"] = KnownObstacle("w1", rect_polygon((2, 2, 0.0), (3, 0.2)), False)
-    base.known["b1"] = KnownObstacle("b1", rect_polygon((5, 5, 0.0), (0.4, 0.4)), True)
+    with pytest.raises(TypeError):  # read-only: the map's methods count the changes
+        base.known["w1"] = KnownObstacle("w1", rect_polygon((2, 2, 0.0), (3, 0.2)), False)
+    base.add(KnownObstacle("w1", rect_polygon((2, 2, 0.0), (3, 0.2)), False))
+    obs.add(KnownObstacle("b1", rect_polygon((5, 5, 0.0), (0.4, 0.4)), True))  # a view's too
     _check(obs)
     obs.polygons()
-    base.known["b1"].removable = False  # reclassed in place
+    base.reclass_unremovable("b1", "pushes did not move it")
     _check(obs)
     base.known["b1"].polygon = rect_polygon((6, 5, 0.0), (0.4, 0.4))  # moved by a push
+    base.changed()  # ... which its pusher says
     _check(obs)
     part = KnownObstacle("p1", rect_polygon((8, 8, 0.0), (0.3, 0.3)), False, complete=False,
                          cuts=shapely.LineString([(8.15, 7.8), (8.15, 8.2)]))
-    base.known["p1"] = part  # seen in part, of box size: maybe removable
+    base.add(part)  # seen in part, of box size: maybe removable
     _check(obs)
     assert part in obs.movable()
     base.unpushable["p1"] = "no push clears it"  # reclassed for good
     _check(obs)
     assert part in obs.fixed()[0]
-    base.known["r1-unheard"] = KnownObstacle("r1-unheard", rect_polygon((1, 1, 0.0), (0.3, 0.3)),
-                                             False, robot="r1")
+    base.add_robot("r1", (1.0, 1.0), 0.2, 0.0)
     _check(obs)
     assert obs.fixed()[2]
-    del base.known["w1"]
+    base.remove("w1")
     _check(obs)
-    base.known.pop("r1-unheard")
+    base.remove_robot("r1")
+    _check(obs)
+    base.integrate(rect_polygon((3, 8, 0.0), (0.4, 0.4)).exterior.coords[:-1], 1.0, "r2")
     _check(obs)
     if view:
         assert isinstance(obs, ObstacleView)
@@ -122,20 +126,46 @@ def test_claims_equal_the_comparison_with_every_object() -> None:
 
 
 def test_positions_follow_every_pose_set() -> None:
-    """`positions` is the array the robots' positions give, whichever robots are asked
-    and after any of them moves; it is read-only, as it is shared."""
+    """`PlanCache.positions` is the array the robots' positions give, whichever robots
+    are asked and after any of them moves (said by `moved`); it is read-only, as it is
+    shared."""
+    cache = PlanCache()
     team = [RobotState(f"r{k}", (0.1 * k, 0.2 * k, 0.0)) for k in range(6)]
 
     def fresh(robots: list[RobotState]) -> np.ndarray:
         return np.array([r.position for r in robots], dtype=float).reshape(-1, 2)
 
     for robots in (team, team[1:4], team[::-1], []):
-        assert np.array_equal(positions(robots), fresh(robots))
-    first = positions(team)
-    assert positions(iter(team)) is first  # the same robots: the kept array
+        assert np.array_equal(cache.positions(robots), fresh(robots))
+    first = cache.positions(team)
+    assert cache.positions(iter(team)) is first  # the same robots: the kept array
     with pytest.raises(ValueError):
         first[0, 0] = 9.0
     team[2].pose = (5.0, 6.0, 1.0)
-    assert positions(team)[2].tolist() == [5.0, 6.0] and first[2].tolist() == [0.2, 0.4]
+    cache.moved()
+    assert cache.positions(team)[2].tolist() == [5.0, 6.0] and first[2].tolist() == [0.2, 0.4]
     other = [RobotState("r0", team[0].pose), *team[1:]]  # another robot, the same pose
-    assert np.array_equal(positions(other), fresh(other))
+    assert np.array_equal(cache.positions(other), fresh(other))
+    assert np.array_equal(PlanCache().positions(team), fresh(team))  # another run's: its own
+
+
+def test_robot_discs_follow_every_pose_set() -> None:
+    """`Belief.robot_discs`: every robot's disc but one's, rebuilt after the poses are
+    set (`PlanCache.moved`), and only the near ones with `near`."""
+    from cotransport.planner.belief import Belief, TimerGrid
+
+    team = {f"r{k}": RobotState(f"r{k}", (1.0 + k, 2.0, 0.0)) for k in range(5)}
+    b = Belief(t=0.0, cycle=0, world_size=(10.0, 10.0), object_pose=(5.0, 8.0, 0.0),
+               object_size=(1.2, 0.6), goal=(9.0, 8.0), robots=team,
+               timer=TimerGrid((10.0, 10.0), 0.5), obstacles=ObstacleMap((0.6, 0.4), 0.05, 0.3))
+
+    def centres(discs: list) -> list[tuple[float, float]]:
+        return [(round(d.centroid.x, 6), round(d.centroid.y, 6)) for d in discs]
+
+    assert centres(b.robot_discs(0.2, 2, but="r1")) == [(1.0, 2.0), (3.0, 2.0), (4.0, 2.0),
+                                                        (5.0, 2.0)]
+    team["r0"].pose = (1.0, 6.0, 0.0)
+    b.cache.moved()
+    assert centres(b.robot_discs(0.2, 2, but="r1"))[0] == (1.0, 6.0)
+    assert centres(b.robot_discs(0.2, 2, near=(4.5, 2.0), within=1.0)) == [(4.0, 2.0),
+                                                                           (5.0, 2.0)]

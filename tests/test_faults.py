@@ -263,8 +263,8 @@ def test_a_silent_robot_gives_up_its_box_after_two_cycles(tmp_path: Path) -> Non
                         required=True, target=(3.0, 3.0), term="indefinite",
                         data={"obstacle": "ob9"})
     # A box in the object's way, being displaced by r2.
-    planner.belief.obstacles.known["ob9"] = KnownObstacle(
-        "ob9", shapely.Polygon(rect_ring((2.8, 2.0, 0.0), (0.6, 0.4))), True)
+    planner.belief.obstacles.add(KnownObstacle(
+        "ob9", shapely.Polygon(rect_ring((2.8, 2.0, 0.0), (0.6, 0.4))), True))
     planner.bound["r2"] = inst
     planner.belief.robots["r2"].bound = inst.id
     t = sim.t

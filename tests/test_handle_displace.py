@@ -160,6 +160,7 @@ def test_two_boxes_get_destinations_that_do_not_overlap() -> None:
     assert "ob2" not in d._pushes and "ob2" in d._boxed
     # Seen again clear of ob1's destination, it gets a push that does not overlap it.
     b.obstacles.known["ob2"].polygon = rect_polygon((3.8, 5.6, 0.0), (0.6, 0.4))
+    b.obstacles.changed()
     d.plan(b, both, moving=False)
     a, c = d._pushes["ob1"].destination, d._pushes["ob2"].destination
     assert not a.intersects(c)
@@ -398,6 +399,7 @@ def test_formation_backs_off_to_give_the_pusher_room() -> None:
     b.events.clear()
     b.obstacles.unpushable.clear()
     b.obstacles.known["ob1"].removable = True
+    b.obstacles.changed()
     b.robots["r3"] = RobotState("r3", (1.2, 4.25, 0.0), grasping=1)
     d.plan(b, [Assigned(inst, r)], moving=False)
     assert any("backs off" in e for e in b.events)

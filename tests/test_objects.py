@@ -238,7 +238,7 @@ def test_a_box_in_one_objects_way_stops_only_that_object() -> None:
     )  # b's second hole
     reports["r5"] = RobotReport("r5", (5.0, 4.5, 0.0), None)
     box = shapely.box(2.72, 2.3, 3.12, 2.7)  # just ahead of a's front, in its path
-    planner.obstacle_map.known["ob1"] = KnownObstacle("ob1", box, True)
+    planner.obstacle_map.add(KnownObstacle("ob1", box, True))
     plan = planner.cycle(reports, 0.0)
     objects = {o["name"]: o for o in plan.record["objects"]}
     assert objects["a"]["status"] == "stop_displacing", objects["a"]

@@ -1,4 +1,4 @@
-"""geometry.shortest_path searches a window near start and goal (issue 10, item 3): its
+"""routing.shortest_path searches a window near start and goal (issue 10, item 3): its
 path must be the one the search over every obstacle finds, vertex for vertex."""
 
 from __future__ import annotations
@@ -15,8 +15,9 @@ from hypothesis import strategies as st
 from shapely.geometry import LineString, Polygon
 from shapely.geometry import Point as SPoint
 
-from cotransport import geometry
-from cotransport.geometry import graph_path, rect_polygon, shortest_path
+from cotransport import geometry, routing
+from cotransport.geometry import rect_polygon
+from cotransport.routing import disc, graph, graph_path, shortest_path
 
 SIZE = 30.0
 CLEARANCE = 0.22
@@ -26,7 +27,8 @@ BOUNDS = (0.0, 0.0, SIZE, SIZE)
 def global_path(start, goal, obstacles, clearance=CLEARANCE, bounds=BOUNDS):
     """The same search over every obstacle at once (no window)."""
     obs = np.asarray(list(obstacles), dtype=object)
-    search = geometry._RouteSearch(start, goal, obs, clearance, bounds)
+    search = disc._RouteSearch(start, goal, obs, clearance, bounds,
+                               routing.GeometryCache())
     path = search.route(rounded=False, windows=False)
     if path is None and search.covering:
         path = search.route(rounded=True, windows=False)
@@ -129,13 +131,13 @@ def test_window_path_is_the_global_path_among_ties(world):
 
 def _counting_searches(monkeypatch):
     seen: list[int] = []
-    real = geometry._visibility_route
+    real = disc._visibility_route
 
-    def counting(start, goal, inflated, clearance, bounds, bound=math.inf):
+    def counting(start, goal, inflated, clearance, bounds, bound=math.inf, **kwargs):
         seen.append(len(inflated))
-        return real(start, goal, inflated, clearance, bounds, bound)
+        return real(start, goal, inflated, clearance, bounds, bound, **kwargs)
 
-    monkeypatch.setattr(geometry, "_visibility_route", counting)
+    monkeypatch.setattr(disc, "_visibility_route", counting)
     return seen
 
 
@@ -190,7 +192,7 @@ def _length(path):
 @settings(max_examples=25, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.integers(0, 2**32 - 1))
 def test_the_windowed_visibility_path_is_as_short_as_the_whole_graphs(seed: int) -> None:
-    """The formation's route (geometry.visibility_path) among many boxes, searched in
+    """The formation's route (routing.visibility_path) among many boxes, searched in
     windows, has the whole graph's length, and is None exactly when the whole graph has
     no path (issue 10: every object's route among every rack and truck)."""
     rng = np.random.default_rng(seed)
@@ -198,11 +200,11 @@ def test_the_windowed_visibility_path_is_as_short_as_the_whole_graphs(seed: int)
         rng.uniform(0, SIZE, 70), rng.uniform(0, SIZE, 70), rng.uniform(0.3, 3.0, 70),
         rng.uniform(0.3, 3.0, 70), strict=True)]
     blocked = shapely.union_all(boxes)
-    assert shapely.get_num_coordinates(blocked) > geometry.VISIBILITY_WINDOW_MIN_VERTICES
+    assert shapely.get_num_coordinates(blocked) > routing.VISIBILITY_WINDOW_MIN_VERTICES
     region = shapely.box(0, 0, SIZE, SIZE)
     start, goal = (tuple(rng.uniform(0, SIZE, 2)) for _ in range(2))
-    windowed = geometry.visibility_path(start, goal, blocked, region)
-    whole = geometry._visibility_path(start, goal, blocked, region)
+    windowed = routing.visibility_path(start, goal, blocked, region)
+    whole = routing.region._visibility_path(start, goal, blocked, region)
     assert (windowed is None) == (whole is None)
     if whole is not None:
         assert windowed[0] == start and windowed[-1] == goal
@@ -236,16 +238,16 @@ def test_shut_in_is_proved_only_when_the_whole_graph_has_no_path(seed: int, gap:
     region = shapely.box(0, 0, SIZE, SIZE)
     goal = (float(cx + rng.uniform(-0.5, 0.5)), float(cy + rng.uniform(-0.5, 0.5)))
     start = tuple(float(v) for v in rng.uniform(0, SIZE, 2))
-    whole = geometry._visibility_path(start, goal, blocked, region)
-    if geometry._apart(start, goal, blocked, region):
+    whole = routing.region._visibility_path(start, goal, blocked, region)
+    if routing.region._apart(start, goal, blocked, region):
         assert whole is None
     # A window round start and goal, as the search's: shut in only if apart.
     pad = float(rng.uniform(0.2, 8.0))
     around = shapely.box(min(start[0], goal[0]) - pad, min(start[1], goal[1]) - pad,
                          max(start[0], goal[0]) + pad, max(start[1], goal[1]) + pad)
-    if geometry._shut_in(start, goal, blocked.intersection(around), around, region):
+    if routing.region._shut_in(start, goal, blocked.intersection(around), around, region):
         assert whole is None
-    windowed = geometry.visibility_path(start, goal, blocked, region)
+    windowed = routing.visibility_path(start, goal, blocked, region)
     assert (windowed is None) == (whole is None)
     if whole is not None:
         assert _length(windowed) == pytest.approx(_length(whole), rel=1e-9, abs=1e-9)
@@ -265,8 +267,8 @@ def test_a_window_shuts_in_only_what_it_holds_whole(door: float, pad: float) -> 
         room = room.difference(shapely.box(15 - door / 2, 11, 15 + door / 2, 12.4))
     start, goal = (15.0, 25.0), (15.0, 15.0)
     around = shapely.box(15 - pad, 15 - pad, 15 + pad, 25 + pad)
-    shut = geometry._shut_in(start, goal, room.intersection(around), around, region)
-    whole = geometry._visibility_path(start, goal, room, region)
+    shut = routing.region._shut_in(start, goal, room.intersection(around), around, region)
+    whole = routing.region._visibility_path(start, goal, room, region)
     assert shut == (door == 0.0 and pad > 3.0)
     assert (whole is None) == (door == 0.0)
 
@@ -286,11 +288,11 @@ def test_a_lazy_union_routes_as_the_whole_union(seed: int) -> None:
         built.append(k)
         return boxes[k]
 
-    lazy = geometry.LazyUnion(part, shapely.bounds(np.asarray(boxes, dtype=object)))
+    lazy = routing.LazyUnion(part, shapely.bounds(np.asarray(boxes, dtype=object)))
     region = shapely.box(0, 0, SIZE, SIZE)
     start, goal = (tuple(rng.uniform(0, SIZE, 2)) for _ in range(2))
-    got = geometry.visibility_path(start, goal, lazy, region)
-    whole = geometry.visibility_path(start, goal, shapely.union_all(boxes), region)
+    got = routing.visibility_path(start, goal, lazy, region)
+    whole = routing.visibility_path(start, goal, shapely.union_all(boxes), region)
     assert (got is None) == (whole is None)
     if whole is not None:
         assert got[0] == start and got[-1] == goal
@@ -417,10 +419,10 @@ def test_the_reduced_visibility_graph_keeps_the_shortest_path(seed: int) -> None
     blocked = shapely.union_all(shapes)
     region = shapely.box(0, 0, SIZE, SIZE)
     start, goal = (tuple(rng.uniform(0, SIZE, 2)) for _ in range(2))
-    reduced = geometry._visibility_path(start, goal, blocked, region)
+    reduced = routing.region._visibility_path(start, goal, blocked, region)
     with pytest.MonkeyPatch.context() as mp:
-        mp.setattr(geometry, "_tangent", lambda d, dirs: np.ones(len(d), dtype=bool))
-        whole = geometry._visibility_path(start, goal, blocked, region)
+        mp.setattr(routing.region, "_tangent", lambda d, dirs: np.ones(len(d), dtype=bool))
+        whole = routing.region._visibility_path(start, goal, blocked, region)
     assert (reduced is None) == (whole is None)
     if whole is not None:
         assert _length(reduced) == pytest.approx(_length(whole), rel=1e-9, abs=1e-9)
@@ -440,7 +442,7 @@ def test_probing_legs_decides_as_the_segment_test(seed: int) -> None:
     ii, jj = np.triu_indices(len(xy), k=1)
     shapely.prepare(inner)
     whole = ~shapely.intersects(inner, shapely.linestrings(np.stack([xy[ii], xy[jj]], axis=1)))
-    assert np.array_equal(geometry._legs_free(inner, xy, ii, jj), whole)
+    assert np.array_equal(routing.region._legs_free(inner, xy, ii, jj), whole)
     assert whole.any() and not whole.all()
 
 
@@ -450,7 +452,7 @@ def test_pair_blocks_are_the_upper_triangle_in_order(n: int, size: int) -> None:
     """A visibility graph's node pairs, a run of rows at a time (bounded memory for a
     window over thousands of corners): together `np.triu_indices(n, k=1)`, in order,
     and no block over `size` pairs unless it is one row."""
-    blocks = list(geometry._pair_blocks(n, size))
+    blocks = list(graph.pair_blocks(n, size))
     ti, tj = np.triu_indices(n, k=1)
     assert np.array_equal(np.concatenate([b[0] for b in blocks]), ti)
     assert np.array_equal(np.concatenate([b[1] for b in blocks]), tj)

@@ -127,6 +127,7 @@ def test_a_push_keeps_where_its_box_stood_when_it_began() -> None:
     kept = d._keep(ob, up)
     assert kept.origin == ob.centre
     ob.polygon = shapely.affinity.translate(ob.polygon, 0.0, 0.8)  # seen on the way
+    b.obstacles.changed()
     assert d._keep(ob, up).origin == kept.origin
 
 

@@ -11,7 +11,6 @@ import numpy as np
 import shapely
 from shapely.geometry import Polygon
 
-from cotransport.geometry import visibility_path
 from cotransport.planner.belief import Belief, ObstacleMap, RobotState, TimerGrid
 from cotransport.planner.clearing import formation_path, make_way, viewpoint
 from cotransport.planner.instances import Ability, TaskInstance
@@ -19,6 +18,7 @@ from cotransport.planner.route import FormationPlanner, footprint_vertices
 from cotransport.planner.tasks.base import Assigned
 from cotransport.planner.tasks.handle import HandleObject
 from cotransport.planner.tasks.search import SearchAround
+from cotransport.routing import visibility_path
 from cotransport.scenario import scenario_from_dict
 from cotransport.simulation import Simulation
 from test_handle_displace import PARAMS
@@ -212,7 +212,8 @@ def test_a_box_being_pushed_does_not_take_the_detection_of_a_box_standing_still(
 def test_a_robot_beside_a_corner_finds_its_way_round_it() -> None:
     """A mitred inflation reaches further than the margin at a corner: over a robot
     standing 0.28 m from it, which then saw nothing and drove straight through."""
-    from cotransport.geometry import crosses, shortest_path
+    from cotransport.geometry import crosses
+    from cotransport.routing import shortest_path
 
     truck = shapely.Polygon([(3.16, 0.98), (4.11, 0.25), (4.48, 0.72), (3.53, 1.45)])
     start, goal = (2.884, 0.966), (3.903, 1.579)

@@ -8,8 +8,9 @@ from __future__ import annotations
 
 import math
 import operator
-from collections.abc import Callable, Collection, Iterable, Mapping
+from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
+from types import MappingProxyType
 from typing import TYPE_CHECKING, Any
 
 import numpy as np
@@ -20,13 +21,14 @@ from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point, Pose, Ring
 from cotransport.geometry import (
-    body_to_world,
+    formation_hull,
     geometries_near,
     line_segments,
     path_swept_area,
     rect_polygon,
     swept_area,
 )
+from cotransport.planner.cache import PlanCache
 
 if TYPE_CHECKING:
     from cotransport.planner.rearrange import Blocked
@@ -90,13 +92,9 @@ class KnownObstacle:
     complete: bool = True
     #: Where the outline measured so far still runs into unseen space (lines).
     cuts: BaseGeometry | None = None
-    _extent: tuple[int, int, Polygon] | None = field(default=None, repr=False, compare=False)
+    _extent: tuple[Polygon, BaseGeometry | None, Polygon] | None = field(
+        default=None, repr=False, compare=False)
     _core: tuple[Polygon, Polygon] | None = field(default=None, repr=False, compare=False)
-
-    def __setattr__(self, name: str, value: Any) -> None:
-        if not name.startswith("_"):  # `ObstacleMap.polygons` rebuilds after any change
-            _OBSTACLE_SETS[0] += 1
-        object.__setattr__(self, name, value)
 
     @property
     def core(self) -> Polygon:
@@ -113,13 +111,16 @@ class KnownObstacle:
         paths drawn along a sliver of a wall ran into the rest of it)."""
         if self.complete or self.cuts is None or self.cuts.is_empty:
             return self.polygon
-        key = (id(self.polygon), id(self.cuts))
-        if self._extent is None or self._extent[:2] != key:
+        # Kept while the footprint and the cuts are the same objects (held here, so that
+        # their identities are not reused).
+        kept = self._extent
+        if kept is None or kept[0] is not self.polygon or kept[1] is not self.cuts:
             grown = self.polygon.union(self.cuts.buffer(EXTENT, quad_segs=2))
             parts = [g for g in shapely.get_parts(grown) if isinstance(g, Polygon)]
             grown = max(parts, key=lambda g: g.area) if len(parts) > 1 else grown
-            self._extent = (*key, grown if isinstance(grown, Polygon) else self.polygon)
-        return self._extent[2]
+            kept = self._extent = (self.polygon, self.cuts,
+                                   grown if isinstance(grown, Polygon) else self.polygon)
+        return kept[2]
 
     @property
     def centre(self) -> Point:
@@ -206,23 +207,24 @@ RESTORES = 3
 
 class _KeptLists:
     """What `ObstacleMap` and `ObstacleView` keep of their known obstacles while nothing
-    known changes (`_OBSTACLE_SETS`): the polygons, their bounds, the fixed and the
+    known changes (their `version`): the polygons, their bounds, the fixed and the
     movable ones. Every robot's path, room and viewpoint and every object's walls and
-    displace template read them; each was a pass over every rack (issue 10)."""
+    displace template read them; each was a pass over every rack."""
 
-    known: dict[str, KnownObstacle]
+    known: Mapping[str, KnownObstacle]
     unpushable: dict[str, str]
     _polygons: dict[bool | str | None, tuple[Any, Any]]
     maybe_removable: Callable[[KnownObstacle], bool]
+    version: Any
 
     def polygons(self, removable: bool | None = None) -> list[Polygon]:
         """What paths and lines of sight must go round (`KnownObstacle.extent`). Kept
         while no known obstacle has changed: every robot's path and viewpoint asked
         for it, a pass over every rack each (issue 10)."""
         hit = self._polygons.get(removable)
-        if hit is None or hit[0] != _OBSTACLE_SETS[0]:
-            hit = (_OBSTACLE_SETS[0], [o.extent for o in self.known.values()
-                                       if removable is None or o.removable == removable])
+        if hit is None or hit[0] != self.version:
+            hit = (self.version, [o.extent for o in self.known.values()
+                                  if removable is None or o.removable == removable])
             self._polygons[removable] = hit
         return list(hit[1])
 
@@ -239,7 +241,7 @@ class _KeptLists:
         return list(self._classed()[3])
 
     def _classed(self) -> tuple[list[KnownObstacle], list[Polygon], bool, list[KnownObstacle]]:
-        key = (_OBSTACLE_SETS[0], tuple(self.unpushable))
+        key = (self.version, tuple(self.unpushable))
         hit = self._polygons.get("classed")
         if hit is None or hit[0] != key:
             fixed: list[KnownObstacle] = []
@@ -254,9 +256,9 @@ class _KeptLists:
     def polygon_bounds(self) -> np.ndarray:
         """`shapely.bounds` of `polygons()` ((n, 4), in its order), kept as it is."""
         hit = self._polygons.get("bounds")
-        if hit is None or hit[0] != _OBSTACLE_SETS[0]:
+        if hit is None or hit[0] != self.version:
             polys = self.polygons()
-            hit = (_OBSTACLE_SETS[0], shapely.bounds(np.asarray(polys, dtype=object))
+            hit = (self.version, shapely.bounds(np.asarray(polys, dtype=object))
                    .reshape(-1, 4))
             self._polygons["bounds"] = hit
         return hit[1]
@@ -266,7 +268,12 @@ class ObstacleMap(_KeptLists):
     """Merged detections (Sec. VI-B): "we set an area around the already detected object
     and checked the possibility of duplication". A detection that falls in that area
     updates the known obstacle instead of adding one; the event names the merge and the
-    offset between the two measurements."""
+    offset between the two measurements.
+
+    `known` is read-only: obstacles are added and dropped by the map's methods (`add`,
+    `integrate`, ...), which count each change in `version`; the kept lists
+    (`polygons`, `fixed`, ...) are rebuilt when it moves. Whoever changes a known
+    obstacle in place (a push moves a box's believed footprint) says so: `changed`."""
 
     def __init__(self, box_size: tuple[float, float], tol: float, merge_radius: float,
                  noise: float = 0.0) -> None:
@@ -278,7 +285,10 @@ class ObstacleMap(_KeptLists):
         self.noise = noise
         #: A piece within this of a partly seen obstacle may continue it.
         self.gap = 0.05 + 2.0 * noise
-        self.known: dict[str, KnownObstacle] = _Known()
+        self._known: dict[str, KnownObstacle] = {}
+        self.known: Mapping[str, KnownObstacle] = MappingProxyType(self._known)
+        #: How many times the known obstacles have changed (`changed`).
+        self.version = 0
         self._polygons = {}
         self.moving: set[str] = set()  # ids of obstacles being displaced
         self.settling: set[str] = set()  # displaced, not yet seen where they now stand
@@ -311,6 +321,7 @@ class ObstacleMap(_KeptLists):
         if cut:
             return self._piece(poly, shapely.multilinestrings([list(seg) for seg in cut]),
                                t, robot_id)
+        self.changed()  # a whole outline updates a known obstacle or adds one
         c = poly.centroid
         best = self._nearest(poly)
         partial = [o for o in self.known.values() if not o.complete and o is not best]
@@ -318,11 +329,11 @@ class ObstacleMap(_KeptLists):
             grown = poly.buffer(self.gap, quad_segs=2)
             for ob in partial:
                 if ob.polygon.within(grown):  # a piece of what is now seen whole
-                    del self.known[ob.id]
+                    del self._known[ob.id]
                     best = best or ob
         if best is not None:
-            if best.id not in self.known:
-                self.known[best.id] = best
+            if best.id not in self._known:
+                self._known[best.id] = best
             offset = best.polygon.centroid.distance(c)
             partly = not best.complete
             best.complete, best.cuts = True, None
@@ -350,7 +361,7 @@ class ObstacleMap(_KeptLists):
         oid = f"ob{self._next}"
         self._next += 1
         removable = classify_removable(poly, self.box_size, self.tol)
-        self.known[oid] = KnownObstacle(oid, poly, removable, 1, t, t)
+        self._known[oid] = KnownObstacle(oid, poly, removable, 1, t, t)
         kind = "removable" if removable else "unremovable"
         return f"{robot_id} detected {kind} obstacle {oid} at ({c.x:.2f}, {c.y:.2f})"
 
@@ -394,11 +405,12 @@ class ObstacleMap(_KeptLists):
                 ob.last_seen = t
                 return None
         best = self._continued(poly, cut)
+        self.changed()  # the piece continues a known obstacle or is a new one
         if best is None:
             oid = f"ob{self._next}"
             self._next += 1
-            self.known[oid] = KnownObstacle(oid, poly, False, 1, t, t, complete=False,
-                                            cuts=cut)
+            self._known[oid] = KnownObstacle(oid, poly, False, 1, t, t, complete=False,
+                                             cuts=cut)
             if not self._fits(poly):  # what was seen is already more than a box
                 return (f"{robot_id} detected unremovable obstacle {oid} at "
                         f"({c.x:.2f}, {c.y:.2f}), partly seen: larger than a box")
@@ -448,6 +460,7 @@ class ObstacleMap(_KeptLists):
         ob = self.known.get(oid)
         if ob is not None:
             ob.removable = False
+            self.changed()
         return f"{oid} reclassed unremovable: {why}"
 
     def restore(self, oid: str) -> str | None:
@@ -465,6 +478,7 @@ class ObstacleMap(_KeptLists):
         if ob is not None:
             ob.removable = ob.complete and classify_removable(ob.polygon, self.box_size,
                                                               self.tol)
+            self.changed()
         return f"{oid} offered for displacing again: the object's only route runs through it"
 
     def clear_unseen(self, visible: BaseGeometry, t: float) -> list[str]:
@@ -485,7 +499,7 @@ class ObstacleMap(_KeptLists):
             if core.is_empty or not visible.intersects(core):
                 continue
             if visible.intersection(core).area > 0.3 * core.area:
-                del self.known[oid]
+                self.remove(oid)
                 c = ob.centre
                 events.append(f"{oid} not seen at ({c[0]:.2f}, {c[1]:.2f}): removed from the map")
         return events
@@ -509,7 +523,7 @@ class ObstacleMap(_KeptLists):
             for k in sorted(tree.query(core).tolist()):
                 who, body = names[k], shapes[k]
                 if body.intersection(core).area > 0.5 * min(body.area, core.area):
-                    del self.known[oid]
+                    self.remove(oid)
                     self.settling.discard(oid)
                     c = ob.centre
                     events.append(f"{oid} cannot be at ({c[0]:.2f}, {c[1]:.2f}): {who} "
@@ -521,11 +535,27 @@ class ObstacleMap(_KeptLists):
         """An unremovable obstacle of robot size where an unheard robot was last seen."""
         oid = f"{robot_id}-unheard"
         poly = shapely.Point(position).buffer(radius, quad_segs=4)
-        self.known[oid] = KnownObstacle(oid, poly, False, 0, t, t, robot=robot_id)
+        self.add(KnownObstacle(oid, poly, False, 0, t, t, robot=robot_id))
         return oid
 
     def remove_robot(self, robot_id: str) -> None:
-        self.known.pop(f"{robot_id}-unheard", None)
+        if f"{robot_id}-unheard" in self._known:
+            self.remove(f"{robot_id}-unheard")
+
+    def add(self, ob: KnownObstacle) -> None:
+        """Know `ob` (under its id, in place of any known obstacle of that id)."""
+        self._known[ob.id] = ob
+        self.changed()
+
+    def remove(self, oid: str) -> None:
+        """Forget known obstacle `oid`."""
+        del self._known[oid]
+        self.changed()
+
+    def changed(self) -> None:
+        """A known obstacle has changed (in place, or one came or went): the kept lists
+        are rebuilt on their next use."""
+        self.version += 1
 
     def _fits(self, poly: Polygon) -> bool:
         """Whether measured pieces fit the box size (their errors were independent)."""
@@ -536,82 +566,6 @@ class ObstacleMap(_KeptLists):
         looking at the rest of it (from near) says whether it is."""
         return (not ob.complete and ob.robot is None and ob.id not in self.unpushable
                 and self._fits(ob.polygon))
-
-
-#: How many times a known obstacle, or a map's set of them, has changed
-#: (`KnownObstacle.__setattr__`, `_Known`): `polygons` keeps its list while it has not.
-_OBSTACLE_SETS = [0]
-
-
-class _Known(dict[str, KnownObstacle]):
-    """`ObstacleMap.known`: a dict that counts its changes into `_OBSTACLE_SETS`."""
-
-    def __setitem__(self, key: str, value: KnownObstacle) -> None:
-        _OBSTACLE_SETS[0] += 1
-        super().__setitem__(key, value)
-
-    def __delitem__(self, key: str) -> None:
-        _OBSTACLE_SETS[0] += 1
-        super().__delitem__(key)
-
-    def pop(self, key: str, *default: Any) -> Any:  # type: ignore[override]
-        _OBSTACLE_SETS[0] += 1
-        return super().pop(key, *default)
-
-    def popitem(self) -> tuple[str, KnownObstacle]:
-        _OBSTACLE_SETS[0] += 1
-        return super().popitem()
-
-    def clear(self) -> None:
-        _OBSTACLE_SETS[0] += 1
-        super().clear()
-
-    def update(self, *args: Any, **kwargs: Any) -> None:
-        _OBSTACLE_SETS[0] += 1
-        super().update(*args, **kwargs)
-
-    def setdefault(self, key: str, default: Any = None) -> Any:  # type: ignore[override]
-        _OBSTACLE_SETS[0] += 1
-        return super().setdefault(key, default)
-
-    def __ior__(self, other: Any) -> _Known:  # type: ignore[override]
-        _OBSTACLE_SETS[0] += 1
-        return super().__ior__(other)
-
-
-#: How many times any robot's pose has been set (`RobotState.__setattr__`): poses are
-#: tuples, so an unchanged count means unchanged poses.
-_POSE_SETS = [0]
-
-
-def pose_sets() -> int:
-    """How many times a robot's pose has been set so far: caches of what depends on the
-    robots' poses compare it instead of the poses."""
-    return _POSE_SETS[0]
-
-
-#: `positions`' arrays of the current pose count, by the robots' identities.
-_POSITIONS: dict[tuple[int, ...], np.ndarray] = {}
-_POSITIONS_AT = [-1]
-
-
-def positions(robots: Iterable[RobotState]) -> np.ndarray:
-    """The robots' positions as an (n, 2) array, read-only. Every object's templates ask
-    for the team's or the free robots' (four times an object a cycle: a thousand robots'
-    positions read 250 x 4 times, a quadratic part; issue 10), so the array is kept
-    until a pose is set. The key is the robots' identities: alive while the caller holds
-    them, and a new robot in a dead one's place has had its pose set, which clears it."""
-    team = list(robots)
-    if _POSITIONS_AT[0] != _POSE_SETS[0]:
-        _POSITIONS.clear()
-        _POSITIONS_AT[0] = _POSE_SETS[0]
-    key = tuple(map(id, team))
-    xy = _POSITIONS.get(key)
-    if xy is None:
-        xy = np.array([r.position for r in team], dtype=float).reshape(-1, 2)
-        xy.flags.writeable = False
-        _POSITIONS[key] = xy
-    return xy
 
 
 @dataclass
@@ -630,11 +584,6 @@ class RobotState:
     #: robot can take needs its sensor (the landmark fix of `localize`): templates that
     #: count what free robots can sense at once leave it out (core, Step 3).
     sensor_claimed: bool = False
-
-    def __setattr__(self, name: str, value: Any) -> None:
-        if name == "pose":  # `Belief.robot_discs` rebuilds its discs after any move
-            _POSE_SETS[0] += 1
-        object.__setattr__(self, name, value)
 
     @property
     def position(self) -> Point:
@@ -702,17 +651,23 @@ class ObstacleView(_KeptLists):
     def __init__(self, base: ObstacleMap) -> None:
         object.__setattr__(self, "_base", base)
         object.__setattr__(self, "extra", {})
+        object.__setattr__(self, "_extra_sets", 0)
         object.__setattr__(self, "_polygons", {})
 
     def __getattr__(self, name: str) -> Any:
         return getattr(self._base, name)
 
     def __setattr__(self, name: str, value: Any) -> None:
-        if name == "extra":
-            _OBSTACLE_SETS[0] += 1
+        if name == "extra":  # the other objects' trucks: a change of what is known here
+            object.__setattr__(self, "_extra_sets", self._extra_sets + 1)
             object.__setattr__(self, name, value)
         else:
             setattr(self._base, name, value)
+
+    @property
+    def version(self) -> tuple[int, int]:
+        """The shared map's version and how many times `extra` has been set."""
+        return (self._base.version, self._extra_sets)
 
     @property
     def known(self) -> dict[str, KnownObstacle]:
@@ -761,9 +716,9 @@ class Belief:
     #: can be made from there (set by the displace task, `DisplaceMovable._next_step`),
     #: and the cycle it was set; the handle task moves it there (`HandleObject.observe`).
     retreat: tuple[Point, int] | None = field(default=None, compare=False)
-    #: (radius, quad_segs) -> (robot ids, pose sets then, discs, id -> index, centres).
-    _discs: dict[tuple[float, int], tuple[Any, ...]] = field(default_factory=dict,
-                                                             repr=False, compare=False)
+    #: The run's kept answers (`cotransport.planner.cache`): the planner hands every
+    #: object's belief its one cache, and says when the robots have moved.
+    cache: PlanCache = field(default_factory=PlanCache, repr=False, compare=False)
 
     def robot_discs(self, radius: float, quad_segs: int, but: str | None = None,
                     near: Point | None = None, within: float | None = None
@@ -774,23 +729,23 @@ class Belief:
         `near`, only the robots whose centres lie within `within` of it (by default
         `robot_horizon`, the other robots that can matter to a path from there).
 
-        Built once for all the calls of a cycle and all objects' beliefs (the cache is
-        the first belief's of the group), vectorised, and rebuilt when any robot's pose
-        has changed: built per call, as the motion planners did, the discs were a
-        quadratic part of every cycle (a disc per robot for each of the team's paths;
-        issue 10). The same GEOS buffer, so the same discs."""
-        cache = (self.group[0] if self.group else self)._discs
+        Built once for all the calls of a cycle and all objects' beliefs (the run's
+        `cache`), vectorised, and rebuilt when a robot's pose has been set: built per
+        call, as the motion planners did, the discs were a quadratic part of every cycle
+        (a disc per robot for each of the team's paths). The same GEOS buffer, so the
+        same discs."""
+        cache = self.cache
         ids = tuple(self.robots)
-        hit = cache.get((radius, quad_segs))
-        # No pose set since (poses are tuples): the same poses, without reading them all
-        # for each of a cycle's thousands of calls (quadratic in the team; issue 10).
-        if hit is None or hit[0] != ids or hit[1] != _POSE_SETS[0]:
+        hit = cache.discs.get((radius, quad_segs))
+        # No pose set since (`PlanCache.moved`): the same poses, without reading them all
+        # for each of a cycle's thousands of calls (quadratic in the team).
+        if hit is None or hit[0] != ids or hit[1] != cache.poses:
             poses = [r.pose for r in self.robots.values()]
             xy = np.array([p[:2] for p in poses], dtype=float).reshape(-1, 2)
             discs = shapely.buffer(shapely.points(xy), radius, quad_segs=quad_segs)
-            hit = (ids, _POSE_SETS[0], list(discs), {rid: k for k, rid in enumerate(ids)},
+            hit = (ids, cache.poses, list(discs), {rid: k for k, rid in enumerate(ids)},
                    xy)
-            cache[(radius, quad_segs)] = hit
+            cache.discs[(radius, quad_segs)] = hit
         discs, where = hit[2], hit[3]
         k = where.get(but) if but is not None else None
         within = self.robot_horizon if within is None else within
@@ -845,14 +800,12 @@ class Belief:
         key = (x, y, th)
         cached = self._formation.get(key)
         if cached is None:
-            parts = [rect_polygon((x, y, th), self.object_size)]
-            parts += [shapely.Point(body_to_world((x, y, th), g)).buffer(self.robot_radius, 8)
-                      for g in self.grasp_positions]
-            cached = shapely.union_all(parts).convex_hull
+            cached = formation_hull((x, y, th), self.object_size, self.grasp_positions,
+                                    lambda c: shapely.Point(c).buffer(self.robot_radius, 8))
             if len(self._formation) > 64:  # poses change every cycle: keep it small
                 self._formation.clear()
             self._formation[key] = cached
-        return cached  # type: ignore[return-value]
+        return cached
 
     def path_sweep(self) -> BaseGeometry:
         """What the formation sweeps from where it is along the remaining subgoal list

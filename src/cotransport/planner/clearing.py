@@ -21,8 +21,9 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point
-from cotransport.geometry import boxes_near, shortest_path
+from cotransport.geometry import boxes_near
 from cotransport.planner.belief import Belief, RobotState
+from cotransport.routing import shortest_path
 
 #: How far (m) beyond a robot's radius it keeps from the formation's path.
 MARGIN = 0.15
@@ -96,7 +97,7 @@ def route(belief: Belief, robot: RobotState, to: Point, radius: float) -> list[P
     obstacles: Sequence[Polygon] = [belief.object_footprint(), *belief.obstacles.polygons(),
                                     *robots]
     path = shortest_path(robot.position, to, obstacles, clearance=radius + 0.02,
-                         bounds=(0.0, 0.0, w, h))
+                         bounds=(0.0, 0.0, w, h), cache=belief.cache.geometry)
     return path[1:]
 
 

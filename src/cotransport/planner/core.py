@@ -43,6 +43,7 @@ from cotransport.planner.belief import (
     RobotView,
     TimerGrid,
 )
+from cotransport.planner.cache import PlanCache
 from cotransport.planner.clearing import formation_path, look_ahead, make_way
 from cotransport.planner.instances import TaskInstance
 from cotransport.planner.tasks.base import (
@@ -165,6 +166,8 @@ class Planner:
         #: assignment program a cycle for all. With one, all is as before.
         self.multi = len(objects) > 1
         self.robots: dict[str, RobotState] = {}
+        #: This run's kept answers, shared by every object's belief (and nothing else).
+        self.cache = PlanCache()
         self.obstacle_map = ObstacleMap(tuple(p["box.size"]), p["removable_tolerance"],  # type: ignore[arg-type]
                                         p["merge_radius"], p["sensor.position_noise"])
         timer = TimerGrid(tuple(setup.world_size), p["grid.cell"])  # type: ignore[arg-type]
@@ -187,6 +190,7 @@ class Planner:
                 robot_horizon=p["robot.plan_horizon"],
                 index=k,
                 name=o.name,
+                cache=self.cache,
             ))
             # Each object's templates read its own size and holes as the parameters.
             own = p if not self.multi else ChainMap(
@@ -309,6 +313,7 @@ class Planner:
             state.done = rep.done
             state.pose = self._pose(rid, rep.pose)
             b.robots[rid] = state
+        self.cache.moved()
         # Those not heard from: not holders, not free, obstacles.
         b.hear(reports, self.beliefs if self.multi else None)
         if not self.multi:
@@ -474,6 +479,7 @@ class Planner:
                 self.correction[rid] = new
                 state.landmark_fixes += 1
             state.pose = self._pose(rid, rep.pose)
+        self.cache.moved()
 
     def _release_finished(self) -> None:
         """Step 1: robots whose indefinite instance is complete become free again."""

@@ -24,7 +24,8 @@ from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point
-from cotransport.geometry import LazyUnion, free_plane, visibility_path
+from cotransport.geometry import convex_parts, minkowski_sum
+from cotransport.routing import LazyUnion, free_plane, visibility_path
 
 #: A forbidden region is simplified by at most this much (m), outwards: a wall of 10,000
 #: vertices would otherwise put 10,000 nodes in the visibility graph.
@@ -37,24 +38,6 @@ LAZY_OBSTACLES = 64
 #: How far (m) beyond `MAX_ESCAPE` the box round the start reaches in which `route` seeks
 #: a formation's ways out: more than the 1e-3 by which a part is eroded for its exit.
 ESCAPE_BOX_MARGIN = 0.01
-
-
-def convex_parts(poly: Polygon) -> list[np.ndarray]:
-    """Vertex arrays of convex pieces covering `poly` (itself if convex, else triangles)."""
-    if poly.convex_hull.area - poly.area <= 1e-9 * max(poly.area, 1.0):
-        return [np.asarray(poly.convex_hull.exterior.coords[:-1], dtype=float)]
-    tris = shapely.get_parts(shapely.constrained_delaunay_triangles(poly))
-    return [np.asarray(t.exterior.coords[:-1], dtype=float) for t in tris if t.area > 1e-12]
-
-
-def minkowski(obstacle: Polygon, footprint: np.ndarray) -> BaseGeometry:
-    """O (+) (-F): where the reference point may not be, with F's vertices `footprint`
-    given relative to that point. Convex pieces: the hull of all pairwise differences."""
-    hulls = []
-    for piece in convex_parts(obstacle):
-        sums = (piece[:, None, :] - footprint[None, :, :]).reshape(-1, 2)
-        hulls.append(shapely.convex_hull(shapely.multipoints(sums)))
-    return shapely.union_all(hulls)
 
 
 class FormationPlanner:
@@ -73,7 +56,8 @@ class FormationPlanner:
             if len(ob.exterior.coords) > 64:  # grown first, so simpler is never smaller
                 shape = ob.buffer(SIMPLIFY, join_style="mitre").simplify(SIMPLIFY)
                 shape = max(shapely.get_parts(shape), key=lambda g: g.area)
-            c = minkowski(shape, footprint)
+            # O (+) (-F), by convex pieces of O (slivers of triangles left out).
+            c = minkowski_sum(convex_parts(shape, min_area=1e-12), -footprint)
             if len(self._cache) > 4096:
                 self._cache.clear()
             self._cache[key] = c
@@ -114,7 +98,7 @@ class FormationPlanner:
         to the goal or a point within `goal_slack` of it. A larger footprint's free plane
         lies within a smaller one's (O (+) (-F) grows with F, the allowed box shrinks).
         So when no part of the smaller footprint's free plane, taken a little large
-        (`geometry.free_plane`), comes that near both the start and the goal, no
+        (`cotransport.routing.free_plane`), comes that near both the start and the goal, no
         footprint holding it has a way."""
         x0, y0, x1, y1 = self.allowed_box(footprint)
         if x1 < x0 or y1 < y0:

@@ -26,7 +26,7 @@ radius, crosses an occluder (the handling object's footprint or a known obstacle
 3. An occluder that contains the target point is the thing to be reached (the box a
    displacing robot pushes): it never occludes its own instance. An occluder that
    contains the robot's position (a belief error) is ignored for that robot, as in
-   `geometry.shortest_path`.
+   `cotransport.routing.shortest_path`.
 4. A sensing-only instance is not reached but looked at: its robot need not move, so
    its occlusion is the line of sight, a thin ray from the robot's centre (where the
    sensor is) to the target. A robot holding the object sees along its side but not

@@ -16,7 +16,7 @@ a wall.
 from __future__ import annotations
 
 import math
-from collections.abc import Mapping, Sequence
+from collections.abc import Mapping
 from typing import Any
 
 import numpy as np
@@ -25,6 +25,7 @@ import shapely
 from shapely.geometry import Polygon
 
 from cotransport.driver import Point, Pose
+from cotransport.geometry import convex_parts
 from cotransport.spec import ObstacleSpec, Scenario
 
 G = 9.81  # m/s^2, for floor friction mu * m * g
@@ -69,18 +70,6 @@ def _mean_radius(local: np.ndarray, n: int = 24) -> float:
     c = poly.centroid
     r = np.hypot(xs[inside] - c.x, ys[inside] - c.y)
     return float(r.mean()) if r.size else 0.0
-
-
-def convex_pieces(ring: Sequence[Point]) -> list[np.ndarray]:
-    """Split a footprint into convex pieces (itself if convex, else triangles).
-
-    Pymunk polygons must be convex; so must the occluders of the sensor model.
-    """
-    poly = Polygon(ring)
-    if poly.convex_hull.area - poly.area <= 1e-9 * max(poly.area, 1.0):
-        return [np.asarray(ring, dtype=float)]
-    tris = shapely.constrained_delaunay_triangles(poly)
-    return [np.asarray(t.exterior.coords[:-1], dtype=float) for t in tris.geoms]
 
 
 def _floor_friction(space: pymunk.Space, body: pymunk.Body, force: float, lever: float
@@ -230,7 +219,8 @@ class PhysicsWorld:
     def _add_wall(self, ob: ObstacleSpec) -> None:
         self.wall_ids.append(ob.id)
         self.wall_rings[ob.id] = np.asarray(ob.polygon, dtype=float)
-        for piece in convex_pieces(ob.polygon):
+        # Pymunk's shapes must be convex, and so must the sensor model's occluders.
+        for piece in convex_parts(Polygon(ob.polygon)):
             shape = pymunk.Poly(self.space.static_body, [tuple(v) for v in piece])
             shape.friction = CONTACT_FRICTION
             shape.filter = pymunk.ShapeFilter(categories=CAT_STATIC)

@@ -6,7 +6,7 @@ to obstacles, obstacles' shape) inside the limited stretch of their sensing area
 
 Pure shapely + numpy on plain vertex arrays: the physics hands in true footprints, this
 module returns the visible region and the detections. Occluders are convex polygons
-(split non-convex ones first, e.g. with `cotransport.world.physics.convex_pieces`).
+(split non-convex ones first, e.g. with `cotransport.geometry.convex_parts`).
 """
 
 from __future__ import annotations

@@ -35,41 +35,28 @@ from shapely.geometry import Point as SPoint
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point
-from cotransport.geometry import body_to_world, graph_path, rect_polygon
+from cotransport.geometry import disc_polygon, formation_hull, minkowski_sum, triangles
+from cotransport.routing import graph_path
 
 #: Sides of the polygon standing in for a robot disc (circumscribed, so it contains it).
 DISC_SIDES = 12
 _TOL = 1e-7  # m: a configuration touching an obstacle is free
 
 
-def disc_polygon(centre: Sequence[float], radius: float, sides: int = DISC_SIDES) -> Polygon:
-    """A regular polygon that contains the disc (its edges are tangent to the circle)."""
-    r = radius / math.cos(math.pi / sides)
-    a = np.arange(sides) * (2 * math.pi / sides) + math.pi / sides
-    return Polygon(np.column_stack([centre[0] + r * np.cos(a), centre[1] + r * np.sin(a)]))
-
-
 def formation(params: Mapping[str, Any], heading: float) -> Polygon:
-    """Convex hull of the truck and a robot disc at every grasp position, about (0, 0)."""
-    pose = (0.0, 0.0, heading)
-    parts = [rect_polygon(pose, params["object.size"])]
+    """Convex hull of the truck and a robot disc at every grasp position, about (0, 0)
+    (`geometry.formation_hull`, discs circumscribed: `disc_polygon`)."""
     radius = float(params["robot.radius"])
-    for g in params["object.grasp_positions"]:
-        parts.append(disc_polygon(body_to_world(pose, g), radius))
-    return shapely.union_all(parts).convex_hull  # type: ignore[return-value]
+    return formation_hull((0.0, 0.0, heading), params["object.size"],
+                          params["object.grasp_positions"],
+                          lambda c: disc_polygon(c, radius, DISC_SIDES))
 
 
 def minkowski_convex(poly: BaseGeometry, convex: Polygon) -> BaseGeometry:
-    """`poly` (any simple polygon, or several) plus the convex polygon `convex`, exactly."""
-    tris = [t for t in shapely.get_parts(shapely.constrained_delaunay_triangles(poly))
-            if t.area > 0.0]
-    if not tris:
-        return shapely.Polygon()
-    cv = np.asarray(convex.exterior.coords)[:-1]
-    tv = np.stack([np.asarray(t.exterior.coords)[:3] for t in tris])  # (n, 3, 2)
-    sums = (tv[:, :, None, :] + cv[None, None, :, :]).reshape(len(tris), -1, 2)
-    hulls = shapely.convex_hull(shapely.multipoints(sums))
-    return shapely.union_all(hulls)
+    """`poly` (any simple polygon, or several) plus the convex polygon `convex`, exactly:
+    every triangle of `poly` summed with it (`geometry.minkowski_sum`)."""
+    return minkowski_sum(triangles(poly, min_area=0.0),
+                         np.asarray(convex.exterior.coords)[:-1])
 
 
 def workspace_space(world_size: Sequence[float], shape: Polygon) -> BaseGeometry:

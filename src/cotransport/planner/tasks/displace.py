@@ -35,7 +35,6 @@ from cotransport.geometry import (
     distance,
     geometries_near,
     path_swept_area,
-    shortest_path,
     swept_area,
     translate,
     translated,
@@ -61,6 +60,7 @@ from cotransport.planner.tasks.base import (
     register_task,
 )
 from cotransport.planner.tasks.handle import ROUTE_MARGIN
+from cotransport.routing import shortest_path
 
 BACK_OFF = 0.3  # m the robot steps back from a box it has pushed into place
 PUSH_MARGIN = 0.1  # m a box is pushed beyond the clearance the template asks for
@@ -534,6 +534,7 @@ class DisplaceMovable(Task):
                 # believed near its destination already.
                 self._verify[ob.id] = (push.origin or ob.centre, push)
                 ob.polygon = push.destination
+                belief.obstacles.changed()
                 belief.obstacles.settling.add(ob.id)
                 c = ob.centre
                 belief.events.append(f"{robot.id} displaced {ob.id} to ({c[0]:.2f}, {c[1]:.2f})")
@@ -1172,7 +1173,8 @@ class DisplaceMovable(Task):
             robots = belief.robot_discs(radius, 2, but=robot.id, near=robot.position)
             obstacles = [belief.object_footprint(), *belief.obstacles.polygons(), *robots]
             route = shortest_path(robot.position, behind, obstacles,
-                                  clearance=radius + 0.03, bounds=(0.0, 0.0, w, h))
+                                  clearance=radius + 0.03, bounds=(0.0, 0.0, w, h),
+                                  cache=belief.cache.geometry)
             path = [*route[1:], end, back]
             # No way to the box but through the truck: wait where it stands (the
             # progress monitor bounds the wait); it would shove the truck along.

@@ -29,14 +29,8 @@ from shapely.geometry import LineString, Polygon
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point
-from cotransport.geometry import (
-    body_to_world,
-    distance,
-    geometries_near,
-    path_swept_area,
-    shortest_path,
-)
-from cotransport.planner.belief import Belief, RobotState, positions
+from cotransport.geometry import body_to_world, distance, geometries_near, path_swept_area
+from cotransport.planner.belief import Belief, RobotState
 from cotransport.planner.clearing import look_ahead, make_way
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.rearrange import Blocked
@@ -48,6 +42,7 @@ from cotransport.planner.tasks.base import (
     Task,
     register_task,
 )
+from cotransport.routing import shortest_path
 
 #: An unremovable obstacle closer than this (m) to the formation's swept path blocks it.
 ROUTE_MARGIN = 0.05
@@ -385,7 +380,7 @@ class HandleObject(Task):
         grasps = self.grasp_world(belief)
         held = {r.grasping for r in belief.robots.values() if r.grasping is not None}
 
-        xy = positions(free)
+        xy = belief.cache.positions(free)
 
         def rank(g: int) -> tuple[int, float]:
             # The nearest free robot's distance, as `distance` gives it: the robots whose
@@ -559,7 +554,8 @@ class HandleObject(Task):
                 solid = [footprint, *others, *robots]
                 back = _back_off_point(hole, (cx, cy), solid, radius, (w, h))
                 path = shortest_path(robot.position, back, solid,
-                                     clearance=radius + 0.02, bounds=(0.0, 0.0, w, h))
+                                     clearance=radius + 0.02, bounds=(0.0, 0.0, w, h),
+                                     cache=belief.cache.geometry)
                 why = "missed" if gap < reach else "gets no closer to"
                 hole_was, missed = self._misses.get(robot.id, (g, 0))
                 missed = missed + 1 if hole_was == g and gap < reach else int(gap < reach)
@@ -573,7 +569,8 @@ class HandleObject(Task):
                     events=[f"{robot.id} {why} hole {g}: backs off to read the landmark"])
                 continue
             path = shortest_path(robot.position, out, [footprint, *others, *robots],
-                                 clearance=radius + 0.02, bounds=(0.0, 0.0, w, h))
+                                 clearance=radius + 0.02, bounds=(0.0, 0.0, w, h),
+                                 cache=belief.cache.geometry)
             path = self._keep_route(belief, robot, g, out, path, [footprint, *others], radius)
             # With no sensing instance of its own, a robot coming back looks at the
             # object: the landmark on it corrects its dead reckoning before it grasps

@@ -121,7 +121,7 @@ from shapely.geometry.polygon import orient
 
 from cotransport.driver import Point
 from cotransport.geometry import geometries_near, rect_ring
-from cotransport.planner.belief import Belief, RobotState, beyond_cut, pose_sets, positions
+from cotransport.planner.belief import Belief, RobotState, beyond_cut
 from cotransport.planner.clearing import formation_path, route, viewpoint
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.tasks.base import (
@@ -578,7 +578,7 @@ class SearchAround(Task):
         pad = 2 * (reach * (1.0 + 1e-9) + 1e-9) + _GRAZE + 1e-9
         obstacles = [every[k] for k in geometries_near(every, box, pad)]
         team = list(belief.robots.values())
-        pos = positions(team)
+        pos = belief.cache.positions(team)
         if team and len(cx):
             # Only a robot within its radius of a cell stands on it: those near the area.
             r = rr * (1.0 + 1e-9) + 1e-9
@@ -652,7 +652,7 @@ class SearchAround(Task):
         """The trace's `gray_cells`: [[x, y], ...], from this cycle's cached area."""
         return {"gray_cells": [[round(x, 3), round(y, 3)] for x, y in self.gray_cells(belief)]}
 
-    def _sight(self, a: _Area, free: Sequence[RobotState]) -> np.ndarray:
+    def _sight(self, belief: Belief, a: _Area, free: Sequence[RobotState]) -> np.ndarray:
         """Fig. 4(c), "Adjusted to robots' searchable area": which free robot sees which
         cell of the area from where it stands (bool, robots x cells): within
         `sensor.range`, and no edge of the object, of a known obstacle or of another
@@ -664,15 +664,16 @@ class SearchAround(Task):
         off), and the same shot from the same place would fail again.
         """
         # The same robots (the same objects: tuples compare by identity first) and no
-        # pose set since: the same sight, without reading every robot's pose per call.
-        key = (tuple(free), pose_sets(), self._tried_version)
+        # pose set since (the run's cache says): the same sight, without reading every
+        # robot's pose per call.
+        key = (tuple(free), belief.cache, belief.cache.poses, self._tried_version)
         if a.sight is not None and a.sight_key == key:
             return a.sight
         reach = float(self.params["sensor.range"])
         rr = float(self.params["robot.radius"])
         half_cell2 = (float(self.params["grid.cell"]) / 2) ** 2
         sight = np.zeros((len(free), a.x.size), dtype=bool)
-        robot_xy = positions(free)
+        robot_xy = belief.cache.positions(free)
         body_xy = a.e0[a.edge_robot >= 0].reshape(-1, 8, 2).mean(axis=1)  # robot centres
         # Only robots within `reach` of the area's bounding box can see a cell of it, and
         # only edges within 2 x reach of that box can come within reach of such a robot
@@ -729,7 +730,7 @@ class SearchAround(Task):
         closing), then divide each group into as few parts "that can be searched by one
         robot in one cycle" as a greedy cover by sensor shots finds (`shot_cover`).
         `walk`: robots whose base is free may take any part (they walk to a viewpoint)."""
-        sight = self._sight(a, free)[:, select]
+        sight = self._sight(belief, a, free)[:, select]
         sel = np.flatnonzero(select)
         seen = sight.any(axis=0)  # nobody can see the others now (4a)
         sight, sel = sight[:, seen], sel[seen]
@@ -868,7 +869,7 @@ class SearchAround(Task):
         which keeps this cheap; ahead weighs three times behind at equal age (preferred,
         never exclusive)."""
         waiting = ~a.gray & (a.age > self.cycle_s * (1 + _SEEN_TOL))
-        waiting &= self._sight(a, free).any(axis=0)
+        waiting &= self._sight(belief, a, free).any(axis=0)
         if not waiting.any():
             return []
         heading = _heading(belief)
@@ -979,7 +980,7 @@ class SearchAround(Task):
             if every and flat.size else []
         union = self._union(near) if near else None
         rr2 = float(self.params["robot.radius"]) ** 2
-        robots = positions(belief.robots.values())
+        robots = belief.cache.positions(belief.robots.values())
         left: list[str] = []
         tried = sum(len(w) for w in self._tried.values())
         how: dict[str, str] = {}
