@@ -427,6 +427,7 @@ def _run(params, grasps, cycles):
             belief.object_pose = (x + 0.3, y, th)
             for k, r in enumerate(belief.robots.values()):
                 r.pose = (*body_to_world(belief.object_pose, grasps[k]), 0.0)
+            belief.cache.moved()  # as the planner's Step 2 says after setting poses
         for rid, part in parts.items():
             rx, ry = belief.robots[rid].position
             tx, ty = part.sensor_target

@@ -167,18 +167,20 @@ def test_warehouse_32_runs_a_few_cycles() -> None:
 
 def test_the_robots_discs_are_built_once_and_follow_the_poses() -> None:
     """Belief.robot_discs (issue 10: a disc per robot per path was quadratic): the discs a
-    motion planner built per call, robot `but` left out, shared by every object's belief,
-    rebuilt when a robot moves."""
+    motion planner built per call, robot `but` left out, shared by every object's belief
+    (through the run's cache), rebuilt when a robot moves (as the planner says)."""
     from cotransport.planner.belief import Belief, ObstacleMap, RobotState, TimerGrid
+    from cotransport.planner.cache import PlanCache
 
     robots = {f"r{k}": RobotState(f"r{k}", (1.0 + k, 2.0 + 0.5 * k, 0.3)) for k in range(5)}
+    cache = PlanCache()
 
     def belief(index: int) -> Belief:
         return Belief(t=0.0, cycle=0, world_size=(12.0, 8.0), object_pose=(6.0, 4.0, 0.0),
                       object_size=(1.2, 0.6), goal=(10.0, 4.0), robots=robots,
                       timer=TimerGrid((12.0, 8.0), 0.2),
                       obstacles=ObstacleMap((0.6, 0.4), 0.1, 0.3), robot_radius=0.2,
-                      index=index)
+                      index=index, cache=cache)
 
     group = [belief(0), belief(1)]
     for b in group:
@@ -189,6 +191,7 @@ def test_the_robots_discs_are_built_once_and_follow_the_poses() -> None:
     assert group[0].robot_discs(0.2, 2)[0] is got[0]  # one build for both objects
     assert len(group[0].robot_discs(0.2, 2)) == 5
     robots["r0"].pose = (7.0, 7.0, 0.0)
+    cache.moved()
     moved = group[0].robot_discs(0.2, 2, but="r4")
     assert moved[0].equals(Point(7.0, 7.0).buffer(0.2, quad_segs=2))
     big = group[0].robot_discs(0.45, 4, but="r0")
