@@ -7,7 +7,7 @@ Generated worlds scaled up (`cotransport generate`, family `any`, no noise), the
 longer side 12 m x sqrt(robots / 4) (the area grows with the team), robots / 2 boxes and
 robots / 16 walls. The generator's own limits (64 robots, 100 m) are lifted here for the
 bigger worlds; each world is written to --work and reused on the next run. Each world runs
---cycles planning cycles from its start; printed per size: `geometry.shortest_path`
+--cycles planning cycles from its start; printed per size: `routing.shortest_path`
 (calls per cycle, ms per cycle median and max, the slowest call) and
 `SimZenDriver.shoot` (shots per cycle, ms per cycle median and max, us per shot), and
 the planning step (Steps 1-6) per cycle.

@@ -670,8 +670,9 @@ class ObstacleView(_KeptLists):
         return (self._base.version, self._extra_sets)
 
     @property
-    def known(self) -> dict[str, KnownObstacle]:
-        return {**self._base.known, **self.extra} if self.extra else self._base.known
+    def known(self) -> Mapping[str, KnownObstacle]:
+        # The map's own dict unpacked (a read-only proxy unpacks an order slower).
+        return {**self._base._known, **self.extra} if self.extra else self._base.known
 
 
 @dataclass
