@@ -7,7 +7,7 @@
 Each cycle's record is written to the trace as the run goes when `trace_path` is given
 (`.jsonl`, or `.jsonl.gz` compressed), and is then let go: memory stays bounded however
 long the run and however large the team; `trace_detail="light"` writes a light trace
-(format 5, `cotransport.trace_light`: no per-pair detail, for large fleets and long runs).
+(format 7, `cotransport.trace_light`: no per-pair detail, for large fleets and long runs).
 `keep_records=True` keeps them too (whole, whatever the trace's detail), for a
 notebook or a test that reads `sim.records`; `result.trace` is the kept records, or the
 written trace read back (on first use), so one of the two is needed to look at the run.
@@ -23,7 +23,7 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
-from cotransport import __version__
+from cotransport._version import __version__
 from cotransport.driver import Fleet, RobotReport
 from cotransport.errors import Terminated
 from cotransport.faults import FaultLink
@@ -78,11 +78,10 @@ class Simulation:
         self.link = FaultLink(scenario.faults, list(fleet.drivers),
                               self.streams.take("message_loss"))
         self.planner = Planner(PlannerSetup(
-            world_size=scenario.world_size, object_pose=scenario.object_pose,
-            goal=scenario.goal, params=scenario.params, tasks=scenario.tasks,
+            world_size=scenario.world_size, objects=scenario.objects,
+            params=scenario.params, tasks=scenario.tasks,
             assigner=scenario.assigner, assigner_params=scenario.assigner_params,
             assigner_rng=self.streams.take("assigner"),
-            objects=scenario.objects,
         ))
         self.t = 0.0
         self.cycle = 0
@@ -132,8 +131,7 @@ class Simulation:
                                  self.t)
 
     def _fault_events(self) -> list[str]:
-        drain = getattr(self.fleet, "drain_faults", None)
-        return [*(drain() if drain is not None else []), *self.link.drain()]
+        return [*self.fleet.drain_faults(), *self.link.drain()]
 
     def step(self) -> dict[str, Any]:
         """Plan one cycle (Steps 1-6), execute it (Step 7), and return its record."""
@@ -144,10 +142,10 @@ class Simulation:
         record = plan.record
         # Ground truth of the faults (the planner only saw who reported).
         record["faults"] = self._fault_events()
-        truth = getattr(self.fleet, "ground_truth", None)
+        truth = self.fleet.ground_truth()
         if truth is not None:
-            record["truth"] = truth()
-            pose = record["truth"]["object_pose"]
+            record["truth"] = truth
+            pose = truth["object_poses"][0]  # the path of the first object
             if self._last_truth_pose is not None:
                 self._object_path += distance(pose, self._last_truth_pose)
             self._last_truth_pose = pose
@@ -173,8 +171,7 @@ class Simulation:
                 self.fleet.drivers[rid].send(cmd)
             self.fleet.advance(self.params["cycle_s"])
             # The true motion that executed this plan (sampled by the fleet, if it can).
-            drain = getattr(self.fleet, "drain_motion", None)
-            motion = drain() if drain is not None else None
+            motion = self.fleet.drain_motion()
             if motion is not None and "truth" in record:
                 record["truth"]["motion"] = motion
             self.t += self.params["cycle_s"]
@@ -196,8 +193,6 @@ class Simulation:
         """Each object's name, status (reached or not) and the time it reached its goal."""
         out = []
         for view, at in zip(self.planner.beliefs, self.planner.reached_at, strict=True):
-            if len(self.planner.beliefs) == 1:
-                at = self.t if self.status == "reached" else None
             out.append({"name": view.name, "status": "reached" if at is not None
                         else "not reached", "time_s": None if at is None else round(at, 3)})
         return out
@@ -232,9 +227,7 @@ class Simulation:
         if status is not None:
             self.status, self.reason = status, reason
         summary = self.summary()
-        end = {k: summary[k] for k in ("status", "reason", "time_s", "cycles")}
-        if self.scenario.multi:
-            end["objects"] = summary["objects"]
+        end = {k: summary[k] for k in ("status", "reason", "time_s", "cycles", "objects")}
         if self._writer:
             self._write_pending()
             self._writer.end(end)

@@ -11,7 +11,7 @@ import operator
 from collections.abc import Callable, Collection, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import TYPE_CHECKING, Any
+from typing import Any
 
 import numpy as np
 import shapely
@@ -29,9 +29,6 @@ from cotransport.geometry import (
     swept_area,
 )
 from cotransport.planner.cache import PlanCache
-
-if TYPE_CHECKING:
-    from cotransport.planner.rearrange import Blocked
 
 
 class TimerGrid:
@@ -642,11 +639,11 @@ class RobotView:
 
 
 class ObstacleView(_KeptLists):
-    """The shared obstacle map as the planners of one object see it, when there are
-    several objects: every other object's truck is an unremovable known obstacle
-    named `<name>-object`, so that routes,
-    pushes, paths, lines of sight and the searched area go round it. Reads and writes
-    of everything else go to the shared map."""
+    """The shared obstacle map as the planners of one object see it: every other
+    object's truck (`extra`) is an unremovable known obstacle named `<name>-object`, so
+    that routes, pushes, paths, lines of sight and the searched area go round it. Reads
+    and writes of everything else go to the shared map; with no other truck (one object)
+    the view is the map, its kept lists the map's own."""
 
     def __init__(self, base: ObstacleMap) -> None:
         object.__setattr__(self, "_base", base)
@@ -659,7 +656,8 @@ class ObstacleView(_KeptLists):
 
     def __setattr__(self, name: str, value: Any) -> None:
         if name == "extra":  # the other objects' trucks: a change of what is known here
-            object.__setattr__(self, "_extra_sets", self._extra_sets + 1)
+            if value or self.extra:  # no truck before or after: nothing known changed
+                object.__setattr__(self, "_extra_sets", self._extra_sets + 1)
             object.__setattr__(self, name, value)
         else:
             setattr(self._base, name, value)
@@ -672,6 +670,22 @@ class ObstacleView(_KeptLists):
     @property
     def known(self) -> dict[str, KnownObstacle]:
         return {**self._base.known, **self.extra} if self.extra else self._base.known
+
+    # What the planners read most, read through without `__getattr__`'s failed lookup
+    # first, and the kept lists shared with the map while the view adds nothing to it.
+    moving = property(operator.attrgetter("_base.moving"))
+    settling = property(operator.attrgetter("_base.settling"))
+    unpushable = property(operator.attrgetter("_base.unpushable"))
+    pinned = property(operator.attrgetter("_base.pinned"))
+
+    def polygons(self, removable: bool | None = None) -> list[Polygon]:
+        return super().polygons(removable) if self.extra else self._base.polygons(removable)
+
+    def polygon_bounds(self) -> np.ndarray:
+        return super().polygon_bounds() if self.extra else self._base.polygon_bounds()
+
+    def _classed(self) -> tuple[list[KnownObstacle], list[Polygon], bool, list[KnownObstacle]]:
+        return super()._classed() if self.extra else self._base._classed()
 
 
 @dataclass
@@ -709,13 +723,6 @@ class Belief:
     group: list[Belief] = field(default_factory=list, repr=False, compare=False)
     #: Still to be delivered (a delivered object generates no task instances).
     active: bool = True
-    #: What is known leaves the formation no route, but the walls alone would: set by the
-    #: handle task each cycle (`HandleObject._replan`), read by the displace task.
-    blocked: Blocked | None = field(default=None, repr=False, compare=False)
-    #: Where the formation backs off to, with no route known, so that a push sequence
-    #: can be made from there (set by the displace task, `DisplaceMovable._next_step`),
-    #: and the cycle it was set; the handle task moves it there (`HandleObject.observe`).
-    retreat: tuple[Point, int] | None = field(default=None, compare=False)
     #: The run's kept answers (`cotransport.planner.cache`): the planner hands every
     #: object's belief its one cache, and says when the robots have moved.
     cache: PlanCache = field(default_factory=PlanCache, repr=False, compare=False)
