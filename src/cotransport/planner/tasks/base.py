@@ -14,7 +14,9 @@ from typing import Any, ClassVar
 
 from cotransport.driver import Point
 from cotransport.planner.belief import Belief, RobotState
+from cotransport.planner.handling import HandlingRoute
 from cotransport.planner.instances import Ability, TaskInstance
+from cotransport.planner.registry import Registry
 
 Params = Mapping[str, Any]
 
@@ -49,6 +51,57 @@ class CommandPart:
 
 
 @dataclass(frozen=True, slots=True)
+class TaskParam:
+    """One parameter of a task, `<task>.<name>` in the parameter table.
+
+    A built-in task's default, unit and source are configs/paper.yaml's (the one table of
+    values and sources; `unit` and `type` must agree with it, which `cotransport.tasks.check`
+    verifies). A plugin's parameter that the table does not hold takes `default`. The
+    validator (`cotransport.params`) holds an override within `limits`, in `unit`, and to
+    the sign `sign` ("" for the rule by unit: positive for a physical unit, else zero or
+    positive; ">0", ">=0", "(0,1]", or None for any sign)."""
+
+    name: str
+    unit: str = ""
+    type: type = float
+    limits: tuple[float | None, float | None] = (None, 1e6)
+    sign: str | None = ""
+    default: Any = None
+
+
+def assignment_parameters(least_priority: int = 1) -> tuple[TaskParam, ...]:
+    """The parameters every task has for Step 4: its priority level P (Table I(d)) and
+    C_surp, C_lack of its C_num (Table I(e)). `least_priority`: 0 for a level above the
+    paper's three (`localize`)."""
+    return (TaskParam("priority", "", int, (least_priority, 1000),
+                      ">0" if least_priority > 0 else ">=0"),
+            TaskParam("C_surp", "", float, (None, 1e6)),
+            TaskParam("C_lack", "", float, (None, 1e6)))
+
+
+@dataclass(frozen=True, slots=True)
+class Capabilities:
+    """What a task is to the planner, the trace and the advice, declared by the task
+    (`Task.capabilities`) so that none of them tests a task's name."""
+
+    #: Its command parts' `velocity` is the object's (Sec. IV-C: the handling robots move
+    #: the object): a holder with no acting instance of its own moves with it.
+    moves_object: bool = False
+    #: Its robots act by holding the object: one assigned it while not holding (on its
+    #: way to a hole) is shown in lower case in the task table (Fig. 13's "h").
+    holds_object: bool = False
+    #: The object-motion statuses `stop_reason` may return, as (status, rank): when
+    #: several tasks keep the object still, the status of the lowest rank names the
+    #: cycle's, and one no task declares ranks after all that are (ties by name). The
+    #: built-in ranks: reached 0 (the goal, which ends an object's run), stop_no_route
+    #: 10, stop_waiting 20 (handle), stop_displacing 30 (displace), stop_unsearched 40
+    #: (search).
+    stops: tuple[tuple[str, int], ...] = ()
+    #: Fig. 13's letter in the task table; "" for the name's first letter, upper case.
+    letter: str = ""
+
+
+@dataclass(frozen=True, slots=True)
 class Assigned:
     """An instance and the robot that will execute it in the coming cycle."""
 
@@ -66,8 +119,12 @@ class Task(ABC):
 
     name: ClassVar[str]
     ability: ClassVar[Ability]
+    #: Its parameters (`TaskParam`), read as `param(name)`: Step 4's three
+    #: (`assignment_parameters`) and its own.
+    parameters: ClassVar[tuple[TaskParam, ...]] = assignment_parameters()
     #: A plugin's own parameters (without the `<name>.` prefix), used where the run's
-    #: parameter table has none: `{"priority": 2, "C_surp": 1.0, "C_lack": 8.0}`.
+    #: parameter table has none: `{"priority": 2, "C_surp": 1.0, "C_lack": 8.0}`. The
+    #: `default`s of `parameters` come first, these after.
     defaults: ClassVar[dict[str, Any]] = {}
     #: With several objects each object has its own template of every task (issue 10).
     #: A task whose instances name a thing of the world rather than of the object (a
@@ -75,11 +132,18 @@ class Task(ABC):
     #: objects' templates is one instance (the first object's), counted once in N_min.
     #: The instance ids of other tasks are prefixed with the object's name.
     shared: ClassVar[bool] = False
+    #: What the planner, the trace and the advice need to know of it (`Capabilities`).
+    capabilities: ClassVar[Capabilities] = Capabilities()
 
     def __init__(self, params: Params) -> None:
         #: Why this task stopped the object this cycle (set by `stop_reason`); "" if not.
         self.stop_why = ""
-        own = {f"{self.name}.{k}": v for k, v in self.defaults.items()}
+        #: The object's handling route as its tasks share it (`HandlingRoute`): the
+        #: planner gives every task of one object the same; a task made alone has its own.
+        self.route = HandlingRoute()
+        own = {f"{self.name}.{q.name}": q.default for q in self.parameters
+               if q.default is not None}
+        own.update({f"{self.name}.{k}": v for k, v in self.defaults.items()})
         self.params: Params = {**own, **params} if own else params
 
     def param(self, key: str) -> Any:
@@ -130,28 +194,21 @@ class Task(ABC):
         """Extra top-level fields this task adds to the cycle's trace record."""
         return {}
 
+    @classmethod
+    def warnings(cls, params: Params, robots: int) -> list[str]:
+        """Warnings about a valid scenario with these parameters and this many robots
+        that this task is unlikely to work with as meant (`cotransport.advice`)."""
+        return []
 
-_REGISTRY: dict[str, type[Task]] = {}
+
+TASKS: Registry[Task] = Registry("task", "cotransport.planner.tasks", "cotransport.tasks")
 
 
 def register_task(cls: type[Task]) -> type[Task]:
     """Class decorator: make a task available by its `name`. Duplicate names are refused."""
-    name = cls.name
-    if name in _REGISTRY and _REGISTRY[name] is not cls:
-        raise ValueError(f"a task named {name!r} is already registered ({_REGISTRY[name]!r})")
-    _REGISTRY[name] = cls
-    return cls
+    return TASKS.register(cls)
 
 
 def registered_tasks() -> dict[str, type[Task]]:
     """Built-in tasks plus those registered by plugins (entry point group `cotransport.tasks`)."""
-    from importlib import import_module
-    from importlib.metadata import entry_points
-
-    from cotransport.planner.tasks import BUILTIN
-
-    for name in BUILTIN:
-        import_module(f"cotransport.planner.tasks.{name}")
-    for ep in entry_points(group="cotransport.tasks"):
-        ep.load()
-    return dict(_REGISTRY)
+    return TASKS.load()
