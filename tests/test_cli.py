@@ -207,7 +207,7 @@ def test_a_failure_building_the_world_is_exit_3_with_a_summary(tmp_path: Path) -
     code = (
         "import sys\n"
         "from cotransport.world import fleet\n"
-        "def boom(self, scenario): raise RuntimeError('no physics today')\n"
+        "def boom(self, *args, **kwargs): raise RuntimeError('no physics today')\n"
         "fleet.SimFleet.__init__ = boom\n"
         "from cotransport.cli import main\n"
         f"sys.exit(main(['run', {str(SMALL)!r}, '--out', {str(out)!r}, '--quiet']))\n"
