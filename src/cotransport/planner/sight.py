@@ -25,7 +25,8 @@ from shapely.geometry.polygon import orient
 
 from cotransport.driver import Point
 from cotransport.geometry import geometries_near, rect_ring
-from cotransport.planner.belief import Belief, RobotState, pose_sets, positions
+from cotransport.planner.belief import Belief, RobotState
+from cotransport.planner.cache import PlanCache
 from cotransport.planner.shots import crossed, grown_outline, segment_distance
 
 # Cell centres this close to the truck's edge count as under it (metres): a grid line can
@@ -151,7 +152,7 @@ def limited_area(belief: Belief, key: tuple[Any, ...], *, r_s: float, radius: fl
     pad = 2 * (reach * (1.0 + 1e-9) + 1e-9) + GRAZE + 1e-9
     obstacles = [every[k] for k in geometries_near(every, box, pad)]
     team = list(belief.robots.values())
-    pos = positions(team)
+    pos = belief.cache.positions(team)
     if team and len(cx):
         # Only a robot within its radius of a cell stands on it: those near the area.
         r = rr * (1.0 + 1e-9) + 1e-9
@@ -192,8 +193,9 @@ def limited_area(belief: Belief, key: tuple[Any, ...], *, r_s: float, radius: fl
         robot_ids=[r.id for r in robots], obstacles=obstacles)
 
 
-def who_sees(a: Area, free: Sequence[RobotState], *, reach: float, radius: float, cell: float,
-              tried: Mapping[int, Mapping[str, Point]], tried_version: int) -> np.ndarray:
+def who_sees(cache: PlanCache, a: Area, free: Sequence[RobotState], *, reach: float,
+             radius: float, cell: float, tried: Mapping[int, Mapping[str, Point]],
+             tried_version: int) -> np.ndarray:
     """Fig. 4(c), "Adjusted to robots' searchable area": which free robot sees which
     cell of the area from where it stands (bool, robots x cells): within
     `sensor.range`, and no edge of the object, of a known obstacle or of another
@@ -202,17 +204,19 @@ def who_sees(a: Area, free: Sequence[RobotState], *, reach: float, radius: float
     A robot does not count as seeing a cell that its last shot turned to it could not
     see, as long as it stands where it stood then (within half a cell): the line of
     sight is blocked by something the map does not know yet (or the shot's pose was
-    off), and the same shot from the same place would fail again.
+    off), and the same shot from the same place would fail again. `cache` is the run's
+    (`Belief.cache`): the robots' positions, and whether a pose was set since.
     """
     # The same robots (the same objects: tuples compare by identity first) and no
-    # pose set since: the same sight, without reading every robot's pose per call.
-    key = (tuple(free), pose_sets(), tried_version)
+    # pose set since (the run's cache says): the same sight, without reading every
+    # robot's pose per call.
+    key = (tuple(free), cache, cache.poses, tried_version)
     if a.sight is not None and a.sight_key == key:
         return a.sight
     rr = radius
     half_cell2 = (cell / 2) ** 2
     sight = np.zeros((len(free), a.x.size), dtype=bool)
-    robot_xy = positions(free)
+    robot_xy = cache.positions(free)
     body_xy = a.e0[a.edge_robot >= 0].reshape(-1, 8, 2).mean(axis=1)  # robot centres
     # Only robots within `reach` of the area's bounding box can see a cell of it, and
     # only edges within 2 x reach of that box can come within reach of such a robot

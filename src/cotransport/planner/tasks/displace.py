@@ -378,6 +378,7 @@ class DisplaceMovable(Task):
                 # believed near its destination already.
                 self._book.check_later(ob.id, push.origin or ob.centre, push)
                 ob.polygon = push.destination
+                belief.obstacles.changed()
                 belief.obstacles.settling.add(ob.id)
                 c = ob.centre
                 belief.events.append(f"{robot.id} displaced {ob.id} to ({c[0]:.2f}, {c[1]:.2f})")
