@@ -147,6 +147,7 @@ def test_a_push_keeps_where_its_box_stood_when_it_began() -> None:
     kept = d.box(ob.id).push
     assert kept is not None and kept.origin == ob.centre
     ob.polygon = shapely.affinity.translate(ob.polygon, 0.0, 0.8)  # seen on the way
+    b.obstacles.changed()
     d.plan(b, [Assigned(step, r)], moving=False)
     assert d.box(ob.id).push.origin == kept.origin != ob.centre
 

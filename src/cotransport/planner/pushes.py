@@ -38,7 +38,6 @@ from cotransport.geometry import (
     distance,
     geometries_near,
     path_swept_area,
-    shortest_path,
     swept_area,
     translate,
     translated,
@@ -55,6 +54,7 @@ from cotransport.planner.rearrange import (
     push_sweep,
     pusher_start,
 )
+from cotransport.routing import shortest_path
 
 BACK_OFF = 0.3  # m the robot steps back from a box it has pushed into place
 PUSH_MARGIN = 0.1  # m a box is pushed beyond the clearance the template asks for
@@ -208,7 +208,8 @@ def pusher_path(belief: Belief, robot: RobotState, ob: KnownObstacle, push: Push
     robots = belief.robot_discs(radius, 2, but=robot.id, near=robot.position)
     obstacles = [belief.object_footprint(), *belief.obstacles.polygons(), *robots]
     route = shortest_path(robot.position, behind, obstacles,
-                          clearance=radius + 0.03, bounds=(0.0, 0.0, w, h))
+                          clearance=radius + 0.03, bounds=(0.0, 0.0, w, h),
+                          cache=belief.cache.geometry)
     path = [*route[1:], end, back]
     # No way to the box but through the truck: wait where it stands (the progress
     # monitor bounds the wait); it would shove the truck along.

@@ -103,7 +103,7 @@ from scipy.sparse.csgraph import maximum_bipartite_matching
 
 from cotransport.driver import Point
 from cotransport.geometry import geometries_near
-from cotransport.planner.belief import Belief, RobotState, beyond_cut, positions
+from cotransport.planner.belief import Belief, RobotState, beyond_cut
 from cotransport.planner.clearing import formation_path, route, viewpoint
 from cotransport.planner.instances import Ability, TaskInstance
 from cotransport.planner.shots import (
@@ -299,10 +299,10 @@ class SearchAround(Task):
         """The trace's `gray_cells`: [[x, y], ...], from this cycle's cached area."""
         return {"gray_cells": [[round(x, 3), round(y, 3)] for x, y in self.gray_cells(belief)]}
 
-    def _sight(self, a: Area, free: Sequence[RobotState]) -> np.ndarray:
+    def _sight(self, belief: Belief, a: Area, free: Sequence[RobotState]) -> np.ndarray:
         """Which free robot sees which cell of the area (`who_sees`), but not the cells a
         shot of its, from where it stands, turned to and did not see."""
-        return who_sees(a, free, reach=float(self.params["sensor.range"]),
+        return who_sees(belief.cache, a, free, reach=float(self.params["sensor.range"]),
                         radius=float(self.params["robot.radius"]),
                         cell=float(self.params["grid.cell"]), tried=self._tried,
                         tried_version=self._tried_version)
@@ -313,7 +313,7 @@ class SearchAround(Task):
         closing), then divide each group into as few parts "that can be searched by one
         robot in one cycle" as a greedy cover by sensor shots finds (`shot_cover`).
         `walk`: robots whose base is free may take any part (they walk to a viewpoint)."""
-        sight = self._sight(a, free)[:, select]
+        sight = self._sight(belief, a, free)[:, select]
         sel = np.flatnonzero(select)
         seen = sight.any(axis=0)  # nobody can see the others now (4a)
         sight, sel = sight[:, seen], sel[seen]
@@ -452,7 +452,7 @@ class SearchAround(Task):
         which keeps this cheap; ahead weighs three times behind at equal age (preferred,
         never exclusive)."""
         waiting = ~a.gray & (a.age > self.cycle_s * (1 + _SEEN_TOL))
-        waiting &= self._sight(a, free).any(axis=0)
+        waiting &= self._sight(belief, a, free).any(axis=0)
         if not waiting.any():
             return []
         heading = _heading(belief)
@@ -563,7 +563,7 @@ class SearchAround(Task):
             if every and flat.size else []
         union = self._union(near) if near else None
         rr2 = float(self.params["robot.radius"]) ** 2
-        robots = positions(belief.robots.values())
+        robots = belief.cache.positions(belief.robots.values())
         left: list[str] = []
         tried = sum(len(w) for w in self._tried.values())
         how: dict[str, str] = {}
