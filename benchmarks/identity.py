@@ -144,9 +144,9 @@ def compare_case(base: Path, new: Path, name: str, limit: int = 8) -> list[str]:
     if len(tb.records) != len(tn.records):
         out.append(f"records: {len(tb.records)} != {len(tn.records)}")
     for rb, rn in zip(tb.records, tn.records, strict=False):
-        a = {k: v for k, v in rb.items() if k not in IGNORED_RECORD}
-        b = {k: v for k, v in rn.items() if k not in IGNORED_RECORD}
-        out += [f"cycle {rb.get('cycle')}{d[len('x'):]}" for d in _diffs(a, b, "x")]
+        a = {k: v for k, v in rb.to_dict().items() if k not in IGNORED_RECORD}
+        b = {k: v for k, v in rn.to_dict().items() if k not in IGNORED_RECORD}
+        out += [f"cycle {rb.cycle}{d[len('x'):]}" for d in _diffs(a, b, "x")]
         if len(out) >= limit:
             break
     return out[:limit]

@@ -11,7 +11,9 @@ module imports neither physics nor plotting: the planning core depends on it.
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Any, Protocol
+from typing import Protocol
+
+from cotransport.record import Motion, Truth
 
 Point = tuple[float, float]
 Pose = tuple[float, float, float]  # x (m), y (m), heading (rad)
@@ -134,12 +136,12 @@ class Fleet(Protocol):
         `faults`, with the communication link's); a fleet that injects none: none."""
         return []
 
-    def ground_truth(self) -> dict[str, Any] | None:
-        """The true state, JSON-ready (the trace's `truth`: docs/trace.md); None when the
-        fleet does not know it (real robots)."""
+    def ground_truth(self) -> Truth | None:
+        """The true state (the trace's `truth`: docs/trace.md); None when the fleet does
+        not know it (real robots)."""
         return None
 
-    def drain_motion(self) -> dict[str, Any] | None:
+    def drain_motion(self) -> Motion | None:
         """The true poses sampled during the last `advance` (the trace's `truth.motion`);
         None when the fleet samples none."""
         return None

@@ -25,7 +25,10 @@ import math
 import statistics
 from collections import Counter
 from collections.abc import Iterable, Mapping
-from typing import Any
+from typing import TYPE_CHECKING, Any
+
+if TYPE_CHECKING:
+    from cotransport.record import CycleRecord
 
 
 def _stats(values: list[float], name: str) -> dict[str, float]:
@@ -50,26 +53,25 @@ class RunMetrics:
         #: The objects, when there are several (one object's is `completion_time_s`).
         self.names: list[str] = []
 
-    def add(self, rec: Mapping[str, Any]) -> None:
+    def add(self, rec: CycleRecord) -> None:
         self.cycles += 1
-        objects = rec["objects"]
+        objects = rec.objects
         if len(objects) > 1:
-            self.names = self.names or [str(o["name"]) for o in objects]
+            self.names = self.names or [o.name for o in objects]
         for o in objects:
-            self.statuses[o["status"]] += 1
-            if o.get("reached_t") is not None:
-                self.delivered.setdefault(str(o["name"]), float(o["reached_t"]))
-        task_of = {i["id"]: i["task"] for i in rec.get("instances", [])}
-        for r in rec.get("robots", []):
-            on = {r.get("task"), task_of.get(r.get("sense") or "")} - {None}
-            self.per_robot.setdefault(r["id"], Counter()).update(on or {"idle"})
-        self.displacements += sum(1 for e in rec.get("events", [])
-                                  if " finished displace " in e)
-        wall = rec.get("wall")  # wall-clock (docs/trace.md)
+            self.statuses[o.status] += 1
+            if o.reached_t is not None:
+                self.delivered.setdefault(o.name, o.reached_t)
+        task_of = {i.id: i.task for i in rec.instances}
+        for r in rec.robots:
+            on = {r.task, task_of.get(r.sense or "")} - {None}
+            self.per_robot.setdefault(r.id, Counter()).update(on or {"idle"})
+        self.displacements += sum(1 for e in rec.events if " finished displace " in e)
+        wall = rec.wall  # wall-clock (docs/trace.md)
         if wall is not None:
-            self.planning_times.append(wall["planning_time_s"])
-            if "solver_time_s" in wall:
-                self.solver_times.append(wall["solver_time_s"])
+            self.planning_times.append(wall.planning_time_s)
+            if wall.solver_time_s is not None:
+                self.solver_times.append(wall.solver_time_s)
 
     def result(self, *, status: str | None = None, time_s: float | None = None,
                object_path_m: float | None = None) -> dict[str, Any]:
@@ -98,7 +100,7 @@ class RunMetrics:
         return out
 
 
-def run_metrics(records: Iterable[Mapping[str, Any]], *, status: str | None = None,
+def run_metrics(records: Iterable[CycleRecord], *, status: str | None = None,
                 time_s: float | None = None, object_path_m: float | None = None
                 ) -> dict[str, Any]:
     """The flat metrics of a run (see the module docstring) from its cycle records."""

@@ -14,9 +14,12 @@ import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
-from typing import Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO
 
 from tqdm import tqdm
+
+if TYPE_CHECKING:
+    from cotransport.record import CycleRecord
 
 # The bar counts simulated seconds; elapsed/remaining are wall-clock estimates by tqdm.
 _BAR_FORMAT = "{percentage:3.0f}%|{bar}| {n:.0f}/{total:.0f} s [{elapsed}<{remaining}]{postfix}"
@@ -51,22 +54,21 @@ class Progress:
             self._bar = tqdm(total=self.duration, desc=desc, file=self.file, unit="s",
                              bar_format=fmt, dynamic_ncols=True, leave=True)
 
-    def update(self, record: Mapping[str, Any]) -> None:
-        """Show one cycle's record (a dict of docs/trace.md)."""
+    def update(self, record: CycleRecord) -> None:
+        """Show one cycle's record."""
         if self._bar is None:
             return
-        many = record.get("objects") or [{}]
+        many = record.objects
         obj = many[0]
-        parts = [f"cycle {record.get('cycle', '?')}", str(obj.get("status", "?"))]
-        pose = obj.get("pose")
+        parts = [f"cycle {record.cycle}", obj.status]
         if len(many) > 1:  # several objects: how many are delivered, not one's distance
-            done = sum(1 for o in many if o.get("status") == "reached")
+            done = sum(1 for o in many if o.status == "reached")
             parts[1] = f"{done} of {len(many)} objects delivered"
-        elif self.goal is not None and pose is not None:
-            dist = math.hypot(self.goal[0] - pose[0], self.goal[1] - pose[1])
+        elif self.goal is not None:
+            dist = math.hypot(self.goal[0] - obj.pose[0], self.goal[1] - obj.pose[1])
             parts.append(f"goal {dist:.2f} m")
         # The bar shows how far simulated time has got: to the end of this cycle's start.
-        self._bar.n = min(float(record.get("t", 0.0)), self.duration)
+        self._bar.n = min(record.t, self.duration)
         self._bar.set_postfix_str(", ".join(parts), refresh=False)
         self._bar.refresh()
 

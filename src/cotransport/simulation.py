@@ -1,7 +1,7 @@
 """A run: the planner (Steps 1-6) and a fleet (Step 7) in a fixed-step loop of `cycle_s`.
 
     sim = Simulation(load_scenario("scenarios/sim1.yaml"))
-    record = sim.step()      # one cycle; returns that cycle's trace record
+    record = sim.step()      # one cycle; returns that cycle's record (a CycleRecord)
     result = sim.run()       # to the end: reached, timeout or deadlock
 
 Each cycle's record is written to the trace as the run goes when `trace_path` is given
@@ -30,6 +30,7 @@ from cotransport.faults import FaultLink
 from cotransport.geometry import distance
 from cotransport.metrics import RunMetrics, overridden
 from cotransport.planner.core import Planner, PlannerSetup
+from cotransport.record import CycleRecord
 from cotransport.spec import Scenario, streams
 from cotransport.trace import TRACE_FORMAT, Trace, TraceWriter
 
@@ -82,9 +83,9 @@ class Simulation:
         ))
         self.t = 0.0
         self.cycle = 0
-        self._kept: list[dict[str, Any]] | None = [] if keep_records else None
-        self.last_record: dict[str, Any] | None = None  # the latest cycle's, kept or not
-        self._pending: dict[str, Any] | None = None  # made, not yet written (see step)
+        self._kept: list[CycleRecord] | None = [] if keep_records else None
+        self.last_record: CycleRecord | None = None  # the latest cycle's, kept or not
+        self._pending: CycleRecord | None = None  # made, not yet written (see step)
         self._metrics = RunMetrics()  # summary.json's, one record at a time
         self.status: str | None = None  # set when the run has ended
         self.reason = ""
@@ -114,7 +115,7 @@ class Simulation:
         return self.status is not None
 
     @property
-    def records(self) -> list[dict[str, Any]]:
+    def records(self) -> list[CycleRecord]:
         """Every cycle's record so far, when the run keeps them (`keep_records=True`)."""
         if self._kept is None:
             raise RuntimeError("this Simulation keeps no records (they are streamed to the "
@@ -130,7 +131,7 @@ class Simulation:
     def _fault_events(self) -> list[str]:
         return [*self.fleet.drain_faults(), *self.link.drain()]
 
-    def step(self) -> dict[str, Any]:
+    def step(self) -> CycleRecord:
         """Plan one cycle (Steps 1-6), execute it (Step 7), and return its record."""
         if self.done:
             raise RuntimeError(f"the run has ended ({self.status})")
@@ -138,11 +139,11 @@ class Simulation:
         plan = self.planner.cycle(reports, self.t)
         record = plan.record
         # Ground truth of the faults (the planner only saw who reported).
-        record["faults"] = self._fault_events()
+        record.faults = self._fault_events()
         truth = self.fleet.ground_truth()
         if truth is not None:
-            record["truth"] = truth
-            pose = truth["object_poses"][0]  # the path of the first object
+            record.truth = truth
+            pose = truth.object_poses[0]  # the path of the first object
             if self._last_truth_pose is not None:
                 self._object_path += distance(pose, self._last_truth_pose)
             self._last_truth_pose = pose
@@ -169,8 +170,8 @@ class Simulation:
             self.fleet.advance(self.params["cycle_s"])
             # The true motion that executed this plan (sampled by the fleet, if it can).
             motion = self.fleet.drain_motion()
-            if motion is not None and "truth" in record:
-                record["truth"]["motion"] = motion
+            if motion is not None and record.truth is not None:
+                record.truth.motion = motion
             self.t += self.params["cycle_s"]
             self.cycle += 1
             if self.t >= self.scenario.duration - 1e-9:
@@ -235,7 +236,7 @@ class Simulation:
             else None
         return RunResult(summary["status"], summary["reason"], summary, kept, self.trace_path)
 
-    def run(self, on_cycle: Callable[[dict[str, Any]], None] | None = None) -> RunResult:
+    def run(self, on_cycle: Callable[[CycleRecord], None] | None = None) -> RunResult:
         """Step until the object reaches its goal, the time limit or a deadlock."""
         try:
             while not self.done:

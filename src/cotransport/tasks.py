@@ -32,6 +32,7 @@ from cotransport.planner.tasks.base import (
     register_task,
     registered_tasks,
 )
+from cotransport.record import RESERVED_FIELDS
 
 __all__ = [
     "ROUTE_MARGIN",
@@ -86,10 +87,9 @@ CHECK_SCENARIO: dict[str, Any] = {
     "obstacles": [{"type": "box", "pose": [3.0, 2.0, 0.0]},
                   {"type": "wall", "size": [0.4, 0.4], "pose": [4.5, 3.3, 0.0]}],
 }
-#: The fields of a cycle's trace record that the planner writes: no task may add them.
-RECORD_FIELDS = frozenset({"cycle", "t", "object", "objects", "robots", "instances",
-                           "weights", "n_min", "priority", "relaxed", "objective", "solver",
-                           "wall", "known_obstacles", "events"})
+#: The keys of a cycle's trace record that the record itself has (`CycleRecord`): no
+#: task may add them.
+RECORD_FIELDS = RESERVED_FIELDS
 _NAME = re.compile(r"[a-z][a-z0-9_]*")
 _SIGNS = ("", None, ">0", ">=0", "(0,1]")
 

@@ -31,6 +31,8 @@ from __future__ import annotations
 from collections.abc import Mapping, Sequence
 from typing import Any
 
+from cotransport.record import CycleRecord
+
 #: What `detail` may be: "full" (format 6) or "light" (format 7).
 TRACE_DETAILS = ("full", "light")
 
@@ -86,11 +88,13 @@ def _parent(record: dict[str, Any], path: tuple[str, ...]) -> dict[str, Any] | N
     return node if isinstance(node, dict) else None
 
 
-def reduce_record(record: Mapping[str, Any]) -> dict[str, Any]:
-    """What a light trace keeps of a full record (before the lists are written as changes):
-    the record a light trace's reader gets back. `record` is left as it is: the parts
-    kept are shared with it, and only what differs is copied (a record at a thousand
-    robots is megabytes)."""
+def reduce_record(record: Mapping[str, Any] | CycleRecord) -> dict[str, Any]:
+    """What a light trace keeps of a full record, as JSON (before the lists are written
+    as changes): the record a light trace's reader gets back. `record` (a `CycleRecord`
+    or its `to_dict`) is left as it is: the parts kept are shared with it, and only what
+    differs is copied (a record at a thousand robots is megabytes)."""
+    if isinstance(record, CycleRecord):
+        record = record.to_dict()
     out = {k: v for k, v in record.items() if k != "weights"}
     robots = out.get("robots")
     if isinstance(robots, list):

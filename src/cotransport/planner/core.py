@@ -22,14 +22,13 @@ from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
 from typing import Any
 
-import numpy as np
 import shapely
 import shapely.affinity
 from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 from cotransport.driver import Point, Pose, RobotCommand, RobotReport
-from cotransport.geometry import body_to_world, ring_of
+from cotransport.geometry import body_to_world
 from cotransport.planner.assigners import DEFAULT as DEFAULT_ASSIGNER
 from cotransport.planner.assigners import Assigner, make_assigner
 from cotransport.planner.assignment import Assignment
@@ -45,6 +44,7 @@ from cotransport.planner.belief import (
 from cotransport.planner.clearing import formation_path, look_ahead, make_way
 from cotransport.planner.handling import HandlingRoute
 from cotransport.planner.instances import TaskInstance
+from cotransport.planner.recording import build_record, progress_key, sensor_shot
 from cotransport.planner.tasks import DEFAULT as DEFAULT_TASKS
 from cotransport.planner.tasks.base import (
     Assigned,
@@ -54,6 +54,7 @@ from cotransport.planner.tasks.base import (
     registered_tasks,
 )
 from cotransport.planner.weights import c_num, weight_matrix
+from cotransport.record import CycleRecord, SensorShot
 from cotransport.spec import ObjectSpec
 
 #: Two landmark fixes past `odometry.max_correction` that agree within this (m) are taken:
@@ -82,38 +83,9 @@ class CyclePlan:
     """The output of one planning cycle: the commands, and the record for the trace."""
 
     commands: dict[str, RobotCommand]
-    record: dict[str, Any]
+    record: CycleRecord
     status: str
     change_key: tuple[Any, ...] = field(default=())
-
-
-def _r(x: float, nd: int = 4) -> float:
-    return round(float(x), nd)
-
-
-def _pt(p: Sequence[float]) -> list[float]:
-    return [_r(v) for v in p]
-
-
-def sparse_weights(instances: Sequence[TaskInstance], robot_ids: Sequence[str], weights: Any,
-                   considered: np.ndarray | None) -> dict[str, dict[str, float]]:
-    """The trace's `weights` (format 4): `{instance: {robot: w}}` for the pairs Step 4
-    considered (`Assignment.considered`; None: every pair), a non-finite weight never (no
-    possible pair). Instances and robots keep their order; an instance without a pair is
-    left out. The other pairs are in no optimal solution, so the trace drops them: at 64
-    robots they are about half of all pairs (docs/trace.md)."""
-    w = np.asarray(weights, dtype=float).reshape(len(instances), len(robot_ids))
-    keep = np.isfinite(w)
-    if considered is not None:
-        keep &= np.asarray(considered, dtype=bool).reshape(w.shape)
-    out: dict[str, dict[str, float]] = {}
-    ks, js = np.nonzero(keep)  # row-major: instance, then robot
-    ids = [inst.id for inst in instances]
-    # Python floats gathered at once (the same values; per pair numpy scalars were most
-    # of the record's time at a thousand robots).
-    for k, j, v in zip(ks.tolist(), js.tolist(), w[ks, js].tolist(), strict=True):
-        out.setdefault(ids[k], {})[robot_ids[j]] = round(v, 3)
-    return out
 
 
 #: A turn of the object (deg) taken from the holders' positions when no reading says it.
@@ -219,7 +191,7 @@ class Planner:
         #: object index -> (its holders and holes, how far their heading fit was off the
         #: last landmark reading with those holders): `_estimate_object`.
         self._fit_bias: dict[int, tuple[tuple[tuple[str, int | None], ...], float]] = {}
-        self.last_shot: dict[str, dict[str, Any]] = {}  # for the trace only
+        self.last_shot: dict[str, SensorShot] = {}  # for the trace only
         self._reported: set[str] = set()  # robots heard from this cycle
 
     def _generate(self, view: Belief, tasks: Sequence[Task], free: Sequence[RobotState]
@@ -338,10 +310,7 @@ class Planner:
             dx, dy = self.correction.get(rid, (0.0, 0.0))
             if rep.shots:
                 last = rep.shots[-1]
-                self.last_shot[rid] = {
-                    "apex": _pt((last.apex[0] + dx, last.apex[1] + dy, last.apex[2])),
-                    "visible": [[_pt((x + dx, y + dy)) for x, y in ring] for ring in last.visible],
-                }
+                self.last_shot[rid] = sensor_shot(last.apex, last.visible, dx, dy)
             for shot in rep.shots:
                 regions = [Polygon(ring) for ring in shot.visible if len(ring) >= 3]
                 visible = shapely.union_all(regions) if regions else Polygon()
@@ -630,18 +599,9 @@ class Planner:
                     b.events.append(f"object {name} reached its goal")
         left = [s for s in statuses if s != "reached"]
         overall = left[0] if left else "reached"
-        record = self._record(t, statuses, whys, instances, result, weights, free_ids, n_min,
-                              planning_time, parts_s)
-        # Progress, for deadlock detection: where things are (to 5 cm), who holds, what is
-        # known, who is bound to what; not the one-cycle assignments, which may flicker.
-        change_key = (
-            tuple(round(v * 20) for view in self.beliefs for v in view.object_pose[:2]),
-            tuple((r.id, round(r.pose[0] * 20), round(r.pose[1] * 20), r.grasping, r.holding)
-                  for r in self.robots.values()),
-            tuple(sorted((o.id, o.removable, tuple(round(v * 20) for v in o.centre))
-                         for o in self.obstacle_map.known.values())),
-            tuple(sorted((rid, inst.id) for rid, inst in self.bound.items())),
-        )
+        record = build_record(self, t, statuses, whys, instances, result, weights, free_ids,
+                              n_min, planning_time, parts_s)
+        change_key = progress_key(self)
         for view in self.beliefs:
             view.cycle += 1
         return CyclePlan(commands, record, overall, change_key)
@@ -733,88 +693,3 @@ class Planner:
                 grasp_object=grasp_object if act.grasp is not None else 0,
             )
         return commands
-
-    # --- the trace record ----------------------------------------------------------------
-
-    def _record(self, t: float, statuses: Sequence[str], whys: Sequence[str],
-                instances: Sequence[TaskInstance],
-                result: Assignment, weights: Any, free_ids: Sequence[str],
-                n_min: Mapping[str, int], planning_time: float,
-                parts_s: Mapping[str, float] | None = None) -> dict[str, Any]:
-        b = self.belief
-        robots = []
-        names = [view.name for view in self.beliefs]
-        # Each robot's task by its instance's id: a search of the instances for every
-        # robot was quadratic (a thousand robots, five thousand instances; issue 10).
-        task_of: dict[str, str] = {}
-        for i in instances:
-            task_of.setdefault(i.id, i.task)  # the first, as the search found it
-        for rid, r in self.robots.items():
-            bound = self.bound.get(rid)
-            act = bound.id if bound else result.act.get(rid)
-            sense = bound.id if bound else result.sense.get(rid)
-            act_task = task_of.get(act) if act else None
-            robots.append({
-                "id": rid, "pose": _pt(r.pose), "free": rid in free_ids,
-                "sense": sense, "act": act,
-                "task": bound.task if bound else act_task,
-                "grasping": r.grasping,
-                "heard": r.heard,
-                "sensor": self.last_shot.get(rid),
-                **({"holding": names[r.holding]} if r.grasping is not None else {}),
-            })
-        rows = []
-        for i in instances:
-            rows.append({
-                "id": i.id, "task": i.task, "ability": str(i.ability), "priority": i.priority,
-                "required": i.required, "target": _pt(i.target),
-                "assigned": result.robot_of.get(i.id),
-                "object": names[i.owner],
-            })
-        w = sparse_weights(instances, free_ids, weights, result.considered)
-        record: dict[str, Any] = {
-            "cycle": b.cycle,
-            "t": _r(t, 3),
-            # Every object's pose, status (and why), handling path and holders.
-            "objects": [
-                {"name": view.name, "pose": _pt(view.object_pose), "status": status,
-                 "subgoals": [_pt(sg) for sg in view.subgoals],
-                 "holders": [r.id for r in view.robots.values() if r.grasping is not None],
-                 "why": why,
-                 **({"reached_t": _r(at, 3)} if (at := self.reached_at[view.index]) is not None
-                    else {})}
-                for view, status, why in zip(self.beliefs, statuses, whys, strict=True)],
-            "robots": robots,
-            "instances": rows,
-            "weights": w,
-            "n_min": dict(n_min),
-            # Each task's priority level P (1 the highest): what `relaxed` drops, lowest first.
-            "priority": {task.name: task.priority for task in self.tasks},
-            "relaxed": list(result.relaxed),
-            "objective": _r(result.objective, 3),
-            "solver": {"status": result.status},
-            # Wall-clock times, the only fields two runs of one seed may differ in.
-            "wall": {"planning_time_s": _r(planning_time, 6),
-                     "solver_time_s": _r(result.time_s, 6),
-                     **{k: _r(v, 6) for k, v in (parts_s or {}).items()}},
-            "known_obstacles": [
-                {"id": o.id, "polygon": [_pt(c) for c in ring_of(o.polygon)],
-                 "removable": o.removable, **({"robot": o.robot} if o.robot else {}),
-                 **({"partial": True} if not o.complete else {})}
-                for o in self.obstacle_map.known.values()
-            ],
-            "events": list(b.events),
-        }
-        for task in self.tasks if b.active else ():
-            record.update(task.trace_fields(b))
-        for view in self.beliefs[1:]:
-            if not view.active:
-                continue
-            # The other objects' fields: lists (the gray cells) joined, else kept apart.
-            for task in self.task_sets[view.index]:
-                for key, value in task.trace_fields(view).items():
-                    if isinstance(value, list) and isinstance(record.get(key), list):
-                        record[key] = record[key] + value
-                    else:
-                        record.setdefault(f"{key}_by_object", {})[view.name] = value
-        return record

@@ -14,6 +14,7 @@ import numpy as np
 
 from cotransport.driver import Fleet
 from cotransport.faults import loss_probability
+from cotransport.record import Motion, TrueObstacle, TrueRobot, Truth
 from cotransport.spec import Scenario, streams
 from cotransport.world.physics import PhysicsWorld
 from cotransport.world.zen import SimZenDriver
@@ -97,8 +98,8 @@ class SimFleet(Fleet):
                 {bid: w.box_pose(bid) for bid in w.box_ids},
                 [w.truck_pose(k) for k in range(1, len(w.trucks))])
 
-    def drain_motion(self) -> dict[str, Any] | None:
-        """The true poses sampled during the last `advance`, JSON-ready, for the trace's
+    def drain_motion(self) -> Motion | None:
+        """The true poses sampled during the last `advance`, for the trace's
         `truth.motion` (docs/trace.md); None when sampling is off or nothing ran.
 
         Sample k is at the cycle's start + k * dt. Poses to the millimetre and the
@@ -117,28 +118,26 @@ class SimFleet(Fleet):
             if any(max(abs(a - b) for a, b in zip(q, track[0], strict=True)) >= 1e-3
                    for q in track[1:]):
                 boxes[bid] = track
-        return {
-            "dt": round(self.sample_every * self.world.dt, 6),
+        return Motion(
+            dt=round(self.sample_every * self.world.dt, 6),
             # Every object's track, in the scenario's order.
-            "objects": [[pose(s[0]) for s in samples],
-                        *([pose(s[3][k]) for s in samples]
-                          for k in range(len(self.world.trucks) - 1))],
-            "robots": [[pose(s[1][k]) for s in samples] for k in range(len(self.drivers))],
-            "boxes": boxes,
-        }
+            objects=[[pose(s[0]) for s in samples],
+                     *([pose(s[3][k]) for s in samples]
+                       for k in range(len(self.world.trucks) - 1))],
+            robots=[[pose(s[1][k]) for s in samples] for k in range(len(self.drivers))],
+            boxes=boxes,
+        )
 
-    def ground_truth(self) -> dict[str, Any]:
-        """The true state, JSON-ready, for the trace (the planner never reads it)."""
-        return {
-            "object_poses": [[float(v) for v in self.world.truck_pose(k)]
-                             for k in range(len(self.world.trucks))],
-            "robots": [
-                {"id": rid, "pose": [float(v) for v in d.true_pose()],
-                 **({"broken": True} if d.broken else {})}
-                for rid, d in self.drivers.items()
-            ],
-            "obstacles": [
-                {"id": oid, "type": kind, "polygon": [[float(px), float(py)] for px, py in ring]}
-                for oid, (kind, ring) in self.world.obstacle_rings().items()
-            ],
-        }
+    def ground_truth(self) -> Truth:
+        """The true state, for the trace (the planner never reads it)."""
+        return Truth(
+            object_poses=[[float(v) for v in self.world.truck_pose(k)]
+                          for k in range(len(self.world.trucks))],
+            robots=[TrueRobot(id=rid, pose=[float(v) for v in d.true_pose()],
+                              broken=bool(d.broken))
+                    for rid, d in self.drivers.items()],
+            obstacles=[
+                TrueObstacle(id=oid, type=kind,
+                             polygon=[[float(px), float(py)] for px, py in ring])
+                for oid, (kind, ring) in self.world.obstacle_rings().items()],
+        )
