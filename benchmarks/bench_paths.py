@@ -105,8 +105,9 @@ def bench(path: Path, cycles: int) -> dict[str, Any]:
                 break
             paths.cut()
             shots.cut()
-            record = sim.step()
-            plan.append(record["wall"]["planning_time_s"])
+            wall = sim.step().wall
+            assert wall is not None
+            plan.append(wall.planning_time_s)
         paths.cut()
         shots.cut()
     finally:

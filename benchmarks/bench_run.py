@@ -18,9 +18,9 @@ import statistics
 import sys
 import time
 from pathlib import Path
-from typing import Any
 
 from cotransport import Simulation, load_scenario
+from cotransport.record import CycleRecord
 from machine import machine
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -43,9 +43,10 @@ def bench(path: Path) -> dict[str, float | str]:
     plan: list[float] = []
     solve: list[float] = []
 
-    def on_cycle(record: dict[str, Any]) -> None:  # the run keeps no records itself
-        plan.append(record["wall"]["planning_time_s"])
-        solve.append(record["wall"]["solver_time_s"])
+    def on_cycle(record: CycleRecord) -> None:  # the run keeps no records itself
+        assert record.wall is not None and record.wall.solver_time_s is not None
+        plan.append(record.wall.planning_time_s)
+        solve.append(record.wall.solver_time_s)
 
     t0 = time.perf_counter()
     result = sim.run(on_cycle=on_cycle)

@@ -105,12 +105,12 @@ def one(n: int, cycles: int, seed: int, compress: bool,
         for _ in range(cycles):
             if sim.done:
                 break
-            record = sim.step()
-            wall = record["wall"]
-            plan.append(wall["planning_time_s"])
+            wall = sim.step().wall
+            assert wall is not None
+            plan.append(wall.planning_time_s)
             for k in PARTS:
-                if k in wall:
-                    parts[k].append(wall[k])
+                if getattr(wall, k) is not None:
+                    parts[k].append(getattr(wall, k))
         run_s = time.perf_counter() - t0
         sim_s = sim.t
         if not sim.done:  # close the trace (its end line); the run is not to the goal

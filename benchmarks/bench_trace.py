@@ -44,9 +44,10 @@ ROOT = Path(__file__).resolve().parents[1]
 MODES = ("before", "streamed", "streamed+gz")
 
 
-def _held_mb(records: list[dict[str, Any]]) -> float:
-    """The Python memory of `records`: traced while a JSON round trip rebuilds them."""
-    text = json.dumps(records)
+def _held_mb(records: list[Any]) -> float:
+    """The Python memory of `records` (`CycleRecord`s): traced while a JSON round trip
+    rebuilds them as dicts."""
+    text = json.dumps([r.to_dict() for r in records])
     tracemalloc.start()
     copy = json.loads(text)
     size = tracemalloc.get_traced_memory()[0]
@@ -75,21 +76,21 @@ def _scenario(world: str, robots: int, seed: int) -> Any:
 def one(world: str, mode: str, robots: int, seed: int, cycles: int, folder: Path) -> dict:
     """Run one (world, mode) in this process and return its figures."""
     from cotransport import Simulation
-    from cotransport.planner import core
+    from cotransport.planner import recording
 
     scenario = _scenario(world, robots, seed)
     name = "trace.jsonl.gz" if mode == "streamed+gz" else "trace.jsonl"
     path = folder / name
     dense = mock.patch.object(
-        core,
+        recording,
         "sparse_weights",
-        lambda insts, ids, w, considered, f=core.sparse_weights: f(insts, ids, w, None),
+        lambda insts, ids, w, considered, f=recording.sparse_weights: f(insts, ids, w, None),
     )
     weight_bytes = 0
 
-    def on_cycle(record: dict[str, Any]) -> None:
+    def on_cycle(record: Any) -> None:
         nonlocal weight_bytes
-        weight_bytes += len(json.dumps(record["weights"], separators=(",", ":")))
+        weight_bytes += len(json.dumps(record.weights, separators=(",", ":")))
 
     with dense if mode == "before" else contextlib.nullcontext():
         sim = Simulation(scenario, trace_path=path, keep_records=mode == "before")

@@ -169,7 +169,7 @@ def our_rows(trace: Trace) -> list[OurRow]:
         }
         rows.append(
             OurRow(
-                t=float(rec["t"]),
+                t=rec.t,
                 s_required=n["search_required"],
                 s_optional=n["search"] - n["search_required"],
                 d=n["displace"],
@@ -178,7 +178,7 @@ def our_rows(trace: Trace) -> list[OurRow]:
                 h_required=n["handle_required"],
                 roles=tuple(row[f"role_{rid}"] for rid in robots),
                 status=status_name(str(row["status"])),
-                events=tuple(rec.get("events", [])),
+                events=tuple(rec.events),
             )
         )
     return rows

@@ -81,8 +81,8 @@ def _near(t: float | None, paper_s: float) -> bool:
 
 def rows_sim1(trace: Trace, tl: dict[str, Any], results: dict[str, Any]) -> list[Row]:
     first_rec = trace.records[0]
-    both = all(r["task"] == "handle" and stories.sensing_task(first_rec, r["id"]) == "search"
-               for r in first_rec["robots"])
+    both = all(r.task == "handle" and stories.sensing_task(first_rec, r.id) == "search"
+               for r in first_rec.robots)
     return [
         Row("They handle the object while searching around, from the start",
             "0 s (Sec. V-B, Fig. 6(a))",
@@ -201,8 +201,8 @@ def rows_experiment(trace: Trace, tl: dict[str, Any], results: dict[str, Any]) -
     merged = tl["merged"]
     waits = not [f for f in stories.check_experiment(trace)
                  if "displaces" in f or "never searched" in f]
-    first_search = next((r for r in trace.records if r["t"] > 0), trace.records[0])
-    n_search = sum(i["required"] for i in stories.instances_of(first_search, "search"))
+    first_search = next((r for r in trace.records if r.t > 0), trace.records[0])
+    n_search = sum(i.required for i in stories.instances_of(first_search, "search"))
     return [
         Row("Robot 1 found the movable object", "3 s (Fig. 13)",
             f"{_t(tl['first_removable'])} ({tl['first_finder']})",

@@ -56,7 +56,7 @@ def cap_words(cap: int, scenario: Scenario) -> str:
 def panel_times(trace: Trace) -> list[float]:
     """Start, the first displacing assignment (else half-way), end; each time once."""
     times = trace.times()
-    k = trace.first_index(lambda r: any(x.get("task") == "displace" for x in r["robots"]))
+    k = trace.first_index(lambda r: any(x.task == "displace" for x in r.robots))
     middle = times[k] if k is not None else times[len(times) // 2]
     return sorted({times[0], middle, times[-1]})
 
@@ -65,8 +65,8 @@ def lines(name: str, summary: dict[str, Any], trace: Trace, scenario: Scenario,
           cap: int | None) -> list[str]:
     """The three lines: what it is, what happened, how to run it."""
     m = summary["metrics"]
-    known = trace.records[-1].get("known_obstacles", [])
-    movable = sum(1 for k in known if k.get("removable"))
+    known = trace.records[-1].known_obstacles
+    movable = sum(1 for k in known if k.removable)
     objects = summary.get("objects") or []
     if cap is None:
         what = [f"{summary['status']} at {summary['time_s']:g} s after {summary['cycles']} "

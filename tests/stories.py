@@ -29,6 +29,7 @@ from typing import Any
 from shapely.geometry import Polygon
 
 from cotransport.geometry import rect_polygon
+from cotransport.record import CycleRecord, InstanceEntry
 
 
 @dataclass(frozen=True)
@@ -102,29 +103,29 @@ _CORRECTED = re.compile(r"^(\S+) corrected its odometry by ([0-9.]+) m")
 # --- reading a record ---------------------------------------------------------------
 
 
-def displacers(rec: dict[str, Any]) -> set[str]:
+def displacers(rec: CycleRecord) -> set[str]:
     """Robots whose acting task this cycle is displacing."""
-    return {r["id"] for r in rec["robots"] if r["task"] == "displace"}
+    return {r.id for r in rec.robots if r.task == "displace"}
 
 
-def holders(rec: dict[str, Any]) -> set[str]:
+def holders(rec: CycleRecord) -> set[str]:
     """Robots grasping the object at the start of this cycle."""
-    return {r["id"] for r in rec["robots"] if r["grasping"] is not None}
+    return {r.id for r in rec.robots if r.grasping is not None}
 
 
-def robot_ids(rec: dict[str, Any]) -> set[str]:
-    return {r["id"] for r in rec["robots"]}
+def robot_ids(rec: CycleRecord) -> set[str]:
+    return {r.id for r in rec.robots}
 
 
-def sensing_task(rec: dict[str, Any], robot_id: str) -> str | None:
+def sensing_task(rec: CycleRecord, robot_id: str) -> str | None:
     """The task of the instance on `robot_id`'s sensor this cycle (None: idle sensor)."""
-    tasks = {i["id"]: i["task"] for i in rec["instances"]}
-    robot = next(r for r in rec["robots"] if r["id"] == robot_id)
-    return tasks.get(robot["sense"]) if robot["sense"] else None
+    tasks = {i.id: i.task for i in rec.instances}
+    robot = next(r for r in rec.robots if r.id == robot_id)
+    return tasks.get(robot.sense) if robot.sense else None
 
 
-def instances_of(rec: dict[str, Any], task: str) -> list[dict[str, Any]]:
-    return [i for i in rec["instances"] if i["task"] == task]
+def instances_of(rec: CycleRecord, task: str) -> list[InstanceEntry]:
+    return [i for i in rec.instances if i.task == task]
 
 
 def events(trace: Any, pattern: re.Pattern[str] | str) -> list[tuple[float, re.Match[str]]]:
@@ -132,10 +133,10 @@ def events(trace: Any, pattern: re.Pattern[str] | str) -> list[tuple[float, re.M
     rx = re.compile(pattern) if isinstance(pattern, str) else pattern
     out = []
     for rec in trace.records:
-        for e in rec["events"]:
+        for e in rec.events:
             m = rx.search(e)
             if m:
-                out.append((float(rec["t"]), m))
+                out.append((float(rec.t), m))
     return out
 
 
@@ -146,13 +147,13 @@ def _xy(pose: Sequence[float]) -> tuple[float, float]:
 def motion(trace: Any) -> list[float]:
     """How far the object's true centre moved during each cycle (to the next record's
     start); the last record, which is not executed, counts as 0."""
-    poses = [_xy(r["truth"]["object_poses"][0]) for r in trace.records]
+    poses = [_xy(r.truth.object_poses[0]) for r in trace.records]
     return [math.dist(a, b) for a, b in itertools.pairwise(poses)] + [0.0]
 
 
 def first(trace: Any, predicate: Any) -> float | None:
     """Start time of the first record for which `predicate(record)` holds."""
-    return next((float(r["t"]) for r in trace.records if predicate(r)), None)
+    return next((float(r.t) for r in trace.records if predicate(r)), None)
 
 
 def _fmt(t: float | None) -> str:
@@ -169,7 +170,7 @@ def move_stop_move(trace: Any) -> int:
     moved = motion(trace)
     runs: list[tuple[str, bool]] = []  # (status, truly moved during the run)
     for rec, d in zip(trace.records, moved, strict=True):
-        status = rec["objects"][0]["status"]
+        status = rec.objects[0].status
         if runs and runs[-1][0] == status:
             runs[-1] = (status, runs[-1][1] or d > MOVED)
         else:
@@ -212,7 +213,7 @@ def _displace_spans(trace: Any) -> dict[str, list[float]]:
     spans: dict[str, list[float]] = {}
     for rec in trace.records:
         for rid in displacers(rec):
-            spans.setdefault(rid, []).append(float(rec["t"]))
+            spans.setdefault(rid, []).append(float(rec.t))
     return spans
 
 
@@ -220,7 +221,7 @@ def _came_back(trace: Any, spans: dict[str, list[float]]) -> list[str]:
     """Every robot that displaced grasps the object again after its last displacing."""
     out = []
     for rid, ts in sorted(spans.items()):
-        back = first(trace, lambda r, rid=rid, t=ts[-1]: r["t"] > t and rid in holders(r))
+        back = first(trace, lambda r, rid=rid, t=ts[-1]: r.t > t and rid in holders(r))
         if back is None:
             out.append(f"{rid} displaced until {ts[-1]:g} s and never grasped the object again")
     return out
@@ -229,7 +230,7 @@ def _came_back(trace: Any, spans: dict[str, list[float]]) -> list[str]:
 # --- Simulation 1 ------------------------------------------------------------------
 
 
-def _searched_first(recs: list[dict[str, Any]]) -> list[str]:
+def _searched_first(recs: list[CycleRecord]) -> list[str]:
     """Fig. 7(c)-(d), said of Simulation 1: "though they can afford to be assigned task
     instances to remove an object, they are first assigned the task instances to search
     around". Two parts: the two tasks compete (some cycle has displacing instances and
@@ -239,20 +240,20 @@ def _searched_first(recs: list[dict[str, Any]]) -> list[str]:
     aim at it (a pair with w = -inf is not in the trace; docs/decisions.md, "The search's
     parts")."""
     out: list[str] = []
-    if not any(instances_of(r, "displace") and any(i["required"] for i in
+    if not any(instances_of(r, "displace") and any(i.required for i in
                                                    instances_of(r, "search")) for r in recs):
         out.append("no cycle where displacing and required search instances competed for "
                    "the robots (robots are sent to search first)")
     for r in recs:
-        left = [i["id"] for i in instances_of(r, "search") if i["required"]
-                and not i["assigned"]]
+        left = [i.id for i in instances_of(r, "search") if i.required
+                and not i.assigned]
         if not left:
             continue
         for d in instances_of(r, "displace"):
-            rid = d["assigned"]
-            could = [i for i in left if rid in r["weights"].get(i, {})]
+            rid = d.assigned
+            could = [i for i in left if rid in (r.weights or {}).get(i, {})]
             if rid and could:
-                out.append(f"at {r['t']:g} s {rid} was sent to displace ({d['id']}) while "
+                out.append(f"at {r.t:g} s {rid} was sent to displace ({d.id}) while "
                            f"required search {', '.join(could)} it could take was left "
                            "(robots are sent to search first)")
     return out
@@ -269,10 +270,10 @@ def check_sim1(trace: Any) -> list[str]:
     # Handling while searching from the start: the first two cycles.
     for rec in recs[:2]:
         for rid in sorted(everyone):
-            robot = next(r for r in rec["robots"] if r["id"] == rid)
-            if robot["task"] != "handle" or sensing_task(rec, rid) != "search":
-                out.append(f"at {rec['t']:g} s {rid} does not both handle and search "
-                           f"(acting {robot['task']}, sensing {sensing_task(rec, rid)})")
+            robot = next(r for r in rec.robots if r.id == rid)
+            if robot.task != "handle" or sensing_task(rec, rid) != "search":
+                out.append(f"at {rec.t:g} s {rid} does not both handle and search "
+                           f"(acting {robot.task}, sensing {sensing_task(rec, rid)})")
     spans = _displace_spans(trace)
     t_first = min((ts[0] for ts in spans.values()), default=None)
     found = [t for t, m in events(trace, _DETECT) if m[2] == "removable"]
@@ -289,13 +290,13 @@ def check_sim1(trace: Any) -> list[str]:
         others = everyone - set(spans)
         t_last = max(ts[-1] for ts in spans.values())
         for rec in recs:
-            if t_first <= rec["t"] <= t_last and not others <= holders(rec):
-                out.append(f"at {rec['t']:g} s, while robots displace, "
+            if t_first <= rec.t <= t_last and not others <= holders(rec):
+                out.append(f"at {rec.t:g} s, while robots displace, "
                            f"{', '.join(sorted(others - holders(rec)))} does not hold the "
                            "object (the other two keep transferring it, Fig. 6(c)-(d))")
                 break
         moved = motion(trace)
-        if not any(displacers(r) and r["objects"][0]["status"] == "move" and d > MOVED
+        if not any(displacers(r) and r.objects[0].status == "move" and d > MOVED
                    for r, d in zip(recs, moved, strict=True)):
             out.append("the object never moved while a robot was displacing "
                        "(Fig. 6(c)-(d): the rest of them continue transferring)")
@@ -328,18 +329,18 @@ def check_sim2(trace: Any, sim1_time_s: float | None = None) -> list[str]:
     out += PAPER["sim2_displace"].check("the first robot left to displace", t_first)
     moved = motion(trace)
     for rec, d in zip(recs, moved, strict=True):
-        if not holders(rec) and (d > MOVED or rec["objects"][0]["status"] == "move"):
+        if not holders(rec) and (d > MOVED or rec.objects[0].status == "move"):
             how = f"moved {d:.2f} m" if d > MOVED else "has status move"
-            out.append(f"at {rec['t']:g} s nobody holds the object, yet it {how}")
+            out.append(f"at {rec.t:g} s nobody holds the object, yet it {how}")
             break
     if t_both is not None:
         # Both have let go of it; the first one back holds alone and the object waits for
         # the other (stop2).
-        t_away = first(trace, lambda r: r["t"] >= t_both and not holders(r))
+        t_away = first(trace, lambda r: r.t >= t_both and not holders(r))
         if t_away is None:
             out.append("the robots never all let go of the object to displace")
-        elif first(trace, lambda r: r["t"] > t_away and len(holders(r)) == 1
-                   and r["objects"][0]["status"] == "stop_waiting") is None:
+        elif first(trace, lambda r: r.t > t_away and len(holders(r)) == 1
+                   and r.objects[0].status == "stop_waiting") is None:
             out.append("no cycle, after both robots had left, with one robot holding and the "
                        "object stop_waiting (Fig. 7(d): the first back waits for the other)")
     out += _came_back(trace, spans)
@@ -376,17 +377,17 @@ def check_sim3(trace: Any) -> list[str]:
     found = [t for t, m in events(trace, _DETECT) if m[2] == "unremovable" or m[3] in later]
     out += PAPER["sim3_detect"].check("the unremovable object was detected",
                                       found[0] if found else None)
-    if not any(len(r["objects"][0]["subgoals"]) > 1 for r in recs):
+    if not any(len(r.objects[0].subgoals) > 1 for r in recs):
         out.append("no subgoal was ever added to the handling path (Sec. IV-C, Step 3)")
-    walls = [(o["id"], Polygon(o["polygon"])) for o in recs[0]["truth"]["obstacles"]
-             if o["type"] == "wall"]
-    start = recs[0]["truth"]["object_poses"][0]
+    walls = [(o.id, Polygon(o.polygon)) for o in recs[0].truth.obstacles
+             if o.type == "wall"]
+    start = recs[0].truth.object_poses[0]
     goal = trace.goal
     beeline = _footprint(trace, start).union(_footprint(trace, (*goal, start[2]))).convex_hull
     blocking = [(i, w) for i, w in walls if beeline.intersection(w).area > OVERLAP]
     if not blocking:
         out.append("no unremovable obstacle stands in the beeline: nothing to go around")
-    poses = [r["truth"]["object_poses"][0] for r in recs]
+    poses = [r.truth.object_poses[0] for r in recs]
     for a, b in itertools.pairwise(poses):
         swept = _footprint(trace, a).union(_footprint(trace, b)).convex_hull
         for oid, w in walls:
@@ -434,10 +435,10 @@ def check_experiment(trace: Any) -> list[str]:
             task = sensing_task(rec, rid)
             searched |= task == "search"
             if task not in ("search", None):
-                out.append(f"at {rec['t']:g} s {rid} senses for {task} while {', '.join(busy)} "
+                out.append(f"at {rec.t:g} s {rid} senses for {task} while {', '.join(busy)} "
                            "displaces (robot 1 only searches, Fig. 13)")
-        if d > MOVED or rec["objects"][0]["status"] == "move":
-            out.append(f"at {rec['t']:g} s the object moves while {', '.join(busy)} displaces "
+        if d > MOVED or rec.objects[0].status == "move":
+            out.append(f"at {rec.t:g} s the object moves while {', '.join(busy)} displaces "
                        "(it waits, Fig. 13)")
             break
     if spans and not searched:
@@ -454,10 +455,10 @@ def check_experiment(trace: Any) -> list[str]:
     return out
 
 
-def pose_error(rec: dict[str, Any], robot_id: str) -> float:
+def pose_error(rec: CycleRecord, robot_id: str) -> float:
     """How far the planner's estimate of a robot's position is from the truth (m)."""
-    est = next(r["pose"] for r in rec["robots"] if r["id"] == robot_id)
-    true = next(r["pose"] for r in rec["truth"]["robots"] if r["id"] == robot_id)
+    est = next(r.pose for r in rec.robots if r.id == robot_id)
+    true = next(r.pose for r in rec.truth.robots if r.id == robot_id)
     return math.dist(_xy(est), _xy(true))
 
 
@@ -473,7 +474,7 @@ def check_landmark(trace: Any) -> list[str]:
     if not found:
         out.append("no robot corrected its odometry from the landmark on the object "
                    "(Sec. VI-B, Fig. 12(e))")
-    index = {float(r["t"]): k for k, r in enumerate(trace.records)}
+    index = {float(r.t): k for k, r in enumerate(trace.records)}
     for t, m in found:
         k = index[t]
         after = pose_error(trace.records[k], m[1])
@@ -498,13 +499,13 @@ def timeline(trace: Any) -> dict[str, Any]:
     t_first = min((ts[0] for ts in spans.values()), default=None)
     t_last = max((ts[-1] for ts in spans.values()), default=None)
     t_all = first(trace, lambda r: len(everyone) > 1 and displacers(r) == everyone)
-    t_away = None if t_all is None else first(trace, lambda r: r["t"] >= t_all
+    t_away = None if t_all is None else first(trace, lambda r: r.t >= t_all
                                               and not holders(r))
-    first_move = next((float(r["t"]) for r, d in zip(recs, moved, strict=True)
+    first_move = next((float(r.t) for r, d in zip(recs, moved, strict=True)
                        if d > MOVED), None)
-    back = {rid: first(trace, lambda r, rid=rid, t=ts[-1]: r["t"] > t and rid in holders(r))
+    back = {rid: first(trace, lambda r, rid=rid, t=ts[-1]: r.t > t and rid in holders(r))
             for rid, ts in spans.items()}
-    planning = [float(r["wall"]["planning_time_s"]) for r in recs]
+    planning = [float(r.wall.planning_time_s) for r in recs]
     return {
         "first_removable": next((t for t, m in det if m[2] == "removable"), None),
         "first_unremovable": next((t for t, m in det if m[2] == "unremovable"), None),
@@ -517,19 +518,19 @@ def timeline(trace: Any) -> dict[str, Any]:
         "all_displacing": t_all,
         "back": back,
         "all_back": max(back.values()) if back and None not in back.values() else None,
-        "one_waits": first(trace, lambda r: t_away is not None and r["t"] > t_away
+        "one_waits": first(trace, lambda r: t_away is not None and r.t > t_away
                            and len(holders(r)) == 1
-                           and r["objects"][0]["status"] == "stop_waiting"),
+                           and r.objects[0].status == "stop_waiting"),
         "moved_while_displacing": first(trace, lambda r: bool(displacers(r))
-                                        and r["objects"][0]["status"] == "move"),
+                                        and r.objects[0].status == "move"),
         "first_move": first_move,
-        "subgoal": first(trace, lambda r: len(r["objects"][0]["subgoals"]) > 1),
+        "subgoal": first(trace, lambda r: len(r.objects[0].subgoals) > 1),
         "move_stop_move": move_stop_move(trace),
         "searched_first": first(trace, lambda r: bool(instances_of(r, "displace"))
-                                and "displace" in r["relaxed"]
+                                and "displace" in r.relaxed
                                 and bool(req := [i for i in instances_of(r, "search")
-                                                 if i["required"]])
-                                and all(i["assigned"] for i in req)),
+                                                 if i.required])
+                                and all(i.assigned for i in req)),
         "landmark": [(t, m[1], float(m[2])) for t, m in events(trace, _CORRECTED)],
         "merged": [(t, m[1], float(m[3])) for t, m in events(trace, _MERGED)],
         "end": dict(trace.end or {}),

@@ -72,24 +72,27 @@ def test_same_seed_same_trace_byte_for_byte(tmp_path: Path) -> None:
 
 def test_step_returns_the_record_and_run_ends(tmp_path: Path) -> None:
     sim = Simulation(load_scenario(SMALL), keep_records=True)
-    rec = sim.step()
-    assert rec["cycle"] == 0 and rec["t"] == 0.0
+    record = sim.step()
+    assert record.cycle == 0 and record.t == 0.0
+    rec = record.to_dict()  # the trace line
     assert {"objects", "robots", "instances", "weights", "n_min", "relaxed", "objective",
-            "solver", "wall", "known_obstacles", "events"} <= rec.keys()
+            "solver", "wall", "known_obstacles", "events", "faults", "truth"} <= rec.keys()
     assert set(rec["wall"]) == WALL_KEYS
+    assert record.wall is not None
     parts = sum(rec["wall"][k] for k in WALL_KEYS - {"planning_time_s", "solver_time_s"})
-    assert parts == pytest.approx(rec["wall"]["planning_time_s"], abs=1e-4)
-    assert rec["objects"][0]["status"] in {"move", "stop_unsearched", "stop_waiting",
-                                       "stop_displacing", "reached"}
-    free = {r["id"] for r in rec["robots"] if r["free"]}
-    assert set(rec["weights"]) <= {i["id"] for i in rec["instances"]}
-    assert all(set(row) <= free for row in rec["weights"].values())  # sparse (format 4)
-    for inst in rec["instances"]:  # the chosen pairs are always there
-        if inst["assigned"] in free:
-            assert inst["assigned"] in rec["weights"][inst["id"]]
+    assert parts == pytest.approx(record.wall.planning_time_s, abs=1e-4)
+    assert record.objects[0].status in {"move", "stop_unsearched", "stop_waiting",
+                                        "stop_displacing", "reached"}
+    free = {r.id for r in record.robots if r.free}
+    weights = record.weights or {}
+    assert set(weights) <= {i.id for i in record.instances}
+    assert all(set(row) <= free for row in weights.values())  # sparse (format 4)
+    for inst in record.instances:  # the chosen pairs are always there
+        if inst.assigned in free:
+            assert inst.assigned in weights[inst.id]
     result = sim.run()
     assert result.status in {"reached", "timeout", "deadlock"}
-    assert result.trace.records[-1]["cycle"] == len(result.trace.records) - 1
+    assert result.trace.records[-1].cycle == len(result.trace.records) - 1
     assert result.summary["cycles"] == len(result.trace.records)
 
 
@@ -101,8 +104,8 @@ def test_a_robot_that_does_not_report_is_not_assigned() -> None:
     del reports["r2"]
     plan = sim.planner.cycle(reports, sim.t)
     assert "r2" not in plan.commands
-    assert all(set(w) == {"r1"} for w in plan.record["weights"].values())
-    assert not any(i["assigned"] == "r2" for i in plan.record["instances"])
+    assert all(set(w) == {"r1"} for w in (plan.record.weights or {}).values())
+    assert not any(i.assigned == "r2" for i in plan.record.instances)
 
 
 def test_records_are_streamed_to_the_trace_and_kept_only_when_asked(tmp_path: Path) -> None:
@@ -114,7 +117,7 @@ def test_records_are_streamed_to_the_trace_and_kept_only_when_asked(tmp_path: Pa
     plain.step()
     with pytest.raises(RuntimeError, match="keep_records=True"):
         _ = plain.records  # a streaming run has no records to give
-    assert plain.last_record is not None and plain.last_record["cycle"] == 0
+    assert plain.last_record is not None and plain.last_record.cycle == 0
     plain_result = plain.run()
     assert plain._kept is None and plain._pending is None  # nothing held after the run
     packed = Simulation(scenario, trace_path=tmp_path / "trace.jsonl.gz").run()
@@ -142,7 +145,7 @@ def test_records_are_streamed_to_the_trace_and_kept_only_when_asked(tmp_path: Pa
 
 
 def test_sparse_weights_keep_the_considered_finite_pairs_in_order() -> None:
-    from cotransport.planner.core import sparse_weights
+    from cotransport.planner.recording import sparse_weights
     from cotransport.planner.instances import Ability, TaskInstance
 
     insts = [TaskInstance(f"i{k}", "search", Ability.SENSE, 1, False, (0.0, 0.0))

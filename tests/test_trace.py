@@ -14,6 +14,7 @@ from pathlib import Path
 import pytest
 
 from cotransport.progress import Progress, summary_lines
+from cotransport.record import parse_record
 from cotransport.trace import TRACE_NAME, TRACE_NAME_GZ, Trace, TraceError, TraceWriter, task_letter
 from tracegen import make_trace, write_trace
 
@@ -30,9 +31,9 @@ def test_a_format_2_trace_reads_as_the_format_6_one(tmp_path: Path,
     header, records, end = json.loads(json.dumps(run))
     old = Trace.load(write_trace(tmp_path / "old", format_2=True))
     assert old.header == {**header, "format": 2}
-    assert old.records == records and old.end == end
-    assert [list(r) for r in old.records] == [list(r) for r in records]
-    assert records[-1]["objects"][0]["reached_t"] == records[-1]["t"]
+    assert [r.to_dict() for r in old.records] == records and old.end == end
+    assert [list(r.to_dict()) for r in old.records] == [list(r) for r in records]
+    assert old.records[-1].objects[0].reached_t == old.records[-1].t
 
 
 def test_load_complete(tmp_path: Path, run: tuple[dict, list[dict], dict]) -> None:
@@ -59,7 +60,7 @@ def test_load_torn_last_line(tmp_path: Path, run: tuple[dict, list[dict], dict])
     assert trace.end is None
     assert len(trace.records) == len(run[1]) - 1
     assert any("torn last line" in w for w in trace.warnings)
-    assert [r["cycle"] for r in trace.records] == list(range(len(run[1]) - 1))
+    assert [r.cycle for r in trace.records] == list(range(len(run[1]) - 1))
 
 
 def test_corrupt_or_headless_traces_are_refused(tmp_path: Path) -> None:
@@ -84,7 +85,7 @@ def test_writer_round_trip(tmp_path: Path, run: tuple[dict, list[dict], dict]) -
     writer = TraceWriter(tmp_path / "trace.jsonl")
     writer.header(header)
     for rec in records[:5]:
-        writer.record(rec)
+        writer.record(parse_record(rec))
     # Read while the run is still going: a valid trace without an end line.
     assert len(Trace.load(tmp_path).records) == 5
     writer.end(end)
@@ -99,12 +100,13 @@ def test_from_records_and_time_lookup(run: tuple[dict, list[dict], dict]) -> Non
     assert trace.path is None and len(trace) == len(records)
     ts = trace.times()
     assert ts == [3.0 * k for k in range(len(records))]
-    assert trace.at(0.0) is records[0]
-    assert trace.at(48.0)["t"] == 48.0
-    assert trace.at(49.5)["t"] == 48.0  # the record in force: the last one before
-    assert trace.at(47.9999999)["t"] == 48.0  # float noise in the stamps is tolerated
-    assert trace.at(-5.0) is records[0]
-    assert trace.at(1e6) is records[-1]
+    assert trace.at(0.0) is trace.records[0]
+    assert trace.at(0.0).to_dict() == records[0]  # the records given, read as records
+    assert trace.at(48.0).t == 48.0
+    assert trace.at(49.5).t == 48.0  # the record in force: the last one before
+    assert trace.at(47.9999999).t == 48.0  # float noise in the stamps is tolerated
+    assert trace.at(-5.0) is trace.records[0]
+    assert trace.at(1e6) is trace.records[-1]
     assert trace.cycle_s == 3.0
     assert trace.goal == tuple(header["scenario"]["objects"][0]["goal"])
     assert trace.param("grid.cell") == 0.2
@@ -124,15 +126,15 @@ def test_table_counts_match_instances(run: tuple[dict, list[dict], dict]) -> Non
     assert len(rows) == len(records)
     tasks = trace.task_names()
     assert tasks == ["search", "displace", "handle"]
-    for row, rec in zip(rows, records, strict=True):
-        assert row["time"] == rec["t"] and row["cycle"] == rec["cycle"]
-        assert sum(row[t] for t in tasks) == len(rec["instances"])
+    for row, rec in zip(rows, trace.records, strict=True):
+        assert row["time"] == rec.t and row["cycle"] == rec.cycle
+        assert sum(row[t] for t in tasks) == len(rec.instances)
         for t in tasks:
-            mine = [i for i in rec["instances"] if i["task"] == t]
+            mine = [i for i in rec.instances if i.task == t]
             assert row[t] == len(mine)
-            assert row[f"{t}_required"] == sum(i["required"] for i in mine)
-        assert row["status"] == rec["objects"][0]["status"]
-        assert row["events"] == "; ".join(rec["events"])
+            assert row[f"{t}_required"] == sum(i.required for i in mine)
+        assert row["status"] == rec.objects[0].status
+        assert row["events"] == "; ".join(rec.events)
 
 
 def test_table_roles_follow_fig13_legend(run: tuple[dict, list[dict], dict]) -> None:
@@ -193,7 +195,7 @@ def test_progress_disabled_prints_nothing(run: tuple[dict, list[dict], dict]) ->
     buf = io.StringIO()
     with Progress(150.0, enabled=False, header=run[0], file=buf) as progress:
         for rec in run[1]:
-            progress.update(rec)
+            progress.update(parse_record(rec))
     assert buf.getvalue() == ""
     # The default follows isatty(): a StringIO is no terminal.
     assert not Progress(150.0, file=io.StringIO()).enabled
@@ -203,7 +205,7 @@ def test_progress_shows_time_cycle_status_goal(run: tuple[dict, list[dict], dict
     buf = io.StringIO()
     progress = Progress(150.0, enabled=True, header=run[0], file=buf)
     for rec in run[1][:10]:
-        progress.update(rec)
+        progress.update(parse_record(rec))
     progress.write("a warning")
     progress.close(final_time=30.0)
     progress.close()  # twice is fine
@@ -245,7 +247,7 @@ def test_format_1_traces_are_read_as_format_2(tmp_path: Path,
     path.write_text("".join(json.dumps(x) + "\n" for x in lines))
     trace = Trace.load(path)
     assert trace.header == {**header, "format": 2}
-    assert trace.records == records and trace.end == end
+    assert [r.to_dict() for r in trace.records] == records and trace.end == end
     # A newer format than this reader knows is refused, not misread.
     path.write_text(json.dumps({"header": {**header, "format": 99}}) + "\n")
     with pytest.raises(TraceError, match="trace format 99"):
@@ -256,12 +258,17 @@ def test_format_1_traces_are_read_as_format_2(tmp_path: Path,
     ("text", "fragment"),
     [
         ('{"header": 5}\n', "no header"),
-        ('{"header": {}}\n{"cycle": 0}\n', "`t` is not a number"),
+        ('{"header": {}}\n{"cycle": 0}\n', r"trace.jsonl:2: not a cycle record \(`t` is missing"),
         ('{"header": {}}\n{"cycle": 0, "t": 0, "object": {}}\n{"end": {}}\n',
-         r"objects\[\]\.pose"),
+         r"`objects\[0\]\.pose` is missing"),
         ('{"header": {}}\n{"cycle": 0, "t": 0, "objects": [{}]}\n{"end": {}}\n',
-         r"objects\[\]\.pose"),
+         r"`objects\[0\]\.pose` is missing"),
+        ('{"header": {}}\n{"cycle": 0, "t": 0, "objects": [{"name": "o1", "pose": [0, 0], '
+         '"status": "move"}]}\n', r"`objects\[0\]\.pose` has 2 items, fewer than 3"),
         ('{"header": {}}\n{"cycle": "a", "t": 0}\n', "`cycle` is not an integer"),
+        ('{"header": {}}\n{"cycle": true, "t": 0}\n', "`cycle` is not an integer"),
+        ('{"header": {}}\n{"cycle": 0, "t": 0, "objects": [{"name": "o1", "pose": [0, 0, 0], '
+         '"status": "move"}], "robots": {}}\n', "`robots` is not a list"),
     ],
 )
 def test_foreign_lines_are_refused(tmp_path: Path, text: str, fragment: str) -> None:
@@ -278,7 +285,7 @@ def _write(path: Path, header: dict, records: list[dict], end: dict | None) -> P
     writer = TraceWriter(path)
     writer.header(header)
     for rec in records:
-        writer.record(rec)
+        writer.record(parse_record(rec))
     if end is not None:
         writer.end(end)
     writer.close()
@@ -313,7 +320,7 @@ def test_a_compressed_trace_is_readable_while_it_is_written(
     writer = TraceWriter(path)
     writer.header(header)
     for rec in records[:5]:
-        writer.record(rec)
+        writer.record(parse_record(rec))
     # Every line is flushed: a reader (or a crash now) sees five whole records, and is
     # told that the stream has no end yet.
     trace = Trace.load(path)
@@ -336,7 +343,7 @@ def test_a_truncated_compressed_trace_is_torn_not_a_traceback(
         trace = Trace.load(cut)
         assert any("compressed stream ends early" in w for w in trace.warnings), size
         assert trace.end is None or size > len(data) - 9  # only the trailer may be missing
-        assert trace.records == records[:len(trace.records)]
+        assert [r.to_dict() for r in trace.records] == records[:len(trace.records)]
         seen.add(len(trace.records))
     assert len(seen) > 5  # the cuts fell in many different records
     cut.write_bytes(data[:-4])  # the trailer's last bytes: every line, yet torn

@@ -52,13 +52,14 @@ def test_a_light_trace_reads_back_what_it_keeps(runs: dict[str, Any], name: str)
     full = [json.loads(json.dumps(reduce_record(r))) for r in result.trace.records]
     assert len(trace.records) == len(full) == CYCLES
     for mine, theirs in zip(trace.records, full, strict=True):
-        assert mine == theirs
+        assert mine.to_dict() == theirs
     # Dropped, as docs/trace.md says; and the lists restored from their changes.
     rec = trace.records[-1]
-    assert "weights" not in rec and "gray_cells" not in rec and "gray_cell_count" in rec
-    assert "motion" not in rec["truth"] and rec["truth"]["obstacles"]
-    assert all("visible" not in (r["sensor"] or {}) for r in rec["robots"])
-    assert rec["known_obstacles"] == result.trace.records[-1]["known_obstacles"]
+    assert rec.weights is None and "gray_cells" not in rec.task_fields
+    assert rec.task_field("gray_cell_count") is not None
+    assert rec.truth is not None and rec.truth.motion is None and rec.truth.obstacles
+    assert all(r.sensor is None or r.sensor.visible is None for r in rec.robots)
+    assert rec.known_obstacles == result.trace.records[-1].known_obstacles
 
 
 def test_the_light_lists_are_written_as_changes(runs: dict[str, Any]) -> None:
@@ -78,8 +79,8 @@ def test_the_same_run_gives_the_same_table_and_the_same_record(
     assert light.table() == full.table()
     assert light.task_names() == full.task_names()
     for a, b in zip(full.records, light.records, strict=True):  # the detail is not a run
-        assert a["robots"][0]["pose"] == b["robots"][0]["pose"]
-        assert a["objective"] == b["objective"]
+        assert a.robots[0].pose == b.robots[0].pose
+        assert a.objective == b.objective
 
 
 def test_a_light_change_without_its_list_is_refused(runs: dict[str, Any],
@@ -96,7 +97,9 @@ def test_the_full_trace_is_as_before(runs: dict[str, Any]) -> None:
     result, path = runs["full.jsonl"]
     trace = Trace.load(path)
     assert trace.header["format"] == TRACE_FORMAT == 6 and trace.detail == "full"
-    assert trace.records == json.loads(json.dumps(result.trace.records))
+    assert trace.records == result.trace.records
+    assert [r.to_dict() for r in trace.records] == \
+        json.loads(json.dumps([r.to_dict() for r in result.trace.records]))
 
 
 def test_an_unknown_detail_is_refused() -> None:
@@ -152,8 +155,9 @@ def test_a_light_record_is_the_full_one_less_what_docs_say(runs: dict[str, Any])
     """Against the full records directly (not through `reduce_record`): only the listed
     parts are gone, and every instance a robot names or that is assigned is kept."""
     result, path = runs["light.jsonl"]
-    full_records = json.loads(json.dumps(result.trace.records))
-    for full, light in zip(full_records, Trace.load(path).records, strict=True):
+    full_records = json.loads(json.dumps([r.to_dict() for r in result.trace.records]))
+    for full, record in zip(full_records, Trace.load(path).records, strict=True):
+        light = record.to_dict()
         assert set(light) == (set(full) - {"weights", "gray_cells"}) \
             | {"gray_cell_count", "instance_counts"}
         for key in set(light) - {"robots", "instances", "truth", "gray_cell_count",

@@ -257,11 +257,11 @@ def make_trace(n_cycles: int = 40, seed: int = 1, extra_task: str | None = None
             "solver": {"status": "optimal"},
             "wall": {"planning_time_s": _r(rng.uniform(0.01, 0.05)),
                      "solver_time_s": _r(rng.uniform(0.002, 0.01))},
-            "known_obstacles": [dict(k) for k in known], "gray_cells": gray,
+            "known_obstacles": [dict(k) for k in known], "events": events,
+            "gray_cells": gray,  # the search task's field, after the planner's own
             "truth": {"object_poses": [[_r(v) for v in obj]],
                       "robots": [{"id": r["id"], "pose": r["pose"]} for r in robots],
                       "obstacles": truth_obs},
-            "events": events,
         })
         if reached:
             break

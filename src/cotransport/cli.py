@@ -25,6 +25,7 @@ from typing import Any
 
 from cotransport._version import __version__
 from cotransport.errors import EXIT_BAD_INPUT, InputError, Terminated
+from cotransport.record import CycleRecord
 from cotransport.trace import (
     TRACE_NAME,
     TRACE_NAME_GZ,
@@ -301,7 +302,7 @@ def _run(args: argparse.Namespace) -> int:
     code = EXIT_ERROR
     result = None
     failure: Exception | None = None
-    def on_cycle(record: dict[str, Any]) -> None:
+    def on_cycle(record: CycleRecord) -> None:
         progress.update(record)
         _SIGNALS.check()  # inside run(): it finishes the trace as "terminated"
 

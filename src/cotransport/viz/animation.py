@@ -30,9 +30,9 @@ DEFAULT_DPI = 100.0
 def motion_step(trace: Trace) -> float | None:
     """The trace's pose sampling interval (s), or None when it has none."""
     for rec in trace.records:
-        motion = (rec.get("truth") or {}).get("motion")
-        if motion and motion.get("dt"):
-            return float(motion["dt"])
+        motion = rec.truth.motion if rec.truth is not None else None
+        if motion is not None and motion.dt:
+            return motion.dt
     return None
 
 
@@ -54,8 +54,8 @@ def frame_times(trace: Trace, frame_step: float | None = None, step: int = 1
         raise ValueError(f"frame_step must be positive, got {frame_step}")
     times = trace.times()
     last = trace.records[-1]
-    motion = (last.get("truth") or {}).get("motion")
-    end = times[-1] + ((len(motion["objects"][0]) - 1) * float(motion["dt"]) if motion else 0.0)
+    motion = last.truth.motion if last.truth is not None else None
+    end = times[-1] + ((len(motion.objects[0]) - 1) * motion.dt if motion is not None else 0.0)
     out: list[tuple[int, float]] = []
     n = math.floor((end - times[0]) / frame_step + 1e-9)
     for j in range(n + 1):
@@ -119,11 +119,11 @@ class _Film:
             artist.remove()
         draw_scene(ax, self.trace, index, self.st, fontsize=FONT, tau=tau)
         rec = self.trace.records[index]
-        objects = rec["objects"]
-        why = str(objects[0].get("why") or "")
+        objects = rec.objects
+        why = objects[0].why or ""
         if len(objects) > 1:  # several objects: each one's that has a why
-            why = "; ".join(f"{o['name']}: {o['why']}" for o in objects
-                            if o.get("why") and o.get("status") != "reached")
+            why = "; ".join(f"{o.name}: {o.why}" for o in objects
+                            if o.why and o.status != "reached")
         self.why.set_text(textwrap.shorten(f"why: {why}", 150) if why else "")
         return []
 

@@ -38,7 +38,7 @@ def default_indices(trace: Trace, n: int = 6) -> list[int]:
     last = len(trace.records) - 1
     picks = {0, last}
     first_displace = trace.first_index(
-        lambda r: any(rob.get("task") == "displace" for rob in r.get("robots", [])))
+        lambda r: any(rob.task == "displace" for rob in r.robots))
     if first_displace is not None:
         picks.add(first_displace)
     while len(picks) < min(n, last + 1):
@@ -123,11 +123,11 @@ def _status_band(ax: Any, trace: Trace, cycle: float) -> list[Patch]:
     """The object's motion status as a coloured band (one row per object when there are
     several, the first on top); returns legend handles."""
     seen: list[str] = []
-    names = [o["name"] for o in trace.records[0]["objects"]] if trace.records else []
+    names = [o.name for o in trace.records[0].objects] if trace.records else []
     many = names if len(names) > 1 else []  # one object's row is "object"
     rows = len(many) or 1
     for k in range(rows):
-        values = [r["objects"][k].get("status", "?") for r in trace.records]
+        values = [r.objects[k].status for r in trace.records]
         y = (rows - 1 - k) / rows
         for start, stop, status in _runs(values, trace.times(), cycle):
             ax.broken_barh([(start, stop - start)], (y, 1 / rows),
@@ -236,14 +236,14 @@ def roles(trace: Trace) -> Figure:
         sense_lane: list[str | None] = []
         act_lane: list[tuple[str, bool] | None] = []
         for rec in trace.records:
-            rob = next((r for r in rec.get("robots", []) if str(r["id"]) == rid), None)
+            rob = next((r for r in rec.robots if r.id == rid), None)
             if rob is None:
                 sense_lane.append(None)
                 act_lane.append(None)
                 continue
             sense, act = robot_tasks(rob, lookup)
             sense_lane.append(sense)
-            apart = act == "handle" and rob.get("grasping") is None
+            apart = act == "handle" and rob.grasping is None
             act_lane.append((act, apart) if act else None)
         for lane, y0, values in ((0, base + 1.25, sense_lane), (1, base, act_lane)):
             for start, stop, value in _runs(values, times, cycle):

@@ -22,6 +22,7 @@ import shapely
 from shapely.geometry import Point as SPoint
 from shapely.geometry import Polygon, box
 
+from cotransport.record import CycleRecord
 from cotransport.trace import Trace
 
 Pose = tuple[float, float, float]
@@ -33,6 +34,17 @@ DISPLACED_M = 0.05
 
 
 # --- poses within a cycle ------------------------------------------------------------------
+
+
+def _pose(p: Sequence[float]) -> Pose:
+    return (float(p[0]), float(p[1]), float(p[2]))
+
+
+def gray_cells(record: CycleRecord) -> list[list[float]]:
+    """The centres of the cells that need searching (the search task's field; none in a
+    light trace, or without the search task)."""
+    cells = record.task_field("gray_cells")
+    return cells if isinstance(cells, list) else []
 
 
 def _lerp_pose(track: Sequence[Sequence[float]], dt: float, tau: float) -> Pose:
@@ -71,29 +83,27 @@ class CyclePoses:
     true_objects: tuple[Pose | None, ...] = ()
 
 
-def poses_at(record: Mapping[str, Any], tau: float = 0.0) -> CyclePoses:
+def poses_at(record: CycleRecord, tau: float = 0.0) -> CyclePoses:
     """Poses `tau` seconds into the cycle of `record` (0: the record's own poses).
 
     Without `truth.motion` (an older trace, sampling off, the last cycle) nothing moves
     within the cycle.
     """
-    many = record["objects"]
-    obj = tuple(float(v) for v in many[0]["pose"][:3])
-    truth = record.get("truth") or {}
-    motion = truth.get("motion") if tau > 0 else None
-    robots = {str(r["id"]): tuple(float(v) for v in r["pose"][:3])
-              for r in record.get("robots", [])}
-    true_robots = {str(r["id"]): tuple(float(v) for v in r["pose"][:3])
-                   for r in truth.get("robots", [])}
-    true_many = truth.get("object_poses") or []
-    true_obj = tuple(float(v) for v in true_many[0][:3]) if true_many else None
+    many = record.objects
+    obj = _pose(many[0].pose)
+    truth = record.truth
+    motion = truth.motion if truth is not None and tau > 0 else None
+    robots = {r.id: _pose(r.pose) for r in record.robots}
+    true_robots = {r.id: _pose(r.pose) for r in truth.robots} if truth is not None else {}
+    true_many = truth.object_poses if truth is not None else []
+    true_obj = _pose(true_many[0]) if true_many else None
     boxes: dict[str, tuple[float, float, float, tuple[float, float]]] = {}
-    objs = [tuple(float(v) for v in o["pose"][:3]) for o in many[1:]]
-    trues: list[Pose | None] = [tuple(float(v) for v in q[:3]) for q in true_many[1:]]  # type: ignore[misc]
+    objs = [_pose(o.pose) for o in many[1:]]
+    trues: list[Pose | None] = [_pose(q) for q in true_many[1:]]
     trues += [None] * (len(objs) - len(trues))
-    if motion:
-        dt = float(motion["dt"])
-        tracks = motion.get("objects") or []
+    if motion is not None and truth is not None:
+        dt = motion.dt
+        tracks = motion.objects
         track = tracks[0] if tracks else []
         if track:
             now = _lerp_pose(track, dt, tau)
@@ -102,22 +112,22 @@ def poses_at(record: Mapping[str, Any], tau: float = 0.0) -> CyclePoses:
         for k, otrack in enumerate(tracks[1:len(objs) + 1]):
             if otrack:
                 now = _lerp_pose(otrack, dt, tau)
-                objs[k] = _carried(objs[k], otrack[0], now)  # type: ignore[arg-type]
+                objs[k] = _carried(objs[k], otrack[0], now)
                 trues[k] = now
-        ids = [str(r["id"]) for r in truth.get("robots", [])]
-        for rid, rtrack in zip(ids, motion.get("robots") or [], strict=False):
+        ids = [r.id for r in truth.robots]
+        for rid, rtrack in zip(ids, motion.robots, strict=False):
             if not rtrack:
                 continue
             now = _lerp_pose(rtrack, dt, tau)
             if rid in robots:
                 robots[rid] = _carried(robots[rid], rtrack[0], now)
             true_robots[rid] = now
-        for bid, btrack in (motion.get("boxes") or {}).items():
+        for bid, btrack in motion.boxes.items():
             now = _lerp_pose(btrack, dt, tau)
             x0, y0, th0 = btrack[0][:3]
-            boxes[str(bid)] = (now[0] - x0, now[1] - y0, now[2] - th0, (x0, y0))
-    return CyclePoses(obj, true_obj, robots, true_robots, boxes,  # type: ignore[arg-type]
-                      (obj, *objs), (true_obj, *trues))  # type: ignore[arg-type]
+            boxes[bid] = (now[0] - x0, now[1] - y0, now[2] - th0, (x0, y0))
+    return CyclePoses(obj, true_obj, robots, true_robots, boxes, (obj, *objs),
+                      (true_obj, *trues))
 
 
 def moved_ring(ring: Sequence[Sequence[float]],
@@ -154,12 +164,11 @@ def shot_tasks(trace: Trace, index: int, lookup: Mapping[str, str] | None = None
     lookup = lookup if lookup is not None else trace.instance_tasks()
     out: dict[str, str | None] = {}
     prev = trace.records[index - 1] if index > 0 else None
-    before = {str(r["id"]): r for r in prev.get("robots", [])} if prev else {}
-    for rob in trace.records[index].get("robots", []):
-        rid = str(rob["id"])
-        was = before.get(rid)
-        sense = was.get("sense") if was else None
-        out[rid] = lookup.get(str(sense), "?") if sense is not None else None
+    before = {r.id: r for r in prev.robots} if prev else {}
+    for rob in trace.records[index].robots:
+        was = before.get(rob.id)
+        sense = was.sense if was else None
+        out[rob.id] = lookup.get(sense, "?") if sense is not None else None
     return out
 
 
@@ -204,20 +213,20 @@ def obstacle_names(trace: Trace) -> list[dict[str, str]]:
     finished: set[str] = set()
     out: list[dict[str, str]] = []
     for rec in trace.records:
-        truth_obs = (rec.get("truth") or {}).get("obstacles")
+        truth_obs = rec.truth.obstacles if rec.truth is not None else None
         truth = {}
-        for ob in truth_obs or []:
-            poly = _poly(ob.get("polygon", []))
+        for tob in truth_obs or []:
+            poly = _poly(tob.polygon)
             if poly is not None:
-                truth[str(ob["id"])] = poly
-        for ev in rec.get("events", []):
+                truth[tob.id] = poly
+        for ev in rec.events:
             if " finished displace d-" in ev:
                 finished.add(ev.rsplit(" d-", 1)[1])
         names: dict[str, str] = {}
-        for ob in rec.get("known_obstacles", []):
-            kid = str(ob["id"])
+        for ob in rec.known_obstacles:
+            kid = ob.id
             notes: list[str] = []
-            poly = _poly(ob.get("polygon", []))
+            poly = _poly(ob.polygon)
             tid = _best_match(poly, truth) if poly is not None and truth else None
             if tid is not None:
                 was = first_name.setdefault(tid, kid)
@@ -246,26 +255,25 @@ def sector_ring(apex: Sequence[float], radius: float, angle_deg: float, n: int =
                         y + radius * math.sin(th - half + 2 * half * k / n)) for k in range(n + 1)]
 
 
-def blockers(record: Mapping[str, Any], *, robot_radius: float, sensor_range: float,
+def blockers(record: CycleRecord, *, robot_radius: float, sensor_range: float,
              sensor_angle: float, object_ring: Sequence[Sequence[float]] | None = None,
              extra: Sequence[Any] = ()) -> Any:
     """What a label must not cover in a record: robots (along their sampled motion too),
     sensor sectors, the truck and the known obstacles' bodies; one shapely geometry."""
     geoms: list[Any] = []
-    for rob in record.get("robots", []):
-        geoms.append(SPoint(rob["pose"][0], rob["pose"][1]).buffer(robot_radius * 1.15))
-        sensor = rob.get("sensor")
-        if sensor and sensor.get("apex"):
-            geoms.append(Polygon(sector_ring(sensor["apex"], sensor_range, sensor_angle)))
-    motion = (record.get("truth") or {}).get("motion") or {}
-    for track in motion.get("robots") or []:
+    for rob in record.robots:
+        geoms.append(SPoint(rob.pose[0], rob.pose[1]).buffer(robot_radius * 1.15))
+        if rob.sensor is not None:
+            geoms.append(Polygon(sector_ring(rob.sensor.apex, sensor_range, sensor_angle)))
+    motion = record.truth.motion if record.truth is not None else None
+    for track in motion.robots if motion is not None else []:
         if len(track) > 1:
             line = shapely.LineString([(p[0], p[1]) for p in track])
             geoms.append(line.buffer(robot_radius * 1.15))
     if object_ring is not None:
         geoms.append(Polygon([(p[0], p[1]) for p in object_ring]))
-    for ob in record.get("known_obstacles", []):
-        poly = _poly(ob.get("polygon", []))
+    for ob in record.known_obstacles:
+        poly = _poly(ob.polygon)
         if poly is not None:
             geoms.append(poly)
     geoms += list(extra)
@@ -338,21 +346,21 @@ def activity_bounds(trace: Trace, *, margin: float = 0.6, robot_radius: float = 
         ys.extend((y - r, y + r))
 
     for rec in trace.records:
-        for obj in rec["objects"]:
-            ox, oy = obj["pose"][:2]
+        for obj in rec.objects:
+            ox, oy = obj.pose[:2]
             add(ox, oy, 0.8)
-            for s in obj.get("subgoals") or []:
+            for s in obj.subgoals:
                 add(s[0], s[1])
-        for rob in rec.get("robots", []):
-            add(rob["pose"][0], rob["pose"][1], robot_radius)
-            sensor = rob.get("sensor")
-            for ring in (sensor or {}).get("visible", []):
-                for p in ring:
-                    add(p[0], p[1])
-        for ob in rec.get("known_obstacles", []):
-            for p in ob.get("polygon", []):
+        for rob in rec.robots:
+            add(rob.pose[0], rob.pose[1], robot_radius)
+            if rob.sensor is not None:
+                for ring in rob.sensor.visible or []:
+                    for p in ring:
+                        add(p[0], p[1])
+        for ob in rec.known_obstacles:
+            for p in ob.polygon:
                 add(p[0], p[1])
-        for c in rec.get("gray_cells", []):
+        for c in gray_cells(rec):
             add(c[0], c[1])
     for o in trace.objects():
         if o.get("goal"):

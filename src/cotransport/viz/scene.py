@@ -17,6 +17,7 @@ from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Polygon, Rectangle
 
 from cotransport.geometry import rect_ring
+from cotransport.record import RobotEntry
 from cotransport.trace import Trace
 from cotransport.viz import layout, style
 
@@ -46,7 +47,7 @@ class SceneStyle:
         #: Every object: name, goal, size (the first's is `object_size`); each one's path.
         self.objects = trace.objects()
         self.object_size = tuple(float(v) for v in self.objects[0]["size"])
-        listed = len(trace.records[0]["objects"]) if trace.records else 1
+        listed = len(trace.records[0].objects) if trace.records else 1
         self.paths = [trace.object_path(k=k) for k in range(min(listed, len(self.objects)))]
         self.path = self.paths[0] if self.paths else []
         self.names = layout.obstacle_names(trace)
@@ -64,22 +65,22 @@ def _world_size(trace: Trace) -> tuple[float, float]:
     # No size in the header: the extent of everything the records mention.
     xs, ys = [0.0], [0.0]
     for rec in trace.records:
-        for r in rec.get("robots", []):
-            xs.append(r["pose"][0])
-            ys.append(r["pose"][1])
-        for obj in rec["objects"]:
-            xs.append(obj["pose"][0])
-            ys.append(obj["pose"][1])
+        for r in rec.robots:
+            xs.append(r.pose[0])
+            ys.append(r.pose[1])
+        for obj in rec.objects:
+            xs.append(obj.pose[0])
+            ys.append(obj.pose[1])
     return (max(xs) + 1.0, max(ys) + 1.0)
 
 
-def robot_tasks(robot: Mapping[str, Any], lookup: Mapping[str, str]
+def robot_tasks(robot: RobotEntry, lookup: Mapping[str, str]
                 ) -> tuple[str | None, str | None]:
-    """(sensing task, acting task) of one robot record; None where it has nothing."""
-    sense = lookup.get(str(robot["sense"]), "?") if robot.get("sense") is not None else None
+    """(sensing task, acting task) of one robot's entry; None where it has nothing."""
+    sense = lookup.get(robot.sense, "?") if robot.sense is not None else None
     act = None
-    if robot.get("act") is not None:
-        act = robot.get("task") or lookup.get(str(robot["act"]), "?")
+    if robot.act is not None:
+        act = robot.task or lookup.get(robot.act, "?")
     return sense, act
 
 
@@ -117,29 +118,30 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
     # Gray cells: the area that needs searching (Sec. V-B: "small squares in gray color").
     h = st.cell / 2.0
     cells = [[(x - h, y - h), (x + h, y - h), (x + h, y + h), (x - h, y + h)]
-             for x, y in rec.get("gray_cells", [])]
+             for x, y in layout.gray_cells(rec)]
     if cells:
         ax.add_collection(PolyCollection(cells, facecolors=style.GRAY_CELL_COLOUR, alpha=0.55,
                                          edgecolors="white", linewidths=0.3, zorder=Z_CELLS))
 
     # Ground truth faint underneath, the planner's map solid on top.
-    truth = rec.get("truth", {}).get("obstacles", trace.scenario.get("obstacles", []))
-    for ob in truth:
-        ring = layout.moved_ring(ob["polygon"], poses.boxes.get(str(ob["id"])))
+    truth = [(o.id, o.polygon) for o in rec.truth.obstacles] if rec.truth is not None \
+        else [(str(o["id"]), o["polygon"]) for o in trace.scenario.get("obstacles", [])]
+    for oid, polygon in truth:
+        ring = layout.moved_ring(polygon, poses.boxes.get(oid))
         ax.add_patch(Polygon(ring, closed=True, fc=style.TRUTH_COLOUR, ec="#8C8C8C",
                              lw=0.8, ls="--", alpha=0.6, zorder=Z_TRUTH))
-    known = rec.get("known_obstacles", [])
+    known = rec.known_obstacles
     for ob in known:
-        removable = bool(ob.get("removable"))
-        colour = style.KNOWN_REMOVABLE_COLOUR if removable else style.KNOWN_FIXED_COLOUR
-        ax.add_patch(Polygon(ob["polygon"], closed=True, fc=colour, ec="black", lw=0.8,
-                             alpha=0.85, hatch="///" if removable else None, zorder=Z_KNOWN))
+        colour = style.KNOWN_REMOVABLE_COLOUR if ob.removable else style.KNOWN_FIXED_COLOUR
+        ax.add_patch(Polygon(ob.polygon, closed=True, fc=colour, ec="black", lw=0.8,
+                             alpha=0.85, hatch="///" if ob.removable else None,
+                             zorder=Z_KNOWN))
 
     # Each object's path so far, its planned subgoals and its goal; the truck where the
     # planner believes it, the true one faint when they differ.
-    entries = rec["objects"]
+    entries = rec.objects
     for k, obj in enumerate(entries):
-        here = poses.objects[k] if k < len(poses.objects) else tuple(obj["pose"][:3])
+        here = poses.objects[k] if k < len(poses.objects) else tuple(obj.pose[:3])
         true_here = poses.true_objects[k] if k < len(poses.true_objects) else None
         spec = st.objects[k] if k < len(st.objects) else {}
         size = tuple(spec.get("size", st.object_size))
@@ -148,7 +150,7 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
         path = [*track[:index + 1], (here[0], here[1])] if tau > 0 else track[: index + 1]
         if len(path) > 1:
             ax.plot(*zip(*path, strict=True), color="black", lw=1.0, zorder=Z_PATH)
-        subgoals = obj.get("subgoals") or []
+        subgoals = obj.subgoals
         if subgoals:
             line = [(here[0], here[1])] + [(sg[0], sg[1]) for sg in subgoals]
             # Crosses on the intermediate subgoals only: the last is the goal, drawn below.
@@ -166,8 +168,8 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
         ax.add_patch(Polygon(body, closed=True, fc=style.OBJECT_COLOUR, ec="black", lw=1.0,
                              zorder=Z_OBJECT))
         if len(entries) > 1:  # which is which, and whether it is delivered
-            done = obj.get("status") == "reached"
-            ax.text(here[0], here[1], str(obj.get("name", k + 1)) + (" \u2713" if done else ""),
+            done = obj.status == "reached"
+            ax.text(here[0], here[1], obj.name + (" \u2713" if done else ""),
                     ha="center", va="center", fontsize=fontsize - 2, zorder=Z_TEXT)
     obj = entries[0]
 
@@ -176,23 +178,23 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
     # thin line to where this cycle's sensing instance will look.
     lookup = st.instance_tasks
     aimed = layout.shot_tasks(trace, index, lookup)
-    targets = {str(i["id"]): i["target"] for i in rec.get("instances", [])}
-    for rob in rec.get("robots", []):
-        rid = str(rob["id"])
+    targets = {i.id: i.target for i in rec.instances}
+    for rob in rec.robots:
+        rid = rob.id
         sense, act = robot_tasks(rob, lookup)
-        sensor = rob.get("sensor")
-        x, y = poses.robots.get(rid, rob["pose"])[:2]
-        if sensor:
+        sensor = rob.sensor
+        x, y = poses.robots.get(rid, rob.pose)[:2]
+        if sensor is not None:
             colour = st.colours.get(aimed.get(rid) or "", style.NO_SENSING_COLOUR)
-            for ring in sensor.get("visible", []):
+            for ring in sensor.visible or []:
                 ax.add_patch(Polygon(ring, closed=True, fc=colour, ec="none", alpha=0.28,
                                      zorder=Z_SENSOR))
-            ax.add_patch(Polygon(layout.sector_ring(sensor["apex"], st.sensor_range,
+            ax.add_patch(Polygon(layout.sector_ring(sensor.apex, st.sensor_range,
                                                     st.sensor_angle),
                                  closed=True, fill=False, ec=colour, lw=0.6, alpha=0.8,
                                  zorder=Z_SENSOR))
-        target = targets.get(str(rob.get("sense")))
-        if sense is not None and target is not None and rob.get("sense") != rob.get("act"):
+        target = targets.get(rob.sense) if rob.sense is not None else None
+        if sense is not None and target is not None and rob.sense != rob.act:
             ax.plot([x, target[0]], [y, target[1]], color=st.colours.get(sense, "#777777"),
                     lw=0.7, ls=(0, (1, 1.5)), zorder=Z_SENSOR)
         true_pose = poses.true_robots.get(rid)
@@ -201,7 +203,7 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
             ax.add_patch(Circle(true_pose[:2], st.robot_radius, fill=False, ec="#6B6B6B",
                                 lw=0.7, ls=":", zorder=Z_ROBOT))
         fc = st.colours.get(act, "#777777") if act else style.IDLE_COLOUR
-        grasping = rob.get("grasping") is not None
+        grasping = rob.grasping is not None
         apart = act == "handle" and not grasping
         ax.add_patch(Circle((x, y), st.robot_radius, fc=fc, ec="black",
                             lw=1.6 if grasping else 0.8, ls="--" if apart else "-",
@@ -214,14 +216,13 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
     label_size = fontsize - 1.5
     upp = _units_per_point(ax)
     names = st.names[index] if index < len(st.names) else {}
-    items = [(str(ob["id"]), ob["polygon"], names.get(str(ob["id"]), str(ob["id"])))
-             for ob in known]
+    items = [(ob.id, ob.polygon, names.get(ob.id, ob.id)) for ob in known]
     if items:
         # Placed against the whole cycle's motion: the same spots for every frame of it.
         key = (index, round(upp, 6), label_size)
         spots = st.label_spots.get(key)
         if spots is None:
-            start_body = rect_ring(tuple(obj["pose"][:3]), st.object_size)  # type: ignore[arg-type]
+            start_body = rect_ring(tuple(obj.pose[:3]), st.object_size)  # type: ignore[arg-type]
             blocked = layout.blockers(rec, robot_radius=st.robot_radius,
                                       sensor_range=st.sensor_range,
                                       sensor_angle=st.sensor_angle, object_ring=start_body)
@@ -231,8 +232,7 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
         for (key, _, text), ob in zip(items, known, strict=True):
             if key not in spots:
                 continue
-            colour = style.KNOWN_REMOVABLE_COLOUR if ob.get("removable") \
-                else style.KNOWN_FIXED_COLOUR
+            colour = style.KNOWN_REMOVABLE_COLOUR if ob.removable else style.KNOWN_FIXED_COLOUR
             ax.text(*spots[key], text, ha="center", va="center", fontsize=label_size,
                     color=colour, zorder=Z_TEXT)
 
@@ -244,9 +244,9 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
 
 def scene_title(trace: Trace, index: int, tau: float = 0.0) -> str:
     rec = trace.records[index]
-    objects = rec["objects"]
-    status = style.status_name(objects[0].get("status", "?"))
-    short = [style.status_name(o.get("status", "?")).split(":")[0] for o in objects]
+    objects = rec.objects
+    status = style.status_name(objects[0].status)
+    short = [style.status_name(o.status).split(":")[0] for o in objects]
     if len(objects) > TITLE_OBJECTS:
         # A warehouse's: how many in each status (one per object ran the title, and the
         # saved figure's tight bounds, metres past the panel; issue 10).
@@ -255,10 +255,10 @@ def scene_title(trace: Trace, index: int, tau: float = 0.0) -> str:
             f"{n} {name}" for name, n in sorted(counts.items(), key=lambda kv: -kv[1]))
     elif len(objects) > 1:
         # Several objects: each one's status, short (the legend of the band says more).
-        status = ", ".join(f"{o['name']} {name}" for o, name in zip(objects, short, strict=True))
-    t = float(rec["t"]) + tau
-    text = f"t = {t:.1f} s (cycle {rec['cycle']}): {status}" if tau > 0 \
-        else f"t = {t:g} s (cycle {rec['cycle']}): {status}"
+        status = ", ".join(f"{o.name} {name}" for o, name in zip(objects, short, strict=True))
+    t = rec.t + tau
+    text = f"t = {t:.1f} s (cycle {rec.cycle}): {status}" if tau > 0 \
+        else f"t = {t:g} s (cycle {rec.cycle}): {status}"
     if index == len(trace.records) - 1 and trace.end is None:
         text += ", trace ends here (no end line)"
     return text

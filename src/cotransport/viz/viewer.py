@@ -40,14 +40,14 @@ def _priorities(trace: Trace) -> dict[str, int]:
         if isinstance(value, int | float):
             out[task] = int(value)
     for rec in trace.records:
-        for inst in rec.get("instances", []):
-            out.setdefault(str(inst["task"]), int(inst.get("priority", 0)))
+        for inst in rec.instances:
+            out.setdefault(inst.task, inst.priority)
     return out
 
 
 def view_data(trace: Trace) -> dict[str, Any]:
-    """Everything the page shows, JSON-ready: `meta`, the `records` as they are, and per
-    record what is derived from the trace (`derived`)."""
+    """Everything the page shows, JSON-ready: `meta`, the `records` as the trace has them
+    (`CycleRecord.to_dict`), and per record what is derived from the trace (`derived`)."""
     if not trace.records:
         raise TraceError(f"{trace.path or 'trace'}: holds no cycle records, nothing to view")
     p = trace.params
@@ -66,12 +66,10 @@ def view_data(trace: Trace) -> dict[str, Any]:
     names = layout.obstacle_names(trace)
     derived: list[dict[str, Any]] = []
     for k, rec in enumerate(trace.records):
-        known = rec.get("known_obstacles", [])
-        items = [(str(ob["id"]), ob["polygon"], names[k].get(str(ob["id"]), str(ob["id"])))
-                 for ob in known]
+        items = [(ob.id, ob.polygon, names[k].get(ob.id, ob.id)) for ob in rec.known_obstacles]
         spots: dict[str, tuple[float, float]] = {}
         if items:
-            body = rect_ring(tuple(rec["objects"][0]["pose"][:3]), obj_size)  # type: ignore[arg-type]
+            body = rect_ring(tuple(rec.objects[0].pose[:3]), obj_size)  # type: ignore[arg-type]
             blocked = layout.blockers(rec, robot_radius=radius, sensor_range=s_range,
                                       sensor_angle=s_angle, object_ring=body)
             spots = layout.place_labels(items, blocked, 0.6 * font, 1.3 * font,
@@ -86,7 +84,7 @@ def view_data(trace: Trace) -> dict[str, Any]:
         warnings.append("a light trace (--trace-detail light): it records no weights, no "
                         "visible areas, no gray cells and no pose samples within cycles, "
                         "and only the instances a robot names or that are assigned")
-    elif not any((r.get("truth") or {}).get("motion") for r in trace.records):
+    elif not any(r.truth is not None and r.truth.motion is not None for r in trace.records):
         warnings.append("the trace has no pose samples within cycles (truth.motion: a trace "
                         "before format 3, or trace.motion_hz = 0): motion jumps a cycle at "
                         "a time")
@@ -129,7 +127,7 @@ def view_data(trace: Trace) -> dict[str, Any]:
                    "fixed": style.KNOWN_FIXED_COLOUR, "truth": style.TRUTH_COLOUR,
                    "no_sensing": style.NO_SENSING_COLOUR},
     }
-    return {"meta": meta, "records": trace.records, "derived": derived,
+    return {"meta": meta, "records": [r.to_dict() for r in trace.records], "derived": derived,
             "instance_tasks": lookup}
 
 
