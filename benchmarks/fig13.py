@@ -70,6 +70,7 @@ from pathlib import Path
 from typing import Any
 
 from cotransport import Trace
+from cotransport.record import CycleRecord
 
 PAPER_CSV = Path(__file__).resolve().parent / "data" / "fig13.csv"
 
@@ -340,44 +341,42 @@ _FOUND = re.compile(r"^\S+ detected removable obstacle ")
 _FINISHED = re.compile(r"^\S+ finished displace ")
 
 
-def _first(records: Iterable[dict[str, Any]], pred: Any) -> float | None:
-    return next((float(r["t"]) for r in records if pred(r)), None)
+def _first(records: Iterable[CycleRecord], pred: Any) -> float | None:
+    return next((r.t for r in records if pred(r)), None)
 
 
-def _displacers(rec: dict[str, Any]) -> list[str]:
-    return [str(r["id"]) for r in rec.get("robots", []) if r.get("task") == "displace"]
+def _displacers(rec: CycleRecord) -> list[str]:
+    return [r.id for r in rec.robots if r.task == "displace"]
 
 
 def event_times(trace: Trace) -> dict[str, float | None]:
     """The times (record starts, s) of EVENTS in `trace`; None when it did not happen."""
     recs = trace.records
     out: dict[str, float | None] = {
-        "found": _first(recs, lambda r: any(_FOUND.search(e) for e in r.get("events", []))),
-        "first_move": _first(recs, lambda r: r["objects"][0]["status"] == "move"),
+        "found": _first(recs, lambda r: any(_FOUND.search(e) for e in r.events)),
+        "first_move": _first(recs, lambda r: r.objects[0].status == "move"),
         "displace_instance": _first(
-            recs, lambda r: any(i["task"] == "displace" for i in r.get("instances", []))
+            recs, lambda r: any(i.task == "displace" for i in r.instances)
         ),
         "leaves": _first(recs, lambda r: bool(_displacers(r))),
-        "finished": _first(recs, lambda r: any(_FINISHED.search(e) for e in r.get("events", []))),
+        "finished": _first(recs, lambda r: any(_FINISHED.search(e) for e in r.events)),
     }
     leaver = next((d for r in recs for d in _displacers(r)), None)
     grasp = None
     if leaver is not None:
-        last = max(float(r["t"]) for r in recs if leaver in _displacers(r))
+        last = max(r.t for r in recs if leaver in _displacers(r))
         grasp = _first(
             recs,
             lambda r: (
-                float(r["t"]) > last
-                and any(
-                    str(x["id"]) == leaver and x.get("grasping") is not None for x in r["robots"]
-                )
+                r.t > last
+                and any(x.id == leaver and x.grasping is not None for x in r.robots)
             ),
         )
     out["grasps_again"] = grasp
     out["moves_again"] = (
         None
         if grasp is None
-        else _first(recs, lambda r: float(r["t"]) >= grasp and r["objects"][0]["status"] == "move")
+        else _first(recs, lambda r: r.t >= grasp and r.objects[0].status == "move")
     )
     return out
 

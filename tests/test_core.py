@@ -145,8 +145,8 @@ def test_records_are_streamed_to_the_trace_and_kept_only_when_asked(tmp_path: Pa
 
 
 def test_sparse_weights_keep_the_considered_finite_pairs_in_order() -> None:
-    from cotransport.planner.recording import sparse_weights
     from cotransport.planner.instances import Ability, TaskInstance
+    from cotransport.planner.recording import sparse_weights
 
     insts = [TaskInstance(f"i{k}", "search", Ability.SENSE, 1, False, (0.0, 0.0))
              for k in range(3)]

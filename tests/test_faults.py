@@ -18,6 +18,7 @@ from cotransport.faults import FaultLink, loss_probability
 from cotransport.geometry import rect_ring
 from cotransport.planner.belief import KnownObstacle
 from cotransport.planner.instances import Ability, TaskInstance
+from cotransport.record import CycleRecord, TrueRobot
 from cotransport.scenario import scenario_from_dict
 from cotransport.spec import STREAMS, FaultSpec, streams
 from cotransport.world.fleet import SimFleet
@@ -172,8 +173,7 @@ def test_a_broken_robot_lets_go_stops_and_stays_a_body() -> None:
     assert world.truck_pose()[0] - x0 > 0.5
     assert np.hypot(r2.true_pose()[0] - where[0], r2.true_pose()[1] - where[1]) < 0.02
     assert "r2" in world.robots  # still in the physics world
-    assert fleet.ground_truth()["robots"][1] == {"id": "r2", "pose": list(r2.true_pose()),
-                                                 "broken": True}
+    assert fleet.ground_truth().robots[1] == TrueRobot("r2", list(r2.true_pose()), broken=True)
 
 
 def test_a_breakdown_at_zero_means_never_heard() -> None:
@@ -226,20 +226,20 @@ def test_an_unheard_holder_is_no_holder_an_obstacle_and_comes_back() -> None:
     last = b.robots["r2"].position
     subgoals = list(b.subgoals)
     plan = planner.cycle({"r1": reports["r1"]}, sim.t)
-    r2 = next(r for r in plan.record["robots"] if r["id"] == "r2")
-    assert r2["heard"] is False and r2["free"] is False and r2["grasping"] is None
-    assert "r2" not in plan.record["objects"][0]["holders"] and "r2" not in plan.commands
-    ob = next(o for o in plan.record["known_obstacles"] if o.get("robot") == "r2")
-    assert ob["removable"] is False
-    assert any(e.startswith("r2 not heard") for e in plan.record["events"])
-    assert b.obstacles.known[ob["id"]].polygon.centroid.distance(shapely.Point(last)) < 1e-6
+    r2 = next(r for r in plan.record.robots if r.id == "r2")
+    assert r2.heard is False and r2.free is False and r2.grasping is None
+    assert "r2" not in plan.record.objects[0].holders and "r2" not in plan.commands
+    ob = next(o for o in plan.record.known_obstacles if o.robot == "r2")
+    assert ob.removable is False
+    assert any(e.startswith("r2 not heard") for e in plan.record.events)
+    assert b.obstacles.known[ob.id].polygon.centroid.distance(shapely.Point(last)) < 1e-6
     b.subgoals.insert(0, (9.0, 9.0))  # as if a detour had been made round it
     sim.fleet.advance(3.0)
     reports = {rid: d.report() for rid, d in sim.fleet.drivers.items()}
     plan = planner.cycle(reports, sim.t + 3.0)
-    assert not any(o.get("robot") for o in plan.record["known_obstacles"])
-    assert "r2" in plan.record["objects"][0]["holders"] and "r2" in plan.commands
-    assert "r2 heard again after 1 cycle" in plan.record["events"]
+    assert not any(o.robot for o in plan.record.known_obstacles)
+    assert "r2" in plan.record.objects[0].holders and "r2" in plan.commands
+    assert "r2 heard again after 1 cycle" in plan.record.events
     assert b.subgoals == subgoals  # the detour made while it was unheard is taken back
 
 
@@ -266,16 +266,16 @@ def test_a_silent_robot_gives_up_its_box_after_two_cycles(tmp_path: Path) -> Non
     for k in range(2):
         reports = {"r1": sim.fleet.drivers["r1"].report()}
         plan = planner.cycle(reports, t + 3.0 * k)  # type: ignore[arg-type]
-        events += plan.record["events"]
+        events += plan.record.events
         assert ("r2" in planner.bound) == (k == 0), events
-        assert not any(i["assigned"] == "r2" for i in plan.record["instances"])
+        assert not any(i.assigned == "r2" for i in plan.record.instances)
     assert "r2 released from displace d-ob9: not heard for 2 cycles" in events
 
 
 # --- sim1 with each fault (the required results) ------------------------------
 
 
-def _run(faults: list[dict[str, Any]], **top: Any) -> tuple[str, list[dict[str, Any]]]:
+def _run(faults: list[dict[str, Any]], **top: Any) -> tuple[str, list[CycleRecord]]:
     sim = Simulation(with_faults(SIM1, faults, **top), keep_records=True)
     result = sim.run()
     return result.status, result.trace.records
@@ -284,17 +284,17 @@ def _run(faults: list[dict[str, Any]], **top: Any) -> tuple[str, list[dict[str, 
 def test_sim1_with_a_robot_broken_down_at_60_s_reaches_the_goal() -> None:
     status, records = _run([{"kind": "breakdown", "robot": "r3", "at": 60}])
     assert status == "reached"
-    broke = [r["t"] for r in records if "r3 broke down" in " ".join(r["faults"])]
+    broke = [r.t for r in records if "r3 broke down" in " ".join(r.faults)]
     assert broke == [60.0]
     for r in records:
-        r3 = next(x for x in r["robots"] if x["id"] == "r3")
-        truth = next(x for x in r["truth"]["robots"] if x["id"] == "r3")
-        assert truth.get("broken", False) == (r["t"] >= 60.0)
-        if r["t"] >= 60.0:  # never heard, never a holder, never free again
-            assert not r3["heard"] and r3["grasping"] is None and not r3["free"]
-            assert "r3" not in r["objects"][0]["holders"]
+        r3 = next(x for x in r.robots if x.id == "r3")
+        truth = next(x for x in r.truth.robots if x.id == "r3")
+        assert truth.broken == (r.t >= 60.0)
+        if r.t >= 60.0:  # never heard, never a holder, never free again
+            assert not r3.heard and r3.grasping is None and not r3.free
+            assert "r3" not in r.objects[0].holders
     # The others handled the object to the goal without it: at least two held it.
-    assert len(records[-1]["objects"][0]["holders"]) >= 2
+    assert len(records[-1].objects[0].holders) >= 2
 
 
 # Lost shots and lost messages slow the search (the object waits until every required
@@ -310,5 +310,5 @@ def test_sim1_with_half_the_sensor_shots_missed_reaches_the_goal() -> None:
 
 def test_sim1_with_a_fifth_of_the_messages_lost_reaches_the_goal() -> None:
     status, records = _run([{"kind": "message_loss", "p": 0.2}], duration=FAULTY_LIMIT_S)
-    assert any("report of" in f for r in records for f in r["faults"])
+    assert any("report of" in f for r in records for f in r.faults)
     assert status == "reached"

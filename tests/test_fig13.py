@@ -89,11 +89,14 @@ def test_non_required_search_fills_the_free_sensors(paper: list[fig13.PaperRow])
 def _robot(
     rid: str, sense: str | None, act: str | None, task: str | None, grasping: int | None
 ) -> dict[str, Any]:
-    return {"id": rid, "sense": sense, "act": act, "task": task, "grasping": grasping}
+    return {"id": rid, "pose": [0.0, 0.0, 0.0], "free": True, "sense": sense, "act": act,
+            "task": task, "grasping": grasping}
 
 
 def _inst(iid: str, task: str, required: bool = True) -> dict[str, Any]:
-    return {"id": iid, "task": task, "required": required, "assigned": None}
+    ability = {"search": "sense", "displace": "sense+act"}.get(task, "act")
+    return {"id": iid, "task": task, "ability": ability, "priority": 1, "required": required,
+            "target": [0.0, 0.0], "assigned": None}
 
 
 def _record(
@@ -186,7 +189,7 @@ def _trace() -> Trace:
             "tasks": ["search", "displace", "handle"],
         }
     }
-    return Trace(header=header, records=recs, end={"status": "timeout", "time_s": 18.0})
+    return Trace.from_records(header, recs, {"status": "timeout", "time_s": 18.0})
 
 
 def _row(

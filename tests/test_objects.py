@@ -208,12 +208,12 @@ def _planner(tasks: tuple[str, ...]) -> tuple[Planner, dict[str, RobotReport]]:
 def test_an_object_short_of_holders_waits_while_the_other_moves() -> None:
     planner, reports = _planner(("displace", "handle"))
     plan = planner.cycle(reports, 0.0)
-    objects = {o["name"]: o for o in plan.record["objects"]}
-    assert objects["a"]["status"] == "move"
-    assert objects["b"]["status"] == "stop_waiting"
-    assert "1 of the 2 robots needed hold the object" in objects["b"]["why"]
-    assert objects["a"]["holders"] == ["r1", "r3"] and objects["b"]["holders"] == ["r2"]
-    assert objects["a"]["pose"] == [2.0, 2.5, 0.0] and objects["b"]["pose"] == [2.0, 6.5, 0.0]
+    objects = {o.name: o for o in plan.record.objects}
+    assert objects["a"].status == "move"
+    assert objects["b"].status == "stop_waiting"
+    assert "1 of the 2 robots needed hold the object" in objects["b"].why
+    assert objects["a"].holders == ["r1", "r3"] and objects["b"].holders == ["r2"]
+    assert objects["a"].pose == [2.0, 2.5, 0.0] and objects["b"].pose == [2.0, 6.5, 0.0]
     # The holders of a drive it towards its goal; the lone holder of b stands still.
     for rid in ("r1", "r3"):
         vx, vy = plan.commands[rid].velocity
@@ -222,8 +222,8 @@ def test_an_object_short_of_holders_waits_while_the_other_moves() -> None:
     assert plan.commands["r2"].velocity == (0.0, 0.0)
     assert plan.commands["r2"].grasp_object == 1
     # One program: both objects' handling instances, N_min summed (2 + 2).
-    assert plan.record["n_min"]["handle"] == 4
-    owners = {i["object"] for i in plan.record["instances"] if i["task"] == "handle"}
+    assert plan.record.n_min["handle"] == 4
+    owners = {i.object for i in plan.record.instances if i.task == "handle"}
     assert owners == {"a", "b"}
     assert plan.status == "move"  # the run's: that of the first object not delivered
 
@@ -238,12 +238,12 @@ def test_a_box_in_one_objects_way_stops_only_that_object() -> None:
     box = shapely.box(2.72, 2.3, 3.12, 2.7)  # just ahead of a's front, in its path
     planner.obstacle_map.known["ob1"] = KnownObstacle("ob1", box, True)
     plan = planner.cycle(reports, 0.0)
-    objects = {o["name"]: o for o in plan.record["objects"]}
-    assert objects["a"]["status"] == "stop_displacing", objects["a"]
-    assert objects["b"]["status"] == "move", objects["b"]
-    displace = [i for i in plan.record["instances"] if i["task"] == "displace"]
-    assert [(i["id"], i["object"]) for i in displace] == [("d-ob1", "a")]
-    assert plan.record["n_min"]["displace"] == 1
+    objects = {o.name: o for o in plan.record.objects}
+    assert objects["a"].status == "stop_displacing", objects["a"]
+    assert objects["b"].status == "move", objects["b"]
+    displace = [i for i in plan.record.instances if i.task == "displace"]
+    assert [(i.id, i.object) for i in displace] == [("d-ob1", "a")]
+    assert plan.record.n_min["displace"] == 1
     assert plan.commands["r2"].velocity[0] > 0.05  # b's holders move
     assert plan.commands["r1"].velocity == (0.0, 0.0)  # a's wait for the box
 
@@ -272,7 +272,7 @@ def test_two_objects_are_both_delivered(tmp_path: Path) -> None:
         gx, gy = goals[o["name"]]
         assert ((o["pose"][0] - gx) ** 2 + (o["pose"][1] - gy) ** 2) ** 0.5 <= tol + 0.05
     # The ground truth agrees: each truck stands at its goal.
-    truth = trace.records[-1]["truth"]["object_poses"]
+    truth = trace.records[-1].truth.object_poses
     for (gx, gy), pose in zip(goals.values(), truth, strict=True):
         assert ((pose[0] - gx) ** 2 + (pose[1] - gy) ** 2) ** 0.5 <= tol + 0.05
     # The table gives each object's status per cycle.

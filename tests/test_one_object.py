@@ -60,7 +60,7 @@ def test_object_and_one_element_objects_make_the_same_trace(tmp_path: Path,
     # The object's own size is its (the parameter stays the paper's) and the truck's.
     size = own.get("size", [1.2, 0.6])
     assert one.objects()[0]["size"] == size and one.params["object.size"] == [1.2, 0.6]
-    for rec in one.records:
+    for rec in (r.to_dict() for r in one.records):  # the trace's lines
         assert "object" not in rec and [o["name"] for o in rec["objects"]] == ["o1"]
         assert all(i["object"] == "o1" for i in rec["instances"])
         assert all(r.get("holding") == ("o1" if r["grasping"] is not None else None)
@@ -77,13 +77,14 @@ def test_a_format_4_trace_reads_as_format_6(tmp_path: Path) -> None:
     assert "object" not in old.scenario
     assert old.scenario["objects"] == [{"name": "o1", "pose": [2.0, 4.0, 0.0],
                                         "goal": [10.0, 4.0]}]
-    last = old.records[-1]["objects"][0]
-    assert last["status"] == "reached" and last["reached_t"] == old.records[-1]["t"]
+    last = old.records[-1].objects[0]
+    assert last.status == "reached" and last.reached_t == old.records[-1].t
     assert old.end is not None
     assert old.end["objects"] == [{"name": "o1", "status": "reached",
                                    "time_s": old.end["time_s"]}]
     assert all("object" not in r and "object_pose" not in r["truth"]
-               and "object" not in r["truth"].get("motion", {}) for r in old.records)
+               and "object" not in r["truth"].get("motion", {})
+               for r in (r.to_dict() for r in old.records))
 
     sim = Simulation(load_scenario("sim1"), keep_records=True)
     for _ in range(3):
@@ -101,7 +102,7 @@ def test_old_traces_render_and_view(tmp_path: Path) -> None:
         trace = Trace.load(path)
         table = trace.table()
         assert [row["status"] for row in table] == \
-            [r["objects"][0]["status"] for r in trace.records]
+            [r.objects[0].status for r in trace.records]
         assert trace.goal == (10.0, 4.0) and trace.goal_distance(0) == pytest.approx(8.0)
         metrics = run_metrics(trace.records)
         assert metrics["cycles"] == len(trace.records)
@@ -130,5 +131,5 @@ def test_a_fleet_without_the_optional_capabilities_runs() -> None:
     sim = Simulation(scenario, fleet=_Bare(SimFleet(scenario)), keep_records=True)
     for _ in range(3):
         sim.step()
-    assert all("truth" not in r and r["faults"] == [] for r in sim.records)
+    assert all(r.truth is None and r.faults == [] for r in sim.records)
     assert sim.summary()["object_path_m"] == 0.0

@@ -52,14 +52,14 @@ def test_a_plugin_task_runs_through_the_unchanged_cycle(tmp_path: Path) -> None:
     path.write_text(text)
     sim = Simulation(load_scenario(path))
     records = [sim.step() for _ in range(15)]
-    tasks = {i["task"] for r in records for i in r["instances"]}
+    tasks = {i.task for r in records for i in r.instances}
     assert "landmark" in tasks
-    assert all("landmark" in r["n_min"] for r in records)
+    assert all("landmark" in r.n_min for r in records)
     # Its instances get weights and, when a sensor is idle, robots (the trace's weights are
     # sparse: an instance the program considered with no robot is absent).
-    assert any(i["assigned"] for r in records for i in r["instances"] if i["task"] == "landmark")
-    assert any(r["weights"].get(i["id"]) for r in records for i in r["instances"]
-               if i["task"] == "landmark")
+    assert any(i.assigned for r in records for i in r.instances if i.task == "landmark")
+    assert any((r.weights or {}).get(i.id) for r in records for i in r.instances
+               if i.task == "landmark")
 
 
 def test_a_scenario_naming_an_unknown_task_is_refused(tmp_path: Path) -> None:

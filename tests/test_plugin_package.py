@@ -30,10 +30,10 @@ records = [sim.step() for _ in range(60)]
 trace = Trace.from_records({}, records)
 print(json.dumps({
     "module": cls.__module__,
-    "instances": sum(i["task"] == "watch_goal" for r in records for i in r["instances"]),
-    "assigned": sum(bool(i["assigned"]) for r in records for i in r["instances"]
-                    if i["task"] == "watch_goal"),
-    "statuses": sorted({r["object"]["status"] for r in records}),
+    "instances": sum(i.task == "watch_goal" for r in records for i in r.instances),
+    "assigned": sum(bool(i.assigned) for r in records for i in r.instances
+                    if i.task == "watch_goal"),
+    "statuses": sorted({r.objects[0].status for r in records}),
     "letters": sorted({role for k in range(len(records))
                        for role in trace.roles(k).values()}),
 }))

@@ -66,7 +66,7 @@ def test_walls_of_any_polygon_run_past_the_first_sensor_shot() -> None:
     }
     sim = _run(data, 4)
     assert sim.cycle == 4 and sim.status is None
-    seen = {o["id"] for o in sim.records[-1]["known_obstacles"]}
+    seen = {o.id for o in sim.records[-1].known_obstacles}
     assert seen, "the walls beside the start are seen"
 
 
@@ -76,7 +76,7 @@ def test_a_team_of_forty_listed_robots_starts() -> None:
     data = {"name": "forty", "duration": 9, "world": {"size": [20.0, 20.0]},
             "object": {"pose": [3.0, 8.0, 0.0], "goal": [10.0, 8.0]}, "robots": robots}
     sim = _run(data, 2)
-    assert len(sim.records[-1]["robots"]) == 40
+    assert len(sim.records[-1].robots) == 40
 
 
 def test_formation_route_goes_round_concave_walls_or_says_there_is_none() -> None:
@@ -166,7 +166,7 @@ def test_a_shoved_unheld_truck_is_believed_where_it_is_seen() -> None:
     true = sim.fleet.world.truck_pose()
     assert math.dist(pose[:2], true[:2]) < 0.1, (pose, true)
     assert abs(math.degrees(pose[2] - true[2])) < 2.0, (pose, true)
-    assert any("object seen at" in e for r in sim.records for e in r["events"])
+    assert any("object seen at" in e for r in sim.records for e in r.events)
 
 
 def test_holders_turn_a_turned_object_back() -> None:

@@ -3,6 +3,7 @@ animation targets are checked before anything is drawn."""
 
 from __future__ import annotations
 
+import dataclasses
 import itertools
 import sys
 from pathlib import Path
@@ -12,6 +13,7 @@ from PIL import Image
 from shapely.geometry import box
 
 from cotransport import viz
+from cotransport.record import ObjectEntry
 from cotransport.trace import Trace
 from cotransport.viz import layout, video
 from cotransport.viz.animation import frame_times
@@ -61,7 +63,7 @@ def test_render_run_on_interrupted_torn_trace(tmp_path: Path) -> None:
 def test_snapshot_panels(trace: Trace) -> None:
     picks = default_indices(trace)
     first_displace = next(k for k, r in enumerate(trace.records)
-                          if any(rob["task"] == "displace" for rob in r["robots"]))
+                          if any(rob.task == "displace" for rob in r.robots))
     assert len(picks) == 6 and picks[0] == 0 and picks[-1] == len(trace.records) - 1
     assert first_displace in picks
     fig = viz.snapshots(trace, times=[0, 48, 90])
@@ -140,12 +142,12 @@ def test_smooth_frames_follow_the_sampled_motion() -> None:
     rec, nxt = trace.records[1], trace.records[2]
     half = layout.poses_at(rec, 1.5)
     # The estimate carried by the true motion: halfway at half the cycle, exact at its ends.
-    for rob in rec["robots"]:
-        true0 = next(r["pose"] for r in rec["truth"]["robots"] if r["id"] == rob["id"])
-        true1 = next(r["pose"] for r in nxt["truth"]["robots"] if r["id"] == rob["id"])
-        want = [rob["pose"][i] + (true1[i] - true0[i]) / 2 for i in range(2)]
-        assert half.robots[rob["id"]][:2] == pytest.approx(want, abs=1e-9)
-    assert layout.poses_at(rec, 0.0).object == tuple(rec["objects"][0]["pose"])
+    for rob in rec.robots:
+        true0 = next(r.pose for r in rec.truth.robots if r.id == rob.id)
+        true1 = next(r.pose for r in nxt.truth.robots if r.id == rob.id)
+        want = [rob.pose[i] + (true1[i] - true0[i]) / 2 for i in range(2)]
+        assert half.robots[rob.id][:2] == pytest.approx(want, abs=1e-9)
+    assert layout.poses_at(rec, 0.0).object == tuple(rec.objects[0].pose)
 
 
 def test_labels_off_robots_and_sectors() -> None:
@@ -153,9 +155,9 @@ def test_labels_off_robots_and_sectors() -> None:
     for index in (10, 20, 30):
         rec = trace.records[index]
         blocked = layout.blockers(rec, robot_radius=0.2, sensor_range=1.5, sensor_angle=20.0)
-        items = [(o["id"], o["polygon"], o["id"]) for o in rec["known_obstacles"]]
+        items = [(o.id, o.polygon, o.id) for o in rec.known_obstacles]
         spots = layout.place_labels(items, blocked, 0.12, 0.25, (0.0, 0.0, 8.0, 5.0))
-        assert set(spots) == {o["id"] for o in rec["known_obstacles"]}
+        assert set(spots) == {o.id for o in rec.known_obstacles}
         for key, (x, y) in spots.items():
             w = 0.12 * len(key)
             label = box(x - w / 2, y - 0.125, x + w / 2, y + 0.125)
@@ -249,9 +251,9 @@ def test_a_scene_title_counts_the_statuses_of_many_objects(trace: Trace) -> None
     from cotransport.viz.scene import TITLE_OBJECTS, scene_title
 
     def titled(n: int) -> str:
-        rec = dict(trace.records[0])
-        rec["objects"] = [{"name": f"o{k + 1}", "status": "move" if k % 3 else "reached"}
-                          for k in range(n)]
+        rec = dataclasses.replace(trace.records[0], objects=[
+            ObjectEntry(name=f"o{k + 1}", pose=[0.0, 0.0, 0.0],
+                        status="move" if k % 3 else "reached") for k in range(n)])
         return scene_title(Trace.from_records(trace.header, [rec], None), 0)
 
     few = titled(TITLE_OBJECTS)

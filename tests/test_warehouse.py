@@ -154,15 +154,15 @@ def test_warehouse_32_runs_a_few_cycles() -> None:
     for _ in range(2):
         record = sim.step()
         assert not sim.done
-        assert [o["name"] for o in record["objects"]] == [f"o{k}" for k in range(1, 9)]
-        assert all(o["status"] for o in record["objects"])
-        wall = record["wall"]
+        assert [o.name for o in record.objects] == [f"o{k}" for k in range(1, 9)]
+        assert all(o.status for o in record.objects)
+        wall = record.to_dict()["wall"]
         parts = sum(wall[k] for k in ("integration_s", "templates_s", "weights_s",
                                       "assignment_s", "motion_s"))
         assert parts == pytest.approx(wall["planning_time_s"], abs=1e-4)
         assert wall["assignment_s"] >= wall["solver_time_s"] - 1e-6
     assert sim.t == pytest.approx(2 * sim.params["cycle_s"])
-    assert any(r["task"] for r in record["robots"])  # somebody is doing something
+    assert any(r.task for r in record.robots)  # somebody is doing something
 
 
 def test_the_robots_discs_are_built_once_and_follow_the_poses() -> None:
