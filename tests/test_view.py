@@ -89,11 +89,12 @@ class Page:
 
 def _frames(trace: Trace) -> list[tuple[int, float]]:
     """The page's timeline, worked out from the trace: a frame per pose sample."""
+    lines = [r.to_dict() for r in trace.records]
     out: list[tuple[int, float]] = []
-    for k, rec in enumerate(trace.records):
+    for k, rec in enumerate(lines):
         motion = rec["truth"].get("motion")
         last = k == len(trace.records) - 1
-        span = (trace.records[k + 1]["t"] - rec["t"]) if not last else \
+        span = (lines[k + 1]["t"] - rec["t"]) if not last else \
             ((len(motion["objects"][0]) - 1) * motion["dt"] if motion else 0.0)
         n = max(1, round(span / motion["dt"])) if motion else 1
         out += [(k, j * span / n) for j in range(n)]
@@ -153,12 +154,14 @@ def test_view_is_self_contained(run_dir: Path) -> None:
     data = json.loads(re.search(r'<script type="application/json" id="cotransport-data">'
                                 r"(.*?)</script>", html, re.S).group(1))
     trace = Trace.load(run_dir)
-    assert data["records"] == trace.records
+    lines = [r.to_dict() for r in trace.records]  # the page's records
+    assert data["records"] == lines  # as the trace has them
     assert len(trace.records) == CYCLES
 
 
 def test_view_in_chromium(run_dir: Path, browser: Any, tmp_path: Path) -> None:
     trace = Trace.load(run_dir)
+    lines = [r.to_dict() for r in trace.records]  # the page's records
     frames = _frames(trace)
     page = Page(browser, run_dir / "view.html")
     shots = _shots_dir(tmp_path)
@@ -166,9 +169,9 @@ def test_view_in_chromium(run_dir: Path, browser: Any, tmp_path: Path) -> None:
     assert int(page.page.get_attribute("#slider", "max")) == len(frames) - 1
     # The richest cycle: the most instances, with the displacing robots among them.
     k = max(range(len(trace.records)),
-            key=lambda i: (any(r["task"] == "displace" for r in trace.records[i]["robots"]),
-                           len(trace.records[i]["instances"])))
-    rec = trace.records[k]
+            key=lambda i: (any(r["task"] == "displace" for r in lines[i]["robots"]),
+                           len(lines[i]["instances"])))
+    rec = lines[k]
     free = [r["id"] for r in rec["robots"] if r["free"]]
     stored = sum(len(row) for row in rec["weights"].values())
     assert stored < len(rec["instances"]) * len(free)  # sparse: some cells are blank
@@ -209,11 +212,11 @@ def test_view_in_chromium(run_dir: Path, browser: Any, tmp_path: Path) -> None:
     # Keyboard: a cycle forward and back; the panels follow.
     page.page.mouse.move(5, 5)
     page.page.keyboard.press("ArrowRight")
-    _check_cycle(page, trace.records[k + 1])
-    assert page.text("#time") == f"{trace.records[k + 1]['t']:g}"
+    _check_cycle(page, lines[k + 1])
+    assert page.text("#time") == f"{lines[k + 1]['t']:g}"
     page.page.keyboard.press("ArrowLeft")
     page.page.keyboard.press("ArrowLeft")
-    _check_cycle(page, trace.records[k - 1])
+    _check_cycle(page, lines[k - 1])
     # Play runs the clock on (at 1x, from the start: far from the end); pause stops it.
     page.page.keyboard.press("Home")
     assert page.text("#cycle") == "0"
@@ -227,7 +230,7 @@ def test_view_in_chromium(run_dir: Path, browser: Any, tmp_path: Path) -> None:
     assert float(page.text("#time")) == paused
     # The last frame: the trace's last cycle.
     page.page.keyboard.press("End")
-    _check_cycle(page, trace.records[-1])
+    _check_cycle(page, lines[-1])
     page.page.screenshot(path=str(shots / "view-end.png"))
     assert page.errors == []
     assert page.requests == []
@@ -240,15 +243,16 @@ def test_view_of_an_old_trace(tmp_path: Path, browser: Any) -> None:
     run = tmp_path / "old"
     write_trace(run, n_cycles=12, end=False, format_2=True)
     trace = Trace.load(run)
-    assert trace.header["format"] == 2 and "objects" in trace.records[0]
+    lines = [r.to_dict() for r in trace.records]  # the page's records
+    assert trace.header["format"] == 2 and "objects" in lines[0]
     path = run / "view.html"
     path.write_text(view_html(trace))
     page = Page(browser, path)
     assert int(page.page.get_attribute("#slider", "max")) == len(trace.records) - 1
     assert "no pose samples" in page.text("#warnings")
     page.page.locator("#slider").fill("5")
-    assert page.text("#cycle") == str(trace.records[5]["cycle"])
-    assert page.text("#status") == trace.records[5]["objects"][0]["status"]
+    assert page.text("#cycle") == str(lines[5]["cycle"])
+    assert page.text("#status") == lines[5]["objects"][0]["status"]
     page.page.keyboard.press("End")
     assert "no end line" in page.text("#within")
     page.page.screenshot(path=str(_shots_dir(tmp_path) / "view-old-trace.png"))
@@ -267,6 +271,7 @@ def test_view_of_a_light_trace(tmp_path: Path, browser: Any) -> None:
     assert cli.main(["run", str(scenario), "--out", str(run), "--no-plots", "--quiet",
                      "--trace-detail", "light"]) == 1
     trace = Trace.load(run)
+    lines = [r.to_dict() for r in trace.records]  # the page's records
     assert trace.detail == "light"
     path = run / "view.html"
     path.write_text(view_html(trace))
@@ -277,15 +282,15 @@ def test_view_of_a_light_trace(tmp_path: Path, browser: Any) -> None:
     assert "the shot saw nothing" not in legend and "cell that needs searching" not in legend
     assert f"trace format {LIGHT_FORMAT} (light)" in page.text("#subtitle")
     page.page.locator("#slider").fill("5")
-    assert page.text("#cycle") == str(trace.records[5]["cycle"])
+    assert page.text("#cycle") == str(lines[5]["cycle"])
     assert "A light trace records no weights" in page.text("#matrix-note")
     # The required instances counted in full, though only the assigned are listed.
-    required = trace.records[5]["instance_counts"]["search"][1]
-    assert required > sum(i["task"] == "search" for i in trace.records[5]["instances"])
+    required = lines[5]["instance_counts"]["search"][1]
+    assert required > sum(i["task"] == "search" for i in lines[5]["instances"])
     row = page.page.locator('#levels tr[data-task="search"] td').all_inner_texts()
     assert row[3] == str(required)
     rows = page.page.locator("#matrix tbody tr").count()
-    assert rows == len(trace.records[5]["instances"]) > 0
+    assert rows == len(lines[5]["instances"]) > 0
     assert page.page.locator("#matrix td.w").count() == 0 or \
         all(not t.strip() for t in page.page.locator("#matrix td.w").all_inner_texts())
     page.page.screenshot(path=str(_shots_dir(tmp_path) / "view-light-trace.png"))
