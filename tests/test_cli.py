@@ -373,7 +373,7 @@ def test_a_compressed_run_killed_outright_leaves_a_readable_torn_trace(tmp_path:
             proc.kill()
     got = Trace.load(trace)
     assert len(got.records) >= 3 and got.end is None
-    assert [r["cycle"] for r in got.records] == list(range(len(got.records)))
+    assert [r.cycle for r in got.records] == list(range(len(got.records)))
     assert any("compressed stream ends early" in w for w in got.warnings)
 
 
