@@ -23,14 +23,16 @@ _EXPORTS = {
     "Simulation": "cotransport.simulation",
     "RunResult": "cotransport.simulation",
     "Trace": "cotransport.trace",
+    "CycleRecord": "cotransport.record",
     "generate": "cotransport.worldgen",
     "sweep": "cotransport.study",
 }
 
-__all__ = ["RunResult", "Scenario", "Simulation", "Trace", "__version__", "generate",
-           "load_scenario", "sweep", "viz"]
+__all__ = ["CycleRecord", "RunResult", "Scenario", "Simulation", "Trace", "__version__",
+           "generate", "load_scenario", "sweep", "viz"]
 
 if TYPE_CHECKING:
+    from cotransport.record import CycleRecord
     from cotransport.scenario import load_scenario
     from cotransport.simulation import RunResult, Simulation
     from cotransport.spec import Scenario

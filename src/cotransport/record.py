@@ -33,6 +33,7 @@ from annotated_types import Len
 if TYPE_CHECKING:
     from pydantic import TypeAdapter
 
+
 class _Strict:
     """Strict scalars when validating (a JSON `true` is not a cycle number, "1.5" is not
     a pose; an integer is taken where a float is meant, a hand-made `"t": 0`): pydantic's
