@@ -184,8 +184,8 @@ def test_a_plugin_assigner_runs_in_the_unchanged_cycle_and_the_trace_names_it(
     assert (sc.assigner, dict(sc.assigner_params)) == ("lazy", {"note": "y"})
     sim = Simulation(sc)
     records = [sim.step() for _ in range(3)]
-    assert all(r["solver"]["status"] == "lazy" and not any(
-        i["assigned"] for i in r["instances"]) for r in records)
+    assert all(r.solver is not None and r.solver.status == "lazy" and not any(
+        i.assigned for i in r.instances) for r in records)
     assert sim.header["assigner"] == {"name": "lazy", "params": {"note": "y"}}
     assert sim.header["scenario"]["assigner"] == {"name": "lazy", "note": "y"}
     assert sim.summary()["assigner"] == "lazy"
@@ -194,7 +194,7 @@ def test_a_plugin_assigner_runs_in_the_unchanged_cycle_and_the_trace_names_it(
 def test_the_assigner_changes_the_run_and_the_seed_changes_only_random_ones() -> None:
     def first_cycles(name: str, seed: int) -> list[Any]:
         sim = Simulation(load_scenario(SMALL, assigner=name, seed=seed))
-        return [sorted((i["id"], i["assigned"]) for i in sim.step()["instances"])
+        return [sorted((i.id, i.assigned) for i in sim.step().instances)
                 for _ in range(6)]
 
     assert first_cycles("paper", 1) == first_cycles("paper", 2)
