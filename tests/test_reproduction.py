@@ -21,6 +21,7 @@ import pytest
 
 import stories
 from cotransport import RunResult, Simulation, load_scenario
+from cotransport.record import CycleRecord, InstanceEntry, ObjectEntry
 
 SCENARIOS = Path(__file__).resolve().parents[1] / "scenarios"
 SEEDS = (1, 2, 3, 4, 5)
@@ -108,10 +109,13 @@ def test_searched_first_fails_when_a_displacer_leaves_a_part_it_could_take() -> 
     """The check of "they are first assigned the task instances to search around" can fail:
     a robot sent to displace while a required search part it could take (its weight is in
     the trace) is left unassigned."""
-    def rec(search_assigned: str | None, weights: dict) -> dict:
-        return {"t": 39.0, "weights": weights, "instances": [
-            {"id": "s1-0", "task": "search", "required": True, "assigned": search_assigned},
-            {"id": "d-ob1", "task": "displace", "required": True, "assigned": "r3"}]}
+    def rec(search_assigned: str | None, weights: dict) -> CycleRecord:
+        def inst(iid: str, task: str, assigned: str | None) -> InstanceEntry:
+            return InstanceEntry(iid, task, "sense", 1, True, [0.0, 0.0], assigned)
+        return CycleRecord(cycle=13, t=39.0, objects=[ObjectEntry("o1", [0.0, 0.0, 0.0],
+                                                                  "stop_unsearched")],
+                           weights=weights, instances=[inst("s1-0", "search", search_assigned),
+                                                       inst("d-ob1", "displace", "r3")])
     assert stories._searched_first([rec("r1", {"s1-0": {"r1": 5.0, "r3": 4.0}})]) == []
     # r3 cannot aim at the part (no weight): displacing it is no breach of priority.
     assert stories._searched_first([rec(None, {"s1-0": {"r1": 5.0}})]) == []

@@ -201,7 +201,7 @@ def test_ground_truth_is_json_ready() -> None:
     fleet = SimFleet(make_scenario([(2.0, 2.0, 0.5)], obstacles))
     fleet.drivers["r1"].send(RobotCommand("r1", path=((2.5, 2.0),)))
     fleet.advance(1.0)
-    gt = json.loads(json.dumps(fleet.ground_truth()))
+    gt = json.loads(json.dumps(fleet.ground_truth().to_dict()))
     assert gt["object_poses"][0] == pytest.approx([5.0, 5.0, 0.0])
     assert gt["robots"][0]["id"] == "r1"
     assert gt["robots"][0]["pose"][2] == pytest.approx(0.5)  # the omni base does not turn
