@@ -21,7 +21,7 @@ from cotransport import cli
 from cotransport.trace import Trace
 from cotransport.trace_light import LIGHT_FORMAT
 from cotransport.viz.viewer import view_html
-from tracegen import write_trace
+from tests.helpers.tracegen import write_trace
 
 ROOT = Path(__file__).resolve().parents[1]
 CYCLES = 17
@@ -42,7 +42,9 @@ def run_dir(tmp_path_factory: pytest.TempPathFactory) -> Path:
     scenario = tmp / "sim1-short.yaml"
     scenario.write_text(re.sub(r"(?m)^duration: .*$", f"duration: {CYCLES * 3}", text))
     out = tmp / "run"
+    # Cut short: the run ends on its time limit (exit 1), as the viewer should show.
     assert cli.main(["run", str(scenario), "--out", str(out), "--no-plots", "--quiet"]) == 1
+    assert json.loads((out / "summary.json").read_text())["status"] == "timeout"
     assert cli.main(["view", str(out)]) == 0
     return out
 
@@ -270,6 +272,7 @@ def test_view_of_a_light_trace(tmp_path: Path, browser: Any) -> None:
     run = tmp_path / "light"
     assert cli.main(["run", str(scenario), "--out", str(run), "--no-plots", "--quiet",
                      "--trace-detail", "light"]) == 1
+    assert json.loads((run / "summary.json").read_text())["status"] == "timeout"
     trace = Trace.load(run)
     lines = [r.to_dict() for r in trace.records]  # the page's records
     assert trace.detail == "light"
