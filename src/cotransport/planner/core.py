@@ -32,19 +32,12 @@ from cotransport.geometry import body_to_world
 from cotransport.planner.assigners import DEFAULT as DEFAULT_ASSIGNER
 from cotransport.planner.assigners import Assigner, make_assigner
 from cotransport.planner.assignment import Assignment
-from cotransport.planner.belief import (
-    Belief,
-    KnownObstacle,
-    ObstacleMap,
-    ObstacleView,
-    RobotState,
-    RobotView,
-    TimerGrid,
-)
+from cotransport.planner.belief import Belief
 from cotransport.planner.cache import PlanCache
 from cotransport.planner.clearing import formation_path, look_ahead, make_way
 from cotransport.planner.handling import HandlingRoute
 from cotransport.planner.instances import TaskInstance
+from cotransport.planner.obstacles import KnownObstacle, ObstacleMap, ObstacleView
 from cotransport.planner.recording import build_record, progress_key, sensor_shot
 from cotransport.planner.tasks import DEFAULT as DEFAULT_TASKS
 from cotransport.planner.tasks.base import (
@@ -54,6 +47,8 @@ from cotransport.planner.tasks.base import (
     Task,
     registered_tasks,
 )
+from cotransport.planner.team import RobotState, RobotView
+from cotransport.planner.timer_grid import TimerGrid
 from cotransport.planner.weights import c_num, weight_matrix
 from cotransport.record import CycleRecord, SensorShot
 from cotransport.spec import ObjectSpec
@@ -341,9 +336,9 @@ class Planner:
     def _sightings(self, reports: Mapping[str, RobotReport], index: int = 0) -> list[Pose]:
         """The object's pose as each landmark reading of this cycle gives it, moved from
         the reader's odometry frame into the group's by that robot's correction."""
-        # The readings grouped by object once per cycle's reports (every object read
-        # every robot's report: a thousand robots, 250 objects; issue 10); the correction
-        # is read here, as another object's landmark fix may just have changed it.
+        # The readings grouped by object once per cycle's reports, not every robot's report
+        # read for every object; the correction is read here, as another object's landmark
+        # fix may just have changed it.
         if self._sighted is None or self._sighted[0] is not reports:
             by: dict[int, list[tuple[str, Pose]]] = {}
             for rid, rep in reports.items():

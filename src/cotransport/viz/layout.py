@@ -78,7 +78,7 @@ class CyclePoses:
     true_robots: dict[str, Pose]
     #: Boxes the true motion moved: id -> (dx, dy, dtheta about the start centre, centre).
     boxes: dict[str, tuple[float, float, float, tuple[float, float]]]
-    #: Every object (the first is `object`), the planner's and the true (issue 10).
+    #: Every object (the first is `object`), the planner's and the true.
     objects: tuple[Pose, ...] = ()
     true_objects: tuple[Pose | None, ...] = ()
 

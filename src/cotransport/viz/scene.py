@@ -249,7 +249,7 @@ def scene_title(trace: Trace, index: int, tau: float = 0.0) -> str:
     short = [style.status_name(o.status).split(":")[0] for o in objects]
     if len(objects) > TITLE_OBJECTS:
         # A warehouse's: how many in each status (one per object ran the title, and the
-        # saved figure's tight bounds, metres past the panel; issue 10).
+        # saved figure's tight bounds, metres past the panel).
         counts = Counter(short)
         status = f"{len(objects)} objects: " + ", ".join(
             f"{n} {name}" for name, n in sorted(counts.items(), key=lambda kv: -kv[1]))
