@@ -2,4 +2,4 @@
 module that writes it (the trace header, the CLI, the viewer), so that none of them
 imports the package it is part of."""
 
-__version__ = "0.1.0"
+__version__ = "0.2.0"
