@@ -28,7 +28,7 @@ from cotransport.driver import Fleet, RobotReport
 from cotransport.errors import Terminated
 from cotransport.faults import FaultLink
 from cotransport.geometry import distance
-from cotransport.metrics import RunMetrics, overridden
+from cotransport.metrics import RunMetrics, ideal_time, overridden
 from cotransport.planner.core import Planner, PlannerSetup
 from cotransport.record import CycleRecord
 from cotransport.spec import Scenario, Streams
@@ -89,7 +89,9 @@ class Simulation:
         self._kept: list[CycleRecord] | None = [] if keep_records else None
         self.last_record: CycleRecord | None = None  # the latest cycle's, kept or not
         self._pending: CycleRecord | None = None  # made, not yet written (see step)
-        self._metrics = RunMetrics()  # summary.json's, one record at a time
+        # summary.json's, one record at a time
+        self._metrics = RunMetrics(scenario.tasks, radius=float(scenario.params["robot.radius"]),
+                                   ideal_time_s=ideal_time(scenario.extra))
         self.status: str | None = None  # set when the run has ended
         self.reason = ""
         self._unchanged = 0
@@ -221,6 +223,9 @@ class Simulation:
                         for k, v in self._metrics.result(status=self.status, time_s=self.t,
                                                          object_path_m=self._object_path
                                                          ).items()},
+            # ... and its rows of the sweep's robots table, one per robot.
+            "per_robot": [{k: None if isinstance(v, float) and math.isnan(v) else v
+                           for k, v in row.items()} for row in self._metrics.robots()],
         }
 
     def finish(self, status: str | None = None, reason: str = "") -> RunResult:
