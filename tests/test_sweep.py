@@ -48,10 +48,16 @@ def test_a_small_sweep_gives_one_row_per_run_with_its_inputs_and_metrics(
     assert len(df) == 2 * 2 * 2 and df.attrs["ran"] == 8
     for col in ("scenario", "seed", "assigner", "param.search.T_old", "robots", "status",
                 "reason", "completion_time_s", "object_path_m", "displacements",
-                "cycles_stop_unsearched", "share_search", "share_handle", "share_r1_search",
-                "planning_time_median_s", "planning_time_max_s", "solver_time_median_s",
-                "solver_time_max_s", "wall_s"):
+                "cycles_stop_unsearched", "share_search", "share_handle", "share_displace",
+                "share_idle", "robot_distance_m", "reassignments", "relaxations",
+                "solver_fallbacks", "contacts", "wall_contacts", "ideal_time_s",
+                "time_over_ideal", "planning_time_median_s", "planning_time_max_s",
+                "solver_time_median_s", "solver_time_max_s", "wall_s"):
         assert col in df.columns, col
+    # Per robot: long form beside it, not a column per robot.
+    assert not [c for c in df.columns if c.startswith("share_r")]
+    assert "per_robot" not in df.columns
+    assert df["share_idle"].notna().all()
     assert sorted(set(zip(df["seed"], df["assigner"], df["param.search.T_old"],
                           strict=True))) == sorted(
         (seed, a, t) for seed in (1, 2) for a in ("greedy", "paper") for t in (45.0, 90.0))
@@ -62,6 +68,27 @@ def test_a_small_sweep_gives_one_row_per_run_with_its_inputs_and_metrics(
     on_disk = pd.read_parquet(tmp_path / "out" / "results.parquet")
     assert list(on_disk.columns) == list(df.columns) and len(on_disk) == 8
     assert len(pd.read_csv(tmp_path / "out" / "results.csv")) == 8
+    robots = pd.read_parquet(tmp_path / "out" / "robots.parquet")
+    assert len(robots) == 8 * 2 and len(pd.read_csv(tmp_path / "out" / "robots.csv")) == 16
+    assert list(robots.columns[:2]) == ["run_id", "robot"]
+    for col in ("distance_m", "reassignments", "contacts", "wall_contacts", "cycles_unheard",
+                "share_search", "share_handle", "share_displace", "share_idle"):
+        assert col in robots.columns, col
+    assert set(robots["run_id"]) == set(df["run_id"]) and set(robots["robot"]) == {"r1", "r2"}
+    # The team's figures are the robots' (their sum, their mean).
+    team = robots.groupby("run_id").agg(d=("distance_m", "sum"), r=("reassignments", "sum"),
+                                        s=("share_search", "mean"))
+    joined = df.set_index("run_id").join(team)
+    assert np.allclose(joined["robot_distance_m"], joined["d"], atol=1e-3)
+    assert (joined["reassignments"] == joined["r"]).all()
+    assert np.allclose(joined["share_search"], joined["s"], atol=1e-3)
+
+
+def test_per_robot_returns_the_robots_table_beside_the_runs(client: Any) -> None:
+    runs, robots = sweep(spec(seeds=[1]), client=client, per_robot=True)
+    assert len(runs) == 1 and list(robots["robot"]) == ["r1", "r2"]
+    assert (robots["run_id"] == runs["run_id"].iloc[0]).all()
+    assert (robots["distance_m"] >= 0).all() and (robots["share_handle"] == 1).all()
 
 
 def test_a_resumed_sweep_runs_nothing_twice(tmp_path: Path, client: Any) -> None:

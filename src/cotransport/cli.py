@@ -624,7 +624,8 @@ def _sweep(args: argparse.Namespace) -> int:
               f"{df.attrs.get('skipped', 0)} found done): "
               + ", ".join(f"{n} {s}" for s, n in sorted(counts.items())))
         print(f"results: {Path(args.out) / 'results.parquet'}, "
-              f"{Path(args.out) / 'results.csv'}")
+              f"{Path(args.out) / 'results.csv'}; per robot: "
+              f"{Path(args.out) / 'robots.parquet'}, {Path(args.out) / 'robots.csv'}")
     return EXIT_ERROR if len(df) and (df["status"] == "error").all() else 0
 
 

@@ -38,9 +38,17 @@ worker dies) is a row with status `error` and the error in `reason` and `error`;
 sweep goes on. Traces are kept in `DIR/traces/<run id>.jsonl` only with `keep_traces`
 (`<run id>.jsonl.gz` with `compress_traces` too); a run without keeps no records.
 
-The results, one row per run (inputs first, then `cotransport.metrics.run_metrics`), go to
-`DIR/results.parquet` and `DIR/results.csv`, and `DIR/sweep.png` draws them
-(`viz.sweep`). dask and pandas are imported only here, never by the planning core.
+The results, one row per run (inputs first, then the team-level metrics of
+`cotransport.metrics`), go to `DIR/results.parquet` and `DIR/results.csv`; each robot's
+metrics go beside them in long form, one row per run and robot (`run_id`, `robot`,
+distance, reassignments, contacts, shares of cycles per task and idle), to
+`DIR/robots.parquet` and `DIR/robots.csv` (`robots_table`; `sweep(..., per_robot=True)`
+returns both). `DIR/sweep.png` draws the results (`viz.sweep`). dask and pandas are
+imported only here, never by the planning core.
+
+    runs, robots = cotransport.sweep("sweeps/robots.yaml", per_robot=True)
+    robots.merge(runs[["run_id", "assigner", "robots"]], on="run_id") \
+        .groupby(["assigner", "robots"])["distance_m"].mean()
 """
 
 from __future__ import annotations
@@ -58,7 +66,7 @@ import time
 import traceback
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal, NamedTuple, overload
 
 from cotransport.errors import InputError
 from cotransport.trace import atomic_write_bytes, atomic_write_text
@@ -440,6 +448,7 @@ def run_one(run: Run, traces: str | None = None, compress: bool = False,
         s = result.summary
         row.update(status=s["status"], reason=s["reason"], error="", time_s=s["time_s"])
         row.update({k: math.nan if v is None else v for k, v in s["metrics"].items()})
+        row[PER_ROBOT] = s["per_robot"]  # robots.parquet's rows (`robots_table`)
     except Exception as exc:
         row.update(status="error", reason=f"{type(exc).__name__}: {exc}",
                    error=traceback.format_exc()[-4000:])
@@ -594,16 +603,31 @@ def _execute(todo: Sequence[Run], out: Path, workers: int | None, scheduler: str
                 cluster.close()
 
 
-def results_table(out: str | Path, runs: Iterable[Run] | None = None) -> pd.DataFrame:
-    """The rows in `out/runs/` as a DataFrame, in the sweep's order when `runs` is given."""
-    import pandas as pd
+#: The robots table's first columns (then `cotransport.metrics`'s robot keys).
+ROBOT_COLUMNS = ("run_id", "robot")
+#: A run row's key holding its robots' rows (`run_one`): written to robots.parquet, not
+#: to the results table.
+PER_ROBOT = "per_robot"
 
+
+def _run_rows(out: str | Path, runs: Iterable[Run | str] | None) -> list[dict[str, Any]]:
     d = _rows_dir(Path(out))
     if runs is None:
         files = sorted(d.glob("*.json"))
     else:
-        files = [d / f"{r.run_id}.json" for r in runs if (d / f"{r.run_id}.json").exists()]
-    rows = [json.loads(f.read_text(encoding="utf-8")) for f in files]
+        ids = [r.run_id if isinstance(r, Run) else str(r) for r in runs]
+        files = [d / f"{i}.json" for i in ids if (d / f"{i}.json").exists()]
+    return [json.loads(f.read_text(encoding="utf-8")) for f in files]
+
+
+def results_table(out: str | Path, runs: Iterable[Run | str] | None = None) -> pd.DataFrame:
+    """The rows in `out/runs/` as a DataFrame, one row per run (its inputs, then its
+    team-level metrics), in the sweep's order when `runs` (or their ids) are given. Each
+    robot's metrics are `robots_table`'s."""
+    import pandas as pd
+
+    rows = [{k: v for k, v in row.items() if k != PER_ROBOT}
+            for row in _run_rows(out, runs)]
     df = pd.DataFrame(rows)
     first = [c for c in INPUT_COLUMNS if c in df.columns]
     params = sorted(c for c in df.columns if c.startswith("param."))
@@ -612,34 +636,85 @@ def results_table(out: str | Path, runs: Iterable[Run] | None = None) -> pd.Data
     return df[first + params + outs + rest]
 
 
-def _write_table(df: pd.DataFrame, out: Path) -> None:
-    atomic_write_text(out / "results.csv", df.to_csv(index=False))
-    try:
-        import io
+def robots_table(out: str | Path, runs: Iterable[Run | str] | None = None) -> pd.DataFrame:
+    """Each robot's metrics, long form: one row per run and robot (`run_id`, `robot`, then
+    `cotransport.metrics`'s robot keys: `distance_m`, `reassignments`, `contacts`,
+    `wall_contacts`, `cycles_unheard`, `share_<task>`, `share_idle`), in the order of
+    `results_table`. A run that failed has no rows. Join it to the results table on
+    `run_id` (`robots.merge(results, on="run_id")`)."""
+    import pandas as pd
 
-        buf = io.BytesIO()
-        # Columns mixing types (a parameter that is a list) go to parquet as text.
-        safe = df.copy()
-        for c in safe.columns:
-            if safe[c].map(lambda v: isinstance(v, list | dict)).any():
-                safe[c] = safe[c].map(lambda v: json.dumps(v) if isinstance(v, list | dict)
-                                      else v)
-        safe.to_parquet(buf, index=False)
-        atomic_write_bytes(out / "results.parquet", buf.getvalue())
+    rows = [{"run_id": row["run_id"], **rob} for row in _run_rows(out, runs)
+            for rob in row.get(PER_ROBOT) or []]
+    df = pd.DataFrame(rows, columns=None if rows else list(ROBOT_COLUMNS))
+    shares = sorted(c for c in df.columns if c.startswith("share_") and c != "share_idle")
+    rest = [c for c in df.columns if c not in {*ROBOT_COLUMNS, *shares, "share_idle"}]
+    idle = ["share_idle"] if "share_idle" in df.columns else []
+    return df[[*ROBOT_COLUMNS, *rest, *shares, *idle]]
+
+
+def _write_parquet(df: pd.DataFrame, path: Path) -> None:
+    import io
+
+    buf = io.BytesIO()
+    # Columns mixing types (a parameter that is a list) go to parquet as text.
+    safe = df.copy()
+    for c in safe.columns:
+        if safe[c].map(lambda v: isinstance(v, list | dict)).any():
+            safe[c] = safe[c].map(lambda v: json.dumps(v) if isinstance(v, list | dict)
+                                  else v)
+    safe.to_parquet(buf, index=False)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def _write_table(df: pd.DataFrame, out: Path) -> None:
+    """results.csv / .parquet (one row per run) and robots.csv / .parquet (one row per
+    run and robot), atomically."""
+    robots = robots_table(out, list(df["run_id"]) if "run_id" in df.columns else [])
+    atomic_write_text(out / "results.csv", df.to_csv(index=False))
+    atomic_write_text(out / "robots.csv", robots.to_csv(index=False))
+    try:
+        _write_parquet(df, out / "results.parquet")
+        _write_parquet(robots, out / "robots.parquet")
     except ImportError as exc:
-        print(f"cotransport: warning: results.parquet not written ({exc}); results.csv is",
-              file=sys.stderr)
+        print(f"cotransport: warning: results.parquet and robots.parquet not written "
+              f"({exc}); results.csv and robots.csv are", file=sys.stderr)
+
+
+class SweepTables(NamedTuple):
+    """`sweep(..., per_robot=True)`: the results table (one row per run) and the robots
+    table (one row per run and robot, `robots_table`)."""
+
+    runs: pd.DataFrame
+    robots: pd.DataFrame
+
+
+@overload
+def sweep(spec: str | Path | Mapping[str, Any] | SweepSpec, out: str | Path | None = None,
+          *, workers: int | None = None, scheduler: str | None = None, client: Any = None,
+          keep_traces: bool = False, progress: bool | None = False, plots: bool = False,
+          per_robot: Literal[False] = False) -> pd.DataFrame: ...
+
+
+@overload
+def sweep(spec: str | Path | Mapping[str, Any] | SweepSpec, out: str | Path | None = None,
+          *, workers: int | None = None, scheduler: str | None = None, client: Any = None,
+          keep_traces: bool = False, progress: bool | None = False, plots: bool = False,
+          per_robot: Literal[True]) -> SweepTables: ...
 
 
 def sweep(spec: str | Path | Mapping[str, Any] | SweepSpec, out: str | Path | None = None,
           *, workers: int | None = None, scheduler: str | None = None, client: Any = None,
-          keep_traces: bool = False, progress: bool | None = False, plots: bool = False
-          ) -> pd.DataFrame:
-    """Run a sweep and return its results as a pandas DataFrame (like Mesa's `batch_run`).
+          keep_traces: bool = False, progress: bool | None = False, plots: bool = False,
+          per_robot: bool = False) -> pd.DataFrame | SweepTables:
+    """Run a sweep and return its results as a pandas DataFrame (like Mesa's `batch_run`):
+    one row per run, its inputs and team-level metrics (`cotransport.metrics`).
 
     `spec` is a sweep file, a mapping as such a file holds (paths relative to the working
-    directory) or a `SweepSpec`. With `out` the sweep is resumable and its table written
+    directory) or a `SweepSpec`. With `out` the sweep is resumable and its tables written
     there; without, it runs in a temporary directory that is removed afterwards.
+    `per_robot=True` returns `SweepTables(runs, robots)`: the same table and each robot's
+    metrics in long form (`robots_table`: one row per run and robot).
     """
     if isinstance(spec, SweepSpec):
         parsed = spec
@@ -648,11 +723,13 @@ def sweep(spec: str | Path | Mapping[str, Any] | SweepSpec, out: str | Path | No
     else:
         parsed = load_sweep(spec)
     if out is not None:
-        return run_sweep(parsed, out, workers=workers, scheduler=scheduler, client=client,
-                         keep_traces=keep_traces, progress=progress, plots=plots)
+        df = run_sweep(parsed, out, workers=workers, scheduler=scheduler, client=client,
+                       keep_traces=keep_traces, progress=progress, plots=plots)
+        return SweepTables(df, robots_table(out, list(df["run_id"]))) if per_robot else df
     tmp = Path(tempfile.mkdtemp(prefix="cotransport-sweep-"))
     try:
-        return run_sweep(parsed, tmp, workers=workers, scheduler=scheduler, client=client,
-                         keep_traces=False, progress=progress, plots=False)
+        df = run_sweep(parsed, tmp, workers=workers, scheduler=scheduler, client=client,
+                       keep_traces=False, progress=progress, plots=False)
+        return SweepTables(df, robots_table(tmp, list(df["run_id"]))) if per_robot else df
     finally:
         shutil.rmtree(tmp, ignore_errors=True)

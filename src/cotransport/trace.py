@@ -18,7 +18,7 @@ import zlib
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from cotransport import trace_table
 from cotransport.record import CycleRecord, parse_record
@@ -32,6 +32,9 @@ from cotransport.trace_write import (
     is_compressed,
     temp_path_for,
 )
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = [
     "GZIP_MAGIC", "OBJECTS_FORMAT", "STATUS_LABELS", "TASK_LETTERS", "TRACE_FORMAT",
@@ -391,6 +394,34 @@ class Trace:
     def write_table(self, out_dir: str | os.PathLike[str]) -> list[Path]:
         """Write `tasks.csv` and `tasks.md` into `out_dir` (atomically); return their paths."""
         return trace_table.write_table(self, out_dir)
+
+    # --- DataFrames ------------------------------------------------------------------------
+
+    def frame(self) -> pd.DataFrame:
+        """One row per robot per cycle, as a pandas DataFrame (Mesa's agent table), from
+        the records alone (docs/trace.md, "DataFrames"): `cycle`, `t`, `robot`; `x`, `y`,
+        `theta` (the planner's pose, odometry) and `true_x`, `true_y`, `true_theta`,
+        `broken` (the ground truth's; NaN / NA without one); `free`, `heard` (whether the
+        planner heard it that cycle; NA where the trace does not say); `sense` and `act`
+        (instance ids) with `sense_task` and `act_task`; `grasping` (grasp-position index,
+        NA when not grasping) and `holding` (the object); `distance_m`, the distance
+        travelled up to the cycle's start (`cotransport.metrics`).
+
+        pandas is imported here (`cotransport.trace_frame.MissingPandas` without it).
+        """
+        from cotransport import trace_frame
+
+        return trace_frame.frame(self)
+
+    def objects_frame(self) -> pd.DataFrame:
+        """One row per object per cycle, as a pandas DataFrame: `cycle`, `t`, `object`;
+        `x`, `y`, `theta` (the planner's estimate) and `true_x`, `true_y`, `true_theta`;
+        `status`, `why`; `holders` (ids) and `n_holders`; `subgoals_left`; `goal_x`,
+        `goal_y`, `goal_distance_m` (from the estimate) and `true_goal_distance_m`;
+        `reached_t` (NaN until it reached its goal). See `frame`."""
+        from cotransport import trace_frame
+
+        return trace_frame.objects_frame(self)
 
     # --- small derived series --------------------------------------------------------------
 
