@@ -67,6 +67,8 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from cotransport.record import CycleRecord
 
+Ring = Sequence[Sequence[float]]
+
 #: How close two bodies are to be touching (m): the physics lets them overlap a little
 #: (`world.physics.COLLISION_SLOP`), and the trace rounds poses to the millimetre.
 CONTACT_GAP_M = 0.01
@@ -114,6 +116,12 @@ def _inside(p: tuple[float, float], ring: Sequence[Sequence[float]]) -> bool:
     return inside
 
 
+def _touches(p: tuple[float, float], ring: Sequence[Sequence[float]], reach: float) -> bool:
+    """Whether a point is within `reach` of a polygon (its outline, or inside it)."""
+    return any(_segment_distance(p, ring[k - 1], ring[k]) <= reach
+               for k in range(len(ring))) or _inside(p, ring)
+
+
 class Contacts:
     """Robot-robot and robot-wall contacts from the ground truth (module docstring). A
     grid of cells `2 r + gap` wide finds the pairs near enough to touch, so a sample of N
@@ -129,7 +137,7 @@ class Contacts:
         self.robot_contacts = 0
         self.wall_contacts = 0
         self._walls_of: tuple[str, ...] | None = None
-        self._wall_grid: dict[tuple[int, int], list[tuple[str, Any, Any, Any]]] = {}
+        self._wall_grid: dict[tuple[int, int], list[tuple[str, Ring]]] = {}
 
     def _index_walls(self, rec: CycleRecord) -> None:
         assert rec.truth is not None
@@ -138,17 +146,14 @@ class Contacts:
         if ids == self._walls_of:
             return  # walls do not move
         self._walls_of = ids
-        grid: dict[tuple[int, int], list[tuple[str, Any, Any, Any]]] = {}
+        grid: dict[tuple[int, int], list[tuple[str, Ring]]] = {}
         c = self.wall_reach
-        for o in walls:
-            ring = o.polygon
-            for k in range(len(ring)):
-                a, b = ring[k - 1], ring[k]
-                x0, x1 = sorted((a[0], b[0]))
-                y0, y1 = sorted((a[1], b[1]))
-                for i in range(math.floor((x0 - c) / c), math.floor((x1 + c) / c) + 1):
-                    for j in range(math.floor((y0 - c) / c), math.floor((y1 + c) / c) + 1):
-                        grid.setdefault((i, j), []).append((o.id, a, b, ring))
+        for o in walls:  # every cell of its outline's box, grown by the reach
+            xs, ys = [q[0] for q in o.polygon], [q[1] for q in o.polygon]
+            for i in range(math.floor((min(xs) - c) / c), math.floor((max(xs) + c) / c) + 1):
+                for j in range(math.floor((min(ys) - c) / c),
+                               math.floor((max(ys) + c) / c) + 1):
+                    grid.setdefault((i, j), []).append((o.id, o.polygon))
         self._wall_grid = grid
 
     def add(self, rec: CycleRecord) -> None:
@@ -185,10 +190,9 @@ class Contacts:
         if self._wall_grid:
             for k, p in enumerate(poses):
                 pt = (p[0], p[1])
-                for wid, a, b, ring in self._wall_grid.get(
+                for wid, ring in self._wall_grid.get(
                         (math.floor(p[0] / c), math.floor(p[1] / c)), ()):
-                    if (ids[k], wid) not in walls and (
-                            _segment_distance(pt, a, b) <= c or _inside(pt, ring)):
+                    if (ids[k], wid) not in walls and _touches(pt, ring, c):
                         walls.add((ids[k], wid))
         for pair in touching - self.robot_pairs:
             self.robot_contacts += 1
@@ -244,7 +248,7 @@ class RunMetrics:
                 self.delivered.setdefault(o.name, o.reached_t)
         task_of = {i.id: i.task for i in rec.instances}
         for r in rec.robots:
-            on = {r.task, task_of.get(r.sense or "")} - {None}
+            on = {t for t in (r.task, task_of.get(r.sense or "")) if t is not None}
             self.per_robot.setdefault(r.id, Counter()).update(on or {"idle"})
             if r.act is not None:
                 key = instance_key(r.act, rec.cycle)
