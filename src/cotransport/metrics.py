@@ -19,8 +19,9 @@ already gives its rows. The run's keys are flat (column names):
   `share_idle` is always there (0 when no robot was ever idle);
 - `robot_distance_m` (the robots' distances added up) and `reassignments` (added up):
   see the robots' keys below;
-- `relaxations`: cycles whose assignment dropped an N_min constraint (Sec. IV-C: the
-  record's `relaxed` is not empty); `solver_fallbacks`: cycles whose Step 4 method
+- `relaxations`: cycles whose assignment dropped an N_min constraint (Sec. III-C:
+  "relaxes the constraints from the lower priority level until it becomes solvable";
+  the record's `relaxed` is not empty); `solver_fallbacks`: cycles whose Step 4 method
   reported a fallback (`solver.status` "fallback: ..."), not the optimum;
 - `contacts`: robot-robot contacts, `wall_contacts`: robot-wall contacts, from the ground
   truth (`contacts` below; NaN without ground truth);
@@ -39,7 +40,7 @@ records):
   true pose when the records have the ground truth, else from the planner's (odometry);
   `Trace.frame()`'s `distance_m` on its last row;
 - `reassignments`: how many times its acting instance changed to another. Instances are
-  generated anew each cycle and their ids carry the cycle (`h12-g0`: cycle 12, grasp
+  generated anew each cycle (Sec. II-B) and their ids carry the cycle (`h12-g0`: cycle 12, grasp
   position 0), so two cycles' instances are the same when their ids are without it
   (`instance_key`); the first assignment is not a reassignment, nor a cycle without one
   between two of the same;
