@@ -12,6 +12,7 @@ from collections.abc import Sequence
 from pathlib import Path
 from typing import Any
 
+import numpy as np
 import pytest
 
 from cotransport import Simulation
@@ -263,3 +264,37 @@ def test_time_over_ideal_from_a_generated_worlds_ideal_time() -> None:
     plain = Simulation(dataclasses.replace(load_scenario(SMALL), duration=6)).run()
     assert plain.summary["metrics"]["ideal_time_s"] is None
     assert plain.summary["metrics"]["time_over_ideal"] is None
+
+
+# --- the sweep's tables, from run rows (no cluster) ------------------------------------
+
+
+def test_the_results_table_keeps_share_idle_for_sim1_and_robots_go_long(
+        sim1: Any, tmp_path: Path) -> None:
+    from cotransport.study import _save_row, _write_table, results_table, robots_table
+
+    idle = Simulation(dataclasses.replace(load_scenario(SMALL), duration=6)).run()
+    for run_id, result in (("a-sim1", sim1), ("b-small", idle)):
+        row = {"run_id": run_id, "scenario": result.summary["scenario"],
+               "status": result.status, **result.summary["metrics"],
+               "per_robot": result.summary["per_robot"]}
+        _save_row(tmp_path, row)
+    _save_row(tmp_path, {"run_id": "c-error", "status": "error", "reason": "boom"})
+    ids = ["a-sim1", "b-small", "c-error"]
+    df = results_table(tmp_path, ids)
+    assert list(df["run_id"]) == ids and "per_robot" not in df.columns
+    by = df.set_index("scenario")
+    assert by.loc["sim1", "share_idle"] == 0.0  # not NaN: sim1's robots are never idle
+    assert not [c for c in df.columns if c.startswith("share_r")]
+    robots = robots_table(tmp_path, ids)
+    assert list(robots.columns[:2]) == ["run_id", "robot"]
+    assert list(robots["run_id"]) == ["a-sim1"] * 4 + ["b-small"] * 2  # the error: none
+    assert robots.columns[-1] == "share_idle"
+    sim1_rows = robots[robots["run_id"] == "a-sim1"].set_index("robot")
+    frame_last = sim1.trace.frame().groupby("robot")["distance_m"].last()
+    assert np.allclose(sim1_rows.loc[frame_last.index, "distance_m"], frame_last, atol=1e-3)
+    assert sim1_rows["reassignments"].sum() == by.loc["sim1", "reassignments"]
+    _write_table(df, tmp_path)
+    on_disk = pd.read_parquet(tmp_path / "robots.parquet")
+    pd.testing.assert_frame_equal(on_disk, robots, check_dtype=False)
+    assert len(pd.read_csv(tmp_path / "robots.csv")) == 6
