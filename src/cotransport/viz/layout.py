@@ -243,6 +243,42 @@ def obstacle_names(trace: Trace) -> list[dict[str, str]]:
     return out
 
 
+def displaced_obstacles(trace: Trace) -> list[set[str]]:
+    """Per record, the ids of the known obstacles seen moved: the ones `obstacle_names`
+    notes "displaced" (matched on the ground truth, or without it after a displacing
+    instance on them finished).
+
+    A moved obstacle is a box, removable by the evidence, even when the planner's map
+    has since reclassed it unremovable (its pushes made no progress): the pictures draw
+    it as removable.
+    """
+    start: dict[str, tuple[float, float]] = {}
+    for ob in trace.scenario.get("obstacles", []):
+        poly = _poly(ob.get("polygon", []))
+        if poly is not None:
+            start[str(ob["id"])] = (poly.centroid.x, poly.centroid.y)
+    finished: set[str] = set()
+    out: list[set[str]] = []
+    for rec in trace.records:
+        truth_obs = rec.truth.obstacles if rec.truth is not None else None
+        truth = {t.id: p for t in truth_obs or [] if (p := _poly(t.polygon)) is not None}
+        for ev in rec.events:
+            if " finished displace d-" in ev:
+                finished.add(ev.rsplit(" d-", 1)[1])
+        moved: set[str] = set()
+        for ob in rec.known_obstacles:
+            poly = _poly(ob.polygon)
+            tid = _best_match(poly, truth) if poly is not None and truth else None
+            if tid is not None:
+                c, s = truth[tid].centroid, start.get(tid)
+                if s is not None and math.hypot(c.x - s[0], c.y - s[1]) > DISPLACED_M:
+                    moved.add(ob.id)
+            elif truth_obs is None and ob.id in finished:
+                moved.add(ob.id)
+        out.append(moved)
+    return out
+
+
 # --- label placement --------------------------------------------------------------------------
 
 

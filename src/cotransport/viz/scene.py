@@ -8,16 +8,18 @@ with the simulator's ground truth (obstacles not yet known) drawn faint undernea
 from __future__ import annotations
 
 from collections import Counter
-from collections.abc import Mapping
+from collections.abc import Mapping, Sequence
 from typing import Any
 
 from matplotlib.axes import Axes
 from matplotlib.collections import PolyCollection
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Polygon, Rectangle
+from shapely.geometry import LineString
+from shapely.geometry import Polygon as SPolygon
 
 from cotransport.geometry import rect_ring
-from cotransport.record import RobotEntry
+from cotransport.record import KnownObstacleEntry, ObjectEntry, RobotEntry
 from cotransport.trace import Trace
 from cotransport.viz import layout, style
 
@@ -51,6 +53,13 @@ class SceneStyle:
         self.paths = [trace.object_path(k=k) for k in range(min(listed, len(self.objects)))]
         self.path = self.paths[0] if self.paths else []
         self.names = layout.obstacle_names(trace)
+        #: Per record, the known obstacles seen moved (`layout.displaced_obstacles`).
+        self.displaced = layout.displaced_obstacles(trace)
+        self.robot_ids = trace.robot_ids()
+        #: Whether some record holds a displaced box the planner reclassed unremovable.
+        self.reclassed = any(not ob.removable and ob.id in moved
+                             for rec, moved in zip(trace.records, self.displaced, strict=True)
+                             for ob in rec.known_obstacles)
         self.label_spots: dict[tuple[int, float, float], dict[str, tuple[float, float]]] = {}
         W, H = self.world
         self.bounds: tuple[float, float, float, float] = \
@@ -87,6 +96,45 @@ def robot_tasks(robot: RobotEntry, lookup: Mapping[str, str]
 def _short_id(rid: str) -> str:
     digits = "".join(ch for ch in rid if ch.isdigit())
     return digits or rid[:2]
+
+
+#: Robot ids smaller than this (points) are not written on the bodies: unreadable, and a
+#: crowd of them ran into each other (the roles figure names every robot).
+MIN_ROBOT_LABEL_PT = 4.0
+#: Width of a bold digit (DejaVu Sans Bold) in ems.
+DIGIT_EM = 0.7
+
+
+def robot_label_size(st: SceneStyle, upp: float, largest: float) -> float | None:
+    """The font size (pt) of the ids written on the robots' bodies: `largest`, or less so
+    that the team's longest id fits inside a body drawn `upp` data units a point; None
+    when that is under `MIN_ROBOT_LABEL_PT` (a large team on a large map)."""
+    chars = max((len(_short_id(rid)) for rid in st.robot_ids), default=1)
+    diameter_pt = 2 * st.robot_radius / max(upp, 1e-9)
+    size = min(largest, diameter_pt / (DIGIT_EM * chars))
+    return size if size >= MIN_ROBOT_LABEL_PT else None
+
+
+def _label_blockers(st: SceneStyle, objects: Sequence[ObjectEntry], index: int,
+                    pad: float) -> list[Any]:
+    """What obstacle labels must not cover beyond `layout.blockers`: the bodies of the
+    handling objects after the first (whose body that takes) and every object's path so
+    far and planned subgoals, grown by `pad` (a warehouse's labels sat on its other
+    trucks and on the dashed routes)."""
+    out: list[Any] = []
+    for k, obj in enumerate(objects):
+        spec = st.objects[k] if k < len(st.objects) else {}
+        if k:
+            size = tuple(float(v) for v in spec.get("size", st.object_size))
+            ring = rect_ring((obj.pose[0], obj.pose[1], obj.pose[2]), size)  # type: ignore[arg-type]
+            out.append(SPolygon(ring).buffer(pad))
+        here = (float(obj.pose[0]), float(obj.pose[1]))
+        track = st.paths[k][: index + 1] if k < len(st.paths) else []
+        for line in ([here, *((float(p[0]), float(p[1])) for p in obj.subgoals)],
+                     [(float(p[0]), float(p[1])) for p in track]):
+            if len(line) > 1:
+                out.append(LineString(line).buffer(pad))
+    return out
 
 
 def _units_per_point(ax: Axes) -> float:
@@ -131,11 +179,21 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
         ax.add_patch(Polygon(ring, closed=True, fc=style.TRUTH_COLOUR, ec="#8C8C8C",
                              lw=0.8, ls="--", alpha=0.6, zorder=Z_TRUTH))
     known = rec.known_obstacles
+    displaced = st.displaced[index] if index < len(st.displaced) else set()
+
+    def removable(ob: KnownObstacleEntry) -> bool:
+        # A box seen moved is removable whatever the planner's map now holds (it reclasses
+        # a box unremovable when its pushes make no progress): drawn as one, with a
+        # dashed rim for the reclassed (`legend_handles`).
+        return ob.removable or ob.id in displaced
+
     for ob in known:
-        colour = style.KNOWN_REMOVABLE_COLOUR if ob.removable else style.KNOWN_FIXED_COLOUR
-        ax.add_patch(Polygon(ob.polygon, closed=True, fc=colour, ec="black", lw=0.8,
-                             alpha=0.85, hatch="///" if ob.removable else None,
-                             zorder=Z_KNOWN))
+        box_ = removable(ob)
+        colour = style.KNOWN_REMOVABLE_COLOUR if box_ else style.KNOWN_FIXED_COLOUR
+        held = box_ and not ob.removable
+        ax.add_patch(Polygon(ob.polygon, closed=True, fc=colour, ec="black",
+                             lw=1.3 if held else 0.8, ls="--" if held else "-",
+                             alpha=0.85, hatch="///" if box_ else None, zorder=Z_KNOWN))
 
     # Each object's path so far, its planned subgoals and its goal; the truck where the
     # planner believes it, the true one faint when they differ.
@@ -178,6 +236,8 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
     # thin line to where this cycle's sensing instance will look.
     lookup = st.instance_tasks
     aimed = layout.shot_tasks(trace, index, lookup)
+    upp = _units_per_point(ax)
+    id_size = robot_label_size(st, upp, fontsize - 1.5)
     targets = {i.id: i.target for i in rec.instances}
     for rob in rec.robots:
         rid = rob.id
@@ -208,13 +268,12 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
         ax.add_patch(Circle((x, y), st.robot_radius, fc=fc, ec="black",
                             lw=1.6 if grasping else 0.8, ls="--" if apart else "-",
                             alpha=0.55 if apart else 1.0, zorder=Z_ROBOT))
-        ax.text(x, y, _short_id(rid), ha="center", va="center",
-                fontsize=fontsize - 1.5, color="white" if act else "black",
-                fontweight="bold", zorder=Z_TEXT)
+        if id_size is not None:
+            ax.text(x, y, _short_id(rid), ha="center", va="center", fontsize=id_size,
+                    color="white" if act else "black", fontweight="bold", zorder=Z_TEXT)
 
     # Obstacle labels beside their bodies, off the robots, the sectors and the truck.
     label_size = fontsize - 1.5
-    upp = _units_per_point(ax)
     names = st.names[index] if index < len(st.names) else {}
     items = [(ob.id, ob.polygon, names.get(ob.id, ob.id)) for ob in known]
     if items:
@@ -225,14 +284,16 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
             start_body = rect_ring(tuple(obj.pose[:3]), st.object_size)  # type: ignore[arg-type]
             blocked = layout.blockers(rec, robot_radius=st.robot_radius,
                                       sensor_range=st.sensor_range,
-                                      sensor_angle=st.sensor_angle, object_ring=start_body)
+                                      sensor_angle=st.sensor_angle, object_ring=start_body,
+                                      extra=_label_blockers(st, rec.objects, index,
+                                                             0.3 * label_size * upp))
             spots = layout.place_labels(items, blocked, 0.62 * label_size * upp,
                                         1.25 * label_size * upp, st.bounds)
             st.label_spots[key] = spots
         for (key, _, text), ob in zip(items, known, strict=True):
             if key not in spots:
                 continue
-            colour = style.KNOWN_REMOVABLE_COLOUR if ob.removable else style.KNOWN_FIXED_COLOUR
+            colour = style.KNOWN_REMOVABLE_COLOUR if removable(ob) else style.KNOWN_FIXED_COLOUR
             ax.text(*spots[key], text, ha="center", va="center", fontsize=label_size,
                     color=colour, zorder=Z_TEXT)
 
@@ -243,6 +304,13 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
 
 
 def scene_title(trace: Trace, index: int, tau: float = 0.0) -> str:
+    """The scene's title: the time and cycle, then the objects' status."""
+    head, status = scene_title_parts(trace, index, tau)
+    return f"{head}: {status}" if status else head
+
+
+def scene_title_parts(trace: Trace, index: int, tau: float = 0.0) -> tuple[str, str]:
+    """(time and cycle, status) of `scene_title`, for a caller that lays them out."""
     rec = trace.records[index]
     objects = rec.objects
     status = style.status_name(objects[0].status)
@@ -257,11 +325,11 @@ def scene_title(trace: Trace, index: int, tau: float = 0.0) -> str:
         # Several objects: each one's status, short (the legend of the band says more).
         status = ", ".join(f"{o.name} {name}" for o, name in zip(objects, short, strict=True))
     t = rec.t + tau
-    text = f"t = {t:.1f} s (cycle {rec.cycle}): {status}" if tau > 0 \
-        else f"t = {t:g} s (cycle {rec.cycle}): {status}"
+    head = f"t = {t:.1f} s (cycle {rec.cycle})" if tau > 0 \
+        else f"t = {t:g} s (cycle {rec.cycle})"
     if index == len(trace.records) - 1 and trace.end is None:
-        text += ", trace ends here (no end line)"
-    return text
+        status += ", trace ends here (no end line)"
+    return head, status
 
 
 def legend_handles(st: SceneStyle) -> list[Any]:
@@ -294,6 +362,10 @@ def legend_handles(st: SceneStyle) -> list[Any]:
                                      label="cell that needs searching")]),
         Patch(fc=style.KNOWN_REMOVABLE_COLOUR, ec="black", hatch="///", alpha=0.85,
               label="known obstacle, removable"),
+        *([Patch(fc=style.KNOWN_REMOVABLE_COLOUR, ec="black", hatch="///", alpha=0.85,
+                 ls="--", lw=1.3, label="known box, displaced, that the planner\n"
+                                        "reclassed unremovable (pushes made no progress)")]
+          if st.reclassed else []),
         Patch(fc=style.KNOWN_FIXED_COLOUR, ec="black", alpha=0.85,
               label="known obstacle, unremovable"),
         Patch(fc=style.TRUTH_COLOUR, ec="#8C8C8C", ls="--", alpha=0.6,
