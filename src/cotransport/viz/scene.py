@@ -15,7 +15,6 @@ from matplotlib.axes import Axes
 from matplotlib.collections import PolyCollection
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Polygon, Rectangle
-from shapely.geometry import LineString
 from shapely.geometry import Polygon as SPolygon
 
 from cotransport.geometry import rect_ring
@@ -115,25 +114,19 @@ def robot_label_size(st: SceneStyle, upp: float, largest: float) -> float | None
     return size if size >= MIN_ROBOT_LABEL_PT else None
 
 
-def _label_blockers(st: SceneStyle, objects: Sequence[ObjectEntry], index: int,
-                    pad: float) -> list[Any]:
-    """What obstacle labels must not cover beyond `layout.blockers`: the bodies of the
-    handling objects after the first (whose body that takes) and every object's path so
-    far and planned subgoals, grown by `pad` (a warehouse's labels sat on its other
-    trucks and on the dashed routes)."""
+def _other_bodies(st: SceneStyle, objects: Sequence[ObjectEntry], pad: float) -> list[Any]:
+    """The bodies of the handling objects after the first (whose body `layout.blockers`
+    takes), grown by `pad`: obstacle labels sat on a warehouse's other trucks.
+
+    The routes are not blockers: a warehouse's dashed routes run everywhere, and labels
+    kept off them went metres from their boxes; a label over one has a light backing.
+    """
     out: list[Any] = []
-    for k, obj in enumerate(objects):
+    for k, obj in enumerate(objects[1:], start=1):
         spec = st.objects[k] if k < len(st.objects) else {}
-        if k:
-            size = tuple(float(v) for v in spec.get("size", st.object_size))
-            ring = rect_ring((obj.pose[0], obj.pose[1], obj.pose[2]), size)  # type: ignore[arg-type]
-            out.append(SPolygon(ring).buffer(pad))
-        here = (float(obj.pose[0]), float(obj.pose[1]))
-        track = st.paths[k][: index + 1] if k < len(st.paths) else []
-        for line in ([here, *((float(p[0]), float(p[1])) for p in obj.subgoals)],
-                     [(float(p[0]), float(p[1])) for p in track]):
-            if len(line) > 1:
-                out.append(LineString(line).buffer(pad))
+        size = tuple(float(v) for v in spec.get("size", st.object_size))
+        ring = rect_ring((obj.pose[0], obj.pose[1], obj.pose[2]), size)  # type: ignore[arg-type]
+        out.append(SPolygon(ring).buffer(pad))
     return out
 
 
@@ -285,8 +278,7 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
             blocked = layout.blockers(rec, robot_radius=st.robot_radius,
                                       sensor_range=st.sensor_range,
                                       sensor_angle=st.sensor_angle, object_ring=start_body,
-                                      extra=_label_blockers(st, rec.objects, index,
-                                                             0.3 * label_size * upp))
+                                      extra=_other_bodies(st, rec.objects, 0.3 * label_size * upp))
             spots = layout.place_labels(items, blocked, 0.62 * label_size * upp,
                                         1.25 * label_size * upp, st.bounds)
             st.label_spots[key] = spots
@@ -295,7 +287,9 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
                 continue
             colour = style.KNOWN_REMOVABLE_COLOUR if removable(ob) else style.KNOWN_FIXED_COLOUR
             ax.text(*spots[key], text, ha="center", va="center", fontsize=label_size,
-                    color=colour, zorder=Z_TEXT)
+                    color=colour, zorder=Z_TEXT,
+                    bbox={"boxstyle": "square,pad=0.1", "fc": "white", "ec": "none",
+                          "alpha": 0.7})
 
     ax.tick_params(labelsize=fontsize - 1)
     if title is None:
