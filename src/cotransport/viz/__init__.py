@@ -1,7 +1,7 @@
 """Pictures of a run, drawn from its trace alone.
 
     from cotransport import viz
-    viz.snapshots(trace)          # Figs. 6-8: the workspace at six times
+    viz.snapshots(trace)          # Figs. 6-8: the workspace at six (tall world: eight) times
     viz.instances(trace)          # Fig. 9: generated instances per task and cycle
     viz.roles(trace)              # Fig. 13 (right): each robot's assignments over time
     viz.animate(trace)            # smooth: a frame every pose sample (0.5 s)

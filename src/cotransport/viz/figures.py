@@ -260,7 +260,8 @@ def instances(trace: Trace) -> Figure:
         ax.bar(times, opt, width=width, align="edge", bottom=req, color=colour, alpha=0.3,
                edgecolor=colour, lw=lw, hatch="//")
         top = max((r + o for r, o in zip(req, opt, strict=True)), default=0)
-        ax.set_ylim(0, max(1, top) * 1.15 + 0.2)
+        # Headroom for the task's name in the top left corner: it sat on full bars.
+        ax.set_ylim(0, max(1, top) * 1.3 + 0.2)
         ax.yaxis.get_major_locator().set_params(integer=True)
         ax.set_ylabel("instances", fontsize=8)
         ax.text(0.005, 0.93, style.task_label(task), transform=ax.transAxes, ha="left",
