@@ -54,7 +54,7 @@ def test_object_and_one_element_objects_make_the_same_trace(tmp_path: Path,
     one = _run(tmp_path, "object", {**SCENARIO, "object": {**OBJECT, **own}})
     listed = _run(tmp_path, "objects", {**SCENARIO, "objects": [{**OBJECT, **own}]})
     assert _lines(one) == _lines(listed)
-    assert one.header["format"] == TRACE_FORMAT == 6
+    assert one.header["format"] == TRACE_FORMAT == 8
     assert one.scenario["objects"] == [{"name": "o1", **OBJECT, **own}]
     assert "object" not in one.scenario
     # The object's own size is its (the parameter stays the paper's) and the truck's.
@@ -90,6 +90,10 @@ def test_a_format_4_trace_reads_as_format_6(tmp_path: Path) -> None:
     for _ in range(3):
         sim.step()
     new = [json.loads(json.dumps(without_wall_clock(r))) for r in sim.records]
+    for rec in new:  # format 8's additions: the weights' terms, the obstacles' truth_id
+        assert set(rec.pop("terms")) == set(rec["weights"])
+        for ob in rec["known_obstacles"]:
+            ob.pop("truth_id", None)
     assert [without_wall_clock(r) for r in old.records[:3]] == new
 
 

@@ -96,7 +96,7 @@ def test_the_full_trace_is_as_before(runs: dict[str, Any]) -> None:
     """`detail="full"` writes format 6, each record whole (what the run returned)."""
     result, path = runs["full.jsonl"]
     trace = Trace.load(path)
-    assert trace.header["format"] == TRACE_FORMAT == 6 and trace.detail == "full"
+    assert trace.header["format"] == TRACE_FORMAT == 8 and trace.detail == "full"
     assert trace.records == result.trace.records
     assert [r.to_dict() for r in trace.records] == \
         json.loads(json.dumps([r.to_dict() for r in result.trace.records]))
@@ -158,7 +158,7 @@ def test_a_light_record_is_the_full_one_less_what_docs_say(runs: dict[str, Any])
     full_records = json.loads(json.dumps([r.to_dict() for r in result.trace.records]))
     for full, record in zip(full_records, Trace.load(path).records, strict=True):
         light = record.to_dict()
-        assert set(light) == (set(full) - {"weights", "gray_cells"}) \
+        assert set(light) == (set(full) - {"weights", "terms", "gray_cells"}) \
             | {"gray_cell_count", "instance_counts"}
         for key in set(light) - {"robots", "instances", "truth", "gray_cell_count",
                                  "instance_counts"}:

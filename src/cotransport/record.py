@@ -168,6 +168,10 @@ class KnownObstacleEntry:
     robot: Str | None = None
     #: Its outline is seen only in part (the polygon is what is measured so far).
     partial: Bool = False
+    #: The scenario's id of the true obstacle it was matched to (format 8), set by the
+    #: simulation, which has the truth (`cotransport.naming.match_truth`); None (absent
+    #: from the line): none matched, no truth (a real fleet) or an older trace.
+    truth_id: Str | None = None
 
     def to_dict(self) -> dict[str, Any]:
         out: dict[str, Any] = {"id": self.id, "polygon": self.polygon,
@@ -176,6 +180,8 @@ class KnownObstacleEntry:
             out["robot"] = self.robot
         if self.partial:
             out["partial"] = True
+        if self.truth_id is not None:
+            out["truth_id"] = self.truth_id
         return out
 
 
@@ -282,7 +288,8 @@ class Truth:
 @dataclass(slots=True)
 class CycleRecord:
     """One cycle (docs/trace.md, "One line per cycle"). `None` marks a field the record
-    does not have: `weights` in a light trace, `priority` before format 3, `faults` and
+    does not have: `weights` and `terms` in a light trace (`terms` before format 8 too),
+    `priority` before format 3, `faults` and
     `truth` until the simulation adds them (and `truth` for a real fleet)."""
 
     cycle: Int
@@ -293,6 +300,9 @@ class CycleRecord:
     instances: list[InstanceEntry] = field(default_factory=list)
     #: {instance: {robot: w}}, sparse: the pairs Step 4 considered.
     weights: dict[Str, dict[Str, Float]] | None = None
+    #: {instance: {robot: {term: value}}} (format 8): the summands of each weight of
+    #: `weights` (`config_task`, `config_rob`: docs/trace.md); None in a light trace.
+    terms: dict[Str, dict[Str, dict[Str, Float]]] | None = None
     n_min: dict[Str, Int] = field(default_factory=dict)
     priority: dict[Str, Int] | None = None
     #: Tasks whose N_min constraint was dropped.
@@ -321,6 +331,8 @@ class CycleRecord:
         }
         if self.weights is not None:
             out["weights"] = self.weights
+        if self.terms is not None:
+            out["terms"] = self.terms
         out["n_min"] = self.n_min
         if self.priority is not None:
             out["priority"] = self.priority
@@ -390,7 +402,7 @@ def _say(error: Mapping[str, Any]) -> str:
 
 
 def parse_record(data: Mapping[str, Any]) -> CycleRecord:
-    """A trace line's JSON object (format 6, as `Trace.load` upgrades older ones) as a
+    """A trace line's JSON object (format 8, as `Trace.load` reads older ones) as a
     `CycleRecord`, checked against the classes above; a ValueError naming the fields it
     gets wrong (the first three) otherwise. Keys that are not the record's own are its
     `task_fields`."""

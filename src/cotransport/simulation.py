@@ -7,7 +7,7 @@
 Each cycle's record is written to the trace as the run goes when `trace_path` is given
 (`.jsonl`, or `.jsonl.gz` compressed), and is then let go: memory stays bounded however
 long the run and however large the team; `trace_detail="light"` writes a light trace
-(format 7, `cotransport.trace_light`: no per-pair detail, for large fleets and long runs).
+(format 9, `cotransport.trace_light`: no per-pair detail, for large fleets and long runs).
 `keep_records=True` keeps them too (whole, whatever the trace's detail), for a
 notebook or a test that reads `sim.records`; `result.trace` is the kept records, or the
 written trace read back (on first use), so one of the two is needed to look at the run.
@@ -29,6 +29,7 @@ from cotransport.errors import Terminated
 from cotransport.faults import FaultLink
 from cotransport.geometry import distance
 from cotransport.metrics import RunMetrics, overridden
+from cotransport.naming import match_truth
 from cotransport.planner.core import Planner, PlannerSetup
 from cotransport.record import CycleRecord
 from cotransport.spec import Scenario, Streams
@@ -146,6 +147,8 @@ class Simulation:
         truth = self.fleet.ground_truth()
         if truth is not None:
             record.truth = truth
+            # The scenario's id of each known obstacle (the planner never sees it).
+            match_truth(record.known_obstacles, truth.obstacles)
             pose = truth.object_poses[0]  # the path of the first object
             if self._last_truth_pose is not None:
                 self._object_path += distance(pose, self._last_truth_pose)

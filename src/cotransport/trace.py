@@ -49,17 +49,18 @@ class TraceError(ValueError):
 TRACE_NAME = "trace.jsonl"
 TRACE_NAME_GZ = "trace.jsonl.gz"
 
-#: The header's `format` of a full trace (a light one is `LIGHT_FORMAT`, 7, and says
-#: `"detail": "light"`: docs/trace.md, "Light traces"): 6 lists every object under
-#: `objects`, in the header's scenario and in each record (one object is a one-element
-#: list), and names each instance's `object` and each holder's `holding`; 4 stores
-#: `weights` sparsely, only the pairs the assignment program considered (docs/trace.md);
-#: 3 adds the sampled true motion (`truth.motion`), the object's `why` and the tasks'
-#: `priority` levels, all optional to a reader; 2 groups the wall-clock fields under
-#: `wall` (a trace without `format` is 1, with `started`, `planning_time_s` and
-#: `solver.time_s` at top level). `Trace.load` reads each one's records as format 6 writes
-#: them; the header keeps the format the file was written in (format 1 says 2).
-TRACE_FORMAT = 6
+#: The header's `format` of a full trace (a light one is `LIGHT_FORMAT`, 9, and says
+#: `"detail": "light"`: docs/trace.md, "Light traces"): 8 adds each considered weight's
+#: `terms` and each known obstacle's `truth_id`, both optional to a reader; 6 lists every
+#: object under `objects`, in the header's scenario and in each record (one object is a
+#: one-element list), and names each instance's `object` and each holder's `holding`; 4
+#: stores `weights` sparsely, only the pairs the assignment program considered
+#: (docs/trace.md); 3 adds the sampled true motion (`truth.motion`), the object's `why`
+#: and the tasks' `priority` levels, all optional to a reader; 2 groups the wall-clock
+#: fields under `wall` (a trace without `format` is 1, with `started`, `planning_time_s`
+#: and `solver.time_s` at top level). `Trace.load` reads each one's records as format 6
+#: writes them; the header keeps the format the file was written in (format 1 says 2).
+TRACE_FORMAT = 8
 
 
 #: The first two bytes of a gzip file: `Trace.load` reads by content, not by name.
@@ -259,7 +260,7 @@ class Trace:
 
     @property
     def detail(self) -> str:
-        """"full", or "light" for a light trace (formats 5 and 7: `cotransport.trace_light`)."""
+        """"full", or "light" for a light trace (formats 5, 7 and 9: `cotransport.trace_light`)."""
         return str(self.header.get("detail", "full"))
 
     @property

@@ -1,6 +1,6 @@
-"""Light traces (trace format 7): a fleet's run recorded without the per-pair detail.
+"""Light traces (trace format 9): a fleet's run recorded without the per-pair detail.
 
-A full trace (format 6) writes every cycle's whole record: at a thousand robots that is
+A full trace (format 8) writes every cycle's whole record: at a thousand robots that is
 about 6 MB a cycle (1.6 MB compressed), mostly the assignment's considered weights, the
 sensors' visible rings, the gray cells and the sampled true motion (docs/performance.md).
 A run of an hour would write gigabytes. `cotransport run --trace-detail light` writes, for
@@ -15,7 +15,7 @@ each cycle, what a fleet's analysis reads (docs/trace.md, "Light traces"):
 - the number of gray cells (`gray_cell_count`), not their centres;
 - the ground truth's poses, not its sampled motion (`truth.motion`: the animation then
   moves each body in a straight line between cycles);
-- no `weights`.
+- no `weights` and no `terms`.
 
 The known obstacles and the true obstacles (boxes, walls) change little from one cycle to
 the next, so a light record writes them as a change to the record before
@@ -33,12 +33,13 @@ from typing import Any
 
 from cotransport.record import CycleRecord
 
-#: What `detail` may be: "full" (format 6) or "light" (format 7).
+#: What `detail` may be: "full" (format 8) or "light" (format 9).
 TRACE_DETAILS = ("full", "light")
 
-#: The trace format of a light trace: 7, the light form of a full trace's 6 (5 was the
-#: light form of 4, before every record listed its `objects`).
-LIGHT_FORMAT = 7
+#: The trace format of a light trace: 9, the light form of a full trace's 8 (7 was the
+#: light form of 6, before the weights' `terms` and the known obstacles' `truth_id`; 5 of
+#: 4, before every record listed its `objects`).
+LIGHT_FORMAT = 9
 
 #: The id-keyed lists a light record writes as a change to the record before: (the
 #: record's key path, the key that holds the change).
@@ -95,7 +96,7 @@ def reduce_record(record: Mapping[str, Any] | CycleRecord) -> dict[str, Any]:
     differs is copied (a record at a thousand robots is megabytes)."""
     if isinstance(record, CycleRecord):
         record = record.to_dict()
-    out = {k: v for k, v in record.items() if k != "weights"}
+    out = {k: v for k, v in record.items() if k not in ("weights", "terms")}
     robots = out.get("robots")
     if isinstance(robots, list):
         out["robots"] = [

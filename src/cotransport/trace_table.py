@@ -14,6 +14,7 @@ from collections.abc import Mapping
 from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
+from cotransport.naming import aliases, in_text
 from cotransport.trace_write import atomic_write_text
 
 if TYPE_CHECKING:
@@ -103,7 +104,9 @@ def table(trace: Trace) -> list[dict[str, Any]]:
         if len(objects) > 1:  # several objects: each one's status too
             for o in objects:
                 row[f"status_{o.name}"] = o.status
-        row["events"] = "; ".join(rec.events)
+        # The scenario's obstacle names after the planner's ids (`truth_id`, format 8).
+        names = aliases(rec)
+        row["events"] = "; ".join(in_text(e, names) for e in rec.events)
         rows.append(row)
     return rows
 

@@ -25,7 +25,7 @@ class TraceWriter:
     was killed (no trailer: `Trace.load` warns that the stream ends early) from a whole
     file. The header carries no name and no time (`mtime=0`): one seed, one file.
 
-    `detail="light"` writes a light trace (format 7, `cotransport.trace_light`): each
+    `detail="light"` writes a light trace (format 9, `cotransport.trace_light`): each
     record without its per-pair detail, its id-keyed lists as changes.
     """
 

@@ -49,7 +49,7 @@ from cotransport.planner.tasks.base import (
 )
 from cotransport.planner.team import RobotState, RobotView
 from cotransport.planner.timer_grid import TimerGrid
-from cotransport.planner.weights import c_num, weight_matrix
+from cotransport.planner.weights import c_num, weight_terms
 from cotransport.record import CycleRecord, SensorShot
 from cotransport.spec import ObjectSpec
 
@@ -535,11 +535,12 @@ class Planner:
         # Step 4: weights and the 0-1 program with priority relaxation.
         occluders = [view.object_footprint() for view in self.beliefs]
         occluders += self.obstacle_map.polygons()
-        weights = weight_matrix(
+        terms = weight_terms(
             instances, free, c_nums, occluders,
             C0=p["C0"], C1=p["C1"], alpha_occluded=p["alpha_occluded"],
             robot_radius=p["robot.radius"],
         )
+        weights = terms.weights()
         t3 = time.perf_counter()
         result = self.assigner.assign(instances, free_ids, weights, n_min,
                                       time_limit=p["solver_time_limit"])
@@ -601,7 +602,7 @@ class Planner:
         left = [s for s in statuses if s != "reached"]
         overall = left[0] if left else "reached"
         record = build_record(self, t, statuses, whys, instances, result, weights, free_ids,
-                              n_min, planning_time, parts_s)
+                              n_min, planning_time, parts_s, terms=terms)
         change_key = progress_key(self)
         for view in self.beliefs:
             view.cycle += 1

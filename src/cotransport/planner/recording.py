@@ -17,6 +17,7 @@ import numpy as np
 from cotransport.geometry import ring_of
 from cotransport.planner.assignment import Assignment
 from cotransport.planner.instances import TaskInstance
+from cotransport.planner.weights import WeightTerms
 from cotransport.record import (
     CycleRecord,
     InstanceEntry,
@@ -47,6 +48,16 @@ def sensor_shot(apex: Sequence[float], visible: Iterable[Iterable[Sequence[float
                       visible=[[_pt((x + dx, y + dy)) for x, y in ring] for ring in visible])
 
 
+def _kept(w: np.ndarray, considered: np.ndarray | None) -> tuple[list[int], list[int]]:
+    """The pairs (instance rows, robot columns, row-major) the trace keeps: finite and,
+    when the assigner says, considered."""
+    keep = np.isfinite(w)
+    if considered is not None:
+        keep &= np.asarray(considered, dtype=bool).reshape(w.shape)
+    ks, js = np.nonzero(keep)  # row-major: instance, then robot
+    return ks.tolist(), js.tolist()
+
+
 def sparse_weights(instances: Sequence[TaskInstance], robot_ids: Sequence[str], weights: Any,
                    considered: np.ndarray | None) -> dict[str, dict[str, float]]:
     """The trace's `weights` (format 4): `{instance: {robot: w}}` for the pairs Step 4
@@ -55,25 +66,47 @@ def sparse_weights(instances: Sequence[TaskInstance], robot_ids: Sequence[str], 
     left out. The other pairs are in no optimal solution, so the trace drops them: at 64
     robots they are about half of all pairs (docs/trace.md)."""
     w = np.asarray(weights, dtype=float).reshape(len(instances), len(robot_ids))
-    keep = np.isfinite(w)
-    if considered is not None:
-        keep &= np.asarray(considered, dtype=bool).reshape(w.shape)
+    ks, js = _kept(w, considered)
     out: dict[str, dict[str, float]] = {}
-    ks, js = np.nonzero(keep)  # row-major: instance, then robot
     ids = [inst.id for inst in instances]
     # Python floats gathered at once (the same values; per pair numpy scalars were most
     # of the record's time at a thousand robots).
-    for k, j, v in zip(ks.tolist(), js.tolist(), w[ks, js].tolist(), strict=True):
+    for k, j, v in zip(ks, js, w[ks, js].tolist(), strict=True):
         out.setdefault(ids[k], {})[robot_ids[j]] = round(v, 3)
+    return out
+
+
+def sparse_terms(instances: Sequence[TaskInstance], robot_ids: Sequence[str],
+                 terms: WeightTerms, considered: np.ndarray | None,
+                 weights: Any = None) -> dict[str, dict[str, dict[str, float]]]:
+    """The trace's `terms` (format 8): `{instance: {robot: {term: value}}}` for the pairs
+    of `weights` (`sparse_weights`), the summands of w_ij (eq. (1), Sec. III-C;
+    `WeightTerms`): `config_task` = C0 C_num,i C_config-task,i, rounded to 3 decimals as
+    the weight is, and `config_rob` = -C1 alpha_ij d_ij, written as the recorded weight
+    less the recorded `config_task` (then rounded to 3 decimals), so that the recorded
+    terms add up to the recorded weight (to a float's rounding) and `config_rob` is within
+    1e-3 of its own value. `weights`: `terms.weights()`, when the caller has it."""
+    w = terms.weights() if weights is None else np.asarray(weights, dtype=float).reshape(
+        len(instances), len(robot_ids))
+    ks, js = _kept(w, considered)
+    out: dict[str, dict[str, dict[str, float]]] = {}
+    ids = [inst.id for inst in instances]
+    task = [round(v, 3) for v in terms.config_task.tolist()]
+    for k, j, v in zip(ks, js, w[ks, js].tolist(), strict=True):
+        part = task[k]
+        out.setdefault(ids[k], {})[robot_ids[j]] = {
+            "config_task": part, "config_rob": round(round(v, 3) - part, 3)}
     return out
 
 
 def build_record(planner: Planner, t: float, statuses: Sequence[str], whys: Sequence[str],
                  instances: Sequence[TaskInstance], result: Assignment, weights: Any,
                  free_ids: Sequence[str], n_min: Mapping[str, int], planning_time: float,
-                 parts_s: Mapping[str, float] | None = None) -> CycleRecord:
+                 parts_s: Mapping[str, float] | None = None,
+                 terms: WeightTerms | None = None) -> CycleRecord:
     """The cycle's record: every object, robot and instance, the assignment, the map and
-    the events, and each task's own fields (`Task.trace_fields`)."""
+    the events, and each task's own fields (`Task.trace_fields`); with `terms` (the
+    summands of `weights`), each considered pair's terms (`CycleRecord.terms`)."""
     b = planner.belief
     names = [view.name for view in planner.beliefs]
     free = set(free_ids)
@@ -112,6 +145,8 @@ def build_record(planner: Planner, t: float, statuses: Sequence[str], whys: Sequ
         robots=robots,
         instances=rows,
         weights=sparse_weights(instances, free_ids, weights, result.considered),
+        terms=None if terms is None
+        else sparse_terms(instances, free_ids, terms, result.considered, weights),
         n_min=dict(n_min),
         # Each task's priority level P (1 the highest): what `relaxed` drops, lowest first.
         priority={task.name: task.priority for task in planner.tasks},

@@ -39,6 +39,7 @@ radius, crosses an occluder (the handling object's footprint or a known obstacle
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from dataclasses import dataclass
 
 import numpy as np
 import shapely
@@ -340,7 +341,35 @@ def occlusion_matrix(
     return occluded
 
 
-def weight_matrix(
+@dataclass(frozen=True, slots=True)
+class WeightTerms:
+    """The two summands of w_ij (Sec. III-C), per instance i (rows) and robot j (columns):
+
+    - `config_task[i]` = C0 * C_num,i * C_config-task,i, the instance's part (the same
+      for every robot);
+    - `config_rob[i, j]` = -C1 * alpha_ij * d_ij, the robot's part (C1 * C_config-rob,ij
+      with the distance as a cost: the module docstring);
+    - `possible[i, j]`: False for a robot not among the instance's takers (rule 5).
+
+    `weights()` is w_ij: their sum where possible, -inf elsewhere.
+    """
+
+    config_task: np.ndarray
+    config_rob: np.ndarray
+    possible: np.ndarray
+
+    #: The trace's names of the terms (`CycleRecord.terms`, docs/symbols.md).
+    NAMES = ("config_task", "config_rob")
+
+    def weights(self) -> np.ndarray:
+        """w_ij (n_instances x n_robots); -inf for an impossible pair."""
+        if self.config_rob.size == 0:
+            return np.zeros(self.config_rob.shape)
+        # x + (-y) is x - y exactly (IEEE 754): the weights the planner always had.
+        return np.where(self.possible, self.config_task[:, None] + self.config_rob, -np.inf)
+
+
+def weight_terms(
     instances: Sequence[TaskInstance],
     robots: Sequence[RobotState],
     c_num: Mapping[str, float],
@@ -351,17 +380,17 @@ def weight_matrix(
     alpha_occluded: float,
     robot_radius: float,
     graze: float = 0.05,
-) -> np.ndarray:
-    """w_ij of Sec. III-C for every instance i (rows) and robot j (columns).
+) -> WeightTerms:
+    """The terms of w_ij of Sec. III-C for every instance i and robot j (`WeightTerms`).
 
-    w_ij = C0 * C_num,i * C_config-task,i - C1 * alpha_ij * d_ij, where C_num,i is
-    `c_num[instance.task]` (see `c_num()`), C_config-task,i is `instance.config_task`,
-    d_ij the Euclidean distance from robot j to `instance.target` and alpha_ij is
-    `alpha_occluded` when occluded (`occlusion_matrix`), else 1 (Table I(f)).
+    C_num,i is `c_num[instance.task]` (see `c_num()`), C_config-task,i is
+    `instance.config_task`, d_ij the Euclidean distance from robot j to `instance.target`
+    and alpha_ij is `alpha_occluded` when occluded (`occlusion_matrix`), else 1
+    (Table I(f)).
     """
     n_i, n_r = len(instances), len(robots)
     if n_i == 0 or n_r == 0:
-        return np.zeros((n_i, n_r))
+        return WeightTerms(np.zeros(n_i), np.zeros((n_i, n_r)), np.ones((n_i, n_r), dtype=bool))
     target_xy = np.array([inst.target for inst in instances], dtype=float).reshape(n_i, 2)
     robot_xy = np.array([r.position for r in robots], dtype=float).reshape(n_r, 2)
     task_term = C0 * np.array([c_num[inst.task] * inst.config_task for inst in instances])
@@ -391,4 +420,24 @@ def weight_matrix(
             occluded[rows] = occlusion_matrix(robot_xy, target_xy[rows], occluders,
                                               robot_radius=radius, graze=graze_, **some)
     alpha = np.where(occluded, alpha_occluded, 1.0)
-    return np.where(possible, task_term[:, None] - C1 * alpha * d, -np.inf)
+    return WeightTerms(task_term, -(C1 * alpha * d), possible)
+
+
+def weight_matrix(
+    instances: Sequence[TaskInstance],
+    robots: Sequence[RobotState],
+    c_num: Mapping[str, float],
+    occluders: Sequence[BaseGeometry],
+    *,
+    C0: float,  # the paper's symbols
+    C1: float,
+    alpha_occluded: float,
+    robot_radius: float,
+    graze: float = 0.05,
+) -> np.ndarray:
+    """w_ij of Sec. III-C for every instance i (rows) and robot j (columns):
+    w_ij = C0 * C_num,i * C_config-task,i - C1 * alpha_ij * d_ij, the sum of
+    `weight_terms` (-inf for a robot not among the instance's takers)."""
+    return weight_terms(instances, robots, c_num, occluders, C0=C0, C1=C1,
+                        alpha_occluded=alpha_occluded, robot_radius=robot_radius,
+                        graze=graze).weights()

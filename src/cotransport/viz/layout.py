@@ -22,6 +22,7 @@ import shapely
 from shapely.geometry import Point as SPoint
 from shapely.geometry import Polygon, box
 
+from cotransport import naming
 from cotransport.record import CycleRecord
 from cotransport.trace import Trace
 
@@ -182,33 +183,25 @@ def _poly(ring: Sequence[Sequence[float]]) -> Polygon | None:
     return poly if poly.is_valid else poly.buffer(0)
 
 
-def _best_match(known: Polygon, truth: Mapping[str, Polygon]) -> str | None:
-    best, area = None, 0.0
-    for tid, tp in truth.items():
-        a = known.intersection(tp).area
-        if a > area + 1e-9:
-            best, area = tid, a
-    if best is None:  # no overlap (noise): the nearest within half a metre
-        near = [(known.distance(tp), tid) for tid, tp in truth.items()]
-        near = [x for x in near if x[0] < 0.5]
-        best = min(near)[1] if near else None
-    return best
-
-
 def obstacle_names(trace: Trace) -> list[dict[str, str]]:
     """Per record, known obstacle id -> its label.
 
-    The id, then in parentheses: "displaced" once the box it is has moved from where the
-    scenario put it, and "was ob2" when the map lost a box (e.g. pushed out of view) and
-    now knows it under a new id. Both come from the ground truth; a trace without it
-    (a real fleet) gets the ids, and "displaced" after a displacing instance on the
-    obstacle finished (an event).
+    The scenario's name of the obstacle where the record links it (`truth_id`, format 8:
+    `cotransport.naming`), with the planner's id in parentheses (`box1 (ob2)`), else the
+    planner's id; then, in the parentheses: "displaced" once the box it is has moved from
+    where the scenario put it, and "was ob2" when the map lost a box (e.g. pushed out of
+    view) and now knows it under a new id. Both come from the ground truth (the records'
+    `truth_id`; in a trace before format 8, matched here by the same rule); a trace
+    without it (a real fleet) gets the ids, and "displaced" after a displacing instance
+    on the obstacle finished (an event).
     """
     start: dict[str, tuple[float, float]] = {}
     for ob in trace.scenario.get("obstacles", []):
         poly = _poly(ob.get("polygon", []))
         if poly is not None:
             start[str(ob["id"])] = (poly.centroid.x, poly.centroid.y)
+    fmt = trace.header.get("format", 1)
+    linked = isinstance(fmt, int) and fmt >= naming.TRUTH_ID_FORMAT
     first_name: dict[str, str] = {}  # truth id -> the first known id matched to it
     finished: set[str] = set()
     out: list[dict[str, str]] = []
@@ -222,13 +215,16 @@ def obstacle_names(trace: Trace) -> list[dict[str, str]]:
         for ev in rec.events:
             if " finished displace d-" in ev:
                 finished.add(ev.rsplit(" d-", 1)[1])
+        if linked:
+            tids = [ob.truth_id for ob in rec.known_obstacles]
+        else:
+            tids = naming.match_ids([None if ob.robot is not None else _poly(ob.polygon)
+                                     for ob in rec.known_obstacles], truth)
         names: dict[str, str] = {}
-        for ob in rec.known_obstacles:
+        for ob, tid in zip(rec.known_obstacles, tids, strict=True):
             kid = ob.id
             notes: list[str] = []
-            poly = _poly(ob.polygon)
-            tid = _best_match(poly, truth) if poly is not None and truth else None
-            if tid is not None:
+            if tid is not None and tid in truth:
                 was = first_name.setdefault(tid, kid)
                 if was != kid:
                     notes.append(f"was {was}")
@@ -238,7 +234,10 @@ def obstacle_names(trace: Trace) -> list[dict[str, str]]:
                     notes.append("displaced")
             elif truth_obs is None and kid in finished:
                 notes.append("displaced")
-            names[kid] = kid + (f" ({', '.join(notes)})" if notes else "")
+            shown = ob.truth_id if ob.truth_id is not None else kid
+            if shown != kid:
+                notes.insert(0, kid)
+            names[kid] = shown + (f" ({', '.join(notes)})" if notes else "")
         out.append(names)
     return out
 
