@@ -201,7 +201,7 @@ def test_cli_generate_writes_a_file_validate_accepts(tmp_path: Path) -> None:
     text = out.read_text()
     command = f"cotransport generate --seed 5 --family walled --robots 6 -o {out}"
     assert command in text.splitlines()[1]
-    assert load_scenario(out).name == "gen-walled-5" and len(load_scenario(out).robots) == 6
+    assert load_scenario(out).name == "w" and len(load_scenario(out).robots) == 6
     res = cli("validate", str(out))
     assert res.returncode == 0 and "valid" in res.stdout
     # The header's command writes the same file again.

@@ -198,3 +198,17 @@ def test_the_robots_discs_are_built_once_and_follow_the_poses() -> None:
     assert [shapely.to_wkb(g) for g in big] == [
         shapely.to_wkb(Point(r.position).buffer(0.45, quad_segs=4))
         for r in robots.values() if r.id != "r0"]
+
+
+def test_every_shipped_scenario_is_named_after_its_file() -> None:
+    """A shipped scenario reports its own name (a generated file carries no `name:`, so
+    its stem names it: `warehouse-32`, not the generator's `gen-warehouse-32-1`)."""
+    from cotransport import shipped
+
+    names = shipped.names()
+    assert "warehouse-32" in names
+    for name in names:
+        if name == "warehouse-1000":  # a minute to read; its file has no `name:` either
+            assert "\nname:" not in (ROOT / "scenarios" / f"{name}.yaml").read_text()
+            continue
+        assert load_scenario(name).name == name

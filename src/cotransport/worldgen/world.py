@@ -72,7 +72,10 @@ class GeneratedWorld:
         return scenario_from_dict(self.data, file=file or f"<generated seed {self.seed}>")
 
     def yaml_text(self, out: str = "FILE.yaml") -> str:
-        """The scenario file: a header naming the regenerating command, then the mapping."""
+        """The scenario file: a header naming the regenerating command, then the mapping,
+        without `name:`: a file is named after itself (its stem: `warehouse-32.yaml` is
+        `warehouse-32`), so a copy renamed is named anew. In memory (`scenario`) the
+        world keeps the generator's name (`gen-<family>-<seed>`)."""
         import yaml
 
         head = [
@@ -89,7 +92,8 @@ class GeneratedWorld:
         if (Path(out).parent / "scenario.schema.json").is_file():
             # Beside the schema (as in scenarios/): editors check the file against it.
             head.insert(0, "# yaml-language-server: $schema=scenario.schema.json")
-        body = yaml.dump(self.data, Dumper=_Dumper, sort_keys=False, width=100,
+        data = {k: v for k, v in self.data.items() if k != "name"}
+        body = yaml.dump(data, Dumper=_Dumper, sort_keys=False, width=100,
                          allow_unicode=True)
         return "\n".join(head) + "\n" + body
 
