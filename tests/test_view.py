@@ -9,6 +9,7 @@ folder, or to $COTRANSPORT_SCREENSHOTS when set (to look at them).
 from __future__ import annotations
 
 import json
+import math
 import os
 import re
 import shutil
@@ -17,7 +18,7 @@ from typing import Any
 
 import pytest
 
-from cotransport import cli
+from cotransport import cli, naming
 from cotransport.trace import Trace
 from cotransport.trace_light import LIGHT_FORMAT
 from cotransport.viz.viewer import view_html
@@ -109,7 +110,9 @@ def _check_cycle(page: Page, rec: dict[str, Any]) -> None:
     """The panels show record `rec` of the trace."""
     assert page.text("#cycle") == str(rec["cycle"])
     assert page.text("#status") == rec["objects"][0]["status"]
-    assert rec["objects"][0]["why"] in page.text("#why")
+    # The scenario's obstacle names after the planner's ids (`truth_id`).
+    names = {ob["id"]: ob["truth_id"] for ob in rec["known_obstacles"] if ob.get("truth_id")}
+    assert naming.in_text(rec["objects"][0]["why"], names) in page.text("#why")
     assert page.text("#objective") == f"{rec['objective']:.3f}"
     assert page.text("#solver-status") == rec["solver"]["status"]
     # The weight matrix: a row per instance, a column per free robot, the values.
@@ -309,3 +312,111 @@ def test_view_bad_input(tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> N
     assert cli.main(["view", str(tmp_path)]) == 2
     assert "no cycle records" in capsys.readouterr().err
     assert not (tmp_path / "view.html").exists()
+
+
+SLOTS = {"sense": {"sense"}, "act": {"act"}, "sense+act": {"sense", "act"}}
+
+
+def _pi_change(rec: dict[str, Any], iid: str, k: str) -> tuple[float, float | str | None]:
+    """PI had robot `k` taken instance `iid` from the robot `a` that did, everything else
+    kept (the viewer's rule, worked out here from the record): w_ik - w_ia, less the
+    weights of k's instances on the abilities `iid` needs; and with the exchange (`a`
+    takes those in turn, + their weights on `a`; "n/r" when one is not recorded, None
+    when there is nothing to exchange)."""
+    weights = rec["weights"]
+    by_id = {i["id"]: i for i in rec["instances"]}
+    a = by_id[iid]["assigned"]
+    need = SLOTS[by_id[iid]["ability"]]
+    rob = next(r for r in rec["robots"] if r["id"] == k)
+    given_up = {rob[slot] for slot in sorted(need) if rob[slot] and rob[slot] != iid}
+    drop = (weights[iid][k] - (weights[iid][a] if a else 0.0)
+            - sum(weights[x][k] for x in given_up))
+    if not given_up or not a or any(not SLOTS[by_id[x]["ability"]] <= need for x in given_up):
+        return drop, None
+    back = [weights.get(x, {}).get(a) for x in given_up]
+    return drop, ("n/r" if None in back else drop + sum(v for v in back if v is not None))
+
+
+def test_view_says_why_a_pair(run_dir: Path, browser: Any, tmp_path: Path) -> None:
+    """Clicking a weight shows its terms (format 8: they add up to it) and, for every
+    robot with a weight for that instance, how PI would change had it taken the instance;
+    the chosen pair's marker leaves four-digit weights readable, and 'activity' keeps the
+    world panel's size."""
+    trace = Trace.load(run_dir)
+    lines = [r.to_dict() for r in trace.records]
+    # A cycle whose displacing instance several robots could take (sim1: box found).
+    k, iid = next((k, i["id"]) for k, rec in enumerate(lines) for i in rec["instances"]
+                  if i["task"] == "displace" and i["assigned"]
+                  and len(rec["weights"].get(i["id"], {})) > 2)
+    rec = lines[k]
+    inst = next(i for i in rec["instances"] if i["id"] == iid)
+    others = [r for r in rec["weights"][iid] if r != inst["assigned"]]
+    rid = max(others, key=lambda r: rec["weights"][iid][r])  # the best-weighted rival
+    page = Page(browser, run_dir / "view.html")
+    assert "Click a weight" in page.text("#pair")
+    page.page.evaluate(f"window.cotransportView.showCycle({k})")
+    page.page.click(f"#matrix td.w[data-inst='{iid}'][data-robot='{rid}']")
+    assert page.page.locator("#matrix td.w.picked").count() == 1
+    head = page.text("#pair-head")
+    assert iid in head and rid in head and f"w = {rec['weights'][iid][rid]:.3f}" in head
+    assert f"taken by {inst['assigned']}" in head
+    # The terms, as recorded, and their sum: the weight.
+    terms = rec["terms"][iid][rid]
+    assert set(terms) == {"config_task", "config_rob"}
+    rows = page.page.eval_on_selector_all(
+        "#pair-terms tbody tr", "trs => trs.map(t => [t.dataset.term, t.cells[2].textContent])")
+    assert rows == [["config_task", f"{terms['config_task']:.3f}"],
+                    ["config_rob", f"{terms['config_rob']:.3f}"],
+                    ["sum", f"{rec['weights'][iid][rid]:.3f}"]]
+    # config_rob split into C1, d and alpha: d from the recorded pose to the target.
+    rob = next(r for r in rec["robots"] if r["id"] == rid)
+    d = math.dist(rob["pose"][:2], inst["target"])
+    assert f"d = {d:.3f} m" in page.text("#pair-terms")
+    # Had another robot taken it: PI's change, robot by robot.
+    alt = page.page.eval_on_selector_all(
+        "#pair-alt tbody tr",
+        "trs => trs.map(t => [t.dataset.robot, t.cells[3].textContent, t.cells[4].textContent])")
+    assert [r for r, _, _ in alt] == list(rec["weights"][iid])
+    for robot, shown, exchange in alt:
+        if robot == inst["assigned"]:
+            assert (shown, exchange) == ("0", "-")
+            continue
+        drop, swap = _pi_change(rec, iid, robot)
+        assert float(shown) == pytest.approx(drop, abs=1.5e-3), robot
+        if swap is None or swap == "n/r":
+            assert exchange == ("-" if swap is None else "n/r"), robot
+        else:
+            assert float(exchange) == pytest.approx(swap, abs=1.5e-3), robot
+    # The optimum: no single change raises PI (the paper's program is exact).
+    assert all(float(v) <= 1e-6 for _, v, _ in alt)
+    assert all(float(x) <= 1e-6 for _, _, x in alt if x not in ("-", "n/r"))
+    pi = sum(rec["weights"][i["id"]][i["assigned"]] for i in rec["instances"]
+             if i["assigned"] in rec["weights"].get(i["id"], {}))
+    assert pi == pytest.approx(rec["objective"], abs=0.05)
+    assert f"{pi:.3f} from the recorded weights" in page.text("#pair-note")
+    page.page.locator("#pair-panel").screenshot(path=str(_shots_dir(tmp_path) / "view-pair.png"))
+    # The chosen pair's marker (left of the number) covers no digit, four-digit ones too.
+    gaps = page.page.eval_on_selector_all(
+        "#matrix td.chosen", "tds => tds.map(t => { const r = document.createRange(); "
+        "r.selectNodeContents(t); return [t.textContent, r.getBoundingClientRect().left"
+        " - t.getBoundingClientRect().left]; })")
+    assert any(len(text.split(".")[0]) >= 4 for text, _ in gaps)
+    assert all(gap >= 12 for _, gap in gaps), gaps
+    # 'activity' zooms in without shrinking the world panel.
+    page.page.click("#fit-world")
+    before = page.page.locator("#world").bounding_box()
+    view = page.page.get_attribute("#world", "viewBox")
+    page.page.click("#fit-activity")
+    assert page.page.get_attribute("#world", "viewBox") != view
+    after = page.page.locator("#world").bounding_box()
+    assert after["width"] == pytest.approx(before["width"], abs=1)
+    assert after["height"] == pytest.approx(before["height"], abs=1)
+    # The known obstacles are labelled with the scenario's names (truth_id).
+    named = {ob["truth_id"] for ob in rec["known_obstacles"] if ob.get("truth_id")}
+    labels = page.page.eval_on_selector_all("#layer-labels text.obstacle-label",
+                                            "ts => ts.map(t => t.textContent)")
+    assert named and all(any(label.startswith(n) for label in labels) for n in named)
+    assert any(f"[{n}]" in page.text(f"#matrix th.inst[data-inst='{iid}']") for n in named)
+    assert page.errors == []
+    assert page.requests == []
+    page.page.close()

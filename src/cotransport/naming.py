@@ -113,12 +113,23 @@ def label(known_id: str, truth_id: str | None) -> str:
 
 
 def in_text(text: str, names: Mapping[str, str]) -> str:
-    """`text` (an event) with every known obstacle id of `names` (`aliases`) followed by
-    the scenario's name: `r1 finished displace d-ob4` -> `... d-ob4 [L]`, `obstacle ob4
-    detected` -> `obstacle ob4 [L] detected`. Whole ids only (`ob1` is not `ob12`'s)."""
+    """`text` (an event) with the first mention of each known obstacle id of `names`
+    (`aliases`) followed by the scenario's name: `obstacle ob4 detected` -> `obstacle ob4
+    [L] detected`, `r1 finished displace d-ob4` -> `... d-ob4 [L]`, `displacing ob4
+    (d-ob4)` -> `displacing ob4 [L] (d-ob4)`. Whole ids only (`ob1` is not `ob12`'s); an
+    id the scenario spells the same is left alone."""
+    names = {k: v for k, v in names.items() if k != v}
     if not names:
         return text
-    pattern = re.compile(r"(?<![\w-])((?:[\w]+-)?(" + "|".join(
+    pattern = re.compile(r"(?<![\w-])((?:\w+-)?(" + "|".join(
         re.escape(k) for k in sorted(names, key=len, reverse=True)) + r"))(?![\w-])")
-    return pattern.sub(lambda m: f"{m.group(1)} [{names[m.group(2)]}]"
-                       if names[m.group(2)] != m.group(2) else m.group(1), text)
+    seen: set[str] = set()
+
+    def named(m: re.Match[str]) -> str:
+        kid = m.group(2)
+        if kid in seen:
+            return m.group(1)
+        seen.add(kid)
+        return f"{m.group(1)} [{names[kid]}]"
+
+    return pattern.sub(named, text)

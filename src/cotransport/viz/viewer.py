@@ -16,6 +16,7 @@ from importlib import resources
 from pathlib import Path
 from typing import Any
 
+from cotransport import naming
 from cotransport._version import __version__
 from cotransport.geometry import rect_ring
 from cotransport.trace import Trace, TraceError, atomic_write_text
@@ -42,6 +43,20 @@ def _priorities(trace: Trace) -> dict[str, int]:
     for rec in trace.records:
         for inst in rec.instances:
             out.setdefault(inst.task, inst.priority)
+    return out
+
+
+def _coefficients(trace: Trace) -> dict[str, Any]:
+    """C0, C1, alpha_occluded and each task's C_surp and C_lack, as the run had them."""
+    out: dict[str, Any] = {}
+    for key in ("C0", "C1", "alpha_occluded"):
+        value = trace.param(key)
+        if isinstance(value, int | float):
+            out[key] = float(value)
+    for which in ("C_surp", "C_lack"):
+        per = {task: float(v) for task in trace.task_names()
+               if isinstance(v := trace.param(f"{task}.{which}"), int | float)}
+        out[which] = per
     return out
 
 
@@ -74,10 +89,16 @@ def view_data(trace: Trace) -> dict[str, Any]:
                                       sensor_angle=s_angle, object_ring=body)
             spots = layout.place_labels(items, blocked, 0.6 * font, 1.3 * font,
                                         (0.0, 0.0, W, H))
+        aliases = naming.aliases(rec)
         derived.append({
             "labels": {key: [text, round(spots[key][0], 3), round(spots[key][1], 3)]
                        for key, _, text in items if key in spots},
             "shot_task": layout.shot_tasks(trace, k, lookup),
+            # The scenario's obstacle names (`truth_id`) after the planner's ids.
+            "events": [naming.in_text(e, aliases) for e in rec.events],
+            "why": naming.in_text(rec.objects[0].why or "", aliases),
+            "inst_names": {i.id: shown for i in rec.instances
+                           if (shown := naming.in_text(i.id, aliases)) != i.id},
         })
     warnings = list(trace.warnings)
     if trace.detail == "light":
@@ -118,6 +139,9 @@ def view_data(trace: Trace) -> dict[str, Any]:
         "status_names": {**style.STATUS_NAMES, "stop_no_route": "stop: no route"},
         "status_colours": style.STATUS_COLOURS,
         "priorities": _priorities(trace),
+        # What the pair panel needs to split config_task into C0, C_num, C_config-task
+        # and config_rob into C1, alpha, d (Sec. III-C, Table I(e), (f)).
+        "coefficients": _coefficients(trace),
         "robot_ids": trace.robot_ids(),
         "activity": [round(v, 3) for v in layout.activity_bounds(trace, robot_radius=radius)],
         "label_font": round(font, 4),

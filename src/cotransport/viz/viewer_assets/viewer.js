@@ -35,6 +35,8 @@
   const colourOf = (task) => (task && M.colours[task]) || "#777777";
   const taskOf = (iid) => (iid === null || iid === undefined ? null : (LOOKUP[iid] || "?"));
   const statusName = (s) => M.status_names[s] || s;
+  // An instance's id with the scenario's name of the obstacle it is about (`d-ob4 [L]`).
+  const instName = (k, iid) => ((DER[k] || {}).inst_names || {})[iid] || iid;
   function rectRing(pose, size) {
     const c = Math.cos(pose[2]), s = Math.sin(pose[2]), hx = size[0] / 2, hy = size[1] / 2;
     return [[-hx, -hy], [hx, -hy], [hx, hy], [-hx, hy]].map(
@@ -121,7 +123,7 @@
 
   // --- state -----------------------------------------------------------------------------
   const state = { k: -1, tau: 0, frame: 0, playing: false, hlRobot: null, hlInst: null,
-    view: null };
+    view: null, pair: null };
   const svg = $("world");
 
   // --- the static part of a cycle (redrawn when the cycle changes) --------------------------
@@ -129,6 +131,10 @@
   function layer(name) { layers[name] = el("g", { id: "layer-" + name }, svg); return layers[name]; }
   function setupWorld() {
     svg.innerHTML = "";
+    // The panel keeps the world's proportions whatever is shown in it (a zoom, the
+    // activity region): the view is fitted inside, not the panel to the view.
+    svg.style.aspectRatio = W + " / " + H;
+    svg.setAttribute("preserveAspectRatio", "xMidYMid meet");
     ["border", "cells", "truth", "known", "path", "targets", "sensors", "truck", "assign",
       "robots", "labels"].forEach(layer);
     el("rect", { x: 0, y: 0, width: W, height: H, fill: "none", stroke: "#000",
@@ -299,7 +305,7 @@
     badge.textContent = st;
     badge.style.background = M.status_colours[st] || "#8dd3c7";
     $("status-name").textContent = statusName(st);
-    $("why").textContent = first.why ? "why: " + first.why :
+    $("why").textContent = first.why ? "why: " + (der.why || first.why) :
       (first.why === "" ? (st === "move" ? "nothing keeps it still" : "") : "(this trace does not record why)");
     const truth = rec.truth || {};
     const op = first.pose, tp = (truth.object_poses || [])[0];
@@ -349,6 +355,7 @@
       fmt(1000 * wall.planning_time_s, 1) + " ms" : "?") + " (wall clock)"));
 
     drawMatrix(rec);
+    drawPair(rec);
 
     // Instances.
     const ib = $("instances").tBodies[0];
@@ -357,7 +364,7 @@
       const tr = h("tr", { "data-inst": inst.id, "data-robot": inst.assigned || null }, ib);
       const c0 = td(tr, "");
       h("span", { class: "swatch", style: "background:" + colourOf(inst.task) }, c0);
-      c0.appendChild(document.createTextNode(inst.id));
+      c0.appendChild(document.createTextNode(instName(k, inst.id)));
       td(tr, inst.task);
       td(tr, inst.ability);
       td(tr, String(inst.priority));
@@ -393,7 +400,7 @@
     // Events and faults.
     const ev = $("events");
     ev.innerHTML = "";
-    for (const e of rec.events || []) h("li", {}, ev, e);
+    for (const e of der.events || rec.events || []) h("li", {}, ev, e);
     const fl = $("faults");
     fl.innerHTML = "";
     for (const e of rec.faults || []) h("li", {}, fl, e);
@@ -445,13 +452,15 @@
       const tr = h("tr", { "data-inst": inst.id }, tb);
       const th = h("th", { class: "inst", "data-inst": inst.id }, tr);
       h("span", { class: "swatch", style: "background:" + colourOf(inst.task) }, th);
-      th.appendChild(document.createTextNode(inst.id + (inst.required ? " *" : "")));
+      th.appendChild(document.createTextNode(instName(state.k, inst.id) + (inst.required ? " *" : "")));
       th.addEventListener("mouseenter", () => hover(null, inst.id));
       th.addEventListener("mouseleave", () => hover(null, null));
       for (const rid of free) {
         const v = (weights[inst.id] || {})[rid];
         const chosen = inst.assigned === rid;
-        const cell = h("td", { class: "w" + (chosen ? " chosen" : ""), "data-inst": inst.id, "data-robot": rid,
+        const picked = state.pair && state.pair[0] === inst.id && state.pair[1] === rid;
+        const cell = h("td", { class: "w" + (chosen ? " chosen" : "") + (picked ? " picked" : ""),
+          "data-inst": inst.id, "data-robot": rid,
           title: inst.id + " x " + rid + ": w = " + fmt(v, 3) + (chosen ? " (chosen)" : "") }, tr,
         v === undefined ? "" : fmt(v, 1));
         if (v !== undefined && Number.isFinite(v)) {
@@ -461,6 +470,7 @@
         }
         cell.addEventListener("mouseenter", () => hover(rid, inst.id));
         cell.addEventListener("mouseleave", () => hover(null, null));
+        cell.addEventListener("click", () => pick(inst.id, rid));
       }
     }
     const bound = (rec.robots || []).filter((r) => !r.free).map((r) => r.id + (r.act ? " (" + r.act + ")" : ""));
@@ -474,6 +484,155 @@
       "no instance or no free robot this cycle. ");
     $("matrix-note").textContent = pairs +
       (bound.length ? "Not free (bound to an indefinite instance, or unheard): " + bound.join(", ") + "." : "");
+  }
+
+
+  // --- why this pair: the terms of w_ij, and PI had another robot taken the instance -------
+  // PI = sum of w_ij over the assigned pairs (eq. (1); program.py). For the picked pair
+  // (i, j) and each robot k with a recorded w_ik, the change of PI if k took i instead of
+  // the robot a that did, everything else kept: w_ik - w_ia, less the weights of k's own
+  // instances on the abilities i needs (k gives them up; a is then left without i). When
+  // what k gave up fits the abilities a frees, the exchange (a takes it in turn) adds
+  // their w on a, where the trace records them. Not re-solved, and the N_min rows are not
+  // checked: a one-step change, not the best alternative (docs/trace.md).
+  const SLOTS = { sense: ["sense"], act: ["act"], "sense+act": ["sense", "act"] };
+  const slotsOf = (ability) => SLOTS[ability] || ["sense", "act"];
+  function pick(iid, rid) {
+    state.pair = [iid, rid];
+    drawMatrix(R[state.k]);
+    drawPair(R[state.k]);
+    applyHighlight();
+  }
+  function alternatives(rec, inst) {
+    const weights = rec.weights || {}, row = weights[inst.id] || {};
+    const robots = {};
+    for (const r of rec.robots || []) robots[r.id] = r;
+    const byId = {};
+    for (const i of rec.instances || []) byId[i.id] = i;
+    const a = inst.assigned || null;
+    const wa = a && row[a] !== undefined ? row[a] : 0;
+    const need = slotsOf(inst.ability);
+    const out = [];
+    for (const k of Object.keys(row)) {
+      if (k === a) { out.push({ robot: k, w: row[k], assigned: true, lost: [], drop: 0, exchange: null }); continue; }
+      const rob = robots[k] || {};
+      const mine = new Set();
+      for (const slot of need) if (rob[slot] && rob[slot] !== inst.id) mine.add(rob[slot]);
+      let lostW = 0, known = true;
+      const lost = [...mine].map((x) => {
+        const v = (weights[x] || {})[k];
+        if (v === undefined) known = false; else lostW += v;
+        return { id: x, w: v, required: !!(byId[x] || {}).required };
+      });
+      const drop = known ? row[k] - wa - lostW : null;
+      // The exchange: a takes what k gave up (each on abilities that taking i frees on a).
+      let exchange = null;
+      if (drop !== null && a && lost.length) {
+        const fits = lost.every((x) => byId[x.id] && slotsOf(byId[x.id].ability).every((sl) => need.includes(sl)));
+        const back = lost.map((x) => (weights[x.id] || {})[a]);
+        if (fits) exchange = back.every((v) => v !== undefined) ? drop + back.reduce((p, q) => p + q, 0) : "n/r";
+      }
+      out.push({ robot: k, w: row[k], assigned: false, lost, drop, exchange });
+    }
+    return { a, wa, rows: out };
+  }
+  function drawPair(rec) {
+    const box = $("pair");
+    box.innerHTML = "";
+    if (M.detail === "light") { h("p", { class: "note" }, box, "A light trace records no weights and no terms."); return; }
+    if (!state.pair) {
+      h("p", { class: "note" }, box, "Click a weight in the matrix: its terms, and what PI would have been " +
+        "had another robot taken that instance.");
+      return;
+    }
+    const [iid, rid] = state.pair;
+    const inst = (rec.instances || []).find((i) => i.id === iid);
+    const w = ((rec.weights || {})[iid] || {})[rid];
+    if (!inst || w === undefined) {
+      h("p", { class: "note" }, box, iid + " x " + rid + ": no weight recorded in cycle " + rec.cycle +
+        (inst ? " (a pair the assignment did not consider)" : " (no such instance this cycle)") + ". Click another.");
+      return;
+    }
+    const k = state.k;
+    const head = h("p", { id: "pair-head" }, box);
+    h("b", {}, head, instName(k, iid));
+    head.appendChild(document.createTextNode(" (" + inst.task + ", " + inst.ability + (inst.required ? ", required" : "") +
+      ") by " + rid + ": w = " + fmt(w, 3) + (inst.assigned === rid ? ", chosen" :
+      "; taken by " + (inst.assigned || "no robot"))));
+    // The terms.
+    const t = ((rec.terms || {})[iid] || {})[rid];
+    if (!t) {
+      h("p", { class: "note" }, box, "This trace records no terms (a trace before format 8).");
+    } else {
+      const tbl = h("table", { id: "pair-terms" }, box);
+      const hr = h("tr", {}, h("thead", {}, tbl));
+      h("th", {}, hr, "term"); h("th", {}, hr, "of eq. (1)"); h("th", { class: "num" }, hr, "value");
+      h("th", {}, hr, "from");
+      const tb = h("tbody", {}, tbl);
+      const C = M.coefficients || {};
+      const nFree = (rec.robots || []).filter((r) => r.free).length;
+      const nMin = (rec.n_min || {})[inst.task];
+      const surp = (C.C_surp || {})[inst.task], lack = (C.C_lack || {})[inst.task];
+      let whyTask = "";
+      if (C.C0 !== undefined && surp !== undefined && lack !== undefined && nMin !== undefined) {
+        const isSurp = nFree > nMin, cnum = isSurp ? surp : lack;
+        whyTask = "C0 = " + fmt(C.C0, 1) + "; C_num = " + (isSurp ? "C_surp" : "C_lack") + " = " + fmt(cnum, 1) +
+          " (" + nFree + " free robots " + (isSurp ? ">" : "<=") + " N_min " + nMin + "); C_config-task = " +
+          fmt(t.config_task / (C.C0 * cnum), 3);
+      }
+      let whyRob = "";
+      const rob = (rec.robots || []).find((r) => r.id === rid);
+      if (rob && C.C1) {
+        const d = dist(rob.pose, inst.target);
+        const alpha = d > 1e-6 ? -t.config_rob / (C.C1 * d) : 1;
+        const occluded = C.alpha_occluded !== undefined && Math.abs(alpha - C.alpha_occluded) < Math.abs(alpha - 1);
+        whyRob = "C1 = " + fmt(C.C1, 1) + "; d = " + fmt(d, 3) + " m (its pose to the target); alpha = " +
+          fmt(alpha, 1) + (occluded ? " (occluded)" : " (clear)");
+      }
+      const rowT = (name, sym, v, from, id) => {
+        const tr = h("tr", { "data-term": id || name }, tb);
+        td(tr, name); td(tr, sym); td(tr, fmt(v, 3), { class: "num" }); td(tr, from, { class: "note" });
+      };
+      rowT("config_task", "C0 C_num C_config-task", t.config_task, whyTask);
+      rowT("config_rob", "-C1 C_config-rob = -C1 alpha d", t.config_rob, whyRob);
+      rowT("w", "sum", t.config_task + t.config_rob, "the recorded w = " + fmt(w, 3), "sum");
+    }
+    // Had another robot taken it.
+    const alt = alternatives(rec, inst);
+    const tbl = h("table", { id: "pair-alt" }, box);
+    const hr = h("tr", {}, h("thead", {}, tbl));
+    for (const [text, cls] of [["robot", ""], ["w", "num"], ["gives up (its w)", ""],
+      ["PI change", "num"], ["exchange", "num"]]) h("th", { class: cls }, hr, text);
+    const tb = h("tbody", {}, tbl);
+    const alt_a = alt.a;
+    for (const r of alt.rows) {
+      const tr = h("tr", { "data-robot": r.robot, class: (r.robot === rid ? "me" : "") + (r.assigned ? " assigned" : "") }, tb);
+      td(tr, r.robot + (r.assigned ? " (took it)" : ""));
+      td(tr, fmt(r.w, 3), { class: "num" });
+      td(tr, r.assigned ? "-" : (r.lost.length ? r.lost.map((x) => instName(k, x.id) + " (" +
+        (x.w === undefined ? "not recorded" : fmt(x.w, 3)) + (x.required ? ", required" : "") + ")").join(", ") : "nothing"),
+      { class: "lost" });
+      const pos = (v) => (v !== null && v > 1e-9 ? " better" : "");
+      td(tr, r.assigned ? "0" : (r.drop === null ? "?" : (r.drop > 0 ? "+" : "") + fmt(r.drop, 3)),
+        { class: "num drop" + pos(r.drop) });
+      const ex = r.exchange;
+      td(tr, ex === null ? "-" : (ex === "n/r" ? "n/r" : (ex > 0 ? "+" : "") + fmt(ex, 3)),
+        { class: "num exchange" + (ex === "n/r" ? "" : pos(ex)),
+          title: ex === "n/r" ? "the trace records no weight of " + (alt_a || "") + " for what it would take" : null });
+    }
+    let sum = 0;
+    for (const i of rec.instances || []) {
+      const v = i.assigned ? ((rec.weights || {})[i.id] || {})[i.assigned] : undefined;
+      if (v !== undefined) sum += v;
+    }
+    h("p", { class: "note", id: "pair-note" }, box, "PI = the sum of w over the assigned pairs (eq. (1)): " + fmt(sum, 3) +
+      " from the recorded weights (the trace's PI: " + fmt(rec.objective, 3) + "). PI change, had a robot k taken " +
+      iid + " instead of " + (alt.a || "no robot") + ": w(" + iid + ", k) - w(" + iid + ", " + (alt.a || "-") +
+      ") - the w of the instances k holds on the abilities " + iid + " needs (" + slotsOf(inst.ability).join(" and ") +
+      "), which it gives up. Exchange: " + (alt.a || "the robot that took it") + " takes in turn what k gave up, + their w " +
+      "(n/r: a pair the trace does not record, one no optimal assignment needs; -: nothing to exchange). " +
+      "Everyone else keeps theirs; the N_min rows are not checked and nothing is re-solved. " +
+      "A positive change (red) would have raised PI.");
   }
 
   // --- highlight ---------------------------------------------------------------------------
@@ -546,7 +705,12 @@
   function fit(b) {  // b: [x0, y0, x1, y1] in world coordinates; null: the whole world
     const m = 0.15;
     b = b || [-m, -m, W + m, H + m];
-    setView([b[0], H - b[3], b[2] - b[0], b[3] - b[1]]);
+    // Widen the region to the panel's proportions (the world's), about its centre.
+    let w = b[2] - b[0], hh = b[3] - b[1];
+    const want = (W + 2 * m) / (H + 2 * m);
+    if (w / hh < want) w = hh * want; else hh = w / want;
+    const cx = (b[0] + b[2]) / 2, cy = (b[1] + b[3]) / 2;
+    setView([cx - w / 2, H - (cy + hh / 2), w, hh]);
   }
   function setupZoom() {
     $("fit-world").addEventListener("click", () => fit(null));
@@ -669,6 +833,7 @@
     meta: M, records: R, derived: DER, frames, state,
     showCycle: (k) => { play(false); show(k, 0); },
     showFrame: (f) => { play(false); showFrame(f); },
+    pick: (iid, rid) => pick(iid, rid),
   };
   start();
 })();
