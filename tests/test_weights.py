@@ -254,3 +254,33 @@ def test_weight_matrix_equals_the_reference_bit_for_bit(seed: int, n_r: int, n_o
         mask = np.random.default_rng(seed).random(full.shape) < 0.5
         some = occlusion_matrix(xy, tg, occ, robot_radius=R, graze=graze, pairs=mask)
         assert np.array_equal(some, full & mask)
+
+
+@pytest.mark.parametrize("seed", [0, 1, 2])
+def test_weight_terms_are_the_summands_of_the_weight(seed: int) -> None:
+    """`weight_terms` (what the trace records as `terms`): config_task = C0 C_num
+    C_config-task, the same for every robot; config_rob = -C1 alpha d, alpha 1 or
+    alpha_occluded; their sum is w_ij exactly, as the planner always computed it
+    (task - C1 alpha d), -inf for an impossible pair."""
+    insts, robots, occ = _world(seed, 14, 12, 60, 12.0)
+    cn = {"handle": 4.0, "search": 1.0, "displace": 8.0}
+    kw = {**KW, "C1": 1.5}
+    terms = weights.weight_terms(insts, robots, cn, occ, **kw)
+    w = weight_matrix(insts, robots, cn, occ, **kw)
+    assert terms.NAMES == ("config_task", "config_rob")
+    want_task = np.array([100.0 * (cn[i.task] * i.config_task) for i in insts])
+    assert np.array_equal(terms.config_task, want_task)
+    xy = np.array([r.position[:2] for r in robots])
+    tg = np.array([i.target for i in insts])
+    d = np.hypot(*(tg[:, None, :] - xy[None, :, :]).transpose(2, 0, 1))
+    alpha = -terms.config_rob / (1.5 * np.where(d > 0, d, 1.0))
+    far = d > 1e-9
+    assert np.all(np.isclose(alpha[far], 1.0) | np.isclose(alpha[far], 10.0))
+    assert np.isclose(alpha[far], 10.0).any() and np.isclose(alpha[far], 1.0).any()
+    old = np.where(terms.possible, want_task[:, None] - 1.5 * np.where(
+        np.isclose(alpha, 10.0) & far, 10.0, 1.0) * d, -np.inf)
+    assert np.array_equal(w.view(np.int64), old.view(np.int64))  # bit for bit
+    assert np.array_equal(terms.weights().view(np.int64), w.view(np.int64))
+    assert (~terms.possible).any() and np.all(np.isneginf(w[~terms.possible]))
+    empty = weights.weight_terms([], robots, cn, occ, **kw)
+    assert empty.weights().shape == (0, len(robots))
