@@ -180,6 +180,15 @@ def test_obstacle_names_keep_the_story() -> None:
                 ob["id"] = "ob9"
     names = layout.obstacle_names(Trace.from_records(header, records, end))
     assert names[late]["ob9"] == "ob9 (was ob1, displaced)"
+    # Format 8: the records link each known obstacle to the scenario's (`truth_id`), and
+    # the label leads with the scenario's name.
+    for rec in records:
+        for ob in rec["known_obstacles"]:
+            ob["truth_id"] = "box1" if ob["id"] in ("ob1", "ob9") else None
+    names = layout.obstacle_names(Trace.from_records({**header, "format": 8}, records, end))
+    assert names[late]["ob9"] == "box1 (ob9, was ob1, displaced)"
+    assert names[0].get("ob1", "box1 (ob1)") == "box1 (ob1)"
+    assert all(v.startswith("ob2") for n in names for k, v in n.items() if k == "ob2")
 
 
 def test_crop_and_readable_frames(tmp_path: Path) -> None:

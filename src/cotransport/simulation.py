@@ -85,6 +85,9 @@ class Simulation:
             assigner=scenario.assigner, assigner_params=scenario.assigner_params,
             assigner_rng=self.streams.take("assigner"),
         ))
+        # The weights' terms are a full trace's (docs/trace.md): not built for a light one
+        # unless the records are kept (they are kept whole).
+        self.planner.record_terms = keep_records or trace_detail != "light"
         self.t = 0.0
         self.cycle = 0
         self._kept: list[CycleRecord] | None = [] if keep_records else None

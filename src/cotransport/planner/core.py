@@ -191,6 +191,9 @@ class Planner:
         #: last landmark reading with those holders): `_estimate_object`.
         self._fit_bias: dict[int, tuple[tuple[tuple[str, int | None], ...], float]] = {}
         self.last_shot: dict[str, SensorShot] = {}  # for the trace only
+        # Whether the record carries each weight's terms (`CycleRecord.terms`): a run that
+        # writes a light trace and keeps no records turns it off (nothing would read them).
+        self.record_terms = True
         self._reported: set[str] = set()  # robots heard from this cycle
 
     def _generate(self, view: Belief, tasks: Sequence[Task], free: Sequence[RobotState]
@@ -602,7 +605,8 @@ class Planner:
         left = [s for s in statuses if s != "reached"]
         overall = left[0] if left else "reached"
         record = build_record(self, t, statuses, whys, instances, result, weights, free_ids,
-                              n_min, planning_time, parts_s, terms=terms)
+                              n_min, planning_time, parts_s,
+                              terms=terms if self.record_terms else None)
         change_key = progress_key(self)
         for view in self.beliefs:
             view.cycle += 1
