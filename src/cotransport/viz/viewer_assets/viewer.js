@@ -387,8 +387,8 @@
       h("span", { class: "swatch", style: "background:" + (actTask ? colourOf(actTask) : "#fff") + ";border:1px solid #000" }, c0);
       c0.appendChild(document.createTextNode(rob.id));
       td(tr, rob.free ? "free" : "bound");
-      td(tr, rob.sense ? rob.sense + " (" + taskOf(rob.sense) + ")" : "-");
-      td(tr, rob.act ? rob.act + " (" + actTask + ")" : "-");
+      td(tr, rob.sense ? instName(k, rob.sense) + " (" + taskOf(rob.sense) + ")" : "-");
+      td(tr, rob.act ? instName(k, rob.act) + " (" + actTask + ")" : "-");
       td(tr, rob.grasping === null || rob.grasping === undefined ? "-" : String(rob.grasping));
       td(tr, rob.heard === false ? "no" : "yes", { class: rob.heard === false ? "relaxed" : "" });
       const t = trueRobots[rob.id];
