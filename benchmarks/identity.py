@@ -148,9 +148,17 @@ def compare_case(base: Path, new: Path, name: str, limit: int = 8) -> list[str]:
     out += [f"header{d[len('x'):]}" for d in _diffs(hb, hn, "x")]
     if len(tb.records) != len(tn.records):
         out.append(f"records: {len(tb.records)} != {len(tn.records)}")
+    # A baseline before format 8 has no `terms` and no `truth_id` (additions: the records
+    # are otherwise the same), so the new side is compared without them.
+    fmt = tb.header.get("format", 1)
+    before_8 = isinstance(fmt, int) and fmt < 8
     for rb, rn in zip(tb.records, tn.records, strict=False):
         a = {k: v for k, v in rb.to_dict().items() if k not in IGNORED_RECORD}
         b = {k: v for k, v in rn.to_dict().items() if k not in IGNORED_RECORD}
+        if before_8:
+            b.pop("terms", None)
+            for ob in b.get("known_obstacles", []):
+                ob.pop("truth_id", None)
         out += [f"cycle {rb.cycle}{d[len('x'):]}" for d in _diffs(a, b, "x")]
         if len(out) >= limit:
             break
