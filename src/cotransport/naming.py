@@ -16,6 +16,7 @@ from __future__ import annotations
 
 import re
 from collections.abc import Mapping, Sequence
+from functools import lru_cache
 from typing import TYPE_CHECKING
 
 from cotransport.record import CycleRecord, KnownObstacleEntry, TrueObstacle
@@ -112,6 +113,13 @@ def label(known_id: str, truth_id: str | None) -> str:
     return f"{truth_id} ({known_id})"
 
 
+@lru_cache(maxsize=64)
+def _pattern(ids: tuple[str, ...]) -> re.Pattern[str]:
+    """A whole known id, alone or ending an instance's (`d-ob4`), the longest first."""
+    return re.compile(r"(?<![\w-])((?:\w+-)?(" + "|".join(
+        re.escape(k) for k in sorted(ids, key=len, reverse=True)) + r"))(?![\w-])")
+
+
 def in_text(text: str, names: Mapping[str, str]) -> str:
     """`text` (an event) with the first mention of each known obstacle id of `names`
     (`aliases`) followed by the scenario's name: `obstacle ob4 detected` -> `obstacle ob4
@@ -121,8 +129,7 @@ def in_text(text: str, names: Mapping[str, str]) -> str:
     names = {k: v for k, v in names.items() if k != v}
     if not names:
         return text
-    pattern = re.compile(r"(?<![\w-])((?:\w+-)?(" + "|".join(
-        re.escape(k) for k in sorted(names, key=len, reverse=True)) + r"))(?![\w-])")
+    pattern = _pattern(tuple(sorted(names)))
     seen: set[str] = set()
 
     def named(m: re.Match[str]) -> str:
