@@ -146,8 +146,10 @@ def test_random_depends_on_its_stream_and_only_on_it() -> None:
 def test_unknown_names_and_parameters_are_one_line_errors(tmp_path: Path) -> None:
     for text, key, msg in [
         ("assigner: greedyy\n", "assigner", "did you mean greedy?"),
-        ("assigner: {name: random, p_optinal: 0.5}\n", "assigner", "no parameter 'p_optinal'"),
-        ("assigner: {name: random, p_optional: yes}\n", "assigner", "must be float"),
+        ("assigner: {name: greedyy}\n", "assigner.name", "did you mean greedy?"),
+        ("assigner: {name: random, p_optinal: 0.5}\n", "assigner.p_optinal",
+         "no parameter 'p_optinal'"),
+        ("assigner: {name: random, p_optional: yes}\n", "assigner.p_optional", "must be float"),
         ("assigner: {p_optional: 0.5}\n", "assigner.name", "required"),
         ("assigner: [paper]\n", "assigner", "must be a name"),
     ]:

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 import math
 from pathlib import Path
 from types import MappingProxyType
@@ -22,6 +23,7 @@ from cotransport.params import (
 )
 
 PAPER = Path(__file__).resolve().parents[1] / "configs" / "paper.yaml"
+ROOT_DATA = Path(__file__).resolve().parent / "data"
 
 
 def test_defaults_are_paper_yaml() -> None:
@@ -307,3 +309,50 @@ def test_whole_floats_fit_integer_parameters() -> None:
         check_overrides({"physics_hz": 120.5}, file="f")
     with pytest.raises(ParamError, match="expected a finite number"):
         check_overrides({"cycle_s": 10**400}, file="f")
+
+
+def _as_yaml(value: object) -> str:
+    """A value as one would type it after `--set KEY=` (YAML flow style)."""
+    return yaml.safe_dump(value, default_flow_style=True).removesuffix("\n...\n").strip()
+
+
+@pytest.mark.parametrize("key", sorted(defaults()))
+def test_every_default_is_accepted_as_given(key: str) -> None:
+    """Each parameter's own default passes its own bounds, by every path a user has."""
+    value = defaults()[key]
+    assert parse_set([f"{key}={_as_yaml(value)}"]) == {key: value}
+    assert check_overrides({key: value}, file="s.yaml") == {key: value}
+    space, _, bare = key.rpartition(".")
+    if space:  # nested by namespace, as a scenario may write it
+        assert check_overrides({space: {bare: value}}, file="s.yaml") == {key: value}
+    unit = param_table()[key]["unit"]
+    if unit and isinstance(value, float):  # and written with its unit
+        assert parse_set([f"{key}={value!r} {unit}"]) == {key: value}
+
+
+def test_every_default_is_accepted_by_a_scenario_and_the_command_line(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    from cotransport.cli import main
+    from cotransport.scenario import load_scenario
+
+    every = defaults()
+    text = (ROOT_DATA / "small.yaml").read_text(encoding="utf-8")
+    path = tmp_path / "all.yaml"
+    path.write_text(text + "params: " + json.dumps(every) + "\n", encoding="utf-8")
+    assert dict(load_scenario(path).params) == every
+    sets = [a for k, v in every.items() for a in ("--set", f"{k}={_as_yaml(v)}")]
+    assert main(["validate", str(path), *sets]) == 0
+    out, err = capsys.readouterr()
+    assert "params as in configs/paper.yaml" in out and err == ""
+    # The one a user met: the documented default of the landmark noise.
+    assert main(["validate", "sim1", "--set", "sensor.landmark_noise=0"]) == 0
+    assert capsys.readouterr().err == ""
+
+
+def test_every_default_fits_the_schema() -> None:
+    jsonschema = pytest.importorskip("jsonschema")
+    from cotransport.schema import params_schema
+
+    schema = params_schema()
+    for key, value in defaults().items():
+        jsonschema.validate(value, schema["properties"][key])

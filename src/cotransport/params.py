@@ -209,6 +209,7 @@ _POSITIVE_UNITS = {"s", "m", "m/s", "N", "kg", "Hz", "cycles", "deg", "robots", 
 _BOUNDS: dict[str, str | None] = {
     "object.grasp_positions": None,  # body-frame coordinates: any sign
     "sensor.position_noise": ">=0",
+    "sensor.landmark_noise": ">=0",  # 0 (the default): the noise-free simulations
     "odometry.drift": ">=0",
     "robot.compliance": ">=0",
     "sensor.detect_fraction": "(0,1]",

@@ -172,8 +172,10 @@ def _obstacles(raw: Any, params: Mapping[str, Any], file: str) -> list[tuple[str
         kind = item.get("type")
         if kind is None:
             _fail(file, (*loc, "type"), "required key is missing (box or wall)")
+        if not isinstance(kind, str):  # a list or a mapping is not even hashable
+            _fail(file, (*loc, "type"), f"must be box or wall, got {_short(kind)}")
         if kind not in _OBSTACLE_TYPES:
-            hint = suggest(str(kind), _OBSTACLE_TYPES)
+            hint = suggest(kind, _OBSTACLE_TYPES)
             tail = f"did you mean {hint[0]}?" if hint else "expected box or wall"
             _fail(file, (*loc, "type"), f"unknown obstacle type {kind!r}; {tail}")
         parsed.append((_key_path(loc), _validate(_OBSTACLE_TYPES[kind], item, file, loc)))
@@ -222,8 +224,10 @@ def _faults(raw: Any, robot_ids: Sequence[str], file: str) -> tuple[FaultSpec, .
         kind = item.get("kind")
         if kind is None:
             _fail(file, (*loc, "kind"), f"required key is missing ({kinds})")
+        if not isinstance(kind, str):  # a list or a mapping is not even hashable
+            _fail(file, (*loc, "kind"), f"must be one of {kinds}, got {_short(kind)}")
         if kind not in _FAULT_KINDS:
-            hint = suggest(str(kind), _FAULT_KINDS)
+            hint = suggest(kind, _FAULT_KINDS)
             tail = f"did you mean {hint[0]}?" if hint else f"expected {kinds}"
             _fail(file, (*loc, "kind"), f"unknown fault kind {kind!r}; {tail}")
         m = _validate(_FAULT_KINDS[kind], item, file, loc)

@@ -516,11 +516,13 @@ def _assigner(raw: Any, file: str, key: str) -> tuple[str, dict[str, Any]]:
     else:
         _fail(file, key, f"must be a name or {{name: ..., params}}, got {_short(raw)}")
     known = registered_assigners()
+    given = isinstance(raw, Mapping)  # then the name and each parameter have their own key
     if name not in known:
-        _fail(file, key, ASSIGNERS.unknown(name, known))
+        _fail(file, f"{key}.name" if given else key, ASSIGNERS.unknown(name, known))
     problem = check_assigner_params(name, params)
     if problem:
-        _fail(file, key, problem)
+        bad = next((p for p, v in params.items() if check_assigner_params(name, {p: v})), None)
+        _fail(file, f"{key}.{bad}" if bad is not None else key, problem)
     return name, params
 
 
