@@ -41,6 +41,11 @@ if TYPE_CHECKING:
     from cotransport.worldgen import generate
 
 
+def __dir__() -> list[str]:
+    """The module's names and the lazy ones (`__all__`), none of them imported."""
+    return sorted(set(globals()) | set(__all__))
+
+
 def __getattr__(name: str) -> Any:
     if name in _EXPORTS:
         return getattr(import_module(_EXPORTS[name]), name)

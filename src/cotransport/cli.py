@@ -441,10 +441,47 @@ def _time_notes(trace: Any, times: Sequence[float]) -> list[str]:
     return notes
 
 
-def _trace_file(given: Path) -> Path:
-    """The trace a run directory (or a trace file) names: its trace.jsonl or .jsonl.gz."""
+#: Keys a scenario file has and a trace's header line does not: `render` or `view` given
+#: a scenario says so, and how to get a trace, instead of failing on its first line.
+_SCENARIO_KEYS = frozenset({"world", "object", "objects", "robots", "obstacles"})
+
+
+def _is_scenario(given: Path) -> bool:
+    """`given` is (or names) a scenario file, not a trace: a .yaml file, a YAML mapping
+    with a scenario's keys, or the name of a shipped scenario that is no file here."""
+    from cotransport import shipped
+
+    if not given.exists():
+        return shipped.path(str(given)) is not None
+    if not given.is_file():
+        return False
+    if given.suffix.lower() in (".yaml", ".yml"):
+        return True
+    try:
+        with given.open("rb") as fh:
+            head = fh.read(1 << 20)
+        text = head.decode("utf-8")
+    except (OSError, UnicodeDecodeError):  # a gzip trace, or unreadable: the loader says
+        return False
+    if text.lstrip().startswith("{"):  # JSON lines: a trace (perhaps a broken one)
+        return False
+    import yaml
+
+    try:
+        data = yaml.safe_load(text)
+    except yaml.YAMLError:
+        return False
+    return isinstance(data, dict) and bool(_SCENARIO_KEYS & set(data))
+
+
+def _trace_file(given: Path, command: str) -> Path:
+    """The trace a run directory (or a trace file) names: its trace.jsonl or .jsonl.gz.
+    A scenario given instead is bad input that says how to get a trace."""
     from cotransport.trace import find_trace
 
+    if _is_scenario(given):
+        raise InputError(str(given), None, f"is a scenario, not a trace; run it first "
+                         f"(cotransport run {given} --out DIR), then cotransport {command} DIR")
     if given.is_file():
         return given
     if not given.is_dir():
@@ -462,7 +499,7 @@ def _render(args: argparse.Namespace) -> int:
 
     given = Path(args.run_dir)
     run_dir = given.parent if given.is_file() else given
-    _trace_file(given)
+    _trace_file(given, "render")
     times = None
     if args.times:
         try:
@@ -499,7 +536,7 @@ def _view(args: argparse.Namespace) -> int:
     from cotransport.viz.viewer import write_view
 
     run_dir = Path(args.run_dir)
-    trace_file = _trace_file(run_dir)
+    trace_file = _trace_file(run_dir, "view")
     target = Path(args.out) if args.out else trace_file.parent / "view.html"
     if target.is_dir():
         raise InputError(str(target), "--out", "is a directory; give a file name, e.g. view.html")

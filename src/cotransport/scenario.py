@@ -622,9 +622,9 @@ def describe(scenario: Scenario) -> str:
     ]
     lines = [
         f"{s.name}" + (f": {s.description}" if s.description else ""),
-        f"  source {s.source or '-'}, seed {s.seed}, time limit {_fmt(s.duration)} s",
+        f"  source {s.source or '-'}, seed {s.seed}, time limit {s.duration:g} s",
         f"  world {_fmt(s.world_size[0])} x {_fmt(s.world_size[1])} m; {where}",
-        f"  {len(s.robots)} robots: "
+        f"  {len(s.robots)} robot{'' if len(s.robots) == 1 else 's'}: "
         + ", ".join(f"{r.id} ({r.pose[0]:.2f}, {r.pose[1]:.2f})" for r in s.robots),
         f"  obstacles: {_count_of(boxes, 'box', 'boxes')}, {_count_of(walls, 'wall', 'walls')}",
         f"  tasks: {', '.join(s.tasks)}; assigner {s.assigner}"

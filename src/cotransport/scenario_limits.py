@@ -74,4 +74,9 @@ def _fail(file: str, loc: Iterable[str | int] | str | None, message: str) -> NoR
 
 
 def _fmt(v: float) -> str:
-    return f"{v:.3g}"
+    """A number for people: three significant digits (12.3, 0.25), a whole number from a
+    thousand on in full (1000 s, not 1e+03 s); an exponent only past 1e15 or below 1e-4."""
+    text = f"{v:.3g}"
+    if "e+" in text and abs(v) < 1e15:
+        return f"{v:.0f}"
+    return text

@@ -37,7 +37,7 @@ from cotransport.worldgen.cspace import (
     free_space,
     shortest_route,
 )
-from cotransport.worldgen.families import Family, _num
+from cotransport.worldgen.families import Family, _num, count_text
 
 _GAP = 1e-3  # m: "against" means this close (touching survives millimetre rounding)
 
@@ -384,8 +384,9 @@ def _draw_once(seed: int, rng: np.random.Generator, fam: Family,
                  *({"type": "box", "pose": list(b)} for b in d.boxes)]
     kinds = ", ".join(d.wall_kinds)
     desc = (f"generated ({fam.name}, seed {seed}): {_num(d.size[0])} x {_num(d.size[1])} m, "
-            f"{len(d.robots)} robots ({d.robot_mode}), {len(d.boxes)} boxes, "
-            f"{len(d.walls)} walls" + (f" ({kinds})" if kinds else "")
+            f"{count_text(len(d.robots), 'robot')} ({d.robot_mode}), "
+            f"{count_text(len(d.boxes), 'box', 'boxes')}, "
+            f"{count_text(len(d.walls), 'wall')}" + (f" ({kinds})" if kinds else "")
             + (", noise and drift" if params else ""))
     data = scenario_head(f"gen-{fam.name}-{seed}", desc, seed, duration, params)
     data.update({

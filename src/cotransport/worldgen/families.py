@@ -84,6 +84,11 @@ def format_range(value: Range) -> str:
     return _num(value)
 
 
+def count_text(n: int, one: str, many: str | None = None) -> str:
+    """`1 wall`, `3 walls`, `0 boxes`: a count with its noun, singular for one."""
+    return f"{n} {one if n == 1 else (many or one + 's')}"
+
+
 def _num(v: float) -> str:
     return str(int(v)) if float(v).is_integer() else f"{v:g}"
 

@@ -58,6 +58,7 @@ from cotransport.worldgen.cspace import (
     shortest_route,
 )
 from cotransport.worldgen.draw import scenario_head, time_limit
+from cotransport.worldgen.families import count_text
 
 AISLE = 2.6  # m, between rack rows: the formation (1.4 m deep) and a robot pass each other
 RACK_D = 1.0  # m, a rack's depth (a double-sided rack)
@@ -295,9 +296,11 @@ def draw_warehouse(seed: int, rng: np.random.Generator, params: dict[str, Any], 
     per_object = math.ceil(len(wh.boxes) / max(1, objects))
     duration = time_limit(ideal, per_object)
     w, h = wh.size
-    desc = (f"generated (warehouse, seed {seed}): {w:g} x {h:g} m, {wh.m} rack "
-            f"block{'s' if wh.m > 1 else ''} of {wh.n - 1} rows, {robots} robots, {objects} "
-            f"objects, {len(wh.boxes)} boxes" + (", noise and drift" if noise_params else ""))
+    desc = (f"generated (warehouse, seed {seed}): {w:g} x {h:g} m, "
+            f"{count_text(wh.m, 'rack block')} of {count_text(wh.n - 1, 'row')}, "
+            f"{count_text(robots, 'robot')}, {count_text(objects, 'object')}, "
+            f"{count_text(len(wh.boxes), 'box', 'boxes')}"
+            + (", noise and drift" if noise_params else ""))
     data = scenario_head(f"gen-warehouse-{robots}-{seed}", desc, seed, duration, noise_params)
     data.update({
         "world": {"size": [w, h]},
