@@ -233,7 +233,7 @@ def test_every_key_with_every_wrong_type_is_one_line(tmp_path: Path,
     assert not missed, missed
     assert len(walk.cases) > 500  # every parameter, in three spellings, and the rest
 
-    started = time.perf_counter()
+    started = time.process_time()  # CPU time: what the cases cost, whatever the load
     failures: list[str] = []
     for n, (doc, path, wrong) in enumerate(walk.cases):
         file = tmp_path / f"case{n}.yaml"
@@ -249,6 +249,33 @@ def test_every_key_with_every_wrong_type_is_one_line(tmp_path: Path,
                 or not err.startswith(prefix) or err[len(prefix)] not in ":.[":
             failures.append(f"{shown}: exit {code}, stderr {err!r}, stdout {out[:60]!r}")
         file.unlink()
-    elapsed = time.perf_counter() - started
+    elapsed = time.process_time() - started
     assert not failures, f"{len(failures)} of {len(walk.cases)}:\n" + "\n".join(failures[:40])
-    assert elapsed < 30, f"{len(walk.cases)} cases took {elapsed:.0f} s"
+    assert elapsed < 30, f"{len(walk.cases)} cases took {elapsed:.0f} s of CPU"
+
+
+def test_every_parameter_set_with_every_wrong_type_is_one_line(
+        capsys: pytest.CaptureFixture[str]) -> None:
+    """`--set KEY=VALUE` the same way: each parameter (by every name the schema gives it),
+    each wrong value written as YAML on the command line."""
+    root = _schema()
+    props = root["properties"]["params"]["properties"]
+    small = Path(__file__).resolve().parent / "data" / "small.yaml"
+    failures: list[str] = []
+    tried = 0
+    for name, schema in props.items():
+        if schema.get("type") == "object":  # a namespace: `--set search={...}` is no name
+            continue
+        for wrong in WRONG:
+            if jsonschema.Draft202012Validator(schema).is_valid(wrong):
+                continue
+            text = json.dumps(wrong)
+            tried += 1
+            code = main(["validate", str(small), "--set", f"{name}={text}"])
+            out, err = capsys.readouterr()
+            prefix = f"cotransport: command line: --set {name}"
+            if code != 2 or err.count("\n") != 1 or not err.startswith(prefix) \
+                    or err[len(prefix)] not in ":[" or out:
+                failures.append(f"--set {name}={text}: exit {code}, stderr {err!r}")
+    assert tried > 300
+    assert not failures, "\n".join(failures[:40])
