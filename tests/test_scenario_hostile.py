@@ -117,8 +117,9 @@ class _Walk:
                 continue
             self.seen.add(key)
             self.descend(doc, path, branch)
-        if path and (pattern, 0) not in self.seen:
-            self.seen.add((pattern, 0))
+        # Once per key of each kind (a box's pose and a wall's are two keys).
+        if path and (pattern, -id(schema)) not in self.seen:
+            self.seen.add((pattern, -id(schema)))
             for wrong in WRONG:
                 if not self.valid(schema, wrong):
                     self.cases.append((doc, path, wrong))
@@ -205,6 +206,17 @@ def _validate(path: Path) -> tuple[int, str, str]:
     return code, out.getvalue(), err.getvalue()
 
 
+def _once_per_test(monkeypatch: pytest.MonkeyPatch) -> None:
+    """What each call would build again the same: the plugin registries' scan of the
+    installed distributions' entry points (some 30 ms in a large environment; nothing is
+    installed during the test) and the command line's argparse parser (some 20 ms)."""
+    from cotransport import cli
+    from cotransport.planner import registry
+
+    monkeypatch.setattr(registry, "entry_points", functools.cache(registry.entry_points))
+    monkeypatch.setattr(cli, "_parser", functools.cache(cli._parser))
+
+
 def test_the_bases_are_valid(tmp_path: Path) -> None:
     schema = _schema()
     for n, base in enumerate(BASES):
@@ -217,12 +229,7 @@ def test_the_bases_are_valid(tmp_path: Path) -> None:
 
 def test_every_key_with_every_wrong_type_is_one_line(tmp_path: Path,
                                                      monkeypatch: pytest.MonkeyPatch) -> None:
-    # The plugin registries scan the installed distributions' entry points on every
-    # scenario (some 30 ms each in a large environment); nothing is installed during the
-    # test, so the scan is made once.
-    from cotransport.planner import registry
-
-    monkeypatch.setattr(registry, "entry_points", functools.cache(registry.entry_points))
+    _once_per_test(monkeypatch)
     walk = _Walk(_schema())
     for base in BASES:
         walk.walk(base, (), walk.root)
@@ -255,9 +262,10 @@ def test_every_key_with_every_wrong_type_is_one_line(tmp_path: Path,
 
 
 def test_every_parameter_set_with_every_wrong_type_is_one_line(
-        capsys: pytest.CaptureFixture[str]) -> None:
+        capsys: pytest.CaptureFixture[str], monkeypatch: pytest.MonkeyPatch) -> None:
     """`--set KEY=VALUE` the same way: each parameter (by every name the schema gives it),
     each wrong value written as YAML on the command line."""
+    _once_per_test(monkeypatch)
     root = _schema()
     props = root["properties"]["params"]["properties"]
     small = Path(__file__).resolve().parent / "data" / "small.yaml"
