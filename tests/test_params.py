@@ -326,7 +326,7 @@ def test_every_default_is_accepted_as_given(key: str) -> None:
     if space:  # nested by namespace, as a scenario may write it
         assert check_overrides({space: {bare: value}}, file="s.yaml") == {key: value}
     unit = param_table()[key]["unit"]
-    if unit and isinstance(value, float):  # and written with its unit
+    if unit and isinstance(value, int | float) and not isinstance(value, bool):  # with its unit
         assert parse_set([f"{key}={value!r} {unit}"]) == {key: value}
 
 
