@@ -123,3 +123,12 @@ def test_the_readme_says_the_experiment_exits_1() -> None:
     window = load_scenario("experiment").duration
     assert "`cotransport run experiment` exits 1 by design" in text
     assert f"its {window:g} s window ends before the object reaches the goal" in text
+
+
+def test_view_of_a_deeply_nested_file_is_one_line(
+        tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    deep = tmp_path / "deep.jsonl"
+    deep.write_text("[" * 100_000 + "\n", encoding="utf-8")
+    code, _, err = _cli(capsys, "view", str(deep))
+    assert code == 2 and err.count("\n") == 1, err
+    assert err.startswith(f"cotransport: {deep}:1: nested too deep"), err

@@ -469,7 +469,7 @@ def _is_scenario(given: Path) -> bool:
 
     try:
         data = yaml.safe_load(text)
-    except yaml.YAMLError:
+    except (yaml.YAMLError, RecursionError, ValueError, TypeError):  # not YAML: a trace?
         return False
     return isinstance(data, dict) and bool(_SCENARIO_KEYS & set(data))
 

@@ -202,6 +202,8 @@ class Trace:
                     warnings.append(f"{path}:{n}: torn last line skipped ({exc.msg})")
                     break
                 raise TraceError(f"{path}:{n}: corrupt line before the end ({exc.msg})") from None
+            except RecursionError:  # `[[[[...` thousands deep: no trace line nests so
+                raise TraceError(f"{path}:{n}: nested too deep for a trace line") from None
             if not isinstance(obj, dict):
                 raise TraceError(f"{path}:{n}: expected a JSON object, got {type(obj).__name__}")
             objs.append(obj)
