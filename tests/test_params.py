@@ -356,3 +356,16 @@ def test_every_default_fits_the_schema() -> None:
     schema = params_schema()
     for key, value in defaults().items():
         jsonschema.validate(value, schema["properties"][key])
+
+
+@pytest.mark.parametrize(("text", "why"), [
+    ("[" * 50_000, "nested too deep"),
+    ("9" * 5_000, "Exceeds the limit"),
+    ("[1, 2", "expected ','"),
+])
+def test_set_values_yaml_cannot_read_are_one_line(text: str, why: str) -> None:
+    with pytest.raises(ParamError) as info:
+        parse_set([f"T_old={text}"])
+    msg = str(info.value)
+    assert msg.startswith("command line: --set T_old: cannot read value ") and why in msg
+    assert len(msg) < 200 and "\n" not in msg and "set_int_max_str_digits" not in msg

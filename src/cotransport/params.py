@@ -195,6 +195,12 @@ def canonical_key(name: str, *, file: str, key: str | None = None) -> str:
     return _raise(file, shown, f"unknown parameter{hint}")
 
 
+def _short(text: str) -> str:
+    """`text` quoted, cut to 60 characters (a value of 50,000 brackets is not echoed)."""
+    shown = repr(text)
+    return shown if len(shown) <= 60 else shown[:57] + "..."
+
+
 def _raise(file: str, key: str | None, message: str) -> Any:
     raise ParamError(file, key, message)
 
@@ -471,7 +477,12 @@ def parse_set(items: Iterable[str]) -> dict[str, Any]:
             value = yaml.safe_load(text)
         except yaml.YAMLError as exc:
             why = getattr(exc, "problem", None) or "not valid YAML"
-            _raise(COMMAND_LINE, shown, f"cannot read value {text!r}: {why}")
+            _raise(COMMAND_LINE, shown, f"cannot read value {_short(text)}: {why}")
+        except RecursionError:
+            _raise(COMMAND_LINE, shown, f"cannot read value {_short(text)}: nested too deep")
+        except (ValueError, TypeError, OverflowError) as exc:  # an int of 5,000 digits, ...
+            why = str(exc).split(";")[0]  # not Python's advice on its own limits
+            _raise(COMMAND_LINE, shown, f"cannot read value {_short(text)}: {why}")
         full, checked = _check_one(name, value, file=COMMAND_LINE, shown=shown)
         out.pop(full, None)  # keep the order given
         out[full] = checked
