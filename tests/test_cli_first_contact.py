@@ -132,3 +132,15 @@ def test_view_of_a_deeply_nested_file_is_one_line(
     code, _, err = _cli(capsys, "view", str(deep))
     assert code == 2 and err.count("\n") == 1, err
     assert err.startswith(f"cotransport: {deep}:1: nested too deep"), err
+
+
+@pytest.mark.parametrize(("seed", "why"), [
+    (str(2**63), "--seed: at most 2**63 - 1, got 9223372036854775808"),
+    ("9" * 5000, "--seed: must be a whole number, got '999"),
+])
+def test_generate_refuses_a_seed_a_scenario_cannot_hold(
+        seed: str, why: str, tmp_path: Path, capsys: pytest.CaptureFixture[str]) -> None:
+    code, _, err = _cli(capsys, "generate", "--seed", seed, "-o", str(tmp_path / "w.yaml"))
+    assert code == 2 and err.count("\n") == 1 and len(err) < 200, err
+    assert err.startswith(f"cotransport: command line: {why}"), err
+    assert not (tmp_path / "w.yaml").exists()

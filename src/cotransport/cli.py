@@ -614,7 +614,8 @@ def _generate(args: argparse.Namespace) -> int:
     try:
         seed = int(args.seed)
     except ValueError:
-        raise GenerateError(COMMAND_LINE, "--seed", f"must be a whole number, got {args.seed!r}") \
+        shown = args.seed if len(args.seed) <= 40 else args.seed[:37] + "..."
+        raise GenerateError(COMMAND_LINE, "--seed", f"must be a whole number, got {shown!r}") \
             from None
     ranges = {key: parse_range(key, getattr(args, key),
                                warehouse=args.family == "warehouse")

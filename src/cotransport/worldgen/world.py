@@ -19,6 +19,7 @@ import numpy as np
 
 from cotransport.errors import InputError
 from cotransport.params import COMMAND_LINE, defaults
+from cotransport.scenario_limits import MAX_SEED, _short
 from cotransport.worldgen.cspace import Route
 from cotransport.worldgen.draw import _Draw, _draw_once, _int_in, _Redraw
 from cotransport.worldgen.families import (
@@ -133,6 +134,8 @@ def generate_world(seed: int, *, robots: Range | None = None, boxes: Range | Non
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise GenerateError(COMMAND_LINE, "--seed", f"must be a whole number >= 0, got {seed!r}")
     seed = int(seed)
+    if seed > MAX_SEED:  # the scenario it writes could not hold it
+        raise GenerateError(COMMAND_LINE, "--seed", f"at most 2**63 - 1, got {_short(seed)}")
     name = family or "any"
     if name not in FAMILIES:
         raise GenerateError(COMMAND_LINE, "--family",
