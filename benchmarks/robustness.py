@@ -38,6 +38,7 @@ from typing import Any
 
 from cotransport.trace import atomic_write_text, temp_path_for
 from cotransport.worldgen import BENCHMARK_FAMILIES, FAMILIES, generate_world
+from cotransport.worldgen.families import count_text
 from machine import machine
 
 ROOT = Path(__file__).resolve().parents[1]
@@ -162,11 +163,13 @@ def section(label: str, rows: list[dict[str, Any]], families: list[str], argv: s
         end = ""
         if r.get("object_status"):
             end = (f"; at the end the object was {r['object_status']} with "
-                   f"{r.get('holders', 0)} holders, {r.get('goal_distance_m', float('nan')):.2f} m "
+                   f"{count_text(r.get('holders', 0), 'holder')}, "
+                   f"{r.get('goal_distance_m', float('nan')):.2f} m "
                    "from the goal")
         lines.append(
             f"- {r['family']} seed {r['seed']}: **{r['status']}** ({r['reason']}{end}); "
-            f"{r['robots']} robots, {r['boxes']} boxes, {r['walls']} walls, "
+            f"{count_text(r['robots'], 'robot')}, {count_text(r['boxes'], 'box', 'boxes')}, "
+            f"{count_text(r['walls'], 'wall')}, "
             f"{r['world_w']:g} x {r['world_h']:g} m, ideal {r['ideal_s']:.0f} s. "
             f"`{r['command']}`")
     lines += [f"<!-- end: {label} -->", ""]
