@@ -256,6 +256,8 @@ def displaced_obstacles(trace: Trace) -> list[set[str]]:
         poly = _poly(ob.get("polygon", []))
         if poly is not None:
             start[str(ob["id"])] = (poly.centroid.x, poly.centroid.y)
+    fmt = trace.header.get("format", 1)
+    linked = isinstance(fmt, int) and fmt >= naming.TRUTH_ID_FORMAT
     finished: set[str] = set()
     out: list[set[str]] = []
     for rec in trace.records:
@@ -264,11 +266,14 @@ def displaced_obstacles(trace: Trace) -> list[set[str]]:
         for ev in rec.events:
             if " finished displace d-" in ev:
                 finished.add(ev.rsplit(" d-", 1)[1])
+        if linked:
+            tids = [ob.truth_id for ob in rec.known_obstacles]
+        else:
+            tids = naming.match_ids([None if ob.robot is not None else _poly(ob.polygon)
+                                     for ob in rec.known_obstacles], truth)
         moved: set[str] = set()
-        for ob in rec.known_obstacles:
-            poly = _poly(ob.polygon)
-            tid = _best_match(poly, truth) if poly is not None and truth else None
-            if tid is not None:
+        for ob, tid in zip(rec.known_obstacles, tids, strict=True):
+            if tid is not None and tid in truth:
                 c, s = truth[tid].centroid, start.get(tid)
                 if s is not None and math.hypot(c.x - s[0], c.y - s[1]) > DISPLACED_M:
                     moved.add(ob.id)
