@@ -8,8 +8,8 @@ World k (k = 0, 1, ...) is family FAMILIES[k % len(FAMILIES)] with seed k // len
 by the generator (cotransport.worldgen, as `cotransport generate` writes it) and run as a
 subprocess `cotransport run FILE --out DIR --quiet --no-plots` under a wall-clock
 timeout: a run past it is killed and recorded as `hang`, and never blocks the benchmark.
-The outcome is read from the run's summary.json (reached / timeout / deadlock / error);
-the completion time is compared with the ideal, the formation's shortest route (walls
+The outcome is read from the run's summary.json (reached / unreachable / timeout / deadlock /
+error); the completion time is compared with the ideal, the formation's shortest route (walls
 only) at handling speed.
 
 docs/robustness.md holds one section per --label (e.g. `before` and `after` a fix): a
@@ -43,7 +43,7 @@ from machine import machine
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "robustness.md"
 RESULTS = ROOT / "benchmarks" / "results"
-STATUSES = ("reached", "timeout", "deadlock", "error", "hang")
+STATUSES = ("reached", "unreachable", "timeout", "deadlock", "error", "hang")
 _LABEL = re.compile(r"[A-Za-z0-9_.-]+")
 
 
@@ -138,9 +138,9 @@ def section(label: str, rows: list[dict[str, Any]], families: list[str], argv: s
         f"`python benchmarks/robustness.py {argv}` on {when}; machine: {machine()}; "
         f"{len(rows)} worlds in {took / 60:.1f} min of wall time.",
         "",
-        "| family | worlds | reached | timeout | deadlock | error | hang | "
+        "| family | worlds | reached | unreachable | timeout | deadlock | error | hang | "
         "time / ideal (median / max, reached) |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     groups = [(f, [r for r in rows if r["family"] == f]) for f in families] + [("all", rows)]
     for fam, group in groups:

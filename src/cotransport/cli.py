@@ -2,9 +2,9 @@
 scenarios | schema`.
 
 Exit codes: 0 the object reached its goal (sweep: the sweep ran); 1 it did not (timeout,
-deadlock); 2 bad input (one line on stderr, nothing run); 3 an internal error (one line on
-stderr, the traceback in `<out>/error.log`, the summary's status "error"; sweep: every run
-failed); 130 interrupted (Ctrl-C; a sweep resumes where it stopped); 143 terminated
+deadlock, unreachable); 2 bad input (one line on stderr, nothing run); 3 an internal error
+(one line on stderr, the traceback in `<out>/error.log`, the summary's status "error";
+sweep: every run failed); 130 interrupted (Ctrl-C; a sweep resumes where it stopped); 143 terminated
 (SIGTERM). On 130 and 143 the trace has its end line and the summary is written.
 """
 

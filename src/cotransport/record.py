@@ -64,7 +64,8 @@ class ObjectEntry:
     name: Str
     #: The planner's estimate.
     pose: Pose
-    #: move, stop_unsearched, stop_waiting, stop_displacing, stop_no_route or reached.
+    #: move, stop_unsearched, stop_waiting, stop_displacing, stop_no_route, unreachable
+    #: or reached.
     status: Str
     #: The handling path, goal last.
     subgoals: list[Point] = field(default_factory=list)

@@ -2,7 +2,7 @@
 
     sim = Simulation(load_scenario("scenarios/sim1.yaml"))
     record = sim.step()      # one cycle; returns that cycle's record (a CycleRecord)
-    result = sim.run()       # to the end: reached, timeout or deadlock
+    result = sim.run()       # to the end: reached, unreachable, timeout or deadlock
 
 Each cycle's record is written to the trace as the run goes when `trace_path` is given
 (`.jsonl`, or `.jsonl.gz` compressed), and is then let go: memory stays bounded however
@@ -23,6 +23,8 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from shapely.geometry import Polygon
+
 from cotransport._version import __version__
 from cotransport.driver import Fleet, RobotReport
 from cotransport.errors import Terminated
@@ -37,7 +39,7 @@ from cotransport.trace import TRACE_FORMAT, Trace, TraceWriter
 
 @dataclass
 class RunResult:
-    status: str  # reached | timeout | deadlock | interrupted | terminated | error
+    status: str  # reached | unreachable | timeout | deadlock | interrupted | terminated | error
     reason: str
     summary: dict[str, Any]
     #: The run's trace: the kept records (`keep_records=True`), else read from `trace_path`
@@ -156,6 +158,9 @@ class Simulation:
                 "the object's centre is within the goal tolerance"
                 if len(self.planner.beliefs) == 1
                 else f"every object ({len(self.planner.beliefs)}) has reached its goal")
+        elif any(o.status == "unreachable" for o in record.objects):
+            # The planner proved it from what it knows (`cotransport.planner.reach`).
+            self.status, self.reason = "unreachable", self._unreachable_reason(record)
         else:
             self._unchanged = self._unchanged + 1 if plan.change_key == self._last_key else 0
             self._last_key = plan.change_key
@@ -181,6 +186,35 @@ class Simulation:
                 self.status, self.reason = "timeout", f"time limit of {self.scenario.duration:g} s"
         self._write_pending()
         return record
+
+    def _unreachable_reason(self, record: CycleRecord) -> str:
+        """The planner's proof, for each object it holds for, with its walls' ids in the
+        scenario beside the planner's (the planner knows only what it has seen)."""
+        out = []
+        for view, tasks in zip(self.planner.beliefs, self.planner.task_sets, strict=True):
+            entry = record.objects[view.index]
+            verdict = next((t.verdict for t in tasks if t.verdict is not None), None)
+            if entry.status != "unreachable" or verdict is None:
+                continue
+            names = {oid: sid for oid, outline in zip(verdict.walls, verdict.outlines,
+                                                      strict=True)
+                     if (sid := self._scenario_id(outline)) is not None}
+            text = verdict.text(names)
+            out.append(text if len(record.objects) == 1 else f"object {entry.name}: {text}")
+        return "; ".join(out) or "the goal is unreachable"
+
+    def _scenario_id(self, outline: Any) -> str | None:
+        """The scenario's wall (or walls) a known outline is the measurement of: those it
+        overlaps most, by area."""
+        found = []
+        for ob in self.scenario.obstacles:
+            if ob.type != "wall":
+                continue
+            area = Polygon(ob.polygon).intersection(outline).area
+            if area > 0.05 * min(outline.area, Polygon(ob.polygon).area):
+                found.append((area, ob.id))
+        found.sort(key=lambda a: -a[0])
+        return ", ".join(f"the scenario's {oid}" for _, oid in found) or None
 
     def _write_pending(self) -> None:
         # A record is written once its cycle has run, so that it carries its motion; a run

@@ -16,6 +16,7 @@ from cotransport.driver import Point
 from cotransport.planner.belief import Belief, RobotState
 from cotransport.planner.handling import HandlingRoute
 from cotransport.planner.instances import Ability, TaskInstance
+from cotransport.planner.reach import Unreachable
 from cotransport.planner.registry import Registry
 
 Params = Mapping[str, Any]
@@ -93,8 +94,9 @@ class Capabilities:
     #: The object-motion statuses `stop_reason` may return, as (status, rank): when
     #: several tasks keep the object still, the status of the lowest rank names the
     #: cycle's, and one no task declares ranks after all that are (ties by name). The
-    #: built-in ranks: reached 0 (the goal, which ends an object's run), stop_no_route
-    #: 10, stop_waiting 20 (handle), stop_displacing 30 (displace), stop_unsearched 40
+    #: built-in ranks: reached 0 (the goal, which ends an object's run), unreachable 5
+    #: (a proof that it never will, which ends the run: `cotransport.planner.reach`),
+    #: stop_no_route 10, stop_waiting 20 (handle), stop_displacing 30 (displace), stop_unsearched 40
     #: (search).
     stops: tuple[tuple[str, int], ...] = ()
     #: Fig. 13's letter in the task table; "" for the name's first letter, upper case.
@@ -138,6 +140,10 @@ class Task(ABC):
     def __init__(self, params: Params) -> None:
         #: Why this task stopped the object this cycle (set by `stop_reason`); "" if not.
         self.stop_why = ""
+        #: The proof that the object cannot reach its goal when `stop_reason` says
+        #: "unreachable" (`cotransport.planner.reach`): the simulation ends the run on it
+        #: and names the walls; None otherwise.
+        self.verdict: Unreachable | None = None
         #: The object's handling route as its tasks share it (`HandlingRoute`): the
         #: planner gives every task of one object the same; a task made alone has its own.
         self.route = HandlingRoute()

@@ -34,6 +34,13 @@ from cotransport.planner.belief import Belief, RobotState
 from cotransport.planner.clearing import look_ahead, make_way
 from cotransport.planner.handling import ROUTE_MARGIN
 from cotransport.planner.instances import Ability, TaskInstance
+from cotransport.planner.reach import (
+    CONFIRM_CYCLES,
+    Unreachable,
+    proof_margin,
+    proof_walls,
+    prove_unreachable,
+)
 from cotransport.planner.rearrange import Blocked
 from cotransport.planner.route import FormationPlanner, footprint_vertices
 from cotransport.planner.tasks.base import (
@@ -106,7 +113,8 @@ class HandleObject(Task):
     # Its holders move the object; the route's stops rank first (the goal above all).
     capabilities = Capabilities(
         moves_object=True, holds_object=True, letter="H",
-        stops=(("reached", 0), ("stop_no_route", 10), ("stop_waiting", 20)))
+        stops=(("reached", 0), ("unreachable", 5), ("stop_no_route", 10),
+               ("stop_waiting", 20)))
     parameters = (
         *assignment_parameters(),
         TaskParam("n_min", "", int, (1, 1000), ">0"),
@@ -128,6 +136,9 @@ class HandleObject(Task):
         self._routes: dict[str, tuple[int, Point, list[Point], int]] = {}
         #: obstacle -> the layout (`_layout`) when it was last given a second chance
         self._restored_at: dict[str, tuple[object, ...]] = {}
+        #: The last proof attempt (`_prove`): what it depended on, and its answer.
+        self._proof: tuple[tuple[object, ...], Unreachable | None] | None = None
+        self._proven = 0  # consecutive cycles the proof has held
 
     # --- geometry helpers ---------------------------------------------------------------
 
@@ -175,6 +186,38 @@ class HandleObject(Task):
         retreat = self.route.retreat
         if retreat is not None and (not self.no_route or retreat.to not in belief.subgoals):
             self.route.end_retreat()
+        self._prove(belief)
+
+    def _prove(self, belief: Belief) -> None:
+        """While no route is known: whether the walls known prove that the object can
+        never reach its goal (`cotransport.planner.reach`), and for how many cycles
+        running they have. Tried again only when the known obstacles or the object's
+        place change."""
+        if not self.no_route:
+            self._proof, self._proven, self.verdict = None, 0, None
+            return
+        obs = belief.obstacles
+        x, y, th = belief.object_pose
+        key = (obs.version, round(x, 2), round(y, 2), round(th, 3))
+        if self._proof is None or self._proof[0] != key:
+            extra = set(getattr(obs, "extra", None) or ())
+            walls = proof_walls(list(obs.known.values()), tuple(obs.box_size),  # type: ignore[arg-type]
+                                float(obs.tol), float(obs.noise), extra)
+            footprint = belief.formation_footprint()
+            xy = np.asarray(footprint.exterior.coords, dtype=float) - np.array([x, y])
+            reach = float(np.hypot(xy[:, 0], xy[:, 1]).max())
+            margin = proof_margin(self.params, reach, float(obs.gap))
+            verdict = prove_unreachable(
+                self._router(belief), (x, y), belief.goal,
+                float(self.params["goal_tolerance"]), walls, footprint, margin) \
+                if walls else None
+            self._proof = (key, verdict)
+        verdict = self._proof[1]
+        self._proven = self._proven + 1 if verdict is not None else 0
+        if verdict is not None and self._proven == 1:
+            belief.events.append(f"the goal looks unreachable: {verdict.text()}; "
+                                 f"checked for {CONFIRM_CYCLES} cycles")
+        self.verdict = verdict if self._proven >= CONFIRM_CYCLES else None
 
     def unremovable(self, belief: Belief) -> list[Polygon]:
         """What the handling path must go round: obstacles that will not be displaced,
@@ -427,6 +470,9 @@ class HandleObject(Task):
         if self.reached(belief):
             self.stop_why = "the object's centre is within the goal tolerance"
             return "reached"
+        if self.verdict is not None:
+            self.stop_why = self.verdict.text()
+            return "unreachable"
         retreat = self.route.retreat
         if self.no_route and (retreat is None or not belief.subgoals
                               or belief.subgoals[0] != retreat.to):
