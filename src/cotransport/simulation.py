@@ -204,17 +204,22 @@ class Simulation:
         return "; ".join(out) or "the goal is unreachable"
 
     def _scenario_id(self, outline: Any) -> str | None:
-        """The scenario's wall (or walls) a known outline is the measurement of: those it
-        overlaps most, by area."""
+        """The scenario's wall a known outline is the measurement of: the one it overlaps
+        most (walls that meet at a corner share a little of it), and any other that lies
+        mostly inside it (pieces of two walls joined into one outline)."""
         found = []
         for ob in self.scenario.obstacles:
             if ob.type != "wall":
                 continue
-            area = Polygon(ob.polygon).intersection(outline).area
-            if area > 0.05 * min(outline.area, Polygon(ob.polygon).area):
-                found.append((area, ob.id))
+            poly = Polygon(ob.polygon)
+            area = poly.intersection(outline).area
+            if area > 0.0:
+                found.append((area, area > 0.5 * poly.area, ob.id))
+        if not found:
+            return None
         found.sort(key=lambda a: -a[0])
-        return ", ".join(f"the scenario's {oid}" for _, oid in found) or None
+        ids = [found[0][2], *(oid for _, inside, oid in found[1:] if inside)]
+        return ", ".join(f"the scenario's {oid}" for oid in ids)
 
     def _write_pending(self) -> None:
         # A record is written once its cycle has run, so that it carries its motion; a run

@@ -198,11 +198,16 @@ class HandleObject(Task):
             return
         obs = belief.obstacles
         x, y, th = belief.object_pose
-        key = (obs.version, round(x, 2), round(y, 2), round(th, 3))
+        extra = set(getattr(obs, "extra", None) or ())
+        walls = proof_walls(list(obs.known.values()), tuple(obs.box_size),  # type: ignore[arg-type]
+                            float(obs.tol), float(obs.noise), extra)
+        # What the proof depends on: the walls' outlines as measured (a whole detection
+        # changes the map's version every cycle, a wall's outline rarely) and the pose.
+        outlines = shapely.to_wkb(np.asarray([ob.polygon for ob in walls], dtype=object)
+                                  ).tolist() if walls else []
+        key = (tuple(ob.id for ob in walls), hash(tuple(outlines)),
+               round(x, 2), round(y, 2), round(th, 3))
         if self._proof is None or self._proof[0] != key:
-            extra = set(getattr(obs, "extra", None) or ())
-            walls = proof_walls(list(obs.known.values()), tuple(obs.box_size),  # type: ignore[arg-type]
-                                float(obs.tol), float(obs.noise), extra)
             footprint = belief.formation_footprint()
             xy = np.asarray(footprint.exterior.coords, dtype=float) - np.array([x, y])
             reach = float(np.hypot(xy[:, 0], xy[:, 1]).max())
