@@ -279,7 +279,8 @@ class Simulation:
         return RunResult(summary["status"], summary["reason"], summary, kept, self.trace_path)
 
     def run(self, on_cycle: Callable[[CycleRecord], None] | None = None) -> RunResult:
-        """Step until the object reaches its goal, the time limit or a deadlock."""
+        """Step until the object reaches its goal, is proven unable to, the time limit or a
+        deadlock."""
         try:
             while not self.done:
                 record = self.step()
