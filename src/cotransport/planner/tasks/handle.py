@@ -220,8 +220,8 @@ class HandleObject(Task):
         verdict = self._proof[1]
         self._proven = self._proven + 1 if verdict is not None else 0
         if verdict is not None and self._proven == 1:
-            belief.events.append(f"the goal looks unreachable: {verdict.text()}; "
-                                 f"checked for {CONFIRM_CYCLES} cycles")
+            belief.events.append(f"the goal looks unreachable: {verdict.text()}; the run "
+                                 f"ends if this holds for {CONFIRM_CYCLES} cycles")
         self.verdict = verdict if self._proven >= CONFIRM_CYCLES else None
 
     def unremovable(self, belief: Belief) -> list[Polygon]:
