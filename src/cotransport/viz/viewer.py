@@ -136,7 +136,8 @@ def view_data(trace: Trace) -> dict[str, Any]:
         "tasks": tasks,
         "colours": style.task_colours(tasks),
         "task_labels": {t: style.task_label(t) for t in tasks},
-        "status_names": {**style.STATUS_NAMES, "stop_no_route": "stop: no route"},
+        "status_names": {**style.STATUS_NAMES, "stop_no_route": "stop: no route",
+                         "unreachable": "unreachable (proven)"},
         "status_colours": style.STATUS_COLOURS,
         "priorities": _priorities(trace),
         # What the pair panel needs to split config_task into C0, C_num, C_config-task
