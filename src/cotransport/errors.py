@@ -29,7 +29,8 @@ class InputError(Exception):
             return f"{self.file}: {self.key}: {self.message}"
         return f"{self.file}: {self.message}"
 
-    def __reduce__(self):  # keep pickling (e.g. multiprocessing) working with 3 args
+    def __reduce__(self) -> tuple[type[InputError], tuple[str, str | None, str]]:
+        # keep pickling (e.g. multiprocessing) working with 3 args
         return (type(self), (self.file, self.key, self.message))
 
 

@@ -52,6 +52,7 @@ import shapely
 from pydantic_core import PydanticCustomError
 from shapely.geometry import Point as SPoint
 from shapely.geometry import Polygon
+from shapely.geometry.base import BaseGeometry
 
 from cotransport import shipped
 from cotransport.geometry import body_to_world, rect_polygon, rect_ring
@@ -95,6 +96,7 @@ from cotransport.scenario_schema import (
     _assigner,
     _Box,
     _Breakdown,
+    _Loss,
     _Robot,
     _RobotCount,
     _ScenarioFile,
@@ -143,16 +145,16 @@ def _check_unique(ids: list[str | None], file: str, where: list[str]) -> None:
 # seconds, `intersects` and `covers` a few milliseconds.
 
 
-def _overlaps(a: shapely.Geometry, b: shapely.Geometry) -> bool:
+def _overlaps(a: BaseGeometry, b: BaseGeometry) -> bool:
     # Interiors meet (a predicate, no overlay), then the overlap is more than rounding.
     return bool(shapely.relate_pattern(a, b, "T********")) and a.intersection(b).area > _EPS
 
 
-def _inside(shape: shapely.Geometry, world: Polygon) -> bool:
+def _inside(shape: BaseGeometry, world: Polygon) -> bool:
     return bool(world.covers(shape)) or shape.difference(world).area <= _EPS
 
 
-def _outside(shape: shapely.Geometry, world: Polygon) -> bool:
+def _outside(shape: BaseGeometry, world: Polygon) -> bool:
     if world.covers(shape):
         return False
     return not world.intersects(shape) or shape.intersection(world).area <= _EPS
@@ -184,7 +186,7 @@ def _obstacles(raw: Any, params: Mapping[str, Any], file: str) -> list[tuple[str
     out = []
     for (w, m), ident in zip(parsed, ids, strict=True):
         if isinstance(m, _Box):
-            size = m.size or tuple(float(v) for v in params["box.size"])
+            size = m.size or (float(params["box.size"][0]), float(params["box.size"][1]))
             spec = ObstacleSpec(ident, "box", rect_ring(m.pose, size), m.pose, size)
         elif m.polygon is not None:
             spec = ObstacleSpec(ident, "wall", m.polygon)
@@ -202,7 +204,7 @@ class _Placed:
         self.items = list(obstacles)
         self.tree = shapely.STRtree([poly for _, _, poly in self.items])
 
-    def candidates(self, shape: shapely.Geometry) -> list[int]:
+    def candidates(self, shape: BaseGeometry) -> list[int]:
         return sorted(int(k) for k in self.tree.query(shape))  # in file order
 
 
@@ -241,7 +243,8 @@ def _faults(raw: Any, robot_ids: Sequence[str], file: str) -> tuple[FaultSpec, .
                 _fail(file, (*loc, "to"), f"must be after from ({m.from_:g} s), got {m.to:g} s")
             out.append(FaultSpec("silent", m.robot, start=m.from_, end=m.to))
         else:
-            out.append(FaultSpec(kind, robot, p=m.p))  # type: ignore[union-attr]
+            assert isinstance(m, _Loss)  # the third model of _FAULT_KINDS
+            out.append(FaultSpec(kind, robot, p=m.p))
     return tuple(out)
 
 
@@ -249,7 +252,7 @@ def _check_placement(
     file: str,
     key: str,
     what: str,
-    shape: shapely.Geometry,
+    shape: BaseGeometry,
     world: Polygon,
     size_text: str,
     obstacles: _Placed,
@@ -334,7 +337,7 @@ def scenario_from_dict(
     # The objects, at their starts and at their goals (a box there is fine: it can be
     # moved); apart from each other at both.
     objects = _objects(top, params, file)
-    footprints = []
+    footprints: list[tuple[Polygon, Polygon]] = []
     for n, (key, ob) in enumerate(objects):
         footprint = rect_polygon(ob.pose, ob.size)
         what = (f"the object{'' if key == 'object' else ' ' + ob.name} ({_fmt(ob.size[0])} x "
@@ -368,9 +371,9 @@ def scenario_from_dict(
                 name = "" if objects[k][0] == "object" else f" {objects[k][1].name}"
                 _fail(file, key, f"{what} overlaps the object{name}")
         for k in sorted(int(k) for k in near.query(centres[n], "dwithin", 2 * radius)):
-            other = robots[k][2]
-            if k < n and math.dist(r.pose[:2], other.pose[:2]) < 2 * radius - _EPS:
-                _fail(file, key, f"{what} overlaps robot {other.id}")
+            near_robot = robots[k][2]
+            if k < n and math.dist(r.pose[:2], near_robot.pose[:2]) < 2 * radius - _EPS:
+                _fail(file, key, f"{what} overlaps robot {near_robot.id}")
     holders = int(params["object.min_holders"])
     if len(robots) < holders:
         _fail(file, "robots", f"{len(robots)} robot{'s' if len(robots) != 1 else ''} but the "

@@ -170,7 +170,7 @@ def _check_parameters(cls: type[Task], fail: Callable[[str], NoReturn]) -> dict[
     if missing:
         fail(f"declares no {', '.join(missing)} (Step 4's parameters: start `parameters` "
              "with *assignment_parameters())")
-    twice = sorted({k for k in names if names.count(k) > 1})
+    twice = sorted({k for k in names if k is not None and names.count(k) > 1})
     if twice:
         fail(f"declares {', '.join(map(str, twice))} twice")
     values: dict[str, Any] = {}

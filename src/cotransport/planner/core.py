@@ -20,7 +20,7 @@ import math
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import shapely
 import shapely.affinity
@@ -88,17 +88,18 @@ class CyclePlan:
 HOLDER_SLACK_DEG = 3.0
 
 
-def _holder_heading(holders: Sequence[RobotState], grasps: Sequence[Sequence[float]],
-                    th: float) -> tuple[float, float]:
+def _holder_heading(holders: Sequence[tuple[RobotState, int]],
+                    grasps: Sequence[Sequence[float]], th: float) -> tuple[float, float]:
     """The heading that best maps the holders' grasp positions (object frame) onto their
-    reported positions (2-D Procrustes), and the largest spread of the grasp positions."""
-    local = [grasps[r.grasping] for r in holders]  # type: ignore[index]
+    reported positions (2-D Procrustes), and the largest spread of the grasp positions.
+    `holders`: each with its hole."""
+    local = [grasps[hole] for _, hole in holders]
     lx = sum(g[0] for g in local) / len(local)
     ly = sum(g[1] for g in local) / len(local)
-    wx = sum(r.pose[0] for r in holders) / len(holders)
-    wy = sum(r.pose[1] for r in holders) / len(holders)
+    wx = sum(r.pose[0] for r, _ in holders) / len(holders)
+    wy = sum(r.pose[1] for r, _ in holders) / len(holders)
     num = den = 0.0
-    for g, r in zip(local, holders, strict=True):
+    for g, (r, _) in zip(local, holders, strict=True):
         ax, ay = g[0] - lx, g[1] - ly
         bx, by = r.pose[0] - wx, r.pose[1] - wy
         num += ax * by - ay * bx
@@ -132,21 +133,23 @@ class Planner:
         self.cache = PlanCache()
         self.obstacle_map = ObstacleMap(tuple(p["box.size"]), p["removable_tolerance"],  # type: ignore[arg-type]
                                         p["merge_radius"], p["sensor.position_noise"])
-        timer = TimerGrid(tuple(setup.world_size), p["grid.cell"])  # type: ignore[arg-type]
+        # The setup's sizes, poses and points as tuples, whatever sequences it was given.
+        timer = TimerGrid(cast(tuple[float, float], tuple(setup.world_size)), p["grid.cell"])
         self.beliefs: list[Belief] = []
         self.task_sets: list[list[Task]] = []
         for k, o in enumerate(objects):
             self.beliefs.append(Belief(
                 t=0.0,
                 cycle=0,
-                world_size=tuple(setup.world_size),  # type: ignore[arg-type]
-                object_pose=tuple(o.pose),  # type: ignore[arg-type]
-                object_size=tuple(o.size),  # type: ignore[arg-type]
-                goal=tuple(o.goal),  # type: ignore[arg-type]
+                world_size=cast(tuple[float, float], tuple(setup.world_size)),
+                object_pose=cast(Pose, tuple(o.pose)),
+                object_size=cast(tuple[float, float], tuple(o.size)),
+                goal=cast(Point, tuple(o.goal)),
                 robots=self.robots,
                 timer=timer,
                 obstacles=ObstacleView(self.obstacle_map),  # type: ignore[arg-type]
-                grasp_positions=tuple(tuple(g) for g in o.grasp_positions),  # type: ignore[misc]
+                grasp_positions=cast(tuple[Point, ...],
+                                     tuple(tuple(g) for g in o.grasp_positions)),
                 robot_radius=p["robot.radius"],
                 robot_horizon=p["robot.plan_horizon"],
                 index=k,
@@ -224,9 +227,9 @@ class Planner:
                            and inst.takers is not None and len(inst.takers) == 1
                            for rid in inst.takers}
             for rid in claims:
-                r = by_id.get(rid)
-                if r is not None and not r.sensor_claimed:
-                    r.sensor_claimed = True
+                state = by_id.get(rid)
+                if state is not None and not state.sensor_claimed:
+                    state.sensor_claimed = True
         return [out[k] for k in range(len(tasks))]
 
     def task(self, name: str, owner: int = 0) -> Task:
@@ -362,7 +365,9 @@ class Planner:
         stands. Returns whether some robot holds it. `view`: which object (the first)."""
         b = self.belief if view is None else view
         grasps = b.grasp_positions
-        holders = [r for r in b.robots.values() if r.grasping is not None and r.id in reports]
+        # The holders that reported, each with its hole.
+        holders = [(r, r.grasping) for r in b.robots.values()
+                   if r.grasping is not None and r.id in reports]
         seen = self._sightings(reports, b.index)
         what = "object" if (name := self.name_of(b)) is None else f"object {name}"
         x, y, th = b.object_pose
@@ -373,7 +378,7 @@ class Planner:
         # fit is taken less it. Uncorrected, a fit 4-5 degrees off the reading turned
         # the believed truck back and forth between the two every other cycle (noisy
         # 16), and cells at its ends went in and out of the searched area for ever.
-        who = tuple(sorted((r.id, r.grasping) for r in holders))
+        who = tuple(sorted((r.id, hole) for r, hole in holders))
         if seen:
             mean = math.atan2(sum(math.sin(s[2]) for s in seen),
                               sum(math.cos(s[2]) for s in seen))
@@ -395,8 +400,8 @@ class Planner:
                 th = fit
         if holders:
             xs, ys = [], []
-            for r in holders:
-                gx, gy = body_to_world((0.0, 0.0, th), grasps[r.grasping])
+            for r, hole in holders:
+                gx, gy = body_to_world((0.0, 0.0, th), grasps[hole])
                 xs.append(r.pose[0] - gx)
                 ys.append(r.pose[1] - gy)
             x, y = sum(xs) / len(xs), sum(ys) / len(ys)
@@ -569,11 +574,11 @@ class Planner:
                 whys.append("delivered")
                 continue
             tasks = self.task_sets[view.index]
-            mine = per_task[view.index]
-            stops = {task.name: task.stop_reason(view, mine[task.name]) for task in tasks}
-            reasons = set(stops.values()) - {None}
+            given = per_task[view.index]
+            stops = {task.name: task.stop_reason(view, given[task.name]) for task in tasks}
+            reasons = {s for s in stops.values() if s is not None}
             status = min(reasons, key=lambda s: (self._stop_rank.get(s, math.inf), s)) \
-                if reasons else "move"  # type: ignore[type-var]
+                if reasons else "move"
             statuses.append(status)
             whys.append("; ".join(task.stop_why for task in tasks
                                   if stops[task.name] == status and task.stop_why))
@@ -670,9 +675,9 @@ class Planner:
                     and sense_inst is not act_inst:
                 # An optional search yields the sensor to a landmark the act needs read.
                 sensor_target = act.sensor_target
-            for part in (act, sense) if sense is not act else (act,):
-                if part is not None:
-                    self.belief.events.extend(part.events)
+            for piece in (act, sense) if sense is not act else (act,):
+                if piece is not None:
+                    self.belief.events.extend(piece.events)
             # A holder sent to another object's hole lets go of the one it holds first.
             switch = (robot.grasping is not None and act.grasp is not None
                       and grasp_object != robot.holding)

@@ -13,6 +13,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 import scipy.sparse as sp
@@ -131,11 +132,11 @@ def _top(score: np.ndarray, k: int, axis: int) -> np.ndarray:
     if k <= 0:
         return np.zeros(score.shape, dtype=bool)
     if k >= n:
-        return np.isfinite(score)
+        return cast(np.ndarray, np.isfinite(score))
     top = np.zeros(score.shape, dtype=bool)
     idx = np.argpartition(-score, k - 1, axis=axis).take(np.arange(k), axis=axis)
     np.put_along_axis(top, idx, True, axis=axis)
-    return top & np.isfinite(score)
+    return cast(np.ndarray, top & np.isfinite(score))
 
 
 def _solve_lp(prob: _Problem, prog: _Program, ii: np.ndarray, jj: np.ndarray,
@@ -157,9 +158,11 @@ def _solve_lp(prob: _Problem, prog: _Program, ii: np.ndarray, jj: np.ndarray,
     cost = -prob.w[ii, jj]
     options = {"presolve": presolve, "time_limit": budget.seconds(),
                "maxiter": max(1, budget.iterations)}
+    # (scipy's stubs take a dense A only, where HiGHS takes it sparse, and the options
+    # only as their private TypedDict.)
     if shift is None:
-        res = linprog(cost, A_ub=a_ub, b_ub=b_ub, bounds=(0.0, 1.0), method="highs-ds",
-                      options=options)
+        res = linprog(cost, A_ub=a_ub, b_ub=b_ub,  # type: ignore[call-overload]
+                      bounds=(0.0, 1.0), method="highs-ds", options=options)
         budget.charge(res)
         duals = res.ineqlin.marginals if res.status == 0 else None
         return res, None if duals is None else np.maximum(-duals, 0.0)
@@ -168,8 +171,8 @@ def _solve_lp(prob: _Problem, prog: _Program, ii: np.ndarray, jj: np.ndarray,
     bounds = np.zeros((len(ii) + n_rows, 2))
     bounds[:len(ii), 1] = 1.0
     bounds[len(ii):, 1] = np.inf
-    res = linprog(np.concatenate([cost + a_ub.T @ shift, shift]), A_eq=a_eq, b_eq=b_ub,
-                  bounds=bounds, method="highs-ds", options=options)
+    res = linprog(np.concatenate([cost + a_ub.T @ shift, shift]),  # type: ignore[call-overload]
+                  A_eq=a_eq, b_eq=b_ub, bounds=bounds, method="highs-ds", options=options)
     budget.charge(res)
     if res.status != 0 or res.x is None or res.eqlin.marginals is None:
         return res, None

@@ -280,8 +280,10 @@ def _solve_milp(cost: np.ndarray, a_mat: sp.csr_array, lb: np.ndarray, ub: np.nd
     bounded by `MILP_NODES` nodes (and the wall clock's safety net)."""
     with warnings.catch_warnings():
         warnings.filterwarnings("ignore", "Unrecognized options")  # HIGHS_OPTIONS, verbatim
-        return milp(cost, integrality=np.ones(len(cost)), bounds=Bounds(0.0, 1.0),
-                    constraints=LinearConstraint(a_mat, lb, ub),
-                    options={"presolve": presolve, "time_limit": budget.seconds(),
+        # (The stubs' options are scipy's own; HIGHS_OPTIONS are HiGHS's, passed on.)
+        return milp(cost, integrality=np.ones(len(cost), dtype=np.uint8),
+                    bounds=Bounds(0.0, 1.0), constraints=LinearConstraint(a_mat, lb, ub),
+                    options={"presolve": presolve,  # type: ignore[arg-type]
+                             "time_limit": budget.seconds(),
                              "node_limit": MILP_NODES, "mip_rel_gap": 0.0,
                              **HIGHS_OPTIONS})

@@ -17,6 +17,7 @@ from __future__ import annotations
 import time
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 import scipy.sparse as sp
@@ -276,7 +277,8 @@ def _greedy(
         # Python step per pair of a thousand robots' million).
         done = np.zeros(n_i, dtype=bool)
         done[list(robot_of)] = True
-        return ~done[ii] & (~prob.senses[ii] | sense_free[jj]) & (~prob.acts[ii] | act_free[jj])
+        return cast(np.ndarray, ~done[ii] & (~prob.senses[ii] | sense_free[jj])
+                    & (~prob.acts[ii] | act_free[jj]))
 
     left = {k: list(v) for k, v in split.items()}
     for i in robot_of:

@@ -24,6 +24,7 @@ import heapq
 import math
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 import shapely
@@ -78,7 +79,7 @@ def project(poly: BaseGeometry, origin: Point, axis: Point) -> tuple[float, floa
 
 def pusher_start(box: Polygon, axis: Point, radius: float) -> Point:
     """Where the pusher stands to push `box` along `axis`: behind it, touching."""
-    c = box.centroid.coords[0]
+    c = cast(Point, box.centroid.coords[0])  # (a 2-D point: its x, y)
     lo, _ = project(box, c, axis)
     return (c[0] + axis[0] * (lo - radius - GAP), c[1] + axis[1] * (lo - radius - GAP))
 
@@ -87,7 +88,7 @@ def push_sweep(box: Polygon, axis: Point, length: float, radius: float,
                to: Point | None = None) -> BaseGeometry:
     """What a push sweeps: the box to its destination (`to`, its centre; by default
     `length` along `axis`), and the pusher from behind the box to where the push ends."""
-    c = box.centroid.coords[0]
+    c = cast(Point, box.centroid.coords[0])  # (a 2-D point: its x, y)
     behind = pusher_start(box, axis, radius)
     end = (behind[0] + axis[0] * length, behind[1] + axis[1] * length)
     pusher = shapely.LineString([behind, end]).buffer(radius, quad_segs=4)

@@ -16,6 +16,7 @@ several walls, and pockets it is still a route, whenever one exists in what is k
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
+from typing import cast
 
 import numpy as np
 import shapely
@@ -131,7 +132,7 @@ class FormationPlanner:
             # Only what comes within the slack of the goal decides where it is approached.
             near = blocked.near(g.buffer(goal_slack + 0.01, quad_segs=2)) \
                 if isinstance(blocked, LazyUnion) else blocked
-            free = region.difference(near).buffer(-1e-3)
+            free: BaseGeometry = region.difference(near).buffer(-1e-3)
             if not free.is_empty and not free.contains(g):
                 near = shapely.ops.nearest_points(free, g)[0]
                 if near.distance(g) <= goal_slack:
@@ -193,13 +194,15 @@ def footprint_vertices(footprint: Polygon, reference: Point, clearance: float,
     rectangle bends at two corners, not at every facet of the holders' discs. The outward
     simplification grows the hull by up to 2 cm; `exact` (with `clearance` 0) keeps the
     hull itself, for a gap that leaves the formation less room than that."""
-    grown = footprint.convex_hull
+    # (The hull of a footprint, grown or not, is a polygon: it has an area.)
+    hull = cast(Polygon, footprint.convex_hull)
     if exact and clearance <= 0:
-        xy = np.asarray(grown.exterior.coords[:-1], dtype=float)  # type: ignore[attr-defined]
-        return xy - np.asarray(reference, dtype=float)
+        xy = np.asarray(hull.exterior.coords[:-1], dtype=float)
+        return cast(np.ndarray, xy - np.asarray(reference, dtype=float))
+    grown: BaseGeometry = hull
     if clearance > 0:
         grown = grown.buffer(clearance, join_style="mitre", mitre_limit=10.0)
     grown = grown.simplify(0.02).buffer(0.02, join_style="mitre", mitre_limit=10.0)
-    grown = grown.simplify(0.0).convex_hull
-    xy = np.asarray(grown.exterior.coords[:-1], dtype=float)  # type: ignore[attr-defined]
-    return xy - np.asarray(reference, dtype=float)
+    hull = cast(Polygon, grown.simplify(0.0).convex_hull)
+    xy = np.asarray(hull.exterior.coords[:-1], dtype=float)
+    return cast(np.ndarray, xy - np.asarray(reference, dtype=float))

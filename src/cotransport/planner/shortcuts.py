@@ -19,6 +19,7 @@ The derivations (why each is exact, the margins) are in docs/decisions.md.
 from __future__ import annotations
 
 from collections.abc import Mapping
+from typing import cast
 
 import numpy as np
 import scipy.sparse as sp
@@ -212,6 +213,7 @@ def _parts(prob: _Problem, prog: _Program) -> list[np.ndarray] | None:
     program is infeasible)."""
     n_i, n_r = prob.w.shape
     ii, jj = np.nonzero(prog.cand)
+    label: list[int] | np.ndarray
     if len(ii) <= _SMALL_GRAPH:  # scipy's sparse graph costs ~1 ms to build: union-find
         label = _components(n_i + n_r, ii.tolist(), (n_i + jj).tolist())
     else:
@@ -250,7 +252,7 @@ def _forced(prob: _Problem, prog: _Program) -> np.ndarray:
     counted = prog.row >= 0
     cnt = np.bincount(prog.row[counted], minlength=len(prog.n_min))
     tight = prog.n_min >= cnt
-    return counted & np.append(tight, False)[prog.row]
+    return cast(np.ndarray, counted & np.append(tight, False)[prog.row])
 
 
 def _subproblem(prob: _Problem, prog: _Program, rows: np.ndarray, cols: np.ndarray

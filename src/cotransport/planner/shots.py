@@ -29,7 +29,7 @@ from __future__ import annotations
 import math
 from bisect import bisect_left, bisect_right
 from collections.abc import Mapping, Sequence
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 
@@ -100,7 +100,7 @@ def group_labels(bearing_deg: np.ndarray, bin_deg: float, closing_bins: int) -> 
     of_bin = np.full(nbins, -1)
     for g, (start, length) in enumerate(circular_runs(closed)):
         of_bin[np.mod(np.arange(start, start + length), nbins)] = g
-    return of_bin[bins]
+    return cast(np.ndarray, of_bin[bins])
 
 
 def group_members(labels: np.ndarray) -> list[np.ndarray]:
@@ -207,7 +207,7 @@ def shot_cover(sight: np.ndarray, angle_deg: np.ndarray, dist: np.ndarray,
     one; greedy cover is within a factor ln(n) + 1 of the fewest parts. Returns (robot,
     indices of its cells) per part.
     """
-    left = sight.any(axis=0)
+    left = cast(np.ndarray, sight.any(axis=0))  # (sight is 2-D: an array)
     out: list[tuple[int, np.ndarray]] = []
     # Each robot's best window is recomputed only when a part took cells it sees: the
     # others' windows over unchanged cells are the same (the cover is the plain greedy).
@@ -244,7 +244,7 @@ def crossed(apex: np.ndarray, px: np.ndarray, py: np.ndarray,
     d2 = (qx - ax) * (y1 - ay) - (qy - ay) * (x1 - ax)  # each edge end lies on
     d3 = (x1 - x0) * (ay - y0) - (y1 - y0) * (ax - x0)  # and which side of the edge
     d4 = (x1 - x0) * (qy - y0) - (y1 - y0) * (qx - x0)  # the apex and the cell lie on
-    return ((d1 * d2 < 0) & (d3 * d4 < 0)).any(axis=1)
+    return cast(np.ndarray, ((d1 * d2 < 0) & (d3 * d4 < 0)).any(axis=1))
 
 
 def segment_distance(p: np.ndarray, e0: np.ndarray, e1: np.ndarray) -> np.ndarray:
@@ -252,13 +252,14 @@ def segment_distance(p: np.ndarray, e0: np.ndarray, e1: np.ndarray) -> np.ndarra
     d = e1 - e0
     t = np.clip(((p - e0) * d).sum(axis=1) / np.maximum((d * d).sum(axis=1), 1e-18), 0.0, 1.0)
     q = e0 + t[:, None] * d - p
-    return np.hypot(q[:, 0], q[:, 1])
+    return cast(np.ndarray, np.hypot(q[:, 0], q[:, 1]))
 
 
 def grown_outline(coords: np.ndarray, by: float) -> np.ndarray:
     """A convex outline pushed out by about `by` (each vertex away from the centroid)."""
     d = coords - coords.mean(axis=0)
-    return coords + d / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)[:, None] * by
+    return cast(np.ndarray,
+                coords + d / np.maximum(np.hypot(d[:, 0], d[:, 1]), 1e-12)[:, None] * by)
 
 
 # --- the search budget ------------------------------------------------------------------

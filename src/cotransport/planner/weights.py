@@ -39,6 +39,7 @@ radius, crosses an occluder (the handling object's footprint or a known obstacle
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from typing import cast
 
 import numpy as np
 import shapely
@@ -189,7 +190,8 @@ class _Fan:
 
     def _bin(self, angle: np.ndarray) -> np.ndarray:
         """The bin of an angle in [0, 2 pi] (monotone: a larger angle, a bin no lower)."""
-        return np.clip(np.floor(angle * self.per_rad), 0, self.n_bins - 1).astype(np.int64)
+        return cast(np.ndarray,
+                    np.clip(np.floor(angle * self.per_rad), 0, self.n_bins - 1).astype(np.int64))
 
     def towards(self, boxes: np.ndarray) -> list[np.ndarray]:
         """Per box [x0, y0, x1, y1] (rows of `boxes`), the positions in the fan's order

@@ -17,7 +17,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Mapping
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import pymunk
@@ -173,7 +173,8 @@ class PhysicsWorld:
         self.truck = self.trucks[0].body
         self.truck_shape = self.trucks[0].shape
         self.truck_local = self.trucks[0].local
-        self._truck_of_shape = {t.shape: k for k, t in enumerate(self.trucks)}
+        self._truck_of_shape: dict[pymunk.Shape, int] = {
+            t.shape: k for k, t in enumerate(self.trucks)}
         self.object_size: tuple[float, float] = self.trucks[0].size
         self.grasp_local: list[Point] = self.trucks[0].grasp_local
         self.robots: dict[str, _Robot] = {}
@@ -185,13 +186,14 @@ class PhysicsWorld:
         self._through: set[tuple[pymunk.Shape, int]] = set()
         #: Robots that broke down (a fault): passive bodies, seen by the others' sensors.
         self.broken: set[str] = set()
-        for spec in scenario.robots:
-            self.robots[spec.id] = self._add_robot(
-                spec.id, spec.pose, float(p["robot.mass"]), float(p["robot.max_force"]),
+        for rspec in scenario.robots:
+            self.robots[rspec.id] = self._add_robot(
+                rspec.id, rspec.pose, float(p["robot.mass"]), float(p["robot.max_force"]),
             )
         space.on_collision(COLL_ROBOT, COLL_TRUCK, pre_solve=self._robot_truck)
         self._robot_ids = list(self.robots)
-        self._robot_order = {r.shape: k for k, r in enumerate(self.robots.values())}
+        self._robot_order: dict[pymunk.Shape, int] = {
+            r.shape: k for k, r in enumerate(self.robots.values())}
         #: The largest bounding radius of a moving body (about its vertices' mean, as the
         #: sensor's reach test takes it; robots as the sensor's circumscribed 12-gon).
         self.moving_radius = max([self.robot_radius / math.cos(math.pi / 12.0),
@@ -227,7 +229,8 @@ class PhysicsWorld:
 
     def _add_box(self, ob: ObstacleSpec, mass: float, mu: float) -> None:
         # A box is convex (the hull guards typos); footprints are kept counter-clockwise.
-        poly = shapely.orient_polygons(Polygon(ob.polygon).convex_hull)
+        # (The hull of a box's footprint, which has an area, is a polygon.)
+        poly = cast(Polygon, shapely.orient_polygons(Polygon(ob.polygon).convex_hull))
         c = poly.centroid
         angle = float(ob.pose[2]) if ob.pose is not None else 0.0
         ca, sa = math.cos(-angle), math.sin(-angle)
@@ -376,7 +379,8 @@ class PhysicsWorld:
         return True
 
     def _update_truck_mask(self) -> None:
-        through = {(r.shape, r.holding) for r in self.robots.values() if r.grasp is not None}
+        through: set[tuple[pymunk.Shape, int]] = {
+            (r.shape, r.holding) for r in self.robots.values() if r.grasp is not None}
         through |= {(self.robots[rid].shape, k) for rid, (_, k) in self._separating.items()}
         self._through = through
 

@@ -14,6 +14,7 @@ from __future__ import annotations
 import functools
 import math
 from collections.abc import Sequence
+from typing import cast
 
 import numpy as np
 import shapely
@@ -93,7 +94,8 @@ def shadow(apex: Point, vertices: ArrayLike, reach: float,
     arc = a0 + np.linspace(lo, hi, n)
     pts = np.vstack((v, np.column_stack((apex[0] + far * np.cos(arc),
                                          apex[1] + far * np.sin(arc)))))
-    return shapely.convex_hull(shapely.multipoints(pts))  # type: ignore[return-value]
+    # (The hull of the occluder and the far arc beyond it is a polygon.)
+    return cast(Polygon, shapely.convex_hull(shapely.multipoints(pts)))
 
 
 def visible_region(
@@ -135,7 +137,7 @@ def sector_shadows(
     ax, ay, th = float(apex_pose[0]), float(apex_pose[1]), float(apex_pose[2])
     half = 0.5 * math.radians(angle_deg)
     window = (th - half - 1e-9, th + half + 1e-9)
-    view = sector((ax, ay, th), range_, angle_deg)
+    view: BaseGeometry = sector((ax, ay, th), range_, angle_deg)
     view = view.intersection(box(*workspace_bounds))
     cast: list[tuple[int, Polygon]] = []
     for i in _within_reach(occluders, ax, ay, range_):
@@ -179,7 +181,8 @@ def outline_pieces(
             parts = [g for g in shapely.get_parts(foot.intersection(field.buffer(0.02)))
                      if isinstance(g, Polygon) and g.area > 1e-9] or [foot]
         piece = shapely.orient_polygons(max(parts, key=lambda g: g.area))
-        piece = piece.simplify(1e-7)
+        # (The stubs type simplify as any geometry; with its topology kept, a polygon.)
+        piece = piece.simplify(1e-7)  # type: ignore[assignment]
         cut = piece.exterior.difference(foot.exterior.buffer(EDGE_BUFFER, quad_segs=1))
         out.append((np.asarray(piece.exterior.coords[:-1]),
                     tuple(line_segments(cut, min_length=1e-6))))
@@ -229,7 +232,8 @@ def visible_outline(visible: BaseGeometry, footprints: Sequence[ArrayLike]
     # Footprints differ in vertex count (boxes 4, walls any): one flat array with indices.
     arrays = [np.asarray(f, dtype=float) for f in footprints]
     indices = np.repeat(np.arange(n), [len(a) for a in arrays])
-    lines = shapely.linearrings(np.concatenate(arrays), indices=indices)
+    # (With indices, an array of rings: the stubs allow one ring too.)
+    lines = cast(np.ndarray, shapely.linearrings(np.concatenate(arrays), indices=indices))
     perimeters = shapely.length(lines)
     out = np.zeros(n)
     if visible.is_empty:
@@ -284,7 +288,7 @@ def detections(
     if noise > 0.0:
         shifts = shifts + rng.normal(0.0, noise, size=(k, 2))
     out = []
-    for (dx, dy), i in zip(shifts, np.flatnonzero(mask), strict=True):
+    for (dx, dy), i in zip(shifts, np.flatnonzero(mask).tolist(), strict=True):
         f = np.asarray(obstacles[i], dtype=float)
         ring = shapely.orient_polygons(Polygon(f)).exterior.coords[:-1]
         cut = cuts[i] if cuts is not None else ()

@@ -25,7 +25,7 @@ import itertools
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import shapely
@@ -123,7 +123,8 @@ def shortest_route(region: Polygon, start: Point, goal: Point) -> list[Point]:
     xy = np.asarray(nodes)
     n = len(nodes)
     ii, jj = np.triu_indices(n, k=1)
-    segments = shapely.linestrings(np.stack([xy[ii], xy[jj]], axis=1))
+    # (From an array of segments, an array: the stubs allow one line too.)
+    segments = cast(np.ndarray, shapely.linestrings(np.stack([xy[ii], xy[jj]], axis=1)))
     order = graph_path(xy, shapely.covers(inside, segments), ii, jj)
     if order is None:  # cannot happen for points of one component; keep it honest
         raise ValueError("no route inside the region")

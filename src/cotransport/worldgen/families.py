@@ -133,4 +133,5 @@ def parse_range(key: str, text: str, *, warehouse: bool = False) -> tuple[float,
         raise GenerateError(COMMAND_LINE, "--objects", "applies to --family warehouse only "
                             "(the other families have one object)")
     limits = WAREHOUSE_LIMITS if warehouse and key in WAREHOUSE_LIMITS else LIMITS
-    return check_range(key, tuple(nums) if len(nums) == 2 else nums[0], (0, 0), limits=limits)
+    return check_range(key, (nums[0], nums[1]) if len(nums) == 2 else nums[0], (0, 0),
+                       limits=limits)

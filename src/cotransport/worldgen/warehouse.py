@@ -181,8 +181,7 @@ class Warehouse:
             if near:
                 q = int(near[int(rng.integers(len(near)))])
             else:  # every slot within reach is taken: the nearest free one
-                q = min((q for q in range(self.slots) if (i + 1, q) not in taken),
-                        key=lambda q, k=k: (abs(q - k), q))
+                q = min((abs(q - k), q) for q in range(self.slots) if (i + 1, q) not in taken)[1]
             taken.add((i + 1, q))
             self.starts.append((_r3(i * MODULE_W + LANE_W - COLUMN), _r3(self.slot_y(k)), 0.0))
             self.goals.append((_r3((i + 1) * MODULE_W + COLUMN), _r3(self.slot_y(q))))

@@ -28,6 +28,7 @@ O(n_i n_r) per round; in messages, one announcement and one bid per robot per ro
 from __future__ import annotations
 
 from collections.abc import Mapping, Sequence
+from typing import cast
 
 import numpy as np
 
@@ -41,7 +42,7 @@ def _fits_matrix(s: Slots, rows: np.ndarray) -> np.ndarray:
     ok = np.ones((len(rows), len(s.robot_ids)), dtype=bool)
     ok[s.senses[rows]] &= s.sense_free
     ok[s.acts[rows]] &= s.act_free
-    return ok & np.isfinite(s.w[rows])  # w = -inf: that robot cannot take it
+    return cast(np.ndarray, ok & np.isfinite(s.w[rows]))  # w = -inf: that robot cannot take it
 
 
 def _round(s: Slots, rows: np.ndarray, needed: bool) -> bool:

@@ -21,6 +21,7 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Mapping, Sequence
+from typing import cast
 
 import numpy as np
 import shapely
@@ -41,6 +42,7 @@ from cotransport.planner.tasks.base import (
     Capabilities,
     CommandPart,
     Generated,
+    Params,
     Task,
     TaskParam,
     assignment_parameters,
@@ -95,7 +97,7 @@ def _heading(path: Sequence[Point]) -> np.ndarray:
         d = np.asarray(p, dtype=float) - a
         n = float(np.hypot(*d))
         if n > 1e-6:
-            return d / n
+            return cast(np.ndarray, d / n)
     return np.zeros(2)
 
 
@@ -113,7 +115,7 @@ class HandleObject(Task):
         TaskParam("subgoal_clearance", "m", float, (None, 100.0)),
     )
 
-    def __init__(self, params) -> None:  # type: ignore[no-untyped-def]
+    def __init__(self, params: Params) -> None:
         super().__init__(params)
         self._planner: FormationPlanner | None = None
         self.no_route = False  # what is known leaves the formation no way to the goal
@@ -137,7 +139,8 @@ class HandleObject(Task):
                 for g in self.params["object.grasp_positions"]]
 
     def reached(self, belief: Belief) -> bool:
-        return distance(belief.object_position, belief.goal) <= self.params["goal_tolerance"]
+        tolerance: float = self.params["goal_tolerance"]
+        return distance(belief.object_position, belief.goal) <= tolerance
 
     def next_motion(self, belief: Belief) -> tuple[Point, float]:
         """Unit direction and length of the object's translation in the coming cycle."""
@@ -509,8 +512,10 @@ class HandleObject(Task):
         wanted = {}
         for a in coming:
             before = self._approached.get(a.robot.id)
-            keep = before is not None and before[1] == belief.cycle - 1
-            wanted[a.robot.id] = before[0] if keep else a.instance.data["grasp"]
+            if before is not None and before[1] == belief.cycle - 1:
+                wanted[a.robot.id] = before[0]
+            else:
+                wanted[a.robot.id] = a.instance.data["grasp"]
         taken = set(held)
         for a in sorted(coming, key=lambda a: distance(a.robot.position, a.instance.target)):
             g = wanted[a.robot.id]
@@ -526,10 +531,10 @@ class HandleObject(Task):
                     # in the formation's way, it only keeps the object waiting for it
                     # (the object never waits for a robot that nothing will move). It
                     # steps out of the way; the holes open again later.
-                    way = make_way(belief, a.robot, radius)
-                    if way:
+                    aside = make_way(belief, a.robot, radius)
+                    if aside:
                         parts[a.robot.id] = CommandPart(
-                            path=tuple(way), speed=self.params["robot.speed_alone"],
+                            path=tuple(aside), speed=self.params["robot.speed_alone"],
                             events=[f"{a.robot.id} makes way: stuck short of every free "
                                     "hole"])
                         continue
