@@ -100,24 +100,6 @@ def _gunzip(data: bytes, path: Path) -> tuple[bytes, bool]:
     return b"".join(out), True
 
 
-def _gunzip(data: bytes, path: Path) -> tuple[bytes, bool]:
-    """The bytes of a gzip file (every member, as `gzip` reads them) and whether it ended
-    properly. A stream cut short (a run killed while writing: the trailer is missing, or
-    part of the last line) gives what it holds so far and False; corrupt data raises."""
-    out: list[bytes] = []
-    rest = data
-    while rest:
-        z = zlib.decompressobj(wbits=31)  # 31: a gzip header and trailer
-        try:
-            out.append(z.decompress(rest))
-        except zlib.error as exc:
-            raise TraceError(f"{path}: corrupt compressed data ({exc})") from None
-        if not z.eof:
-            return b"".join(out), False
-        rest = z.unused_data.lstrip(b"\0")  # gzip tolerates zero padding between members
-    return b"".join(out), True
-
-
 def without_wall_clock(line: Mapping[str, Any] | CycleRecord) -> dict[str, Any]:
     """A trace line (header, cycle record or end) without its wall-clock fields: what must
     be equal, byte for byte, between two runs with the same seed."""
