@@ -9,7 +9,7 @@ from __future__ import annotations
 import math
 from collections.abc import Collection
 from dataclasses import dataclass, field
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import shapely
@@ -54,7 +54,7 @@ class Belief:
     goal: Point
     robots: dict[str, RobotState]
     timer: TimerGrid
-    obstacles: ObstacleMap
+    obstacles: ObstacleMap | ObstacleView  # the map itself, or one object's view of it
     subgoals: list[Point] = field(default_factory=list)  # the handling path, goal last
     events: list[str] = field(default_factory=list)
     grasp_positions: tuple[Point, ...] = ()  # object frame
@@ -81,7 +81,7 @@ class Belief:
 
     def robot_discs(self, radius: float, quad_segs: int, but: str | None = None,
                     near: Point | None = None, within: float | None = None
-                    ) -> list[BaseGeometry]:
+                    ) -> list[Polygon]:
         """Every robot's disc (`shapely.Point(position).buffer(radius, quad_segs)`), in
         the order of `robots`, robot `but`'s left out: the other robots as obstacles to a
         robot's path or standing room (Sec. II-A, "plan each robot's motion"). With
@@ -101,7 +101,9 @@ class Belief:
         if hit is None or hit[0] != ids or hit[1] != cache.poses:
             poses = [r.pose for r in self.robots.values()]
             xy = np.array([p[:2] for p in poses], dtype=float).reshape(-1, 2)
-            discs = shapely.buffer(shapely.points(xy), radius, quad_segs=quad_segs)
+            # (Points' buffers: an array of polygons, one per row of `xy`.)
+            discs = cast(np.ndarray,
+                         shapely.buffer(shapely.points(xy), radius, quad_segs=quad_segs))
             hit = (ids, cache.poses, list(discs), {rid: k for k, rid in enumerate(ids)},
                    xy)
             cache.discs[(radius, quad_segs)] = hit

@@ -131,7 +131,7 @@ class Planner:
         self.robots: dict[str, RobotState] = {}
         #: This run's kept answers, shared by every object's belief (and nothing else).
         self.cache = PlanCache()
-        self.obstacle_map = ObstacleMap(tuple(p["box.size"]), p["removable_tolerance"],  # type: ignore[arg-type]
+        self.obstacle_map = ObstacleMap(tuple(p["box.size"]), p["removable_tolerance"],
                                         p["merge_radius"], p["sensor.position_noise"])
         # The setup's sizes, poses and points as tuples, whatever sequences it was given.
         timer = TimerGrid(cast(tuple[float, float], tuple(setup.world_size)), p["grid.cell"])
@@ -147,7 +147,7 @@ class Planner:
                 goal=cast(Point, tuple(o.goal)),
                 robots=self.robots,
                 timer=timer,
-                obstacles=ObstacleView(self.obstacle_map),  # type: ignore[arg-type]
+                obstacles=ObstacleView(self.obstacle_map),
                 grasp_positions=cast(tuple[Point, ...],
                                      tuple(tuple(g) for g in o.grasp_positions)),
                 robot_radius=p["robot.radius"],
@@ -264,7 +264,9 @@ class Planner:
                 continue
             b.robots = dict(self.robots)
             for rid, r in others:
-                b.robots[rid] = RobotView(r, b.index)
+                # (A view reads through to the robot's state, and the planners read it
+                # as one: it stands in for it.)
+                b.robots[rid] = cast(RobotState, RobotView(r, b.index))
         # One obstacle per truck, shared by every other object's view (all beliefs have
         # the cycle's t, and nothing writes to these): one per object and view was
         # quadratic, 62 thousand a refresh at 250 objects. One object sees no other.
@@ -272,7 +274,8 @@ class Planner:
                                          b.t, b.t)) for b in self.beliefs] \
             if len(self.beliefs) > 1 else []
         for b in self.beliefs:
-            b.obstacles.extra = {  # type: ignore[union-attr]
+            # (Each belief's obstacles are its own view of the map: made so above.)
+            cast(ObstacleView, b.obstacles).extra = {
                 truck.id: truck for name, truck in trucks if name != b.name}
 
     # --- Step 1 and 2 --------------------------------------------------------------------

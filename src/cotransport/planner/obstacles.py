@@ -10,7 +10,7 @@ import operator
 from collections.abc import Callable, Mapping
 from dataclasses import dataclass, field
 from types import MappingProxyType
-from typing import Any
+from typing import TYPE_CHECKING, Any, cast
 
 import numpy as np
 import shapely
@@ -85,7 +85,8 @@ RECTANGULAR = 0.9
 
 def fits_box(poly: Polygon, box_size: tuple[float, float], tol: float) -> bool:
     """Whether `poly`'s minimum rotated rectangle fits the box size plus `tol`."""
-    rect = poly.minimum_rotated_rectangle
+    # (A polygon for an outline with an area, as the box size's test takes it.)
+    rect = cast(Polygon, poly.minimum_rotated_rectangle)
     xs, ys = rect.exterior.coords.xy
     e1 = math.hypot(xs[1] - xs[0], ys[1] - ys[0])
     e2 = math.hypot(xs[2] - xs[1], ys[2] - ys[1])
@@ -131,7 +132,9 @@ def _join(a: Polygon, b: Polygon, gap: float) -> Polygon:
     if isinstance(u, Polygon):
         return u
     u = u.buffer(gap, join_style="mitre").buffer(-gap, join_style="mitre")
-    return u if isinstance(u, Polygon) and not u.is_empty else a.union(b).convex_hull
+    # (The hull of two pieces with an area is a polygon.)
+    return u if isinstance(u, Polygon) and not u.is_empty \
+        else cast(Polygon, a.union(b).convex_hull)
 
 
 def beyond_cut(ob: KnownObstacle, turn: int = 0) -> Point:
@@ -139,6 +142,9 @@ def beyond_cut(ob: KnownObstacle, turn: int = 0) -> Point:
     from what was measured: where the rest of the obstacle would be. `turn` picks among
     the cut segments, longest first, so that looks that found nothing go elsewhere."""
     poly = ob.polygon
+    # Asked of outlines that were cut off only (with no cut there is no segment to take,
+    # and the choice below would divide by zero).
+    assert ob.cuts is not None
     segs = sorted(line_segments(ob.cuts), key=lambda ab: -math.dist(*ab))
     a, b = (np.asarray(v, dtype=float) for v in segs[turn % len(segs)])
     mid = (a + b) / 2.0
@@ -160,7 +166,9 @@ class _KeptLists:
     movable ones. Every robot's path, room and viewpoint and every object's walls and
     displace template read them; each was a pass over every rack."""
 
-    known: Mapping[str, KnownObstacle]
+    if TYPE_CHECKING:  # a plain attribute of the map, a property of the view
+        @property
+        def known(self) -> Mapping[str, KnownObstacle]: ...
     unpushable: dict[str, str]
     _polygons: dict[bool | str | None, tuple[Any, Any]]
     maybe_removable: Callable[[KnownObstacle], bool]
@@ -525,6 +533,11 @@ class ObstacleView(_KeptLists):
     that routes, pushes, paths, lines of sight and the searched area go round it. Reads
     and writes of everything else go to the shared map; with no other truck (one object)
     the view is the map, its kept lists the map's own."""
+
+    # (Set in `__init__`, past `__setattr__`.)
+    _base: ObstacleMap
+    extra: dict[str, KnownObstacle]
+    _extra_sets: int
 
     def __init__(self, base: ObstacleMap) -> None:
         object.__setattr__(self, "_base", base)

@@ -26,6 +26,7 @@ import itertools
 import math
 from collections.abc import Callable, Mapping, Sequence
 from dataclasses import dataclass
+from typing import cast
 
 import numpy as np
 import shapely
@@ -151,13 +152,15 @@ def push_lane(ob: KnownObstacle, wait: Boxed, radius: float) -> Lane:
     def at(p: Point) -> BaseGeometry:
         return translate(body, p[0] - c[0], p[1] - c[1])
 
-    return Lane((c, push.destination.centroid.coords[0]), at, wait.sweep)
+    # (A centroid's coordinates: its x, y.)
+    return Lane((c, cast(Point, push.destination.centroid.coords[0])), at, wait.sweep)
 
 
 def plan_sweep(box: Polygon, push: PushPlan, radius: float) -> BaseGeometry:
     """What a push of `box` sweeps: the box to its destination, and its pusher from
     behind the box to where the push ends (what `first_push` checks)."""
-    return push_sweep(box, push.n, push.length, radius, to=push.destination.centroid.coords[0])
+    return push_sweep(box, push.n, push.length, radius,
+                      to=cast(Point, push.destination.centroid.coords[0]))  # (its x, y)
 
 
 def pusher_way(box: Polygon, push: PushPlan, radius: float, at: Point) -> PusherWay:
@@ -293,7 +296,8 @@ def blocked_now(belief: Belief, ob: KnownObstacle, push: PushPlan) -> bool:
              if o.id != ob.id and not o.removable]
     if not walls:
         return False
-    sweep = swept_area(ob.polygon, ob.centre, push.destination.centroid.coords[0])
+    sweep = swept_area(ob.polygon, ob.centre,
+                       cast(Point, push.destination.centroid.coords[0]))  # (its x, y)
     return any(w.intersects(sweep) for w in walls)
 
 
@@ -348,8 +352,9 @@ def first_push(box: Polygon, options: list[tuple[Point, float]], workspace: Poly
         # nothing solid on its way or where it stands.
         b = np.array([behind(cand[i][0]) for i in idx])
         end = b + u[idx] * d[idx, None]
-        pushers = shapely.buffer(shapely.linestrings(np.stack([b, end], axis=1)), radius,
-                                 quad_segs=4)
+        # (From an array of segments, an array of their buffers: the stubs allow one too.)
+        pushers = cast(np.ndarray, shapely.buffer(shapely.linestrings(np.stack([b, end], axis=1)),
+                                                  radius, quad_segs=4))
         room = shapely.contains(inner, pushers)
         if not room.all():  # what holds the pusher holds its inward buffer
             room[~room] = shapely.contains(

@@ -55,8 +55,10 @@ class FormationPlanner:
         if c is None:
             shape = ob
             if len(ob.exterior.coords) > 64:  # grown first, so simpler is never smaller
-                shape = ob.buffer(SIMPLIFY, join_style="mitre").simplify(SIMPLIFY)
-                shape = max(shapely.get_parts(shape), key=lambda g: g.area)
+                grown = ob.buffer(SIMPLIFY, join_style="mitre").simplify(SIMPLIFY)
+                # (The parts of a grown polygon, simplified keeping its topology, are
+                # polygons.)
+                shape = cast(Polygon, max(shapely.get_parts(grown), key=lambda g: g.area))
             # O (+) (-F), by convex pieces of O (slivers of triangles left out).
             c = minkowski_sum(convex_parts(shape, min_area=1e-12), -footprint)
             if len(self._cache) > 4096:

@@ -16,7 +16,7 @@ from __future__ import annotations
 import math
 from collections.abc import Mapping, Sequence
 from dataclasses import dataclass
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import shapely
@@ -87,7 +87,8 @@ def under_object(belief: Belief, x: np.ndarray, y: np.ndarray, tol: float) -> np
     c, s = math.cos(th), math.sin(th)
     dx, dy = x - ox, y - oy
     half_l, half_w = belief.object_size[0] / 2 + tol, belief.object_size[1] / 2 + tol
-    return (np.abs(c * dx + s * dy) <= half_l) & (np.abs(-s * dx + c * dy) <= half_w)
+    return cast(np.ndarray,
+                (np.abs(c * dx + s * dy) <= half_l) & (np.abs(-s * dx + c * dy) <= half_w))
 
 
 def ahead_centre(belief: Belief, speed: float, cycle_s: float) -> Point:

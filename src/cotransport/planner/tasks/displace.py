@@ -50,6 +50,7 @@ from cotransport.planner.tasks.base import (
     Capabilities,
     CommandPart,
     Generated,
+    Params,
     Task,
     TaskParam,
     assignment_parameters,
@@ -84,7 +85,7 @@ class DisplaceMovable(Task):
     )
     shared = True  # one instance per box, whichever objects' paths it is in
 
-    def __init__(self, params) -> None:  # type: ignore[no-untyped-def]
+    def __init__(self, params: Params) -> None:
         super().__init__(params)
         self._book = BoxBook()  # what the task keeps of each box, by obstacle id
         # boxes in the way -> times the formation has backed off for a sequence (`_retreat`)
@@ -117,7 +118,8 @@ class DisplaceMovable(Task):
         return belief.next_sweep(self.params["robot.speed_handling"] * self.params["cycle_s"])
 
     def in_the_way(self, belief: Belief, ob: KnownObstacle, area: BaseGeometry) -> bool:
-        return ob.polygon.distance(area) < self.params["displace.clearance"]
+        clearance: float = self.params["displace.clearance"]
+        return ob.polygon.distance(area) < clearance
 
     # --- Step 3: the template ----------------------------------------------------------
 
