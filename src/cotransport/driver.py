@@ -10,6 +10,7 @@ module imports neither physics nor plotting: the planning core depends on it.
 
 from __future__ import annotations
 
+from collections.abc import Mapping
 from dataclasses import dataclass, field
 from typing import Protocol
 
@@ -126,7 +127,7 @@ class Fleet(Protocol):
     `Fleet` gets the defaults here, "nothing to tell", and overrides what it can tell.
     """
 
-    drivers: dict[str, RobotDriver]
+    drivers: Mapping[str, RobotDriver]
 
     def advance(self, duration: float) -> None:
         """Let the robots execute their commands for `duration` seconds (Step 7)."""

@@ -10,10 +10,12 @@ from __future__ import annotations
 import itertools
 import math
 from collections.abc import Callable, Iterable, Sequence
+from typing import cast
 
 import numpy as np
 import shapely
 import shapely.affinity
+from numpy.typing import ArrayLike
 from shapely.geometry import LineString, Polygon
 from shapely.geometry import Point as SPoint
 from shapely.geometry.base import BaseGeometry
@@ -38,7 +40,7 @@ def rect_polygon(pose: Pose, size: Sequence[float]) -> Polygon:
 
 def ring_of(poly: BaseGeometry) -> Ring:
     """The exterior of a polygon as a tuple ring (not closed)."""
-    coords = list(poly.exterior.coords)[:-1]  # type: ignore[attr-defined]
+    coords = list(cast(Polygon, poly).exterior.coords)[:-1]
     return tuple((float(x), float(y)) for x, y in coords)
 
 
@@ -67,7 +69,7 @@ def translate(geom: BaseGeometry, dx: float, dy: float) -> BaseGeometry:
     return shapely.transform(geom, lambda c: c + offset)
 
 
-def translated(geom: BaseGeometry, offsets: np.ndarray) -> np.ndarray:
+def translated(geom: BaseGeometry, offsets: ArrayLike) -> np.ndarray:
     """`geom` moved by each row (dx, dy) of `offsets`, as an array of geometries: the
     coordinates `translate` gives, bit for bit, for many moves in one call (the push
     search's candidates, tested with shapely's vectorised predicates)."""
@@ -85,7 +87,8 @@ def swept_area(footprint: Polygon, start: Point, end: Point) -> Polygon:
     """
     dx, dy = end[0] - start[0], end[1] - start[1]
     moved = translate(footprint, dx, dy)
-    return shapely.union(footprint, moved).convex_hull  # type: ignore[return-value]
+    # (The hull of two placements of a footprint, which has an area, is a polygon.)
+    return cast(Polygon, shapely.union(footprint, moved).convex_hull)
 
 
 def path_swept_area(footprint: Polygon, waypoints: Sequence[Point]) -> BaseGeometry:
@@ -96,7 +99,7 @@ def path_swept_area(footprint: Polygon, waypoints: Sequence[Point]) -> BaseGeome
     placed = footprint
     for a, b in itertools.pairwise(waypoints):
         parts.append(swept_area(placed, a, b))
-        placed = translate(placed, b[0] - a[0], b[1] - a[1])
+        placed = cast(Polygon, translate(placed, b[0] - a[0], b[1] - a[1]))  # (moved, a polygon)
     return shapely.union_all(parts)
 
 
@@ -193,4 +196,5 @@ def formation_hull(pose: Pose, size: Sequence[float], grasp_positions: Iterable[
     floor when the group handles the object (Sec. IV-C)."""
     parts = [rect_polygon(pose, size)]
     parts += [disc(body_to_world(pose, g)) for g in grasp_positions]
-    return shapely.union_all(parts).convex_hull  # type: ignore[return-value]
+    # (The hull of the object's footprint and the discs is a polygon: it has an area.)
+    return cast(Polygon, shapely.union_all(parts).convex_hull)

@@ -25,7 +25,7 @@ import math
 import statistics
 from collections import Counter
 from collections.abc import Iterable, Mapping
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, cast
 
 if TYPE_CHECKING:
     from cotransport.record import CycleRecord
@@ -64,7 +64,7 @@ class RunMetrics:
                 self.delivered.setdefault(o.name, o.reached_t)
         task_of = {i.id: i.task for i in rec.instances}
         for r in rec.robots:
-            on = {r.task, task_of.get(r.sense or "")} - {None}
+            on = cast(set[str], {r.task, task_of.get(r.sense or "")} - {None})  # (None taken out)
             self.per_robot.setdefault(r.id, Counter()).update(on or {"idle"})
         self.displacements += sum(1 for e in rec.events if " finished displace " in e)
         wall = rec.wall  # wall-clock (docs/trace.md)

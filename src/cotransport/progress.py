@@ -14,7 +14,7 @@ import sys
 from collections.abc import Mapping, Sequence
 from pathlib import Path
 from types import TracebackType
-from typing import TYPE_CHECKING, Any, TextIO
+from typing import TYPE_CHECKING, Any, TextIO, cast
 
 from tqdm import tqdm
 
@@ -121,7 +121,7 @@ def summary_lines(summary: Mapping[str, Any], out_dir: str | os.PathLike[str] | 
     get = summary.get
     robots = get("robots")
     listed = isinstance(robots, Sequence) and not isinstance(robots, str)
-    n_robots = len(robots) if listed else robots
+    n_robots = len(cast(Sequence[Any], robots)) if listed else robots
     about = f"seed {get('seed', '?')}" + (f", {n_robots} robots" if n_robots is not None else "")
     head = f"{get('scenario', '?')} ({about}): {get('status', '?')}"
     if get("reason"):

@@ -7,10 +7,11 @@ otherwise, so two runs in one process share nothing.
 
 from __future__ import annotations
 
-from typing import Any
+from typing import Any, cast
 
 import numpy as np
 import shapely
+from shapely.geometry import Polygon
 from shapely.geometry.base import BaseGeometry
 
 
@@ -74,6 +75,7 @@ class GeometryCache:
         hair (1e-3, mitred)."""
         memo = self._derived(g)
         if "nodes" not in memo:
-            hull = g.buffer(1e-3, join_style="mitre", mitre_limit=2.0).convex_hull
+            # (The hull of an obstacle grown by a positive distance is a polygon.)
+            hull = cast(Polygon, g.buffer(1e-3, join_style="mitre", mitre_limit=2.0).convex_hull)
             memo["nodes"] = list(hull.exterior.coords)[:-1]
         return memo["nodes"]

@@ -50,7 +50,9 @@ def graph_path(xy: np.ndarray, free: np.ndarray, ii: np.ndarray, jj: np.ndarray
     n = len(xy)
     length = np.hypot(*(xy[ii] - xy[jj]).T)
     graph = csr_matrix((length[free], (ii[free], jj[free])), shape=(n, n))
-    dist, pred = dijkstra(graph, directed=False, indices=0, return_predecessors=True)
+    # (scipy's stubs take `indices` as an array only; one index gives 1-D answers.)
+    dist, pred = dijkstra(graph, directed=False, indices=0,  # type: ignore[call-overload]
+                          return_predecessors=True)
     if not np.isfinite(dist[1]):
         return None
     out = [1]
@@ -74,7 +76,9 @@ def tie_path(xy: np.ndarray, ii: np.ndarray, jj: np.ndarray
     a, b, w = ii, jj, np.hypot(*(xy[ii] - xy[jj]).T)
     graph = csr_matrix((np.concatenate([w, w]), (np.concatenate([a, b]),
                                                  np.concatenate([b, a]))), shape=(n, n))
-    dist, pred = dijkstra(graph, directed=True, indices=0, return_predecessors=True)
+    # (scipy's stubs take `indices` as an array only; one index gives 1-D answers.)
+    dist, pred = dijkstra(graph, directed=True, indices=0,  # type: ignore[call-overload]
+                          return_predecessors=True)
     if not np.isfinite(dist[1]):
         return None
     # Breadth first from the goal over the tight edges (dist[r] + |r q| == dist[q]).

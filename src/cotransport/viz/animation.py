@@ -11,6 +11,7 @@ from pathlib import Path
 import matplotlib
 import numpy as np
 from matplotlib.animation import AbstractMovieWriter, FFMpegWriter, FuncAnimation, PillowWriter
+from matplotlib.artist import Artist
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
 
@@ -112,7 +113,7 @@ class _Film:
     def frames(self, step: int = 1, frame_step: float | None = None) -> list[tuple[int, float]]:
         return frame_times(self.trace, frame_step, step)
 
-    def draw(self, frame: tuple[int, float]) -> list[object]:
+    def draw(self, frame: tuple[int, float]) -> list[Artist]:
         index, tau = frame
         ax = self.ax
         for artist in [*ax.patches, *ax.lines, *ax.texts, *ax.collections]:
@@ -159,12 +160,14 @@ def write_animation(trace: Trace, path: str | os.PathLike[str], fps: float = DEF
     tmp = temp_path_for(path)
     try:
         if path.suffix.lower() == ".gif":
-            writer: AbstractMovieWriter = PillowWriter(fps=fps)
+            # (matplotlib's stubs take an int; a writer takes any frame rate.)
+            writer: AbstractMovieWriter = PillowWriter(fps=fps)  # type: ignore[arg-type]
             _record(film, writer, tmp, dpi, frames)
         else:
             # PATH's ffmpeg or the one imageio-ffmpeg bundles; checked above.
             with matplotlib.rc_context({"animation.ffmpeg_path": find_ffmpeg()}):
-                writer = FFMpegWriter(fps=fps, codec="h264", extra_args=["-pix_fmt", "yuv420p"])
+                writer = FFMpegWriter(fps=fps,  # type: ignore[arg-type]  # (as above)
+                                      codec="h264", extra_args=["-pix_fmt", "yuv420p"])
                 _record(film, writer, tmp, dpi, frames)
         os.replace(tmp, path)
     except BaseException:

@@ -12,10 +12,11 @@ import os
 import textwrap
 from collections.abc import Sequence
 from pathlib import Path
-from typing import Any
+from typing import Any, cast
 
 from matplotlib.backends.backend_agg import FigureCanvasAgg
 from matplotlib.figure import Figure
+from matplotlib.layout_engine import ConstrainedLayoutEngine
 from matplotlib.legend_handler import HandlerTuple
 from matplotlib.patches import Patch
 
@@ -87,7 +88,7 @@ def snapshots(trace: Trace, times: Sequence[float] | None = None, *,
     fig = Figure(figsize=(panel_w * ncols, height), dpi=DPI, layout="constrained")
     # The shared x axis hides the upper rows' tick labels but not their ticks, which the
     # layout does not count: without more room a lower row's titles touch them.
-    fig.get_layout_engine().set(h_pad=ROW_PAD)  # type: ignore[union-attr]
+    cast(ConstrainedLayoutEngine, fig.get_layout_engine()).set(h_pad=ROW_PAD)  # (as made)
     axes = fig.subplots(nrows, ncols, squeeze=False, sharex=True, sharey=True)
     letters = "abcdefghijklmnopqrstuvwxyz"
     for k, ax in enumerate(axes.flat):
@@ -200,7 +201,8 @@ def instances(trace: Trace) -> Figure:
     labels = ["required (should be done at least, O)", "optional (look-ahead)"]
     band = _status_band(axes[-1], trace, cycle)
     handles += band
-    labels += [h.get_label() for h in band]
+    # (The stubs type an artist's label as any object: the band's are its statuses.)
+    labels += [cast(str, h.get_label()) for h in band]
     axes[-1].set_xlabel("time [s]", fontsize=9)
     axes[-1].tick_params(labelsize=8)
     axes[-1].set_xlim(times[0], times[-1] + cycle)

@@ -13,6 +13,7 @@ from typing import Any
 
 from matplotlib.axes import Axes
 from matplotlib.collections import PolyCollection
+from matplotlib.figure import Figure
 from matplotlib.lines import Line2D
 from matplotlib.patches import Circle, Patch, Polygon, Rectangle
 
@@ -92,7 +93,7 @@ def _short_id(rid: str) -> str:
 def _units_per_point(ax: Axes) -> float:
     """Data units per typographic point on `ax` (equal aspect), for sizing labels."""
     fig = ax.get_figure()
-    assert fig is not None
+    assert isinstance(fig, Figure)  # (the scenes' axes are a figure's own, not a subfigure's)
     pos = ax.get_position()
     fw, fh = fig.get_size_inches()
     x0, x1 = ax.get_xlim()
@@ -162,9 +163,10 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
                                 zorder=Z_PATH))
             ax.plot(*goal, marker=".", color="black", markersize=3, zorder=Z_PATH)
         if layout.apart(true_here, here):
-            ax.add_patch(Polygon(rect_ring(true_here, size), closed=True,  # type: ignore[arg-type]
+            assert true_here is not None  # (apart: False without it)
+            ax.add_patch(Polygon(rect_ring(true_here, size), closed=True,
                                  fill=False, ec="#6B6B6B", lw=0.9, ls=":", zorder=Z_OBJECT))
-        body = rect_ring((here[0], here[1], here[2]), size)  # type: ignore[arg-type]
+        body = rect_ring((here[0], here[1], here[2]), size)
         ax.add_patch(Polygon(body, closed=True, fc=style.OBJECT_COLOUR, ec="black", lw=1.0,
                              zorder=Z_OBJECT))
         if len(entries) > 1:  # which is which, and whether it is delivered
@@ -186,8 +188,8 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
         x, y = poses.robots.get(rid, rob.pose)[:2]
         if sensor is not None:
             colour = st.colours.get(aimed.get(rid) or "", style.NO_SENSING_COLOUR)
-            for ring in sensor.visible or []:
-                ax.add_patch(Polygon(ring, closed=True, fc=colour, ec="none", alpha=0.28,
+            for seen in sensor.visible or []:
+                ax.add_patch(Polygon(seen, closed=True, fc=colour, ec="none", alpha=0.28,
                                      zorder=Z_SENSOR))
             ax.add_patch(Polygon(layout.sector_ring(sensor.apex, st.sensor_range,
                                                     st.sensor_angle),
@@ -219,8 +221,8 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
     items = [(ob.id, ob.polygon, names.get(ob.id, ob.id)) for ob in known]
     if items:
         # Placed against the whole cycle's motion: the same spots for every frame of it.
-        key = (index, round(upp, 6), label_size)
-        spots = st.label_spots.get(key)
+        spots_key = (index, round(upp, 6), label_size)
+        spots = st.label_spots.get(spots_key)
         if spots is None:
             start_body = rect_ring(tuple(obj.pose[:3]), st.object_size)  # type: ignore[arg-type]
             blocked = layout.blockers(rec, robot_radius=st.robot_radius,
@@ -228,7 +230,7 @@ def draw_scene(ax: Axes, trace: Trace, index: int, st: SceneStyle | None = None,
                                       sensor_angle=st.sensor_angle, object_ring=start_body)
             spots = layout.place_labels(items, blocked, 0.62 * label_size * upp,
                                         1.25 * label_size * upp, st.bounds)
-            st.label_spots[key] = spots
+            st.label_spots[spots_key] = spots
         for (key, _, text), ob in zip(items, known, strict=True):
             if key not in spots:
                 continue

@@ -8,6 +8,7 @@ numpy Generator; the caller rotates and places it. Every outline is a simple pol
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import numpy as np
 import shapely
@@ -28,7 +29,8 @@ def convex(rng: np.random.Generator, r: float) -> Polygon:
     rad = r * np.sqrt(rng.uniform(0.2, 1.0, k))
     squash = rng.uniform(0.4, 1.0)
     pts = np.column_stack([rad * np.cos(a), squash * rad * np.sin(a)])
-    return shapely.MultiPoint(pts).convex_hull  # type: ignore[return-value]
+    # (The hull of 5 or more random points of an ellipse is a polygon.)
+    return cast(Polygon, shapely.MultiPoint(pts).convex_hull)
 
 
 def l_shape(rng: np.random.Generator, r: float) -> Polygon:
