@@ -248,7 +248,7 @@ def _faults(raw: Any, robot_ids: Sequence[str], file: str) -> tuple[FaultSpec, .
             out.append(FaultSpec("silent", m.robot, start=m.from_, end=m.to))
         else:
             assert isinstance(m, _Loss)  # the third model of _FAULT_KINDS
-            out.append(FaultSpec(kind, robot, p=m.p))
+            out.append(FaultSpec(m.kind, robot, p=m.p))
     return tuple(out)
 
 

@@ -126,7 +126,7 @@ def _other_bodies(st: SceneStyle, objects: Sequence[ObjectEntry], pad: float) ->
     for k, obj in enumerate(objects[1:], start=1):
         spec = st.objects[k] if k < len(st.objects) else {}
         size = tuple(float(v) for v in spec.get("size", st.object_size))
-        ring = rect_ring((obj.pose[0], obj.pose[1], obj.pose[2]), size)  # type: ignore[arg-type]
+        ring = rect_ring((obj.pose[0], obj.pose[1], obj.pose[2]), size)
         out.append(SPolygon(ring).buffer(pad))
     return out
 
