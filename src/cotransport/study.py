@@ -61,7 +61,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from cotransport.errors import InputError
-from cotransport.trace import atomic_write_bytes, atomic_write_text
+from cotransport.trace import atomic_write_bytes, atomic_write_text, temp_path_for
 from cotransport.trace_light import check_detail
 
 if TYPE_CHECKING:
@@ -436,7 +436,15 @@ def run_one(run: Run, traces: str | None = None, compress: bool = False,
         row["stochastic"] = bool(random_sources(scenario))
         suffix = ".jsonl.gz" if compress else ".jsonl"
         path = Path(traces) / f"{run.run_id}{suffix}" if traces else None
-        result = Simulation(scenario, trace_path=path, trace_detail=detail).run()
+        # Written under a hidden temporary name, renamed when the run has ended: a run
+        # stopped midway (Ctrl-C, a worker killed) leaves no half-written trace.
+        partial = temp_path_for(path) if path is not None else None
+        try:
+            result = Simulation(scenario, trace_path=partial, trace_detail=detail).run()
+        except Exception:
+            _keep_trace(partial, path)  # an error ends the trace too (its end line)
+            raise
+        _keep_trace(partial, path)
         s = result.summary
         row.update(status=s["status"], reason=s["reason"], error="", time_s=s["time_s"])
         row.update({k: math.nan if v is None else v for k, v in s["metrics"].items()})
@@ -446,6 +454,11 @@ def run_one(run: Run, traces: str | None = None, compress: bool = False,
     row["wall_s"] = round(time.perf_counter() - t0, 4)
     row["cpu_s"] = round(time.process_time() - c0, 4)  # wall_s >> cpu_s: a shared machine
     return row
+
+
+def _keep_trace(partial: Path | None, path: Path | None) -> None:
+    if partial is not None and path is not None and partial.exists():
+        os.replace(partial, path)
 
 
 # --- the sweep ------------------------------------------------------------------------
@@ -499,16 +512,26 @@ def _check_inputs(spec: SweepSpec) -> list[Run]:
 
 
 def _client(workers: int | None, scheduler: str | None) -> tuple[Any, Any]:
-    import logging
-
-    from dask.distributed import Client, LocalCluster
+    """A client of the scheduler at `scheduler`, or of a new local cluster of `workers`
+    single-threaded worker processes (default one per core) that never import the
+    caller's `__main__` (`cotransport.study_cluster`): the sweep runs from a plain
+    script or a notebook without an `if __name__ == "__main__":` guard."""
+    from dask.distributed import Client
 
     if scheduler:
         return Client(scheduler), None
     n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=":0", silence_logs=logging.ERROR)
-    return Client(cluster), cluster
+    if sys.platform == "win32":  # no process groups: multiprocessing's spawn (the guard)
+        import logging
+
+        from dask.distributed import LocalCluster
+
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.ERROR)
+        return Client(cluster), cluster
+    from cotransport.study_cluster import start_cluster
+
+    return start_cluster(n)
 
 
 def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
@@ -567,11 +590,12 @@ def _execute(todo: Sequence[Run], out: Path, workers: int | None, scheduler: str
 
     own = client is None
     cluster = None
-    if own:
-        client, cluster = _client(workers, scheduler)
     bar = tqdm(total=len(todo), unit="run", desc="sweep", file=sys.stderr,
                disable=(not sys.stderr.isatty()) if progress is None else not progress)
+    futures: dict[Any, Run] = {}
     try:
+        if own:
+            client, cluster = _client(workers, scheduler)
         client.run(_warm)  # imports once per worker, before the clock of any run starts
         futures = {client.submit(run_one, r, traces, compress, detail,
                                  key=f"run-{r.run_id}", pure=False): r for r in todo}
@@ -586,12 +610,39 @@ def _execute(todo: Sequence[Run], out: Path, workers: int | None, scheduler: str
             if row["status"] == "error":
                 bar.write(f"cotransport: run {run.run_id} ({Path(run.scenario).stem}, seed "
                           f"{run.seed}) failed: {row['reason']}", file=sys.stderr)
+    except BaseException as exc:
+        stopped = True
+        if not isinstance(exc, Exception):  # Ctrl-C, SIGTERM: stop quietly
+            _quiet_dask()
+            if not own and futures:
+                client.cancel(list(futures))  # a shared cluster stops our runs
+        raise
+    else:
+        stopped = False
     finally:
         bar.close()
         if own:
-            client.close()
+            if client is not None:
+                client.close()
             if cluster is not None:
                 cluster.close()
+        if traces is not None and (own or stopped):  # no worker of ours writes any more
+            _remove_partial(Path(traces))
+
+
+def _quiet_dask() -> None:
+    """Closing a cluster mid-run makes distributed log the connections it loses (at
+    ERROR level, from its own threads): after Ctrl-C they are noise, not news."""
+    import logging
+
+    for name in ("distributed", "tornado", "asyncio"):
+        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+
+
+def _remove_partial(traces: Path) -> None:
+    """Traces of runs that did not end (workers stopped mid-run) leave no file."""
+    for p in traces.glob(".*.tmp*"):
+        p.unlink(missing_ok=True)
 
 
 def results_table(out: str | Path, runs: Iterable[Run] | None = None) -> pd.DataFrame:
