@@ -1,6 +1,7 @@
 # Every built-in assigner on simulations 1-3 (noise-free, as in Sec. V: one seed each
 # tells all) and with the experiment's noise (10 seeds: the spread). Generated worlds join
-# when the generator exists (cotransport.generate): uncomment the last scenario.
+# by uncommenting the last scenario: {generate: FAMILY}, one world per seed, FAMILY one of
+# the generator's families (docs/sweeps.md; cotransport generate --help).
 # benchmarks/compare_assigners.py runs this comparison and writes docs/assigners.md's tables.
 #
 #   cotransport sweep sweeps/assigners.yaml --out results/assigners
@@ -10,7 +11,7 @@ scenarios:
   - ../scenarios/sim1.yaml
   - ../scenarios/sim2.yaml
   - ../scenarios/sim3.yaml
-  # - {generate: clutter}
+  # - {generate: cluttered}
 seeds: {from: 1, count: 10}
 assigner: [paper, greedy, hungarian, auction, random]
 params:

@@ -126,7 +126,10 @@ def _parser() -> argparse.ArgumentParser:
     lst = sub.add_parser("scenarios", help="list the shipped scenarios, or print one")
     lst.add_argument("name", nargs="?", help="print this scenario's YAML (to copy and change)")
 
-    sub.add_parser("schema", help="print the JSON Schema of a scenario file (for editors)")
+    sch = sub.add_parser("schema", help="print the JSON Schema of a scenario file (for "
+                         "editors), or of a sweep file")
+    sch.add_argument("--sweep", action="store_true",
+                     help="the sweep file's schema instead (docs/sweeps.md)")
 
     gen = sub.add_parser("generate", help="write a random, valid, solvable scenario")
     gen.add_argument("--seed", required=True, help="generator seed (a whole number >= 0)")
@@ -413,6 +416,12 @@ def _scenarios(args: argparse.Namespace) -> int:
 
 
 def _schema(args: argparse.Namespace) -> int:
+    if args.sweep:
+        from cotransport.planner.assigners import registered_assigners
+        from cotransport.sweep_schema import sweep_schema, sweep_schema_text
+
+        sys.stdout.write(sweep_schema_text(sweep_schema(sorted(registered_assigners()))))
+        return 0
     from cotransport.schema import schema_text
 
     sys.stdout.write(schema_text())

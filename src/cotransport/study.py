@@ -5,11 +5,12 @@
     import cotransport
     df = cotransport.sweep("sweeps/assigners.yaml", out="results/")   # a pandas DataFrame
 
-The sweep file (YAML; paths are relative to it):
+The sweep file (YAML; paths are relative to it; docs/sweeps.md has every key, and
+`cotransport schema --sweep` its JSON Schema, `sweeps/sweep.schema.json`):
 
 ```yaml
 name: t_old                        # optional, default the file's stem
-scenarios: [../scenarios/sim1.yaml, {file: sim2}, {generate: maze}]   # a path, a shipped name
+scenarios: [../scenarios/sim1.yaml, {file: sim2}, {generate: cluttered}]   # a path, a shipped name
 seeds: [1, 2, 3]                   # or {from: 1, count: 10}
 assigner: [paper, greedy]          # a name, {name: ..., params}, or a list of them
 robots: [2, 3, 4]                  # optional: robots.count (or the first n listed robots)
@@ -19,15 +20,24 @@ combine: product                   # or zip: the list-valued axes element by ele
 ```
 
 Scenarios and seeds are always crossed with the rest. `{generate: FAMILY}` asks
-`cotransport.worldgen.generate_world(seed, family=FAMILY)` (the robustness issue's generator)
-for one world per seed; without that module the entries are skipped with a warning. The
-entry may also give the generator's ranges, as `cotransport generate` takes them:
+`cotransport.worldgen.generate_world(seed, family=FAMILY)` for one world per seed; FAMILY
+is one of `cotransport.worldgen.FAMILIES` (`cotransport generate --help`: any, few, many,
+cluttered, walled, noisy, mixed, small, warehouse). The entry may also give the
+generator's ranges, as `cotransport generate` takes them:
 `{generate: warehouse, robots: 64, objects: 16}` draws a warehouse sized for 64 robots
 (the sweep's own `robots:` axis only keeps the first n robots of a world drawn for more).
 
-Execution: one task per run on a Dask distributed cluster, by default a `LocalCluster`
-of one single-threaded worker process per core (the runs are CPU-bound Python: threads
-would share the GIL), or the scheduler at `scheduler=` (a cluster of machines whose
+The whole file is checked before any cluster starts (`sweep_from_dict`): its structure
+and types (`cotransport.sweep_schema`), then the parameter names and values, the
+assigners and their parameters, the scenario files, the families and their ranges, and
+each distinct combination built once; any problem is one `SweepError` line naming the
+file and the key (`cotransport sweep` exits 2).
+
+Execution: one task per run on a Dask distributed cluster, by default one of
+single-threaded worker processes, one per core (`cotransport.study_cluster`: fresh
+interpreters that never import the caller's `__main__`, so a script needs no
+`if __name__ == "__main__":` guard; the runs are CPU-bound Python: threads would share
+the GIL), or the scheduler at `scheduler=` (a cluster of machines whose
 workers have the same cotransport installed and see the scenario files at the same
 paths, e.g. a shared file system; rows come back to this process, which writes them).
 Each finished run is written at once to `DIR/runs/<run id>.json` (atomically), so a
@@ -61,6 +71,7 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any
 
 from cotransport.errors import InputError
+from cotransport.sweep_schema import GENERATE_OPTIONS, check_structure
 from cotransport.trace import atomic_write_bytes, atomic_write_text, temp_path_for
 from cotransport.trace_light import check_detail
 
@@ -185,9 +196,6 @@ def _scenarios(raw: Any, file: str, base: Path) -> list[str]:
     return out
 
 
-#: What a `{generate: FAMILY, ...}` entry may give the generator besides the family
-#: (`cotransport generate`'s options of the same names; a number or [low, high]).
-GENERATE_OPTIONS = ("robots", "objects", "boxes", "walls", "size", "noise")
 
 
 def _generate_entry(item: Mapping[str, Any], file: str, key: str) -> str:
@@ -195,10 +203,16 @@ def _generate_entry(item: Mapping[str, Any], file: str, key: str) -> str:
     robots=16)": the options are part of the run's id and its scenario column. Each range
     is checked as `cotransport generate` checks it (`worldgen.check_range`, the family's
     limits), so a bad one stops the sweep before it starts."""
+    from cotransport.params import suggest
     from cotransport.worldgen import GenerateError, check_range
-    from cotransport.worldgen.families import LIMITS, WAREHOUSE_LIMITS
+    from cotransport.worldgen.families import FAMILIES, LIMITS, WAREHOUSE_LIMITS
 
     family = item["generate"]
+    if family not in FAMILIES:
+        hint = suggest(family, FAMILIES)
+        _fail(file, f"{key}.generate", f"unknown generator family {family!r}; "
+              + (f"did you mean {hint[0]}? " if hint else "")
+              + f"the families: {', '.join(FAMILIES)}")
     limits = WAREHOUSE_LIMITS if family == "warehouse" else LIMITS
     extra = sorted(set(item) - {"generate", *GENERATE_OPTIONS})
     if extra:
@@ -237,16 +251,10 @@ def _generate_parts(scenario: str) -> tuple[str, dict[str, Any]]:
 
 def sweep_from_dict(data: Any, *, file: str = "<sweep>", base: str | Path = ".") -> SweepSpec:
     """Validate a parsed sweep mapping and expand it into runs (see the module docstring)."""
-    from cotransport.params import canonical_key, check_overrides, defaults, suggest
+    from cotransport.params import canonical_key, check_overrides, defaults
     from cotransport.planner.assigners import check_assigner_params
 
-    if not isinstance(data, Mapping):
-        _fail(file, None, "top level must be a mapping (scenarios:, seeds:, ...)")
-    for key in data:
-        if key not in SWEEP_KEYS:
-            hint = suggest(str(key), SWEEP_KEYS)
-            _fail(file, str(key), "unknown key; " + (f"did you mean {hint[0]}?" if hint
-                                                     else f"expected {', '.join(SWEEP_KEYS)}"))
+    check_structure(data, file)  # every key known, every value of its type
     base = Path(base)
     name = str(data.get("name") or Path(file).stem)
     scenarios = _scenarios(data.get("scenarios"), file, base)
