@@ -60,6 +60,7 @@ nav:
   - Home: index.md
   - Using it:
       - Scenario files: scenarios.md
+      - Sweep files: sweeps.md
       - Gallery: gallery.md
       - The trace: trace.md
       - Assigners: assigners.md

@@ -1,15 +1,16 @@
 """Sweep efficiency: the same 40-run sweep on 1 worker and on one worker per core.
 
-    python benchmarks/bench_sweep.py [--runs 40] [--duration 120] [--scenario sim2]
+    python benchmarks/bench_sweep.py [--runs 40] [--duration 120] [--scenario sim2] [--threads]
 
 The runs are one scenario with the experiment's noise (so each seed is a different run)
-cut to `--duration` s. Each cluster (LocalCluster, single-threaded worker processes) is
-started and warmed (imports done, here and in the workers) before its clock starts; the
-clock stops when the table is written. Parallel efficiency = T(1 worker) / (n x T(n
-workers)); the target is 90 % on 2 cores. "workers busy" is the summed run time over
-n x wall: 1 minus it is what the engine itself loses (scheduling, writing rows, the
-table). Figures are printed, never asserted; record them in docs/performance.md with the
-machine and its load (the 2-core VM is shared).
+cut to `--duration` s. Each cluster (the one `cotransport sweep` starts,
+`cotransport.study_cluster`: single-threaded worker processes) is started and warmed
+(imports done, here and in the workers) before its clock starts; the clock stops when
+the table is written. Parallel efficiency = T(1 worker) / (n x T(n workers)); the target
+is 90 % on 2 cores. "workers busy" is the summed run time over n x wall: 1 minus it is
+what the engine itself loses (scheduling, writing rows, the table). Figures are printed,
+never asserted; record them in docs/performance.md with the machine and its load (the
+2-core VM is shared).
 """
 
 from __future__ import annotations
@@ -26,20 +27,33 @@ from pathlib import Path
 ROOT = Path(__file__).resolve().parents[1]
 
 
-def timed(n_workers: int, spec: dict, out: Path) -> tuple[float, float, float, int]:
+def timed(n_workers: int, spec: dict, out: Path, *, threads: bool = False
+          ) -> tuple[float, float, float, int]:
+    """The sweep on the cluster `cotransport sweep` makes (`SweepCluster`: worker
+    processes that never import this script), or with `threads` on one process of
+    `n_workers` threads (LocalCluster(processes=False): what the GIL allows)."""
     from dask.distributed import Client, LocalCluster
 
     from cotransport.study import _warm, sweep
+    from cotransport.study_cluster import start_cluster
 
-    with LocalCluster(n_workers=n_workers, threads_per_worker=1, processes=True,
-                      dashboard_address=":0", silence_logs=logging.ERROR) as cluster, \
-            Client(cluster) as client:
+    if threads:
+        cluster = LocalCluster(n_workers=1, threads_per_worker=n_workers, processes=False,
+                               dashboard_address=None, silence_logs=logging.ERROR)
+        client = Client(cluster)
+    else:
+        client, cluster = start_cluster(n_workers)
+    try:
         client.run(_warm)
-        t0 = time.perf_counter()
+        t0, c0 = time.perf_counter(), time.process_time()
         df = sweep(spec, out, client=client)
-        wall = time.perf_counter() - t0
-    return (wall, float(df["wall_s"].sum()), float(df["cpu_s"].sum()),
-            int((df["status"] == "error").sum()))
+        wall, here = time.perf_counter() - t0, time.process_time() - c0
+    finally:
+        client.close()
+        cluster.close()
+    # A thread's cpu_s is its whole process's: the threads' CPU is this process's.
+    cpu = here if threads else float(df["cpu_s"].sum())
+    return (wall, float(df["wall_s"].sum()), cpu, int((df["status"] == "error").sum()))
 
 
 def main() -> int:
@@ -48,6 +62,8 @@ def main() -> int:
     ap.add_argument("--duration", type=float, default=120.0)
     ap.add_argument("--scenario", default="sim2")
     ap.add_argument("--workers", type=int, default=os.cpu_count() or 1)
+    ap.add_argument("--threads", action="store_true",
+                    help="also time one process of --workers threads (the GIL's share)")
     args = ap.parse_args()
     spec = {"name": "bench", "scenarios": [str(ROOT / "scenarios" / f"{args.scenario}.yaml")],
             "seeds": {"from": 1, "count": args.runs}, "duration": args.duration,
@@ -64,9 +80,18 @@ def main() -> int:
             wall, busy, cpu, errors = timed(n, spec, Path(tmp) / f"w{n}")
             results[n] = (wall, cpu)
             print(f"{n} worker(s): {wall:7.2f} s wall, runs {busy:7.2f} s wall and "
-                  f"{cpu:7.2f} s CPU summed, workers busy {busy / (n * wall):4.0%}, "
+                  f"{cpu:7.2f} s CPU summed ({cpu / wall:.2f} cores busy), workers busy "
+                  f"{busy / (n * wall):4.0%}, "
                   f"{args.runs / wall:5.2f} runs/s, {errors} errors, load average now "
                   f"{os.getloadavg()[0]:.2f}")
+        if args.threads:
+            wall, busy, cpu, errors = timed(args.workers, spec, Path(tmp) / "threads",
+                                            threads=True)
+            print(f"1 process of {args.workers} threads: {wall:7.2f} s wall, runs "
+                  f"{busy:7.2f} s wall summed, {cpu:7.2f} s CPU ({cpu / wall:.2f} cores "
+                  f"busy), {args.runs / wall:5.2f} runs/s, {errors} "
+                  f"errors, load average now {os.getloadavg()[0]:.2f}; speed-up "
+                  f"{results[1][0] / wall:.2f} over 1 worker process")
     n = args.workers
     (w1, c1), (wn, cn) = results[1], results[n]
     print(f"speed-up {w1 / wn:.2f} on {n} workers; parallel efficiency {w1 / (n * wn):.0%} "

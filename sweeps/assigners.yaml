@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=sweep.schema.json
 # Every built-in assigner on simulations 1-3 (noise-free, as in Sec. V: one seed each
 # tells all) and with the experiment's noise (10 seeds: the spread). Generated worlds join
 # by uncommenting the last scenario: {generate: FAMILY}, one world per seed, FAMILY one of

@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=sweep.schema.json
 # The parameters Sec. VI leaves to design, studied as the paper's closing discussion asks:
 # the timer threshold T_old (search around) and the weight C0 of the dynamic priority
 # against C1 = 1/m of the distance, on simulations 1-3 with the experiment's

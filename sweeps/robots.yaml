@@ -1,3 +1,4 @@
+# yaml-language-server: $schema=sweep.schema.json
 # How the group's size changes sim1 (Sec. VI: "the number of robots"): 2, 3 and 4 robots
 # at the grasp positions, with the exact program and the greedy, noise on, 5 seeds.
 name: robots

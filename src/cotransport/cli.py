@@ -607,8 +607,9 @@ def _generate(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from cotransport.study import load_sweep, run_sweep
+    from cotransport.study import load_sweep, require_study, run_sweep
 
+    require_study()  # the study extra, before the file: one line, exit 2
     if args.workers is not None and args.workers < 1:
         raise InputError(str(args.workers), "--workers", "must be at least 1")
     if args.workers is not None and args.scheduler:
@@ -621,6 +622,12 @@ def _sweep(args: argparse.Namespace) -> int:
                        trace_detail=args.trace_detail,
                        progress=False if args.quiet else None,
                        plots=not args.no_plots)
+    except InputError:
+        raise
+    except Exception as exc:  # the cluster did not start, the table could not be written
+        out = Path(args.out)
+        _report_internal(out if out.is_dir() else None, "running the sweep", exc)
+        return EXIT_ERROR
     except (KeyboardInterrupt, Terminated):
         done = len(list((Path(args.out) / "runs").glob("*.json")))
         print(f"cotransport: interrupted; {done} finished runs are kept in "

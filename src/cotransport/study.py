@@ -50,7 +50,8 @@ sweep goes on. Traces are kept in `DIR/traces/<run id>.jsonl` only with `keep_tr
 
 The results, one row per run (inputs first, then `cotransport.metrics.run_metrics`), go to
 `DIR/results.parquet` and `DIR/results.csv`, and `DIR/sweep.png` draws them
-(`viz.sweep`). dask and pandas are imported only here, never by the planning core.
+(`viz.sweep`). dask and pandas (the `study` extra, `pip install "cotransport[study]"`)
+are imported only here, when a sweep runs, never by `import cotransport` nor by a run.
 """
 
 from __future__ import annotations
@@ -59,6 +60,7 @@ import dataclasses
 import hashlib
 import itertools
 import json
+import logging
 import math
 import os
 import shutil
@@ -90,6 +92,22 @@ OUTPUT_COLUMNS = ("status", "reason", "error", "time_s", "wall_s", "cpu_s", "sto
 
 class SweepError(InputError):
     """A sweep file is unreadable or malformed."""
+
+
+#: How to install what a sweep needs beyond a run (dask, distributed, pandas, pyarrow).
+STUDY_INSTALL = 'pip install "cotransport[study]"'
+
+
+def require_study() -> None:
+    """Raise one InputError line naming the `study` extra when dask, distributed or
+    pandas cannot be imported (a plain `pip install cotransport` runs simulations only)."""
+    try:
+        import dask.distributed  # noqa: F401
+        import pandas  # noqa: F401
+    except ImportError as exc:
+        missing = exc.name or str(exc)
+        raise InputError("sweep", None, "needs the study extra (dask, distributed, pandas, "
+                         f"pyarrow); {missing} is not installed: {STUDY_INSTALL}") from None
 
 
 # --- the sweep file -------------------------------------------------------------------
@@ -530,8 +548,6 @@ def _client(workers: int | None, scheduler: str | None) -> tuple[Any, Any]:
         return Client(scheduler), None
     n = workers or os.cpu_count() or 1
     if sys.platform == "win32":  # no process groups: multiprocessing's spawn (the guard)
-        import logging
-
         from dask.distributed import LocalCluster
 
         cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
@@ -556,6 +572,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
     to `out/traces/`, gzip-compressed with `compress_traces`, light with
     `trace_detail="light"` (`cotransport.trace_light`).
     """
+    require_study()
     out = Path(out)
     check_detail(trace_detail)
     if out.exists() and not out.is_dir():
@@ -601,6 +618,7 @@ def _execute(todo: Sequence[Run], out: Path, workers: int | None, scheduler: str
     bar = tqdm(total=len(todo), unit="run", desc="sweep", file=sys.stderr,
                disable=(not sys.stderr.isatty()) if progress is None else not progress)
     futures: dict[Any, Run] = {}
+    levels: dict[str, int] = {}  # the loggers _quiet_dask silenced, to restore
     try:
         if own:
             client, cluster = _client(workers, scheduler)
@@ -621,7 +639,7 @@ def _execute(todo: Sequence[Run], out: Path, workers: int | None, scheduler: str
     except BaseException as exc:
         stopped = True
         if not isinstance(exc, Exception):  # Ctrl-C, SIGTERM: stop quietly
-            _quiet_dask()
+            levels = _quiet_dask()
             if not own and futures:
                 client.cancel(list(futures))  # a shared cluster stops our runs
         raise
@@ -636,15 +654,20 @@ def _execute(todo: Sequence[Run], out: Path, workers: int | None, scheduler: str
                 cluster.close()
         if traces is not None and (own or stopped):  # no worker of ours writes any more
             _remove_partial(Path(traces))
+        for name, level in levels.items():
+            logging.getLogger(name).setLevel(level)
 
 
-def _quiet_dask() -> None:
+def _quiet_dask() -> dict[str, int]:
     """Closing a cluster mid-run makes distributed log the connections it loses (at
-    ERROR level, from its own threads): after Ctrl-C they are noise, not news."""
-    import logging
-
+    ERROR level, from its own threads): after Ctrl-C they are noise, not news. Returns
+    the levels it replaced."""
+    levels = {}
     for name in ("distributed", "tornado", "asyncio"):
-        logging.getLogger(name).setLevel(logging.CRITICAL + 1)
+        logger = logging.getLogger(name)
+        levels[name] = logger.level
+        logger.setLevel(logging.CRITICAL + 1)
+    return levels
 
 
 def _remove_partial(traces: Path) -> None:
