@@ -1,5 +1,5 @@
 """A sweep as a user starts it: the README's snippet as a plain script (no `__main__`
-guard), and Ctrl-C during `cotransport sweep`."""
+guard) and in a notebook, and Ctrl-C during `cotransport sweep`."""
 
 from __future__ import annotations
 
@@ -46,6 +46,24 @@ def test_the_readme_sweep_runs_as_a_plain_script(tmp_path: Path) -> None:
     df = pd.read_parquet(tmp_path / "results" / "robots" / "results.parquet")
     assert sorted(df["assigner"]) == ["greedy", "paper"]
     assert set(df["status"]) == {"timeout"} and (df["robots"] == 2).all()
+
+
+def test_the_readme_sweep_runs_in_a_notebook(tmp_path: Path,
+                                             monkeypatch: pytest.MonkeyPatch) -> None:
+    """The same snippet as a notebook cell (a Jupyter kernel: no script to import)."""
+    nbformat = pytest.importorskip("nbformat")
+    nbclient = pytest.importorskip("nbclient")
+    (tmp_path / "sweeps").mkdir()
+    (tmp_path / "sweeps" / "robots.yaml").write_text(
+        f"scenarios: [{SMALL}]\nseeds: [1]\nduration: 9\nrobots: [2]\nassigner: paper\n")
+    nb = nbformat.v4.new_notebook()
+    nb.cells = [nbformat.v4.new_code_cell(_readme_sweep_snippet() + "print(len(df))\n")]
+    monkeypatch.chdir(tmp_path)
+    nbclient.NotebookClient(nb, timeout=300, kernel_name="python3",
+                            resources={"metadata": {"path": str(tmp_path)}}).execute()
+    text = "".join(o.get("text", "") for o in nb.cells[0].outputs)
+    assert text.strip().endswith("1"), nb.cells[0].outputs
+    assert (tmp_path / "results" / "robots" / "results.parquet").is_file()
 
 
 def test_ctrl_c_stops_a_sweep_with_one_line_and_no_partial_files(tmp_path: Path) -> None:
