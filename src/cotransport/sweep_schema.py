@@ -59,8 +59,10 @@ def _one_or_list(value: Any, check: Any) -> list[Any]:
         try:
             out.append(check(v))
         except PydanticCustomError as exc:
-            where = f"item {i}: " if isinstance(value, list | tuple) else ""
-            raise _bad(where + exc.message()) from None
+            if not isinstance(value, list | tuple):
+                raise
+            raise PydanticCustomError("bad_item", "{message}",  # named key[i]
+                                      {"message": exc.message(), "index": i}) from None
     return out
 
 
@@ -215,6 +217,8 @@ def check_structure(data: Any, file: str) -> None:
             ["from"] if "from_" in err["loc"] else [])
         if err["type"] == "unknown_key":
             where.append(err["ctx"]["key"])
+        elif err["type"] == "bad_item" and where:
+            where[-1] += f"[{err['ctx']['index']}]"
         message = ("required key is missing" if err["type"] == "missing"
                    else f"must be a mapping, got {_short(err.get('input'))}"
                    if err["type"] in ("model_type", "model_attributes_type") else err["msg"])
