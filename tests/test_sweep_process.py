@@ -48,6 +48,36 @@ def test_the_readme_sweep_runs_as_a_plain_script(tmp_path: Path) -> None:
     assert set(df["status"]) == {"timeout"} and (df["robots"] == 2).all()
 
 
+PLUGIN_SCRIPT = """\
+import cotransport
+from cotransport.planner.assigners import register_assigner
+from cotransport.planner.assigners.greedy import GreedyAssigner
+
+
+@register_assigner
+class Mine(GreedyAssigner):
+    \"\"\"The greedy assigner under another name: a plugin of this script.\"\"\"
+
+    name = "mine"
+
+
+df = cotransport.sweep({"scenarios": [SMALL], "seeds": [1], "duration": 9,
+                        "assigner": ["greedy", "mine"]}, out="res")
+print(sorted(zip(df["assigner"], df["status"])))
+"""
+
+
+def test_an_assigner_the_script_defines_reaches_the_workers(tmp_path: Path) -> None:
+    """The workers never import the script, so the sweep registers the caller's plugins
+    on them (`study_cluster.Plugins`); without that the run of `mine` is an error row."""
+    script = tmp_path / "plugin.py"
+    script.write_text(PLUGIN_SCRIPT.replace("SMALL", repr(str(SMALL))))
+    res = subprocess.run([sys.executable, str(script)], cwd=tmp_path, capture_output=True,
+                         text=True, timeout=300)
+    assert res.returncode == 0, res.stderr
+    assert res.stdout.strip() == "[('greedy', 'timeout'), ('mine', 'timeout')]", res.stdout
+
+
 def test_the_readme_sweep_runs_in_a_notebook(tmp_path: Path,
                                              monkeypatch: pytest.MonkeyPatch) -> None:
     """The same snippet as a notebook cell (a Jupyter kernel: no script to import)."""

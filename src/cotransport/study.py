@@ -607,6 +607,35 @@ def _warm() -> None:
     import cotransport.world.fleet  # noqa: F401  (pymunk, shapely)
 
 
+def _plugins() -> tuple[list[type], list[type]]:
+    """The assigners and tasks registered in this process beyond the built-in ones: a
+    plugin an entry point registers, or one the calling script defines at its top level
+    (the workers do not import the script, so they learn of it only from here)."""
+    from cotransport.planner.assigners import ASSIGNERS
+    from cotransport.planner.assigners import BUILTIN as BUILTIN_ASSIGNERS
+    from cotransport.planner.tasks import BUILTIN as BUILTIN_TASKS
+    from cotransport.planner.tasks.base import TASKS
+
+    def extra(registry: Any, builtin: Sequence[str]) -> list[type]:
+        return [cls for name, cls in registry.load().items() if name not in builtin]
+
+    return extra(ASSIGNERS, BUILTIN_ASSIGNERS), extra(TASKS, BUILTIN_TASKS)
+
+
+def _register_plugins(assigners: Sequence[type], tasks: Sequence[type]) -> None:
+    """In a worker: register the caller's plugins (a class of the calling script comes
+    by value, cloudpickled; one of a module by reference, imported here)."""
+    from cotransport.planner.assigners import ASSIGNERS
+    from cotransport.planner.tasks.base import TASKS
+
+    for cls in assigners:
+        if ASSIGNERS.load().get(cls.name) is None:
+            ASSIGNERS.register(cls)
+    for cls in tasks:
+        if TASKS.load().get(cls.name) is None:
+            TASKS.register(cls)
+
+
 def _execute(todo: Sequence[Run], out: Path, workers: int | None, scheduler: str | None,
              client: Any, traces: str | None, progress: bool | None,
              compress: bool = False, detail: str = "full") -> None:
@@ -623,6 +652,17 @@ def _execute(todo: Sequence[Run], out: Path, workers: int | None, scheduler: str
         if own:
             client, cluster = _client(workers, scheduler)
         client.run(_warm)  # imports once per worker, before the clock of any run starts
+        assigners, tasks = _plugins()
+        if assigners or tasks:
+            from cotransport.study_cluster import Plugins
+
+            try:
+                client.register_plugin(Plugins(assigners, tasks))
+            except Exception as exc:  # a class the workers cannot import: its runs fail
+                names = ", ".join(c.name for c in [*assigners, *tasks])
+                print(f"cotransport: warning: the plugins {names} did not reach the "
+                      f"workers ({type(exc).__name__}: {' '.join(str(exc).split())}); "
+                      "runs that use them will fail", file=sys.stderr)
         futures = {client.submit(run_one, r, traces, compress, detail,
                                  key=f"run-{r.run_id}", pure=False): r for r in todo}
         for fut in as_completed(futures):

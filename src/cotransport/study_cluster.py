@@ -37,7 +37,7 @@ import tempfile
 from pathlib import Path
 from typing import IO, Any
 
-from distributed import Scheduler
+from distributed import Scheduler, WorkerPlugin
 from distributed.deploy.spec import ProcessInterface, SpecCluster
 from distributed.worker_memory import parse_memory_limit
 
@@ -145,6 +145,23 @@ class SweepCluster(SpecCluster):
             await super()._close()
         finally:
             self._log.close()
+
+
+class Plugins(WorkerPlugin):
+    """The assigners and tasks the calling process has registered beyond the built-in
+    ones, registered on every worker, a restarted one too (the workers never import the
+    calling script, where a plugin class may live)."""
+
+    name = "cotransport-plugins"
+
+    def __init__(self, assigners: list[type], tasks: list[type]) -> None:
+        self.assigners = assigners
+        self.tasks = tasks
+
+    def setup(self, worker: Any) -> None:
+        from cotransport.study import _register_plugins
+
+        _register_plugins(self.assigners, self.tasks)
 
 
 def start_cluster(n_workers: int) -> tuple[Any, SweepCluster]:
