@@ -65,13 +65,24 @@ def _kill_leftovers() -> None:
 
 
 def _worker_env() -> dict[str, str]:
-    """The calling process's environment, with the folder this cotransport was imported
-    from first on PYTHONPATH when it is a source tree (an editable checkout or a
-    PYTHONPATH of the caller's), so that the workers run the same code."""
+    """The calling process's environment, with its own import folders first on
+    PYTHONPATH (as spawn passed `sys.path`): the folder this cotransport was imported from
+    when it is a source tree, and the caller's folders (the script's, the notebook's, an
+    added `sys.path` entry), so that the workers run the same code and import the
+    modules the caller's plugins live in. Folders of the interpreter and of installed
+    packages are the workers' own already."""
     env = dict(os.environ)
-    here = Path(__file__).resolve().parents[1]
-    if here.name not in ("site-packages", "dist-packages"):
-        parts = [str(here), *[p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]]
+    system = {Path(p).resolve() for p in (sys.prefix, sys.base_prefix, sys.exec_prefix)}
+
+    def own(folder: str) -> bool:
+        path = Path(folder or ".").resolve()
+        return (path.is_dir() and path.name not in ("site-packages", "dist-packages")
+                and not any(path == s or s in path.parents for s in system))
+
+    here = str(Path(__file__).resolve().parents[1])
+    parts = [p for p in (here, *[str(Path(q or ".").resolve()) for q in sys.path]) if own(p)]
+    parts += [p for p in env.get("PYTHONPATH", "").split(os.pathsep) if p]
+    if parts:
         env["PYTHONPATH"] = os.pathsep.join(dict.fromkeys(parts))
     return env
 
