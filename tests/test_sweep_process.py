@@ -96,10 +96,12 @@ def test_the_readme_sweep_runs_in_a_notebook(tmp_path: Path,
     assert (tmp_path / "results" / "robots" / "results.parquet").is_file()
 
 
-def test_ctrl_c_stops_a_sweep_with_one_line_and_no_partial_files(tmp_path: Path) -> None:
+@pytest.mark.parametrize(("sig", "code"), [(signal.SIGINT, 130), (signal.SIGTERM, 143)])
+def test_ctrl_c_stops_a_sweep_with_one_line_and_no_partial_files(tmp_path: Path, sig: int,
+                                                                 code: int) -> None:
     """SIGINT to the sweep's process group (what a terminal's Ctrl-C sends) once a run has
     started: exit 130, one line on stderr, no traceback from the command or its workers,
-    no half-written trace or table, no worker left running."""
+    no half-written trace or table, no worker left running. SIGTERM likewise, exit 143."""
     psutil = pytest.importorskip("psutil")  # distributed's dependency
     long = tmp_path / "long.yaml"
     long.write_text(SMALL.read_text().replace("duration: 240", "duration: 3000")
@@ -124,12 +126,12 @@ def test_ctrl_c_stops_a_sweep_with_one_line_and_no_partial_files(tmp_path: Path)
         assert proc.poll() is None, proc.communicate()
         workers = psutil.Process(proc.pid).children(recursive=True)
         assert workers
-        os.killpg(proc.pid, signal.SIGINT)
+        os.killpg(proc.pid, sig)
         _, stderr = proc.communicate(timeout=120)
     finally:
         if proc.poll() is None:
             proc.kill()
-    assert proc.returncode == 130, stderr
+    assert proc.returncode == code, stderr
     assert "Traceback" not in stderr and stderr.count("\n") == 1, stderr
     assert stderr.startswith("cotransport: interrupted;") and "resumes" in stderr
     assert not [p for p in out.rglob("*") if p.name.startswith(".")]  # no temp file
