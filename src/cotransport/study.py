@@ -5,11 +5,12 @@
     import cotransport
     df = cotransport.sweep("sweeps/assigners.yaml", out="results/")   # a pandas DataFrame
 
-The sweep file (YAML; paths are relative to it):
+The sweep file (YAML; paths are relative to it; docs/sweeps.md has every key, and
+`cotransport schema --sweep` its JSON Schema, `sweeps/sweep.schema.json`):
 
 ```yaml
 name: t_old                        # optional, default the file's stem
-scenarios: [../scenarios/sim1.yaml, {file: sim2}, {generate: maze}]   # a path, a shipped name
+scenarios: [../scenarios/sim1.yaml, {file: sim2}, {generate: cluttered}]   # a path, a shipped name
 seeds: [1, 2, 3]                   # or {from: 1, count: 10}
 assigner: [paper, greedy]          # a name, {name: ..., params}, or a list of them
 robots: [2, 3, 4]                  # optional: robots.count (or the first n listed robots)
@@ -19,15 +20,24 @@ combine: product                   # or zip: the list-valued axes element by ele
 ```
 
 Scenarios and seeds are always crossed with the rest. `{generate: FAMILY}` asks
-`cotransport.worldgen.generate_world(seed, family=FAMILY)` (the robustness issue's generator)
-for one world per seed; without that module the entries are skipped with a warning. The
-entry may also give the generator's ranges, as `cotransport generate` takes them:
+`cotransport.worldgen.generate_world(seed, family=FAMILY)` for one world per seed; FAMILY
+is one of `cotransport.worldgen.FAMILIES` (`cotransport generate --help`: any, few, many,
+cluttered, walled, noisy, mixed, small, warehouse). The entry may also give the
+generator's ranges, as `cotransport generate` takes them:
 `{generate: warehouse, robots: 64, objects: 16}` draws a warehouse sized for 64 robots
 (the sweep's own `robots:` axis only keeps the first n robots of a world drawn for more).
 
-Execution: one task per run on a Dask distributed cluster, by default a `LocalCluster`
-of one single-threaded worker process per core (the runs are CPU-bound Python: threads
-would share the GIL), or the scheduler at `scheduler=` (a cluster of machines whose
+The whole file is checked before any cluster starts (`sweep_from_dict`): its structure
+and types (`cotransport.sweep_schema`), then the parameter names and values, the
+assigners and their parameters, the scenario files, the families and their ranges, and
+each distinct combination built once; any problem is one `SweepError` line naming the
+file and the key (`cotransport sweep` exits 2).
+
+Execution: one task per run on a Dask distributed cluster, by default one of
+single-threaded worker processes, one per core (`cotransport.study_cluster`: fresh
+interpreters that never import the caller's `__main__`, so a script needs no
+`if __name__ == "__main__":` guard; the runs are CPU-bound Python: threads would share
+the GIL), or the scheduler at `scheduler=` (a cluster of machines whose
 workers have the same cotransport installed and see the scenario files at the same
 paths, e.g. a shared file system; rows come back to this process, which writes them).
 Each finished run is written at once to `DIR/runs/<run id>.json` (atomically), so a
@@ -43,8 +53,9 @@ The results, one row per run (inputs first, then the team-level metrics of
 metrics go beside them in long form, one row per run and robot (`run_id`, `robot`,
 distance, reassignments, contacts, shares of cycles per task and idle), to
 `DIR/robots.parquet` and `DIR/robots.csv` (`robots_table`; `sweep(..., per_robot=True)`
-returns both). `DIR/sweep.png` draws the results (`viz.sweep`). dask and pandas are
-imported only here, never by the planning core.
+returns both). `DIR/sweep.png` draws the results (`viz.sweep`). dask and pandas (the
+`study` extra, `pip install "cotransport[study]"`) are imported only here, when a sweep
+runs, never by `import cotransport` nor by a run.
 
     runs, robots = cotransport.sweep("sweeps/robots.yaml", per_robot=True)
     robots.merge(runs[["run_id", "assigner", "robots"]], on="run_id") \
@@ -57,6 +68,7 @@ import dataclasses
 import hashlib
 import itertools
 import json
+import logging
 import math
 import os
 import shutil
@@ -69,7 +81,8 @@ from pathlib import Path
 from typing import TYPE_CHECKING, Any, Literal, NamedTuple, overload
 
 from cotransport.errors import InputError
-from cotransport.trace import atomic_write_bytes, atomic_write_text
+from cotransport.sweep_schema import GENERATE_OPTIONS, check_structure
+from cotransport.trace import atomic_write_bytes, atomic_write_text, temp_path_for
 from cotransport.trace_light import check_detail
 
 if TYPE_CHECKING:
@@ -87,6 +100,22 @@ OUTPUT_COLUMNS = ("status", "reason", "error", "time_s", "wall_s", "cpu_s", "sto
 
 class SweepError(InputError):
     """A sweep file is unreadable or malformed."""
+
+
+#: How to install what a sweep needs beyond a run (dask, distributed, pandas, pyarrow).
+STUDY_INSTALL = 'pip install "cotransport[study]"'
+
+
+def require_study() -> None:
+    """Raise one InputError line naming the `study` extra when dask, distributed or
+    pandas cannot be imported (a plain `pip install cotransport` runs simulations only)."""
+    try:
+        import dask.distributed  # noqa: F401
+        import pandas  # noqa: F401
+    except ImportError as exc:
+        missing = exc.name or str(exc)
+        raise InputError("sweep", None, "needs the study extra (dask, distributed, pandas, "
+                         f"pyarrow); {missing} is not installed: {STUDY_INSTALL}") from None
 
 
 # --- the sweep file -------------------------------------------------------------------
@@ -193,9 +222,6 @@ def _scenarios(raw: Any, file: str, base: Path) -> list[str]:
     return out
 
 
-#: What a `{generate: FAMILY, ...}` entry may give the generator besides the family
-#: (`cotransport generate`'s options of the same names; a number or [low, high]).
-GENERATE_OPTIONS = ("robots", "objects", "boxes", "walls", "size", "noise")
 
 
 def _generate_entry(item: Mapping[str, Any], file: str, key: str) -> str:
@@ -203,10 +229,16 @@ def _generate_entry(item: Mapping[str, Any], file: str, key: str) -> str:
     robots=16)": the options are part of the run's id and its scenario column. Each range
     is checked as `cotransport generate` checks it (`worldgen.check_range`, the family's
     limits), so a bad one stops the sweep before it starts."""
+    from cotransport.params import suggest
     from cotransport.worldgen import GenerateError, check_range
-    from cotransport.worldgen.families import LIMITS, WAREHOUSE_LIMITS
+    from cotransport.worldgen.families import FAMILIES, LIMITS, WAREHOUSE_LIMITS
 
     family = item["generate"]
+    if family not in FAMILIES:
+        hint = suggest(family, FAMILIES)
+        _fail(file, f"{key}.generate", f"unknown generator family {family!r}; "
+              + (f"did you mean {hint[0]}? " if hint else "")
+              + f"the families: {', '.join(FAMILIES)}")
     limits = WAREHOUSE_LIMITS if family == "warehouse" else LIMITS
     extra = sorted(set(item) - {"generate", *GENERATE_OPTIONS})
     if extra:
@@ -245,16 +277,10 @@ def _generate_parts(scenario: str) -> tuple[str, dict[str, Any]]:
 
 def sweep_from_dict(data: Any, *, file: str = "<sweep>", base: str | Path = ".") -> SweepSpec:
     """Validate a parsed sweep mapping and expand it into runs (see the module docstring)."""
-    from cotransport.params import canonical_key, check_overrides, defaults, suggest
+    from cotransport.params import canonical_key, check_overrides, defaults
     from cotransport.planner.assigners import check_assigner_params
 
-    if not isinstance(data, Mapping):
-        _fail(file, None, "top level must be a mapping (scenarios:, seeds:, ...)")
-    for key in data:
-        if key not in SWEEP_KEYS:
-            hint = suggest(str(key), SWEEP_KEYS)
-            _fail(file, str(key), "unknown key; " + (f"did you mean {hint[0]}?" if hint
-                                                     else f"expected {', '.join(SWEEP_KEYS)}"))
+    check_structure(data, file)  # every key known, every value of its type
     base = Path(base)
     name = str(data.get("name") or Path(file).stem)
     scenarios = _scenarios(data.get("scenarios"), file, base)
@@ -444,7 +470,15 @@ def run_one(run: Run, traces: str | None = None, compress: bool = False,
         row["stochastic"] = bool(random_sources(scenario))
         suffix = ".jsonl.gz" if compress else ".jsonl"
         path = Path(traces) / f"{run.run_id}{suffix}" if traces else None
-        result = Simulation(scenario, trace_path=path, trace_detail=detail).run()
+        # Written under a hidden temporary name, renamed when the run has ended: a run
+        # stopped midway (Ctrl-C, a worker killed) leaves no half-written trace.
+        partial = temp_path_for(path) if path is not None else None
+        try:
+            result = Simulation(scenario, trace_path=partial, trace_detail=detail).run()
+        except Exception:
+            _keep_trace(partial, path)  # an error ends the trace too (its end line)
+            raise
+        _keep_trace(partial, path)
         s = result.summary
         row.update(status=s["status"], reason=s["reason"], error="", time_s=s["time_s"])
         row.update({k: math.nan if v is None else v for k, v in s["metrics"].items()})
@@ -455,6 +489,11 @@ def run_one(run: Run, traces: str | None = None, compress: bool = False,
     row["wall_s"] = round(time.perf_counter() - t0, 4)
     row["cpu_s"] = round(time.process_time() - c0, 4)  # wall_s >> cpu_s: a shared machine
     return row
+
+
+def _keep_trace(partial: Path | None, path: Path | None) -> None:
+    if partial is not None and path is not None and partial.exists():
+        os.replace(partial, path)
 
 
 # --- the sweep ------------------------------------------------------------------------
@@ -508,16 +547,24 @@ def _check_inputs(spec: SweepSpec) -> list[Run]:
 
 
 def _client(workers: int | None, scheduler: str | None) -> tuple[Any, Any]:
-    import logging
-
-    from dask.distributed import Client, LocalCluster
+    """A client of the scheduler at `scheduler`, or of a new local cluster of `workers`
+    single-threaded worker processes (default one per core) that never import the
+    caller's `__main__` (`cotransport.study_cluster`): the sweep runs from a plain
+    script or a notebook without an `if __name__ == "__main__":` guard."""
+    from dask.distributed import Client
 
     if scheduler:
         return Client(scheduler), None
     n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=":0", silence_logs=logging.ERROR)
-    return Client(cluster), cluster
+    if sys.platform == "win32":  # no process groups: multiprocessing's spawn (the guard)
+        from dask.distributed import LocalCluster
+
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.ERROR)
+        return Client(cluster), cluster
+    from cotransport.study_cluster import start_cluster
+
+    return start_cluster(n)
 
 
 def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
@@ -534,6 +581,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
     to `out/traces/`, gzip-compressed with `compress_traces`, light with
     `trace_detail="light"` (`cotransport.trace_light`).
     """
+    require_study()
     out = Path(out)
     check_detail(trace_detail)
     if out.exists() and not out.is_dir():
@@ -568,6 +616,35 @@ def _warm() -> None:
     import cotransport.world.fleet  # noqa: F401  (pymunk, shapely)
 
 
+def _plugins() -> tuple[list[type], list[type]]:
+    """The assigners and tasks registered in this process beyond the built-in ones: a
+    plugin an entry point registers, or one the calling script defines at its top level
+    (the workers do not import the script, so they learn of it only from here)."""
+    from cotransport.planner.assigners import ASSIGNERS
+    from cotransport.planner.assigners import BUILTIN as BUILTIN_ASSIGNERS
+    from cotransport.planner.tasks import BUILTIN as BUILTIN_TASKS
+    from cotransport.planner.tasks.base import TASKS
+
+    def extra(registry: Any, builtin: Sequence[str]) -> list[type]:
+        return [cls for name, cls in registry.load().items() if name not in builtin]
+
+    return extra(ASSIGNERS, BUILTIN_ASSIGNERS), extra(TASKS, BUILTIN_TASKS)
+
+
+def _register_plugins(assigners: Sequence[type], tasks: Sequence[type]) -> None:
+    """In a worker: register the caller's plugins (a class of the calling script comes
+    by value, cloudpickled; one of a module by reference, imported here)."""
+    from cotransport.planner.assigners import ASSIGNERS
+    from cotransport.planner.tasks.base import TASKS
+
+    for cls in assigners:
+        if ASSIGNERS.load().get(cls.name) is None:
+            ASSIGNERS.register(cls)
+    for cls in tasks:
+        if TASKS.load().get(cls.name) is None:
+            TASKS.register(cls)
+
+
 def _execute(todo: Sequence[Run], out: Path, workers: int | None, scheduler: str | None,
              client: Any, traces: str | None, progress: bool | None,
              compress: bool = False, detail: str = "full") -> None:
@@ -576,12 +653,25 @@ def _execute(todo: Sequence[Run], out: Path, workers: int | None, scheduler: str
 
     own = client is None
     cluster = None
-    if own:
-        client, cluster = _client(workers, scheduler)
     bar = tqdm(total=len(todo), unit="run", desc="sweep", file=sys.stderr,
                disable=(not sys.stderr.isatty()) if progress is None else not progress)
+    futures: dict[Any, Run] = {}
+    levels: dict[str, int] = {}  # the loggers _quiet_dask silenced, to restore
     try:
+        if own:
+            client, cluster = _client(workers, scheduler)
         client.run(_warm)  # imports once per worker, before the clock of any run starts
+        assigners, tasks = _plugins()
+        if assigners or tasks:
+            from cotransport.study_cluster import Plugins
+
+            try:
+                client.register_plugin(Plugins(assigners, tasks))
+            except Exception as exc:  # a class the workers cannot import: its runs fail
+                names = ", ".join(c.name for c in [*assigners, *tasks])
+                print(f"cotransport: warning: the plugins {names} did not reach the "
+                      f"workers ({type(exc).__name__}: {' '.join(str(exc).split())}); "
+                      "runs that use them will fail", file=sys.stderr)
         futures = {client.submit(run_one, r, traces, compress, detail,
                                  key=f"run-{r.run_id}", pure=False): r for r in todo}
         for fut in as_completed(futures):
@@ -595,12 +685,44 @@ def _execute(todo: Sequence[Run], out: Path, workers: int | None, scheduler: str
             if row["status"] == "error":
                 bar.write(f"cotransport: run {run.run_id} ({Path(run.scenario).stem}, seed "
                           f"{run.seed}) failed: {row['reason']}", file=sys.stderr)
+    except BaseException as exc:
+        stopped = True
+        if not isinstance(exc, Exception):  # Ctrl-C, SIGTERM: stop quietly
+            levels = _quiet_dask()
+            if not own and futures:
+                client.cancel(list(futures))  # a shared cluster stops our runs
+        raise
+    else:
+        stopped = False
     finally:
         bar.close()
         if own:
-            client.close()
+            if client is not None:
+                client.close()
             if cluster is not None:
                 cluster.close()
+        if traces is not None and (own or stopped):  # no worker of ours writes any more
+            _remove_partial(Path(traces))
+        for name, level in levels.items():
+            logging.getLogger(name).setLevel(level)
+
+
+def _quiet_dask() -> dict[str, int]:
+    """Closing a cluster mid-run makes distributed log the connections it loses (at
+    ERROR level, from its own threads): after Ctrl-C they are noise, not news. Returns
+    the levels it replaced."""
+    levels = {}
+    for name in ("distributed", "tornado", "asyncio"):
+        logger = logging.getLogger(name)
+        levels[name] = logger.level
+        logger.setLevel(logging.CRITICAL + 1)
+    return levels
+
+
+def _remove_partial(traces: Path) -> None:
+    """Traces of runs that did not end (workers stopped mid-run) leave no file."""
+    for p in traces.glob(".*.tmp*"):
+        p.unlink(missing_ok=True)
 
 
 #: The robots table's first columns (then `cotransport.metrics`'s robot keys).
