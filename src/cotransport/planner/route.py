@@ -16,6 +16,7 @@ several walls, and pockets it is still a route, whenever one exists in what is k
 from __future__ import annotations
 
 from collections.abc import Iterable, Sequence
+from typing import cast
 
 import numpy as np
 import shapely
@@ -54,8 +55,10 @@ class FormationPlanner:
         if c is None:
             shape = ob
             if len(ob.exterior.coords) > 64:  # grown first, so simpler is never smaller
-                shape = ob.buffer(SIMPLIFY, join_style="mitre").simplify(SIMPLIFY)
-                shape = max(shapely.get_parts(shape), key=lambda g: g.area)
+                grown = ob.buffer(SIMPLIFY, join_style="mitre").simplify(SIMPLIFY)
+                # (The parts of a grown polygon, simplified keeping its topology, are
+                # polygons.)
+                shape = cast(Polygon, max(shapely.get_parts(grown), key=lambda g: g.area))
             # O (+) (-F), by convex pieces of O (slivers of triangles left out).
             c = minkowski_sum(convex_parts(shape, min_area=1e-12), -footprint)
             if len(self._cache) > 4096:
@@ -131,7 +134,7 @@ class FormationPlanner:
             # Only what comes within the slack of the goal decides where it is approached.
             near = blocked.near(g.buffer(goal_slack + 0.01, quad_segs=2)) \
                 if isinstance(blocked, LazyUnion) else blocked
-            free = region.difference(near).buffer(-1e-3)
+            free: BaseGeometry = region.difference(near).buffer(-1e-3)
             if not free.is_empty and not free.contains(g):
                 near = shapely.ops.nearest_points(free, g)[0]
                 if near.distance(g) <= goal_slack:
@@ -193,13 +196,15 @@ def footprint_vertices(footprint: Polygon, reference: Point, clearance: float,
     rectangle bends at two corners, not at every facet of the holders' discs. The outward
     simplification grows the hull by up to 2 cm; `exact` (with `clearance` 0) keeps the
     hull itself, for a gap that leaves the formation less room than that."""
-    grown = footprint.convex_hull
+    # (The hull of a footprint, grown or not, is a polygon: it has an area.)
+    hull = cast(Polygon, footprint.convex_hull)
     if exact and clearance <= 0:
-        xy = np.asarray(grown.exterior.coords[:-1], dtype=float)  # type: ignore[attr-defined]
-        return xy - np.asarray(reference, dtype=float)
+        xy = np.asarray(hull.exterior.coords[:-1], dtype=float)
+        return cast(np.ndarray, xy - np.asarray(reference, dtype=float))
+    grown: BaseGeometry = hull
     if clearance > 0:
         grown = grown.buffer(clearance, join_style="mitre", mitre_limit=10.0)
     grown = grown.simplify(0.02).buffer(0.02, join_style="mitre", mitre_limit=10.0)
-    grown = grown.simplify(0.0).convex_hull
-    xy = np.asarray(grown.exterior.coords[:-1], dtype=float)  # type: ignore[attr-defined]
-    return xy - np.asarray(reference, dtype=float)
+    hull = cast(Polygon, grown.simplify(0.0).convex_hull)
+    xy = np.asarray(hull.exterior.coords[:-1], dtype=float)
+    return cast(np.ndarray, xy - np.asarray(reference, dtype=float))
