@@ -616,7 +616,7 @@ def _warm() -> None:
     import cotransport.world.fleet  # noqa: F401  (pymunk, shapely)
 
 
-def _plugins() -> tuple[list[type], list[type]]:
+def _plugins() -> tuple[list[type[Any]], list[type[Any]]]:
     """The assigners and tasks registered in this process beyond the built-in ones: a
     plugin an entry point registers, or one the calling script defines at its top level
     (the workers do not import the script, so they learn of it only from here)."""
@@ -625,13 +625,13 @@ def _plugins() -> tuple[list[type], list[type]]:
     from cotransport.planner.tasks import BUILTIN as BUILTIN_TASKS
     from cotransport.planner.tasks.base import TASKS
 
-    def extra(registry: Any, builtin: Sequence[str]) -> list[type]:
+    def extra(registry: Any, builtin: Sequence[str]) -> list[type[Any]]:
         return [cls for name, cls in registry.load().items() if name not in builtin]
 
     return extra(ASSIGNERS, BUILTIN_ASSIGNERS), extra(TASKS, BUILTIN_TASKS)
 
 
-def _register_plugins(assigners: Sequence[type], tasks: Sequence[type]) -> None:
+def _register_plugins(assigners: Sequence[type[Any]], tasks: Sequence[type[Any]]) -> None:
     """In a worker: register the caller's plugins (a class of the calling script comes
     by value, cloudpickled; one of a module by reference, imported here)."""
     from cotransport.planner.assigners import ASSIGNERS

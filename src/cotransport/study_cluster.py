@@ -131,11 +131,11 @@ class SweepCluster(SpecCluster):
     """A scheduler in this process and `n_workers` `WorkerProcess`es."""
 
     def __init__(self, n_workers: int) -> None:
-        self._log = tempfile.TemporaryFile(prefix="cotransport-workers-")  # noqa: SIM115
+        self._worker_log = tempfile.TemporaryFile(prefix="cotransport-workers-")  # noqa: SIM115
         worker = {"cls": WorkerProcess,
                   "options": {"memory_limit": parse_memory_limit("auto", 1, n_workers,
                                                                 logger=_logger),
-                              "log": self._log}}
+                              "log": self._worker_log}}
         scheduler = {"cls": Scheduler, "options": {"host": "127.0.0.1", "port": 0,
                                                    "dashboard": False}}
         super().__init__(workers={i: worker for i in range(n_workers)}, scheduler=scheduler,
@@ -144,9 +144,9 @@ class SweepCluster(SpecCluster):
     def log_tail(self, chars: int = 600) -> str:
         """The end of what the workers wrote (their errors), on one line."""
         try:
-            self._log.flush()
-            self._log.seek(0)
-            text = self._log.read().decode("utf-8", "replace")
+            self._worker_log.flush()
+            self._worker_log.seek(0)
+            text = self._worker_log.read().decode("utf-8", "replace")
         except (OSError, ValueError):
             return ""
         return " ".join(text[-chars:].split())
@@ -155,7 +155,7 @@ class SweepCluster(SpecCluster):
         try:
             await super()._close()
         finally:
-            self._log.close()
+            self._worker_log.close()
 
 
 class Plugins(WorkerPlugin):
@@ -165,7 +165,7 @@ class Plugins(WorkerPlugin):
 
     name = "cotransport-plugins"
 
-    def __init__(self, assigners: list[type], tasks: list[type]) -> None:
+    def __init__(self, assigners: list[type[Any]], tasks: list[type[Any]]) -> None:
         self.assigners = assigners
         self.tasks = tasks
 
