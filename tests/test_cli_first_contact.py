@@ -93,6 +93,7 @@ def test_dir_lists_the_lazy_names_without_importing_them() -> None:
             "names = dir(cotransport)\n"
             "assert set(cotransport.__all__) <= set(names), names\n"
             "assert {'sweep', 'Simulation', 'generate', 'viz'} <= set(names), names\n"
+            "assert not {'Any', 'TYPE_CHECKING', 'import_module'} & set(names), names\n"
             "heavy = [m for m in ('dask', 'matplotlib', 'pandas', 'pymunk', 'shapely')\n"
             "         if m in sys.modules]\n"
             "assert not heavy, heavy\n")

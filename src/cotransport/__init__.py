@@ -12,8 +12,9 @@ Names are imported lazily, so that `import cotransport.planner` loads no physics
 
 from __future__ import annotations
 
-from importlib import import_module
-from typing import TYPE_CHECKING, Any
+from importlib import import_module as _import_module
+from typing import TYPE_CHECKING
+from typing import Any as _Any
 
 from cotransport._version import __version__
 
@@ -42,13 +43,15 @@ if TYPE_CHECKING:
 
 
 def __dir__() -> list[str]:
-    """The module's names and the lazy ones (`__all__`), none of them imported."""
-    return sorted(set(globals()) | set(__all__))
+    """The public names (`__all__`, the lazy ones not imported by listing them), the
+    subpackages already imported and the module's dunders."""
+    own = {n for n in globals() if n.startswith("__") or not n.startswith("_")}
+    return sorted((own - {"TYPE_CHECKING", "annotations"}) | set(__all__))
 
 
-def __getattr__(name: str) -> Any:
+def __getattr__(name: str) -> _Any:
     if name in _EXPORTS:
-        return getattr(import_module(_EXPORTS[name]), name)
+        return getattr(_import_module(_EXPORTS[name]), name)
     if name == "viz":
-        return import_module("cotransport.viz")
+        return _import_module("cotransport.viz")
     raise AttributeError(f"module 'cotransport' has no attribute {name!r}")
