@@ -1,4 +1,4 @@
-"""Sweeps on Dask (issue 8): rows and columns, resuming, failing runs, the CLI, the file.
+"""Sweeps on Dask: rows and columns, resuming, failing runs, the CLI, the file.
 
 Kept small: tests/data/small.yaml cut to a few cycles, and one local cluster shared by
 the tests (two single-threaded worker processes, as `cotransport sweep` makes by default
@@ -106,6 +106,10 @@ def test_a_resumed_sweep_runs_nothing_twice(tmp_path: Path, client: Any) -> None
     grown = sweep(spec(assigner=["paper", "hungarian", "auction"]), out, client=client)
     assert (grown.attrs["ran"], len(grown)) == (2, 6)
     assert {p.name for p in (out / "runs").iterdir()} >= set(stamps)
+    # A row cut off mid-write (its hidden temporary name) is neither a finished run nor
+    # a row of the table.
+    (out / "runs" / f".{lost[:-5]}.123.ab.tmp.json").write_text('{"run_id": ', encoding="utf-8")
+    assert len(sweep(s, out, client=client)) == 4
 
 
 @register_assigner

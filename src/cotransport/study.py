@@ -503,9 +503,14 @@ def _rows_dir(out: Path) -> Path:
     return out / "runs"
 
 
+def _row_files(d: Path) -> list[Path]:
+    """The finished rows: a hidden name is a write under way or cut off (`temp_path_for`)."""
+    return sorted(p for p in d.glob("*.json") if not p.name.startswith("."))
+
+
 def _done(out: Path) -> set[str]:
     d = _rows_dir(out)
-    return {p.stem for p in d.glob("*.json")} if d.is_dir() else set()
+    return {p.stem for p in _row_files(d)} if d.is_dir() else set()
 
 
 def _save_row(out: Path, row: Mapping[str, Any]) -> None:
@@ -735,7 +740,7 @@ PER_ROBOT = "per_robot"
 def _run_rows(out: str | Path, runs: Iterable[Run | str] | None) -> list[dict[str, Any]]:
     d = _rows_dir(Path(out))
     if runs is None:
-        files = sorted(d.glob("*.json"))
+        files = _row_files(d)
     else:
         ids = [r.run_id if isinstance(r, Run) else str(r) for r in runs]
         files = [d / f"{i}.json" for i in ids if (d / f"{i}.json").exists()]
