@@ -1,4 +1,4 @@
-"""Assigners are plugins (issue 8): every built-in one gives a feasible assignment, the
+"""Assigners are plugins: every built-in one gives a feasible assignment, the
 registry and the scenario's `assigner:` key select them, and `paper` is `assign` itself."""
 
 from __future__ import annotations

@@ -841,8 +841,8 @@ def _plain_greedy(prob, split):  # type: ignore[no-untyped-def]
 @settings(max_examples=150, deadline=None)
 @given(st.integers(0, 2**32 - 1), st.sampled_from([3, 7, 4096]))
 def test_the_greedy_filtered_in_chunks_is_the_plain_greedy(seed: int, chunk: int) -> None:
-    """The fallback's greedy skips, a chunk at a time, the pairs it could no longer take
-    (issue 10): the same assignment as a step per pair, whatever the chunk."""
+    """The fallback's greedy skips, a chunk at a time, the pairs it could no longer take:
+    the same assignment as a step per pair, whatever the chunk."""
     rng = np.random.default_rng(seed)
     n_r, n_i = int(rng.integers(1, 25)), int(rng.integers(1, 30))
     kinds = {"search": (Ability.SENSE, 1), "displace": (Ability.BOTH, 2),

@@ -1,5 +1,5 @@
-"""The obstacle map's kept lists and the several-object passes stay what they replace
-(issue 10): each is compared with the pass over everything it stands for, after the
+"""The obstacle map's kept lists and the several-object passes stay what they replace:
+each is compared with the pass over everything it stands for, after the
 changes that must renew it."""
 
 from __future__ import annotations

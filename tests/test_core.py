@@ -59,7 +59,7 @@ def _stripped_trace(path: Path, seed: int) -> tuple[bytes, list[dict]]:
 
 
 def test_same_seed_same_trace_byte_for_byte(tmp_path: Path) -> None:
-    """Issue 7, item 6: with noise on (so the seed matters), two runs with one seed agree
+    """With noise on (so the seed matters), two runs with one seed agree
     byte for byte once the wall-clock fields are removed; another seed does not."""
     a, parsed = _stripped_trace(tmp_path / "a.jsonl", 5)
     b, _ = _stripped_trace(tmp_path / "b.jsonl", 5)
@@ -109,7 +109,7 @@ def test_a_robot_that_does_not_report_is_not_assigned() -> None:
 
 
 def test_records_are_streamed_to_the_trace_and_kept_only_when_asked(tmp_path: Path) -> None:
-    """Issue 10: a run holds no records unless asked; what it streams to the trace (plain
+    """A run holds no records unless asked; what it streams to the trace (plain
     or compressed) is what a run keeping its records holds, and the summary the same."""
     scenario = load_scenario(SMALL, seed=5, overrides=NOISY)
     kept = Simulation(scenario, keep_records=True).run()

@@ -1,4 +1,4 @@
-"""Faults as scenario input (issue 7, item 4): the schema, the fault link, the broken
+"""Faults as scenario input: the schema, the fault link, the broken
 robot, the lost shot, the planner that only sees who reported, and sim1 with each fault."""
 
 from __future__ import annotations

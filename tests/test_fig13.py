@@ -1,10 +1,10 @@
-"""Issue 11, item 1: Fig. 13 side by side (benchmarks/fig13.py, benchmarks/data/fig13.csv).
+"""Fig. 13 side by side (benchmarks/fig13.py, benchmarks/data/fig13.csv).
 
 The transcription of the paper's table is checked for what a transcription can get wrong
 (rows, times, counts, the cells the text names); the table builder, the agreement
 figures and the event times on a hand-made trace of a few cycles, where every expected
-number can be counted by eye. Nothing here asks our run to agree with the paper: that is
-issue 11, item 2.
+number can be counted by eye. Nothing here asks our run to agree with the paper (benchmarks/fig13.py prints how it
+compares, docs/reproduction.md shows it).
 """
 
 from __future__ import annotations

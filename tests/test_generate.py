@@ -1,4 +1,4 @@
-"""The world generator: reproducible, varied, valid and solvable worlds (issue 7, item 1)."""
+"""The world generator: reproducible, varied, valid and solvable worlds."""
 
 from __future__ import annotations
 

@@ -1,4 +1,4 @@
-"""Issue 7, item 3: sim1-3 with the experiment's imperfections reach the goal.
+"""Sim1-3 with the experiment's imperfections reach the goal.
 
 The benchmark (`benchmarks/imperfections.py`) runs ten seeds each and records them in
 docs/imperfections.md; the suite runs two seeds of each, to keep its time."""

@@ -1,4 +1,4 @@
-"""Many objects (issue 10, item 1): the scenario's `objects:`, per-object suppression,
+"""Many objects: the scenario's `objects:`, per-object suppression,
 one assignment program for all, and a run that ends when every object is delivered."""
 
 from __future__ import annotations

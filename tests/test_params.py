@@ -259,7 +259,7 @@ def test_wheel_copy_is_preferred(tmp_path: Path, monkeypatch: pytest.MonkeyPatch
 
 
 def test_every_numeric_parameter_has_limits_its_default_keeps() -> None:
-    """Issue 7, item 5: each number of paper.yaml has explicit bounds, and the paper's value
+    """Each number of paper.yaml has explicit bounds, and the paper's value
     lies within them (a new parameter must choose its own)."""
     from cotransport.params import _LIMITS, declared, limits_of
 

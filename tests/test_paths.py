@@ -1,4 +1,4 @@
-"""routing.shortest_path searches a window near start and goal (issue 10, item 3): its
+"""routing.shortest_path searches a window near start and goal: its
 path must be the one the search over every obstacle finds, vertex for vertex."""
 
 from __future__ import annotations
@@ -194,7 +194,7 @@ def _length(path):
 def test_the_windowed_visibility_path_is_as_short_as_the_whole_graphs(seed: int) -> None:
     """The formation's route (routing.visibility_path) among many boxes, searched in
     windows, has the whole graph's length, and is None exactly when the whole graph has
-    no path (issue 10: every object's route among every rack and truck)."""
+    no path (every object's route among every rack and truck)."""
     rng = np.random.default_rng(seed)
     boxes = [shapely.box(x, y, x + w, y + h) for x, y, w, h in zip(
         rng.uniform(0, SIZE, 70), rng.uniform(0, SIZE, 70), rng.uniform(0.3, 3.0, 70),
@@ -220,7 +220,7 @@ def test_shut_in_is_proved_only_when_the_whole_graph_has_no_path(seed: int, gap:
     """The goal inside a ring of walls with a gap (none, a hair, a crack, a door) among
     many boxes: `_apart` (the whole free plane) and `_shut_in` (a window's) say start and
     goal are apart only when the whole visibility graph has no path, and the windowed
-    search that uses them (issue 10: formations shut in
+    search that uses them (formations shut in
     by trucks grew their windows to the whole floor) is None exactly when the whole
     graph is."""
     rng = np.random.default_rng(seed)
@@ -327,7 +327,7 @@ def test_the_formation_routes_lazily_among_many_racks(monkeypatch) -> None:
 @pytest.mark.parametrize("seed", [1, 2, 3])
 def test_unreachable_on_the_hull_rules_out_every_clearance(door: float, seed: int) -> None:
     """Handling skips its route searches when the formation's hull, the smallest
-    footprint, has no way (issue 10): then no clearance's footprint has one. The goal
+    footprint, has no way: then no clearance's footprint has one. The goal
     stands in a walled bay among racks, its door too narrow, a squeeze or wide."""
     from cotransport.planner import route as formation
 
@@ -358,8 +358,8 @@ def test_unreachable_on_the_hull_rules_out_every_clearance(door: float, seed: in
 @pytest.mark.parametrize("door", [0.0, 3.0])
 def test_a_lazy_route_with_no_way_or_a_way_out_is_the_whole_regions(monkeypatch,
                                                                    door: float) -> None:
-    """A formation that finds no way is asked whether it stands free near its start only
-    (issue 10), before every rack's part is built for the ways out: the answer, a way
+    """A formation that finds no way is asked whether it stands free near its start only,
+    before every rack's part is built for the ways out: the answer, a way
     out and on or none, is the whole region's, for starts that stand free and starts
     whose hull overlaps a rack's corner (the way out is needed)."""
     from cotransport.planner import route as formation
@@ -411,8 +411,8 @@ def _mixed_shapes(rng: np.random.Generator, n: int) -> list[shapely.Polygon]:
 @settings(max_examples=40, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.integers(0, 2**32 - 1))
 def test_the_reduced_visibility_graph_keeps_the_shortest_path(seed: int) -> None:
-    """The formation's route leaves out the legs not tangent to the corners they end at
-    (issue 10); among boxes, turned boxes and discs the path is as long as the whole
+    """The formation's route leaves out the legs not tangent to the corners they end at;
+    among boxes, turned boxes and discs the path is as long as the whole
     visibility graph's, and None exactly when it is."""
     rng = np.random.default_rng(seed)
     shapes = _mixed_shapes(rng, 40)
@@ -431,7 +431,7 @@ def test_the_reduced_visibility_graph_keeps_the_shortest_path(seed: int) -> None
 @settings(max_examples=15, deadline=None, suppress_health_check=[HealthCheck.too_slow])
 @given(st.integers(0, 2**32 - 1))
 def test_probing_legs_decides_as_the_segment_test(seed: int) -> None:
-    """`_legs_free` settles most legs by a point inside an obstacle (issue 10); over
+    """`_legs_free` settles most legs by a point inside an obstacle; over
     the graph's own nodes (corners pushed 1e-4 out) and random points among boxes,
     turned boxes and discs, it says what the whole segment test says, leg for leg."""
     rng = np.random.default_rng(seed)

@@ -1,4 +1,4 @@
-"""Issue 7, item 3: what the probe of worlds nobody tuned for found, each as a test that
+"""What the probe of worlds nobody tuned for found, each as a test that
 fails on the 0.1.0 planner (walls of any polygon, teams of any size, spare robots, search
 viewpoints, the truck's believed pose, the formation's route)."""
 
@@ -192,7 +192,7 @@ def test_holders_turn_a_turned_object_back() -> None:
     assert parts["r1"].velocity == (0.0, 0.0)
 
 
-# --- found by the benchmark (issue 7): the map, robot paths beside the truck ------------
+# --- found by the benchmark: the map, robot paths beside the truck ------------
 
 
 def test_a_box_being_pushed_does_not_take_the_detection_of_a_box_standing_still() -> None:

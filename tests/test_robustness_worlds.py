@@ -1,4 +1,4 @@
-"""Ten generated worlds must each reach the goal (issue 7, item 2).
+"""Ten generated worlds must each reach the goal.
 
 The worlds are the first ten seeds (0-9) of the fixed `small` family (2-4 robots, 0-3
 boxes, 0-2 walls of any shape, 6-9 m): not chosen because they pass. Each is valid and

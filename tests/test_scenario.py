@@ -339,7 +339,7 @@ def test_count_above_the_grasp_positions_places_spare_robots(tmp_path: Path) -> 
     assert load_scenario(write(tmp_path, text)).robots == s.robots  # deterministic
 
 
-# --- limits (issue 7, item 5): what cannot run in bounded time and memory is refused ----
+# --- limits: what cannot run in bounded time and memory is refused ----
 
 LAUGHS = "".join(
     f"l{k}: &l{k} [{', '.join([f'*l{k - 1}'] * 9)}]\n" for k in range(1, 10)

@@ -171,7 +171,7 @@ def test_rings_are_ccw_and_shifted() -> None:
     assert shapely.union_all([Polygon(r) for r in rings]).symmetric_difference(moved).area < 1e-9
 
 
-# --- partial outlines (issue 7: "an outline that runs into unseen or occluded space is of
+# --- partial outlines ("an outline that runs into unseen or occluded space is of
 # unknown size") ---------------------------------------------------------------------------
 
 

@@ -1,4 +1,4 @@
-"""SimZenDriver.shoot looks only at the bodies near the sensor (issue 10, item 3): every
+"""SimZenDriver.shoot looks only at the bodies near the sensor: every
 shot must be the one the whole world gives. The reference below is the shot as it was
 computed before (every robot, box and wall piece in the world), kept verbatim."""
 

@@ -256,7 +256,7 @@ def test_mp4(tmp_path: Path) -> None:
 
 def test_a_scene_title_counts_the_statuses_of_many_objects(trace: Trace) -> None:
     """A few objects are named with their statuses; a warehouse's are counted, so that
-    the title (and the saved figure's tight bounds) stays the panel's width (issue 10)."""
+    the title (and the saved figure's tight bounds) stays the panel's width."""
     from cotransport.viz.scene import TITLE_OBJECTS, scene_title
 
     def titled(n: int) -> str:

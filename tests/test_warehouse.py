@@ -1,4 +1,4 @@
-"""The warehouse family (issue 10, item 2): valid, solvable, sized by the team; the
+"""The warehouse family: valid, solvable, sized by the team; the
 committed warehouse scenarios; warehouse-32 runs."""
 
 from __future__ import annotations
@@ -148,7 +148,7 @@ def test_committed_warehouses_are_the_generators_and_valid(name: str, robots: in
 
 
 def test_warehouse_32_runs_a_few_cycles() -> None:
-    """Not to the goal (the motion planners are slow at this size today: issue 10, item 3);
+    """Not to the goal (the motion planners are slow at this size today);
     two cycles of all eight objects, each with its status, and the planning time's parts."""
     sim = Simulation(load_scenario("warehouse-32"))
     for _ in range(2):
@@ -166,7 +166,7 @@ def test_warehouse_32_runs_a_few_cycles() -> None:
 
 
 def test_the_robots_discs_are_built_once_and_follow_the_poses() -> None:
-    """Belief.robot_discs (issue 10: a disc per robot per path was quadratic): the discs a
+    """Belief.robot_discs (a disc per robot per path was quadratic): the discs a
     motion planner built per call, robot `but` left out, shared by every object's belief
     (through the run's cache), rebuilt when a robot moves (as the planner says)."""
     from cotransport.planner.belief import Belief, ObstacleMap, RobotState, TimerGrid

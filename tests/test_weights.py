@@ -222,7 +222,7 @@ def _world(seed: int, n_r: int, n_occ: int, n_i: int, side: float) -> tuple:
 def test_weight_matrix_equals_the_reference_bit_for_bit(seed: int, n_r: int, n_occ: int,
                                                          n_i: int, side: float,
                                                          snap: bool) -> None:
-    """Issue 10: the indexed occlusion test gives every w_ij (and every -inf) of the
+    """The indexed occlusion test gives every w_ij (and every -inf) of the
     implementation it replaced, on worlds denser and sparser than the scenarios; `snap`
     puts every point on a quarter-metre grid (ties: targets on edges, aligned pairs)."""
     from tests.helpers import weights_reference as ref

@@ -1,4 +1,4 @@
-"""The weights module's occlusion test as it was before issue 10 (every segment tested
+"""The weights module's occlusion test as it was before its indexed form (every segment tested
 against every occluder's bounding box), kept as the reference the faster
 `weights.occlusion_matrix` must equal bit for bit (tests/test_weights.py, which also puts
 it into the unchanged `weights.weight_matrix`). Do not change.
