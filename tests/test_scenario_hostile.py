@@ -51,6 +51,18 @@ BASES: list[dict[str, Any]] = [
             {"kind": "message_loss", "p": 0.1, "robot": "r1"},
         ],
         "assigner": {"name": "random", "p_optional": 0.5},
+        "map": {
+            "obstacles": [
+                {"type": "wall", "id": "k1", "pose": [6, 6.5, 0], "size": [1, 2]},
+                {"type": "wall", "polygon": [[7, 1], [8, 1], [7.5, 2]]},
+                {"type": "box", "id": "k2", "pose": [9, 2, 0], "size": [0.6, 0.4]},
+            ],
+            "searched": [
+                {"polygon": [[0, 0], [4, 0], [4, 8], [0, 8]], "age": 30},
+                {"pose": [8, 4, 0], "size": [2, 2], "age": 5},
+                {"age": 120},
+            ],
+        },
         "extra": {"note": "x"},
     },
     {

@@ -26,6 +26,12 @@ faults:                       # optional; see cotransport.faults and docs/decisi
   - {kind: silent, robot: r2, from: 30, to: 60} # reports and commands lost in [30, 60) s
   - {kind: message_loss, p: 0.2}                # each report, each command lost w.p. 0.2
   - {kind: sensor_miss, p: 0.5, robot: r1}      # each shot lost w.p. 0.5 (robot: optional)
+map:                          # optional: what the robots know at the start (the planner's belief)
+  obstacles:                  # known obstacles: walls unremovable, boxes removable
+    - {type: wall, pose: [6.0, 5.0, 0.0], size: [1.0, 2.0]}
+  searched:                   # areas already searched, the age of their timers at t = 0
+    - {polygon: [[0, 0], [4, 0], [4, 8], [0, 8]], age: 30}
+    - {age: 120}              # no shape: the whole workspace
 assigner: paper               # or {name: random, p_optional: 0.5}; cotransport.planner.assigners
 extra: {}                     # free-form, carried into Scenario.extra
 ```
@@ -92,20 +98,31 @@ from cotransport.scenario_limits import MAX_YAML_DEPTH as MAX_YAML_DEPTH
 from cotransport.scenario_limits import MAX_YAML_NODES as MAX_YAML_NODES
 from cotransport.scenario_schema import (
     _FAULT_KINDS,
+    _KNOWN_TYPES,
     _OBSTACLE_TYPES,
     _assigner,
     _Box,
     _Breakdown,
     _Loss,
+    _Map,
     _Robot,
     _RobotCount,
     _ScenarioFile,
+    _Searched,
     _seed,
     _Silent,
     _validate,
 )
 from cotransport.scenario_yaml import _read
-from cotransport.spec import FaultSpec, ObjectSpec, ObstacleSpec, RobotSpec, Scenario
+from cotransport.spec import (
+    FaultSpec,
+    MapSpec,
+    ObjectSpec,
+    ObstacleSpec,
+    RobotSpec,
+    Scenario,
+    SearchedArea,
+)
 
 #: The tasks a scenario may name when the caller gives no list (the paper's three).
 DEFAULT_TASKS = _tasks.DEFAULT
@@ -160,15 +177,19 @@ def _outside(shape: BaseGeometry, world: Polygon) -> bool:
     return not world.intersects(shape) or shape.intersection(world).area <= _EPS
 
 
-def _obstacles(raw: Any, params: Mapping[str, Any], file: str) -> list[tuple[str, ObstacleSpec]]:
-    """(key path, spec) per obstacle, ids assigned, polygons resolved."""
+def _obstacles(raw: Any, params: Mapping[str, Any], file: str, key: tuple = ("obstacles",),
+               types: Mapping[str, type] = _OBSTACLE_TYPES, prefix: str = ""
+               ) -> list[tuple[str, ObstacleSpec]]:
+    """(key path, spec) per obstacle, ids assigned (`<prefix><type><n>`), polygons
+    resolved; `key` and `types`: the list's key path and its models (`obstacles:`, or
+    the map's `map.obstacles`)."""
     if not isinstance(raw, list):
-        _fail(file, "obstacles", f"must be a list of obstacles, got {_short(raw)}")
+        _fail(file, key, f"must be a list of obstacles, got {_short(raw)}")
     if len(raw) > MAX_OBSTACLES:
-        _fail(file, "obstacles", f"at most {MAX_OBSTACLES:,} obstacles (got {len(raw):,})")
+        _fail(file, key, f"at most {MAX_OBSTACLES:,} obstacles (got {len(raw):,})")
     parsed: list[tuple[str, Any]] = []
     for i, item in enumerate(raw):
-        loc = ("obstacles", i)
+        loc = (*key, i)
         if not isinstance(item, Mapping):
             _fail(file, loc, f"must be a mapping with a type (box or wall), got {_short(item)}")
         kind = item.get("type")
@@ -176,15 +197,15 @@ def _obstacles(raw: Any, params: Mapping[str, Any], file: str) -> list[tuple[str
             _fail(file, (*loc, "type"), "required key is missing (box or wall)")
         if not isinstance(kind, str):  # a list or a mapping is not even hashable
             _fail(file, (*loc, "type"), f"must be box or wall, got {_short(kind)}")
-        if kind not in _OBSTACLE_TYPES:
-            hint = suggest(kind, _OBSTACLE_TYPES)
+        if kind not in types:
+            hint = suggest(kind, types)
             tail = f"did you mean {hint[0]}?" if hint else "expected box or wall"
             _fail(file, (*loc, "type"), f"unknown obstacle type {kind!r}; {tail}")
-        parsed.append((_key_path(loc), _validate(_OBSTACLE_TYPES[kind], item, file, loc)))
+        parsed.append((_key_path(loc), _validate(types[kind], item, file, loc)))
     where = [w for w, _ in parsed]
     given = [m.id for _, m in parsed]
     _check_unique(given, file, where)
-    ids = _assign_ids(given, [m.type for _, m in parsed])
+    ids = _assign_ids(given, [prefix + m.type for _, m in parsed])
     out = []
     for (w, m), ident in zip(parsed, ids, strict=True):
         if isinstance(m, _Box):
@@ -383,6 +404,10 @@ def scenario_from_dict(
         _fail(file, "robots", f"{len(robots)} robot{'s' if len(robots) != 1 else ''} but the "
               f"object needs at least {holders} to be carried (object.min_holders)")
     faults = _faults(top.faults, [r.id for _, _, r in robots], file)
+    given_map = _given_map(top.map, params, file, world, size_text,
+                           [(key, f) for (key, _), (f, _) in zip(objects, footprints,
+                                                                  strict=True)],
+                           [(key, r) for key, _, r in robots], radius)
 
     extra = dict(top.extra)
     _check_json(extra, file, "extra")
@@ -404,7 +429,61 @@ def scenario_from_dict(
         assigner=assigner_name,
         assigner_params=MappingProxyType(assigner_params),
         objects=tuple(o for _, o in objects),
+        map=given_map,
     )
+
+
+def _given_map(
+    top: _Map | None,
+    params: Mapping[str, Any],
+    file: str,
+    world: Polygon,
+    size_text: str,
+    objects: Sequence[tuple[str, Polygon]],
+    robots: Sequence[tuple[str, RobotSpec]],
+    radius: float,
+) -> MapSpec:
+    """`map:`: the known obstacles (inside the workspace, clear of the objects' and the
+    robots' start: the robots know where they stand) and the searched areas (each with
+    some of the workspace in it), as a `MapSpec`."""
+    if top is None:
+        return MapSpec()
+    specs = _obstacles(top.obstacles, params, file, ("map", "obstacles"), _KNOWN_TYPES,
+                       prefix="map-")
+    for w, spec in specs:
+        poly = Polygon(spec.polygon)
+        what = f"known {spec.type} {spec.id}"
+        if spec.type == "box" and not _inside(poly, world):
+            _fail(file, w, f"{what} lies (partly) outside the workspace {size_text}")
+        if _outside(poly, world):
+            _fail(file, w, f"{what} lies outside the workspace {size_text}")
+        for key, footprint in objects:
+            if _overlaps(poly, footprint):
+                _fail(file, w, f"{what} overlaps the object at its start ({key}.pose)")
+        for key, r in robots:
+            disc = SPoint(r.pose[0], r.pose[1]).buffer(radius, quad_segs=16)
+            if _overlaps(poly, disc):
+                _fail(file, w, f"{what} overlaps robot {r.id} at its start ({key})")
+    raw = top.searched
+    if not isinstance(raw, list):
+        _fail(file, ("map", "searched"), f"must be a list of areas, got {_short(raw)}")
+    if len(raw) > MAX_OBSTACLES:
+        _fail(file, ("map", "searched"), f"at most {MAX_OBSTACLES:,} areas (got {len(raw):,})")
+    areas = []
+    for i, item in enumerate(raw):
+        loc = ("map", "searched", i)
+        m = _validate(_Searched, item, file, loc)
+        if m.polygon is not None:
+            ring = m.polygon
+        elif m.pose is not None and m.size is not None:
+            ring = rect_ring(m.pose, m.size)
+        else:  # neither: the whole workspace
+            ring = rect_ring((world.bounds[2] / 2, world.bounds[3] / 2, 0.0),
+                             (world.bounds[2], world.bounds[3]))
+        if _outside(Polygon(ring), world):
+            _fail(file, loc, f"the area lies outside the workspace {size_text}")
+        areas.append(SearchedArea(ring, m.age))
+    return MapSpec(tuple(s for _, s in specs), tuple(areas))
 
 
 def _objects(top: _ScenarioFile, params: Mapping[str, Any], file: str
@@ -606,6 +685,13 @@ def _fault_text(f: FaultSpec) -> str:
     return f"{f.kind.replace('_', ' ')} p={_fmt(f.p)} ({who})"
 
 
+def _map_text(given: MapSpec) -> str:
+    known = _count_of([o.id for o in given.obstacles], "known obstacle", "known obstacles")
+    n = len(given.searched)
+    ages = f" (ages {', '.join(f'{a.age:g}' for a in given.searched)} s)" if n else ""
+    return f"  map: {known}, {n} searched area{'' if n == 1 else 's'}{ages}"
+
+
 def describe(scenario: Scenario) -> str:
     """A few lines summing up a scenario, for `cotransport validate`."""
     s = scenario
@@ -633,6 +719,7 @@ def describe(scenario: Scenario) -> str:
         f"  tasks: {', '.join(s.tasks)}; assigner {s.assigner}"
         + "".join(f", {k} = {v!r}" for k, v in s.assigner_params.items()),
         *([f"  faults: {'; '.join(_fault_text(f) for f in s.faults)}"] if s.faults else []),
+        *([_map_text(s.map)] if s.map else []),
         "  params as in configs/paper.yaml"
         if not changed
         else "  params changed: " + "; ".join(changed),

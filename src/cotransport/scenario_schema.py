@@ -373,6 +373,85 @@ class _Wall(_Strict):
 _OBSTACLE_TYPES: dict[str, type[_Strict]] = {"box": _Box, "wall": _Wall}
 
 
+def _passed(value: Any) -> Any:
+    return value  # checked by the function named beside the field
+
+
+def _described(schema: Any, check: Any = _passed) -> PlainValidator:
+    """A field checked by `check` and then by hand (it needs the rest of the file);
+    `schema` is the type its JSON Schema shows."""
+    return PlainValidator(check, json_schema_input_type=schema)
+
+
+class _KnownBox(_Box):
+    """A movable obstacle the robots know from the start (a removable known obstacle)."""
+
+    id: Ident | None = _field("its name in the planner's map and the trace", example="cart",
+                              default=None, default_text="map-box1, map-box2, ...")
+
+
+class _KnownWall(_Wall):
+    """An obstacle the robots know from the start, unremovable: a rectangle (pose and size)
+    or a polygon."""
+
+    id: Ident | None = _field("its name in the planner's map and the trace", example="shelf",
+                              default=None, default_text="map-wall1, map-wall2, ...")
+
+
+_KNOWN_TYPES: dict[str, type[_Strict]] = {"box": _KnownBox, "wall": _KnownWall}
+
+
+def _age(value: Any) -> float:
+    age = _number(value, "s")
+    if age < 0:
+        raise _bad(f"must be zero or positive (seconds since the area was searched), got "
+                   f"{age!r}")
+    return age
+
+
+class _Searched(_Strict):
+    """An area searched before the start (Sec. IV-A's timers): a rectangle (pose and
+    size), a polygon, or, with neither, the whole workspace."""
+
+    polygon: PolygonT | None = _field(
+        "its outline, [x, y] points (a simple polygon; instead of pose and size)",
+        example=[[0, 0], [4, 0], [4, 6], [0, 6]], default=None)
+    pose: Pose | None = _field("a rectangle's centre and heading (with size)",
+                               example=[2.0, 3.0, 0.0], default=None)
+    size: Size | None = _field("a rectangle's [length, width] (with pose)",
+                               example=[4.0, 6.0], default=None)
+    age: Annotated[float, PlainValidator(_age), _schema(_json_number("s", minimum=0))] = \
+        _field("how long before the start it was searched: its cells' timers at t = 0 "
+               "(older than search.T_old: as good as unsearched)", example=30, default=0.0)
+
+    @model_validator(mode="after")
+    def _one_shape(self) -> _Searched:
+        if self.polygon is not None and (self.pose is not None or self.size is not None):
+            raise _bad("an area is either a polygon or a rectangle (pose and size), not both")
+        if (self.pose is None) != (self.size is None):
+            raise _bad("a rectangle needs both pose and size")
+        return self
+
+
+class _Map(_Strict):
+    """The map given beforehand (Sec. VI-B: "after being given the map in Fig. 12(a)
+    beforehand"): what the robots know at the start. The obstacles: of the world are the
+    truth, which the robots do not know; these are their belief, which need not match it."""
+
+    obstacles: Annotated[Any, _described(
+        list[Annotated[_KnownBox | _KnownWall, Field(discriminator="type")]] | None,
+        _list_or_none)] = _field(
+        f"known obstacles (at most {MAX_OBSTACLES:,}): walls unremovable, boxes removable; "
+        "paths, pushes and the handling route take them into account from the first cycle",
+        example=[{"type": "wall", "pose": [4.0, 1.0, 0.0], "size": [2.0, 0.2]}],
+        default_factory=list, default_text="none")
+    searched: Annotated[Any, _described(list[_Searched] | None, _list_or_none)] = _field(
+        f"areas already searched (at most {MAX_OBSTACLES:,}), each with the age of its "
+        "timers; where they overlap, the latest search (the smallest age) counts",
+        example=[{"age": 30}], default_factory=list,
+        default_text="none: every timer starts older than any T_old")
+
+
 def _time(value: Any) -> float:
     t = _number(value, "s")
     if t < 0:
@@ -426,19 +505,10 @@ _FAULT_KINDS: dict[str, type[_Strict]] = {
 }
 
 
-def _passed(value: Any) -> Any:
-    return value  # checked by the function named beside the field
-
-
-def _described(schema: Any, check: Any = _passed) -> PlainValidator:
-    """A field checked by `check` and then by hand (it needs the rest of the file);
-    `schema` is the type its JSON Schema shows."""
-    return PlainValidator(check, json_schema_input_type=schema)
-
-
 class _ScenarioFile(_Strict):
     """A scenario: the workspace, the object and its goal, the robots, the obstacles (which
-    the robots do not know), the tasks, and what differs from configs/paper.yaml."""
+    the robots do not know), the map they are given, the tasks, and what differs from
+    configs/paper.yaml."""
 
     name: Ident | None = _field("shown in outputs and the trace", example="sim1", default=None,
                                 default_text="the file's name without .yaml")
@@ -475,6 +545,10 @@ class _ScenarioFile(_Strict):
         f"boxes and walls (at most {MAX_OBSTACLES:,}), unknown to the robots",
         example=[{"type": "box", "pose": [4.6, 4.7, 0.0]}], default_factory=list,
         default_text="none")
+    map: _Map | None = _field(
+        "what the robots know at the start: known obstacles and areas already searched",
+        default=None, default_text="nothing: the world is unknown, every timer starts "
+        "older than any T_old")
     tasks: list[str] = _field(
         "the task templates the planner runs, each listed once",
         example=list(DEFAULT_TASKS),

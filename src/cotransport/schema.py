@@ -319,9 +319,21 @@ def _key_rows(schema: Mapping[str, Any]) -> list[tuple[str, Mapping[str, Any]]]:
                         rows.append((f"{key}.{sub}", {
                             **member, "description": f"a parameter of the {owner} assigner"}))
             continue
-        for suffix, model in _entries(schema, node):
-            for sub, member in model.get("properties", {}).items():
-                rows.append((f"{key}{suffix}.{sub}", member))
+        rows += _nested_rows(schema, key, node)
+    return rows
+
+
+def _nested_rows(schema: Mapping[str, Any], key: str, node: Mapping[str, Any],
+                 depth: int = 3) -> list[tuple[str, Mapping[str, Any]]]:
+    """The rows of the keys inside `key`'s mappings and list entries, each followed by
+    its own (`map.obstacles[wall].pose`), down to `depth` levels."""
+    rows: list[tuple[str, Mapping[str, Any]]] = []
+    if depth <= 0:
+        return rows
+    for suffix, model in _entries(schema, node):
+        for sub, member in model.get("properties", {}).items():
+            rows.append((f"{key}{suffix}.{sub}", member))
+            rows += _nested_rows(schema, f"{key}{suffix}.{sub}", member, depth - 1)
     return rows
 
 
@@ -409,6 +421,9 @@ faults:
   - {kind: silent, robot: r2, from: 30, to: 60}
   - {kind: message_loss, p: 0.05}
   - {kind: sensor_miss, p: 0.2, robot: r1}
+map:                        # what the robots know at the start (optional)
+  obstacles: [{type: wall, size: [0.4, 0.4], pose: [7.0, 6.5, 0.0]}]
+  searched: [{polygon: [[0, 0], [3, 0], [3, 8], [0, 8]], age: 30}]
 assigner: paper             # or {name: random, p_optional: 0.5}
 extra: {note: a free-form mapping, carried into the trace}"""
 
@@ -451,6 +466,15 @@ same before it runs anything.
   the number of grasp positions. Ids are unique (among robots, and among obstacles).
 - **Tasks** are registered task names (built-in: search, displace, handle, localize; or a
   plugin's), each listed once.
+- **The map** (`map:`) is what the robots know at the start, apart from the truth
+  (`obstacles:`, which they do not know): its obstacles (walls unremovable, boxes
+  removable; ids default map-wall1, map-box1, ...) are known to the planner from cycle 0
+  and confirmed, moved or dropped by the sensors like any other; each lies (for a box:
+  wholly) inside the workspace and clear of the objects and robots at their starts.
+  Each `searched` area (a polygon, a rectangle, or with neither the whole workspace)
+  holds some of the workspace; its cells' timers start at its `age` (s, zero or
+  positive), the smallest age where areas overlap; an area older than search.T_old is
+  searched again at once. Without a map every timer starts older than any T_old.
 - **Faults** name robots of the scenario; a robot breaks down at most once; `silent`
   ends after it starts.
 - **Assigner** is a registered name, or a mapping with `name` and that assigner's own

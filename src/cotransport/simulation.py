@@ -86,6 +86,7 @@ class Simulation:
             params=scenario.params, tasks=scenario.tasks,
             assigner=scenario.assigner, assigner_params=scenario.assigner_params,
             assigner_rng=self.streams.take("assigner"),
+            given_map=scenario.map,
         ))
         # The weights' terms are a full trace's (docs/trace.md): not built for a light one
         # unless the records are kept (they are kept whole).

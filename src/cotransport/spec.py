@@ -2,7 +2,8 @@
 
 `cotransport.scenario.load_scenario` turns a YAML file into a `Scenario`; the world builds
 the ground truth from it and the planner reads only the parts the robots are given (the
-workspace, the object and its goal, the robots' start poses, the parameters).
+workspace, the object and its goal, the robots' start poses, the parameters, the map given
+beforehand).
 """
 
 from __future__ import annotations
@@ -114,6 +115,38 @@ class ObjectSpec:
         return out
 
 
+@dataclass(frozen=True, slots=True)
+class SearchedArea:
+    """Part of the workspace seen before the start: at t = 0 the timer of every cell whose
+    centre lies in `polygon` reads `age` seconds (Sec. IV-A: "The timer counts the
+    elapsed time since the area was last searched")."""
+
+    polygon: Ring  # counter-clockwise
+    age: float  # s, >= 0
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"polygon": [list(p) for p in self.polygon], "age": self.age}
+
+
+@dataclass(frozen=True, slots=True)
+class MapSpec:
+    """What the robots are given before the start (Sec. VI-B: "Robots start to transport
+    after being given the map in Fig. 12(a) beforehand"): obstacles known from the start
+    (a wall unremovable, a box removable; the planner's belief, which need not be the
+    truth) and areas already searched, each with the age of its timers. Empty: nothing
+    is known, every timer starts older than any T_old."""
+
+    obstacles: tuple[ObstacleSpec, ...] = ()
+    searched: tuple[SearchedArea, ...] = ()
+
+    def __bool__(self) -> bool:
+        return bool(self.obstacles or self.searched)
+
+    def to_dict(self) -> dict[str, Any]:
+        return {"obstacles": [asdict(o) for o in self.obstacles],
+                "searched": [a.to_dict() for a in self.searched]}
+
+
 #: The kinds of fault a scenario may inject (see `cotransport.faults`).
 FAULT_KINDS = ("breakdown", "silent", "message_loss", "sensor_miss")
 
@@ -168,6 +201,8 @@ class Scenario:
     #: given empty, the one object there, of the parameters' object.size and
     #: object.grasp_positions. Never empty once built.
     objects: tuple[ObjectSpec, ...] = ()
+    #: The map given beforehand (`map:`): what the planner knows at the start.
+    map: MapSpec = field(default_factory=MapSpec)
 
     def __post_init__(self) -> None:
         if not self.objects:
@@ -176,7 +211,7 @@ class Scenario:
 
     def to_dict(self) -> dict[str, Any]:
         """Plain JSON-ready form, as written in the trace header."""
-        return {
+        out: dict[str, Any] = {
             "name": self.name,
             "description": self.description,
             "seed": self.seed,
@@ -192,3 +227,6 @@ class Scenario:
             "assigner": {"name": self.assigner, **dict(self.assigner_params)},
             "source": self.source,
         }
+        if self.map:  # only when given: the headers of runs without one are unchanged
+            out["map"] = self.map.to_dict()
+        return out

@@ -51,7 +51,7 @@ from cotransport.planner.team import RobotState, RobotView
 from cotransport.planner.timer_grid import TimerGrid
 from cotransport.planner.weights import c_num, weight_terms
 from cotransport.record import CycleRecord, SensorShot
-from cotransport.spec import ObjectSpec
+from cotransport.spec import MapSpec, ObjectSpec
 
 #: Two landmark fixes past `odometry.max_correction` that agree within this (m) are taken:
 #: the robot's dead reckoning has drifted that far (a misreading would not repeat).
@@ -61,7 +61,8 @@ CONFIRM_FIX = 0.1
 @dataclass
 class PlannerSetup:
     """What the robot group is given before the start (Sec. VI-B: "after being given the
-    map"): the workspace, the objects and their goals, and the parameters."""
+    map"): the workspace, the objects and their goals, the parameters, and the map given
+    beforehand (`given_map`: known obstacles and areas already searched)."""
 
     world_size: tuple[float, float]
     #: Every handling object (one or more), each with its start, goal, size and holes.
@@ -72,6 +73,9 @@ class PlannerSetup:
     assigner: str = DEFAULT_ASSIGNER
     assigner_params: Mapping[str, Any] = field(default_factory=dict)
     assigner_rng: Any = None  # a numpy Generator; None: seeded 0
+    #: The map given beforehand: its obstacles are known from cycle 0, its searched
+    #: areas' timers start at their ages (`load_map`). None: nothing is known.
+    given_map: MapSpec | None = None
 
 
 @dataclass
@@ -108,6 +112,19 @@ def _holder_heading(holders: Sequence[tuple[RobotState, int]],
     return (math.atan2(num, den) if num or den else th), spread
 
 
+def load_map(given: MapSpec, obstacles: ObstacleMap, timer: TimerGrid) -> None:
+    """The map given beforehand into the belief (Sec. VI-B: "Robots start to transport
+    after being given the map in Fig. 12(a) beforehand"): each of its obstacles known
+    from the start, unremovable (a wall) or removable (a box), as if seen at t = 0; each
+    searched area's cells with their timers at its age (Sec. IV-A: the timer "counts the
+    elapsed time since the area was last searched"). The sensors then confirm, move or
+    drop these obstacles like any others (`ObstacleMap.integrate`, `clear_unseen`)."""
+    for o in given.obstacles:
+        obstacles.add(KnownObstacle(o.id, Polygon(o.polygon), o.type == "box", 0, 0.0, 0.0))
+    for area in given.searched:
+        timer.searched_before(Polygon(area.polygon), area.age)
+
+
 def _wrap(a: float) -> float:
     return (a + math.pi) % (2.0 * math.pi) - math.pi
 
@@ -135,6 +152,8 @@ class Planner:
                                         p["merge_radius"], p["sensor.position_noise"])
         # The setup's sizes, poses and points as tuples, whatever sequences it was given.
         timer = TimerGrid(cast(tuple[float, float], tuple(setup.world_size)), p["grid.cell"])
+        if setup.given_map is not None:
+            load_map(setup.given_map, self.obstacle_map, timer)
         self.beliefs: list[Belief] = []
         self.task_sets: list[list[Task]] = []
         for k, o in enumerate(objects):

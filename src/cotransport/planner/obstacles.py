@@ -315,12 +315,19 @@ class ObstacleMap(_KeptLists):
             if was != best.removable:
                 return f"{best.id} reclassed {kind}"
             return None
-        oid = f"ob{self._next}"
-        self._next += 1
+        oid = self._new_id()
         removable = classify_removable(poly, self.box_size, self.tol)
         self._known[oid] = KnownObstacle(oid, poly, removable, 1, t, t)
         kind = "removable" if removable else "unremovable"
         return f"{robot_id} detected {kind} obstacle {oid} at ({c.x:.2f}, {c.y:.2f})"
+
+    def _new_id(self) -> str:
+        """The next detection's id, `ob<n>`, past any taken (a map's obstacle may hold one)."""
+        while f"ob{self._next}" in self._known:
+            self._next += 1
+        oid = f"ob{self._next}"
+        self._next += 1
+        return oid
 
     def _nearest(self, poly: Polygon) -> KnownObstacle | None:
         """The wholly seen obstacle a whole detection is of, by the centre gate (see
@@ -364,8 +371,7 @@ class ObstacleMap(_KeptLists):
         best = self._continued(poly, cut)
         self.changed()  # the piece continues a known obstacle or is a new one
         if best is None:
-            oid = f"ob{self._next}"
-            self._next += 1
+            oid = self._new_id()
             self._known[oid] = KnownObstacle(oid, poly, False, 1, t, t, complete=False,
                                              cuts=cut)
             if not self._fits(poly):  # what was seen is already more than a box

@@ -20,7 +20,8 @@ class TimerGrid:
 
     Sec. IV-A: "a work area is divided into small cells and a timer is set to each cell.
     The timer counts the elapsed time since the area was last searched". Nothing has been
-    seen at the start, so every timer starts at +inf (older than any T_old).
+    seen at the start, so every timer starts at +inf (older than any T_old), but where a
+    map given beforehand says an area was searched (`searched_before`).
     """
 
     def __init__(self, size: tuple[float, float], cell: float) -> None:
@@ -47,6 +48,14 @@ class TimerGrid:
         inside = shapely.contains_xy(region, self.cx[i0 : i1 + 1, j0 : j1 + 1],
                                      self.cy[i0 : i1 + 1, j0 : j1 + 1])
         self.age[i0 : i1 + 1, j0 : j1 + 1][inside] = 0.0
+        return int(inside.sum())
+
+    def searched_before(self, region: BaseGeometry, age: float) -> int:
+        """The cells whose centres lie in `region` were searched `age` seconds ago (a map
+        given beforehand): their timers read at most `age`, the latest search counting
+        where several overlap. Returns how many cells it covers."""
+        inside = self.cells_in(region)
+        self.age[inside] = np.minimum(self.age[inside], age)
         return int(inside.sum())
 
     def cells_in(self, region: BaseGeometry) -> np.ndarray:
