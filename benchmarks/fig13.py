@@ -83,6 +83,11 @@ S_TOLERANCE = 2
 #: Fig. 13's robots and ours: the scenario's first and second robot.
 ROBOTS = (("rob1", 0), ("rob2", 1))
 
+#: Where the comparison that the first search does not decide starts (s): Fig. 13's
+#: first search (0-39 s) depends on what the lost map of Fig. 12(a) left unknown
+#: (docs/decisions.md, "Why our first search is longer than Fig. 13's").
+AFTER_FIRST_SEARCH = 42.0
+
 
 @dataclass(frozen=True)
 class PaperRow:
@@ -245,10 +250,11 @@ class Agreement:
     roles: float  # both robots' roles the same
 
 
-def agreement(pairs: Iterable[Pair]) -> Agreement:
+def agreement(pairs: Iterable[Pair], since: float = 0.0) -> Agreement:
     """The agreement figures (the target: 80 % of cycles), over the cycles the paper gives
-    counts for; a cycle our run has no record for counts as a disagreement."""
-    rows = [p for p in pairs if p.compared]
+    counts for (from `since` s on); a cycle our run has no record for counts as a
+    disagreement."""
+    rows = [p for p in pairs if p.compared and p.paper.t >= since - 1e-9]
     n = len(rows)
 
     def frac(ok: Iterable[bool]) -> float:
@@ -322,6 +328,14 @@ EVENTS = (
         "first record with an event 'finished displace'",
     ),
     Event(
+        "back",
+        "Robot 2 goes back to handle",
+        (54.0, 54.0),
+        "Sec. VI-B 'At 54 s, robot 2 was assigned to \"search around,\" and went back to "
+        "the handling object to \"handle\" again'",
+        "first record from the finish on in which the displacer's acting task is handle",
+    ),
+    Event(
         "grasps_again",
         "Robot 2 grasps the object again",
         (72.0, 72.0),
@@ -336,6 +350,29 @@ EVENTS = (
         "first record from the grasp again on whose object status is move",
     ),
 )
+
+#: The events timed from the object's first move (Fig. 13: 12 s), with the paper's
+#: intervals: robot 2 leaves at 24 s, finishes displacing and declares it at 45 s (the
+#: table's remark) to 51 s (the text), goes back to handle at 54 s and grasps again at
+#: 72 s (Sec. VI-B; the text names robot 1, the remark robot 2: read robot 2).
+AFTER_MOVE: tuple[tuple[str, tuple[float, float]], ...] = (
+    ("leaves", (12.0, 12.0)),
+    ("finished", (33.0, 39.0)),
+    ("back", (42.0, 42.0)),
+    ("grasps_again", (60.0, 60.0)),
+)
+
+
+def intervals(events: dict[str, float | None]) -> dict[str, float | None]:
+    """The AFTER_MOVE events' times after the first move in `events` (s; negative when
+    before it; None when either did not happen)."""
+    first = events.get("first_move")
+    out: dict[str, float | None] = {}
+    for key, _ in AFTER_MOVE:
+        t = events.get(key)
+        out[key] = None if t is None or first is None else t - first
+    return out
+
 
 _FOUND = re.compile(r"^\S+ detected removable obstacle ")
 _FINISHED = re.compile(r"^\S+ finished displace ")
@@ -363,6 +400,10 @@ def event_times(trace: Trace) -> dict[str, float | None]:
     }
     leaver = next((d for r in recs for d in _displacers(r)), None)
     grasp = None
+    finished = out["finished"]
+    out["back"] = None if leaver is None or finished is None else _first(
+        recs, lambda r: r.t >= finished and any(
+            x.id == leaver and x.task == "handle" for x in r.robots))
     if leaver is not None:
         last = max(r.t for r in recs if leaver in _displacers(r))
         grasp = _first(
@@ -418,6 +459,17 @@ def _pct(x: float) -> str:
     return f"{100 * x:.0f} %"
 
 
+def _of(x: float, n: int) -> str:
+    return f"{_pct(x)} ({round(x * n)} of {n})" if n else "- (no cycle)"
+
+
+def _cycles(pairs: Sequence[Pair], what: str, since: float = AFTER_FIRST_SEARCH) -> str:
+    """The times from `since` on at which `what` ("S", "D", ...) differs, or "none"."""
+    ts = [f"{p.paper.t:g}" for p in pairs
+          if p.compared and p.paper.t >= since - 1e-9 and what in p.differs]
+    return "none" if not ts else ", ".join(ts) + " s"
+
+
 def render_section(
     pairs: Sequence[Pair],
     events: dict[str, float | None],
@@ -426,6 +478,7 @@ def render_section(
 ) -> str:
     """The page's Fig. 13 section, between BEGIN and END (robots: ours, in order)."""
     agree = agreement(pairs)
+    late = agreement(pairs, AFTER_FIRST_SEARCH)
     r1, r2 = [*robots, "?", "?"][:2]
     lines = [
         BEGIN,
@@ -445,18 +498,25 @@ def render_section(
         "",
         f"![Fig. 13's instance counts and status, the paper's and ours]({figure})",
         "",
-        f"Agreement over the {agree.cycles} cycles the paper gives counts for (3-117 s; "
-        "the target is 80 %):",
+        f"Agreement over the {agree.cycles} cycles the paper gives counts for (3-117 s), "
+        f"and over the {late.cycles} from {AFTER_FIRST_SEARCH:g} s on, after the first "
+        "search (the target is 80 % of these):",
         "",
-        "| measure | cycles that agree |",
-        "| --- | --- |",
+        f"| measure | 3-117 s | {AFTER_FIRST_SEARCH:g}-117 s |",
+        "| --- | --- | --- |",
         f"| S required within {S_TOLERANCE} of Fig. 13's first S column | "
-        f"{_pct(agree.s_required)} |",
-        f"| S, all, within {S_TOLERANCE} of the sum of its two S columns | {_pct(agree.s_total)} |",
-        f"| D exactly | {_pct(agree.d)} |",
-        f"| H exactly | {_pct(agree.h)} |",
-        f"| object status the same | {_pct(agree.status)} |",
-        f"| both robots' roles the same | {_pct(agree.roles)} |",
+        f"{_pct(agree.s_required)} | {_of(late.s_required, late.cycles)} |",
+        f"| S, all, within {S_TOLERANCE} of the sum of its two S columns | "
+        f"{_pct(agree.s_total)} | {_of(late.s_total, late.cycles)} |",
+        f"| D exactly | {_pct(agree.d)} | {_of(late.d, late.cycles)} |",
+        f"| H exactly | {_pct(agree.h)} | {_of(late.h, late.cycles)} |",
+        f"| object status the same | {_pct(agree.status)} | "
+        f"{_of(late.status, late.cycles)} |",
+        f"| both robots' roles the same | {_pct(agree.roles)} | "
+        f"{_of(late.roles, late.cycles)} |",
+        "",
+        f"From {AFTER_FIRST_SEARCH:g} s on, S differs at "
+        f"{_cycles(pairs, 'S')}; D at {_cycles(pairs, 'D')}.",
         "",
         "The events of Fig. 13 (the target is each within 6 s):",
         "",
@@ -472,6 +532,25 @@ def render_section(
         lines.append(
             f"| {ev.what} | {paper} | {ev.where} | {_t(ours)} | "
             f"{_bold(dtext, diff is None or abs(diff) > 6)} | {ev.ours} |"
+        )
+    gaps = intervals(events)
+    lines += [
+        "",
+        "The events timed from the object's first move (the paper's at 12 s, ours at "
+        f"{_t(events.get('first_move'))}; the target is each within 6 s of the paper's "
+        "interval):",
+        "",
+        "| event | paper, after the first move | ours, after the first move | difference |",
+        "| --- | --- | --- | --- |",
+    ]
+    what = {ev.key: ev.what for ev in EVENTS}
+    for key, (lo, hi) in AFTER_MOVE:
+        gap = gaps[key]
+        diff = difference(gap, (lo, hi))
+        paper = f"{lo:+g} s" if lo == hi else f"{lo:+g} to {hi:+g} s"
+        lines.append(
+            f"| {what[key]} | {paper} | {'-' if gap is None else f'{gap:+g} s'} | "
+            f"{_bold('-' if diff is None else f'{diff:+g} s', diff is None or abs(diff) > 6)} |"
         )
     lines += [
         "",
@@ -605,3 +684,18 @@ def plot(pairs: Sequence[Pair], path: Path | None = None) -> bytes:
 
         atomic_write_bytes(path, data)
     return data
+
+
+def main() -> int:
+    """Run the experiment (scenarios/experiment.yaml, its seed) and print the section
+    docs/reproduction.md shows: the agreement, the events, the table side by side."""
+    from cotransport import Simulation, load_scenario
+
+    trace = Simulation(load_scenario("experiment"), keep_records=True).run().trace
+    pairs = side_by_side(load_paper(), trace)
+    print(render_section(pairs, event_times(trace), trace.robot_ids()))
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main())

@@ -1,10 +1,10 @@
-"""Issue 11, item 1: Fig. 13 side by side (benchmarks/fig13.py, benchmarks/data/fig13.csv).
+"""Fig. 13 side by side (benchmarks/fig13.py, benchmarks/data/fig13.csv).
 
 The transcription of the paper's table is checked for what a transcription can get wrong
 (rows, times, counts, the cells the text names); the table builder, the agreement
 figures and the event times on a hand-made trace of a few cycles, where every expected
-number can be counted by eye. Nothing here asks our run to agree with the paper: that is
-issue 11, item 2.
+number can be counted by eye. Nothing here asks our run to agree with the paper (the
+agreement is reported in docs/reproduction.md).
 """
 
 from __future__ import annotations
@@ -266,9 +266,33 @@ def test_event_times_from_the_trace() -> None:
         "displace_instance": 3.0,
         "leaves": 9.0,
         "finished": 12.0,
+        "back": 12.0,
         "grasps_again": 15.0,
         "moves_again": 15.0,
     }
+
+
+def test_intervals_from_the_first_move() -> None:
+    """The events after the first move (6 s in the synthetic trace)."""
+    assert fig13.intervals(fig13.event_times(_trace())) == {
+        "leaves": 3.0, "finished": 6.0, "back": 6.0, "grasps_again": 9.0}
+    assert fig13.intervals({"first_move": None, "leaves": 9.0}) == {
+        "leaves": None, "finished": None, "back": None, "grasps_again": None}
+    # The paper's own intervals, from its table and text (first move 12 s).
+    paper = {e.key: e.paper for e in fig13.EVENTS}
+    gaps = dict(fig13.AFTER_MOVE)
+    assert gaps["leaves"][0] == paper["leaves"][0] - 12.0
+    assert gaps["finished"] == (paper["finished"][0] - 12.0, 51.0 - 12.0)
+    assert gaps["back"][0] == paper["back"][0] - 12.0 == 42.0
+    assert gaps["grasps_again"][0] == paper["grasps_again"][0] - 12.0
+
+
+def test_agreement_from_a_time_on() -> None:
+    pairs = fig13.side_by_side(PAPER, _trace())
+    late = fig13.agreement(pairs, since=6.0)
+    assert late.cycles == 4  # 6, 9, 15, 18 s (12 s has no counts)
+    assert late.s_required == pytest.approx(3 / 4)  # only 18 s
+    assert late.status == pytest.approx(2 / 4)  # 9 s and 18 s
 
 
 def test_events_that_never_happen_are_none() -> None:
@@ -304,6 +328,8 @@ def test_section_and_figure() -> None:
     row9 = next(line for line in lines if line.startswith("| 9 |"))
     assert "**1**" in row9 and "**stop2**" in row9 and "**D**" in row9
     assert "| S required within 2 of Fig. 13's first S column | 67 % |" in page
+    assert "From 42 s on, S differs at none; D at none." in page  # the trace ends at 15 s
+    assert "| Robot 2 leaves to displace | +12 s | +3 s | **-9 s** |" in page
     # Robot 2 leaves at 9 s, 15 s before the paper's 24 s: beyond 6 s, so in bold.
     assert "| Robot 2 leaves to displace | 24 s |" in page and "**-15 s**" in page
     png = fig13.plot(pairs)
