@@ -470,13 +470,81 @@ def _cycles(pairs: Sequence[Pair], what: str, since: float = AFTER_FIRST_SEARCH)
     return "none" if not ts else ", ".join(ts) + " s"
 
 
+def _sum(pairs: Sequence[Pair], lo: float, hi: float) -> tuple[int, int]:
+    """The paper's and our required S summed over the compared cycles in [lo, hi] s."""
+    rows = [p for p in pairs if p.compared and p.ours is not None and lo <= p.paper.t <= hi]
+    return (sum(p.paper.s_required or 0 for p in rows), sum(p.ours.s_required for p in rows
+                                                            if p.ours is not None))
+
+
+def why_counts(pairs: Sequence[Pair], events: dict[str, float | None],
+               t_old: float = 90.0) -> list[str]:
+    """Why the required S counts differ after the first search, as measured in our
+    experiment (search instances' targets by cycle; docs/decisions.md "The experiment's
+    given map"), with the numbers read from `pairs` and `events`."""
+    ours = {p.paper.t: p.ours for p in pairs if p.ours is not None}
+    out = []
+    done = events.get("finished")
+    if done is not None and done in ours:
+        out.append(
+            f"- Our displacing ends at {done:g} s (the paper's 45-51 s). The cells under "
+            "the box's first place, inside a known obstacle until it is pushed away and "
+            f"never seen, turn gray then: {ours[done].s_required} required searches at "
+            f"{done:g} s; the paper's gray area comes back at 51 s.")
+    again = events.get("moves_again")
+    if again is not None:
+        paper_n, our_n = _sum(pairs, again, 99.0)
+        first_end = next((t for t, o in sorted(ours.items()) if t > 0 and o.s_required == 0),
+                         None)
+        out.append(
+            f"- From the object's move again ({again:g} s; the paper's 75 s) to 99 s the "
+            f"paper counts {paper_n} required searches and we count {our_n}. Ours are all of "
+            "cells never seen (the truck's first place, behind the displaced box, and ahead "
+            "beyond what the sensors reached from the start): what our first search (until "
+            f"{_t(first_end)}) saw of the disc ahead, up to the 2.0 m sensor range, stays "
+            f"fresh for T_old = {t_old:g} s. The paper's larger counts fit a first search of "
+            "six shots that left more of it unseen.")
+    paper_n, our_n = _sum(pairs, 102.0, 117.0)
+    out.append(
+        f"- The cells our first search saw pass T_old from about {t_old + 3:g} s on and "
+        f"join the gray area: at 102-117 s we count {our_n} required searches, the paper "
+        f"{paper_n}. So the counts after the first search are not the templates' alone: "
+        "the timers carry what the first search saw, for T_old, here to the end of the run.")
+    return out
+
+
+def why_events(events: dict[str, float | None]) -> str:
+    """Why the events timed from the first move differ (read from `events`)."""
+    first, leaves = events.get("first_move"), events.get("leaves")
+    done, grasp = events.get("finished"), events.get("grasps_again")
+    if first is None or leaves is None or first > leaves:
+        text = (f"Our object first moves at {_t(first)}, after robot 2 has left to displace "
+                f"({_t(leaves)}): the box lies within R_c and across the formation's "
+                "corridor from the first cycle, so it obstructs before the object can move "
+                "(note 2 above), and the events the paper times after its first move come "
+                "before ours.")
+    else:
+        text = f"Our object first moves at {first:g} s, robot 2 leaves at {leaves:g} s."
+    if leaves is not None and done is not None:
+        text += (f" Between our own events robot 2 displaces for {done - leaves:g} s (the "
+                 "paper's 21-27 s)")
+        if grasp is not None:
+            text += (f" and grasps again {grasp - done:g} s after finishing (the paper's "
+                     "21-27 s): it pushes the box 0.65 m at 0.2 m/s and is back within a "
+                     "few cycles")
+        text += "."
+    return text
+
+
 def render_section(
     pairs: Sequence[Pair],
     events: dict[str, float | None],
     robots: Sequence[str],
     figure: str = "fig13.png",
+    t_old: float = 90.0,
 ) -> str:
-    """The page's Fig. 13 section, between BEGIN and END (robots: ours, in order)."""
+    """The page's Fig. 13 section, between BEGIN and END (robots: ours, in order; t_old:
+    our run's search.T_old, s)."""
     agree = agreement(pairs)
     late = agreement(pairs, AFTER_FIRST_SEARCH)
     r1, r2 = [*robots, "?", "?"][:2]
@@ -516,7 +584,9 @@ def render_section(
         f"{_of(late.roles, late.cycles)} |",
         "",
         f"From {AFTER_FIRST_SEARCH:g} s on, S differs at "
-        f"{_cycles(pairs, 'S')}; D at {_cycles(pairs, 'D')}.",
+        f"{_cycles(pairs, 'S')}; D at {_cycles(pairs, 'D')}. Why:",
+        "",
+        *why_counts(pairs, events, t_old),
         "",
         "The events of Fig. 13 (the target is each within 6 s):",
         "",
@@ -552,6 +622,7 @@ def render_section(
             f"| {what[key]} | {paper} | {'-' if gap is None else f'{gap:+g} s'} | "
             f"{_bold('-' if diff is None else f'{diff:+g} s', diff is None or abs(diff) > 6)} |"
         )
+    lines += ["", why_events(events)]
     lines += [
         "",
         f"| t [s] | S paper | S ours | D paper | D ours | H paper | H ours | rob1 paper | "
@@ -693,7 +764,8 @@ def main() -> int:
 
     trace = Simulation(load_scenario("experiment"), keep_records=True).run().trace
     pairs = side_by_side(load_paper(), trace)
-    print(render_section(pairs, event_times(trace), trace.robot_ids()))
+    print(render_section(pairs, event_times(trace), trace.robot_ids(),
+                         t_old=float(trace.param("search.T_old", 90.0))))
     return 0
 
 

@@ -211,13 +211,15 @@ def rows_experiment(trace: Trace, tl: dict[str, Any], results: dict[str, Any]) -
         Row("The robots start moving (handling) for 3 s", "12 s (Fig. 13)",
             _t(tl["first_move"]), _near(tl["first_move"], 12.0),
             why="Our first search of the disc around the object is long "
-                f"({n_search} required search instances at {first_search['t']:g} s; the "
+                f"({n_search} required search instances at {first_search.t:g} s; the "
                 "paper's Fig. 13 shows 5): each is one shot of a 20-degree sector, and the "
                 "holders stand inside the limited area, so a shot holds a few of its cells "
-                "(median 5 at 3 s); a smaller R_s, a minimum sensing radius or a map known "
-                "at the start do not shorten it (docs/decisions.md, 'Why our first search "
-                "is longer than Fig. 13's'). The box is within R_c from the start, so the "
-                "object does not move before it is displaced."),
+                "(median 5 at 3 s); a smaller R_s or a minimum sensing radius do not "
+                "shorten it, and the map given beforehand (scenarios/experiment.yaml "
+                "map:) holds no searched area: Fig. 12(a) is lost (docs/decisions.md, "
+                "'Why our first search is longer than Fig. 13's', 'The experiment's given "
+                "map'). The box is within R_c from the start, so the object does not move "
+                "before it is displaced."),
         Row("The box is regarded as obstructing (a displace instance)", "15 s (Fig. 13)",
             _t(tl["displace_instance"]),
             # The paper's point: found at 3 s, regarded as obstructing only after a move.
@@ -368,7 +370,8 @@ def fig13_section(results: dict[str, Any], figure: str = "fig13.png") -> str:
     """Fig. 13 beside the experiment's trace (benchmarks/fig13.py), between its marks."""
     trace = results["experiment"]["trace"]
     pairs = fig13.side_by_side(fig13.load_paper(), trace)
-    return fig13.render_section(pairs, fig13.event_times(trace), trace.robot_ids(), figure)
+    return fig13.render_section(pairs, fig13.event_times(trace), trace.robot_ids(), figure,
+                                t_old=float(trace.param("search.T_old", 90.0)))
 
 
 def render(results: dict[str, Any], figure: str = "fig13.png") -> str:

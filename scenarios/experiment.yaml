@@ -40,6 +40,15 @@ object: {pose: [1.5, 3.0, 0.0], goal: [6.5, 3.0]}
 robots: {count: 2}
 obstacles:
   - {type: box, pose: [3.0, 2.4, 0.0]}
+# The map given beforehand (Sec. VI-B: "Robots start to transport after being given the
+# map in Fig. 12(a) beforehand"; the figure is lost): the room, whose walls are the
+# workspace's edges, known to the planner from world.size. Not read into it: the box
+# (Sec. VI: "a removable object whose position is unknown beforehand") and any searched
+# area (Fig. 13 has required search instances from the first cycle, "Both of the robots
+# 'searched around'", which a disc searched less than T_old before would not have; one
+# searched longer ago is as good as unsearched). docs/decisions.md, "The experiment's
+# given map".
+map: {obstacles: [], searched: []}
 # The paper's task (2), "recognizing own position by measuring known landmarks" (Sec.
 # III-A), runs beside the three of Table I here: the experiment's robot measured the
 # landmark on the object before grasping again (Sec. VI-B, Fig. 12(e)).
