@@ -187,3 +187,19 @@ def test_planner_without_a_map_is_unchanged() -> None:
                                        params=s.params, given_map=given))
         assert (planner.belief.timer.age == float("inf")).all()
         assert not planner.obstacle_map.known
+
+
+def test_a_given_box_in_the_way_is_a_displace_instance_at_cycle_0() -> None:
+    """Table I(c): a displace instance for each known removable obstacle within R_c in the
+    path. A box on the map is known before any sensor has seen it."""
+    data = {"world": {"size": [8.0, 6.0]}, "duration": 6,
+            "object": {"pose": [1.5, 3.0, 0.0], "goal": [6.5, 3.0]},
+            "robots": {"count": 2},
+            "obstacles": [{"type": "box", "pose": [3.5, 3.0, 0.0]}]}
+    given = {**data, "map": {"obstacles": [{"type": "box", "pose": [3.5, 3.0, 0.0]}]}}
+    first = {}
+    for name, d in (("unknown", data), ("given", given)):
+        rec = Simulation(scenario_from_dict(d, file="m.yaml"),
+                         keep_records=True).run().trace.records[0]
+        first[name] = [i.id for i in rec.instances if i.task == "displace"]
+    assert first == {"unknown": [], "given": ["d-map-box1"]}
