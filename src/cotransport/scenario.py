@@ -100,6 +100,7 @@ from cotransport.scenario_schema import (
     _FAULT_KINDS,
     _KNOWN_TYPES,
     _OBSTACLE_TYPES,
+    _Area,
     _assigner,
     _Box,
     _Breakdown,
@@ -108,7 +109,6 @@ from cotransport.scenario_schema import (
     _Robot,
     _RobotCount,
     _ScenarioFile,
-    _Searched,
     _seed,
     _Silent,
     _validate,
@@ -472,7 +472,7 @@ def _given_map(
     areas = []
     for i, item in enumerate(raw):
         loc = ("map", "searched", i)
-        m = _validate(_Searched, item, file, loc)
+        m = _validate(_Area, item, file, loc)
         if m.polygon is not None:
             ring = m.polygon
         elif m.pose is not None and m.size is not None:

@@ -409,7 +409,7 @@ def _age(value: Any) -> float:
     return age
 
 
-class _Searched(_Strict):
+class _Area(_Strict):
     """An area searched before the start (Sec. IV-A's timers): a rectangle (pose and
     size), a polygon, or, with neither, the whole workspace."""
 
@@ -425,7 +425,7 @@ class _Searched(_Strict):
                "(older than search.T_old: as good as unsearched)", example=30, default=0.0)
 
     @model_validator(mode="after")
-    def _one_shape(self) -> _Searched:
+    def _one_shape(self) -> _Area:
         if self.polygon is not None and (self.pose is not None or self.size is not None):
             raise _bad("an area is either a polygon or a rectangle (pose and size), not both")
         if (self.pose is None) != (self.size is None):
@@ -445,7 +445,7 @@ class _Map(_Strict):
         "paths, pushes and the handling route take them into account from the first cycle",
         example=[{"type": "wall", "pose": [4.0, 1.0, 0.0], "size": [2.0, 0.2]}],
         default_factory=list, default_text="none")
-    searched: Annotated[Any, _described(list[_Searched] | None, _list_or_none)] = _field(
+    searched: Annotated[Any, _described(list[_Area] | None, _list_or_none)] = _field(
         f"areas already searched (at most {MAX_OBSTACLES:,}), each with the age of its "
         "timers; where they overlap, the latest search (the smallest age) counts",
         example=[{"age": 30}], default_factory=list,
