@@ -19,7 +19,7 @@ import shapely
 from cotransport import Simulation, load_scenario
 from cotransport.cli import main
 from cotransport.planner.core import Planner, PlannerSetup
-from cotransport.scenario import scenario_from_dict
+from cotransport.scenario import describe, scenario_from_dict
 from cotransport.spec import MapSpec, Scenario
 
 BASE = """\
@@ -100,6 +100,8 @@ def test_the_map_is_read_into_the_spec(tmp_path: Path) -> None:
     assert whole.age == 60.0 and shapely.Polygon(whole.polygon).area == pytest.approx(48.0)
     assert rect.age == 5.0 and shapely.Polygon(rect.polygon).area == pytest.approx(4.0)
     assert s.to_dict()["map"]["searched"][0]["age"] == 60.0
+    assert "  map: 2 known obstacles (map-wall1, map-box1), 2 searched areas (ages 60, 5 s)" \
+        in describe(s).splitlines()
     # No map: nothing known, and the header is as it was (no "map" key).
     plain = load_scenario(_write(tmp_path, BASE))
     assert not plain.map and "map" not in plain.to_dict()
