@@ -450,6 +450,12 @@ def _given_map(
         return MapSpec()
     specs = _obstacles(top.obstacles, params, file, ("map", "obstacles"), _KNOWN_TYPES,
                        prefix="map-")
+    # The bodies at their starts, indexed: thousands of known racks against thousands of
+    # robots stay near-linear.
+    bodies = [(f"the object at its start ({key}.pose)", f) for key, f in objects] + [
+        (f"robot {r.id} at its start ({key})",
+         SPoint(r.pose[0], r.pose[1]).buffer(radius, quad_segs=16)) for key, r in robots]
+    tree = shapely.STRtree([b for _, b in bodies])
     for w, spec in specs:
         poly = Polygon(spec.polygon)
         what = f"known {spec.type} {spec.id}"
@@ -457,13 +463,9 @@ def _given_map(
             _fail(file, w, f"{what} lies (partly) outside the workspace {size_text}")
         if _outside(poly, world):
             _fail(file, w, f"{what} lies outside the workspace {size_text}")
-        for key, footprint in objects:
-            if _overlaps(poly, footprint):
-                _fail(file, w, f"{what} overlaps the object at its start ({key}.pose)")
-        for key, r in robots:
-            disc = SPoint(r.pose[0], r.pose[1]).buffer(radius, quad_segs=16)
-            if _overlaps(poly, disc):
-                _fail(file, w, f"{what} overlaps robot {r.id} at its start ({key})")
+        for k in sorted(int(k) for k in tree.query(poly)):
+            if _overlaps(poly, bodies[k][1]):
+                _fail(file, w, f"{what} overlaps {bodies[k][0]}")
     raw = top.searched
     if not isinstance(raw, list):
         _fail(file, ("map", "searched"), f"must be a list of areas, got {_short(raw)}")

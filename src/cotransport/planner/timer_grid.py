@@ -54,8 +54,17 @@ class TimerGrid:
         """The cells whose centres lie in `region` were searched `age` seconds ago (a map
         given beforehand): their timers read at most `age`, the latest search counting
         where several overlap. Returns how many cells it covers."""
-        inside = self.cells_in(region)
-        self.age[inside] = np.minimum(self.age[inside], age)
+        if region.is_empty:
+            return 0
+        x0, y0, x1, y1 = region.bounds  # only the cells under its bounds are tested
+        i0, i1 = max(0, int(x0 / self.cell)), min(self.nx - 1, int(x1 / self.cell))
+        j0, j1 = max(0, int(y0 / self.cell)), min(self.ny - 1, int(y1 / self.cell))
+        if i1 < i0 or j1 < j0:
+            return 0
+        window = self.age[i0 : i1 + 1, j0 : j1 + 1]
+        inside = shapely.contains_xy(region, self.cx[i0 : i1 + 1, j0 : j1 + 1],
+                                     self.cy[i0 : i1 + 1, j0 : j1 + 1])
+        window[inside] = np.minimum(window[inside], age)
         return int(inside.sum())
 
     def cells_in(self, region: BaseGeometry) -> np.ndarray:
