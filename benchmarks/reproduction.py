@@ -95,7 +95,15 @@ def rows_sim1(trace: Trace, tl: dict[str, Any], results: dict[str, Any]) -> list
         Row("Robots are sent to search before displacing (displacing's N_min relaxed while "
             "every required search instance is assigned)",
             "- (Sec. V-B, on Fig. 7(c)-(d))", _t(tl["searched_first"]),
-            tl["searched_first"] is not None),
+            tl["searched_first"] is not None,
+            why="The search's N_min is capped at the parts the free robots can take at once "
+                "(`search.most_at_once`), so its row is always feasible and is never "
+                "relaxed; displacing's row then binds the robot that can take no part, and "
+                "no displacing instance waits. Counting every part (Table I(b)) when the "
+                "parts outnumber the robots brings the story back, but then the "
+                "experiment's second robot also leaves to displace at seeds 3 and 5 (the "
+                "reason for the cap: docs/decisions.md, \"N_min of search is what can be "
+                "done at once\")."),
         Row("Two of the four robots leave the object to displace the obstacles",
             "48 s (Sec. V-B, Fig. 6(b))",
             f"{_t(tl['first_displace'])} ({', '.join(tl['displacers'])})",
