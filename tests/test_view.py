@@ -420,3 +420,37 @@ def test_view_says_why_a_pair(run_dir: Path, browser: Any, tmp_path: Path) -> No
     assert page.errors == []
     assert page.requests == []
     page.page.close()
+
+
+def test_view_draws_a_reclassed_displaced_box_as_a_box(tmp_path: Path, browser: Any) -> None:
+    """A box seen moved that the planner reclassed unremovable (its pushes made no
+    progress) is drawn in the removable style with a dashed rim, as in the figures; a
+    wall stays fixed."""
+    from cotransport.viz import layout
+    from tests.helpers.tracegen import make_trace
+
+    header, records, end = make_trace()
+    moved = layout.displaced_obstacles(Trace.from_records(header, records, end))
+    late = next(k for k, ids in enumerate(moved) if "ob1" in ids)
+    for rec in records[late:]:
+        for ob in rec["known_obstacles"]:
+            if ob["id"] == "ob1":
+                ob["removable"] = False  # reclassed
+    trace = Trace.from_records(header, records, end)
+    last = trace.records[-1]
+    assert any(o.id == "ob1" and not o.removable for o in last.known_obstacles)
+    walls = [o.id for o in last.known_obstacles if not o.removable and o.id != "ob1"]
+    path = tmp_path / "view.html"
+    path.write_text(view_html(trace))
+    page = Page(browser, path)
+    page.page.keyboard.press("End")
+    assert page.text("#cycle") == str(last.cycle)
+    box = page.page.locator('#world g[data-obstacle="ob1"]')
+    assert box.get_attribute("data-style") == "removable"
+    assert box.locator("polygon").first.get_attribute("stroke-dasharray") == "4 2"
+    assert "reclassed unremovable" in (box.locator("title").text_content() or "")
+    for wid in walls:
+        assert page.page.locator(f'#world g[data-obstacle="{wid}"]').get_attribute(
+            "data-style") == "fixed"
+    assert page.errors == []
+    page.page.close()

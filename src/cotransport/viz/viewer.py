@@ -79,6 +79,7 @@ def view_data(trace: Trace) -> dict[str, Any]:
     tasks = trace.task_names()
     lookup = trace.instance_tasks()
     names = layout.obstacle_names(trace)
+    displaced = layout.displaced_obstacles(trace)
     derived: list[dict[str, Any]] = []
     for k, rec in enumerate(trace.records):
         items = [(ob.id, ob.polygon, names[k].get(ob.id, ob.id)) for ob in rec.known_obstacles]
@@ -94,6 +95,9 @@ def view_data(trace: Trace) -> dict[str, Any]:
             "labels": {key: [text, round(spots[key][0], 3), round(spots[key][1], 3)]
                        for key, _, text in items if key in spots},
             "shot_task": layout.shot_tasks(trace, k, lookup),
+            # Boxes seen moved that the planner reclassed unremovable: drawn as boxes.
+            "displaced": sorted(ob.id for ob in rec.known_obstacles
+                                if ob.id in displaced[k] and not ob.removable),
             # The scenario's obstacle names (`truth_id`) after the planner's ids.
             "events": [naming.in_text(e, aliases) for e in rec.events],
             "why": naming.in_text(rec.objects[0].why or "", aliases),

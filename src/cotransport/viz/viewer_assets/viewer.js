@@ -152,20 +152,28 @@
         "fill-opacity": 0.55, stroke: "#fff", "stroke-width": 0.4, class: "nss" }, layers.cells);
     }
     // The planner's map.
+    // A box seen moved that the planner reclassed unremovable (its pushes made no progress)
+    // is still a box: the removable style, with a dashed rim (the figures' rule).
+    const moved = new Set(der.displaced || []);
     for (const ob of rec.known_obstacles || []) {
-      const col = ob.removable ? M.colour.removable : M.colour.fixed;
-      const g = el("g", { "data-obstacle": ob.id }, layers.known);
+      const box = ob.removable || moved.has(ob.id);
+      const col = box ? M.colour.removable : M.colour.fixed;
+      const g = el("g", { "data-obstacle": ob.id, "data-style": box ? "removable" : "fixed" }, layers.known);
+      const rim = moved.has(ob.id) ? { "stroke-dasharray": "4 2" } : {};
       el("polygon", { points: pts(ob.polygon), fill: col, "fill-opacity": 0.85, stroke: "#000",
-        "stroke-width": 0.8, class: "nss" }, g);
-      if (ob.removable) el("polygon", { points: pts(ob.polygon), fill: "url(#hatch)", stroke: "none" }, g);
-      el("title", {}, g, (der.labels[ob.id] || [ob.id])[0] + (ob.removable ? ": removable" : ": unremovable")
+        "stroke-width": 0.8, class: "nss", ...rim }, g);
+      if (box) el("polygon", { points: pts(ob.polygon), fill: "url(#hatch)", stroke: "none" }, g);
+      el("title", {}, g, (der.labels[ob.id] || [ob.id])[0]
+        + (moved.has(ob.id) ? ": a box, reclassed unremovable (its pushes made no progress)"
+          : ob.removable ? ": removable" : ": unremovable")
         + (ob.robot ? " (stands for " + ob.robot + ", not heard)" : ""));
     }
     for (const ob of rec.known_obstacles || []) {
       const lab = der.labels[ob.id];
       if (!lab) continue;
+      const box = ob.removable || moved.has(ob.id);
       el("text", { x: X(lab[1]), y: Y(lab[2]), "font-size": M.label_font, "text-anchor": "middle",
-        "dominant-baseline": "central", fill: ob.removable ? M.colour.removable : M.colour.fixed,
+        "dominant-baseline": "central", fill: box ? M.colour.removable : M.colour.fixed,
         class: "obstacle-label" }, layers.labels, lab[0]);
     }
     // Instance targets; a line from each assigned robot (drawn in drawMoving).
