@@ -8,8 +8,8 @@ World k (k = 0, 1, ...) is family FAMILIES[k % len(FAMILIES)] with seed k // len
 by the generator (cotransport.worldgen, as `cotransport generate` writes it) and run as a
 subprocess `cotransport run FILE --out DIR --quiet --no-plots` under a wall-clock
 timeout: a run past it is killed and recorded as `hang`, and never blocks the benchmark.
-The outcome is read from the run's summary.json (reached / timeout / deadlock / error);
-the completion time is compared with the ideal, the formation's shortest route (walls
+The outcome is read from the run's summary.json (reached / unreachable / timeout / deadlock /
+error); the completion time is compared with the ideal, the formation's shortest route (walls
 only) at handling speed.
 
 docs/robustness.md holds one section per --label (e.g. `before` and `after` a fix): a
@@ -38,12 +38,13 @@ from typing import Any
 
 from cotransport.trace import atomic_write_text, temp_path_for
 from cotransport.worldgen import BENCHMARK_FAMILIES, FAMILIES, generate_world
+from cotransport.worldgen.families import count_text
 from machine import machine
 
 ROOT = Path(__file__).resolve().parents[1]
 DOC = ROOT / "docs" / "robustness.md"
 RESULTS = ROOT / "benchmarks" / "results"
-STATUSES = ("reached", "timeout", "deadlock", "error", "hang")
+STATUSES = ("reached", "unreachable", "timeout", "deadlock", "error", "hang")
 _LABEL = re.compile(r"[A-Za-z0-9_.-]+")
 
 
@@ -138,9 +139,9 @@ def section(label: str, rows: list[dict[str, Any]], families: list[str], argv: s
         f"`python benchmarks/robustness.py {argv}` on {when}; machine: {machine()}; "
         f"{len(rows)} worlds in {took / 60:.1f} min of wall time.",
         "",
-        "| family | worlds | reached | timeout | deadlock | error | hang | "
+        "| family | worlds | reached | unreachable | timeout | deadlock | error | hang | "
         "time / ideal (median / max, reached) |",
-        "|---|---:|---:|---:|---:|---:|---:|---:|",
+        "|---|---:|---:|---:|---:|---:|---:|---:|---:|",
     ]
     groups = [(f, [r for r in rows if r["family"] == f]) for f in families] + [("all", rows)]
     for fam, group in groups:
@@ -162,11 +163,13 @@ def section(label: str, rows: list[dict[str, Any]], families: list[str], argv: s
         end = ""
         if r.get("object_status"):
             end = (f"; at the end the object was {r['object_status']} with "
-                   f"{r.get('holders', 0)} holders, {r.get('goal_distance_m', float('nan')):.2f} m "
+                   f"{count_text(r.get('holders', 0), 'holder')}, "
+                   f"{r.get('goal_distance_m', float('nan')):.2f} m "
                    "from the goal")
         lines.append(
             f"- {r['family']} seed {r['seed']}: **{r['status']}** ({r['reason']}{end}); "
-            f"{r['robots']} robots, {r['boxes']} boxes, {r['walls']} walls, "
+            f"{count_text(r['robots'], 'robot')}, {count_text(r['boxes'], 'box', 'boxes')}, "
+            f"{count_text(r['walls'], 'wall')}, "
             f"{r['world_w']:g} x {r['world_h']:g} m, ideal {r['ideal_s']:.0f} s. "
             f"`{r['command']}`")
     lines += [f"<!-- end: {label} -->", ""]

@@ -2,9 +2,9 @@
 scenarios | schema`.
 
 Exit codes: 0 the object reached its goal (sweep: the sweep ran); 1 it did not (timeout,
-deadlock); 2 bad input (one line on stderr, nothing run); 3 an internal error (one line on
-stderr, the traceback in `<out>/error.log`, the summary's status "error"; sweep: every run
-failed); 130 interrupted (Ctrl-C; a sweep resumes where it stopped); 143 terminated
+deadlock, unreachable); 2 bad input (one line on stderr, nothing run); 3 an internal error
+(one line on stderr, the traceback in `<out>/error.log`, the summary's status "error";
+sweep: every run failed); 130 interrupted (Ctrl-C; a sweep resumes where it stopped); 143 terminated
 (SIGTERM). On 130 and 143 the trace has its end line and the summary is written.
 """
 
@@ -126,7 +126,10 @@ def _parser() -> argparse.ArgumentParser:
     lst = sub.add_parser("scenarios", help="list the shipped scenarios, or print one")
     lst.add_argument("name", nargs="?", help="print this scenario's YAML (to copy and change)")
 
-    sub.add_parser("schema", help="print the JSON Schema of a scenario file (for editors)")
+    sch = sub.add_parser("schema", help="print the JSON Schema of a scenario file (for "
+                         "editors), or of a sweep file")
+    sch.add_argument("--sweep", action="store_true",
+                     help="the sweep file's schema instead (docs/sweeps.md)")
 
     gen = sub.add_parser("generate", help="write a random, valid, solvable scenario")
     gen.add_argument("--seed", required=True, help="generator seed (a whole number >= 0)")
@@ -413,6 +416,12 @@ def _scenarios(args: argparse.Namespace) -> int:
 
 
 def _schema(args: argparse.Namespace) -> int:
+    if args.sweep:
+        from cotransport.planner.assigners import registered_assigners
+        from cotransport.sweep_schema import sweep_schema, sweep_schema_text
+
+        sys.stdout.write(sweep_schema_text(sweep_schema(sorted(registered_assigners()))))
+        return 0
     from cotransport.schema import schema_text
 
     sys.stdout.write(schema_text())
@@ -441,10 +450,47 @@ def _time_notes(trace: Any, times: Sequence[float]) -> list[str]:
     return notes
 
 
-def _trace_file(given: Path) -> Path:
-    """The trace a run directory (or a trace file) names: its trace.jsonl or .jsonl.gz."""
+#: Keys a scenario file has and a trace's header line does not: `render` or `view` given
+#: a scenario says so, and how to get a trace, instead of failing on its first line.
+_SCENARIO_KEYS = frozenset({"world", "object", "objects", "robots", "obstacles"})
+
+
+def _is_scenario(given: Path) -> bool:
+    """`given` is (or names) a scenario file, not a trace: a .yaml file, a YAML mapping
+    with a scenario's keys, or the name of a shipped scenario that is no file here."""
+    from cotransport import shipped
+
+    if not given.exists():
+        return shipped.path(str(given)) is not None
+    if not given.is_file():
+        return False
+    if given.suffix.lower() in (".yaml", ".yml"):
+        return True
+    try:
+        with given.open("rb") as fh:
+            head = fh.read(1 << 20)
+        text = head.decode("utf-8")
+    except (OSError, UnicodeDecodeError):  # a gzip trace, or unreadable: the loader says
+        return False
+    if text.lstrip().startswith("{"):  # JSON lines: a trace (perhaps a broken one)
+        return False
+    import yaml
+
+    try:
+        data = yaml.safe_load(text)
+    except (yaml.YAMLError, RecursionError, ValueError, TypeError):  # not YAML: a trace?
+        return False
+    return isinstance(data, dict) and bool(_SCENARIO_KEYS & set(data))
+
+
+def _trace_file(given: Path, command: str) -> Path:
+    """The trace a run directory (or a trace file) names: its trace.jsonl or .jsonl.gz.
+    A scenario given instead is bad input that says how to get a trace."""
     from cotransport.trace import find_trace
 
+    if _is_scenario(given):
+        raise InputError(str(given), None, f"is a scenario, not a trace; run it first "
+                         f"(cotransport run {given} --out DIR), then cotransport {command} DIR")
     if given.is_file():
         return given
     if not given.is_dir():
@@ -462,7 +508,7 @@ def _render(args: argparse.Namespace) -> int:
 
     given = Path(args.run_dir)
     run_dir = given.parent if given.is_file() else given
-    _trace_file(given)
+    _trace_file(given, "render")
     times = None
     if args.times:
         try:
@@ -499,7 +545,7 @@ def _view(args: argparse.Namespace) -> int:
     from cotransport.viz.viewer import write_view
 
     run_dir = Path(args.run_dir)
-    trace_file = _trace_file(run_dir)
+    trace_file = _trace_file(run_dir, "view")
     target = Path(args.out) if args.out else trace_file.parent / "view.html"
     if target.is_dir():
         raise InputError(str(target), "--out", "is a directory; give a file name, e.g. view.html")
@@ -577,7 +623,8 @@ def _generate(args: argparse.Namespace) -> int:
     try:
         seed = int(args.seed)
     except ValueError:
-        raise GenerateError(COMMAND_LINE, "--seed", f"must be a whole number, got {args.seed!r}") \
+        shown = args.seed if len(args.seed) <= 40 else args.seed[:37] + "..."
+        raise GenerateError(COMMAND_LINE, "--seed", f"must be a whole number, got {shown!r}") \
             from None
     ranges = {key: parse_range(key, getattr(args, key),
                                warehouse=args.family == "warehouse")
@@ -598,8 +645,9 @@ def _generate(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from cotransport.study import load_sweep, run_sweep
+    from cotransport.study import load_sweep, require_study, run_sweep
 
+    require_study()  # the study extra, before the file: one line, exit 2
     if args.workers is not None and args.workers < 1:
         raise InputError(str(args.workers), "--workers", "must be at least 1")
     if args.workers is not None and args.scheduler:
@@ -612,6 +660,12 @@ def _sweep(args: argparse.Namespace) -> int:
                        trace_detail=args.trace_detail,
                        progress=False if args.quiet else None,
                        plots=not args.no_plots)
+    except InputError:
+        raise
+    except Exception as exc:  # the cluster did not start, the table could not be written
+        out = Path(args.out)
+        _report_internal(out if out.is_dir() else None, "running the sweep", exc)
+        return EXIT_ERROR
     except (KeyboardInterrupt, Terminated):
         done = len(list((Path(args.out) / "runs").glob("*.json")))
         print(f"cotransport: interrupted; {done} finished runs are kept in "
@@ -624,7 +678,8 @@ def _sweep(args: argparse.Namespace) -> int:
               f"{df.attrs.get('skipped', 0)} found done): "
               + ", ".join(f"{n} {s}" for s, n in sorted(counts.items())))
         print(f"results: {Path(args.out) / 'results.parquet'}, "
-              f"{Path(args.out) / 'results.csv'}")
+              f"{Path(args.out) / 'results.csv'}; per robot: "
+              f"{Path(args.out) / 'robots.parquet'}, {Path(args.out) / 'robots.csv'}")
     return EXIT_ERROR if len(df) and (df["status"] == "error").all() else 0
 
 

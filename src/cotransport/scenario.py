@@ -174,8 +174,10 @@ def _obstacles(raw: Any, params: Mapping[str, Any], file: str) -> list[tuple[str
         kind = item.get("type")
         if kind is None:
             _fail(file, (*loc, "type"), "required key is missing (box or wall)")
+        if not isinstance(kind, str):  # a list or a mapping is not even hashable
+            _fail(file, (*loc, "type"), f"must be box or wall, got {_short(kind)}")
         if kind not in _OBSTACLE_TYPES:
-            hint = suggest(str(kind), _OBSTACLE_TYPES)
+            hint = suggest(kind, _OBSTACLE_TYPES)
             tail = f"did you mean {hint[0]}?" if hint else "expected box or wall"
             _fail(file, (*loc, "type"), f"unknown obstacle type {kind!r}; {tail}")
         parsed.append((_key_path(loc), _validate(_OBSTACLE_TYPES[kind], item, file, loc)))
@@ -224,8 +226,10 @@ def _faults(raw: Any, robot_ids: Sequence[str], file: str) -> tuple[FaultSpec, .
         kind = item.get("kind")
         if kind is None:
             _fail(file, (*loc, "kind"), f"required key is missing ({kinds})")
+        if not isinstance(kind, str):  # a list or a mapping is not even hashable
+            _fail(file, (*loc, "kind"), f"must be one of {kinds}, got {_short(kind)}")
         if kind not in _FAULT_KINDS:
-            hint = suggest(str(kind), _FAULT_KINDS)
+            hint = suggest(kind, _FAULT_KINDS)
             tail = f"did you mean {hint[0]}?" if hint else f"expected {kinds}"
             _fail(file, (*loc, "kind"), f"unknown fault kind {kind!r}; {tail}")
         m = _validate(_FAULT_KINDS[kind], item, file, loc)
@@ -244,7 +248,7 @@ def _faults(raw: Any, robot_ids: Sequence[str], file: str) -> tuple[FaultSpec, .
             out.append(FaultSpec("silent", m.robot, start=m.from_, end=m.to))
         else:
             assert isinstance(m, _Loss)  # the third model of _FAULT_KINDS
-            out.append(FaultSpec(kind, robot, p=m.p))
+            out.append(FaultSpec(m.kind, robot, p=m.p))
     return tuple(out)
 
 
@@ -621,9 +625,9 @@ def describe(scenario: Scenario) -> str:
     ]
     lines = [
         f"{s.name}" + (f": {s.description}" if s.description else ""),
-        f"  source {s.source or '-'}, seed {s.seed}, time limit {_fmt(s.duration)} s",
+        f"  source {s.source or '-'}, seed {s.seed}, time limit {s.duration:g} s",
         f"  world {_fmt(s.world_size[0])} x {_fmt(s.world_size[1])} m; {where}",
-        f"  {len(s.robots)} robots: "
+        f"  {len(s.robots)} robot{'' if len(s.robots) == 1 else 's'}: "
         + ", ".join(f"{r.id} ({r.pose[0]:.2f}, {r.pose[1]:.2f})" for r in s.robots),
         f"  obstacles: {_count_of(boxes, 'box', 'boxes')}, {_count_of(walls, 'wall', 'walls')}",
         f"  tasks: {', '.join(s.tasks)}; assigner {s.assigner}"

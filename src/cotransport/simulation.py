@@ -2,12 +2,12 @@
 
     sim = Simulation(load_scenario("scenarios/sim1.yaml"))
     record = sim.step()      # one cycle; returns that cycle's record (a CycleRecord)
-    result = sim.run()       # to the end: reached, timeout or deadlock
+    result = sim.run()       # to the end: reached, unreachable, timeout or deadlock
 
 Each cycle's record is written to the trace as the run goes when `trace_path` is given
 (`.jsonl`, or `.jsonl.gz` compressed), and is then let go: memory stays bounded however
 long the run and however large the team; `trace_detail="light"` writes a light trace
-(format 7, `cotransport.trace_light`: no per-pair detail, for large fleets and long runs).
+(format 9, `cotransport.trace_light`: no per-pair detail, for large fleets and long runs).
 `keep_records=True` keeps them too (whole, whatever the trace's detail), for a
 notebook or a test that reads `sim.records`; `result.trace` is the kept records, or the
 written trace read back (on first use), so one of the two is needed to look at the run.
@@ -23,12 +23,15 @@ from dataclasses import dataclass, field
 from pathlib import Path
 from typing import Any
 
+from shapely.geometry import Polygon
+
 from cotransport._version import __version__
 from cotransport.driver import Fleet, RobotReport
 from cotransport.errors import Terminated
 from cotransport.faults import FaultLink
 from cotransport.geometry import distance
-from cotransport.metrics import RunMetrics, overridden
+from cotransport.metrics import RunMetrics, ideal_time, overridden
+from cotransport.naming import match_truth
 from cotransport.planner.core import Planner, PlannerSetup
 from cotransport.record import CycleRecord
 from cotransport.spec import Scenario, Streams
@@ -37,7 +40,7 @@ from cotransport.trace import TRACE_FORMAT, Trace, TraceWriter
 
 @dataclass
 class RunResult:
-    status: str  # reached | timeout | deadlock | interrupted | terminated | error
+    status: str  # reached | unreachable | timeout | deadlock | interrupted | terminated | error
     reason: str
     summary: dict[str, Any]
     #: The run's trace: the kept records (`keep_records=True`), else read from `trace_path`
@@ -84,12 +87,17 @@ class Simulation:
             assigner=scenario.assigner, assigner_params=scenario.assigner_params,
             assigner_rng=self.streams.take("assigner"),
         ))
+        # The weights' terms are a full trace's (docs/trace.md): not built for a light one
+        # unless the records are kept (they are kept whole).
+        self.planner.record_terms = keep_records or trace_detail != "light"
         self.t = 0.0
         self.cycle = 0
         self._kept: list[CycleRecord] | None = [] if keep_records else None
         self.last_record: CycleRecord | None = None  # the latest cycle's, kept or not
         self._pending: CycleRecord | None = None  # made, not yet written (see step)
-        self._metrics = RunMetrics()  # summary.json's, one record at a time
+        # summary.json's, one record at a time
+        self._metrics = RunMetrics(scenario.tasks, radius=float(scenario.params["robot.radius"]),
+                                   ideal_time_s=ideal_time(scenario.extra))
         self.status: str | None = None  # set when the run has ended
         self.reason = ""
         self._unchanged = 0
@@ -146,6 +154,8 @@ class Simulation:
         truth = self.fleet.ground_truth()
         if truth is not None:
             record.truth = truth
+            # The scenario's id of each known obstacle (the planner never sees it).
+            match_truth(record.known_obstacles, truth.obstacles)
             pose = truth.object_poses[0]  # the path of the first object
             if self._last_truth_pose is not None:
                 self._object_path += distance(pose, self._last_truth_pose)
@@ -156,6 +166,9 @@ class Simulation:
                 "the object's centre is within the goal tolerance"
                 if len(self.planner.beliefs) == 1
                 else f"every object ({len(self.planner.beliefs)}) has reached its goal")
+        elif any(o.status == "unreachable" for o in record.objects):
+            # The planner proved it from what it knows (`cotransport.planner.reach`).
+            self.status, self.reason = "unreachable", self._unreachable_reason(record)
         else:
             self._unchanged = self._unchanged + 1 if plan.change_key == self._last_key else 0
             self._last_key = plan.change_key
@@ -181,6 +194,40 @@ class Simulation:
                 self.status, self.reason = "timeout", f"time limit of {self.scenario.duration:g} s"
         self._write_pending()
         return record
+
+    def _unreachable_reason(self, record: CycleRecord) -> str:
+        """The planner's proof, for each object it holds for, with its walls' ids in the
+        scenario beside the planner's (the planner knows only what it has seen)."""
+        out = []
+        for view, tasks in zip(self.planner.beliefs, self.planner.task_sets, strict=True):
+            entry = record.objects[view.index]
+            verdict = next((t.verdict for t in tasks if t.verdict is not None), None)
+            if entry.status != "unreachable" or verdict is None:
+                continue
+            names = {oid: sid for oid, outline in zip(verdict.walls, verdict.outlines,
+                                                      strict=True)
+                     if (sid := self._scenario_id(outline)) is not None}
+            text = verdict.text(names)
+            out.append(text if len(record.objects) == 1 else f"object {entry.name}: {text}")
+        return "; ".join(out) or "the goal is unreachable"
+
+    def _scenario_id(self, outline: Any) -> str | None:
+        """The scenario's wall a known outline is the measurement of: the one it overlaps
+        most (walls that meet at a corner share a little of it), and any other that lies
+        mostly inside it (pieces of two walls joined into one outline)."""
+        found = []
+        for ob in self.scenario.obstacles:
+            if ob.type != "wall":
+                continue
+            poly = Polygon(ob.polygon)
+            area = poly.intersection(outline).area
+            if area > 0.0:
+                found.append((area, area > 0.5 * poly.area, ob.id))
+        if not found:
+            return None
+        found.sort(key=lambda a: -a[0])
+        ids = [found[0][2], *(oid for _, inside, oid in found[1:] if inside)]
+        return ", ".join(f"the scenario's {oid}" for oid in ids)
 
     def _write_pending(self) -> None:
         # A record is written once its cycle has run, so that it carries its motion; a run
@@ -221,6 +268,9 @@ class Simulation:
                         for k, v in self._metrics.result(status=self.status, time_s=self.t,
                                                          object_path_m=self._object_path
                                                          ).items()},
+            # ... and its rows of the sweep's robots table, one per robot.
+            "per_robot": [{k: None if isinstance(v, float) and math.isnan(v) else v
+                           for k, v in row.items()} for row in self._metrics.robots()],
         }
 
     def finish(self, status: str | None = None, reason: str = "") -> RunResult:
@@ -240,7 +290,8 @@ class Simulation:
         return RunResult(summary["status"], summary["reason"], summary, kept, self.trace_path)
 
     def run(self, on_cycle: Callable[[CycleRecord], None] | None = None) -> RunResult:
-        """Step until the object reaches its goal, the time limit or a deadlock."""
+        """Step until the object reaches its goal, is proven unable to, the time limit or a
+        deadlock."""
         try:
             while not self.done:
                 record = self.step()

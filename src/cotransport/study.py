@@ -5,11 +5,12 @@
     import cotransport
     df = cotransport.sweep("sweeps/assigners.yaml", out="results/")   # a pandas DataFrame
 
-The sweep file (YAML; paths are relative to it):
+The sweep file (YAML; paths are relative to it; docs/sweeps.md has every key, and
+`cotransport schema --sweep` its JSON Schema, `sweeps/sweep.schema.json`):
 
 ```yaml
 name: t_old                        # optional, default the file's stem
-scenarios: [../scenarios/sim1.yaml, {file: sim2}, {generate: maze}]   # a path, a shipped name
+scenarios: [../scenarios/sim1.yaml, {file: sim2}, {generate: cluttered}]   # a path, a shipped name
 seeds: [1, 2, 3]                   # or {from: 1, count: 10}
 assigner: [paper, greedy]          # a name, {name: ..., params}, or a list of them
 robots: [2, 3, 4]                  # optional: robots.count (or the first n listed robots)
@@ -19,15 +20,24 @@ combine: product                   # or zip: the list-valued axes element by ele
 ```
 
 Scenarios and seeds are always crossed with the rest. `{generate: FAMILY}` asks
-`cotransport.worldgen.generate_world(seed, family=FAMILY)` (the robustness issue's generator)
-for one world per seed; without that module the entries are skipped with a warning. The
-entry may also give the generator's ranges, as `cotransport generate` takes them:
+`cotransport.worldgen.generate_world(seed, family=FAMILY)` for one world per seed; FAMILY
+is one of `cotransport.worldgen.FAMILIES` (`cotransport generate --help`: any, few, many,
+cluttered, walled, noisy, mixed, small, warehouse). The entry may also give the
+generator's ranges, as `cotransport generate` takes them:
 `{generate: warehouse, robots: 64, objects: 16}` draws a warehouse sized for 64 robots
 (the sweep's own `robots:` axis only keeps the first n robots of a world drawn for more).
 
-Execution: one task per run on a Dask distributed cluster, by default a `LocalCluster`
-of one single-threaded worker process per core (the runs are CPU-bound Python: threads
-would share the GIL), or the scheduler at `scheduler=` (a cluster of machines whose
+The whole file is checked before any cluster starts (`sweep_from_dict`): its structure
+and types (`cotransport.sweep_schema`), then the parameter names and values, the
+assigners and their parameters, the scenario files, the families and their ranges, and
+each distinct combination built once; any problem is one `SweepError` line naming the
+file and the key (`cotransport sweep` exits 2).
+
+Execution: one task per run on a Dask distributed cluster, by default one of
+single-threaded worker processes, one per core (`cotransport.study_cluster`: fresh
+interpreters that never import the caller's `__main__`, so a script needs no
+`if __name__ == "__main__":` guard; the runs are CPU-bound Python: threads would share
+the GIL), or the scheduler at `scheduler=` (a cluster of machines whose
 workers have the same cotransport installed and see the scenario files at the same
 paths, e.g. a shared file system; rows come back to this process, which writes them).
 Each finished run is written at once to `DIR/runs/<run id>.json` (atomically), so a
@@ -38,9 +48,18 @@ worker dies) is a row with status `error` and the error in `reason` and `error`;
 sweep goes on. Traces are kept in `DIR/traces/<run id>.jsonl` only with `keep_traces`
 (`<run id>.jsonl.gz` with `compress_traces` too); a run without keeps no records.
 
-The results, one row per run (inputs first, then `cotransport.metrics.run_metrics`), go to
-`DIR/results.parquet` and `DIR/results.csv`, and `DIR/sweep.png` draws them
-(`viz.sweep`). dask and pandas are imported only here, never by the planning core.
+The results, one row per run (inputs first, then the team-level metrics of
+`cotransport.metrics`), go to `DIR/results.parquet` and `DIR/results.csv`; each robot's
+metrics go beside them in long form, one row per run and robot (`run_id`, `robot`,
+distance, reassignments, contacts, shares of cycles per task and idle), to
+`DIR/robots.parquet` and `DIR/robots.csv` (`robots_table`; `sweep(..., per_robot=True)`
+returns both). `DIR/sweep.png` draws the results (`viz.sweep`). dask and pandas (the
+`study` extra, `pip install "cotransport[study]"`) are imported only here, when a sweep
+runs, never by `import cotransport` nor by a run.
+
+    runs, robots = cotransport.sweep("sweeps/robots.yaml", per_robot=True)
+    robots.merge(runs[["run_id", "assigner", "robots"]], on="run_id") \
+        .groupby(["assigner", "robots"])["distance_m"].mean()
 """
 
 from __future__ import annotations
@@ -49,6 +68,7 @@ import dataclasses
 import hashlib
 import itertools
 import json
+import logging
 import math
 import os
 import shutil
@@ -58,10 +78,11 @@ import time
 import traceback
 from collections.abc import Iterable, Mapping, Sequence
 from pathlib import Path
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Literal, NamedTuple, overload
 
 from cotransport.errors import InputError
-from cotransport.trace import atomic_write_bytes, atomic_write_text
+from cotransport.sweep_schema import GENERATE_OPTIONS, check_structure
+from cotransport.trace import atomic_write_bytes, atomic_write_text, temp_path_for
 from cotransport.trace_light import check_detail
 
 if TYPE_CHECKING:
@@ -79,6 +100,22 @@ OUTPUT_COLUMNS = ("status", "reason", "error", "time_s", "wall_s", "cpu_s", "sto
 
 class SweepError(InputError):
     """A sweep file is unreadable or malformed."""
+
+
+#: How to install what a sweep needs beyond a run (dask, distributed, pandas, pyarrow).
+STUDY_INSTALL = 'pip install "cotransport[study]"'
+
+
+def require_study() -> None:
+    """Raise one InputError line naming the `study` extra when dask, distributed or
+    pandas cannot be imported (a plain `pip install cotransport` runs simulations only)."""
+    try:
+        import dask.distributed  # noqa: F401
+        import pandas  # noqa: F401
+    except ImportError as exc:
+        missing = exc.name or str(exc)
+        raise InputError("sweep", None, "needs the study extra (dask, distributed, pandas, "
+                         f"pyarrow); {missing} is not installed: {STUDY_INSTALL}") from None
 
 
 # --- the sweep file -------------------------------------------------------------------
@@ -185,9 +222,6 @@ def _scenarios(raw: Any, file: str, base: Path) -> list[str]:
     return out
 
 
-#: What a `{generate: FAMILY, ...}` entry may give the generator besides the family
-#: (`cotransport generate`'s options of the same names; a number or [low, high]).
-GENERATE_OPTIONS = ("robots", "objects", "boxes", "walls", "size", "noise")
 
 
 def _generate_entry(item: Mapping[str, Any], file: str, key: str) -> str:
@@ -195,10 +229,16 @@ def _generate_entry(item: Mapping[str, Any], file: str, key: str) -> str:
     robots=16)": the options are part of the run's id and its scenario column. Each range
     is checked as `cotransport generate` checks it (`worldgen.check_range`, the family's
     limits), so a bad one stops the sweep before it starts."""
+    from cotransport.params import suggest
     from cotransport.worldgen import GenerateError, check_range
-    from cotransport.worldgen.families import LIMITS, WAREHOUSE_LIMITS
+    from cotransport.worldgen.families import FAMILIES, LIMITS, WAREHOUSE_LIMITS
 
     family = item["generate"]
+    if family not in FAMILIES:
+        hint = suggest(family, FAMILIES)
+        _fail(file, f"{key}.generate", f"unknown generator family {family!r}; "
+              + (f"did you mean {hint[0]}? " if hint else "")
+              + f"the families: {', '.join(FAMILIES)}")
     limits = WAREHOUSE_LIMITS if family == "warehouse" else LIMITS
     extra = sorted(set(item) - {"generate", *GENERATE_OPTIONS})
     if extra:
@@ -237,16 +277,10 @@ def _generate_parts(scenario: str) -> tuple[str, dict[str, Any]]:
 
 def sweep_from_dict(data: Any, *, file: str = "<sweep>", base: str | Path = ".") -> SweepSpec:
     """Validate a parsed sweep mapping and expand it into runs (see the module docstring)."""
-    from cotransport.params import canonical_key, check_overrides, defaults, suggest
+    from cotransport.params import canonical_key, check_overrides, defaults
     from cotransport.planner.assigners import check_assigner_params
 
-    if not isinstance(data, Mapping):
-        _fail(file, None, "top level must be a mapping (scenarios:, seeds:, ...)")
-    for key in data:
-        if key not in SWEEP_KEYS:
-            hint = suggest(str(key), SWEEP_KEYS)
-            _fail(file, str(key), "unknown key; " + (f"did you mean {hint[0]}?" if hint
-                                                     else f"expected {', '.join(SWEEP_KEYS)}"))
+    check_structure(data, file)  # every key known, every value of its type
     base = Path(base)
     name = str(data.get("name") or Path(file).stem)
     scenarios = _scenarios(data.get("scenarios"), file, base)
@@ -436,16 +470,30 @@ def run_one(run: Run, traces: str | None = None, compress: bool = False,
         row["stochastic"] = bool(random_sources(scenario))
         suffix = ".jsonl.gz" if compress else ".jsonl"
         path = Path(traces) / f"{run.run_id}{suffix}" if traces else None
-        result = Simulation(scenario, trace_path=path, trace_detail=detail).run()
+        # Written under a hidden temporary name, renamed when the run has ended: a run
+        # stopped midway (Ctrl-C, a worker killed) leaves no half-written trace.
+        partial = temp_path_for(path) if path is not None else None
+        try:
+            result = Simulation(scenario, trace_path=partial, trace_detail=detail).run()
+        except Exception:
+            _keep_trace(partial, path)  # an error ends the trace too (its end line)
+            raise
+        _keep_trace(partial, path)
         s = result.summary
         row.update(status=s["status"], reason=s["reason"], error="", time_s=s["time_s"])
         row.update({k: math.nan if v is None else v for k, v in s["metrics"].items()})
+        row[PER_ROBOT] = s["per_robot"]  # robots.parquet's rows (`robots_table`)
     except Exception as exc:
         row.update(status="error", reason=f"{type(exc).__name__}: {exc}",
                    error=traceback.format_exc()[-4000:])
     row["wall_s"] = round(time.perf_counter() - t0, 4)
     row["cpu_s"] = round(time.process_time() - c0, 4)  # wall_s >> cpu_s: a shared machine
     return row
+
+
+def _keep_trace(partial: Path | None, path: Path | None) -> None:
+    if partial is not None and path is not None and partial.exists():
+        os.replace(partial, path)
 
 
 # --- the sweep ------------------------------------------------------------------------
@@ -455,9 +503,14 @@ def _rows_dir(out: Path) -> Path:
     return out / "runs"
 
 
+def _row_files(d: Path) -> list[Path]:
+    """The finished rows: a hidden name is a write under way or cut off (`temp_path_for`)."""
+    return sorted(p for p in d.glob("*.json") if not p.name.startswith("."))
+
+
 def _done(out: Path) -> set[str]:
     d = _rows_dir(out)
-    return {p.stem for p in d.glob("*.json")} if d.is_dir() else set()
+    return {p.stem for p in _row_files(d)} if d.is_dir() else set()
 
 
 def _save_row(out: Path, row: Mapping[str, Any]) -> None:
@@ -499,16 +552,24 @@ def _check_inputs(spec: SweepSpec) -> list[Run]:
 
 
 def _client(workers: int | None, scheduler: str | None) -> tuple[Any, Any]:
-    import logging
-
-    from dask.distributed import Client, LocalCluster
+    """A client of the scheduler at `scheduler`, or of a new local cluster of `workers`
+    single-threaded worker processes (default one per core) that never import the
+    caller's `__main__` (`cotransport.study_cluster`): the sweep runs from a plain
+    script or a notebook without an `if __name__ == "__main__":` guard."""
+    from dask.distributed import Client
 
     if scheduler:
         return Client(scheduler), None
     n = workers or os.cpu_count() or 1
-    cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
-                           dashboard_address=":0", silence_logs=logging.ERROR)
-    return Client(cluster), cluster
+    if sys.platform == "win32":  # no process groups: multiprocessing's spawn (the guard)
+        from dask.distributed import LocalCluster
+
+        cluster = LocalCluster(n_workers=n, threads_per_worker=1, processes=True,
+                               dashboard_address=None, silence_logs=logging.ERROR)
+        return Client(cluster), cluster
+    from cotransport.study_cluster import start_cluster
+
+    return start_cluster(n)
 
 
 def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
@@ -525,6 +586,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
     to `out/traces/`, gzip-compressed with `compress_traces`, light with
     `trace_detail="light"` (`cotransport.trace_light`).
     """
+    require_study()
     out = Path(out)
     check_detail(trace_detail)
     if out.exists() and not out.is_dir():
@@ -559,6 +621,35 @@ def _warm() -> None:
     import cotransport.world.fleet  # noqa: F401  (pymunk, shapely)
 
 
+def _plugins() -> tuple[list[type[Any]], list[type[Any]]]:
+    """The assigners and tasks registered in this process beyond the built-in ones: a
+    plugin an entry point registers, or one the calling script defines at its top level
+    (the workers do not import the script, so they learn of it only from here)."""
+    from cotransport.planner.assigners import ASSIGNERS
+    from cotransport.planner.assigners import BUILTIN as BUILTIN_ASSIGNERS
+    from cotransport.planner.tasks import BUILTIN as BUILTIN_TASKS
+    from cotransport.planner.tasks.base import TASKS
+
+    def extra(registry: Any, builtin: Sequence[str]) -> list[type[Any]]:
+        return [cls for name, cls in registry.load().items() if name not in builtin]
+
+    return extra(ASSIGNERS, BUILTIN_ASSIGNERS), extra(TASKS, BUILTIN_TASKS)
+
+
+def _register_plugins(assigners: Sequence[type[Any]], tasks: Sequence[type[Any]]) -> None:
+    """In a worker: register the caller's plugins (a class of the calling script comes
+    by value, cloudpickled; one of a module by reference, imported here)."""
+    from cotransport.planner.assigners import ASSIGNERS
+    from cotransport.planner.tasks.base import TASKS
+
+    for cls in assigners:
+        if ASSIGNERS.load().get(cls.name) is None:
+            ASSIGNERS.register(cls)
+    for cls in tasks:
+        if TASKS.load().get(cls.name) is None:
+            TASKS.register(cls)
+
+
 def _execute(todo: Sequence[Run], out: Path, workers: int | None, scheduler: str | None,
              client: Any, traces: str | None, progress: bool | None,
              compress: bool = False, detail: str = "full") -> None:
@@ -567,12 +658,25 @@ def _execute(todo: Sequence[Run], out: Path, workers: int | None, scheduler: str
 
     own = client is None
     cluster = None
-    if own:
-        client, cluster = _client(workers, scheduler)
     bar = tqdm(total=len(todo), unit="run", desc="sweep", file=sys.stderr,
                disable=(not sys.stderr.isatty()) if progress is None else not progress)
+    futures: dict[Any, Run] = {}
+    levels: dict[str, int] = {}  # the loggers _quiet_dask silenced, to restore
     try:
+        if own:
+            client, cluster = _client(workers, scheduler)
         client.run(_warm)  # imports once per worker, before the clock of any run starts
+        assigners, tasks = _plugins()
+        if assigners or tasks:
+            from cotransport.study_cluster import Plugins
+
+            try:
+                client.register_plugin(Plugins(assigners, tasks))
+            except Exception as exc:  # a class the workers cannot import: its runs fail
+                names = ", ".join(c.name for c in [*assigners, *tasks])
+                print(f"cotransport: warning: the plugins {names} did not reach the "
+                      f"workers ({type(exc).__name__}: {' '.join(str(exc).split())}); "
+                      "runs that use them will fail", file=sys.stderr)
         futures = {client.submit(run_one, r, traces, compress, detail,
                                  key=f"run-{r.run_id}", pure=False): r for r in todo}
         for fut in as_completed(futures):
@@ -586,24 +690,71 @@ def _execute(todo: Sequence[Run], out: Path, workers: int | None, scheduler: str
             if row["status"] == "error":
                 bar.write(f"cotransport: run {run.run_id} ({Path(run.scenario).stem}, seed "
                           f"{run.seed}) failed: {row['reason']}", file=sys.stderr)
+    except BaseException as exc:
+        stopped = True
+        if not isinstance(exc, Exception):  # Ctrl-C, SIGTERM: stop quietly
+            levels = _quiet_dask()
+            if not own and futures:
+                client.cancel(list(futures))  # a shared cluster stops our runs
+        raise
+    else:
+        stopped = False
     finally:
         bar.close()
         if own:
-            client.close()
+            if client is not None:
+                client.close()
             if cluster is not None:
                 cluster.close()
+        if traces is not None and (own or stopped):  # no worker of ours writes any more
+            _remove_partial(Path(traces))
+        for name, level in levels.items():
+            logging.getLogger(name).setLevel(level)
 
 
-def results_table(out: str | Path, runs: Iterable[Run] | None = None) -> pd.DataFrame:
-    """The rows in `out/runs/` as a DataFrame, in the sweep's order when `runs` is given."""
-    import pandas as pd
+def _quiet_dask() -> dict[str, int]:
+    """Closing a cluster mid-run makes distributed log the connections it loses (at
+    ERROR level, from its own threads): after Ctrl-C they are noise, not news. Returns
+    the levels it replaced."""
+    levels = {}
+    for name in ("distributed", "tornado", "asyncio"):
+        logger = logging.getLogger(name)
+        levels[name] = logger.level
+        logger.setLevel(logging.CRITICAL + 1)
+    return levels
 
+
+def _remove_partial(traces: Path) -> None:
+    """Traces of runs that did not end (workers stopped mid-run) leave no file."""
+    for p in traces.glob(".*.tmp*"):
+        p.unlink(missing_ok=True)
+
+
+#: The robots table's first columns (then `cotransport.metrics`'s robot keys).
+ROBOT_COLUMNS = ("run_id", "robot")
+#: A run row's key holding its robots' rows (`run_one`): written to robots.parquet, not
+#: to the results table.
+PER_ROBOT = "per_robot"
+
+
+def _run_rows(out: str | Path, runs: Iterable[Run | str] | None) -> list[dict[str, Any]]:
     d = _rows_dir(Path(out))
     if runs is None:
-        files = sorted(d.glob("*.json"))
+        files = _row_files(d)
     else:
-        files = [d / f"{r.run_id}.json" for r in runs if (d / f"{r.run_id}.json").exists()]
-    rows = [json.loads(f.read_text(encoding="utf-8")) for f in files]
+        ids = [r.run_id if isinstance(r, Run) else str(r) for r in runs]
+        files = [d / f"{i}.json" for i in ids if (d / f"{i}.json").exists()]
+    return [json.loads(f.read_text(encoding="utf-8")) for f in files]
+
+
+def results_table(out: str | Path, runs: Iterable[Run | str] | None = None) -> pd.DataFrame:
+    """The rows in `out/runs/` as a DataFrame, one row per run (its inputs, then its
+    team-level metrics), in the sweep's order when `runs` (or their ids) are given. Each
+    robot's metrics are `robots_table`'s."""
+    import pandas as pd
+
+    rows = [{k: v for k, v in row.items() if k != PER_ROBOT}
+            for row in _run_rows(out, runs)]
     df = pd.DataFrame(rows)
     first = [c for c in INPUT_COLUMNS if c in df.columns]
     params = sorted(c for c in df.columns if c.startswith("param."))
@@ -612,34 +763,85 @@ def results_table(out: str | Path, runs: Iterable[Run] | None = None) -> pd.Data
     return df[first + params + outs + rest]
 
 
-def _write_table(df: pd.DataFrame, out: Path) -> None:
-    atomic_write_text(out / "results.csv", df.to_csv(index=False))
-    try:
-        import io
+def robots_table(out: str | Path, runs: Iterable[Run | str] | None = None) -> pd.DataFrame:
+    """Each robot's metrics, long form: one row per run and robot (`run_id`, `robot`, then
+    `cotransport.metrics`'s robot keys: `distance_m`, `reassignments`, `contacts`,
+    `wall_contacts`, `cycles_unheard`, `share_<task>`, `share_idle`), in the order of
+    `results_table`. A run that failed has no rows. Join it to the results table on
+    `run_id` (`robots.merge(results, on="run_id")`)."""
+    import pandas as pd
 
-        buf = io.BytesIO()
-        # Columns mixing types (a parameter that is a list) go to parquet as text.
-        safe = df.copy()
-        for c in safe.columns:
-            if safe[c].map(lambda v: isinstance(v, list | dict)).any():
-                safe[c] = safe[c].map(lambda v: json.dumps(v) if isinstance(v, list | dict)
-                                      else v)
-        safe.to_parquet(buf, index=False)
-        atomic_write_bytes(out / "results.parquet", buf.getvalue())
+    rows = [{"run_id": row["run_id"], **rob} for row in _run_rows(out, runs)
+            for rob in row.get(PER_ROBOT) or []]
+    df = pd.DataFrame(rows, columns=None if rows else list(ROBOT_COLUMNS))
+    shares = sorted(c for c in df.columns if c.startswith("share_") and c != "share_idle")
+    rest = [c for c in df.columns if c not in {*ROBOT_COLUMNS, *shares, "share_idle"}]
+    idle = ["share_idle"] if "share_idle" in df.columns else []
+    return df[[*ROBOT_COLUMNS, *rest, *shares, *idle]]
+
+
+def _write_parquet(df: pd.DataFrame, path: Path) -> None:
+    import io
+
+    buf = io.BytesIO()
+    # Columns mixing types (a parameter that is a list) go to parquet as text.
+    safe = df.copy()
+    for c in safe.columns:
+        if safe[c].map(lambda v: isinstance(v, list | dict)).any():
+            safe[c] = safe[c].map(lambda v: json.dumps(v) if isinstance(v, list | dict)
+                                  else v)
+    safe.to_parquet(buf, index=False)
+    atomic_write_bytes(path, buf.getvalue())
+
+
+def _write_table(df: pd.DataFrame, out: Path) -> None:
+    """results.csv / .parquet (one row per run) and robots.csv / .parquet (one row per
+    run and robot), atomically."""
+    robots = robots_table(out, list(df["run_id"]) if "run_id" in df.columns else [])
+    atomic_write_text(out / "results.csv", df.to_csv(index=False))
+    atomic_write_text(out / "robots.csv", robots.to_csv(index=False))
+    try:
+        _write_parquet(df, out / "results.parquet")
+        _write_parquet(robots, out / "robots.parquet")
     except ImportError as exc:
-        print(f"cotransport: warning: results.parquet not written ({exc}); results.csv is",
-              file=sys.stderr)
+        print(f"cotransport: warning: results.parquet and robots.parquet not written "
+              f"({exc}); results.csv and robots.csv are", file=sys.stderr)
+
+
+class SweepTables(NamedTuple):
+    """`sweep(..., per_robot=True)`: the results table (one row per run) and the robots
+    table (one row per run and robot, `robots_table`)."""
+
+    runs: pd.DataFrame
+    robots: pd.DataFrame
+
+
+@overload
+def sweep(spec: str | Path | Mapping[str, Any] | SweepSpec, out: str | Path | None = None,
+          *, workers: int | None = None, scheduler: str | None = None, client: Any = None,
+          keep_traces: bool = False, progress: bool | None = False, plots: bool = False,
+          per_robot: Literal[False] = False) -> pd.DataFrame: ...
+
+
+@overload
+def sweep(spec: str | Path | Mapping[str, Any] | SweepSpec, out: str | Path | None = None,
+          *, workers: int | None = None, scheduler: str | None = None, client: Any = None,
+          keep_traces: bool = False, progress: bool | None = False, plots: bool = False,
+          per_robot: Literal[True]) -> SweepTables: ...
 
 
 def sweep(spec: str | Path | Mapping[str, Any] | SweepSpec, out: str | Path | None = None,
           *, workers: int | None = None, scheduler: str | None = None, client: Any = None,
-          keep_traces: bool = False, progress: bool | None = False, plots: bool = False
-          ) -> pd.DataFrame:
-    """Run a sweep and return its results as a pandas DataFrame (like Mesa's `batch_run`).
+          keep_traces: bool = False, progress: bool | None = False, plots: bool = False,
+          per_robot: bool = False) -> pd.DataFrame | SweepTables:
+    """Run a sweep and return its results as a pandas DataFrame (like Mesa's `batch_run`):
+    one row per run, its inputs and team-level metrics (`cotransport.metrics`).
 
     `spec` is a sweep file, a mapping as such a file holds (paths relative to the working
-    directory) or a `SweepSpec`. With `out` the sweep is resumable and its table written
+    directory) or a `SweepSpec`. With `out` the sweep is resumable and its tables written
     there; without, it runs in a temporary directory that is removed afterwards.
+    `per_robot=True` returns `SweepTables(runs, robots)`: the same table and each robot's
+    metrics in long form (`robots_table`: one row per run and robot).
     """
     if isinstance(spec, SweepSpec):
         parsed = spec
@@ -648,11 +850,13 @@ def sweep(spec: str | Path | Mapping[str, Any] | SweepSpec, out: str | Path | No
     else:
         parsed = load_sweep(spec)
     if out is not None:
-        return run_sweep(parsed, out, workers=workers, scheduler=scheduler, client=client,
-                         keep_traces=keep_traces, progress=progress, plots=plots)
+        df = run_sweep(parsed, out, workers=workers, scheduler=scheduler, client=client,
+                       keep_traces=keep_traces, progress=progress, plots=plots)
+        return SweepTables(df, robots_table(out, list(df["run_id"]))) if per_robot else df
     tmp = Path(tempfile.mkdtemp(prefix="cotransport-sweep-"))
     try:
-        return run_sweep(parsed, tmp, workers=workers, scheduler=scheduler, client=client,
-                         keep_traces=False, progress=progress, plots=False)
+        df = run_sweep(parsed, tmp, workers=workers, scheduler=scheduler, client=client,
+                       keep_traces=False, progress=progress, plots=False)
+        return SweepTables(df, robots_table(tmp, list(df["run_id"]))) if per_robot else df
     finally:
         shutil.rmtree(tmp, ignore_errors=True)

@@ -18,7 +18,7 @@ import zlib
 from collections.abc import Callable, Iterable, Mapping
 from dataclasses import dataclass, field
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any
 
 from cotransport import trace_table
 from cotransport.record import CycleRecord, parse_record
@@ -32,6 +32,9 @@ from cotransport.trace_write import (
     is_compressed,
     temp_path_for,
 )
+
+if TYPE_CHECKING:
+    import pandas as pd
 
 __all__ = [
     "GZIP_MAGIC", "OBJECTS_FORMAT", "STATUS_LABELS", "TASK_LETTERS", "TRACE_FORMAT",
@@ -49,17 +52,18 @@ class TraceError(ValueError):
 TRACE_NAME = "trace.jsonl"
 TRACE_NAME_GZ = "trace.jsonl.gz"
 
-#: The header's `format` of a full trace (a light one is `LIGHT_FORMAT`, 7, and says
-#: `"detail": "light"`: docs/trace.md, "Light traces"): 6 lists every object under
-#: `objects`, in the header's scenario and in each record (one object is a one-element
-#: list), and names each instance's `object` and each holder's `holding`; 4 stores
-#: `weights` sparsely, only the pairs the assignment program considered (docs/trace.md);
-#: 3 adds the sampled true motion (`truth.motion`), the object's `why` and the tasks'
-#: `priority` levels, all optional to a reader; 2 groups the wall-clock fields under
-#: `wall` (a trace without `format` is 1, with `started`, `planning_time_s` and
-#: `solver.time_s` at top level). `Trace.load` reads each one's records as format 6 writes
-#: them; the header keeps the format the file was written in (format 1 says 2).
-TRACE_FORMAT = 6
+#: The header's `format` of a full trace (a light one is `LIGHT_FORMAT`, 9, and says
+#: `"detail": "light"`: docs/trace.md, "Light traces"): 8 adds each considered weight's
+#: `terms` and each known obstacle's `truth_id`, both optional to a reader; 6 lists every
+#: object under `objects`, in the header's scenario and in each record (one object is a
+#: one-element list), and names each instance's `object` and each holder's `holding`; 4
+#: stores `weights` sparsely, only the pairs the assignment program considered
+#: (docs/trace.md); 3 adds the sampled true motion (`truth.motion`), the object's `why`
+#: and the tasks' `priority` levels, all optional to a reader; 2 groups the wall-clock
+#: fields under `wall` (a trace without `format` is 1, with `started`, `planning_time_s`
+#: and `solver.time_s` at top level). `Trace.load` reads each one's records as format 6
+#: writes them; the header keeps the format the file was written in (format 1 says 2).
+TRACE_FORMAT = 8
 
 
 #: The first two bytes of a gzip file: `Trace.load` reads by content, not by name.
@@ -184,6 +188,8 @@ class Trace:
                     warnings.append(f"{path}:{n}: torn last line skipped ({exc.msg})")
                     break
                 raise TraceError(f"{path}:{n}: corrupt line before the end ({exc.msg})") from None
+            except RecursionError:  # `[[[[...` thousands deep: no trace line nests so
+                raise TraceError(f"{path}:{n}: nested too deep for a trace line") from None
             if not isinstance(obj, dict):
                 raise TraceError(f"{path}:{n}: expected a JSON object, got {type(obj).__name__}")
             objs.append(obj)
@@ -241,7 +247,7 @@ class Trace:
 
     @property
     def detail(self) -> str:
-        """"full", or "light" for a light trace (formats 5 and 7: `cotransport.trace_light`)."""
+        """"full", or "light" for a light trace (formats 5, 7 and 9: `cotransport.trace_light`)."""
         return str(self.header.get("detail", "full"))
 
     @property
@@ -373,6 +379,34 @@ class Trace:
     def write_table(self, out_dir: str | os.PathLike[str]) -> list[Path]:
         """Write `tasks.csv` and `tasks.md` into `out_dir` (atomically); return their paths."""
         return trace_table.write_table(self, out_dir)
+
+    # --- DataFrames ------------------------------------------------------------------------
+
+    def frame(self) -> pd.DataFrame:
+        """One row per robot per cycle, as a pandas DataFrame (Mesa's agent table), from
+        the records alone (docs/trace.md, "DataFrames"): `cycle`, `t`, `robot`; `x`, `y`,
+        `theta` (the planner's pose, odometry) and `true_x`, `true_y`, `true_theta`,
+        `broken` (the ground truth's; NaN / NA without one); `free`, `heard` (whether the
+        planner heard it that cycle; NA where the trace does not say); `sense` and `act`
+        (instance ids) with `sense_task` and `act_task`; `grasping` (grasp-position index,
+        NA when not grasping) and `holding` (the object); `distance_m`, the distance
+        travelled up to the cycle's start (`cotransport.metrics`).
+
+        pandas is imported here (`cotransport.trace_frame.MissingPandas` without it).
+        """
+        from cotransport import trace_frame
+
+        return trace_frame.frame(self)
+
+    def objects_frame(self) -> pd.DataFrame:
+        """One row per object per cycle, as a pandas DataFrame: `cycle`, `t`, `object`;
+        `x`, `y`, `theta` (the planner's estimate) and `true_x`, `true_y`, `true_theta`;
+        `status`, `why`; `holders` (ids) and `n_holders`; `subgoals_left`; `goal_x`,
+        `goal_y`, `goal_distance_m` (from the estimate) and `true_goal_distance_m`;
+        `reached_t` (NaN until it reached its goal). See `frame`."""
+        from cotransport import trace_frame
+
+        return trace_frame.objects_frame(self)
 
     # --- small derived series --------------------------------------------------------------
 

@@ -49,7 +49,7 @@ from cotransport.planner.tasks.base import (
 )
 from cotransport.planner.team import RobotState, RobotView
 from cotransport.planner.timer_grid import TimerGrid
-from cotransport.planner.weights import c_num, weight_matrix
+from cotransport.planner.weights import c_num, weight_terms
 from cotransport.record import CycleRecord, SensorShot
 from cotransport.spec import ObjectSpec
 
@@ -194,6 +194,9 @@ class Planner:
         #: last landmark reading with those holders): `_estimate_object`.
         self._fit_bias: dict[int, tuple[tuple[tuple[str, int | None], ...], float]] = {}
         self.last_shot: dict[str, SensorShot] = {}  # for the trace only
+        # Whether the record carries each weight's terms (`CycleRecord.terms`): a run that
+        # writes a light trace and keeps no records turns it off (nothing would read them).
+        self.record_terms = True
         self._reported: set[str] = set()  # robots heard from this cycle
 
     def _generate(self, view: Belief, tasks: Sequence[Task], free: Sequence[RobotState]
@@ -543,11 +546,12 @@ class Planner:
         # Step 4: weights and the 0-1 program with priority relaxation.
         occluders = [view.object_footprint() for view in self.beliefs]
         occluders += self.obstacle_map.polygons()
-        weights = weight_matrix(
+        terms = weight_terms(
             instances, free, c_nums, occluders,
             C0=p["C0"], C1=p["C1"], alpha_occluded=p["alpha_occluded"],
             robot_radius=p["robot.radius"],
         )
+        weights = terms.weights()
         t3 = time.perf_counter()
         result = self.assigner.assign(instances, free_ids, weights, n_min,
                                       time_limit=p["solver_time_limit"])
@@ -609,7 +613,8 @@ class Planner:
         left = [s for s in statuses if s != "reached"]
         overall = left[0] if left else "reached"
         record = build_record(self, t, statuses, whys, instances, result, weights, free_ids,
-                              n_min, planning_time, parts_s)
+                              n_min, planning_time, parts_s,
+                              terms=terms if self.record_terms else None)
         change_key = progress_key(self)
         for view in self.beliefs:
             view.cycle += 1

@@ -19,6 +19,7 @@ import numpy as np
 
 from cotransport.errors import InputError
 from cotransport.params import COMMAND_LINE, defaults
+from cotransport.scenario_limits import MAX_SEED, _short
 from cotransport.worldgen.cspace import Route
 from cotransport.worldgen.draw import _Draw, _draw_once, _int_in, _Redraw
 from cotransport.worldgen.families import (
@@ -72,7 +73,10 @@ class GeneratedWorld:
         return scenario_from_dict(self.data, file=file or f"<generated seed {self.seed}>")
 
     def yaml_text(self, out: str = "FILE.yaml") -> str:
-        """The scenario file: a header naming the regenerating command, then the mapping."""
+        """The scenario file: a header naming the regenerating command, then the mapping,
+        without `name:`: a file is named after itself (its stem: `warehouse-32.yaml` is
+        `warehouse-32`), so a copy renamed is named anew. In memory (`scenario`) the
+        world keeps the generator's name (`gen-<family>-<seed>`)."""
         import yaml
 
         head = [
@@ -89,7 +93,8 @@ class GeneratedWorld:
         if (Path(out).parent / "scenario.schema.json").is_file():
             # Beside the schema (as in scenarios/): editors check the file against it.
             head.insert(0, "# yaml-language-server: $schema=scenario.schema.json")
-        body = yaml.dump(self.data, Dumper=_Dumper, sort_keys=False, width=100,
+        data = {k: v for k, v in self.data.items() if k != "name"}
+        body = yaml.dump(data, Dumper=_Dumper, sort_keys=False, width=100,
                          allow_unicode=True)
         return "\n".join(head) + "\n" + body
 
@@ -133,6 +138,8 @@ def generate_world(seed: int, *, robots: Range | None = None, boxes: Range | Non
     if isinstance(seed, bool) or not isinstance(seed, int | np.integer) or seed < 0:
         raise GenerateError(COMMAND_LINE, "--seed", f"must be a whole number >= 0, got {seed!r}")
     seed = int(seed)
+    if seed > MAX_SEED:  # the scenario it writes could not hold it
+        raise GenerateError(COMMAND_LINE, "--seed", f"at most 2**63 - 1, got {_short(seed)}")
     name = family or "any"
     if name not in FAMILIES:
         raise GenerateError(COMMAND_LINE, "--family",
