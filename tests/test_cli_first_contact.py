@@ -145,3 +145,15 @@ def test_generate_refuses_a_seed_a_scenario_cannot_hold(
     assert code == 2 and err.count("\n") == 1 and len(err) < 200, err
     assert err.startswith(f"cotransport: command line: {why}"), err
     assert not (tmp_path / "w.yaml").exists()
+
+
+def test_a_closed_pipe_is_no_traceback() -> None:
+    """`cotransport schema | head -1`: the reader goes away before the output ends; the
+    command ends quietly with 141 (128 + SIGPIPE), not with a BrokenPipeError traceback."""
+    proc = subprocess.Popen([sys.executable, "-m", "cotransport", "schema"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE)
+    assert proc.stdout is not None and proc.stderr is not None
+    proc.stdout.close()  # before the command writes (it is still importing): its write fails
+    err = proc.stderr.read().decode()
+    assert proc.wait(timeout=120) == 141, err
+    assert "Traceback" not in err and "Broken pipe" not in err, err

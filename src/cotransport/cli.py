@@ -5,7 +5,9 @@ Exit codes: 0 the object reached its goal (sweep: the sweep ran); 1 it did not (
 deadlock, unreachable); 2 bad input (one line on stderr, nothing run); 3 an internal error
 (one line on stderr, the traceback in `<out>/error.log`, the summary's status "error";
 sweep: every run failed); 130 interrupted (Ctrl-C; a sweep resumes where it stopped); 143 terminated
-(SIGTERM). On 130 and 143 the trace has its end line and the summary is written.
+(SIGTERM). On 130 and 143 the trace has its end line and the summary is written. 141: the
+reader of the standard output went away (`cotransport run ... | head`); what the command
+writes to files is written before it prints, so it stands.
 """
 
 from __future__ import annotations
@@ -13,6 +15,7 @@ from __future__ import annotations
 import argparse
 import json
 import math
+import os
 import signal
 import sys
 import threading
@@ -41,6 +44,8 @@ EXIT_REACHED, EXIT_NOT_REACHED, EXIT_ERROR, EXIT_INTERRUPTED = 0, 1, 3, 130
 LARGE_TEAM = 256
 #: 128 + SIGTERM, what a shell reports for a process SIGTERM ended.
 EXIT_TERMINATED = 143
+#: 128 + SIGPIPE: the standard output's reader closed the pipe.
+EXIT_BROKEN_PIPE = 141
 
 #: Where an internal error's traceback goes (in --out for `run`, the run dir for `render`).
 ERROR_LOG = "error.log"
@@ -698,6 +703,12 @@ def main(argv: Sequence[str] | None = None) -> int:
         return EXIT_INTERRUPTED
     except Terminated:
         return EXIT_TERMINATED
+    except BrokenPipeError:
+        # Python would flush stdout again at exit and print a second error: point it at
+        # /dev/null (the recipe of the `signal` module's documentation).
+        devnull = os.open(os.devnull, os.O_WRONLY)
+        os.dup2(devnull, sys.stdout.fileno())
+        return EXIT_BROKEN_PIPE
 
 
 if __name__ == "__main__":
