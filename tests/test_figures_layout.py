@@ -23,7 +23,7 @@ from cotransport.viz.figures import (
     panel_titles,
 )
 from cotransport.viz.scene import MIN_ROBOT_LABEL_PT, SceneStyle, draw_scene, robot_label_size
-from tests.helpers.tracegen import make_trace
+from tests.helpers.tracegen import make_trace, reclassed_box_trace
 
 pytest.importorskip("matplotlib")
 from matplotlib.backends.backend_agg import FigureCanvasAgg
@@ -190,11 +190,8 @@ def test_a_displaced_box_is_drawn_removable_even_when_reclassed() -> None:
     # The same notion as the labels' "displaced".
     for ids, label in zip(moved, names, strict=True):
         assert ids == {k for k, v in label.items() if "displaced" in v}
-    late = next(k for k, ids in enumerate(moved) if "ob1" in ids)
-    for rec in records[late:]:
-        for ob in rec["known_obstacles"]:
-            if ob["id"] == "ob1":
-                ob["removable"] = False  # reclassed
+    header, records, end, late = reclassed_box_trace()
+    assert "ob1" in moved[late] and not any("ob1" in ids for ids in moved[:late])
     trace = Trace.from_records(header, records, end)
     st = SceneStyle(trace)
     assert st.reclassed

@@ -426,16 +426,9 @@ def test_view_draws_a_reclassed_displaced_box_as_a_box(tmp_path: Path, browser: 
     """A box seen moved that the planner reclassed unremovable (its pushes made no
     progress) is drawn in the removable style with a dashed rim, as in the figures; a
     wall stays fixed."""
-    from cotransport.viz import layout
-    from tests.helpers.tracegen import make_trace
+    from tests.helpers.tracegen import reclassed_box_trace
 
-    header, records, end = make_trace()
-    moved = layout.displaced_obstacles(Trace.from_records(header, records, end))
-    late = next(k for k, ids in enumerate(moved) if "ob1" in ids)
-    for rec in records[late:]:
-        for ob in rec["known_obstacles"]:
-            if ob["id"] == "ob1":
-                ob["removable"] = False  # reclassed
+    header, records, end, _ = reclassed_box_trace()
     trace = Trace.from_records(header, records, end)
     last = trace.records[-1]
     assert any(o.id == "ob1" and not o.removable for o in last.known_obstacles)

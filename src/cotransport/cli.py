@@ -650,7 +650,7 @@ def _generate(args: argparse.Namespace) -> int:
 
 
 def _sweep(args: argparse.Namespace) -> int:
-    from cotransport.study import load_sweep, require_study, run_sweep
+    from cotransport.study import finished_runs, load_sweep, require_study, run_sweep
 
     require_study()  # the study extra, before the file: one line, exit 2
     if args.workers is not None and args.workers < 1:
@@ -672,7 +672,7 @@ def _sweep(args: argparse.Namespace) -> int:
         _report_internal(out if out.is_dir() else None, "running the sweep", exc)
         return EXIT_ERROR
     except (KeyboardInterrupt, Terminated):
-        done = len(list((Path(args.out) / "runs").glob("*.json")))
+        done = len(finished_runs(args.out))
         print(f"cotransport: interrupted; {done} finished runs are kept in "
               f"{Path(args.out) / 'runs'} (the same command resumes the sweep)",
               file=sys.stderr)

@@ -68,7 +68,6 @@ from typing import TYPE_CHECKING, Any
 if TYPE_CHECKING:
     from cotransport.record import CycleRecord
 
-Ring = Sequence[Sequence[float]]
 
 #: How close two bodies are to be touching (m): the physics lets them overlap a little
 #: (`world.physics.COLLISION_SLOP`), and the trace rounds poses to the millimetre.
@@ -97,40 +96,15 @@ def travel_points(rec: CycleRecord) -> dict[str, tuple[float, float]]:
     return {r.id: (r.pose[0], r.pose[1]) for r in rec.robots}
 
 
-def _segment_distance(p: tuple[float, float], a: Sequence[float], b: Sequence[float]
-                      ) -> float:
-    ax, ay, bx, by = a[0], a[1], b[0], b[1]
-    dx, dy = bx - ax, by - ay
-    length2 = dx * dx + dy * dy
-    s = 0.0 if length2 == 0 else max(0.0, min(1.0, ((p[0] - ax) * dx + (p[1] - ay) * dy)
-                                              / length2))
-    return math.hypot(p[0] - ax - s * dx, p[1] - ay - s * dy)
-
-
-def _inside(p: tuple[float, float], ring: Sequence[Sequence[float]]) -> bool:
-    x, y = p
-    inside = False
-    for k in range(len(ring)):
-        (x1, y1), (x2, y2) = ring[k - 1][:2], ring[k][:2]
-        if (y1 > y) != (y2 > y) and x < x1 + (y - y1) * (x2 - x1) / (y2 - y1):
-            inside = not inside
-    return inside
-
-
-def _touches(p: tuple[float, float], ring: Sequence[Sequence[float]], reach: float) -> bool:
-    """Whether a point is within `reach` of a polygon (its outline, or inside it)."""
-    return any(_segment_distance(p, ring[k - 1], ring[k]) <= reach
-               for k in range(len(ring))) or _inside(p, ring)
-
-
 class Contacts:
-    """Robot-robot and robot-wall contacts from the ground truth (module docstring). A
-    grid of cells `2 r + gap` wide finds the pairs near enough to touch, so a sample of N
-    robots costs about N, not N squared."""
+    """Robot-robot and robot-wall contacts from the ground truth (module docstring). The
+    pairs near enough to touch come from a KD-tree of the robots (scipy) and a spatial
+    index of the walls (shapely), so a sample of N robots costs about N log N, not N
+    squared."""
 
     def __init__(self, radius: float, gap: float = CONTACT_GAP_M) -> None:
         self.reach = 2 * radius + gap  # centre to centre
-        self.wall_reach = radius + gap  # centre to a wall's outline
+        self.wall_reach = radius + gap  # centre to a wall's outline (or inside it)
         self.robot_pairs: set[tuple[str, str]] = set()  # in contact at the last sample
         self.wall_pairs: set[tuple[str, str]] = set()
         self.robots: Counter[str] = Counter()  # contacts begun, per robot
@@ -138,24 +112,19 @@ class Contacts:
         self.robot_contacts = 0
         self.wall_contacts = 0
         self._walls_of: tuple[str, ...] | None = None
-        self._wall_grid: dict[tuple[int, int], list[tuple[str, Ring]]] = {}
+        self._wall_tree: Any = None  # shapely.STRtree of the walls, None without walls
 
     def _index_walls(self, rec: CycleRecord) -> None:
+        import shapely
+
         assert rec.truth is not None
         walls = [o for o in rec.truth.obstacles if o.type == "wall"]
         ids = tuple(o.id for o in walls)
         if ids == self._walls_of:
             return  # walls do not move
         self._walls_of = ids
-        grid: dict[tuple[int, int], list[tuple[str, Ring]]] = {}
-        c = self.wall_reach
-        for o in walls:  # every cell of its outline's box, grown by the reach
-            xs, ys = [q[0] for q in o.polygon], [q[1] for q in o.polygon]
-            for i in range(math.floor((min(xs) - c) / c), math.floor((max(xs) + c) / c) + 1):
-                for j in range(math.floor((min(ys) - c) / c),
-                               math.floor((max(ys) + c) / c) + 1):
-                    grid.setdefault((i, j), []).append((o.id, o.polygon))
-        self._wall_grid = grid
+        self._wall_tree = shapely.STRtree([shapely.Polygon([q[:2] for q in o.polygon])
+                                           for o in walls]) if walls else None
 
     def add(self, rec: CycleRecord) -> None:
         """The record's sampled instants: its motion's, else its start's."""
@@ -174,27 +143,21 @@ class Contacts:
             self._sample(ids, poses)
 
     def _sample(self, ids: Sequence[str], poses: Sequence[Sequence[float]]) -> None:
-        reach, c = self.reach, self.wall_reach
-        cells: dict[tuple[int, int], list[int]] = {}
-        for k, p in enumerate(poses):
-            cells.setdefault((math.floor(p[0] / reach), math.floor(p[1] / reach)), []).append(k)
-        touching: set[tuple[str, str]] = set()
-        for (i, j), members in cells.items():
-            near = [m for di in (-1, 0, 1) for dj in (-1, 0, 1)
-                    for m in cells.get((i + di, j + dj), ())]
-            for a in members:
-                pa = poses[a]
-                for b in near:
-                    if b > a and math.hypot(pa[0] - poses[b][0], pa[1] - poses[b][1]) <= reach:
-                        touching.add((ids[a], ids[b]) if ids[a] < ids[b] else (ids[b], ids[a]))
+        import numpy as np
+        from scipy.spatial import cKDTree
+
+        xy = np.array([(p[0], p[1]) for p in poses], dtype=float).reshape(-1, 2)
+        touching = {(ids[a], ids[b]) if ids[a] < ids[b] else (ids[b], ids[a])
+                    for a, b in cKDTree(xy).query_pairs(self.reach)}
         walls: set[tuple[str, str]] = set()
-        if self._wall_grid:
-            for k, p in enumerate(poses):
-                pt = (p[0], p[1])
-                for wid, ring in self._wall_grid.get(
-                        (math.floor(p[0] / c), math.floor(p[1] / c)), ()):
-                    if (ids[k], wid) not in walls and _touches(pt, ring, c):
-                        walls.add((ids[k], wid))
+        if self._wall_tree is not None:
+            import shapely
+
+            assert self._walls_of is not None
+            robot, wall = self._wall_tree.query(shapely.points(xy), predicate="dwithin",
+                                                distance=self.wall_reach)
+            walls = {(ids[k], self._walls_of[w])
+                     for k, w in zip(robot.tolist(), wall.tolist(), strict=True)}
         for pair in touching - self.robot_pairs:
             self.robot_contacts += 1
             self.robots.update(pair)

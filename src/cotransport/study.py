@@ -508,8 +508,9 @@ def _row_files(d: Path) -> list[Path]:
     return sorted(p for p in d.glob("*.json") if not p.name.startswith("."))
 
 
-def _done(out: Path) -> set[str]:
-    d = _rows_dir(out)
+def finished_runs(out: str | Path) -> set[str]:
+    """The run ids whose rows `out/runs/` holds (a resumed sweep skips them)."""
+    d = _rows_dir(Path(out))
     return {p.stem for p in _row_files(d)} if d.is_dir() else set()
 
 
@@ -598,7 +599,7 @@ def run_sweep(spec: SweepSpec, out: str | Path, *, workers: int | None = None,
     if keep_traces:
         traces = str((out / "traces").resolve())
         Path(traces).mkdir(exist_ok=True)
-    done = _done(out)
+    done = finished_runs(out)
     todo = [r for r in runs if r.run_id not in done]
     if todo:
         _execute(todo, out, workers, scheduler, client, traces, progress, compress_traces,

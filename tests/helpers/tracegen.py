@@ -283,6 +283,23 @@ def make_trace(n_cycles: int = 40, seed: int = 1, extra_task: str | None = None
     return header, records, end
 
 
+def reclassed_box_trace() -> tuple[dict[str, Any], list[dict[str, Any]], dict[str, Any], int]:
+    """`make_trace` with box ob1 reclassed unremovable by the planner (its pushes made no
+    progress) from the first record where it is seen moved on: header, records, end and
+    that record's index."""
+    from cotransport.trace import Trace
+    from cotransport.viz import layout
+
+    header, records, end = make_trace()
+    moved = layout.displaced_obstacles(Trace.from_records(header, records, end))
+    late = next(k for k, ids in enumerate(moved) if "ob1" in ids)
+    for rec in records[late:]:
+        for ob in rec["known_obstacles"]:
+            if ob["id"] == "ob1":
+                ob["removable"] = False
+    return header, records, end, late
+
+
 def as_format_2(header: dict[str, Any], records: list[dict[str, Any]],
                 end: dict[str, Any]) -> tuple[dict, list[dict], dict]:
     """The same run as 0.1.x wrote it (format 2, before every record listed its

@@ -4,8 +4,9 @@ the animation and `cotransport view` (no matplotlib here).
 - `poses_at`: where to draw the truck and the robots at any time within a cycle. The
   planner's estimate (the record) carried along by the true motion sampled since the
   cycle's start (`truth.motion`), so motion is smooth between cycles and exact at each.
-- `obstacle_names`: a known obstacle's label, saying when it was displaced and when the
-  planner's map renamed a box it had lost and found again (matched on the ground truth).
+- `obstacle_labels`: a known obstacle's label, saying when it was displaced and when the
+  planner's map renamed a box it had lost and found again (matched on the ground truth),
+  and which known obstacles were seen moved.
 - `place_labels`: label positions off the robots, the sectors, the truck and the bodies.
 - `activity_bounds`: the region where things happened, for a cropped picture.
 - `shot_tasks`: the sensing task that aimed each robot's last shot.
@@ -183,69 +184,18 @@ def _poly(ring: Sequence[Sequence[float]]) -> Polygon | None:
     return poly if poly.is_valid else poly.buffer(0)
 
 
-def obstacle_names(trace: Trace) -> list[dict[str, str]]:
-    """Per record, known obstacle id -> its label.
+def obstacle_labels(trace: Trace) -> tuple[list[dict[str, str]], list[set[str]]]:
+    """Per record, known obstacle id -> its label, and the ids of the known obstacles seen
+    moved; one pass over the trace for both (`obstacle_names`, `displaced_obstacles`).
 
-    The scenario's name of the obstacle where the record links it (`truth_id`, format 8:
-    `cotransport.naming`), with the planner's id in parentheses (`box1 (ob2)`), else the
-    planner's id; then, in the parentheses: "displaced" once the box it is has moved from
-    where the scenario put it, and "was ob2" when the map lost a box (e.g. pushed out of
-    view) and now knows it under a new id. Both come from the ground truth (the records'
-    `truth_id`; in a trace before format 8, matched here by the same rule); a trace
-    without it (a real fleet) gets the ids, and "displaced" after a displacing instance
-    on the obstacle finished (an event).
-    """
-    start: dict[str, tuple[float, float]] = {}
-    for ob in trace.scenario.get("obstacles", []):
-        poly = _poly(ob.get("polygon", []))
-        if poly is not None:
-            start[str(ob["id"])] = (poly.centroid.x, poly.centroid.y)
-    fmt = trace.header.get("format", 1)
-    linked = isinstance(fmt, int) and fmt >= naming.TRUTH_ID_FORMAT
-    first_name: dict[str, str] = {}  # truth id -> the first known id matched to it
-    finished: set[str] = set()
-    out: list[dict[str, str]] = []
-    for rec in trace.records:
-        truth_obs = rec.truth.obstacles if rec.truth is not None else None
-        truth = {}
-        for tob in truth_obs or []:
-            poly = _poly(tob.polygon)
-            if poly is not None:
-                truth[tob.id] = poly
-        for ev in rec.events:
-            if " finished displace d-" in ev:
-                finished.add(ev.rsplit(" d-", 1)[1])
-        if linked:
-            tids = [ob.truth_id for ob in rec.known_obstacles]
-        else:
-            tids = naming.match_ids([None if ob.robot is not None else _poly(ob.polygon)
-                                     for ob in rec.known_obstacles], truth)
-        names: dict[str, str] = {}
-        for ob, tid in zip(rec.known_obstacles, tids, strict=True):
-            kid = ob.id
-            notes: list[str] = []
-            if tid is not None and tid in truth:
-                was = first_name.setdefault(tid, kid)
-                if was != kid:
-                    notes.append(f"was {was}")
-                c = truth[tid].centroid
-                s = start.get(tid)
-                if s is not None and math.hypot(c.x - s[0], c.y - s[1]) > DISPLACED_M:
-                    notes.append("displaced")
-            elif truth_obs is None and kid in finished:
-                notes.append("displaced")
-            shown = ob.truth_id if ob.truth_id is not None else kid
-            if shown != kid:
-                notes.insert(0, kid)
-            names[kid] = shown + (f" ({', '.join(notes)})" if notes else "")
-        out.append(names)
-    return out
-
-
-def displaced_obstacles(trace: Trace) -> list[set[str]]:
-    """Per record, the ids of the known obstacles seen moved: the ones `obstacle_names`
-    notes "displaced" (matched on the ground truth, or without it after a displacing
-    instance on them finished).
+    A label is the scenario's name of the obstacle where the record links it
+    (`truth_id`, format 8: `cotransport.naming`), with the planner's id in parentheses
+    (`box1 (ob2)`), else the planner's id; then, in the parentheses: "displaced" once the
+    box it is has moved from where the scenario put it, and "was ob2" when the map lost a
+    box (e.g. pushed out of view) and now knows it under a new id. Both come from the
+    ground truth (the records' `truth_id`; in a trace before format 8, matched here by
+    the same rule); a trace without it (a real fleet) gets the ids, and "displaced" after
+    a displacing instance on the obstacle finished (an event).
 
     A moved obstacle is a box, removable by the evidence, even when the planner's map
     has since reclassed it unremovable (its pushes made no progress): the pictures draw
@@ -258,8 +208,10 @@ def displaced_obstacles(trace: Trace) -> list[set[str]]:
             start[str(ob["id"])] = (poly.centroid.x, poly.centroid.y)
     fmt = trace.header.get("format", 1)
     linked = isinstance(fmt, int) and fmt >= naming.TRUTH_ID_FORMAT
+    first_name: dict[str, str] = {}  # truth id -> the first known id matched to it
     finished: set[str] = set()
-    out: list[set[str]] = []
+    labels: list[dict[str, str]] = []
+    displaced: list[set[str]] = []
     for rec in trace.records:
         truth_obs = rec.truth.obstacles if rec.truth is not None else None
         truth = {t.id: p for t in truth_obs or [] if (p := _poly(t.polygon)) is not None}
@@ -271,16 +223,41 @@ def displaced_obstacles(trace: Trace) -> list[set[str]]:
         else:
             tids = naming.match_ids([None if ob.robot is not None else _poly(ob.polygon)
                                      for ob in rec.known_obstacles], truth)
+        names: dict[str, str] = {}
         moved: set[str] = set()
         for ob, tid in zip(rec.known_obstacles, tids, strict=True):
+            kid = ob.id
+            notes: list[str] = []
             if tid is not None and tid in truth:
-                c, s = truth[tid].centroid, start.get(tid)
+                was = first_name.setdefault(tid, kid)
+                if was != kid:
+                    notes.append(f"was {was}")
+                c = truth[tid].centroid
+                s = start.get(tid)
                 if s is not None and math.hypot(c.x - s[0], c.y - s[1]) > DISPLACED_M:
-                    moved.add(ob.id)
-            elif truth_obs is None and ob.id in finished:
-                moved.add(ob.id)
-        out.append(moved)
-    return out
+                    moved.add(kid)
+            elif truth_obs is None and kid in finished:
+                moved.add(kid)
+            if kid in moved:
+                notes.append("displaced")
+            shown = ob.truth_id if ob.truth_id is not None else kid
+            if shown != kid:
+                notes.insert(0, kid)
+            names[kid] = shown + (f" ({', '.join(notes)})" if notes else "")
+        labels.append(names)
+        displaced.append(moved)
+    return labels, displaced
+
+
+def obstacle_names(trace: Trace) -> list[dict[str, str]]:
+    """Per record, known obstacle id -> its label (`obstacle_labels`)."""
+    return obstacle_labels(trace)[0]
+
+
+def displaced_obstacles(trace: Trace) -> list[set[str]]:
+    """Per record, the ids of the known obstacles seen moved: the ones whose label notes
+    "displaced" (`obstacle_labels`)."""
+    return obstacle_labels(trace)[1]
 
 
 # --- label placement --------------------------------------------------------------------------

@@ -52,9 +52,8 @@ class SceneStyle:
         listed = len(trace.records[0].objects) if trace.records else 1
         self.paths = [trace.object_path(k=k) for k in range(min(listed, len(self.objects)))]
         self.path = self.paths[0] if self.paths else []
-        self.names = layout.obstacle_names(trace)
-        #: Per record, the known obstacles seen moved (`layout.displaced_obstacles`).
-        self.displaced = layout.displaced_obstacles(trace)
+        #: Per record, the known obstacles' labels and those seen moved.
+        self.names, self.displaced = layout.obstacle_labels(trace)
         self.robot_ids = trace.robot_ids()
         #: Whether some record holds a displaced box the planner reclassed unremovable.
         self.reclassed = any(not ob.removable and ob.id in moved

@@ -78,8 +78,7 @@ def view_data(trace: Trace) -> dict[str, Any]:
     font = max(W, H) * LABEL_FONT
     tasks = trace.task_names()
     lookup = trace.instance_tasks()
-    names = layout.obstacle_names(trace)
-    displaced = layout.displaced_obstacles(trace)
+    names, displaced = layout.obstacle_labels(trace)
     derived: list[dict[str, Any]] = []
     for k, rec in enumerate(trace.records):
         items = [(ob.id, ob.polygon, names[k].get(ob.id, ob.id)) for ob in rec.known_obstacles]
